@@ -1,0 +1,67 @@
+"""The ``hinf-lmi`` command line.
+
+Each sub-command lives in the module that owns the computation and registers itself through a
+``register(subparsers)`` function that adds its parser and sets ``func`` (a callable taking the parsed
+arguments and returning an exit status).  Any :class:`hinf_lmi.errors.HinfLmiError` (or other
+``ValueError``/``OSError`` caused by user input) becomes one line on stderr and a non-zero exit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import warnings
+from typing import Sequence
+
+# Modules that contribute sub-commands, in the order they appear in ``--help``.
+_COMMAND_MODULES = (
+    "experiments.cli_design",   # design, compare
+    "experiments.cli_plant",    # linearize, simulate
+    "experiments.cli_tune",     # tune
+    "experiments.cli_reproduce",  # reproduce
+    "experiments.cli_sweep",    # sweep
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the argument parser with every available sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="hinf-lmi",
+        description="Mixed-sensitivity H-infinity design by LMI, verified against Riccati, "
+        "with the electro-hydraulic force-control case study.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in _COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:  # a sub-command module not written yet
+            if exc.name == name:
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``hinf-lmi`` console script."""
+    warnings.filterwarnings("ignore", category=FutureWarning, module="control")
+    from hinf_lmi.errors import HinfLmiError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except (HinfLmiError, ValueError, OSError) as exc:
+        print(f"hinf-lmi {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hinf-lmi {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
