@@ -1,0 +1,480 @@
+"""H∞ synthesis by linear matrix inequalities (cvxpy + Clarabel).
+
+Method
+------
+The LMI characterisation is Gahinet & Apkarian, "A linear matrix inequality approach to H∞ control",
+Int. J. Robust Nonlinear Control 4 (1994) 421–448, Theorem 4.3: a γ-suboptimal controller exists iff there are
+``R, S > 0`` with
+
+    N_Rᵀ [A R + R Aᵀ, R C1ᵀ, B1; C1 R, −γI, D11; B1ᵀ, D11ᵀ, −γI] N_R < 0,   N_R = ker [B2ᵀ D12ᵀ] ⊕ I,
+    N_Sᵀ [Aᵀ S + S A, S B1, C1ᵀ; B1ᵀ S, −γI, D11ᵀ; C1, D11, −γI] N_S < 0,   N_S = ker [C2 D21] ⊕ I,
+    [R I; I S] ≥ 0.
+
+For the mixed-sensitivity problems of the seed paper (§4.4, ``T_y1u1 = [W1 S; W2 K S; W3 T]``) the measurement
+``e = w − G u`` makes ``D21 = I`` square and invertible, and ``Ã = A − B1 D21⁻¹ C2`` has the poles of G and the
+weights.  When Ã is Hurwitz (stable plant and weights) the S-inequality is a Lyapunov inequality that any
+``S = λ P`` with λ → ∞ satisfies, the coupling constraint drops out, and the optimal γ is that of the
+*full-information* problem, given by the R-inequality alone.  This is also exactly why a textbook coupled LMI is
+inaccurate on these problems: its optimal S is unbounded.  We therefore solve
+
+1. ``min γ`` subject to the (normalised) R-inequality — for γ_opt;
+2. at ``γ_b = backoff × γ_opt`` the state-feedback LMI in ``(R, W)`` with ``F = W R⁻¹`` (the elimination lemma makes
+   it equivalent to step 1's inequality), choosing the well-conditioned solution that bounds ``F R Fᵀ``;
+3. the controller ``K = (Ã + B2 F, B1 D21⁻¹, F, 0)``: an observer that reconstructs ``w`` exactly from the
+   measurement, so the closed loop equals the state-feedback one and its unobservable error dynamics are Ã.
+
+Numerical conditioning (the job, per the seed's badly scaled plant): frequency scaling ``s → ω0 s``, ``D12``
+normalised to ``[0; I]`` by an orthogonal rotation of z and a scaling of u, and state coordinates in which the
+H2 (LQR) cost-to-go matrix is the identity, so that R is O(1).  The γ returned is *certified*: the smallest γ
+for which the returned R satisfies the R-inequality, checked by eigenvalues outside the solver.  A second solve
+in coordinates recentred on the first solution is made when the first is inaccurate.
+
+Both conic problems are built once per problem structure with cvxpy DPP parameters and cached; re-designs with
+new numbers apply the parameters to the compiled cone program and call Clarabel directly.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import clarabel
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+from cvxpy.atoms.affine.upper_tri import upper_tri_to_full
+
+from .errors import InfeasibleError, InputError, SolverError
+
+#: Clarabel tolerances for the γ minimisation (relative gap and feasibility).
+SOLVER_TOL = 1e-9
+#: Relative margin of strictness used in the controller LMI (LMI ≤ −margin·γ_b·I).
+STRICT_MARGIN = 1e-7
+#: The first solution is recentred and re-solved when certified and solver γ differ by more than this (relative).
+RECENTER_GAP = 1e-7
+
+
+@dataclass(frozen=True)
+class _Normalized:
+    """The scaled generalized plant and the maps needed to undo the scaling."""
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    w0: float            # frequency scale: P_scaled(s) = P(w0 s)
+    Su: np.ndarray       # u = Su ũ
+    Theta: np.ndarray    # z̃ = Θ z  (orthogonal)
+    nu: int
+
+
+def split_plant(P: Any, nmeas: int, ncon: int):
+    """Partition a generalized plant into A, B1, B2, C1, C2, D11, D12, D21, D22."""
+    A = np.asarray(P.A, dtype=float)
+    B = np.asarray(P.B, dtype=float)
+    C = np.asarray(P.C, dtype=float)
+    D = np.asarray(P.D, dtype=float)
+    nw = B.shape[1] - ncon
+    nz = C.shape[0] - nmeas
+    if nw < 0 or nz < 0:
+        raise InputError(f"nmeas={nmeas}, ncon={ncon} exceed the plant's {C.shape[0]} outputs / {B.shape[1]} inputs")
+    return (A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw], D[nz:, nw:])
+
+
+def normalize(A, B1, B2, C1, C2, D11, D12, D21) -> _Normalized:
+    """Frequency-scale the plant and bring D12 to ``[0; I]``."""
+    n = A.shape[0]
+    nu = B2.shape[1]
+    ev = np.abs(np.linalg.eigvals(A)) if n else np.array([1.0])
+    ev = ev[ev > 0]
+    w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
+    if not np.isfinite(w0) or w0 <= 0:
+        w0 = 1.0
+    sw = np.sqrt(w0)
+    A = A / w0
+    B1, B2 = B1 / sw, B2 / sw
+    C1, C2 = C1 / sw, C2 / sw
+    # D12 = U [Σ; 0] Vᵀ  ->  ũ = Σ Vᵀ u,  z̃ = [U2ᵀ; U1ᵀ] z  so that D̃12 = [0; I]
+    U, s, Vt = np.linalg.svd(D12)
+    Su = Vt.T @ np.diag(1.0 / s)
+    nz = D12.shape[0]
+    Theta = np.vstack([U[:, nu:].T, U[:, :nu].T]) if nz > nu else U[:, :nu].T
+    return _Normalized(A=A, B1=B1, B2=B2 @ Su, C1=Theta @ C1, C2=C2, D11=Theta @ D11,
+                       D12=Theta @ D12 @ Su, D21=D21, w0=w0, Su=Su, Theta=Theta, nu=nu)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# compiled problems
+# ----------------------------------------------------------------------------------------------------------
+class _Compiled:
+    """A DPP cvxpy problem compiled once; solved by applying parameters and calling Clarabel directly."""
+
+    def __init__(self, problem: cp.Problem, params: dict, variables: dict):
+        self.problem = problem
+        self.params = params
+        self.variables = variables
+        self.param_prog = None
+        self.compile_time = 0.0
+
+    def _problem_data(self) -> dict:
+        """Clarabel-ready data for the current parameter values.
+
+        The first call compiles (cvxpy's reduction chain); later calls take cvxpy's DPP fast path, which only
+        applies the parameters to the cached affine map.
+        """
+        t = time.perf_counter()
+        data, _chain, _inv = self.problem.get_problem_data(cp.CLARABEL)
+        if self.param_prog is None:
+            self.param_prog = data[cp.settings.PARAM_PROB]
+            self._cones = self._clarabel_cones(data["dims"])
+            self.compile_time = time.perf_counter() - t
+        return data
+
+    @staticmethod
+    def _clarabel_cones(dims) -> list:
+        cones = []
+        if dims.zero:
+            cones.append(clarabel.ZeroConeT(dims.zero))
+        if dims.nonneg:
+            cones.append(clarabel.NonnegativeConeT(dims.nonneg))
+        for q in dims.soc:
+            cones.append(clarabel.SecondOrderConeT(q))
+        for k in dims.psd:
+            cones.append(clarabel.PSDTriangleConeT(k))
+        return cones
+
+    def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200) -> tuple[dict, dict]:
+        for name, val in values.items():
+            self.params[name].value = val
+        data = self._problem_data()
+        c, A, b = data["c"], data["A"], data["b"]
+        d = 0.0
+        nvar = c.shape[0]
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.tol_gap_abs = tol
+        settings.tol_gap_rel = tol
+        settings.tol_feas = tol
+        settings.max_iter = max_iter
+        Pq = sp.csc_matrix((nvar, nvar))
+        # cvxpy's Clarabel data is already in Clarabel's form  A x + s = b, s ∈ K
+        solver = clarabel.DefaultSolver(Pq, np.asarray(c, dtype=float), sp.csc_matrix(A),
+                                        np.asarray(b, dtype=float), self._cones, settings)
+        sol = solver.solve()
+        status = str(sol.status)
+        info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
+                "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d)}
+        x = np.asarray(sol.x)
+        if not np.all(np.isfinite(x)) or status not in ("Solved", "AlmostSolved"):
+            return {}, info
+        out = {}
+        split = self.param_prog.split_solution(x, active_vars=None)
+        for name, var in self.variables.items():
+            v = split[var.id]
+            v = np.asarray(v, dtype=float).ravel()
+            if var.shape and var.attributes.get("symmetric") and v.size != var.size:
+                k = var.shape[0]
+                v = upper_tri_to_full(k) @ v
+            out[name] = v.reshape(var.shape, order="F") if var.shape else float(v[0])
+        return out, info
+
+
+def _sym(M):
+    return (M + M.T) / 2
+
+
+@lru_cache(maxsize=64)
+def _gamma_problem(n: int, nza: int, nu: int, nw: int) -> _Compiled:
+    """min γ s.t. the normalised R-inequality (D12 = [0; I]), R ≥ 0."""
+    Ar = cp.Parameter((n, n), name="Ar")        # A − B2 C1b
+    Q = cp.Parameter((n, n), name="Q")  # B2 B2ᵀ
+    C1a = cp.Parameter((nza, n), name="C1a")
+    B1r = cp.Parameter((n, nw), name="B1r")     # B1 − B2 D11b
+    D11a = cp.Parameter((nza, nw), name="D11a")
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    g = cp.Variable(name="g")
+    blocks = [[Ar @ R + R @ Ar.T - g * Q, R @ C1a.T, B1r],
+              [C1a @ R, -g * np.eye(nza), D11a],
+              [B1r.T, D11a.T, -g * np.eye(nw)]] if nza else \
+             [[Ar @ R + R @ Ar.T - g * Q, B1r], [B1r.T, -g * np.eye(nw)]]
+    M = cp.bmat(blocks)
+    prob = cp.Problem(cp.Minimize(g), [_sym(M) << 0, R >> 0])
+    params = {"Ar": Ar, "Q": Q, "C1a": C1a, "B1r": B1r, "D11a": D11a}
+    if not nza:
+        params.pop("C1a")
+        params.pop("D11a")
+    return _Compiled(prob, params, {"R": R, "g": g})
+
+
+@lru_cache(maxsize=64)
+def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+    """State-feedback LMI at fixed γ_b with a bound κ on F R Fᵀ (F = W R⁻¹): min κ."""
+    A = cp.Parameter((n, n), name="A")
+    B1 = cp.Parameter((n, nw), name="B1")
+    B2 = cp.Parameter((n, nu), name="B2")
+    C1 = cp.Parameter((nz, n), name="C1")
+    D11 = cp.Parameter((nz, nw), name="D11")
+    D12 = cp.Parameter((nz, nu), name="D12")
+    gb = cp.Parameter(nonneg=True, name="gb")
+    marg = cp.Parameter(nonneg=True, name="marg")
+    rho = cp.Parameter(nonneg=True, name="rho")
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    W = cp.Variable((nu, n), name="W")
+    kappa = cp.Variable(name="kappa")
+    X = A @ R + B2 @ W
+    Z = C1 @ R + D12 @ W
+    M = cp.bmat([[X + X.T, B1, Z.T], [B1.T, -gb * np.eye(nw), D11.T], [Z, D11, -gb * np.eye(nz)]])
+    N = cp.bmat([[kappa * np.eye(nu), W], [W.T, R]])
+    cons = [_sym(M) << -marg * np.eye(n + nw + nz), _sym(N) >> 0, R << rho * np.eye(n),
+            R >> marg * np.eye(n)]
+    prob = cp.Problem(cp.Minimize(kappa), cons)
+    params = {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12, "gb": gb, "marg": marg,
+              "rho": rho}
+    return _Compiled(prob, params, {"R": R, "W": W, "kappa": kappa})
+
+
+@lru_cache(maxsize=64)
+def _gamma_problem_sf(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+    """min γ over the state-feedback LMI in (R, W): the fallback when B2 is so large (cheap control) that the
+    normalised R-inequality is badly conditioned; by the elimination lemma it has the same optimum."""
+    A = cp.Parameter((n, n), name="A")
+    B1 = cp.Parameter((n, nw), name="B1")
+    B2 = cp.Parameter((n, nu), name="B2")
+    C1 = cp.Parameter((nz, n), name="C1")
+    D11 = cp.Parameter((nz, nw), name="D11")
+    D12 = cp.Parameter((nz, nu), name="D12")
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    W = cp.Variable((nu, n), name="W")
+    g = cp.Variable(name="g")
+    X = A @ R + B2 @ W
+    Z = C1 @ R + D12 @ W
+    M = cp.bmat([[X + X.T, B1, Z.T], [B1.T, -g * np.eye(nw), D11.T], [Z, D11, -g * np.eye(nz)]])
+    prob = cp.Problem(cp.Minimize(g), [_sym(M) << 0, R >> 0])
+    return _Compiled(prob, {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12},
+                     {"R": R, "W": W, "g": g})
+
+
+# ----------------------------------------------------------------------------------------------------------
+# the R-inequality as a numpy function (for certification)
+# ----------------------------------------------------------------------------------------------------------
+def _r_lmi(Ar, Q, C1a, B1r, D11a, R, g):
+    n, nw = B1r.shape
+    nza = C1a.shape[0]
+    top = [Ar @ R + R @ Ar.T - g * Q, R @ C1a.T, B1r]
+    M = np.block([top, [C1a @ R, -g * np.eye(nza), D11a], [B1r.T, D11a.T, -g * np.eye(nw)]])
+    return _sym(M)
+
+
+def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
+    """Smallest γ (to 1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
+
+    Returns ``inf`` when ``R`` certifies no γ up to 100 × ``g_hint``.
+    """
+    R = _sym(R)
+    w, U = np.linalg.eigh(R)
+    if w[-1] <= 0:
+        return np.inf
+    R = (U * np.maximum(w, 1e-12 * w[-1])) @ U.T
+    f = lambda g: np.linalg.eigvalsh(_r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, g))[-1]
+    hi = max(g_hint, 1e-300) * (1 + 1e-6)
+    k = 0
+    while f(hi) > 0:
+        hi *= 2.0
+        k += 1
+        if k > 8:
+            return np.inf
+    lo = hi / 2 if k else max(g_hint, 1e-300) * (1 - 1e-3)
+    if f(lo) <= 0:
+        return lo
+    while (hi - lo) > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        if f(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
+    """T with Tᵀ X2 T = I, X2 the LQR (H2 state-feedback) Riccati solution; identity if it fails."""
+    n = A.shape[0]
+    Qc = C1.T @ C1
+    Qc = Qc + 1e-10 * max(np.trace(Qc) / max(n, 1), 1e-300) * np.eye(n)
+    try:
+        X = sla.solve_continuous_are(A, B2, Qc, D12.T @ D12, s=C1.T @ D12)
+        w, U = np.linalg.eigh(_sym(X))
+        if w[0] <= 0 or not np.all(np.isfinite(w)):
+            raise np.linalg.LinAlgError
+        return U / np.sqrt(w)
+    except (np.linalg.LinAlgError, ValueError):
+        return np.eye(n)
+
+
+@dataclass(frozen=True)
+class LmiSolution:
+    """Raw result of the LMI route (before verification)."""
+
+    gamma_opt: float
+    K: tuple  # (AK, BK, CK, DK) for the *original* plant (D22 = 0 assumed)
+    diagnostics: dict
+    timings: dict
+
+
+def _gamma_data(N: _Normalized, T: np.ndarray) -> dict:
+    Ti = np.linalg.inv(T)
+    A, B1, B2, C1 = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    nza = C1.shape[0] - N.nu
+    C1a, C1b = C1[:nza], C1[nza:]
+    D11a, D11b = N.D11[:nza], N.D11[nza:]
+    return {"Ar": A - B2 @ C1b, "Q": _sym(B2 @ B2.T), "C1a": C1a, "B1r": B1 - B2 @ D11b, "D11a": D11a}
+
+
+def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: float = SOLVER_TOL,
+                  gamma: float | None = None) -> LmiSolution:
+    """Optimal γ and a controller at ``backoff × γ_opt`` by the LMI route described in the module docstring.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant with ``D22 = 0`` (the caller applies the loop shift).
+    nmeas, ncon : int
+        Number of measurements and controls.
+    backoff : float
+        The controller is designed at ``backoff × γ_opt``.
+    tol : float
+        Clarabel's gap and feasibility tolerances.
+    gamma : float, optional
+        Design the controller at this γ instead (it must be ≥ γ_opt).
+
+    Returns
+    -------
+    LmiSolution
+
+    Raises
+    ------
+    InputError
+        D21 not square invertible or ``A − B1 D21⁻¹ C2`` not Hurwitz (the LMI route's scope; use Riccati).
+    SolverError, InfeasibleError
+    """
+    t0 = time.perf_counter()
+    A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
+    n = A.shape[0]
+    nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
+    if D21.shape[0] != D21.shape[1] or np.linalg.matrix_rank(D21) < D21.shape[0]:
+        raise InputError(
+            "the LMI route needs D21 square and invertible (as in every mixed-sensitivity problem); "
+            "this plant has D21 of shape %s: use method='riccati'" % (D21.shape,))
+    Atil = A - B1 @ np.linalg.solve(D21, C2)
+    ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
+    if n and np.max(ea.real) >= -1e-12 * max(1.0, np.max(np.abs(ea))):
+        worst = ea[np.argmax(ea.real)]
+        raise InputError(
+            f"A − B1·D21⁻¹·C2 has an eigenvalue at {worst.real:+.4g}{worst.imag:+.4g}j (an unstable plant or "
+            "weight): the LMI route implemented here covers stable plants and weights; use method='riccati'")
+    N = normalize(A, B1, B2, C1, C2, D11, D12, D21)
+    nza = nz - nu
+    T = _lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    t_setup = time.perf_counter() - t0
+    gprob = _gamma_problem(n, nza, nu, nw)
+    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T)),
+                  "compile_time": gprob.compile_time}
+    solves = []
+    best = (np.inf, None, None)
+    t1 = time.perf_counter()
+    # Documented remedy for a failed or inaccurate solve: loosen the tolerance once; recentre on the returned R
+    # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
+    # coordinates of the generalized plant.
+    for T0 in (T, np.eye(n)):
+        T = T0
+        converged = False
+        for _attempt in range(3):
+            data = _gamma_data(N, T)
+            vals = dict(data)
+            if not nza:
+                vals.pop("C1a")
+                vals.pop("D11a")
+            sol, info = gprob.solve(vals, tol=tol)
+            if not sol:
+                sol, info = gprob.solve(vals, tol=1e-6)
+            if not sol:
+                Ti = np.linalg.inv(T)
+                sfp = _gamma_problem_sf(n, nz, nu, nw)
+                sol, info = sfp.solve({"A": Ti @ N.A @ T, "B1": Ti @ N.B1, "B2": Ti @ N.B2, "C1": N.C1 @ T,
+                                       "D11": N.D11, "D12": N.D12}, tol=tol)
+                info["form"] = "state-feedback"
+            solves.append(info)
+            if not sol:
+                break
+            gc = certify_gamma(data, sol["R"], sol["g"])
+            if gc < best[0]:
+                best = (gc, T, sol["R"])
+            if abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and info["status"] == "Solved":
+                converged = True
+                break
+            w, U = np.linalg.eigh(_sym(sol["R"]))
+            w = np.maximum(w, 1e-6 * w[-1])
+            T = T @ (U * np.sqrt(w))
+        if converged or np.isfinite(best[0]):
+            break
+    t_gamma = time.perf_counter() - t1
+    gamma_opt = best[0]
+    diag["gamma_solves"] = solves
+    diag["solver_iterations"] = sum(s["iterations"] for s in solves)
+    if not np.isfinite(gamma_opt):
+        status = solves[-1]["status"] if solves else "no solve"
+        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {status}) even after "
+                          "loosening the tolerance and recentring; try method='riccati'")
+    diag["gamma_dual_bound"] = max(s["obj_dual"] for s in solves)
+    diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-_r_lmi(**_gamma_data(N, best[1]), R=_sym(best[2]),
+                                                                   g=gamma_opt))[0])
+    # ---- controller at γ_b
+    gb = backoff * gamma_opt if gamma is None else float(gamma)
+    if gb < gamma_opt * (1 - 1e-9):
+        raise InfeasibleError(f"γ = {gb:.6g} is below the optimal γ = {gamma_opt:.6g}: no controller achieves it")
+    t2 = time.perf_counter()
+    Tc = best[1]
+    w, U = np.linalg.eigh(_sym(best[2]))
+    w = np.maximum(w, 1e-6 * w[-1])
+    Tc = Tc @ (U * np.sqrt(w))
+    Ti = np.linalg.inv(Tc)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
+    cprob = _controller_problem(n, nz, nu, nw)
+    vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
+            "marg": STRICT_MARGIN * gb, "rho": 1e4}
+    csol, cinfo = cprob.solve(vals, tol=1e-8)
+    if not csol:
+        vals["rho"] = 1e8
+        csol, cinfo = cprob.solve(vals, tol=1e-7)
+    diag["controller_solve"] = cinfo
+    diag["solver_iterations"] += cinfo["iterations"]
+    if not csol:
+        raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
+                          f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
+    Rc, Wc = _sym(csol["R"]), csol["W"]
+    diag["cond_R"] = float(np.linalg.cond(Rc))
+    F = np.linalg.solve(Rc, Wc.T).T  # F = W R⁻¹
+    Ms = np.block([[Ac @ Rc + B2c @ Wc + (Ac @ Rc + B2c @ Wc).T, B1c, (C1c @ Rc + N.D12 @ Wc).T],
+                   [B1c.T, -gb * np.eye(nw), N.D11.T],
+                   [C1c @ Rc + N.D12 @ Wc, N.D11, -gb * np.eye(nz)]])
+    diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-_sym(Ms))[0])
+    # controller in the scaled coordinates: x̂' = (Ã + B2 F) x̂ + B1 D21⁻¹ e,  ũ = F x̂
+    D21i = np.linalg.inv(N.D21)
+    Atc = Ac - B1c @ D21i @ (N.C2 @ Tc)
+    AK = Atc + B2c @ F
+    BK = B1c @ D21i
+    CK = F
+    # undo scaling: K(s) = Su · Ks(s / w0)
+    sw = np.sqrt(N.w0)
+    AK, BK, CK = AK * N.w0, BK * sw, N.Su @ CK * sw
+    DK = np.zeros((nu, nmeas))
+    t_ctrl = time.perf_counter() - t2
+    diag["gamma_b"] = gb
+    timings = {"setup": t_setup + gprob.compile_time * 0, "gamma_solve": t_gamma, "controller_solve": t_ctrl}
+    return LmiSolution(gamma_opt=float(gamma_opt), K=(AK, BK, CK, DK), diagnostics=diag, timings=timings)

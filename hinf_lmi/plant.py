@@ -1,0 +1,395 @@
+"""The mixed-sensitivity generalized plant (augmented plant), with input validation.
+
+Implements the augmentation used by the seed paper (Mixed Sensitivity H∞ Controller Design for Force Tracking
+Control of an Electro-Hydraulic Servo System, §4.4 and its Fig. 5): the cost ``T_y1u1 = [W1·S; W2·K·S; W3·T]``
+is the closed loop, from ``w = r`` to ``z = [W1·e; W2·u; W3·y]``, of the generalized plant
+
+    z1 = W1·e,  z2 = W2·u,  z3 = W3·y,  e = w − y,  y = G·u,
+
+with the controller ``u = K·e`` closing the loop from the measurement ``e``.  The convention is that of
+MATLAB's and python-control's ``augw``/``mixsyn``.
+
+Unlike ``control.augw`` this builds the state-space model block by block from individually *balanced*
+realizations of G, W1, W2 and W3 (state order ``[G, W1, W2, W3]``), which keeps the entries of the
+generalized plant within a few decades even for the seed paper's plant (poles at −563 and −0.0032,
+gain 0.0119) — the first scaling step the LMI solver relies on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterator
+
+import control as ct
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import (
+    DimensionError,
+    DiscreteTimeError,
+    ImaginaryAxisPoleError,
+    ImproperWeightError,
+    InputError,
+    UnstableWeightError,
+)
+
+#: Poles with |Re p| ≤ this × max(1, |p|) count as lying on the imaginary axis.
+IMAG_AXIS_RTOL = 1e-9
+
+SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
+
+
+@dataclass(frozen=True)
+class GeneralizedPlant:
+    """The augmented plant ``P`` of a mixed-sensitivity problem and its partition.
+
+    Attributes
+    ----------
+    P : control.StateSpace
+        Inputs ``[w; u]`` (``w = r``), outputs ``[z1; z2; z3; e]``.  States ordered ``[G, W1, W2, W3]``.
+    nmeas : int
+        Number of measurements (the last ``nmeas`` outputs, ``e``).
+    ncon : int
+        Number of control inputs (the last ``ncon`` inputs, ``u``).
+    G, W1, W2, W3 : control.StateSpace or None
+        The (validated, possibly shifted) plant and weights as state-space models.
+    omega_max : float
+        ``max(1, largest |pole| or |zero| of G, W1, W2, W3)`` in rad/s: the bandwidth scale used to judge
+        whether a controller pole is needlessly fast.
+    state_blocks : dict
+        Number of states of each block, ``{"G": n, "W1": n1, "W2": n2, "W3": n3}``.
+    """
+
+    P: ct.StateSpace
+    nmeas: int
+    ncon: int
+    G: ct.StateSpace
+    W1: ct.StateSpace
+    W2: ct.StateSpace | None = None
+    W3: ct.StateSpace | None = None
+    omega_max: float = 1.0
+    state_blocks: dict = field(default_factory=dict)
+
+    def __iter__(self) -> Iterator[Any]:
+        """Unpack as ``P, nmeas, ncon``."""
+        return iter((self.P, self.nmeas, self.ncon))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# validation helpers
+# ----------------------------------------------------------------------------------------------------------
+def _is_continuous(sys: Any) -> bool:
+    dt = getattr(sys, "dt", 0)
+    return dt is None or dt == 0
+
+
+def _poles_of(sys: ct.StateSpace) -> np.ndarray:
+    if sys.nstates == 0:
+        return np.zeros(0, dtype=complex)
+    return np.linalg.eigvals(sys.A)
+
+
+def _fmt_pole(p: complex) -> str:
+    if abs(p.imag) <= 1e-12 * max(1.0, abs(p)):
+        return f"{p.real:+.4g}"
+    return f"{p.real:+.4g}{p.imag:+.4g}j"
+
+
+def _shift_tf_poles(tf: ct.TransferFunction, eps: float, name: str) -> ct.TransferFunction:
+    """Move imaginary-axis roots of every denominator of ``tf`` to real part ``-eps``."""
+    nums, dens = [], []
+    for i in range(tf.noutputs):
+        nrow, drow = [], []
+        for j in range(tf.ninputs):
+            num = np.atleast_1d(np.asarray(tf.num[i][j], dtype=float))
+            den = np.atleast_1d(np.asarray(tf.den[i][j], dtype=float))
+            roots = np.roots(den)
+            on_axis = np.abs(roots.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(roots))
+            if np.any(on_axis):
+                roots = np.where(on_axis, -eps + 1j * roots.imag, roots)
+                den = np.real(np.poly(roots)) * den[0]
+            nrow.append(num)
+            drow.append(den)
+        nums.append(nrow)
+        dens.append(drow)
+    return ct.tf(nums, dens)
+
+
+def _check_proper_tf(tf: ct.TransferFunction, name: str) -> None:
+    for i in range(tf.noutputs):
+        for j in range(tf.ninputs):
+            num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)), "f")
+            den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[i][j], dtype=float)), "f")
+            if den.size == 0:
+                raise InputError(f"{name} has a zero denominator: give a valid transfer function")
+            if num.size > den.size:
+                raise ImproperWeightError(
+                    f"{name} is improper (numerator degree {num.size - 1} > denominator degree "
+                    f"{den.size - 1}): weights and plant must be proper; add poles beyond the bandwidth"
+                )
+
+
+def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
+    """Balanced (or, failing that, diagonally balanced) realization of a stable system, same I/O map."""
+    n = sys.nstates
+    if n == 0:
+        return sys
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    try:
+        if np.max(np.linalg.eigvals(A).real) >= 0:
+            raise np.linalg.LinAlgError("not stable")
+        Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
+        Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+        Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
+        Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
+        U, s, Vt = np.linalg.svd(Lo.T @ Lc)
+        if s[-1] <= 1e-12 * s[0]:
+            raise np.linalg.LinAlgError("nearly non-minimal")
+        sq = np.sqrt(s)
+        T = Lc @ Vt.T / sq  # x = T x_bal
+        Ti = (U / sq).T @ Lo.T
+        return ct.ss(Ti @ A @ T, Ti @ B, C @ T, D)
+    except (np.linalg.LinAlgError, ValueError):
+        _, T = sla.matrix_balance(A, permute=False, separate=False)
+        Ti = np.diag(1.0 / np.diag(T))
+        return ct.ss(Ti @ A @ T, Ti @ B, C @ T, D)
+
+
+def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift: float | None = None
+                  ) -> ct.StateSpace:
+    """Validate one system (plant or weight) and return it as a continuous-time ``StateSpace``.
+
+    Parameters
+    ----------
+    sys : TransferFunction, StateSpace, scalar or 2-D array
+        The system; a scalar or array is a static gain.
+    name : str
+        Name used in error messages ("G", "W1", ...).
+    weight : bool
+        Weights must be stable; the plant may be unstable.
+    integrator_shift : float, optional
+        Move weight poles on the imaginary axis to ``-integrator_shift``.
+
+    Returns
+    -------
+    control.StateSpace
+
+    Raises
+    ------
+    DiscreteTimeError, ImproperWeightError, UnstableWeightError, ImaginaryAxisPoleError, InputError
+    """
+    if isinstance(sys, (int, float, np.integer, np.floating)) or (
+        isinstance(sys, np.ndarray) and sys.ndim <= 2
+    ):
+        D = np.atleast_2d(np.asarray(sys, dtype=float))
+        if not np.all(np.isfinite(D)):
+            raise InputError(f"{name} has non-finite entries: give finite numbers")
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D)
+    if not isinstance(sys, (ct.TransferFunction, ct.StateSpace)):
+        raise InputError(
+            f"{name} must be a control.TransferFunction, control.StateSpace or a number, "
+            f"not {type(sys).__name__}"
+        )
+    if not _is_continuous(sys):
+        raise DiscreteTimeError(
+            f"{name} is discrete-time (dt={sys.dt}): hinf-lmi designs continuous-time controllers; "
+            "convert with control.d2c or build the model in continuous time"
+        )
+    if isinstance(sys, ct.TransferFunction):
+        for i in range(sys.noutputs):
+            for j in range(sys.ninputs):
+                if not (np.all(np.isfinite(sys.num[i][j])) and np.all(np.isfinite(sys.den[i][j]))):
+                    raise InputError(f"{name} has non-finite coefficients: give finite numbers")
+        _check_proper_tf(sys, name)
+        if weight and integrator_shift is not None:
+            sys = _shift_tf_poles(sys, float(integrator_shift), name)
+        ss = ct.ss(sys)
+    else:
+        for M in (sys.A, sys.B, sys.C, sys.D):
+            if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+                raise InputError(f"{name} has non-finite state-space entries: give finite numbers")
+        ss = ct.ss(sys.A, sys.B, sys.C, sys.D)
+        if weight and integrator_shift is not None and ss.nstates:
+            w, V = np.linalg.eig(ss.A)
+            on_axis = np.abs(w.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(w))
+            if np.any(on_axis):
+                w = np.where(on_axis, -float(integrator_shift) + 1j * w.imag, w)
+                A = np.real(V @ np.diag(w) @ np.linalg.inv(V))
+                ss = ct.ss(A, ss.B, ss.C, ss.D)
+    if weight:
+        for p in _poles_of(ss):
+            tol = IMAG_AXIS_RTOL * max(1.0, abs(p))
+            if abs(p.real) <= tol:
+                raise ImaginaryAxisPoleError(
+                    f"{name} has a pole on the imaginary axis at {_fmt_pole(p)}: weights must be strictly "
+                    f"stable; pass integrator_shift=eps (e.g. 1e-4 × the crossover frequency) to move it to −eps"
+                )
+            if p.real > tol:
+                raise UnstableWeightError(
+                    f"{name} has a pole at {_fmt_pole(p)}: weights must be stable; mirror the pole into the "
+                    "left half-plane (same magnitude response)"
+                )
+        ss = _balanced(ss)
+    else:
+        if ss.nstates and np.max(_poles_of(ss).real) < 0:
+            ss = _balanced(ss)
+    return ss
+
+
+def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | None:
+    """A 1×1 weight on a size-vector signal becomes diag(W, ..., W)."""
+    if W is None:
+        return None
+    if W.noutputs == W.ninputs == size:
+        return W
+    if W.noutputs == W.ninputs == 1 and size > 1:
+        return ct.append(*([W] * size))
+    raise DimensionError(
+        f"{name} is {W.noutputs}×{W.ninputs} but the signal it weights has {size} channel(s): "
+        f"give a square {size}×{size} weight (or a scalar weight, applied to every channel)"
+    )
+
+
+def _zeros_poles_scale(*systems: ct.StateSpace | None) -> float:
+    """``max(1, largest |pole| or finite |zero|)`` over the given systems (zeros from each SISO entry)."""
+    scale = 1.0
+    for s in systems:
+        if s is None or s.nstates == 0:
+            continue
+        mags = list(np.abs(_poles_of(s)))
+        tf = ct.tf(s)
+        for i in range(tf.noutputs):
+            for j in range(tf.ninputs):
+                num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)), "f")
+                # drop numerically-zero leading coefficients (they create spurious huge zeros)
+                if num.size > 1:
+                    big = np.max(np.abs(num))
+                    k = 0
+                    while k < num.size - 1 and abs(num[k]) <= 1e-10 * big:
+                        k += 1
+                    num = num[k:]
+                if num.size > 1:
+                    mags += list(np.abs(np.roots(num)))
+        mags = [m for m in mags if np.isfinite(m)]
+        if mags:
+            scale = max(scale, max(mags))
+    return float(scale)
+
+
+def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = None,
+                      W3: SystemLike | None = None, *, integrator_shift: float | None = None
+                      ) -> GeneralizedPlant:
+    """Build and validate the mixed-sensitivity generalized plant (``augw`` convention).
+
+    Parameters
+    ----------
+    G : TransferFunction or StateSpace
+        The plant, ``y = G u``: continuous time, proper; may be unstable.
+    W1 : TransferFunction, StateSpace or scalar
+        Weight on the error ``e = r − y`` (shapes S); stable and proper.
+    W2 : TransferFunction, StateSpace, scalar or None
+        Weight on the control ``u`` (shapes K·S); stable and proper.
+    W3 : TransferFunction, StateSpace, scalar or None
+        Weight on the output ``y`` (shapes T); stable and proper.
+    integrator_shift : float, optional
+        If given, weight poles on the imaginary axis (integral action in W1) are moved to ``-integrator_shift``.
+        Without it such a pole is an error: the generalized plant would not be stabilizable.
+
+    Returns
+    -------
+    GeneralizedPlant
+        ``P`` with inputs ``[w; u]``, outputs ``[z1; z2; z3; e]``, and ``nmeas``/``ncon``; unpacks as
+        ``P, nmeas, ncon``.
+
+    Raises
+    ------
+    DiscreteTimeError
+        A system is discrete-time.
+    ImproperWeightError
+        A weight or the plant is improper.
+    UnstableWeightError, ImaginaryAxisPoleError
+        A weight has a pole in the closed right half-plane.
+    DimensionError
+        Dimensions do not match (weights must be square and match the plant's signals).
+    InputError
+        Non-finite coefficients, or W1 missing.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> G = ct.tf([0.0119], [1, 563.33, 1.809])
+    >>> P, nmeas, ncon = generalized_plant(G, ct.tf([0.09, 1], [1, 0.2]), 0.1, ct.tf([2.522], [1, 0.23]))
+    >>> P.ninputs, P.noutputs, nmeas, ncon
+    (2, 4, 1, 1)
+    """
+    if W1 is None:
+        raise InputError("W1 is required: mixed-sensitivity design needs a weight on S")
+    if integrator_shift is not None and not (np.isfinite(integrator_shift) and integrator_shift > 0):
+        raise InputError(f"integrator_shift must be a positive finite number, got {integrator_shift!r}")
+    Gs = as_statespace(G, "G", weight=False)
+    p, m = Gs.noutputs, Gs.ninputs
+    W1s = _expand(as_statespace(W1, "W1", weight=True, integrator_shift=integrator_shift), p, "W1")
+    W2s = _expand(None if W2 is None else as_statespace(W2, "W2", weight=True,
+                                                       integrator_shift=integrator_shift), m, "W2")
+    W3s = _expand(None if W3 is None else as_statespace(W3, "W3", weight=True,
+                                                       integrator_shift=integrator_shift), p, "W3")
+
+    blocks = [("G", Gs), ("W1", W1s), ("W2", W2s), ("W3", W3s)]
+    ns = {k: (0 if s is None else s.nstates) for k, s in blocks}
+    n = sum(ns.values())
+    off = {}
+    acc = 0
+    for k, _ in blocks:
+        off[k] = acc
+        acc += ns[k]
+    nz1 = p
+    nz2 = 0 if W2s is None else m
+    nz3 = 0 if W3s is None else p
+    nz = nz1 + nz2 + nz3
+    A = np.zeros((n, n))
+    B = np.zeros((n, p + m))  # inputs [w (p); u (m)]
+    C = np.zeros((nz + p, n))
+    D = np.zeros((nz + p, p + m))
+
+    def sl(k: str) -> slice:
+        return slice(off[k], off[k] + ns[k])
+
+    Ag, Bg, Cg, Dg = (np.asarray(M, dtype=float).reshape(s) for M, s in
+                      ((Gs.A, (ns["G"], ns["G"])), (Gs.B, (ns["G"], m)), (Gs.C, (p, ns["G"])), (Gs.D, (p, m))))
+    w_cols = slice(0, p)
+    u_cols = slice(p, p + m)
+    # plant: x_g' = Ag x_g + Bg u ; y = Cg x_g + Dg u
+    A[sl("G"), sl("G")] = Ag
+    B[sl("G"), u_cols] = Bg
+    # e = w - y = w - Cg x_g - Dg u  (measurement, last p outputs)
+    C[nz:, sl("G")] = -Cg
+    D[nz:, w_cols] = np.eye(p)
+    D[nz:, u_cols] = -Dg
+    # W1 driven by e
+    A1, B1w, C1w, D1w = W1s.A, W1s.B, W1s.C, W1s.D
+    A[sl("W1"), sl("W1")] = A1
+    A[sl("W1"), sl("G")] = -B1w @ Cg
+    B[sl("W1"), w_cols] = B1w
+    B[sl("W1"), u_cols] = -B1w @ Dg
+    C[0:nz1, sl("W1")] = C1w
+    C[0:nz1, sl("G")] = -D1w @ Cg
+    D[0:nz1, w_cols] = D1w
+    D[0:nz1, u_cols] = -D1w @ Dg
+    row = nz1
+    if W2s is not None:
+        A[sl("W2"), sl("W2")] = W2s.A
+        B[sl("W2"), u_cols] = W2s.B
+        C[row:row + nz2, sl("W2")] = W2s.C
+        D[row:row + nz2, u_cols] = W2s.D
+        row += nz2
+    if W3s is not None:
+        A3, B3, C3, D3 = W3s.A, W3s.B, W3s.C, W3s.D
+        A[sl("W3"), sl("W3")] = A3
+        A[sl("W3"), sl("G")] = B3 @ Cg
+        B[sl("W3"), u_cols] = B3 @ Dg
+        C[row:row + nz3, sl("W3")] = C3
+        C[row:row + nz3, sl("G")] = D3 @ Cg
+        D[row:row + nz3, u_cols] = D3 @ Dg
+    P = ct.ss(A, B, C, D)
+    return GeneralizedPlant(P=P, nmeas=p, ncon=m, G=Gs, W1=W1s, W2=W2s, W3=W3s,
+                            omega_max=_zeros_poles_scale(Gs, W1s, W2s, W3s), state_blocks=ns)
