@@ -18,10 +18,12 @@ weights.  When Ã is Hurwitz (stable plant and weights) the S-inequality is a Ly
 inaccurate on these problems: its optimal S is unbounded.  We therefore solve
 
 1. ``min γ`` subject to the (normalised) R-inequality — for γ_opt;
-2. at ``γ_b = backoff × γ_opt`` the state-feedback LMI in ``(R, W)`` with ``F = W R⁻¹`` (the elimination lemma makes
-   it equivalent to step 1's inequality), choosing the well-conditioned solution that bounds ``F R Fᵀ``;
-3. the controller ``K = (Ã + B2 F, B1 D21⁻¹, F, 0)``: an observer that reconstructs ``w`` exactly from the
-   measurement, so the closed loop equals the state-feedback one and its unobservable error dynamics are Ã.
+2. at ``γ_b = backoff × γ_opt`` the full-information LMI in ``(R, W, L)`` for ``u = F x + L w`` with
+   ``F = W R⁻¹`` (the elimination lemma makes it equivalent to step 1's inequality), choosing the
+   well-conditioned solution that bounds ``F R Fᵀ``;
+3. the controller: an observer that reconstructs ``w`` exactly from the measurement, ``ŵ = D21⁻¹(e − C2 x̂)``,
+   ``x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ``, ``u = F x̂ + L ŵ``; the closed loop equals the full-information one and
+   its unobservable error dynamics are Ã.
 
 Numerical conditioning (the job, per the seed's badly scaled plant): frequency scaling ``s → ω0 s``, ``D12``
 normalised to ``[0; I]`` by an orthogonal rotation of z and a scaling of u, and state coordinates in which the
@@ -215,7 +217,7 @@ def _gamma_problem(n: int, nza: int, nu: int, nw: int) -> _Compiled:
 
 @lru_cache(maxsize=64)
 def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
-    """State-feedback LMI at fixed γ_b with a bound κ on F R Fᵀ (F = W R⁻¹): min κ."""
+    """Full-information LMI at fixed γ_b (``u = F x + L w``, ``F = W R⁻¹``) with a bound κ on F R Fᵀ: min κ."""
     A = cp.Parameter((n, n), name="A")
     B1 = cp.Parameter((n, nw), name="B1")
     B2 = cp.Parameter((n, nu), name="B2")
@@ -227,17 +229,20 @@ def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
     rho = cp.Parameter(nonneg=True, name="rho")
     R = cp.Variable((n, n), symmetric=True, name="R")
     W = cp.Variable((nu, n), name="W")
+    Lw = cp.Variable((nu, nw), name="L")
     kappa = cp.Variable(name="kappa")
     X = A @ R + B2 @ W
     Z = C1 @ R + D12 @ W
-    M = cp.bmat([[X + X.T, B1, Z.T], [B1.T, -gb * np.eye(nw), D11.T], [Z, D11, -gb * np.eye(nz)]])
+    Bw = B1 + B2 @ Lw
+    Dw = D11 + D12 @ Lw
+    M = cp.bmat([[X + X.T, Bw, Z.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Z, Dw, -gb * np.eye(nz)]])
     N = cp.bmat([[kappa * np.eye(nu), W], [W.T, R]])
     cons = [_sym(M) << -marg * np.eye(n + nw + nz), _sym(N) >> 0, R << rho * np.eye(n),
             R >> marg * np.eye(n)]
     prob = cp.Problem(cp.Minimize(kappa), cons)
     params = {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12, "gb": gb, "marg": marg,
               "rho": rho}
-    return _Compiled(prob, params, {"R": R, "W": W, "kappa": kappa})
+    return _Compiled(prob, params, {"R": R, "W": W, "L": Lw, "kappa": kappa})
 
 
 @lru_cache(maxsize=64)
@@ -457,23 +462,25 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     if not csol:
         raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
                           f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
-    Rc, Wc = _sym(csol["R"]), csol["W"]
+    Rc, Wc, Lc = _sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)
     diag["cond_R"] = float(np.linalg.cond(Rc))
     F = np.linalg.solve(Rc, Wc.T).T  # F = W R⁻¹
-    Ms = np.block([[Ac @ Rc + B2c @ Wc + (Ac @ Rc + B2c @ Wc).T, B1c, (C1c @ Rc + N.D12 @ Wc).T],
-                   [B1c.T, -gb * np.eye(nw), N.D11.T],
-                   [C1c @ Rc + N.D12 @ Wc, N.D11, -gb * np.eye(nz)]])
+    Bw, Dw = B1c + B2c @ Lc, N.D11 + N.D12 @ Lc
+    Xc = Ac @ Rc + B2c @ Wc
+    Zc = C1c @ Rc + N.D12 @ Wc
+    Ms = np.block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
     diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-_sym(Ms))[0])
-    # controller in the scaled coordinates: x̂' = (Ã + B2 F) x̂ + B1 D21⁻¹ e,  ũ = F x̂
+    # controller in the scaled coordinates: an observer that reconstructs w from the measurement,
+    #   ŵ = D21⁻¹ (e − C2 x̂),  x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ,  ũ = F x̂ + L ŵ
     D21i = np.linalg.inv(N.D21)
-    Atc = Ac - B1c @ D21i @ (N.C2 @ Tc)
-    AK = Atc + B2c @ F
-    BK = B1c @ D21i
-    CK = F
+    C2c = N.C2 @ Tc
+    AK = Ac + B2c @ F - Bw @ D21i @ C2c
+    BK = Bw @ D21i
+    CK = F - Lc @ D21i @ C2c
+    DK = Lc @ D21i
     # undo scaling: K(s) = Su · Ks(s / w0)
     sw = np.sqrt(N.w0)
-    AK, BK, CK = AK * N.w0, BK * sw, N.Su @ CK * sw
-    DK = np.zeros((nu, nmeas))
+    AK, BK, CK, DK = AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
     t_ctrl = time.perf_counter() - t2
     diag["gamma_b"] = gb
     timings = {"setup": t_setup + gprob.compile_time * 0, "gamma_solve": t_gamma, "controller_solve": t_ctrl}

@@ -46,6 +46,8 @@ import scipy.optimize
 
 from .errors import DimensionError, InputError
 from .norms import (
+    _IMAG_ABS_TOL,
+    _IMAG_REL_TOL,
     _abcd,
     _as_statespace,
     _balance,
@@ -132,6 +134,8 @@ class LoopMargins:
         Disk-based gain margin ``20 log10((2 + alpha) / (2 - alpha))`` in dB (``inf`` for alpha >= 2).
     disk_pm_deg : float
         Disk-based phase margin ``2 atan(alpha / 2)`` in degrees.
+    w_disk : float
+        Frequency (rad/s) where ``|S - 1/2|`` peaks (``nan`` if unstable).
     gain_crossovers, phase_crossovers : tuple of float
         All crossover frequencies found (rad/s), ascending.
     pm_all_deg, gm_all_db : tuple of float
@@ -153,6 +157,7 @@ class LoopMargins:
     disk_margin: float
     disk_gm_db: float
     disk_pm_deg: float
+    w_disk: float
     gain_crossovers: tuple[float, ...]
     phase_crossovers: tuple[float, ...]
     pm_all_deg: tuple[float, ...]
@@ -331,7 +336,7 @@ def _siso_response(a, b, c, d) -> Callable[[np.ndarray], np.ndarray]:
     return resp
 
 
-def _phase_crossing_candidates(a, b, c) -> np.ndarray | None:
+def _phase_crossing_candidates(a, b, c, poles: np.ndarray) -> np.ndarray | None:
     """Imaginary-axis zeros of ``L(s) - L(-s)`` (``None`` if that function vanishes identically)."""
     n = a.shape[0]
     big = np.zeros((2 * n + 1, 2 * n + 1))
@@ -352,9 +357,9 @@ def _phase_crossing_candidates(a, b, c) -> np.ndarray | None:
     if z.size == 0:
         return np.empty(0)
     mod = np.abs(z)
-    rho = max(mod.max(), np.abs(np.linalg.eigvals(a)).max() if n else 0.0)
-    on_axis = np.abs(z.real) <= 1e-6 * mod + 1e-8 * rho
-    return np.abs(z.imag[on_axis])
+    rho = max(mod.max(), np.abs(poles).max() if poles.size else 0.0)
+    on_axis = (np.abs(z.real) <= _IMAG_REL_TOL * mod + _IMAG_ABS_TOL * rho) & (z.imag >= 0.0)
+    return np.unique(z.imag[on_axis])
 
 
 # --------------------------------------------------------------------------------------------
@@ -425,10 +430,11 @@ def margins(G: Any, K: Any) -> LoopMargins:
         rdisk = _hinf_abcd(acl, bcl, cs, d["ds"] - 0.5, balanced=True)
         peak_s, w_s, peak_t, w_t = rs.norm, rs.peak_frequency, rt.norm, rt.peak_frequency
         alpha = 1.0 / rdisk.norm if rdisk.norm > 0 else np.inf
+        w_disk = rdisk.peak_frequency
         bandwidth = _bandwidth(acl, bcl, ct, d["dt"], poles)
     else:
         peak_s = peak_t = np.inf
-        w_s = w_t = bandwidth = np.nan
+        w_s = w_t = bandwidth = w_disk = np.nan
         alpha = 0.0
     if alpha >= 2.0:
         disk_gm = np.inf
@@ -457,7 +463,7 @@ def margins(G: Any, K: Any) -> LoopMargins:
             wgc = _polish(log_mag, _level_crossings(al, bl, cl, dl, 1.0))
         else:
             wgc = _grid_roots(log_mag, lpoles)
-        cand = _phase_crossing_candidates(al, bl, cl)
+        cand = _phase_crossing_candidates(al, bl, cl, lpoles)
         wpc = _grid_roots(neg_angle, lpoles) if cand is None else _polish(neg_angle, cand)
         # a root of angle(-L) is a phase crossover only where L is real negative
         if wpc:
@@ -488,7 +494,7 @@ def margins(G: Any, K: Any) -> LoopMargins:
         gm_db=float(gm), pm_deg=float(pm), wc_gain=float(wc_g), wc_phase=float(wc_p),
         peak_S=float(peak_s), peak_T=float(peak_t), w_peak_S=float(w_s), w_peak_T=float(w_t),
         bandwidth=float(bandwidth), stable=bool(stable), disk_margin=float(alpha),
-        disk_gm_db=float(disk_gm), disk_pm_deg=float(disk_pm),
+        disk_gm_db=float(disk_gm), disk_pm_deg=float(disk_pm), w_disk=float(w_disk),
         gain_crossovers=tuple(wgc), phase_crossovers=tuple(wpc),
         pm_all_deg=tuple(pm_all), gm_all_db=tuple(gm_all), spectral_abscissa=absc,
     )  # fmt: skip

@@ -296,8 +296,9 @@ def _imag_axis_frequencies(h: np.ndarray) -> np.ndarray:
     ev = np.linalg.eigvals(h)
     mod = np.abs(ev)
     rho = mod.max() if mod.size else 0.0
-    on_axis = np.abs(ev.real) <= _IMAG_REL_TOL * mod + _IMAG_ABS_TOL * rho
-    return np.sort(np.abs(ev.imag[on_axis]))
+    on_axis = (np.abs(ev.real) <= _IMAG_REL_TOL * mod + _IMAG_ABS_TOL * rho) & (ev.imag >= 0.0)
+    # complex eigenvalues of a real matrix come in exact conjugate pairs: keep Im >= 0 only
+    return np.unique(ev.imag[on_axis])
 
 
 def _level_crossings(a, b, c, d, level: float) -> np.ndarray:
@@ -313,46 +314,77 @@ def _level_crossings(a, b, c, d, level: float) -> np.ndarray:
     return _imag_axis_frequencies(_Realization(a, b, c, d).hamiltonian(level))
 
 
-#: Interior sample points of a crossing interval [lo, hi], as fractions of its log-width,
-#: evaluated besides the Bruinsma-Steinbuch midpoint (lo + hi) / 2.  Wide intervals (first
-#: iterations) have an asymmetric peak in linear frequency; these points reach it in fewer
-#: iterations, while the midpoint keeps the quadratic convergence near the peak.
+#: Interior sample points of a wide crossing interval [lo, hi] (hi > _WIDE * lo), as fractions
+#: of its log-width, evaluated besides the Bruinsma-Steinbuch midpoint (lo + hi) / 2.  The peak of
+#: a wide interval (first iterations) is asymmetric in linear frequency; these points reach it in
+#: fewer iterations, while the midpoint keeps the quadratic convergence near the peak.
 _LOG_FRACTIONS = np.array([0.2, 0.35, 0.5, 0.65, 0.8])
+_WIDE = 1.2
+#: Parabolic refinement of the best sample: at most this many steps, down to this relative
+#: step in frequency.
+_PARABOLIC_STEPS = 0
+_PARABOLIC_XTOL = 1e-9
 
 
-def _interval_points(ws: np.ndarray) -> np.ndarray:
-    """Rows ``[midpoint, log-spaced interior points]`` of every interval between crossings."""
-    lo, hi = ws[:-1], ws[1:]
-    mid = 0.5 * (lo + hi)
-    pos = lo > 0.0
-    inner = np.empty((lo.size, _LOG_FRACTIONS.size))
-    llo = np.log(lo[pos])
-    inner[pos] = np.exp(llo[:, None] + (np.log(hi[pos]) - llo)[:, None] * _LOG_FRACTIONS)
-    inner[~pos] = lo[~pos, None] + (hi - lo)[~pos, None] * _LOG_FRACTIONS
-    return np.column_stack((mid, inner))
+def _interval_points(ws: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Sample points of the intervals between crossings: ``(points, interval id, n_mid)``.
 
-
-def _best_point(real: "_Realization", pts: np.ndarray, vals: np.ndarray) -> tuple[float, float]:
-    """Largest sampled value, improved by one parabolic step through its sorted neighbours.
-
-    Not needed for correctness (every attained value is a valid lower bound); it moves the
-    lower bound close to the peak so that the next Hamiltonian test usually certifies it.
+    The first ``n_mid = len(ws) - 1`` points are the midpoints of all intervals.
     """
-    i, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
-    best_v, best_w = float(vals[i, j]), float(pts[i, j])
-    order = np.argsort(pts[i])
-    x, y = pts[i, order], vals[i, order]
-    k = int(np.nonzero(order == j)[0][0])
-    if 0 < k < x.size - 1:
-        x0, x1, x2 = x[k - 1 : k + 2]
-        y0, y1, y2 = y[k - 1 : k + 2]
-        den = (x1 - x0) * (y1 - y2) - (x1 - x2) * (y1 - y0)
-        if den != 0.0:
-            wv = x1 - 0.5 * ((x1 - x0) ** 2 * (y1 - y2) - (x1 - x2) ** 2 * (y1 - y0)) / den
-            if x0 < wv < x2:
-                v = float(real.sigma_max(np.array([wv]))[0])
-                if v > best_v:
-                    return v, float(wv)
+    lo, hi = ws[:-1], ws[1:]
+    nmid = lo.size
+    wide = np.nonzero(hi > _WIDE * lo)[0]
+    if wide.size == 0:
+        return 0.5 * (lo + hi), np.arange(nmid), nmid
+    pos = wide[lo[wide] > 0.0]
+    zero = wide[lo[wide] <= 0.0]
+    llo = np.log(lo[pos])
+    inner_pos = np.exp(llo[:, None] + (np.log(hi[pos]) - llo)[:, None] * _LOG_FRACTIONS)
+    inner_zero = lo[zero, None] + (hi - lo)[zero, None] * _LOG_FRACTIONS
+    pts = np.concatenate((0.5 * (lo + hi), inner_pos.ravel(), inner_zero.ravel()))
+    ids = np.concatenate(
+        (np.arange(nmid), np.repeat(pos, _LOG_FRACTIONS.size), np.repeat(zero, _LOG_FRACTIONS.size))
+    )
+    return pts, ids, nmid
+
+
+def _best_point(real: "_Realization", pts, ids, vals, ws) -> tuple[float, float]:
+    """Largest sampled value, then a few safeguarded parabolic steps towards the local peak.
+
+    Not needed for correctness (every attained value is a valid lower bound): it moves the
+    lower bound to the peak at the cost of a few frequency-response evaluations, so that the
+    next Hamiltonian test (the expensive step) usually certifies convergence.
+    """
+    k = int(np.argmax(vals))
+    best_v, best_w = float(vals[k]), float(pts[k])
+    lo, hi = float(ws[ids[k]]), float(ws[ids[k] + 1])
+    same = pts[ids == ids[k]]
+    # half-spacing of the samples around the best one
+    nbr = np.abs(same - best_w)
+    nbr = nbr[nbr > 0.0]
+    h = 0.5 * float(nbr.min()) if nbr.size else 0.25 * (hi - lo)
+    w, v = best_w, best_v
+    for _ in range(_PARABOLIC_STEPS):
+        h = min(h, 0.5 * (w - lo), 0.5 * (hi - w))
+        if not h > _PARABOLIC_XTOL * w:
+            break
+        y = real.sigma_max(np.array([w - h, w + h]))
+        for yy, xx in ((y[0], w - h), (y[1], w + h)):
+            if yy > best_v:
+                best_v, best_w = float(yy), xx
+        curv = y[0] + y[1] - 2.0 * v
+        if not curv < 0.0:  # not locally concave (e.g. crossing singular values): stop here
+            break
+        step = 0.5 * h * (y[0] - y[1]) / curv
+        if abs(step) > h:  # vertex outside the sampled bracket: move to the best sample
+            w, v = best_w, best_v
+            continue
+        w = min(max(w + step, lo), hi)
+        v = float(real.sigma_max(np.array([w]))[0])
+        if v > best_v:
+            best_v, best_w = v, w
+        h = max(abs(step), h * 1e-3)
+        w, v = best_w, best_v
     return best_v, best_w
 
 
@@ -402,11 +434,11 @@ def _hinf_abcd(
         ws = _imag_axis_frequencies(real.hamiltonian(gamma))
         if ws.size < 2:
             return HinfNormResult(gamma_lb, w_peak, gamma, it, True, absc)
-        pts = _interval_points(ws)
-        vals = real.sigma_max(pts.ravel()).reshape(pts.shape)
-        if not vals[:, 0].max() > gamma:  # no midpoint above the level: gamma is an upper bound
+        pts, ids, nmid = _interval_points(ws)
+        vals = real.sigma_max(pts)
+        if not vals[:nmid].max() > gamma:  # no midpoint above the level: gamma is an upper bound
             return HinfNormResult(gamma_lb, w_peak, gamma, it, True, absc)
-        gamma_lb, w_peak = _best_point(real, pts, vals)
+        gamma_lb, w_peak = _best_point(real, pts, ids, vals, ws)
     raise SolverError(  # pragma: no cover - the iteration provably progresses by (1+2 tol)
         f"hinf_norm: Bruinsma-Steinbuch iteration did not converge in {_MAX_ITER} iterations "
         f"(last bounds {gamma_lb:.16g}..{gamma:.16g}); pass a larger tol."

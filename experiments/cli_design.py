@@ -1,0 +1,134 @@
+"""``hinf-lmi design``: mixed-sensitivity designs of problems read from a JSON file.
+
+The file holds one problem or a list of them in the format of ``../shared/reference/problems.json``
+(``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}``; ``W2``/``W3`` may be null; other fields are
+ignored).  Each problem is designed by the LMI route, the Riccati route or both (seed paper §4.4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from hinf_lmi.errors import ConfigError, HinfLmiError
+
+
+def _tf(entry: Any, key: str, name: str) -> ct.TransferFunction | None:
+    if entry is None:
+        return None
+    if not isinstance(entry, dict) or "num" not in entry or "den" not in entry:
+        raise ConfigError(f"problem {name!r}: {key} must be {{\"num\": [...], \"den\": [...]}} or null")
+    try:
+        num = [float(x) for x in entry["num"]]
+        den = [float(x) for x in entry["den"]]
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"problem {name!r}: {key} coefficients must be numbers ({exc})") from exc
+    if not den or all(d == 0 for d in den):
+        raise ConfigError(f"problem {name!r}: {key} has a zero denominator")
+    return ct.tf(num, den)
+
+
+def load_problems(path: str | Path) -> list[dict]:
+    """Read problems from a JSON file (one object or a list) into dicts with transfer functions.
+
+    Raises
+    ------
+    ConfigError
+        Missing file, invalid JSON, or a problem without ``G``/``W1``.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"problem file {str(p)!r} does not exist")
+    try:
+        raw = json.loads(p.read_text())
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"problem file {str(p)!r} is not valid JSON: {exc}") from exc
+    items = raw if isinstance(raw, list) else [raw]
+    out = []
+    for i, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ConfigError(f"problem #{i} in {str(p)!r} is not a JSON object")
+        name = str(item.get("name", f"problem{i}"))
+        out.append({"name": name, "raw": item})
+    return out
+
+
+def _matrix(M: Any) -> list:
+    return np.asarray(M, dtype=float).tolist()
+
+
+def design_record(name: str, d: Any) -> dict:
+    """The JSON record of one design (keys documented in the README)."""
+    K = d.K
+    return {
+        "name": name,
+        "method": d.method,
+        "status": d.status,
+        "gamma_opt": d.gamma_opt,
+        "gamma": d.gamma if math.isfinite(d.gamma) else None,
+        "stable": bool(d.stable),
+        "controller": {"A": _matrix(K.A), "B": _matrix(K.B), "C": _matrix(K.C), "D": _matrix(K.D)},
+        "controller_order": int(d.controller_order),
+        "max_controller_pole": float(d.max_controller_pole),
+        "time_s": {"setup": d.timings.get("setup", 0.0), "solve": d.timings.get("solve", 0.0),
+                   "total": d.timings.get("total", 0.0)},
+    }
+
+
+def _run(args: argparse.Namespace) -> int:
+    from hinf_lmi import mixsyn
+
+    problems = load_problems(args.problem)
+    methods = ["lmi", "riccati"] if args.method == "both" else [args.method]
+    failed = 0
+    if not args.json:
+        print(f"{'problem':12s} {'method':8s} {'status':10s} {'gamma_opt':>12s} {'gamma':>12s} "
+              f"{'order':>5s} {'max pole':>10s} {'time ms':>8s}")
+    for prob in problems:
+        name, raw = prob["name"], prob["raw"]
+        try:
+            G = _tf(raw.get("G"), "G", name)
+            W1 = _tf(raw.get("W1"), "W1", name)
+            if G is None or W1 is None:
+                raise ConfigError(f"problem {name!r}: G and W1 are required")
+            W2 = _tf(raw.get("W2"), "W2", name)
+            W3 = _tf(raw.get("W3"), "W3", name)
+        except HinfLmiError as exc:
+            print(f"hinf-lmi design: {name}: {exc}", file=sys.stderr)
+            failed += 1
+            continue
+        for m in methods:
+            try:
+                d = mixsyn(G, W1, W2, W3, method=m, backoff=args.backoff)
+            except (HinfLmiError, ValueError, np.linalg.LinAlgError) as exc:
+                print(f"hinf-lmi design: {name} ({m}): {exc}", file=sys.stderr)
+                failed += 1
+                continue
+            if d.status != "ok":
+                failed += 1
+                print(f"hinf-lmi design: {name} ({m}): controller failed verification ({d.status}): "
+                      f"{d.diagnostics.get('verification', '')}", file=sys.stderr)
+            if args.json:
+                print(json.dumps(design_record(name, d)))
+            else:
+                print(f"{name:12s} {m:8s} {d.status:10s} {d.gamma_opt:12.7g} {d.gamma:12.7g} "
+                      f"{d.controller_order:5d} {d.max_controller_pole:10.3g} {d.timings['total'] * 1e3:8.1f}")
+    return 1 if failed else 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``design`` sub-command."""
+    p = subparsers.add_parser("design", help="design mixed-sensitivity problems from a JSON file",
+                              description=__doc__)
+    p.add_argument("--problem", required=True, help="JSON file: one problem or a list (problems.json format)")
+    p.add_argument("--method", choices=["lmi", "riccati", "both"], default="lmi")
+    p.add_argument("--backoff", type=float, default=1.01, help="design at backoff × γ_opt (default 1.01)")
+    p.add_argument("--json", action="store_true", help="one JSON object per problem and method")
+    p.set_defaults(func=_run)

@@ -1,0 +1,33 @@
+"""Shared fixtures: the seed paper's problem and the reference set in ../shared (skipped when absent)."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import control as ct
+import pytest
+
+warnings.filterwarnings("ignore", category=FutureWarning, module="control")
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+REFERENCE = SHARED / "reference" / "problems.json"
+
+
+def tf_or_none(d):
+    return None if d is None else ct.tf(d["num"], d["den"])
+
+
+@pytest.fixture(scope="session")
+def reference_problems():
+    if not REFERENCE.is_file():
+        pytest.skip(f"reference problems not found at {REFERENCE} (the ../shared data of the project)")
+    return json.loads(REFERENCE.read_text())
+
+
+@pytest.fixture(scope="session")
+def paper_problem():
+    """The seed paper's Eq. 11 plant and its published weights (§4.4)."""
+    return (ct.tf([0.0119], [1, 563.33, 1.809]), ct.tf([0.09, 1], [1, 0.2]), ct.tf([0.1], [1]),
+            ct.tf([2.522], [1, 0.23]))

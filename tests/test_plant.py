@@ -1,0 +1,68 @@
+"""Tests of the generalized plant (augw convention) and its input validation."""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+from hinf_lmi import generalized_plant
+from hinf_lmi.errors import (
+    DimensionError,
+    DiscreteTimeError,
+    ImaginaryAxisPoleError,
+    ImproperWeightError,
+    InputError,
+    UnstableWeightError,
+)
+
+#: Frequency responses of two realizations of the same system agree to this (linear algebra on
+#: balanced realizations of well-conditioned systems).
+FREQRESP_RTOL = 1e-8
+
+
+def test_matches_control_augw(paper_problem):
+    G, W1, W2, W3 = paper_problem
+    P, nmeas, ncon = generalized_plant(G, W1, W2, W3)
+    P0 = ct.augw(G, W1, W2, W3)
+    w = np.logspace(-4, 5, 40) * 1j
+    np.testing.assert_allclose(P(w), P0(w), rtol=FREQRESP_RTOL, atol=1e-12)
+    assert (nmeas, ncon) == (1, 1)
+    assert P.ninputs == 2 and P.noutputs == 4
+
+
+def test_optional_weights_and_blocks(paper_problem):
+    G, W1, _, _ = paper_problem
+    gp = generalized_plant(G, W1, 0.5)
+    assert gp.P.noutputs == 3
+    assert gp.state_blocks == {"G": 2, "W1": 1, "W2": 0, "W3": 0}
+    assert gp.omega_max == pytest.approx(563.33, rel=1e-3)
+
+
+def test_unstable_weight_named():
+    with pytest.raises(UnstableWeightError, match=r"W1 has a pole at \+0\.2"):
+        generalized_plant(ct.tf([1], [1, 1]), ct.tf([1], [1, -0.2]), 0.1)
+
+
+def test_integrator_rejected_then_shifted():
+    G = ct.tf([1], [1, 1])
+    W1 = ct.tf([1], [1, 0])
+    with pytest.raises(ImaginaryAxisPoleError, match="integrator_shift"):
+        generalized_plant(G, W1, 0.1)
+    gp = generalized_plant(G, W1, 0.1, integrator_shift=1e-3)
+    assert np.max(np.linalg.eigvals(gp.P.A).real) < 0
+    assert isinstance(ImaginaryAxisPoleError("x"), ValueError)
+
+
+def test_improper_discrete_nonfinite_dimension():
+    G = ct.tf([1], [1, 1])
+    with pytest.raises(ImproperWeightError, match="W3"):
+        generalized_plant(G, 1.0, 0.1, ct.tf([1, 0, 1], [1, 1]))
+    with pytest.raises(DiscreteTimeError, match="G is discrete-time"):
+        generalized_plant(ct.tf([1], [1, 0.5], 0.1), 1.0, 0.1)
+    with pytest.raises(InputError, match="non-finite"):
+        generalized_plant(ct.tf([np.nan], [1, 1]), 1.0, 0.1)
+    with pytest.raises(DimensionError, match="W1"):
+        generalized_plant(G, ct.ss(-np.eye(2), np.eye(2), np.eye(2), 0 * np.eye(2)), 0.1)
+    with pytest.raises(InputError, match="W1 is required"):
+        generalized_plant(G, None)

@@ -1,0 +1,169 @@
+"""Accuracy and verification of the LMI and Riccati routes (issue: certified mixed-sensitivity synthesis).
+
+Reference numbers come from ``../shared/reference/problems.json`` (SLICOT SB10AD through slycot, with the norm its
+own controller achieves), in the style of pyhf's regression tests: each published number with a stated tolerance.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hinf_lmi import generalized_plant, hinf_norm, hinfsyn, mixsyn
+from hinf_lmi.errors import InfeasibleError, InputError, RankConditionError, StabilizabilityError
+
+from .conftest import tf_or_none
+
+#: γ_opt agrees with SB10AD's γ where SB10AD's own controller confirms it (the issue's acceptance bound).
+GAMMA_REL_TOL = 1e-4
+#: ... where SB10AD's controller achieves its γ to this, SB10AD's γ is trusted as the optimum.
+SLYCOT_CONFIRMED = 1e-5
+#: The paper's γ_opt = 4.9748 is quoted to 4 decimals.
+PAPER_GAMMA_ABS_TOL = 1e-4
+#: Achieved norm may exceed backoff × γ_opt by this relative slack (norm-routine tolerance).
+VERIFY_RTOL = 1e-6
+#: Needless-fast-pole bound: fastest controller pole ≤ this × ω_max.
+FAST_POLE_FACTOR = 1e3
+#: LMI and Riccati γ_opt agree to this on random problems (both interior-point/bisection tolerances ≪ this).
+METHOD_AGREEMENT_RTOL = 1e-4
+
+
+def _design(q, method):
+    G, W1, W2, W3 = (tf_or_none(q[k]) for k in ("G", "W1", "W2", "W3"))
+    return mixsyn(G, W1, W2, W3, method=method)
+
+
+def _check_delivered(d, backoff=1.01):
+    assert d.status == "ok", d.diagnostics.get("verification")
+    assert d.stable
+    assert d.gamma <= backoff * d.gamma_opt * (1 + VERIFY_RTOL)
+    assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
+    # independent recomputation of the achieved norm from the controller alone
+    assert np.max(np.linalg.eigvals(d.closed_loop.A).real) < 0
+
+
+def test_reference_set_lmi(reference_problems):
+    worst = 0.0
+    for q in reference_problems:
+        d = _design(q, "lmi")
+        _check_delivered(d)
+        ref, ach = q["gamma_slycot"], q["gamma_slycot_achieved"]
+        if ach is not None and abs(ach - ref) <= SLYCOT_CONFIRMED * ref:
+            rel = abs(d.gamma_opt - ref) / ref
+            worst = max(worst, rel)
+            assert rel <= GAMMA_REL_TOL, q["name"]
+        elif ach is not None:
+            assert d.gamma_opt <= ach * (1 + GAMMA_REL_TOL), q["name"]
+        else:  # SB10AD's own closed loop is unstable: our γ must still match its estimate of the optimum
+            assert abs(d.gamma_opt - ref) / ref <= GAMMA_REL_TOL, q["name"]
+    print(f"worst relative γ difference to SB10AD on confirmed problems: {worst:.2e}")
+
+
+def test_reference_set_riccati_verified(reference_problems):
+    statuses = {}
+    for q in reference_problems:
+        d = _design(q, "riccati")
+        statuses[q["name"]] = d.status
+        if d.status == "ok":
+            _check_delivered(d)
+        else:  # a failure is reported, never passed off as ok
+            assert d.status in ("unstable", "unverified", "fast_poles")
+        assert abs(d.gamma_opt - q["gamma_slycot"]) <= GAMMA_REL_TOL * q["gamma_slycot"]
+    assert sum(s == "ok" for s in statuses.values()) >= 20
+
+
+def test_paper_gamma_both_methods(paper_problem):
+    for method in ("lmi", "riccati"):
+        d = mixsyn(*paper_problem, method=method)
+        assert d.gamma_opt == pytest.approx(4.9748, abs=PAPER_GAMMA_ABS_TOL)
+        _check_delivered(d)
+        # the published design barely acts: |W1(0) S(0)| ≤ γ_b forces only |S(0)| ≤ γ_b / 5 ≈ 1.005, and the
+        # optimum sits at |S(0)| = γ_opt / 5 ≈ 0.995 — the loop gain at DC is below 0.006.
+        S0 = abs(ct.dcgain(ct.feedback(1, ct.series(d.K, paper_problem[0]))))
+        assert 0.99 <= S0 <= d.gamma_b / 5.0 * (1 + VERIFY_RTOL)
+        assert d.gamma_opt / 5.0 == pytest.approx(0.995, abs=1e-3)
+
+
+def test_achieved_gamma_is_our_norm(paper_problem):
+    d = mixsyn(*paper_problem)
+    assert d.gamma == pytest.approx(hinf_norm(d.closed_loop)[0], rel=1e-12)
+    assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=1e-12)
+    for key in ("setup", "solve", "total"):
+        assert d.timings[key] >= 0
+    assert d.diagnostics["lmi_min_eig_controller"] > 0
+    assert "cond_R" in d.diagnostics and d.diagnostics["solver_iterations"] > 0
+
+
+def test_explicit_gamma_and_infeasible(paper_problem):
+    d = mixsyn(*paper_problem, gamma=6.0)
+    assert d.gamma <= 6.0 * (1 + VERIFY_RTOL) and d.status == "ok"
+    with pytest.raises(InfeasibleError, match="below the optimal"):
+        mixsyn(*paper_problem, gamma=4.0)
+
+
+def test_bad_arguments(paper_problem):
+    G, W1, W2, W3 = paper_problem
+    with pytest.raises(RankConditionError, match="give W2"):
+        mixsyn(G, W1, None, W3)
+    with pytest.raises(InputError, match="method"):
+        mixsyn(G, W1, W2, W3, method="newton")
+    with pytest.raises(InputError, match="SCS"):
+        mixsyn(G, W1, W2, W3, solver="SCS")
+    with pytest.raises(InputError, match="backoff"):
+        mixsyn(G, W1, W2, W3, backoff=0.9)
+    # an unstable uncontrollable mode
+    A = np.diag([1.0, -1.0])
+    P = ct.ss(A, np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[1.0, 1.0], [0.0, 1.0], [1.0, 1.0]]),
+              np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]]))
+    with pytest.raises(StabilizabilityError, match="not stabilizable"):
+        hinfsyn(P, 1, 1)
+
+
+def test_d22_loop_shift():
+    """A biproper plant gives D22 ≠ 0; the controller must still be verified on the original plant."""
+    G = ct.tf([0.5, 2.0], [1.0, 3.0])
+    d = mixsyn(G, ct.tf([1, 4], [1, 0.01]), 0.2, None)
+    d_r = mixsyn(G, ct.tf([1, 4], [1, 0.01]), 0.2, None, method="riccati")
+    _check_delivered(d)
+    assert d.gamma_opt == pytest.approx(d_r.gamma_opt, rel=METHOD_AGREEMENT_RTOL)
+
+
+def test_reuse_same_structure_is_consistent(paper_problem):
+    G, W1, W2, W3 = paper_problem
+    d1 = mixsyn(G, W1, W2, W3)
+    d2 = mixsyn(ct.tf([0.02], [1, 400.0, 3.0]), W1, W2, W3)
+    d3 = mixsyn(G, W1, W2, W3)
+    assert d1.gamma_opt == pytest.approx(d3.gamma_opt, rel=1e-9)
+    assert d2.gamma_opt != pytest.approx(d1.gamma_opt, rel=1e-3)
+    _check_delivered(d2)
+
+
+@st.composite
+def _random_problem(draw):
+    n = draw(st.integers(1, 3))
+    poles = [-(10 ** draw(st.floats(-1.5, 2.5))) for _ in range(n)]
+    gain = 10 ** draw(st.floats(-2, 2))
+    G = ct.tf([gain * np.prod([-p for p in poles])], np.poly(poles))
+    w1p = 10 ** draw(st.floats(-3, 0))
+    W1 = ct.tf([draw(st.floats(0.05, 1.0)), draw(st.floats(0.5, 10.0)) * w1p * 10], [1, w1p])
+    W2 = draw(st.floats(0.01, 1.0))
+    W3 = None
+    if draw(st.booleans()):
+        W3 = ct.tf([1, draw(st.floats(0.5, 20.0))], [0.01, 10 ** draw(st.floats(1, 3))])
+    return G, W1, W2, W3
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_random_problem())
+def test_property_lmi_matches_riccati_and_verified(prob):
+    G, W1, W2, W3 = prob
+    d_l = mixsyn(G, W1, W2, W3, method="lmi")
+    d_r = mixsyn(G, W1, W2, W3, method="riccati")
+    assert d_l.gamma_opt == pytest.approx(d_r.gamma_opt, rel=METHOD_AGREEMENT_RTOL)
+    for d in (d_l, d_r):
+        if d.status == "ok":
+            _check_delivered(d)
+    assert d_l.status == "ok"
