@@ -55,7 +55,8 @@ from .errors import InfeasibleError, InputError, SolverError
 SOLVER_TOL = 1e-9
 #: Relative margin of strictness used in the controller LMI (LMI ≤ −margin·γ_b·I).
 STRICT_MARGIN = 1e-7
-#: The first solution is recentred and re-solved when certified and solver γ differ by more than this (relative).
+#: The solution is recentred and re-solved while the certified γ exceeds the solver's γ by more than this (relative);
+#: the best certified γ over the solves is kept.  (The aim for γ_opt is 1e-6, the acceptance bound 1e-4.)
 RECENTER_GAP = 1e-7
 
 
@@ -278,33 +279,45 @@ def _r_lmi(Ar, Q, C1a, B1r, D11a, R, g):
 
 
 def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
-    """Smallest γ (to 1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
+    """Smallest γ (to ~1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
 
-    Returns ``inf`` when ``R`` certifies no γ up to 100 × ``g_hint``.
+    The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``, so ``f(γ) = λ_max(L(γ))`` is convex and
+    non-increasing; Newton's method from the left of its root (``f' = −vᵀ J v``, v the top eigenvector)
+    converges monotonically without overshooting, and the returned γ is checked to satisfy ``f(γ) ≤ 0``.
+    Returns ``inf`` when ``R`` certifies no γ (a direction the inequality cannot satisfy for any γ).
     """
     R = _sym(R)
     w, U = np.linalg.eigh(R)
     if w[-1] <= 0:
         return np.inf
     R = (U * np.maximum(w, 1e-12 * w[-1])) @ U.T
-    f = lambda g: np.linalg.eigvalsh(_r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, g))[-1]
-    hi = max(g_hint, 1e-300) * (1 + 1e-6)
-    k = 0
-    while f(hi) > 0:
-        hi *= 2.0
-        k += 1
-        if k > 8:
+    L0 = _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 0.0)
+    J = L0 - _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 1.0)
+    g = max(g_hint, 1e-300) * (1 - 1e-4)
+
+    def top(gv: float) -> tuple[float, np.ndarray]:
+        ew, ev = np.linalg.eigh(L0 - gv * J)
+        return ew[-1], ev[:, -1]
+
+    f, v = top(g)
+    if f <= 0:
+        return g
+    scale = max(1.0, float(np.max(np.abs(L0))))
+    for _ in range(60):
+        slope = float(v @ J @ v)
+        if slope <= 1e-14 * scale:
             return np.inf
-    lo = hi / 2 if k else max(g_hint, 1e-300) * (1 - 1e-3)
-    if f(lo) <= 0:
-        return lo
-    while (hi - lo) > 1e-12 * hi:
-        mid = 0.5 * (lo + hi)
-        if f(mid) <= 0:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+        step = f / slope
+        g += step
+        f, v = top(g)
+        if step <= 1e-13 * g or f <= 0:
+            break
+    for _ in range(40):
+        if f <= 0:
+            return g
+        g *= 1 + 1e-11
+        f, v = top(g)
+    return np.inf
 
 
 def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
@@ -420,7 +433,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
             gc = certify_gamma(data, sol["R"], sol["g"])
             if gc < best[0]:
                 best = (gc, T, sol["R"])
-            if abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and info["status"] == "Solved":
+            # converged when the solver's γ is itself certified (its R satisfies the inequality at that γ)
+            if abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
                 converged = True
                 break
             w, U = np.linalg.eigh(_sym(sol["R"]))
