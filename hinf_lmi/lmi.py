@@ -58,6 +58,8 @@ STRICT_MARGIN = 1e-7
 #: The solution is recentred and re-solved while the certified γ exceeds the solver's γ by more than this (relative);
 #: the best certified γ over the solves is kept.  (The aim for γ_opt is 1e-6, the acceptance bound 1e-4.)
 RECENTER_GAP = 1e-7
+#: Bumped whenever a compiled formulation changes, so stale disk caches are ignored.
+FORMULATION_VERSION = 1
 
 
 @dataclass(frozen=True)
@@ -117,28 +119,70 @@ def normalize(A, B1, B2, C1, C2, D11, D12, D21) -> _Normalized:
 # compiled problems
 # ----------------------------------------------------------------------------------------------------------
 class _Compiled:
-    """A DPP cvxpy problem compiled once; solved by applying parameters and calling Clarabel directly."""
+    """A DPP cvxpy problem compiled once per structure; solved by applying parameters and calling Clarabel.
 
-    def __init__(self, problem: cp.Problem, params: dict, variables: dict):
-        self.problem = problem
-        self.params = params
-        self.variables = variables
+    The compiled cone program (cvxpy's ``ParamConeProg``: the affine map from parameter values to Clarabel's
+    data) is also cached on disk (``$HINF_LMI_CACHE`` or ``~/.cache/hinf-lmi``, keyed by the formulation, the
+    problem dimensions and the cvxpy version), so a new process skips cvxpy's canonicalisation too.  Any
+    problem loading the cache falls back to compiling.
+    """
+
+    def __init__(self, key: tuple, builder):
+        self.key = key
+        self._builder = builder
         self.param_prog = None
         self.compile_time = 0.0
+        self.from_disk = False
 
-    def _problem_data(self) -> dict:
-        """Clarabel-ready data for the current parameter values.
+    def _cache_path(self):
+        import os
+        from pathlib import Path
 
-        The first call compiles (cvxpy's reduction chain); later calls take cvxpy's DPP fast path, which only
-        applies the parameters to the cached affine map.
-        """
+        root = Path(os.environ.get("HINF_LMI_CACHE", Path.home() / ".cache" / "hinf-lmi"))
+        name = "-".join(str(k) for k in self.key) + f"-f{FORMULATION_VERSION}-cvxpy{cp.__version__}.pkl"
+        return root / name
+
+    def _compile(self) -> None:
+        import pickle
+
         t = time.perf_counter()
-        data, _chain, _inv = self.problem.get_problem_data(cp.CLARABEL)
-        if self.param_prog is None:
-            self.param_prog = data[cp.settings.PARAM_PROB]
-            self._cones = self._clarabel_cones(data["dims"])
+        path = self._cache_path()
+        try:
+            with open(path, "rb") as fh:
+                blob = pickle.load(fh)
+            self.param_prog, self.param_ids, self.var_meta, dims = (
+                blob["param_prog"], blob["param_ids"], blob["var_meta"], blob["dims"])
+            self._cones = self._clarabel_cones(dims)
+            self.from_disk = True
             self.compile_time = time.perf_counter() - t
-        return data
+            return
+        except Exception:  # no cache, or one from another version: compile
+            pass
+        problem, params, variables = self._builder()
+        rng = np.random.default_rng(0)
+        for p in params.values():  # cvxpy needs values to pick its reductions; DPP makes the map value-free
+            p.value = np.abs(rng.standard_normal(p.shape)) + 1.0 if p.is_nonneg() else rng.standard_normal(p.shape)
+        data, _chain, _inv = problem.get_problem_data(cp.CLARABEL)
+        self.param_prog = data[cp.settings.PARAM_PROB]
+        self.param_ids = {name: p.id for name, p in params.items()}
+        self.var_meta = {name: (v.id, v.shape, bool(v.attributes.get("symmetric")))
+                         for name, v in variables.items()}
+        self._cones = self._clarabel_cones(data["dims"])
+        self.compile_time = time.perf_counter() - t
+        try:
+            import pickle as _p
+            import tempfile
+
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile("wb", dir=path.parent, delete=False) as fh:
+                _p.dump({"param_prog": self.param_prog, "param_ids": self.param_ids,
+                         "var_meta": self.var_meta, "dims": data["dims"]}, fh)
+                tmp = fh.name
+            import os
+
+            os.replace(tmp, path)
+        except Exception:  # a read-only home directory only costs the compile next time
+            pass
 
     @staticmethod
     def _clarabel_cones(dims) -> list:
@@ -154,11 +198,17 @@ class _Compiled:
         return cones
 
     def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200) -> tuple[dict, dict]:
-        for name, val in values.items():
-            self.params[name].value = val
-        data = self._problem_data()
-        c, A, b = data["c"], data["A"], data["b"]
-        d = 0.0
+        """Apply ``values`` (name → array) to the compiled program and solve with Clarabel.
+
+        Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved) and
+        the solver information (status, iterations, time, primal and dual objectives).
+        """
+        compile_time = 0.0
+        if self.param_prog is None:
+            self._compile()
+            compile_time = self.compile_time
+        idv = {self.param_ids[name]: np.asarray(val, dtype=float) for name, val in values.items()}
+        c, d, A, b = self.param_prog.apply_parameters(idv)
         nvar = c.shape[0]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -166,26 +216,24 @@ class _Compiled:
         settings.tol_gap_rel = tol
         settings.tol_feas = tol
         settings.max_iter = max_iter
-        Pq = sp.csc_matrix((nvar, nvar))
-        # cvxpy's Clarabel data is already in Clarabel's form  A x + s = b, s ∈ K
-        solver = clarabel.DefaultSolver(Pq, np.asarray(c, dtype=float), sp.csc_matrix(A),
-                                        np.asarray(b, dtype=float), self._cones, settings)
+        # cvxpy's cone program is  A x + b ∈ K; Clarabel's is  A' x + s = b', s ∈ K  with A' = −A
+        solver = clarabel.DefaultSolver(sp.csc_matrix((nvar, nvar)), np.asarray(c, dtype=float),
+                                        sp.csc_matrix(-A), np.asarray(b, dtype=float), self._cones, settings)
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
-                "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d)}
+                "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
+                "compile_time": compile_time}
         x = np.asarray(sol.x)
         if not np.all(np.isfinite(x)) or status not in ("Solved", "AlmostSolved"):
             return {}, info
         out = {}
         split = self.param_prog.split_solution(x, active_vars=None)
-        for name, var in self.variables.items():
-            v = split[var.id]
-            v = np.asarray(v, dtype=float).ravel()
-            if var.shape and var.attributes.get("symmetric") and v.size != var.size:
-                k = var.shape[0]
-                v = upper_tri_to_full(k) @ v
-            out[name] = v.reshape(var.shape, order="F") if var.shape else float(v[0])
+        for name, (vid, shape, symmetric) in self.var_meta.items():
+            v = np.asarray(split[vid], dtype=float).ravel()
+            if shape and symmetric and v.size != int(np.prod(shape)):
+                v = upper_tri_to_full(shape[0]) @ v
+            out[name] = v.reshape(shape, order="F") if shape else float(v[0])
         return out, info
 
 
@@ -193,8 +241,7 @@ def _sym(M):
     return (M + M.T) / 2
 
 
-@lru_cache(maxsize=64)
-def _gamma_problem(n: int, nza: int, nu: int, nw: int) -> _Compiled:
+def _build_gamma(n: int, nza: int, nu: int, nw: int):
     """min γ s.t. the normalised R-inequality (D12 = [0; I]), R ≥ 0."""
     Ar = cp.Parameter((n, n), name="Ar")        # A − B2 C1b
     Q = cp.Parameter((n, n), name="Q")  # B2 B2ᵀ
@@ -213,11 +260,10 @@ def _gamma_problem(n: int, nza: int, nu: int, nw: int) -> _Compiled:
     if not nza:
         params.pop("C1a")
         params.pop("D11a")
-    return _Compiled(prob, params, {"R": R, "g": g})
+    return prob, params, {"R": R, "g": g}
 
 
-@lru_cache(maxsize=64)
-def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+def _build_controller(n: int, nz: int, nu: int, nw: int):
     """Full-information LMI at fixed γ_b (``u = F x + L w``, ``F = W R⁻¹``) with a bound κ on F R Fᵀ: min κ."""
     A = cp.Parameter((n, n), name="A")
     B1 = cp.Parameter((n, nw), name="B1")
@@ -243,11 +289,10 @@ def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
     prob = cp.Problem(cp.Minimize(kappa), cons)
     params = {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12, "gb": gb, "marg": marg,
               "rho": rho}
-    return _Compiled(prob, params, {"R": R, "W": W, "L": Lw, "kappa": kappa})
+    return prob, params, {"R": R, "W": W, "L": Lw, "kappa": kappa}
 
 
-@lru_cache(maxsize=64)
-def _gamma_problem_sf(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+def _build_gamma_sf(n: int, nz: int, nu: int, nw: int):
     """min γ over the state-feedback LMI in (R, W): the fallback when B2 is so large (cheap control) that the
     normalised R-inequality is badly conditioned; by the elimination lemma it has the same optimum."""
     A = cp.Parameter((n, n), name="A")
@@ -263,8 +308,22 @@ def _gamma_problem_sf(n: int, nz: int, nu: int, nw: int) -> _Compiled:
     Z = C1 @ R + D12 @ W
     M = cp.bmat([[X + X.T, B1, Z.T], [B1.T, -g * np.eye(nw), D11.T], [Z, D11, -g * np.eye(nz)]])
     prob = cp.Problem(cp.Minimize(g), [_sym(M) << 0, R >> 0])
-    return _Compiled(prob, {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12},
-                     {"R": R, "W": W, "g": g})
+    return prob, {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12}, {"R": R, "W": W, "g": g}
+
+
+@lru_cache(maxsize=64)
+def _gamma_problem(n: int, nza: int, nu: int, nw: int) -> _Compiled:
+    return _Compiled(("gamma", n, nza, nu, nw), lambda: _build_gamma(n, nza, nu, nw))
+
+
+@lru_cache(maxsize=64)
+def _gamma_problem_sf(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+    return _Compiled(("gamma_sf", n, nz, nu, nw), lambda: _build_gamma_sf(n, nz, nu, nw))
+
+
+@lru_cache(maxsize=64)
+def _controller_problem(n: int, nz: int, nu: int, nw: int) -> _Compiled:
+    return _Compiled(("controller", n, nz, nu, nw), lambda: _build_controller(n, nz, nu, nw))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -401,8 +460,7 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     T = _lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     t_setup = time.perf_counter() - t0
     gprob = _gamma_problem(n, nza, nu, nw)
-    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T)),
-                  "compile_time": gprob.compile_time}
+    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T))}
     solves = []
     best = (np.inf, None, None)
     t1 = time.perf_counter()
@@ -497,5 +555,9 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     AK, BK, CK, DK = AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
     t_ctrl = time.perf_counter() - t2
     diag["gamma_b"] = gb
-    timings = {"setup": t_setup + gprob.compile_time * 0, "gamma_solve": t_gamma, "controller_solve": t_ctrl}
+    t_compile = sum(s["compile_time"] for s in solves) + diag["controller_solve"]["compile_time"]
+    diag["compile_time"] = t_compile
+    # cvxpy compilation (or loading it from the disk cache) counts as setup, not as solve time
+    timings = {"setup": t_setup + t_compile, "gamma_solve": t_gamma - sum(s["compile_time"] for s in solves),
+               "controller_solve": t_ctrl - diag["controller_solve"]["compile_time"]}
     return LmiSolution(gamma_opt=float(gamma_opt), K=(AK, BK, CK, DK), diagnostics=diag, timings=timings)

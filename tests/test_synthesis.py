@@ -167,3 +167,25 @@ def test_property_lmi_matches_riccati_and_verified(prob):
         if d.status == "ok":
             _check_delivered(d)
     assert d_l.status == "ok"
+
+
+def test_compiled_problem_disk_cache(tmp_path, monkeypatch, paper_problem):
+    """The compiled cone program is written to and read back from the disk cache with identical results."""
+    import hinf_lmi.lmi as L
+
+    monkeypatch.setenv("HINF_LMI_CACHE", str(tmp_path))
+    gp = generalized_plant(*paper_problem)
+    A, B1, B2, C1, C2, D11, D12, D21, _ = L.split_plant(gp.P, 1, 1)
+    N = L.normalize(A, B1, B2, C1, C2, D11, D12, D21)
+    data = L._gamma_data(N, L._lqr_coordinates(N.A, N.B2, N.C1, N.D12))
+    fresh = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+    s1, i1 = fresh.solve(data)
+    assert not fresh.from_disk and list(tmp_path.glob("gamma-4-2-1-1-*.pkl"))
+    loaded = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+    s2, i2 = loaded.solve(data)
+    assert loaded.from_disk
+    assert s1["g"] == s2["g"] and np.array_equal(s1["R"], s2["R"])
+    (next(tmp_path.glob("gamma-4-2-1-1-*.pkl"))).write_bytes(b"corrupt")
+    again = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+    s3, _ = again.solve(data)
+    assert not again.from_disk and s3["g"] == s1["g"]
