@@ -516,21 +516,26 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     if gb < gamma_opt * (1 - 1e-9):
         raise InfeasibleError(f"γ = {gb:.6g} is below the optimal γ = {gamma_opt:.6g}: no controller achieves it")
     t2 = time.perf_counter()
-    Tc = best[1]
     w, U = np.linalg.eigh(_sym(best[2]))
     w = np.maximum(w, 1e-6 * w[-1])
-    Tc = Tc @ (U * np.sqrt(w))
-    Ti = np.linalg.inv(Tc)
-    Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
     cprob = _controller_problem(n, nz, nu, nw)
-    vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
-            "marg": STRICT_MARGIN * gb, "rho": 1e4}
-    csol, cinfo = cprob.solve(vals, tol=1e-8)
-    if not csol:
-        vals["rho"] = 1e8
-        csol, cinfo = cprob.solve(vals, tol=1e-7)
+    # Documented remedy for a failed controller solve: relax the bound on R and the tolerance, then retry in
+    # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates.
+    attempts = [(best[1] @ (U * np.sqrt(w)), 1e4, 1e-8), (best[1] @ (U * np.sqrt(w)), 1e8, 1e-7),
+                (best[1], 1e4, 1e-8), (np.eye(n), 1e6, 1e-7)]
+    compile_ctrl = 0.0
+    for Tc, rho, ctol in attempts:
+        Ti = np.linalg.inv(Tc)
+        Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
+        vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
+                "marg": STRICT_MARGIN * gb, "rho": rho}
+        csol, cinfo = cprob.solve(vals, tol=ctol)
+        compile_ctrl += cinfo["compile_time"]
+        diag["solver_iterations"] += cinfo["iterations"]
+        if csol:
+            break
+    cinfo["compile_time"] = compile_ctrl
     diag["controller_solve"] = cinfo
-    diag["solver_iterations"] += cinfo["iterations"]
     if not csol:
         raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
                           f"(status {cinfo['status']}); try a larger backoff or method='riccati'")

@@ -129,6 +129,31 @@ def _check_proper_tf(tf: ct.TransferFunction, name: str) -> None:
                 )
 
 
+def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
+    """Controllable-canonical realization of a proper SISO transfer function (numpy only: fast)."""
+    num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)), "f")
+    den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
+    if num.size == 0:
+        num = np.zeros(1)
+    num, den = num / den[0], den / den[0]
+    n = den.size - 1
+    num = np.concatenate([np.zeros(n + 1 - num.size), num])
+    D = np.array([[num[0]]])
+    if n == 0:
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), D)
+    A = np.zeros((n, n))
+    A[0, :] = -den[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    C = (num[1:] - num[0] * den[1:]).reshape(1, n)
+    # companion forms of badly scaled polynomials have entries spanning many decades: balance diagonally first
+    _, T = sla.matrix_balance(A, permute=False, separate=True)
+    t = T[0] if isinstance(T, tuple) else T
+    t = np.asarray(t, dtype=float).ravel()
+    return ct.ss(A * (1.0 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :], D)
+
+
 def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
     """Balanced (or, failing that, diagonally balanced) realization of a stable system, same I/O map."""
     n = sys.nstates
@@ -203,7 +228,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         _check_proper_tf(sys, name)
         if weight and integrator_shift is not None:
             sys = _shift_tf_poles(sys, float(integrator_shift), name)
-        ss = ct.ss(sys)
+        ss = _siso_tf_to_ss(sys) if sys.ninputs == sys.noutputs == 1 else ct.ss(sys)
     else:
         for M in (sys.A, sys.B, sys.C, sys.D):
             if not np.all(np.isfinite(np.asarray(M, dtype=float))):
@@ -250,26 +275,31 @@ def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | No
     )
 
 
-def _zeros_poles_scale(*systems: ct.StateSpace | None) -> float:
-    """``max(1, largest |pole| or finite |zero|)`` over the given systems (zeros from each SISO entry)."""
+def _entry_roots(num: np.ndarray) -> np.ndarray:
+    num = np.trim_zeros(np.atleast_1d(np.asarray(num, dtype=float)), "f")
+    if num.size > 1:  # drop numerically-zero leading coefficients (they create spurious huge zeros)
+        big = np.max(np.abs(num))
+        k = 0
+        while k < num.size - 1 and abs(num[k]) <= 1e-10 * big:
+            k += 1
+        num = num[k:]
+    return np.roots(num) if num.size > 1 else np.zeros(0)
+
+
+def _zeros_poles_scale(*systems: Any) -> float:
+    """``max(1, largest |pole| or finite |zero|)`` over the given systems (zeros of each SISO entry)."""
     scale = 1.0
     for s in systems:
-        if s is None or s.nstates == 0:
+        if s is None or isinstance(s, (int, float, np.integer, np.floating, np.ndarray)):
             continue
-        mags = list(np.abs(_poles_of(s)))
-        tf = ct.tf(s)
+        tf = s if isinstance(s, ct.TransferFunction) else (ct.tf(s) if s.nstates else None)
+        if tf is None:
+            continue
+        mags = []
         for i in range(tf.noutputs):
             for j in range(tf.ninputs):
-                num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)), "f")
-                # drop numerically-zero leading coefficients (they create spurious huge zeros)
-                if num.size > 1:
-                    big = np.max(np.abs(num))
-                    k = 0
-                    while k < num.size - 1 and abs(num[k]) <= 1e-10 * big:
-                        k += 1
-                    num = num[k:]
-                if num.size > 1:
-                    mags += list(np.abs(np.roots(num)))
+                mags += list(np.abs(_entry_roots(tf.num[i][j])))
+                mags += list(np.abs(_entry_roots(tf.den[i][j])))
         mags = [m for m in mags if np.isfinite(m)]
         if mags:
             scale = max(scale, max(mags))
@@ -392,4 +422,4 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
         D[row:row + nz3, u_cols] = D3 @ Dg
     P = ct.ss(A, B, C, D)
     return GeneralizedPlant(P=P, nmeas=p, ncon=m, G=Gs, W1=W1s, W2=W2s, W3=W3s,
-                            omega_max=_zeros_poles_scale(Gs, W1s, W2s, W3s), state_blocks=ns)
+                            omega_max=_zeros_poles_scale(G, W1, W2, W3), state_blocks=ns)
