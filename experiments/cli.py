@@ -8,6 +8,14 @@ arguments and returning an exit status).  Any :class:`hinf_lmi.errors.HinfLmiErr
 
 from __future__ import annotations
 
+import os
+
+# Every matrix here is tiny (tens of states): multithreaded BLAS only adds thread wake-ups, and with two
+# sweep workers on two cores it oversubscribes the machine (scipy's triangular solves went from 10 µs to
+# 10 ms).  Single-threaded BLAS unless the user asked otherwise; must precede the first numpy import.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import importlib
 import sys

@@ -45,7 +45,6 @@ from typing import Any
 import clarabel
 import cvxpy as cp
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from cvxpy.atoms.affine.upper_tri import upper_tri_to_full
 
@@ -380,15 +379,30 @@ def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
 
 
 def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
-    """T with Tᵀ X2 T = I, X2 the LQR (H2 state-feedback) Riccati solution; identity if it fails."""
+    """T with Tᵀ X2 T = I, X2 the LQR (H2 state-feedback) Riccati solution; identity if it fails.
+
+    X2 comes from the stable invariant subspace of the Hamiltonian matrix, by an eigendecomposition (numpy
+    only): it is only a preconditioner, so speed matters more than the last digits, and scipy's
+    ``solve_continuous_are`` is slow on tiny matrices.
+    """
     n = A.shape[0]
     Qc = C1.T @ C1
     Qc = Qc + 1e-10 * max(np.trace(Qc) / max(n, 1), 1e-300) * np.eye(n)
+    Rr = D12.T @ D12
+    Sc = C1.T @ D12
     try:
-        X = sla.solve_continuous_are(A, B2, Qc, D12.T @ D12, s=C1.T @ D12)
+        Ri = np.linalg.inv(Rr)
+        Ah = A - B2 @ Ri @ Sc.T
+        H = np.block([[Ah, -B2 @ Ri @ B2.T], [-(Qc - Sc @ Ri @ Sc.T), -Ah.T]])
+        w, V = np.linalg.eig(H)
+        stable = np.argsort(w.real)[:n]
+        if np.any(w.real[stable] >= 0):
+            raise np.linalg.LinAlgError("no stabilizing solution")
+        V1, V2 = V[:n, stable], V[n:, stable]
+        X = np.real(np.linalg.solve(V1.T, V2.T)).T
         w, U = np.linalg.eigh(_sym(X))
         if w[0] <= 0 or not np.all(np.isfinite(w)):
-            raise np.linalg.LinAlgError
+            raise np.linalg.LinAlgError("not positive definite")
         return U / np.sqrt(w)
     except (np.linalg.LinAlgError, ValueError):
         return np.eye(n)

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
+# single-threaded BLAS for tiny matrices (see experiments/cli.py); set before numpy is imported
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import json
 import warnings
 from pathlib import Path
