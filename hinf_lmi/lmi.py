@@ -217,7 +217,7 @@ class _Compiled:
         settings.max_iter = max_iter
         # cvxpy's cone program is  A x + b ∈ K; Clarabel's is  A' x + s = b', s ∈ K  with A' = −A
         solver = clarabel.DefaultSolver(sp.csc_matrix((nvar, nvar)), np.asarray(c, dtype=float),
-                                        sp.csc_matrix(-A), np.asarray(b, dtype=float), self._cones, settings)
+                                        (-A).tocsc(), np.asarray(b, dtype=float), self._cones, settings)
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
@@ -231,9 +231,15 @@ class _Compiled:
         for name, (vid, shape, symmetric) in self.var_meta.items():
             v = np.asarray(split[vid], dtype=float).ravel()
             if shape and symmetric and v.size != int(np.prod(shape)):
-                v = upper_tri_to_full(shape[0]) @ v
+                v = _upper_tri_to_full(shape[0]) @ v
             out[name] = v.reshape(shape, order="F") if shape else float(v[0])
         return out, info
+
+
+@lru_cache(maxsize=32)
+def _upper_tri_to_full(n: int):
+    """cvxpy's map from the reduced (upper-triangular) vector of a symmetric variable to its full matrix."""
+    return upper_tri_to_full(n).tocsr()
 
 
 def _sym(M):
