@@ -21,8 +21,11 @@ Margins (SISO) are computed without a frequency grid:
   :math:`(\\mathrm{diag}(A, -A), [B; B], [C, C], 0)` and computed by the QZ algorithm;
 * the bandwidth crossing :math:`|T(j\\omega)| = 10^{-3/20}|T(0)|` is again a Hamiltonian level test.
 
-Every candidate is then polished by Brent's method on a bracket with a sign change (spurious
-eigenvalues are discarded), so the reported frequencies are roots to machine precision.  Degenerate
+A frequency grid is not used because it misses pairs of crossings closer than its spacing (a
+lightly damped resonance lifts :math:`|L|` above 1 on a band of relative width ~ damping ratio).
+Every candidate is then polished on a bracket with a sign change (one secant step when the bracket
+is narrower than 2.5e-9 relative, Brent's method otherwise; spurious eigenvalues are discarded), so
+the reported frequencies are roots to machine precision.  Degenerate
 cases (:math:`|L(j\\infty)| = 1`, :math:`L(s) \\equiv L(-s)`) fall back to a log-spaced grid adapted to
 the poles of the loop, refined by Brent's method.
 
@@ -54,7 +57,8 @@ from .norms import (
     _freqresp,
     _hinf_abcd,
     _level_crossings,
-    _unstable_index,
+    _Prepared,
+    _scale_bc,
 )
 
 __all__ = [
@@ -127,11 +131,14 @@ class LoopMargins:
         ``|T(0)|`` (MATLAB's ``bandwidth(T)``); ``inf`` if it never does (or ``T(0) = 0``);
         ``nan`` if the closed loop is unstable.
     stable : bool
-        Internal stability of the loop (closed-loop A matrix, :func:`hinf_lmi.norms.is_stable`).
+        Internal stability of the loop (closed-loop A matrix, :func:`hinf_lmi.norms.is_stable`;
+        use :func:`hinf_lmi.norms.stability` on ``loop_functions(G, K).S`` to certify it).
     disk_margin : float
-        Balanced disk margin ``alpha = 1 / ||S - 1/2||_inf`` (0 if unstable).
+        Balanced disk margin ``alpha = 1 / ||S - 1/2||_inf`` (0 if unstable, ``nan`` if not
+        requested).
     disk_gm_db : float
-        Disk-based gain margin ``20 log10((2 + alpha) / (2 - alpha))`` in dB (``inf`` for alpha >= 2).
+        Disk-based gain margin ``20 log10((2 + alpha) / (2 - alpha))`` in dB (``inf`` if
+        alpha >= 2).
     disk_pm_deg : float
         Disk-based phase margin ``2 atan(alpha / 2)`` in degrees.
     w_disk : float
@@ -367,7 +374,7 @@ def _phase_crossing_candidates(a, b, c, poles: np.ndarray) -> np.ndarray | None:
 # --------------------------------------------------------------------------------------------
 
 
-def margins(G: Any, K: Any) -> LoopMargins:
+def margins(G: Any, K: Any, *, disk: bool = True) -> LoopMargins:
     """Gain, phase and disk margins, sensitivity peaks and bandwidth of a SISO loop.
 
     Parameters
@@ -376,6 +383,9 @@ def margins(G: Any, K: Any) -> LoopMargins:
         SISO plant (continuous time).
     K : control.StateSpace or control.TransferFunction
         SISO controller, ``u = K (r - y)``.
+    disk : bool, optional
+        Compute the disk margin (one more H-infinity norm, about a quarter of the run time).
+        With ``False`` the ``disk_*`` fields and ``w_disk`` are ``nan``.
 
     Returns
     -------
@@ -397,7 +407,7 @@ def margins(G: Any, K: Any) -> LoopMargins:
     >>> import control
     >>> m = margins(control.tf([1.0], [1.0, 1.0, 0.0]), control.tf([2.0], [1.0]))
     >>> round(m.pm_deg, 4), m.gm_db, m.stable
-    (38.6726, inf, True)
+    (38.6683, inf, True)
     """
     for name, sys in (("G", G), ("K", K)):
         ss = sys if isinstance(sys, (control.StateSpace, control.TransferFunction)) else None
@@ -409,76 +419,37 @@ def margins(G: Any, K: Any) -> LoopMargins:
             )
     d = _loop_data(G, K)
 
-    # ---- closed loop: stability, peaks of S and T, disk margin (shared balanced A, B) ------
-    acl, bcl, cs, ct = d["acl"], d["bcl"], d["cs"], d["ct"]
-    ncl = acl.shape[0]
-    if ncl:
-        scale = scipy.linalg.matrix_balance(acl, permute=False, separate=True)[1][0]
-        acl = acl * (1.0 / scale)[:, None] * scale[None, :]
-        bcl = bcl / scale[:, None]
-        cs = cs * scale[None, :]
-        ct = ct * scale[None, :]
-        poles = np.linalg.eigvals(acl)
-        stable = _unstable_index(poles) < 0
-        absc = float(poles.real.max())
+    # ---- closed loop: stability, peaks of S and T, disk margin (shared A and B) -----------
+    acl, bcl = d["acl"], d["bcl"]
+    if acl.shape[0]:
+        prep = _Prepared(acl)
+        stable, absc = prep.bad < 0, float(prep.poles.real.max())
     else:
-        poles = np.empty(0, complex)
+        prep = None
         stable, absc = True, -np.inf
     if stable:
-        rs = _hinf_abcd(acl, bcl, cs, d["ds"], balanced=True)
-        rt = _hinf_abcd(acl, bcl, ct, d["dt"], balanced=True)
-        rdisk = _hinf_abcd(acl, bcl, cs, d["ds"] - 0.5, balanced=True)
+        rs = _hinf_abcd(acl, bcl, d["cs"], d["ds"], prep=prep, accuracy=False)
+        rt = _hinf_abcd(acl, bcl, d["ct"], d["dt"], prep=prep, accuracy=False)
         peak_s, w_s, peak_t, w_t = rs.norm, rs.peak_frequency, rt.norm, rt.peak_frequency
-        alpha = 1.0 / rdisk.norm if rdisk.norm > 0 else np.inf
-        w_disk = rdisk.peak_frequency
-        bandwidth = _bandwidth(acl, bcl, ct, d["dt"], poles)
+        if disk:
+            rdisk = _hinf_abcd(acl, bcl, d["cs"], d["ds"] - 0.5, prep=prep, accuracy=False)
+            alpha = 1.0 / rdisk.norm if rdisk.norm > 0 else np.inf
+            w_disk = rdisk.peak_frequency
+        else:
+            alpha = w_disk = np.nan
+        bandwidth = _bandwidth(acl, bcl, d["ct"], d["dt"], prep)
     else:
         peak_s = peak_t = np.inf
         w_s = w_t = bandwidth = w_disk = np.nan
-        alpha = 0.0
-    if alpha >= 2.0:
-        disk_gm = np.inf
-    else:
-        disk_gm = float(20.0 * np.log10((2.0 + alpha) / (2.0 - alpha)))
-    disk_pm = float(np.degrees(2.0 * np.arctan(alpha / 2.0))) if np.isfinite(alpha) else 180.0
+        alpha = 0.0 if disk else np.nan
+    disk_gm, disk_pm = _disk_gain_phase(alpha)
+    wgc, wpc, resp = _crossovers(d["al"], d["bl"], d["cl"], d["dl"])
 
-    # ---- loop transfer function: crossovers -------------------------------------------------
-    al, bl, cl = _balance(d["al"], d["bl"], d["cl"])
-    dl = d["dl"]
-    resp = _siso_response(al, bl, cl, dl)
-    lpoles = np.linalg.eigvals(al) if al.shape[0] else np.empty(0, complex)
-
-    def log_mag(w: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore"):
-            return np.log(np.abs(resp(w)))
-
-    def neg_angle(w: np.ndarray) -> np.ndarray:
-        return np.angle(-resp(w))
-
-    if al.shape[0] == 0:
-        wgc: list[float] = []
-        wpc: list[float] = []
-    else:
-        if abs(abs(dl[0, 0]) - 1.0) > 1e-8:
-            wgc = _polish(log_mag, _level_crossings(al, bl, cl, dl, 1.0))
-        else:
-            wgc = _grid_roots(log_mag, lpoles)
-        cand = _phase_crossing_candidates(al, bl, cl, lpoles)
-        wpc = _grid_roots(neg_angle, lpoles) if cand is None else _polish(neg_angle, cand)
-        # a root of angle(-L) is a phase crossover only where L is real negative
-        if wpc:
-            lw = resp(np.array(wpc))
-            wpc = [w for w, v in zip(wpc, lw) if v.real < 0.0]
-    # omega = 0 is a phase crossover when L(0) is finite and negative
-    rho_l = np.abs(lpoles).max() if lpoles.size else 0.0
-    if not np.any(np.abs(lpoles) <= 1e-12 * rho_l) or lpoles.size == 0:
-        l0 = resp(np.array([0.0]))[0]
-        if np.isfinite(l0) and l0.real < 0.0:
-            wpc = [0.0] + wpc
-
-    pm_all = [float(np.remainder(np.degrees(np.angle(v)), 360.0) - 180.0) for v in resp(np.array(wgc))] if wgc else []
+    lgc = resp(np.array(wgc)) if wgc else np.empty(0, complex)
+    lpc = resp(np.array(wpc)) if wpc else np.empty(0, complex)
+    pm_all = [float(np.remainder(np.degrees(np.angle(v)), 360.0) - 180.0) for v in lgc]
     with np.errstate(divide="ignore"):
-        gm_all = [float(-20.0 * np.log10(abs(v))) for v in resp(np.array(wpc))] if wpc else []
+        gm_all = [float(-20.0 * np.log10(abs(v))) for v in lpc]
     if pm_all:
         i = int(np.argmin(np.abs(pm_all)))
         pm, wc_g = pm_all[i], wgc[i]
@@ -500,11 +471,60 @@ def margins(G: Any, K: Any) -> LoopMargins:
     )  # fmt: skip
 
 
-def _bandwidth(acl, bcl, ct, dt, poles) -> float:
-    """First frequency where |T(jw)| < 10**(BANDWIDTH_DB_DROP/20) |T(0)| (stable T)."""
+def _disk_gain_phase(alpha: float) -> tuple[float, float]:
+    """Disk-based gain margin (dB) and phase margin (deg) of the balanced disk ``alpha``."""
+    if np.isnan(alpha):
+        return np.nan, np.nan
+    pm = float(np.degrees(2.0 * np.arctan(alpha / 2.0))) if np.isfinite(alpha) else 180.0
+    if alpha >= 2.0:
+        return np.inf, pm
+    return float(20.0 * np.log10((2.0 + alpha) / (2.0 - alpha))), pm
+
+
+def _crossovers(al, bl, cl, dl):
+    """Gain and phase crossover frequencies of the SISO loop ``(al, bl, cl, dl)``.
+
+    Returns ``(gain_crossovers, phase_crossovers, response)`` with ``response(w) = L(jw)``
+    evaluated on the balanced realisation.
+    """
+    al, bl, cl = _balance(al, bl, cl)
+    resp = _siso_response(al, bl, cl, dl)
+    lpoles = np.linalg.eigvals(al) if al.shape[0] else np.empty(0, complex)
+
+    def log_mag(w: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.log(np.abs(resp(w)))
+
+    def neg_angle(w: np.ndarray) -> np.ndarray:
+        return np.angle(-resp(w))
+
+    wgc: list[float] = []
+    wpc: list[float] = []
+    if al.shape[0]:
+        if abs(abs(dl[0, 0]) - 1.0) > 1e-8:
+            wgc = _polish(log_mag, _level_crossings(al, bl, cl, dl, 1.0))
+        else:  # |L(j inf)| = 1: the Hamiltonian at level 1 is undefined
+            wgc = _grid_roots(log_mag, lpoles)
+        cand = _phase_crossing_candidates(al, bl, cl, lpoles)
+        wpc = _grid_roots(neg_angle, lpoles) if cand is None else _polish(neg_angle, cand)
+        # a root of angle(-L) is a phase crossover only where L is real negative
+        if wpc:
+            wpc = [w for w, v in zip(wpc, resp(np.array(wpc))) if v.real < 0.0]
+    # omega = 0 is a phase crossover when L(0) is finite (no pole at 0) and negative
+    rho_l = np.abs(lpoles).max() if lpoles.size else 0.0
+    if lpoles.size == 0 or not np.any(np.abs(lpoles) <= 1e-12 * rho_l):
+        l0 = resp(np.array([0.0]))[0]
+        if np.isfinite(l0) and l0.real < 0.0:
+            wpc = [0.0] + wpc
+    return wgc, wpc, resp
+
+
+def _bandwidth(acl, bcl, ct, dt, prep) -> float:
+    """First frequency where |T(jw)| < 10**(BANDWIDTH_DB_DROP/20) |T(0)| (certified stable T)."""
     if acl.shape[0] == 0:
         return np.inf
-    resp = _siso_response(acl, bcl, ct, dt)
+    bb, cb = _scale_bc(bcl, ct, prep.scale)
+    resp = _siso_response(prep.a, bb, cb, dt)
     t0 = abs(resp(np.array([0.0]))[0])
     if t0 == 0.0:
         return np.inf
@@ -516,7 +536,7 @@ def _bandwidth(acl, bcl, ct, dt, poles) -> float:
             return np.log(np.abs(resp(w))) - log_level
 
     if abs(abs(dt[0, 0]) / level - 1.0) > 1e-8:
-        roots = _polish(f, _level_crossings(acl, bcl, ct, dt, level))
+        roots = _polish(f, _level_crossings(prep.a, bb, cb, dt, level))
     else:
-        roots = _grid_roots(f, poles)
+        roots = _grid_roots(f, prep.poles)
     return float(roots[0]) if roots else np.inf
