@@ -3,7 +3,7 @@
 Both routes — LMI (:mod:`hinf_lmi.lmi`, cvxpy + Clarabel) and Riccati (:mod:`hinf_lmi.riccati`, SLICOT) —
 deliver a controller designed at ``backoff × γ_opt`` and every controller is verified the same way, outside
 the method that produced it: the closed loop is formed from the *original* generalized plant, its stability is
-checked on its A matrix (:func:`hinf_lmi.norms.is_stable`) and its H∞ norm is computed by our own
+checked on its A matrix and certified against rounding (:func:`hinf_lmi.norms.stability`) and its H∞ norm is computed by our own
 Bruinsma–Steinbuch routine (:func:`hinf_lmi.norms.hinf_norm`).  ``status == "ok"`` only when the loop is stable,
 the achieved norm satisfies ``γ ≤ backoff × γ_opt × (1 + 1e-6)`` and the fastest controller pole is at most
 ``1e3 × ω_max``.  Assumption checks follow the style of RobustAndOptimalControl.jl's ``hinfsynthesize``:
@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, StabilizabilityError
 from .lmi import lmi_synthesis, split_plant
-from .norms import hinf_norm, is_stable
+from .norms import hinf_norm, stability
 from .plant import GeneralizedPlant, generalized_plant
 
 #: Relative slack allowed between the achieved norm and backoff × γ_opt (the issue's acceptance bound).
@@ -219,16 +219,22 @@ def _verify(P, nmeas, ncon, Kt: tuple, method: str, gamma_opt: float, gamma_b: f
     nk = AK.shape[0] if AK.size else 0
     K = ct.ss(AK.reshape(nk, nk), BK.reshape(nk, nmeas), CK.reshape(ncon, nk), DK.reshape(ncon, nmeas))
     cl = closed_loop(P, K, nmeas, ncon)
-    stable = bool(is_stable(cl.A))
+    stab = stability(cl.A)
+    stable = bool(stab.stable)
     gamma = hinf_norm(cl)[0] if stable else float("inf")
     poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     diag = dict(diag)
     diag["max_controller_pole"] = fastest
     diag["closed_loop_spectral_abscissa"] = float(np.max(np.linalg.eigvals(cl.A).real)) if cl.nstates else 0.0
+    diag["stability_certified"] = bool(stab.certified)
     bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)
     if not stable:
         status = "unstable"
+    elif not stab.certified:
+        status = "unverified"
+        diag["verification"] = ("closed-loop stability cannot be certified in floating point (poles too close "
+                                "to the imaginary axis for the conditioning of the closed-loop A matrix)")
     elif not gamma <= bound:
         status = "unverified"
         diag["verification"] = f"achieved γ = {gamma:.10g} exceeds the design bound {bound:.10g}"
