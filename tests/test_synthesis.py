@@ -189,3 +189,17 @@ def test_compiled_problem_disk_cache(tmp_path, monkeypatch, paper_problem):
     again = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
     s3, _ = again.solve(data)
     assert not again.from_disk and s3["g"] == s1["g"]
+
+
+def test_imaginary_axis_zero_and_d21_rank():
+    from hinf_lmi.errors import ImaginaryAxisZeroError
+
+    # a plant integrator is an invariant zero of P21 on the imaginary axis (the measurement e = w − y cannot
+    # distinguish it): the problem is singular and must be reported, not sent to a solver
+    with pytest.raises(ImaginaryAxisZeroError, match="P21 .*imaginary axis"):
+        mixsyn(ct.tf([1], [1, 1, 0]), ct.tf([1, 1], [1, 0.1]), 0.1)
+    # a measurement without noise from w: D21 = 0
+    P = ct.ss(np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0], [0.0], [1.0]]),
+              np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))
+    with pytest.raises(RankConditionError, match="D21"):
+        hinfsyn(P, 1, 1)
