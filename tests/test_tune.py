@@ -196,6 +196,15 @@ def test_tune_is_deterministic_for_a_seed(small_tune):
     assert [c["params"] for c in again.candidates] == [c["params"] for c in small_tune.candidates]
 
 
+def test_tune_parallel_equals_serial(small_tune):
+    """Worker processes change the schedule, not the result: same candidates, same choice."""
+    serial = tune(G_PAPER, TuneSpec(), search=SearchSpace(n_candidates=SMALL_BUDGET), seed=0, workers=1)
+    parallel = tune(G_PAPER, TuneSpec(), search=SearchSpace(n_candidates=SMALL_BUDGET), seed=0, workers=2)
+    assert serial.params == parallel.params
+    assert [c["feasible"] for c in serial.candidates] == [c["feasible"] for c in parallel.candidates]
+    assert serial.metrics["gamma_opt"] == pytest.approx(parallel.metrics["gamma_opt"], rel=1e-9)
+
+
 def test_tune_infeasible_names_the_closest_requirement():
     spec = TuneSpec(s0_max=1e-12)
     with pytest.raises(TuneInfeasibleError, match=r"\|S\(0\)\|") as ei:

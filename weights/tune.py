@@ -442,7 +442,32 @@ _REQ_TEXT = {
 }
 
 
-def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = None, seed: int = 0) -> TuneResult:
+def _evaluate_candidate(G: Any, spec: "TuneSpec", i: int, p: dict) -> tuple[dict, HinfDesign | None]:
+    """One candidate of the search: its record (index, params, status, metrics, feasibility) and design."""
+    try:
+        w = build_weights(p)
+        d, m = evaluate_weights(G, w["W1"], w["W2"], w["W3"], spec)
+    except HinfLmiError as exc:
+        return ({"index": i, "params": p, "status": "error", "metrics": {}, "feasible": False,
+                 "failed": "verified", "error": f"{type(exc).__name__}: {exc}"}, None)
+    return ({"index": i, "params": p, "status": d.status, "metrics": m, "feasible": m["feasible"],
+             "failed": m["failed"]}, d)
+
+
+def _evaluate_chunk(args: tuple) -> list[dict]:
+    """Worker-process entry: evaluate a chunk of candidates, return their records (designs stay behind)."""
+    G, spec, chunk = args
+    return [_evaluate_candidate(G, spec, i, p)[0] for i, p in chunk]
+
+
+def _default_workers() -> int:
+    import os
+
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = None, seed: int = 0,
+         workers: int | None = None) -> TuneResult:
     """Search W1, W2, W3 for a verified H-infinity design meeting ``spec`` with the best objective.
 
     Parameters
@@ -454,7 +479,11 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
     search : SearchSpace, optional
         Ranges and number of candidates (default :class:`SearchSpace()`).
     seed : int
-        Seed of the Latin-hypercube sample; the result is deterministic for a given seed.
+        Seed of the Latin-hypercube sample; the result is deterministic for a given seed (and independent of
+        ``workers``: every candidate is evaluated, then the best is chosen).
+    workers : int, optional
+        Processes evaluating candidates in parallel (forked, so the compiled LMI problems are shared);
+        default: the number of cores (at most 2 on this project's machines). ``1`` evaluates in-process.
 
     Returns
     -------
@@ -480,19 +509,28 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
     tot = {"synthesis": 0.0, "verification": 0.0, "step": 0.0}
     candidates: list[dict] = []
     designs: dict[int, HinfDesign] = {}
-    for i, p in enumerate(search.sample(seed)):
-        try:
-            w = build_weights(p)
-            d, m = evaluate_weights(G, w["W1"], w["W2"], w["W3"], spec)
-        except HinfLmiError as exc:
-            candidates.append({"index": i, "params": p, "status": "error", "metrics": {}, "feasible": False,
-                               "failed": "verified", "error": f"{type(exc).__name__}: {exc}"})
-            continue
+    sample = list(enumerate(search.sample(seed)))
+    workers = _default_workers() if workers is None else int(workers)
+    if workers > 1 and len(sample) >= 4 * workers:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
+        n_chunks = 4 * workers
+        chunks = [sample[k::n_chunks] for k in range(n_chunks)]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            for records in pool.map(_evaluate_chunk, [(G, spec, ch) for ch in chunks]):
+                candidates.extend(records)
+        candidates.sort(key=lambda c: c["index"])
+    else:
+        for i, p in sample:
+            rec, d = _evaluate_candidate(G, spec, i, p)
+            candidates.append(rec)
+            if d is not None:
+                designs[i] = d
+    for c in candidates:
         for k in tot:
-            tot[k] += m["timings"][k]
-        designs[i] = d
-        candidates.append({"index": i, "params": p, "status": d.status, "metrics": m, "feasible": m["feasible"],
-                           "failed": m["failed"]})
+            tot[k] += c["metrics"].get("timings", {}).get(k, 0.0)
     tot["total"] = time.perf_counter() - t_start
     feasible = [c for c in candidates if c["feasible"]]
     if not feasible:
@@ -502,6 +540,8 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
     else:
         best = min(feasible, key=lambda c: (c["metrics"]["settling_time"], c["index"]))
     w = build_weights(best["params"])
+    if best["index"] not in designs:  # evaluated in a worker: design it again here (deterministic)
+        designs[best["index"]] = evaluate_weights(G, w["W1"], w["W2"], w["W3"], spec)[0]
     return TuneResult(W1=w["W1"], W2=w["W2"], W3=w["W3"], params=dict(best["params"]), design=designs[best["index"]],
                       metrics=best["metrics"], candidates=candidates, pareto=_pareto(feasible, spec), timings=tot,
                       spec=spec, search=search, seed=seed)

@@ -21,6 +21,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--candidates", type=int, default=400)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--baseline", type=int, default=40, help="candidates timed with control.mixsyn")
+    ap.add_argument("--workers", type=int, default=None, help="tune's worker processes (default: all cores)")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
 
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     walls, splits, nfeas = [], [], []
     for r in range(args.repeats):
         t0 = time.perf_counter()
-        res = tune(G, TuneSpec(), search=search, seed=r)
+        res = tune(G, TuneSpec(), search=search, seed=r, workers=args.workers)
         walls.append(time.perf_counter() - t0)
         splits.append(res.timings)
         nfeas.append(res.n_feasible)
@@ -41,11 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     n = args.candidates
     print(f"tune: {n} candidates, median wall {wall:.2f} s over {args.repeats} repeat(s) -> {n / wall:.1f} candidates/s "
           f"({1e3 * wall / n:.1f} ms/candidate); feasible {nfeas}")
-    for k in ("synthesis", "verification", "step"):
-        v = statistics.median(s[k] for s in splits)
-        print(f"  {k:<12s} {v:7.2f} s  ({100 * v / wall:5.1f} %)  {1e3 * v / n:6.2f} ms/candidate")
-    other = wall - sum(statistics.median(s[k] for s in splits) for k in ("synthesis", "verification", "step"))
-    print(f"  {'other':<12s} {other:7.2f} s  (sampling, weight construction, failed syntheses)")
+    parts = {k: statistics.median(s[k] for s in splits) for k in ("synthesis", "verification", "step")}
+    busy = sum(parts.values())
+    print("  time split (CPU seconds summed over the worker processes):")
+    for k, v in parts.items():
+        print(f"  {k:<12s} {v:7.2f} s  ({100 * v / busy:5.1f} % of evaluation)  {1e3 * v / n:6.2f} ms/candidate")
 
     times = []
     for p in search.sample(0)[: args.baseline]:
