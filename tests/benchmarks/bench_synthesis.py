@@ -1,14 +1,23 @@
 """Benchmark of the synthesis core (issue: certified mixed-sensitivity synthesis, item 8).
 
 Prints medians over repeats, measured in the same run:
-  * the paper problem designed by LMI end to end in a *fresh* process state (cvxpy build + compile included),
-    against ``control.mixsyn`` on the same problem;
+  * the paper problem designed by LMI end to end as the first design of a *fresh* process, against
+    ``control.mixsyn`` on the same problem (also a fresh process): once with the compiled LMI problems loaded
+    from hinf-lmi's disk cache (the normal case after the first use on a machine), once with an empty cache
+    (cvxpy's build and canonicalisation included);
   * a re-design of a same-structure plant with new numbers (compiled problem reused);
   * the Riccati route of hinf-lmi.
 Run:  python tests/benchmarks/bench_synthesis.py
 """
 
 from __future__ import annotations
+
+import os
+
+# Tiny matrices: single-threaded BLAS for every contender (multithreaded OpenBLAS made control.mixsyn take
+# 8.7 s instead of 27 ms on this 2-core machine).  Must precede the first numpy import.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 import statistics
 import subprocess
@@ -38,17 +47,25 @@ print(t_lmi, t_ct, d.status)
 def main(repeats: int = 7) -> None:
     from hinf_lmi import mixsyn
 
-    cold = []
-    for _ in range(repeats):
-        out = subprocess.run([sys.executable, "-c", _COLD], capture_output=True, text=True, check=True)
-        t_lmi, t_ct, status = out.stdout.split()
-        cold.append((float(t_lmi), float(t_ct)))
-    med_lmi = statistics.median(c[0] for c in cold)
-    med_ct = statistics.median(c[1] for c in cold)
-    print(f"paper problem, fresh process (first design, cvxpy compile included):")
-    print(f"  hinf-lmi LMI       median {med_lmi * 1e3:8.2f} ms")
-    print(f"  control.mixsyn     median {med_ct * 1e3:8.2f} ms   ratio LMI / mixsyn = {med_lmi / med_ct:.2f}"
-          f"  (target <= 0.5)")
+    import tempfile
+
+    for label, empty_cache in (("compiled problems from the disk cache", False),
+                               ("empty cache: cvxpy build + compile included", True)):
+        cold = []
+        for _ in range(repeats):
+            env = dict(os.environ)
+            if empty_cache:
+                env["HINF_LMI_CACHE"] = tempfile.mkdtemp(prefix="hinf-lmi-bench-")
+            out = subprocess.run([sys.executable, "-c", _COLD], capture_output=True, text=True, check=True,
+                                 env=env)
+            t_lmi, t_ct, status = out.stdout.split()
+            cold.append((float(t_lmi), float(t_ct)))
+        med_lmi = statistics.median(c[0] for c in cold)
+        med_ct = statistics.median(c[1] for c in cold)
+        print(f"paper problem, first design in a fresh process ({label}):")
+        print(f"  hinf-lmi LMI       median {med_lmi * 1e3:8.2f} ms")
+        print(f"  control.mixsyn     median {med_ct * 1e3:8.2f} ms   ratio LMI / mixsyn = {med_lmi / med_ct:.2f}"
+              f"  (target <= 0.5)")
 
     G = ct.tf([0.0119], [1, 563.33, 1.809])
     W1, W2, W3 = ct.tf([0.09, 1], [1, 0.2]), 0.1, ct.tf([2.522], [1, 0.23])

@@ -8,6 +8,13 @@ of python-control's Riccati ``control.mixsyn`` alone (synthesis only, no verific
 
 from __future__ import annotations
 
+import os
+
+# Tiny matrices: single-threaded BLAS for every contender (multithreaded OpenBLAS made control.mixsyn take
+# 8.7 s instead of 27 ms on this 2-core machine).  Must precede the first numpy import.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import statistics
 import time
