@@ -58,7 +58,7 @@ STRICT_MARGIN = 1e-7
 #: the best certified γ over the solves is kept.  (The aim for γ_opt is 1e-6, the acceptance bound 1e-4.)
 RECENTER_GAP = 1e-7
 #: Bumped whenever a compiled formulation changes, so stale disk caches are ignored.
-FORMULATION_VERSION = 1
+FORMULATION_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -289,8 +289,9 @@ def _build_controller(n: int, nz: int, nu: int, nw: int):
     Dw = D11 + D12 @ Lw
     M = cp.bmat([[X + X.T, Bw, Z.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Z, Dw, -gb * np.eye(nz)]])
     N = cp.bmat([[kappa * np.eye(nu), W], [W.T, R]])
-    cons = [_sym(M) << -marg * np.eye(n + nw + nz), _sym(N) >> 0, R << rho * np.eye(n),
-            R >> marg * np.eye(n)]
+    # R ⪰ 0 follows from N ⪰ 0; the trace bound keeps the problem bounded (κ falls as R grows) at the cost
+    # of one linear inequality instead of a PSD cone
+    cons = [_sym(M) << -marg * np.eye(n + nw + nz), _sym(N) >> 0, cp.trace(R) <= rho * n]
     prob = cp.Problem(cp.Minimize(kappa), cons)
     params = {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12, "gb": gb, "marg": marg,
               "rho": rho}
