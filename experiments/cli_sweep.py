@@ -1,0 +1,71 @@
+"""Sub-commands ``hinf-lmi sweep`` (parameter sweeps, :mod:`experiments.sweep`) and ``hinf-lmi compare``
+(LMI versus Riccati on a problem file, :mod:`experiments.compare`).
+
+Heavy modules are imported inside the handlers so that ``hinf-lmi --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from experiments.sweep import load_config, run_sweep
+
+    config = load_config(args.config)
+    res = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                    chunk_size=args.chunk_size, progress=not args.no_progress)
+    print(f"sweep: {res.points_done}/{res.points_total} points stored ({res.points_computed} computed now, "
+          f"{res.points_failed} with errors) in {res.wall_time_s:.1f} s; results in {res.out_dir}",
+          file=sys.stderr)
+    if args.json:
+        print(json.dumps(res.to_json()))
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from experiments.compare import compare, format_table, load_problems
+
+    result = compare(load_problems(args.problem), backoff=args.backoff)
+    if args.json:
+        for name, per in result.by_problem().items():
+            line = {"name": name, **{m: r.to_dict() for m, r in per.items()}}
+            print(json.dumps(line))
+        print(json.dumps({"summary": result.summary.to_dict()}))
+    else:
+        print(format_table(result))
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``sweep`` and ``compare`` sub-commands."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="sweep bulk modulus and leakage: redesign and evaluate the nominal controller at every point",
+        description="Run a parameter sweep described by a TOML file (see experiments/configs/bulk_leakage.toml). "
+        "Every finished point is stored at once in DIR/sweep.sqlite; --resume continues an interrupted sweep.",
+    )
+    p.add_argument("--config", required=True, metavar="FILE.toml", help="sweep configuration")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (store, CSV, heatmaps, summary)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores; "
+                   "0: in this process)")
+    p.add_argument("--resume", action="store_true", help="continue the sweep stored in DIR (same config)")
+    p.add_argument("--chunk-size", type=int, metavar="N", help="points per task (default: automatic)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print a final JSON line with the run's figures")
+    p.set_defaults(func=_cmd_sweep)
+
+    c = subparsers.add_parser(
+        "compare",
+        help="design problems with both LMI and Riccati and compare them",
+        description="For each problem of FILE (JSON: one problem or a list, as ../shared/reference/problems.json) "
+        "design with both methods and report gamma_opt, achieved gamma, status, controller order, fastest "
+        "pole and time side by side, with agreement statistics.",
+    )
+    c.add_argument("--problem", required=True, metavar="FILE", help="problem file (JSON)")
+    c.add_argument("--backoff", type=float, default=1.01, help="design at backoff x gamma_opt (default 1.01)")
+    c.add_argument("--json", action="store_true", help="one JSON line per problem, then a summary line")
+    c.set_defaults(func=_cmd_compare)
