@@ -24,11 +24,11 @@ from typing import Sequence
 
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 _COMMAND_MODULES = (
-    "experiments.cli_design",   # design, compare
+    "experiments.cli_design",   # design
     "experiments.cli_plant",    # linearize, simulate
     "experiments.cli_tune",     # tune
     "experiments.cli_reproduce",  # reproduce
-    "experiments.cli_sweep",    # sweep
+    "experiments.cli_sweep",    # sweep, compare
 )
 
 

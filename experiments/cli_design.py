@@ -11,53 +11,13 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
-import control as ct
 import numpy as np
 
-from hinf_lmi.errors import ConfigError, HinfLmiError
+from hinf_lmi.errors import HinfLmiError
 
-
-def _tf(entry: Any, key: str, name: str) -> ct.TransferFunction | None:
-    if entry is None:
-        return None
-    if not isinstance(entry, dict) or "num" not in entry or "den" not in entry:
-        raise ConfigError(f"problem {name!r}: {key} must be {{\"num\": [...], \"den\": [...]}} or null")
-    try:
-        num = [float(x) for x in entry["num"]]
-        den = [float(x) for x in entry["den"]]
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"problem {name!r}: {key} coefficients must be numbers ({exc})") from exc
-    if not den or all(d == 0 for d in den):
-        raise ConfigError(f"problem {name!r}: {key} has a zero denominator")
-    return ct.tf(num, den)
-
-
-def load_problems(path: str | Path) -> list[dict]:
-    """Read problems from a JSON file (one object or a list) into dicts with transfer functions.
-
-    Raises
-    ------
-    ConfigError
-        Missing file, invalid JSON, or a problem without ``G``/``W1``.
-    """
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"problem file {str(p)!r} does not exist")
-    try:
-        raw = json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"problem file {str(p)!r} is not valid JSON: {exc}") from exc
-    items = raw if isinstance(raw, list) else [raw]
-    out = []
-    for i, item in enumerate(items):
-        if not isinstance(item, dict):
-            raise ConfigError(f"problem #{i} in {str(p)!r} is not a JSON object")
-        name = str(item.get("name", f"problem{i}"))
-        out.append({"name": name, "raw": item})
-    return out
+from .compare import problem_from_dict, read_problem_file
 
 
 def _matrix(M: Any) -> list:
@@ -85,25 +45,21 @@ def design_record(name: str, d: Any) -> dict:
 def _run(args: argparse.Namespace) -> int:
     from hinf_lmi import mixsyn
 
-    problems = load_problems(args.problem)
+    items = read_problem_file(args.problem)
     methods = ["lmi", "riccati"] if args.method == "both" else [args.method]
     failed = 0
     if not args.json:
         print(f"{'problem':12s} {'method':8s} {'status':10s} {'gamma_opt':>12s} {'gamma':>12s} "
               f"{'order':>5s} {'max pole':>10s} {'time ms':>8s}")
-    for prob in problems:
-        name, raw = prob["name"], prob["raw"]
+    for i, raw in enumerate(items):
+        name = str(raw.get("name", f"problem{i}")) if isinstance(raw, dict) else f"problem{i}"
         try:
-            G = _tf(raw.get("G"), "G", name)
-            W1 = _tf(raw.get("W1"), "W1", name)
-            if G is None or W1 is None:
-                raise ConfigError(f"problem {name!r}: G and W1 are required")
-            W2 = _tf(raw.get("W2"), "W2", name)
-            W3 = _tf(raw.get("W3"), "W3", name)
+            prob = problem_from_dict(raw, default_name=name)
         except HinfLmiError as exc:
             print(f"hinf-lmi design: {name}: {exc}", file=sys.stderr)
             failed += 1
             continue
+        G, W1, W2, W3 = prob.G, prob.W1, prob.W2, prob.W3
         for m in methods:
             try:
                 d = mixsyn(G, W1, W2, W3, method=m, backoff=args.backoff)

@@ -236,6 +236,29 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
     )
 
 
+def read_problem_file(path: str | os.PathLike) -> list:
+    """Read a problem file's raw entries: a JSON object (one problem) or a list of them.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, is not JSON or holds no problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"cannot read problem file {path}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    items = data if isinstance(data, list) else [data]
+    if not items:
+        raise InputError(f"{path}: the problem list is empty")
+    return items
+
+
 def load_problems(path: str | os.PathLike) -> list[Problem]:
     """Read a problem file: a JSON object (one problem) or a list of them.
 
@@ -252,19 +275,7 @@ def load_problems(path: str | os.PathLike) -> list[Problem]:
     InputError
         If the file is missing, is not JSON, or holds a malformed problem (the message names which).
     """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read problem file {path}: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
-    items = data if isinstance(data, list) else [data]
-    if not items:
-        raise InputError(f"{path}: the problem list is empty")
-    return [problem_from_dict(d, default_name=f"problem{i}") for i, d in enumerate(items)]
+    return [problem_from_dict(d, default_name=f"problem{i}") for i, d in enumerate(read_problem_file(path))]
 
 
 # -- comparison ------------------------------------------------------------------------------------------
