@@ -17,6 +17,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     res = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                     chunk_size=args.chunk_size, progress=not args.no_progress)
+    if args.compare:
+        from pathlib import Path
+
+        from experiments.compare import compare, format_markdown, load_problems
+
+        result = compare(load_problems(args.compare), backoff=config.backoff)
+        summary = Path(args.out) / "summary.md"
+        with open(summary, "a", encoding="utf-8") as fh:
+            fh.write("\n" + format_markdown(result, title=f"LMI versus Riccati on `{args.compare}`"))
     print(f"sweep: {res.points_done}/{res.points_total} points stored ({res.points_computed} computed now, "
           f"{res.points_failed} with errors) in {res.wall_time_s:.1f} s; results in {res.out_dir}",
           file=sys.stderr)
@@ -29,6 +38,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from experiments.compare import compare, format_table, load_problems
 
     result = compare(load_problems(args.problem), backoff=args.backoff)
+    if args.markdown:
+        from experiments.compare import format_markdown
+
+        with open(args.markdown, "w", encoding="utf-8") as fh:
+            fh.write(format_markdown(result))
     if args.json:
         for name, per in result.by_problem().items():
             line = {"name": name, **{m: r.to_dict() for m, r in per.items()}}
@@ -56,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--chunk-size", type=int, metavar="N", help="points per task (default: automatic)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print a final JSON line with the run's figures")
+    p.add_argument("--compare", metavar="PROBLEMS.json", help="also compare LMI and Riccati on this problem file "
+                   "(e.g. ../shared/reference/problems.json) and add the findings to DIR/summary.md")
     p.set_defaults(func=_cmd_sweep)
 
     c = subparsers.add_parser(
@@ -68,4 +84,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--problem", required=True, metavar="FILE", help="problem file (JSON)")
     c.add_argument("--backoff", type=float, default=1.01, help="design at backoff x gamma_opt (default 1.01)")
     c.add_argument("--json", action="store_true", help="one JSON line per problem, then a summary line")
+    c.add_argument("--markdown", metavar="FILE.md", help="also write the comparison as a Markdown section")
     c.set_defaults(func=_cmd_compare)

@@ -431,3 +431,32 @@ def format_table(result: CompareResult) -> str:
         + f"; speed ratio riccati/lmi {s.speed_ratio:.2f}",
     ]
     return "\n".join(lines)
+
+
+def format_markdown(result: CompareResult, *, title: str = "LMI versus Riccati") -> str:
+    """Render a :class:`CompareResult` as a Markdown section (table of both methods and the findings)."""
+    s = result.summary
+    lines = [f"## {title}", "",
+             "| problem | LMI status | LMI γ_opt | LMI γ | Riccati status | Riccati γ_opt | Riccati γ | "
+             "fastest pole LMI / Riccati (rad/s) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, per in result.by_problem().items():
+        lm, rc = per.get("lmi"), per.get("riccati")
+        cells = []
+        for r in (lm, rc):
+            cells += ([r.status, f"{r.gamma_opt:.8g}", f"{r.gamma:.6g}"] if r else ["—", "—", "—"])
+        poles = " / ".join(f"{r.max_controller_pole:.3g}" if r else "—" for r in (lm, rc))
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {poles} |")
+    lines += [
+        "",
+        f"- both methods verified (\"ok\") on {s.n_both_ok} of {s.n_problems} problems",
+        f"- relative γ_opt difference where both are ok: median {s.median_rel_gamma_opt_diff:.3g}, "
+        f"max {s.max_rel_gamma_opt_diff:.3g}" + (f" ({s.worst_problem})" if s.worst_problem else ""),
+        f"- LMI γ_opt strictly lower on {s.lmi_below_riccati}; achieved γ median relative difference "
+        f"{s.median_rel_gamma_diff:.3g}",
+        "- not verified: " + "; ".join(f"{m}: {', '.join(v) if v else 'none'}" for m, v in s.failures.items()),
+        "- median synthesis time: " + ", ".join(f"{m} {1e3 * t:.2f} ms" for m, t in s.median_time_s.items())
+        + f" (Riccati/LMI time ratio {s.speed_ratio:.2f})",
+        "",
+    ]
+    return "\n".join(lines)

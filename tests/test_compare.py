@@ -193,3 +193,20 @@ def test_cli_compare_bad_file_one_line(tmp_path):
     proc = _cli("compare", "--problem", str(f))
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "not valid JSON" in proc.stderr
+
+
+def test_markdown_report_has_every_problem_and_the_findings(tmp_path):
+    from experiments.cli import main
+
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps([
+        {"name": "paper", "G": {"num": [0.0119], "den": [1, 563.33, 1.809]},
+         "W1": {"num": [0.09, 1], "den": [1, 0.2]}, "W2": {"num": [0.1], "den": [1]},
+         "W3": {"num": [2.522], "den": [1, 0.23]}},
+        {"name": "first", "G": {"num": [1], "den": [1, 1]}, "W1": {"num": [1, 2], "den": [1, 0.01]},
+         "W2": {"num": [0.1], "den": [1]}, "W3": None}]))
+    md = tmp_path / "cmp.md"
+    assert main(["compare", "--problem", str(f), "--markdown", str(md)]) == 0
+    text = md.read_text()
+    assert "| paper | ok |" in text and "| first | ok |" in text
+    assert "both methods verified" in text and "relative γ_opt difference" in text
