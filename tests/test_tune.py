@@ -255,3 +255,18 @@ def test_cli_json_output(capsys, monkeypatch):
     assert set(out["weights"]) == {"W1", "W2", "W3"} and out["candidates"] == SMALL_BUDGET
     assert out["gamma"] <= 1.0 and out["steady_state_error"] <= 0.01
     assert set(out["controller"]) == {"A", "B", "C", "D"}
+
+
+def test_tune_meets_the_spec_on_the_physical_model():
+    """Issue 4 item 4, physical half: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
+    meeting every requirement, through the parallel search (a named StateSpace plant, which does not pickle)."""
+    from experiments import ehss
+
+    G = ehss.linearize(ehss.EHSSParams.alleyne_hedrick())
+    spec = TuneSpec()
+    res = tune(G, spec, search=SearchSpace(), seed=0, workers=2)
+    m = res.metrics
+    assert res.design.status == "ok"
+    assert m["gamma"] <= spec.gamma_max
+    assert m["gm_db"] >= spec.gm_min_db and m["pm_deg"] >= spec.pm_min_deg
+    assert m["s0"] <= spec.s0_max and m["overshoot"] <= spec.overshoot_max

@@ -454,9 +454,23 @@ def _evaluate_candidate(G: Any, spec: "TuneSpec", i: int, p: dict) -> tuple[dict
              "failed": m["failed"]}, d)
 
 
+def _plant_payload(G: Any) -> tuple:
+    """A picklable description of G (python-control's StateSpace objects do not pickle)."""
+    if isinstance(G, control.TransferFunction):
+        return ("tf", G.num, G.den)
+    return ("ss", np.asarray(G.A), np.asarray(G.B), np.asarray(G.C), np.asarray(G.D))
+
+
+def _plant_from_payload(payload: tuple) -> Any:
+    if payload[0] == "tf":
+        return control.tf(payload[1], payload[2])
+    return control.ss(*payload[1:])
+
+
 def _evaluate_chunk(args: tuple) -> list[dict]:
     """Worker-process entry: evaluate a chunk of candidates, return their records (designs stay behind)."""
-    G, spec, chunk = args
+    payload, spec, chunk = args
+    G = _plant_from_payload(payload)
     return [_evaluate_candidate(G, spec, i, p)[0] for i, p in chunk]
 
 
@@ -519,7 +533,8 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
         n_chunks = 4 * workers
         chunks = [sample[k::n_chunks] for k in range(n_chunks)]
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            for records in pool.map(_evaluate_chunk, [(G, spec, ch) for ch in chunks]):
+            payload = _plant_payload(G)
+            for records in pool.map(_evaluate_chunk, [(payload, spec, ch) for ch in chunks]):
                 candidates.extend(records)
         candidates.sort(key=lambda c: c["index"])
     else:
