@@ -102,6 +102,20 @@ _STATUS_TEXT = {
 # ------------------------------------------------------------------------------ signals
 
 
+
+def _finite_fields(obj: Any, names: tuple[str, ...]) -> None:
+    """Coerce the named fields of a frozen dataclass to finite floats, or raise InputError naming the field."""
+    cls = type(obj).__name__
+    for name in names:
+        v = getattr(obj, name)
+        try:
+            fv = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"{cls}.{name} must be a number, got {v!r}") from None
+        if not math.isfinite(fv):
+            raise InputError(f"{cls}.{name} = {v!r} is not finite")
+        object.__setattr__(obj, name, fv)
+
 @dataclass(frozen=True)
 class Reference:
     """A force reference r(t) [N].
@@ -127,15 +141,7 @@ class Reference:
     def __post_init__(self) -> None:
         if self.kind not in _REF_KINDS:
             raise InputError(f"Reference.kind = {self.kind!r}; use one of {sorted(_REF_KINDS)}")
-        for name in ("amplitude", "period", "offset", "delay"):
-            v = getattr(self, name)
-            try:
-                fv = float(v)
-            except (TypeError, ValueError):
-                raise InputError(f"Reference.{name} must be a number, got {v!r}") from None
-            if not math.isfinite(fv):
-                raise InputError(f"Reference.{name} = {v!r} is not finite")
-            object.__setattr__(self, name, fv)
+        _finite_fields(self, ("amplitude", "period", "offset", "delay"))
         if self.period <= 0.0:
             raise InputError(f"Reference.period = {self.period!r} must be > 0 s")
         if self.delay < 0.0:
@@ -211,15 +217,7 @@ class Disturbance:
     state_time: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("load_force", "load_time", "state_gain", "state_time"):
-            v = getattr(self, name)
-            try:
-                fv = float(v)
-            except (TypeError, ValueError):
-                raise InputError(f"Disturbance.{name} must be a number, got {v!r}") from None
-            if not math.isfinite(fv):
-                raise InputError(f"Disturbance.{name} = {v!r} is not finite")
-            object.__setattr__(self, name, fv)
+        _finite_fields(self, ("load_force", "load_time", "state_gain", "state_time"))
         if self.load_time < 0.0 or self.state_time < 0.0:
             raise InputError("Disturbance.load_time and state_time must be >= 0 s")
 

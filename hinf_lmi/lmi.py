@@ -268,14 +268,16 @@ def _build_gamma(n: int, nza: int, nu: int, nw: int):
     return prob, params, {"R": R, "g": g}
 
 
+def _plant_parameters(n: int, nz: int, nu: int, nw: int) -> tuple:
+    """cvxpy parameters A, B1, B2, C1, D11, D12 of a generalized plant (without the measurement rows)."""
+    return (cp.Parameter((n, n), name="A"), cp.Parameter((n, nw), name="B1"), cp.Parameter((n, nu), name="B2"),
+            cp.Parameter((nz, n), name="C1"), cp.Parameter((nz, nw), name="D11"),
+            cp.Parameter((nz, nu), name="D12"))
+
+
 def _build_controller(n: int, nz: int, nu: int, nw: int):
     """Full-information LMI at fixed γ_b (``u = F x + L w``, ``F = W R⁻¹``) with a bound κ on F R Fᵀ: min κ."""
-    A = cp.Parameter((n, n), name="A")
-    B1 = cp.Parameter((n, nw), name="B1")
-    B2 = cp.Parameter((n, nu), name="B2")
-    C1 = cp.Parameter((nz, n), name="C1")
-    D11 = cp.Parameter((nz, nw), name="D11")
-    D12 = cp.Parameter((nz, nu), name="D12")
+    A, B1, B2, C1, D11, D12 = _plant_parameters(n, nz, nu, nw)
     gb = cp.Parameter(nonneg=True, name="gb")
     marg = cp.Parameter(nonneg=True, name="marg")
     rho = cp.Parameter(nonneg=True, name="rho")
@@ -301,12 +303,7 @@ def _build_controller(n: int, nz: int, nu: int, nw: int):
 def _build_gamma_sf(n: int, nz: int, nu: int, nw: int):
     """min γ over the state-feedback LMI in (R, W): the fallback when B2 is so large (cheap control) that the
     normalised R-inequality is badly conditioned; by the elimination lemma it has the same optimum."""
-    A = cp.Parameter((n, n), name="A")
-    B1 = cp.Parameter((n, nw), name="B1")
-    B2 = cp.Parameter((n, nu), name="B2")
-    C1 = cp.Parameter((nz, n), name="C1")
-    D11 = cp.Parameter((nz, nw), name="D11")
-    D12 = cp.Parameter((nz, nu), name="D12")
+    A, B1, B2, C1, D11, D12 = _plant_parameters(n, nz, nu, nw)
     R = cp.Variable((n, n), symmetric=True, name="R")
     W = cp.Variable((nu, n), name="W")
     g = cp.Variable(name="g")

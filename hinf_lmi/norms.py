@@ -644,6 +644,14 @@ def spectral_abscissa(sys_or_a: Any) -> float:
     return float(np.linalg.eigvals(_gebal(a)[0]).real.max())
 
 
+def _margin_and_matrix(sys_or_a: Any, margin: float) -> tuple[float, np.ndarray]:
+    """Validate ``margin`` (finite, >= 0) and return it with the A matrix of ``sys_or_a``."""
+    margin = float(margin)
+    if not np.isfinite(margin) or margin < 0.0:
+        raise InputError(f"margin must be a finite number >= 0, got {margin}.")
+    return margin, _as_matrix_a(sys_or_a, "sys_or_A")
+
+
 def stability(sys_or_a: Any, *, margin: float = 0.0) -> StabilityResult:
     """Stability verdict of :func:`is_stable` plus an attempt to certify it (module docstring).
 
@@ -664,10 +672,7 @@ def stability(sys_or_a: Any, *, margin: float = 0.0) -> StabilityResult:
     InputError
         Bad type, non-square or non-finite matrix, or a negative/non-finite ``margin``.
     """
-    margin = float(margin)
-    if not np.isfinite(margin) or margin < 0.0:
-        raise InputError(f"margin must be a finite number >= 0, got {margin}.")
-    a = _as_matrix_a(sys_or_a, "sys_or_A")
+    margin, a = _margin_and_matrix(sys_or_a, margin)
     ab, _ = _gebal(a)
     poles = np.linalg.eigvals(ab) if a.shape[0] else np.empty(0, complex)
     return _certify(ab, poles, margin)
@@ -708,10 +713,7 @@ def is_stable(sys_or_a: Any, *, margin: float = 0.0) -> bool:
     InputError
         Bad type, non-square or non-finite matrix, or a negative/non-finite ``margin``.
     """
-    margin = float(margin)
-    if not np.isfinite(margin) or margin < 0.0:
-        raise InputError(f"margin must be a finite number >= 0, got {margin}.")
-    a = _as_matrix_a(sys_or_a, "sys_or_A")
+    margin, a = _margin_and_matrix(sys_or_a, margin)
     if a.shape[0] == 0:
         return True
     return _unstable_index(np.linalg.eigvals(_gebal(a)[0]), margin) < 0
