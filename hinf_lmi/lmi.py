@@ -57,6 +57,8 @@ STRICT_MARGIN = 1e-7
 #: The solution is recentred and re-solved while the certified γ exceeds the solver's γ by more than this (relative);
 #: the best certified γ over the solves is kept.  (The aim for γ_opt is 1e-6, the acceptance bound 1e-4.)
 RECENTER_GAP = 1e-7
+#: Eigenvalue floors (relative to λ_max(R)) tried when certifying γ from a solver's R.
+CERTIFY_FLOORS = (1e-12, 1e-10, 1e-8, 1e-6)
 #: Bumped whenever a compiled formulation changes, so stale disk caches are ignored.
 FORMULATION_VERSION = 2
 
@@ -341,6 +343,21 @@ def _r_lmi(Ar, Q, C1a, B1r, D11a, R, g):
 
 
 def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
+    """Smallest γ certified by ``R`` or by a slightly regularised ``R``.
+
+    An interior-point solution near the optimum has eigenvalues of R at round-off level (R → singular as
+    γ → γ_opt); how they are lifted to make R positive definite decides how well the solver's γ can be
+    certified, so the floors ``1e-12 … 1e-6 × λ_max(R)`` are tried and the smallest certified γ is kept.
+    """
+    best = np.inf
+    for floor in CERTIFY_FLOORS:
+        best = min(best, _certify_floor(data, R, g_hint, floor))
+        if best <= g_hint * (1 + RECENTER_GAP):
+            break
+    return best
+
+
+def _certify_floor(data: dict, R: np.ndarray, g_hint: float, floor: float) -> float:
     """Smallest γ (to ~1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
 
     The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``, so ``f(γ) = λ_max(L(γ))`` is convex and
@@ -352,7 +369,7 @@ def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
     w, U = np.linalg.eigh(R)
     if w[-1] <= 0:
         return np.inf
-    R = (U * np.maximum(w, 1e-12 * w[-1])) @ U.T
+    R = (U * np.maximum(w, floor * w[-1])) @ U.T
     L0 = _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 0.0)
     J = L0 - _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 1.0)
     g = max(g_hint, 1e-300) * (1 - 1e-4)

@@ -156,7 +156,9 @@ def _random_problem(draw):
     return G, W1, W2, W3
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: CI must be reproducible (a 450-example random search is how the certification fallback
+# CERTIFY_FLOORS was found; rerun with derandomize=False and more examples to search further)
+@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(_random_problem())
 def test_property_lmi_matches_riccati_and_verified(prob):
     G, W1, W2, W3 = prob
@@ -203,3 +205,14 @@ def test_imaginary_axis_zero_and_d21_rank():
               np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))
     with pytest.raises(RankConditionError, match="D21"):
         hinfsyn(P, 1, 1)
+
+
+def test_certification_regression_near_double_pole():
+    """Found by a random search: the solver's γ was right but its R (eigenvalues at round-off level) certified
+    only a γ 2.5e-4 too high until the certification tried regularised floors (CERTIFY_FLOORS)."""
+    G = ct.tf([2.9531706594755254], [1.0, 11.254494138332166, 19.508988276664333, 9.254494138332166])
+    W1 = ct.tf([0.640625, 0.2858716381239126], [1.0, 0.01905810920826084])
+    d_l = mixsyn(G, W1, 0.640625, None, method="lmi")
+    d_r = mixsyn(G, W1, 0.640625, None, method="riccati")
+    assert d_l.gamma_opt == pytest.approx(d_r.gamma_opt, rel=METHOD_AGREEMENT_RTOL)
+    _check_delivered(d_l)
