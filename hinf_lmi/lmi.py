@@ -60,7 +60,7 @@ RECENTER_GAP = 1e-7
 #: Eigenvalue floors (relative to λ_max(R)) tried when certifying γ from a solver's R.
 CERTIFY_FLOORS = (1e-12, 1e-10, 1e-8, 1e-6)
 #: Bumped whenever a compiled formulation changes, so stale disk caches are ignored.
-FORMULATION_VERSION = 2
+FORMULATION_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,63 @@ def normalize(A, B1, B2, C1, C2, D11, D12, D21) -> _Normalized:
 # ----------------------------------------------------------------------------------------------------------
 # compiled problems
 # ----------------------------------------------------------------------------------------------------------
+class _AffineMap:
+    """The map from parameter values to Clarabel's data, extracted from cvxpy's compiled ``ParamConeProg``.
+
+    cvxpy's DPP compilation produces a sparse tensor ``T`` with ``data = T @ [params; 1]`` for the non-zeros of
+    the conic data ``[A b]`` (fixed sparsity pattern) and a tensor for the objective.  Keeping only these arrays
+    (not cvxpy's problem objects) makes applying parameters a sparse mat-vec, and the disk cache small.
+    """
+
+    def __init__(self, pp: Any, param_ids: dict, variables: dict):
+        from cvxpy.lin_ops import lin_op as lo
+
+        pp.reduced_A.cache(False)
+        indices, indptr, shape = pp.reduced_A.problem_data_index
+        self.red = sp.csr_matrix(pp.reduced_A.reduced_mat)
+        self.indices = np.asarray(indices, dtype=np.int64)
+        self.indptr = np.asarray(indptr, dtype=np.int64)
+        self.m, ncols = shape
+        self.nvar = ncols - 1
+        self.qt = sp.csr_matrix(pp.q)
+        self.p = pp.total_param_size
+        self.const_col = pp.param_id_to_col[lo.CONSTANT_ID]
+        self.cols = {name: (pp.param_id_to_col[pid], pp.param_id_to_size[pid]) for name, pid in param_ids.items()
+                     if pid in pp.param_id_to_col}
+        self.vars = {name: (pp.var_id_to_col[v.id], v.size if not (v.attributes.get("symmetric") and v.shape)
+                            else v.shape[0] * (v.shape[0] + 1) // 2, v.shape, bool(v.attributes.get("symmetric")))
+                     for name, v in variables.items()}
+        k = self.indptr[-2]
+        self._k = k
+        self._b_rows = self.indices[k:]
+        self._A_indices = self.indices[:k]
+        self._A_indptr = self.indptr[:-1]
+
+    def apply(self, values: dict) -> tuple[np.ndarray, float, sp.csc_matrix, np.ndarray]:
+        """``(c, d, A, b)`` in Clarabel's convention ``A x + s = b`` for the given parameter values."""
+        pv = np.zeros(self.p + 1)
+        pv[self.const_col] = 1.0
+        for name, val in values.items():
+            col, size = self.cols[name]
+            pv[col:col + size] = np.asarray(val, dtype=float).ravel(order="F")
+        data = self.red @ pv
+        k = self._k
+        A = sp.csc_matrix((-data[:k], self._A_indices, self._A_indptr), shape=(self.m, self.nvar))
+        b = np.zeros(self.m)
+        b[self._b_rows] = data[k:]
+        qd = self.qt @ pv
+        return np.asarray(qd[:self.nvar]).ravel(), float(qd[self.nvar]), A, b
+
+    def split(self, x: np.ndarray) -> dict:
+        out = {}
+        for name, (col, size, shape, symmetric) in self.vars.items():
+            v = np.asarray(x[col:col + size], dtype=float)
+            if shape and symmetric and v.size != int(np.prod(shape)):
+                v = _upper_tri_to_full(shape[0]) @ v
+            out[name] = v.reshape(shape, order="F") if shape else float(v[0])
+        return out
+
+
 class _Compiled:
     """A DPP cvxpy problem compiled once per structure; solved by applying parameters and calling Clarabel.
 
@@ -151,8 +208,7 @@ class _Compiled:
         try:
             with open(path, "rb") as fh:
                 blob = pickle.load(fh)
-            self.param_prog, self.param_ids, self.var_meta, dims = (
-                blob["param_prog"], blob["param_ids"], blob["var_meta"], blob["dims"])
+            self.param_prog, dims = blob["map"], blob["dims"]
             self._cones = self._clarabel_cones(dims)
             self.from_disk = True
             self.compile_time = time.perf_counter() - t
@@ -164,10 +220,7 @@ class _Compiled:
         for p in params.values():  # cvxpy needs values to pick its reductions; DPP makes the map value-free
             p.value = np.abs(rng.standard_normal(p.shape)) + 1.0 if p.is_nonneg() else rng.standard_normal(p.shape)
         data, _chain, _inv = problem.get_problem_data(cp.CLARABEL)
-        self.param_prog = data[cp.settings.PARAM_PROB]
-        self.param_ids = {name: p.id for name, p in params.items()}
-        self.var_meta = {name: (v.id, v.shape, bool(v.attributes.get("symmetric")))
-                         for name, v in variables.items()}
+        self.param_prog = _AffineMap(data[cp.settings.PARAM_PROB], {n: p.id for n, p in params.items()}, variables)
         self._cones = self._clarabel_cones(data["dims"])
         self.compile_time = time.perf_counter() - t
         try:
@@ -176,8 +229,7 @@ class _Compiled:
 
             path.parent.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile("wb", dir=path.parent, delete=False) as fh:
-                _p.dump({"param_prog": self.param_prog, "param_ids": self.param_ids,
-                         "var_meta": self.var_meta, "dims": data["dims"]}, fh)
+                _p.dump({"map": self.param_prog, "dims": data["dims"]}, fh)
                 tmp = fh.name
             import os
 
@@ -208,8 +260,7 @@ class _Compiled:
         if self.param_prog is None:
             self._compile()
             compile_time = self.compile_time
-        idv = {self.param_ids[name]: np.asarray(val, dtype=float) for name, val in values.items()}
-        c, d, A, b = self.param_prog.apply_parameters(idv)
+        c, d, A, b = self.param_prog.apply(values)
         nvar = c.shape[0]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -217,9 +268,7 @@ class _Compiled:
         settings.tol_gap_rel = tol
         settings.tol_feas = tol
         settings.max_iter = max_iter
-        # cvxpy's cone program is  A x + b ∈ K; Clarabel's is  A' x + s = b', s ∈ K  with A' = −A
-        solver = clarabel.DefaultSolver(sp.csc_matrix((nvar, nvar)), np.asarray(c, dtype=float),
-                                        (-A).tocsc(), np.asarray(b, dtype=float), self._cones, settings)
+        solver = clarabel.DefaultSolver(sp.csc_matrix((nvar, nvar)), c, A, b, self._cones, settings)
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
@@ -228,14 +277,7 @@ class _Compiled:
         x = np.asarray(sol.x)
         if not np.all(np.isfinite(x)) or status not in ("Solved", "AlmostSolved"):
             return {}, info
-        out = {}
-        split = self.param_prog.split_solution(x, active_vars=None)
-        for name, (vid, shape, symmetric) in self.var_meta.items():
-            v = np.asarray(split[vid], dtype=float).ravel()
-            if shape and symmetric and v.size != int(np.prod(shape)):
-                v = _upper_tri_to_full(shape[0]) @ v
-            out[name] = v.reshape(shape, order="F") if shape else float(v[0])
-        return out, info
+        return self.param_prog.split(x), info
 
 
 @lru_cache(maxsize=32)

@@ -216,3 +216,30 @@ def test_certification_regression_near_double_pole():
     d_r = mixsyn(G, W1, 0.640625, None, method="riccati")
     assert d_l.gamma_opt == pytest.approx(d_r.gamma_opt, rel=METHOD_AGREEMENT_RTOL)
     _check_delivered(d_l)
+
+
+#: Our affine map and cvxpy's apply_parameters compute the same sparse mat-vec (floating-point identical up to
+#: summation order).
+AFFINE_MAP_ATOL = 1e-12
+
+
+def test_affine_map_equals_cvxpy_apply_parameters():
+    import cvxpy as cp
+
+    import hinf_lmi.lmi as L
+
+    problem, params, variables = L._build_controller(4, 3, 1, 1)
+    rng = np.random.default_rng(1)
+    for p in params.values():
+        p.value = np.abs(rng.standard_normal(p.shape)) + 1.0 if p.is_nonneg() else rng.standard_normal(p.shape)
+    data, _, _ = problem.get_problem_data(cp.CLARABEL)
+    pp = data[cp.settings.PARAM_PROB]
+    amap = L._AffineMap(pp, {n: p.id for n, p in params.items()}, variables)
+    vals = {n: (np.abs(rng.standard_normal(p.shape)) + 0.5 if p.is_nonneg() else rng.standard_normal(p.shape))
+            for n, p in params.items()}
+    c, d, A, b = amap.apply(vals)
+    c0, d0, A0, b0 = pp.apply_parameters({params[n].id: np.asarray(v) for n, v in vals.items()})
+    np.testing.assert_allclose(c, c0, atol=AFFINE_MAP_ATOL)
+    np.testing.assert_allclose(A.toarray(), (-A0).toarray(), atol=AFFINE_MAP_ATOL)
+    np.testing.assert_allclose(b, b0, atol=AFFINE_MAP_ATOL)
+    assert d == pytest.approx(d0, abs=AFFINE_MAP_ATOL)
