@@ -159,7 +159,9 @@ def write_figures(result: ReproductionResult, out_dir: str | os.PathLike, *,
         fig = _build_one(result, stem)
         for ext in ("png", "pdf"):
             p = out / f"{stem}.{ext}"
-            fig.savefig(p, dpi=_DPI)
+            # no creation date in the files: regenerating unchanged figures leaves them byte-identical
+            meta = {"CreationDate": None} if ext == "pdf" else {"Software": None}
+            fig.savefig(p, dpi=_DPI, metadata=meta)
             paths.append(p)
         say(f"wrote {stem}.png/.pdf")
     return paths
