@@ -243,3 +243,13 @@ def test_affine_map_equals_cvxpy_apply_parameters():
     np.testing.assert_allclose(A.toarray(), (-A0).toarray(), atol=AFFINE_MAP_ATOL)
     np.testing.assert_allclose(b, b0, atol=AFFINE_MAP_ATOL)
     assert d == pytest.approx(d0, abs=AFFINE_MAP_ATOL)
+
+
+def test_unstable_plant_lmi_refuses_riccati_designs():
+    """The LMI route covers stable plants and weights (exact full-information reduction); an unstable plant gets
+    a clear error pointing to the Riccati route, which designs and verifies it."""
+    G, W1 = ct.tf([1], [1, -1]), ct.tf([1, 2], [1, 0.01])
+    with pytest.raises(InputError, match=r"eigenvalue at \+1.*use method='riccati'"):
+        mixsyn(G, W1, 0.1, method="lmi")
+    d = mixsyn(G, W1, 0.1, method="riccati")
+    _check_delivered(d)
