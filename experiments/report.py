@@ -422,6 +422,10 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
               f"* W1(0) = {_fmt(w['W1_dc'])}, so the cost bounds \\|S(0)\\| ≤ γ/W1(0) = "
               f"{_fmt(w['S0_bound'], '.4f')}; measured \\|S(0)\\| = {_fmt(w['S0_measured'], '.4f')}. "
               "With γ ≈ 5 the performance weight asks for almost nothing.",
+              f"* The delivered controller is designed at 1.01·γ_opt and is one of many in that suboptimal set; the "
+              f"controller at {_fmt(w['near_optimal_backoff'], '.4f')}·γ_opt (status {w['near_optimal_status']}) has "
+              f"\\|S(0)\\| = {_fmt(w['S0_near_optimal'], '.4f')} and a loop gain of at most "
+              f"{_fmt(w['loop_gain_max_near_optimal'], '.3g')}.",
               f"* W2 = {_fmt(w['W2'])} bounds \\|KS\\| ≤ γ/W2 = {_fmt(w['KS_bound'], '.4g')}, while the plant's DC "
               f"gain is only {_fmt(w['plant_dc_gain'], '.4g')} N per unit of u; the loop gain reaches at most "
               f"{_fmt(w['loop_gain_max'], '.3g')} (crossover found: {_fmt(w['has_gain_crossover'])}).",

@@ -52,6 +52,8 @@ __all__ = [
 ]
 
 #: The paper's printed flow constants (Sec. 3, after Eq. 10): alpha [Pa/m] and beta [1/s].
+#: Backoff of the near-optimal published controller reported beside the delivered one (1.01).
+NEAR_OPTIMAL_BACKOFF = 1.0001
 PAPER_ALPHA = 3.6e-11
 PAPER_BETA = 7.6e8
 #: The paper's H-infinity condition, ||[W1 S; W2 R; W3 T]||_inf <= 1 (Sec. 4.4).
@@ -442,6 +444,14 @@ def inconsistency_evidence(G: Any = None, published: ControllerCase | None = Non
             "W3_hf_gain": w3_inf, "W3_dc": abs(float(np.real(control.dcgain(W3)))),
             "has_gain_crossover": bool(published.margins.gain_crossovers),
         }
+        # the delivered controller sits anywhere in the 1 %-suboptimal set; at the optimum W1(0)·S(0) = γ binds
+        near = mixsyn(G, W1, W2, W3, method="lmi", backoff=NEAR_OPTIMAL_BACKOFF)
+        lf = loop_functions(G, near.K)
+        ev["weights"].update({
+            "near_optimal_backoff": NEAR_OPTIMAL_BACKOFF, "near_optimal_status": near.status,
+            "S0_near_optimal": abs(float(np.real(control.dcgain(lf.S)))),
+            "loop_gain_max_near_optimal": _loop_gain_max(G, near.K),
+        })
     return ev
 
 
