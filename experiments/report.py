@@ -324,8 +324,6 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
         p = d["controllers"]["pid"]
         L.append(f"* The PID baseline: GM = {_fmt(p['gm_db'], '.3g')} dB, PM = "
                  f"{_fmt(p['pm_deg'], '.3g')}°, crossover {_fmt(p['wc_gain'], '.3g')} rad/s.")
-    for m in d["missing"]:
-        L.append(f"* Not in this run: {m}.")
     L.append(f"* All references have amplitude {_fmt(amp)} N. The Sec. 5.3 disturbance (the paper "
              "gives no formula) is d = κ F / G(0) added to the valve command, κ = "
              f"{_fmt(d['simulations']['fig13_square_disturbance']['disturbance']['fraction'])}, "

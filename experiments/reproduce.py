@@ -21,7 +21,6 @@ taken.  No file I/O happens here.
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -33,7 +32,9 @@ import numpy as np
 from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InputError
 
+from .designs import paper_weights, tuned_weights
 from .ehss import EHSSParams, operating_point, paper_plant
+from .pid import tune_pid
 from .simulate import (Disturbance, Reference, SimulationResult, section53_disturbance, simulate)
 
 __all__ = [
@@ -162,15 +163,13 @@ class ReproductionResult:
     params : EHSSParams
         The paper-calibrated nonlinear model.
     cases : dict of str to ControllerCase
-        ``published``, ``published_riccati``, ``tuned`` and ``pid`` (those available).
+        ``published``, ``published_riccati``, ``tuned`` and ``pid``.
     scenarios : tuple of Scenario
     runs : dict of (scenario key, controller name) to SimulationResult
     errors : dict of (scenario key, controller name) to str
         Simulations that failed (e.g. left the physical range), with the message.
     inconsistencies : dict
         Evidence numbers for the seed's inconsistencies (see :func:`inconsistency_evidence`).
-    missing : tuple of str
-        Controllers that could not be built (module not available), with the reason.
     quick : bool
     timings : dict
         Wall time [s] of the designs, the simulations and the whole run.
@@ -183,7 +182,6 @@ class ReproductionResult:
     runs: dict
     errors: dict
     inconsistencies: dict
-    missing: tuple
     quick: bool
     timings: dict = field(default_factory=dict)
 
@@ -203,14 +201,8 @@ class ReproductionResult:
 
 
 def published_weights() -> dict[str, control.TransferFunction]:
-    """The paper's weights (Sec. 4.4), from :func:`experiments.designs.paper_weights` when present."""
-    try:
-        designs = importlib.import_module("experiments.designs")
-        fn = getattr(designs, "paper_weights")
-    except (ImportError, AttributeError):
-        return {"W1": control.tf([0.09, 1.0], [1.0, 0.2]), "W2": control.tf([0.1], [1.0]),
-                "W3": control.tf([2.522], [1.0, 0.23])}
-    return _weights_dict(fn(), "experiments.designs.paper_weights()")
+    """The paper's weights (Sec. 4.4), from :func:`experiments.designs.paper_weights`."""
+    return _weights_dict(paper_weights(), "experiments.designs.paper_weights()")
 
 
 def _weights_dict(w: Any, where: str) -> dict[str, Any]:
@@ -287,19 +279,6 @@ def _case(name: str, G: Any, K: control.StateSpace, design: Any = None, weights:
                           tuning=tuning)
 
 
-def _optional(module: str, attr: str) -> tuple[Callable | None, str]:
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name == module:
-            return None, f"{module} is not available yet"
-        raise
-    fn = getattr(mod, attr, None)
-    if fn is None:
-        return None, f"{module}.{attr} is not available yet"
-    return fn, ""
-
-
 def _pid_controller(tuning: Any) -> control.StateSpace:
     from .simulate import controller_statespace
 
@@ -307,7 +286,7 @@ def _pid_controller(tuning: Any) -> control.StateSpace:
 
 
 def design_cases(G: Any = None, *, progress: Callable[[str], None] | None = None
-                 ) -> tuple[dict[str, ControllerCase], tuple[str, ...], dict[str, float]]:
+                 ) -> tuple[dict[str, ControllerCase], dict[str, float]]:
     """Build the controllers: published (LMI and Riccati), tuned (LMI) and PID.
 
     Parameters
@@ -320,15 +299,12 @@ def design_cases(G: Any = None, *, progress: Callable[[str], None] | None = None
     Returns
     -------
     cases : dict of str to ControllerCase
-    missing : tuple of str
-        Reasons for controllers that could not be built.
     timings : dict
         Wall time per design [s].
     """
     say = progress or (lambda _m: None)
     G = paper_plant() if G is None else G
     cases: dict[str, ControllerCase] = {}
-    missing: list[str] = []
     timings: dict[str, float] = {}
     pw = published_weights()
     for name, method in (("published", "lmi"), ("published_riccati", "riccati")):
@@ -338,36 +314,22 @@ def design_cases(G: Any = None, *, progress: Callable[[str], None] | None = None
         timings[name] = time.perf_counter() - t0
         say(f"designed {name}: gamma_opt = {d.gamma_opt:.6g}, status {d.status} "
             f"({timings[name]:.2f} s)")
-    fn, why = _optional("experiments.designs", "tuned_weights")
-    if fn is None:
-        missing.append(f"tuned: {why}")
-        say(f"skipped tuned design: {why}")
-    else:
-        t0 = time.perf_counter()
-        tw = _weights_dict(fn(), "experiments.designs.tuned_weights()")
-        d = mixsyn(G, tw["W1"], tw["W2"], tw["W3"], method="lmi")
-        cases["tuned"] = _case("tuned", G, d.K, d, tw)
-        timings["tuned"] = time.perf_counter() - t0
-        say(f"designed tuned: gamma_opt = {d.gamma_opt:.6g}, status {d.status} "
-            f"({timings['tuned']:.2f} s)")
-    fn, why = _optional("experiments.pid", "tune_pid")
-    if fn is None:
-        missing.append(f"pid: {why}")
-        say(f"skipped PID: {why}")
-    else:
-        t0 = time.perf_counter()
-        kw: dict[str, float] = {}
-        if "tuned" in cases:  # same input budget as the tuned H-infinity design (issue 3, item 6)
-            step = Reference("step", FORCE_AMPLITUDE, 1.0)
-            u_max = simulate(G, cases["tuned"].K, step, PID_BUDGET_HORIZON,
-                             rtol=LTI_RTOL).metrics.peak_u
-            kw = {"u_max": float(u_max), "step_amplitude": FORCE_AMPLITUDE}
-        tuning = fn(G, **kw)
-        cases["pid"] = _case("pid", G, _pid_controller(tuning), tuning=tuning)
-        timings["pid"] = time.perf_counter() - t0
-        say(f"tuned PID: crossover {tuning.crossover_target:.4g} rad/s, limited by "
-            f"{tuning.limited_by} ({timings['pid']:.2f} s)")
-    return cases, tuple(missing), timings
+    t0 = time.perf_counter()
+    tw = _weights_dict(tuned_weights(), "experiments.designs.tuned_weights()")
+    d = mixsyn(G, tw["W1"], tw["W2"], tw["W3"], method="lmi")
+    cases["tuned"] = _case("tuned", G, d.K, d, tw)
+    timings["tuned"] = time.perf_counter() - t0
+    say(f"designed tuned: gamma_opt = {d.gamma_opt:.6g}, status {d.status} ({timings['tuned']:.2f} s)")
+    t0 = time.perf_counter()
+    # the PID gets the same input budget as the tuned H-infinity design (issue 3, item 6)
+    step = Reference("step", FORCE_AMPLITUDE, 1.0)
+    u_max = simulate(G, cases["tuned"].K, step, PID_BUDGET_HORIZON, rtol=LTI_RTOL).metrics.peak_u
+    tuning = tune_pid(G, u_max=float(u_max), step_amplitude=FORCE_AMPLITUDE)
+    cases["pid"] = _case("pid", G, _pid_controller(tuning), tuning=tuning)
+    timings["pid"] = time.perf_counter() - t0
+    say(f"tuned PID: crossover {tuning.crossover_target:.4g} rad/s, limited by "
+        f"{tuning.limited_by} ({timings['pid']:.2f} s)")
+    return cases, timings
 
 
 # ---------------------------------------------------------------------------------- evidence
@@ -483,7 +445,7 @@ def reproduce(*, quick: bool = False, progress: Callable[[str], None] | None = N
     t_start = time.perf_counter()
     G = paper_plant()
     params = EHSSParams.paper_calibrated()
-    cases, missing, timings = design_cases(G, progress=say)
+    cases, timings = design_cases(G, progress=say)
     scen = scenarios(quick=quick)
     n_points = 801 if quick else 2001
     runs: dict[tuple[str, str], SimulationResult] = {}
@@ -505,7 +467,7 @@ def reproduce(*, quick: bool = False, progress: Callable[[str], None] | None = N
     ev = inconsistency_evidence(G, cases["published"])
     timings["total"] = time.perf_counter() - t_start
     return ReproductionResult(plant=G, params=params, cases=cases, scenarios=scen, runs=runs,
-                              errors=errors, inconsistencies=ev, missing=missing, quick=quick,
+                              errors=errors, inconsistencies=ev, quick=quick,
                               timings=timings)
 
 
@@ -623,7 +585,6 @@ def _result_dict(r: ReproductionResult) -> dict[str, Any]:
         "disturbance_rejection": rej,
         "hinf_over_pid_rms": vs,
         "inconsistencies": r.inconsistencies,
-        "missing": list(r.missing),
         "timings_s": dict(r.timings),
     }
 

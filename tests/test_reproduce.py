@@ -17,6 +17,7 @@ import pytest
 from experiments import reproduce as rp
 from experiments.ehss import EHSSParams, paper_plant
 from experiments.simulate import simulate
+from weights.tune import TuneSpec
 
 #: The published problem's optimal gamma (issue 5, item 6), both by LMI and by Riccati.
 GAMMA_OPT_PAPER = 4.9748
@@ -45,12 +46,12 @@ STEP_N = 1.0
 
 @pytest.fixture(scope="module")
 def cases():
-    c, missing, _ = rp.design_cases()
-    return c, missing
+    c, _ = rp.design_cases()
+    return c
 
 
 def test_published_gamma_opt_lmi_and_riccati(cases):
-    c, _ = cases
+    c = cases
     for name in ("published", "published_riccati"):
         d = c[name].design
         assert d.status == "ok", name
@@ -59,7 +60,7 @@ def test_published_gamma_opt_lmi_and_riccati(cases):
 
 
 def test_published_design_barely_acts(cases):
-    c, _ = cases
+    c = cases
     pub = c["published"]
     assert S0_DELIVERED_MIN <= pub.s0
     # the cost itself bounds |W1(0) S(0)| <= gamma (W1(0) = 5)
@@ -87,11 +88,8 @@ def test_near_optimal_published_controller_matches_the_measured_numbers(method):
 
 
 def test_tuned_design_meets_its_spec(cases):
-    c, missing = cases
-    if "tuned" not in c:
-        pytest.skip(f"tuned design not available: {missing}")
-    spec_mod = pytest.importorskip("weights.tune")
-    spec = spec_mod.TuneSpec()
+    c = cases
+    spec = TuneSpec()
     t = c["tuned"]
     assert t.design.status == "ok"
     assert t.design.gamma <= spec.gamma_max
@@ -105,9 +103,7 @@ def test_tuned_design_meets_its_spec(cases):
 
 
 def test_pid_meets_its_tuning_target(cases):
-    c, missing = cases
-    if "pid" not in c:
-        pytest.skip(f"PID not available: {missing}")
+    c = cases
     pid = c["pid"]
     tun = pid.tuning
     assert pid.margins.stable
@@ -136,7 +132,7 @@ PID_WC_REL_TOL = 1e-5
 
 
 def test_inconsistency_evidence_is_consistent(cases):
-    c, _ = cases
+    c = cases
     ev = rp.inconsistency_evidence(paper_plant(), c["published"])
     ah = EHSSParams.alleyne_hedrick()
     k = ev["constants"]
