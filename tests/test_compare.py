@@ -22,8 +22,6 @@ from experiments.compare import (
 from hinf_lmi.errors import InputError
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-PROBLEMS = SHARED / "reference" / "problems.json"
 
 #: gamma_slycot is trusted as the optimum where SB10AD's own controller reaches it to this (reference README).
 CONFIRMED_RTOL = 1e-5
@@ -33,20 +31,14 @@ GAMMA_REF_RTOL = 1e-4
 STAT_RTOL = 1e-12
 
 
-def _reference() -> list[dict]:
-    if not PROBLEMS.exists():
-        pytest.skip(f"reference problems not found at {PROBLEMS} (../shared beside the checkout)")
-    return json.loads(PROBLEMS.read_text())
-
-
 #: A subset of the reference set that keeps this test fast: the paper's problem and cases of different
 #: structure (no W3, W3 present, unstable-zero plant); the synthesis tests run the whole set.
 SUBSET = ("paper", "case00", "case01", "case03")
 
 
 @pytest.fixture(scope="module")
-def reference_result():
-    data = [d for d in _reference() if d["name"] in SUBSET]
+def reference_result(reference_problems):
+    data = [d for d in reference_problems if d["name"] in SUBSET]
     assert [d["name"] for d in data] == list(SUBSET)
     return data, compare(data)
 
@@ -171,8 +163,8 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
                           cwd=REPO, timeout=300)
 
 
-def test_cli_compare_json(tmp_path):
-    data = _reference()
+def test_cli_compare_json(tmp_path, reference_problems):
+    data = reference_problems
     f = tmp_path / "two.json"
     f.write_text(json.dumps([data[0], data[1]]))
     proc = _cli("compare", "--problem", str(f), "--json")

@@ -8,9 +8,7 @@ References: pointwise frequency-response identities, python-control's ``stabilit
 from __future__ import annotations
 
 import dataclasses
-import json
 import warnings
-from pathlib import Path
 
 import control
 import numpy as np
@@ -20,8 +18,6 @@ from hinf_lmi.errors import DimensionError, DiscreteTimeError, InputError
 from hinf_lmi.loops import BANDWIDTH_DB_DROP, LoopFunctions, LoopMargins, loop_functions, margins
 from hinf_lmi.norms import hinf_norm
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-PROBLEMS = SHARED / "reference" / "problems.json"
 
 #: Frequency-response identities (S + T = I etc.) on small well-conditioned loops: round-off.
 IDENTITY_RTOL = 1e-11
@@ -297,11 +293,9 @@ def test_even_loop_lies_on_real_axis() -> None:
     assert not m.stable
 
 
-def test_paper_design_barely_acts() -> None:
+def test_paper_design_barely_acts(reference_problems) -> None:
     """The seed paper's design: |S(0)| ~ 0.995, loop gain < 0.006, so |L| never crosses 1."""
-    if not PROBLEMS.is_file():
-        pytest.skip(f"reference problems not found at {PROBLEMS} (needs ../shared next to repo)")
-    prob = next(p for p in json.loads(PROBLEMS.read_text()) if p["name"] == "paper")
+    prob = next(p for p in reference_problems if p["name"] == "paper")
     tf = {key: control.tf(prob[key]["num"], prob[key]["den"]) for key in ("G", "W1", "W2", "W3")}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -7,9 +7,7 @@ independent dense-grid evaluation of the frequency response (gebal-balanced, wit
 from __future__ import annotations
 
 import dataclasses
-import json
 import warnings
-from pathlib import Path
 
 import control
 import numpy as np
@@ -27,8 +25,6 @@ from hinf_lmi.norms import (
     stability,
 )
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-PROBLEMS = SHARED / "reference" / "problems.json"
 
 #: Agreement with control.linfnorm(tol=1e-12): both are within 2e-10 of the norm by construction.
 LINFNORM_RTOL = 1e-9
@@ -302,7 +298,7 @@ def test_random_systems_against_linfnorm_and_grid() -> None:
     assert n_arbitrated <= 0.1 * n_bad
 
 
-def test_reference_problem_closed_loops() -> None:
+def test_reference_problem_closed_loops(reference_problems) -> None:
     """Closed loops of control.mixsyn (SLICOT SB10AD) controllers on the reference problems.
 
     These controllers have poles at 1e6..1e10 rad/s, so most closed loops are ill-conditioned:
@@ -314,9 +310,7 @@ def test_reference_problem_closed_loops() -> None:
     frequency where the 40-digit value is lower); elsewhere the arbitration tolerance is the
     accuracy estimate (we are consistent and miss no peak AB13DD found).
     """
-    if not PROBLEMS.is_file():
-        pytest.skip(f"reference problems not found at {PROBLEMS} (needs ../shared next to repo)")
-    problems = json.loads(PROBLEMS.read_text())
+    problems = reference_problems
     n_well = n_agree = n_agree_stored = 0
     for prob in problems:
         w3 = tf_of(prob["W3"]) if prob["W3"] else None
