@@ -20,7 +20,7 @@ import argparse
 import importlib
 import sys
 import warnings
-from typing import Sequence
+from typing import Any, Sequence
 
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 _COMMAND_MODULES = (
@@ -30,6 +30,15 @@ _COMMAND_MODULES = (
     "experiments.cli_reproduce",  # reproduce
     "experiments.cli_sweep",    # sweep, compare
 )
+
+
+def statespace_json(sys_: Any) -> dict:
+    """``{"A", "B", "C", "D"}`` of a state-space model as nested lists of floats (empty A, B, C without states)."""
+    import numpy as np
+
+    n = int(getattr(sys_, "nstates", 0))
+    mats = {k: np.atleast_2d(np.asarray(getattr(sys_, k), dtype=float)) for k in ("A", "B", "C", "D")}
+    return {k: ([] if n == 0 and k != "D" else [[float(v) for v in row] for row in m]) for k, m in mats.items()}
 
 
 def build_parser() -> argparse.ArgumentParser:

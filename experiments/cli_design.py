@@ -17,11 +17,8 @@ import numpy as np
 
 from hinf_lmi.errors import HinfLmiError
 
+from .cli import statespace_json
 from .compare import problem_from_dict, read_problem_file
-
-
-def _matrix(M: Any) -> list:
-    return np.asarray(M, dtype=float).tolist()
 
 
 def design_record(name: str, d: Any) -> dict:
@@ -34,7 +31,7 @@ def design_record(name: str, d: Any) -> dict:
         "gamma_opt": d.gamma_opt,
         "gamma": d.gamma if math.isfinite(d.gamma) else None,
         "stable": bool(d.stable),
-        "controller": {"A": _matrix(K.A), "B": _matrix(K.B), "C": _matrix(K.C), "D": _matrix(K.D)},
+        "controller": statespace_json(K),
         "controller_order": int(d.controller_order),
         "max_controller_pole": float(d.max_controller_pole),
         "time_s": {"setup": d.timings.get("setup", 0.0), "solve": d.timings.get("solve", 0.0),

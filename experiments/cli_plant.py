@@ -17,6 +17,8 @@ import math
 import time
 from typing import Any
 
+from .cli import statespace_json
+
 #: Default reference amplitude [N] per model: the paper's figures are normalised (unit step);
 #: on the physical actuator 1 kN (29 % of its stall force) exercises the nonlinearity.
 DEFAULT_AMPLITUDE = {"paper": 1.0, "physical": 1000.0}
@@ -33,12 +35,6 @@ def _num(x: float) -> float | str | None:
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return x
-
-
-def _matrix(m: Any) -> list[list[float]]:
-    import numpy as np
-
-    return [[float(v) for v in row] for row in np.atleast_2d(np.asarray(m, dtype=float))]
 
 
 def _pairs(values: Any) -> list[list[float]]:
@@ -86,7 +82,7 @@ def linearize_report(model: str, force: float = 0.0, order: int = 2) -> dict[str
                             "state_names": ["x_p", "v_p", "P_L", "x_v"], "Kq": float(op.Kq),
                             "Kc": float(op.Kc), "valve_branch": int(op.valve_branch)},
         "state_names": list(G.state_labels),
-        "A": _matrix(G.A), "B": _matrix(G.B), "C": _matrix(G.C), "D": _matrix(G.D),
+        **statespace_json(G),
         "poles": _pairs(np.sort_complex(poles)), "zeros": _pairs(np.sort_complex(zeros)),
         "dc_gain": dc,
     }
@@ -234,8 +230,7 @@ def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float
     wall = time.perf_counter() - t0
     info = dict(info)
     Kss = sim.controller_statespace(K)
-    info.update({"A": _matrix(Kss.A) if Kss.nstates else [], "B": _matrix(Kss.B) if Kss.nstates else [],
-                 "C": _matrix(Kss.C) if Kss.nstates else [], "D": _matrix(Kss.D)})
+    info.update(statespace_json(Kss))
     return res, info, wall, jit
 
 

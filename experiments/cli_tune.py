@@ -14,6 +14,8 @@ import sys
 import time
 from typing import Any
 
+from .cli import statespace_json
+
 
 def _plant(name: str) -> Any:
     from hinf_lmi.errors import InputError
@@ -73,7 +75,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             "gamma_opt": m["gamma_opt"], "gamma": m["gamma"], "gm_db": _num(m["gm_db"]),
             "pm_deg": _num(m["pm_deg"]), "bandwidth": _num(m["bandwidth"]), "overshoot": m["overshoot"],
             "steady_state_error": m["s0"], "ks_peak": m["ks_peak"], "settling_time": _num(m["settling_time"]),
-            "controller": {k: getattr(K, k).tolist() for k in ("A", "B", "C", "D")},
+            "controller": statespace_json(K),
             "candidates": len(res.candidates), "feasible": res.n_feasible,
             "pareto": [{"index": p["index"], "bandwidth": p["bandwidth"], "robustness": p["robustness"]}
                        for p in res.pareto],
