@@ -253,3 +253,18 @@ def test_unstable_plant_lmi_refuses_riccati_designs():
         mixsyn(G, W1, 0.1, method="lmi")
     d = mixsyn(G, W1, 0.1, method="riccati")
     _check_delivered(d)
+
+
+def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
+    """A conic solver that fails every attempt (after the documented remedies) gives a SolverError naming the
+    problem and the way out, not a traceback or a None."""
+    import hinf_lmi.lmi as L
+    from hinf_lmi.errors import SolverError
+
+    def failing(self, values, tol=L.SOLVER_TOL, max_iter=200):
+        return {}, {"status": "NumericalError", "iterations": 7, "solve_time": 0.0, "obj_primal": np.nan,
+                    "obj_dual": np.nan, "compile_time": 0.0}
+
+    monkeypatch.setattr(L._Compiled, "solve", failing)
+    with pytest.raises(SolverError, match=r"NumericalError.*method='riccati'"):
+        mixsyn(*paper_problem, method="lmi")
