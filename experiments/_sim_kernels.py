@@ -27,6 +27,9 @@ import math
 import numpy as np
 from numba import njit
 
+from .ehss import ORIFICE_TRANSITION
+from .ehss import orifice_root as _orifice_root_py
+
 # --- reference kinds ---------------------------------------------------------------------
 REF_CONST = 0
 REF_STEP = 1
@@ -108,21 +111,8 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
     return np.ascontiguousarray(np.concatenate([np.asarray(x, dtype=np.float64) for x in parts]))
 
 
-#: Laminar transition width of the orifice law as a fraction of Ps (= ehss.ORIFICE_TRANSITION).
-ORIFICE_TRANSITION = 1e-4
-
-
-@njit(cache=True)
-def orifice_root(dp, ps):
-    """``(r, dr/d dp)`` of the regularized orifice law (see :func:`experiments.ehss.orifice_root`)."""
-    if dp <= 0.0:
-        return 0.0, 0.0
-    delta = ORIFICE_TRANSITION * ps
-    if dp >= delta:
-        root = math.sqrt(dp)
-        return root, 0.5 / root
-    sd = math.sqrt(delta)
-    return 1.5 * dp / sd - 0.5 * dp * dp / (delta * sd), 1.5 / sd - dp / (delta * sd)
+#: The regularized orifice law of :func:`experiments.ehss.orifice_root`, compiled (one definition of the law).
+orifice_root = njit(cache=True)(_orifice_root_py)
 
 
 @njit(cache=True)

@@ -768,6 +768,23 @@ def _fail_message(status: int, t_fail: float, z: np.ndarray, names: tuple[str, .
 # ------------------------------------------------------------------------------ simulate
 
 
+
+def _loop_prologue(params: Any, controller: Any, linear: bool, saturation: Any) -> tuple:
+    """What :func:`simulate` and :func:`simulate_reference` both need: the prepared controller (and its time
+    map), the plant setup, the saturation vector, the sizes and the controller matrices as flat arrays."""
+    k, t_map = _prepared_controller(controller_statespace(controller))
+    lin = bool(linear) or not isinstance(params, EHSSParams)
+    setup = _plant_setup(params, lin)
+    satp = _saturation_vector(saturation)
+    npl = setup.jac_lin.shape[0]
+    nk = k.nstates
+    ak = np.ascontiguousarray(np.asarray(k.A, dtype=float).reshape(nk, nk))
+    bk = np.ascontiguousarray(np.asarray(k.B, dtype=float).reshape(nk))
+    ck = np.ascontiguousarray(np.asarray(k.C, dtype=float).reshape(nk))
+    dk = float(np.asarray(k.D, dtype=float)[0, 0])
+    return k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk
+
+
 def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Reference | str,
              t_final: float, *, linear: bool = False, disturbance: Disturbance | None = None,
              sample_time: float | None = None, saturation: float | tuple[float, float] | None = None,
@@ -822,16 +839,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     _check_common(t_final, float(rtol), n_points, sample_time)
     if discretization not in ("tustin", "zoh"):
         raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
-    k, t_map = _prepared_controller(controller_statespace(controller))
-    lin = bool(linear) or not isinstance(params, EHSSParams)
-    setup = _plant_setup(params, lin)
-    satp = _saturation_vector(saturation)
-    npl = setup.jac_lin.shape[0]
-    nk = k.nstates
-    ak = np.ascontiguousarray(np.asarray(k.A, dtype=float).reshape(nk, nk))
-    bk = np.ascontiguousarray(np.asarray(k.B, dtype=float).reshape(nk))
-    ck = np.ascontiguousarray(np.asarray(k.C, dtype=float).reshape(nk))
-    dk = float(np.asarray(k.D, dtype=float)[0, 0])
+    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
     cont = sample_time is None
     if cont:
         ad, bd, cd, dd = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
@@ -937,16 +945,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
     ref = _as_reference(reference)
     dist = disturbance if disturbance is not None else Disturbance()
     _check_common(float(t_final), float(rtol), n_points, None)
-    k, t_map = _prepared_controller(controller_statespace(controller))
-    lin = bool(linear) or not isinstance(params, EHSSParams)
-    setup = _plant_setup(params, lin)
-    satp = _saturation_vector(saturation)
-    npl = setup.jac_lin.shape[0]
-    nk = k.nstates
-    ak = np.asarray(k.A, dtype=float).reshape(nk, nk)
-    bk = np.asarray(k.B, dtype=float).reshape(nk)
-    ck = np.asarray(k.C, dtype=float).reshape(nk)
-    dk = float(np.asarray(k.D, dtype=float)[0, 0])
+    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
     scales = _state_scales(setup, k, ref.peak, dist.load_force)
     atol = atol_factor * float(rtol) * scales
     breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
