@@ -70,7 +70,8 @@ MAX_FACTOR = 10.0
 
 
 # --- layout of the packed parameter vector P (one array: cheap calls) --------------------
-#: header: mode (0 nonlinear EHSS, 1 linear plant), plant order, controller order in the ODE
+#: header: mode (0 nonlinear EHSS, 1 linear plant), plant order (nonlinear: 4 states for a mass load,
+#: 2 -- P_L, x_v -- for a rigid one), controller order in the ODE
 #: (0 for a digital controller), controller feedthrough D_K, continuous controller (1) or
 #: digital (0)
 H_MODE = 0
@@ -92,7 +93,7 @@ OFF_MAT = 29
 
 def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
     """Build the packed parameter vector P (plain Python, called once per simulation)."""
-    npl = 4 if mode == 0 else ap.shape[0]
+    npl = (2 if plant[10] > 0.5 else 4) if mode == 0 else ap.shape[0]
     nk = ak.shape[0]
     head = np.zeros(OFF_MAT)
     head[H_MODE] = mode
@@ -115,7 +116,7 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
 orifice_root = njit(cache=True)(_orifice_root_py)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ref_value(t, tmid, P):
     """Reference r(t); the piece of a piecewise signal is chosen by ``tmid``.
 
@@ -144,19 +145,12 @@ def ref_value(t, tmid, P):
     return off - amp
 
 
-@njit(cache=True)
-def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
-    """Closed-loop right-hand side ``f`` (and Jacobian ``J``) at (t, z).
-
-    ``z = [plant states, controller states (continuous controller only)]``; ``P`` is the packed
-    parameter vector (see :func:`pack`).  ``aux`` receives
-    ``[r, F_measured, u, d, flow_clamped, input_saturated]``.
-    """
+@njit(cache=True, inline="always")
+def _offsets(P):
+    """Sizes and the offsets of the plant/controller matrices in ``P``."""
     mode = int(P[H_MODE])
     npl = int(P[H_NPL])
     nk = int(P[H_NK])
-    dk = P[H_DK]
-    cont = P[H_CONT] > 0.5
     o_ap = OFF_MAT
     o_bu = o_ap + (npl * npl if mode == 1 else 0)
     o_bl = o_bu + (npl if mode == 1 else 0)
@@ -164,9 +158,22 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
     o_ak = o_cp + (npl if mode == 1 else 0)
     o_bk = o_ak + nk * nk
     o_ck = o_bk + nk
-    # forces
+    return mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck
+
+
+@njit(cache=True, inline="always")
+def _signals(t, z, tmid, uhold, P):
+    """The loop's signals at (t, z): ``(r, F_true, F_measured, e, u, d, u_plant, plant load force,
+    input_saturated, state_disturbance_on)``.
+
+    Nonlinear EHSS states are ``[x_p, v_p, P_L, x_v]`` (mass load) or ``[P_L, x_v]`` (rigid load,
+    whose clamped piston states are identically zero and are left out of the ODE).
+    """
+    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    dk = P[H_DK]
+    cont = P[H_CONT] > 0.5
     if mode == 0:
-        f_true = P[OFF_PLANT] * z[2]
+        f_true = P[OFF_PLANT] * z[npl - 2]
     else:
         f_true = 0.0
         for i in range(npl):
@@ -196,7 +203,41 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
     gain = P[OFF_DIST + 2]
     state_on = gain != 0.0 and tmid >= P[OFF_DIST + 3]
     d = gain * f_true if state_on else 0.0
-    up = us + d
+    return r, f_true, f_meas, e, us, d, us + d, plant_fload, sat_hit, state_on
+
+
+@njit(cache=True, inline="always")
+def loop_signals(t, z, tmid, uhold, P, aux):
+    """Only the recorded signals of :func:`loop_eval` (``aux``), without the right-hand side."""
+    r, _, f_meas, _, us, d, _, _, sat_hit, _ = _signals(t, z, tmid, uhold, P)
+    clamped = False
+    if P[H_MODE] < 0.5:
+        npl = int(P[H_NPL])
+        x3 = z[npl - 2]
+        x4 = z[npl - 1]
+        ps = P[OFF_PLANT + 7]
+        s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
+        clamped = ps - s * x3 < ORIFICE_TRANSITION * ps and x4 != 0.0
+    aux[0] = r
+    aux[1] = f_meas
+    aux[2] = us
+    aux[3] = d
+    aux[4] = 1.0 if clamped else 0.0
+    aux[5] = 1.0 if sat_hit else 0.0
+
+
+@njit(cache=True, inline="always")
+def _rhs(t, z, tmid, uhold, P, f, aux):
+    """Closed-loop right-hand side ``f`` at (t, z) (inlined into the integrator's hot path).
+
+    ``z = [plant states, controller states (continuous controller only)]``; ``P`` is the packed
+    parameter vector (see :func:`pack`).  ``aux`` receives
+    ``[r, F_measured, u, d, flow_clamped, input_saturated]``.
+    """
+    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    i3 = npl - 2
+    i4 = npl - 1
+    r, f_true, f_meas, e, us, d, up, plant_fload, sat_hit, state_on = _signals(t, z, tmid, uhold, P)
     clamped = False
     # plant
     if mode == 0:
@@ -211,22 +252,20 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
         tau = P[OFF_PLANT + 8]
         kv = P[OFF_PLANT + 9]
         rigid = P[OFF_PLANT + 10] > 0.5
-        x3 = z[2]
-        x4 = z[3]
+        x3 = z[i3]
+        x4 = z[i4]
         s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
         dp = ps - s * x3
         root, _ = orifice_root(dp, ps)
         flow = gamma * x4 * root
         clamped = dp < ORIFICE_TRANSITION * ps and x4 != 0.0
         if rigid:
-            f[0] = 0.0
-            f[1] = 0.0
-            f[2] = -beta * x3 + flow
+            f[0] = -beta * x3 + flow
         else:
             f[0] = z[1]
             f[1] = (-k * z[0] - b * z[1] + A * x3 - plant_fload) / m
             f[2] = -alpha * z[1] - beta * x3 + flow
-        f[3] = (-x4 + kv * up) / tau
+        f[i4] = (-x4 + kv * up) / tau
     else:
         for i in range(npl):
             acc = P[o_bu + i] * up + P[o_bl + i] * plant_fload
@@ -246,8 +285,18 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
     aux[3] = d
     aux[4] = 1.0 if clamped else 0.0
     aux[5] = 1.0 if sat_hit else 0.0
-    if not want_jac:
-        return
+
+
+@njit(cache=True)
+def loop_jac(t, z, tmid, uhold, P, J):
+    """Analytic Jacobian ``J`` of the closed-loop right-hand side at (t, z)."""
+    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    dk = P[H_DK]
+    cont = P[H_CONT] > 0.5
+    i3 = npl - 2
+    i4 = npl - 1
+    _, _, _, _, _, _, _, _, sat_hit, state_on = _signals(t, z, tmid, uhold, P)
+    gain = P[OFF_DIST + 2]
     n = npl + nk
     for i in range(n):
         for j in range(n):
@@ -258,23 +307,23 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
     if mode == 0:
         A = P[OFF_PLANT]
         m = P[OFF_PLANT + 1]
-        c[2] = A
-        ju[3] = P[OFF_PLANT + 9] / P[OFF_PLANT + 8]
+        c[i3] = A
+        ju[i4] = P[OFF_PLANT + 9] / P[OFF_PLANT + 8]
         if P[OFF_PLANT + 10] < 0.5:
             J[0, 1] = 1.0
             J[1, 0] = -P[OFF_PLANT + 3] / m
             J[1, 1] = -P[OFF_PLANT + 2] / m
             J[1, 2] = A / m
             J[2, 1] = -P[OFF_PLANT + 4]
-        J[2, 2] = -P[OFF_PLANT + 5]
-        x3 = z[2]
-        x4 = z[3]
+        J[i3, i3] = -P[OFF_PLANT + 5]
+        x3 = z[i3]
+        x4 = z[i4]
         ps = P[OFF_PLANT + 7]
         s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
         root, droot = orifice_root(ps - s * x3, ps)
-        J[2, 2] += -P[OFF_PLANT + 6] * abs(x4) * droot
-        J[2, 3] = P[OFF_PLANT + 6] * root
-        J[3, 3] = -1.0 / P[OFF_PLANT + 8]
+        J[i3, i3] += -P[OFF_PLANT + 6] * abs(x4) * droot
+        J[i3, i4] = P[OFF_PLANT + 6] * root
+        J[i4, i4] = -1.0 / P[OFF_PLANT + 8]
     else:
         for i in range(npl):
             c[i] = P[o_cp + i]
@@ -303,9 +352,22 @@ def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
             J[npl + i, npl + j] = P[o_ak + i * nk + j]
 
 
+@njit(cache=True)
+def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
+    """Closed-loop right-hand side ``f`` (and Jacobian ``J``) at (t, z).
+
+    ``z = [plant states, controller states (continuous controller only)]``; ``P`` is the packed
+    parameter vector (see :func:`pack`).  ``aux`` receives
+    ``[r, F_measured, u, d, flow_clamped, input_saturated]``.
+    """
+    _rhs(t, z, tmid, uhold, P, f, aux)
+    if want_jac:
+        loop_jac(t, z, tmid, uhold, P, J)
+
+
 @njit(cache=True, inline="always")
-def _eval(sc, t, y, tmid, uhold, P, f, J, want_jac, aux):
-    """:func:`loop_eval` in scaled coordinates y = z / sc (f and J scaled accordingly).
+def _eval_inline(sc, t, y, tmid, uhold, P, f, J, want_jac, aux):
+    """:func:`loop_eval` in scaled coordinates (inlined: the Newton iteration's hot path) y = z / sc (f and J scaled accordingly).
 
     ``sc`` has length 2n: the scales, then a work buffer for the physical state.
     """
@@ -313,13 +375,21 @@ def _eval(sc, t, y, tmid, uhold, P, f, J, want_jac, aux):
     z = sc[n:]
     for i in range(n):
         z[i] = y[i] * sc[i]
-    loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux)
+    _rhs(t, z, tmid, uhold, P, f, aux)
+    if want_jac:
+        loop_jac(t, z, tmid, uhold, P, J)
     for i in range(n):
         f[i] /= sc[i]
     if want_jac:
         for i in range(n):
             for j in range(n):
                 J[i, j] *= sc[j] / sc[i]
+
+
+@njit(cache=True)
+def _eval(sc, t, y, tmid, uhold, P, f, J, want_jac, aux):
+    """:func:`_eval_inline` as a call (everywhere but the hot path, to keep compilation short)."""
+    _eval_inline(sc, t, y, tmid, uhold, P, f, J, want_jac, aux)
 
 
 @njit(cache=True)
@@ -352,7 +422,7 @@ def lu_factor(M, piv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_solve(M, piv, b):
     """Solve in place with the factors of :func:`lu_factor`."""
     n = M.shape[0]
@@ -374,7 +444,7 @@ def lu_solve(M, piv, b):
         b[i] = acc / M[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rms_scaled(v, scale):
     acc = 0.0
     n = v.shape[0]
@@ -384,7 +454,7 @@ def _rms_scaled(v, scale):
     return math.sqrt(acc / n)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _all_finite(v):
     for i in range(v.shape[0]):
         if not math.isfinite(v[i]):
@@ -408,7 +478,7 @@ def _factor_pair(J, h, LUr, pivr, LUc, pivc):
     return ok1 and ok2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _collocation(sc, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, tmid, uhold, P,
                  Z, F, fbuf, Jdummy, aux, stats, W, dW, ytmp, freal, fcpx):
     """Simplified Newton iteration for the Radau collocation system (Hairer-Wanner IV.8)."""
@@ -431,7 +501,7 @@ def _collocation(sc, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, tmid, uhold,
         for i in range(3):
             for j in range(n):
                 ytmp[j] = y[j] + Z[i, j]
-            _eval(sc, t + h * RC[i], ytmp, tmid, uhold, P, fbuf, Jdummy, False, aux)
+            _eval_inline(sc, t + h * RC[i], ytmp, tmid, uhold, P, fbuf, Jdummy, False, aux)
             stats[2] += 1
             for j in range(n):
                 F[i, j] = fbuf[j]
@@ -523,7 +593,7 @@ def _record(sc, j, t, tmid, y, npl, nk, cont, xkd, uhold, P, fbuf, Jd, aux, out_
     for i in range(nk):
         out_z[j, npl + i] = y[npl + i] * sc[npl + i] if cont else xkd[i]
     for i in range(6):
-        out_aux[j, i] = aux[i]
+        out_aux[i, j] = aux[i]
 
 
 @njit(cache=True)
@@ -544,7 +614,8 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     ``stop_flag`` bit 1: discontinuity (restart the step history), bit 2: controller sample
     (digital mode).  ``stats`` = [steps, rejected, rhs, jac, lu, flow-clamped steps,
     input-saturated steps, status]; ``fstats`` = [first flow-clamp time, min step, max step,
-    failure time].
+    failure time].  ``out_z`` (n_out, n) receives the states and ``out_aux`` (6, n_out) the signals r, F, u, d and
+    the flow-clamped and input-saturated flags at the output times.
     """
     mode = int(P[H_MODE])
     npl = int(P[H_NPL])
@@ -774,13 +845,13 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                 for j in range(n):
                     yint[j] = (y_old[j] + Q[j, 0] * xx + Q[j, 1] * xx * xx
                                + Q[j, 2] * xx * xx * xx) * sc[j]
-                loop_eval(t_out[j_out], yint, tmid, uhold, P, fbuf, Jd, False, aux)
+                loop_signals(t_out[j_out], yint, tmid, uhold, P, aux)
                 for i in range(npl):
                     out_z[j_out, i] = yint[i]
                 for i in range(nk_ctrl):
                     out_z[j_out, npl + i] = yint[npl + i] if cont else xkd[i]
                 for i in range(6):
-                    out_aux[j_out, i] = aux[i]
+                    out_aux[i, j_out] = aux[i]
                 j_out += 1
             for j in range(n):
                 y[j] = ytmp[j]
@@ -792,7 +863,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                 for i in range(n):
                     fail_z[i] = y[i] * sc[i]
                 return
-            if mode == 0 and abs(y[2] * sc[2]) > pmax:
+            if mode == 0 and abs(y[npl - 2] * sc[npl - 2]) > pmax:
                 stats[7] = 2
                 fstats[3] = t
                 for i in range(n):
@@ -834,3 +905,78 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                 P, fbuf, Jd, aux, out_z, out_aux)
         j_out += 1
     stats[7] = 0
+
+
+@njit(cache=True)
+def tracking_metrics(t, r, F, u, is_step, t0, r_final, step, band, period):
+    """Tracking metrics of sampled signals in one pass (see :func:`experiments.simulate.compute_metrics`).
+
+    Trapezoidal integrals on the given grid.  Returns ``(iae, itae, rms, overshoot, settling,
+    steady_state_error, peak_u)``; ``is_step`` selects step metrics (overshoot, 2 % settling time
+    after ``t0``, final error) or periodic ones (RMS error over the last ``period``).
+    """
+    n = t.shape[0]
+    iae = 0.0
+    itae = 0.0
+    ise = 0.0
+    peak_u = abs(u[0])
+    ae_prev = abs(r[0] - F[0])
+    e2_prev = (r[0] - F[0]) ** 2
+    w_prev = max(t[0] - t0, 0.0) * ae_prev
+    for i in range(1, n):
+        e = r[i] - F[i]
+        ae = abs(e)
+        w = max(t[i] - t0, 0.0) * ae
+        dt = t[i] - t[i - 1]
+        iae += 0.5 * (ae + ae_prev) * dt
+        itae += 0.5 * (w + w_prev) * dt
+        ise += 0.5 * (e * e + e2_prev) * dt
+        ae_prev = ae
+        w_prev = w
+        e2_prev = e * e
+        if abs(u[i]) > peak_u:
+            peak_u = abs(u[i])
+    rms = math.sqrt(ise / (t[n - 1] - t[0]))
+    overshoot = math.nan
+    settling = math.nan
+    if is_step:
+        if step != 0.0:
+            sgn = 1.0 if step > 0.0 else -1.0
+            first = -1
+            exc_max = -math.inf
+            last_out = -1
+            for i in range(n):
+                if t[i] >= t0:
+                    if first < 0:
+                        first = i
+                    dev = F[i] - r_final
+                    if dev * sgn > exc_max:
+                        exc_max = dev * sgn
+                    if abs(dev) > band * abs(step):
+                        last_out = i
+            if first >= 0:
+                overshoot = max(0.0, exc_max) / abs(step) * 100.0
+                if last_out < 0:
+                    settling = 0.0
+                elif last_out == n - 1:
+                    settling = math.inf
+                else:
+                    settling = t[last_out + 1] - t0
+        sse = r_final - F[n - 1]
+    else:
+        sse = math.nan
+        if t[n - 1] - t0 >= period * (1.0 - 1e-12):
+            tstart = t[n - 1] - period
+            acc = 0.0
+            j0 = -1
+            for i in range(n):
+                if t[i] >= tstart:
+                    if j0 < 0:
+                        j0 = i
+                    elif i > j0:
+                        e1 = r[i] - F[i]
+                        e0 = r[i - 1] - F[i - 1]
+                        acc += 0.5 * (e1 * e1 + e0 * e0) * (t[i] - t[i - 1])
+            if j0 >= 0 and j0 < n - 1:
+                sse = math.sqrt(acc / (t[n - 1] - t[j0]))
+    return iae, itae, rms, overshoot, settling, sse, peak_u

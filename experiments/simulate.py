@@ -319,10 +319,6 @@ class Metrics:
         return out
 
 
-def _trapz(y: np.ndarray, t: np.ndarray) -> float:
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
-
-
 def compute_metrics(t: Any, r: Any, F: Any, u: Any, reference: Reference | None = None,
                     *, settle_band: float = 0.02) -> Metrics:
     """Tracking metrics of sampled signals (trapezoidal integrals on the given grid).
@@ -341,50 +337,25 @@ def compute_metrics(t: Any, r: Any, F: Any, u: Any, reference: Reference | None 
     -------
     Metrics
     """
-    t = np.asarray(t, dtype=float)
-    r = np.asarray(r, dtype=float)
-    F = np.asarray(F, dtype=float)
-    u = np.asarray(u, dtype=float)
+    t, r, F, u = (np.ascontiguousarray(x, dtype=float) for x in (t, r, F, u))
     if not (t.ndim == r.ndim == F.ndim == u.ndim == 1 and t.size == r.size == F.size == u.size):
         raise InputError("t, r, F, u must be 1-D arrays of the same length")
     if t.size < 2 or np.any(np.diff(t) <= 0):
         raise InputError("t must hold at least two strictly increasing times")
-    e = r - F
-    ae = np.abs(e)
-    horizon = t[-1] - t[0]
+    return _metrics(t, r, F, u, reference, settle_band)
+
+
+def _metrics(t: np.ndarray, r: np.ndarray, F: np.ndarray, u: np.ndarray,
+             reference: Reference | None, settle_band: float) -> Metrics:
+    """:func:`compute_metrics` on validated float arrays (one compiled pass)."""
     if reference is None:
-        kind, t0, r_final, step = "step", t[0], r[-1], r[-1] - r[0]
+        is_step, t0, r_final, step, period = True, t[0], r[-1], r[-1] - r[0], 1.0
     else:
-        kind, t0 = reference.kind, reference.delay
+        is_step, t0, period = reference.kind == "step", reference.delay, reference.period
         r_final, step = reference.offset + reference.amplitude, reference.amplitude
-    iae = _trapz(ae, t)
-    itae = _trapz(np.clip(t - t0, 0.0, None) * ae, t)
-    rms = math.sqrt(_trapz(e * e, t) / horizon)
-    peak_u = float(np.max(np.abs(u)))
-    overshoot = settling = float("nan")
-    if kind == "step":
-        after = t >= t0
-        if step != 0.0 and np.any(after):
-            exc = (F[after] - r_final) * math.copysign(1.0, step)
-            overshoot = max(0.0, float(np.max(exc))) / abs(step) * 100.0
-            outside = np.abs(F[after] - r_final) > settle_band * abs(step)
-            ta = t[after]
-            if not np.any(outside):
-                settling = 0.0
-            elif outside[-1]:
-                settling = float("inf")
-            else:
-                last = int(np.nonzero(outside)[0][-1])
-                settling = float(ta[last + 1] - t0)
-        sse = float(r_final - F[-1])
-    else:
-        period = reference.period
-        if t[-1] - t0 >= period * (1 - 1e-12):
-            sel = t >= t[-1] - period
-            ts, es = t[sel], e[sel]
-            sse = math.sqrt(_trapz(es * es, ts) / (ts[-1] - ts[0])) if ts.size > 1 else float("nan")
-        else:
-            sse = float("nan")
+    iae, itae, rms, overshoot, settling, sse, peak_u = _k.tracking_metrics(
+        t, r, F, u, is_step, float(t0), float(r_final), float(step), float(settle_band),
+        float(period))
     return Metrics(iae=iae, itae=itae, rms_error=rms, overshoot=overshoot,
                    settling_time=settling, steady_state_error=sse, peak_u=peak_u)
 
@@ -571,6 +542,17 @@ def _prepared_controller(k: control.StateSpace) -> tuple[control.StateSpace, np.
 
 
 def _plant_setup(plant: Any, linear: bool) -> _Setup:
+    if isinstance(plant, EHSSParams):
+        return _ehss_setup(plant, bool(linear))     # cached: parameters are frozen and hashable
+    return _plant_setup_uncached(plant, linear)
+
+
+@functools.lru_cache(maxsize=128)
+def _ehss_setup(plant: EHSSParams, linear: bool) -> _Setup:
+    return _plant_setup_uncached(plant, linear)
+
+
+def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
     empty2 = np.zeros((0, 0))
     empty1 = np.zeros(0)
     if isinstance(plant, EHSSParams):
@@ -579,8 +561,11 @@ def _plant_setup(plant: Any, linear: bool) -> _Setup:
             from .ehss import jacobian
             jx, ju = jacobian(np.zeros(4), p)
             c = np.array([0.0, 0.0, p.A, 0.0])
+            # a rigid load's clamped piston states are identically zero: the ODE leaves them out
+            keep = slice(2, 4) if p.rigid else slice(0, 4)
             return _Setup(0, p.kernel_vector(), empty2, empty1, empty1, empty1, p.rigid,
-                          ("x_p", "v_p", "P_L", "x_v"), jx, ju, c, p)
+                          tuple(p.state_names), jx[keep, keep].copy(), ju[keep].copy(),
+                          c[keep].copy(), p)
         g = linearize(p, load_input=not p.rigid)
         ap = np.asarray(g.A, dtype=float)
         bu = np.asarray(g.B, dtype=float)[:, 0].copy()
@@ -684,8 +669,19 @@ def _stop_grid(t_final: float, n_points: int, breaks: np.ndarray,
     """Integration stops (0, discontinuities, samples, t_final) with flags, and output times.
 
     Flag bit 1 marks a discontinuity of the reference/disturbance, bit 2 a controller sample.
-    Output times within round-off of a stop are snapped onto it.
+    Output times within round-off of a stop are snapped onto it.  Cached (repeated runs and
+    sweeps use one grid many times); the arrays returned are fresh copies.
     """
+    breaks = np.ascontiguousarray(breaks, dtype=float)
+    stops, flags, t_out = _stop_grid_cached(float(t_final), int(n_points), breaks.tobytes(),
+                                            None if sample_time is None else float(sample_time))
+    return stops.copy(), flags.copy(), t_out.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _stop_grid_cached(t_final: float, n_points: int, breaks_bytes: bytes,
+                      sample_time: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    breaks = np.frombuffer(breaks_bytes)
     tol = 1e-12 * t_final
     t_out = np.linspace(0.0, t_final, n_points)
     cand = [np.array([0.0, t_final]), np.asarray(breaks, dtype=float)]
@@ -866,7 +862,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
                 ck if cont else np.zeros(0), dk if cont else 0.0, cont, ref.kernel_vector(), distp,
                 satp)
     out_z = np.zeros((n_out, npl + nk))
-    out_aux = np.zeros((n_out, 6))
+    out_aux = np.zeros((6, n_out))     # rows: r, F, u, d, flow clamped, input saturated
     stats = np.zeros(8, dtype=np.int64)
     fstats = np.zeros(4)
     fail_z = np.zeros(nz)
@@ -879,15 +875,15 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
                  mstep, MAX_STEPS + 2 * stops.size, pmax, zmax, out_z, out_aux, stats, fstats, fail_z)
     wall = time.perf_counter() - t0
     status = int(stats[7])
-    names = setup.state_names if setup.mode == 1 else ("x_p", "v_p", "P_L", "x_v")
+    names = setup.state_names
     if status != 0:
         raise SimulationError(_fail_message(status, float(fstats[3]), fail_z, names, npl))
-    r_arr, f_arr, u_arr, d_arr = (out_aux[:, i].copy() for i in range(4))
-    metrics = compute_metrics(t_rec, r_arr, f_arr, u_arr, ref)
+    r_arr, f_arr, u_arr, d_arr = out_aux[0], out_aux[1], out_aux[2], out_aux[3]
+    metrics = _metrics(t_rec, r_arr, f_arr, u_arr, ref, 0.02)
     result = SimulationResult(
         t=t_rec, r=r_arr, F=f_arr, u=u_arr, d=d_arr, x=out_z[:, :npl].copy(),
         xk=out_z[:, npl:] @ t_map.T if cont else out_z[:, npl:].copy(),
-        state_names=tuple(names), flow_saturated=out_aux[:, 4] > 0.5, metrics=metrics, linear=lin,
+        state_names=tuple(names), flow_saturated=out_aux[4] > 0.5, metrics=metrics, linear=lin,
         sample_time=None if cont else float(sample_time), n_steps=int(stats[0]),
         n_rejected=int(stats[1]), n_rhs=int(stats[2]), n_jac=int(stats[3]), n_lu=int(stats[4]),
         n_flow_saturated_steps=int(stats[5]), n_input_saturated_steps=int(stats[6]),
@@ -952,6 +948,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
     stops, flags, t_rec = _stop_grid(float(t_final), int(n_points), breaks, None)
     p = setup.params
     mode = setup.mode
+    i3, i4 = npl - 2, npl - 1     # P_L and x_v in the nonlinear model's state vector
     if mode == 0:
         A, m, b, kk = p.A, p.m, p.b, p.k
         alpha, beta, gamma, ps, tau, kv = p.alpha, p.beta, p.gamma, p.Ps, p.tau, p.K
@@ -962,7 +959,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
 
     def signals(t, z, tmid):
         if mode == 0:
-            f_true = A * z[2]
+            f_true = A * z[i3]
         else:
             f_true = float(cp @ z[:npl])
         fload = dist.load_force if (dist.load_force != 0.0 and tmid >= dist.load_time) else 0.0
@@ -996,18 +993,17 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
             up = us + d
             dz = np.empty(npl + nk)
             if mode == 0:
-                x1, x2, x3, x4 = z[0], z[1], z[2], z[3]
+                x3, x4 = z[i3], z[i4]
                 s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
                 flow = gamma * x4 * orifice_root(ps - s * x3, ps)[0]
                 if rigid:
-                    dz[0] = 0.0
-                    dz[1] = 0.0
-                    dz[2] = -beta * x3 + flow
+                    dz[0] = -beta * x3 + flow
                 else:
+                    x1, x2 = z[0], z[1]
                     dz[0] = x2
                     dz[1] = (-kk * x1 - b * x2 + A * x3 - pfl) / m
                     dz[2] = -alpha * x2 - beta * x3 + flow
-                dz[3] = (-x4 + kv * up) / tau
+                dz[i4] = (-x4 + kv * up) / tau
             else:
                 dz[:npl] = ap @ z[:npl] + bu * up + bl * pfl
             if nk:
@@ -1019,21 +1015,23 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
             n = npl + nk
             J = np.zeros((n, n))
             if mode == 0:
-                c = np.array([0.0, 0.0, A, 0.0])
-                ju = np.array([0.0, 0.0, 0.0, kv / tau])
+                c = np.zeros(npl)
+                c[i3] = A
+                ju = np.zeros(npl)
+                ju[i4] = kv / tau
                 if not rigid:
                     J[0, 1] = 1.0
                     J[1, 0] = -kk / m
                     J[1, 1] = -b / m
                     J[1, 2] = A / m
                     J[2, 1] = -alpha
-                J[2, 2] = -beta
-                x3, x4 = z[2], z[3]
+                J[i3, i3] = -beta
+                x3, x4 = z[i3], z[i4]
                 s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
                 root, droot = orifice_root(ps - s * x3, ps)
-                J[2, 2] += -gamma * abs(x4) * droot
-                J[2, 3] = gamma * root
-                J[3, 3] = -1.0 / tau
+                J[i3, i3] += -gamma * abs(x4) * droot
+                J[i3, i4] = gamma * root
+                J[i4, i4] = -1.0 / tau
             else:
                 c, ju = cp, bu
                 J[:npl, :npl] = ap
@@ -1107,10 +1105,10 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
         r, _, f_meas, _, us, d, _, _, _ = signals(tj, out_z[j], tmid)
         out_sig[j] = (r, f_meas, us, d)
     metrics = compute_metrics(t_rec, out_sig[:, 0], out_sig[:, 1], out_sig[:, 2], ref)
-    names = setup.state_names if mode == 1 else ("x_p", "v_p", "P_L", "x_v")
+    names = setup.state_names
     flow_sat = np.zeros(n_out, dtype=bool)
     if mode == 0:
-        x3, x4 = out_z[:, 2], out_z[:, 3]
+        x3, x4 = out_z[:, i3], out_z[:, i4]
         flow_sat = (x4 != 0) & (p.Ps - np.sign(x4) * x3 < _k.ORIFICE_TRANSITION * p.Ps)
     return SimulationResult(
         t=t_rec, r=out_sig[:, 0].copy(), F=out_sig[:, 1].copy(), u=out_sig[:, 2].copy(),

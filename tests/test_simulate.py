@@ -230,6 +230,56 @@ def test_periodic_steady_state_error_is_the_last_period_rms():
     assert math.isnan(m.overshoot) and math.isnan(m.settling_time)
 
 
+#: The compiled one-pass metrics against the numpy definition: the same trapezoidal sums, summed
+#: in a different order (round-off only).
+SUMMATION_RTOL = 1e-12
+#: F = A P_L is recorded from the same state: round-off only.
+RECORD_RTOL = 1e-12
+
+
+def _numpy_metrics(t, r, F, u, t0, r_final, step, band):
+    """The step metrics by their definitions, in plain numpy (the compiled pass must agree)."""
+    trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))  # noqa: E731
+    e = r - F
+    after = t >= t0
+    dev = F[after] - r_final
+    outside = np.abs(dev) > band * abs(step)
+    if not outside.any():
+        settle = 0.0
+    elif outside[-1]:
+        settle = math.inf
+    else:
+        settle = float(t[after][np.nonzero(outside)[0][-1] + 1] - t0)
+    return (trap(np.abs(e)), trap(np.clip(t - t0, 0.0, None) * np.abs(e)),
+            math.sqrt(trap(e * e) / (t[-1] - t[0])),
+            max(0.0, float(np.max(dev * np.sign(step)))) / abs(step) * 100.0, settle,
+            r_final - F[-1], float(np.max(np.abs(u))))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_compiled_metrics_match_their_numpy_definition(seed):
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(1e-3, 1e-2, 400))])
+    ref = Reference("step", amplitude=float(rng.uniform(0.5, 2.0)), offset=float(rng.normal()),
+                    delay=float(rng.uniform(0.0, 1.0)))
+    r = ref.value(t)
+    F = ref.offset + ref.amplitude * (1 - np.exp(-t / 0.3)) * (t >= ref.delay) \
+        + 0.05 * rng.normal(size=t.size)
+    u = rng.normal(size=t.size)
+    m = compute_metrics(t, r, F, u, ref, settle_band=0.1)
+    expected = _numpy_metrics(t, r, F, u, ref.delay, ref.offset + ref.amplitude,
+                              ref.amplitude, 0.1)
+    got = (m.iae, m.itae, m.rms_error, m.overshoot, m.settling_time, m.steady_state_error,
+           m.peak_u)
+    np.testing.assert_allclose(got, expected, rtol=SUMMATION_RTOL)
+
+
+def test_rigid_load_integrates_only_pressure_and_spool(paper, pid_paper):
+    res = simulate(paper, pid_paper, Reference("step", 100.0), 0.05, n_points=51)
+    assert res.state_names == ("P_L", "x_v") and res.x.shape == (51, 2)
+    np.testing.assert_allclose(res.F, paper.A * res.x[:, 0], rtol=RECORD_RTOL)
+
+
 # ------------------------------------------------------------------------------ errors
 
 
