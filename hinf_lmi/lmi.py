@@ -491,7 +491,7 @@ def _gamma_data(N: _Normalized, T: np.ndarray) -> dict:
 
 
 def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: float = SOLVER_TOL,
-                  gamma: float | None = None) -> LmiSolution:
+                  gamma: float | None = None, omega_max: float | None = None) -> LmiSolution:
     """Optimal γ and a controller at ``backoff × γ_opt`` by the LMI route described in the module docstring.
 
     Parameters
@@ -506,6 +506,9 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
         Clarabel's gap and feasibility tolerances.
     gamma : float, optional
         Design the controller at this γ instead (it must be ≥ γ_opt).
+    omega_max : float, optional
+        Bandwidth scale of the fast-pole test; used to choose among candidate controllers when
+        ``A − B1 D21⁻¹ C2`` is unstable (:func:`hinf_lmi.lmi_unstable.lmi_synthesis_general`).
 
     Returns
     -------
@@ -514,7 +517,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     Raises
     ------
     InputError
-        D21 not square invertible or ``A − B1 D21⁻¹ C2`` not Hurwitz (the LMI route's scope; use Riccati).
+        D21 not square invertible (the LMI route's scope; use Riccati), or ``A − B1 D21⁻¹ C2`` with an
+        eigenvalue on the imaginary axis.
     SolverError, InfeasibleError
     """
     t0 = time.perf_counter()
@@ -528,10 +532,10 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     Atil = A - B1 @ np.linalg.solve(D21, C2)
     ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
     if n and np.max(ea.real) >= -1e-12 * max(1.0, np.max(np.abs(ea))):
-        worst = ea[np.argmax(ea.real)]
-        raise InputError(
-            f"A − B1·D21⁻¹·C2 has an eigenvalue at {worst.real:+.4g}{worst.imag:+.4g}j (an unstable plant or "
-            "weight): the LMI route implemented here covers stable plants and weights; use method='riccati'")
+        # an unstable plant (or weight): the S-inequality matters on the unstable part of Ã
+        from .lmi_unstable import lmi_synthesis_general
+
+        return lmi_synthesis_general(P, nmeas, ncon, backoff=backoff, omega_max=omega_max, gamma=gamma, tol=tol)
     N = normalize(A, B1, B2, C1, C2, D11, D12, D21)
     nza = nz - nu
     T = _lqr_coordinates(N.A, N.B2, N.C1, N.D12)

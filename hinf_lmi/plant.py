@@ -261,6 +261,45 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
     return ss
 
 
+#: Validated weights (and their pole/zero scales) by value: sweeps and weight searches re-design with the same
+#: weights many times, and converting, checking and balancing a weight costs more than the rest of the plant.
+_WEIGHT_CACHE: dict = {}
+_WEIGHT_CACHE_SIZE = 256
+
+
+def _value_key(sys: Any) -> tuple | None:
+    """A hashable key for a system's *value* (coefficients or matrices), or None if it has no simple one."""
+    if isinstance(sys, (int, float, np.integer, np.floating)):
+        return ("gain", float(sys))
+    if isinstance(sys, np.ndarray) and sys.ndim <= 2:
+        return ("gain", sys.shape, np.asarray(sys, dtype=float).tobytes())
+    if isinstance(sys, ct.TransferFunction):
+        entries = tuple((np.asarray(sys.num[i][j], dtype=float).tobytes(),
+                         np.asarray(sys.den[i][j], dtype=float).tobytes())
+                        for i in range(sys.noutputs) for j in range(sys.ninputs))
+        return ("tf", sys.noutputs, sys.ninputs, sys.dt, entries)
+    if isinstance(sys, ct.StateSpace):
+        mats = tuple((np.shape(M), np.asarray(M, dtype=float).tobytes()) for M in (sys.A, sys.B, sys.C, sys.D))
+        return ("ss", sys.dt, mats)
+    return None
+
+
+def _weight(W: SystemLike, name: str, integrator_shift: float | None) -> tuple[ct.StateSpace, float]:
+    """:func:`as_statespace` of a weight and its pole/zero scale, cached by value (errors are never cached)."""
+    key = _value_key(W)
+    if key is not None:
+        key = (key, name, integrator_shift)
+        hit = _WEIGHT_CACHE.get(key)
+        if hit is not None:
+            return hit
+    out = (as_statespace(W, name, weight=True, integrator_shift=integrator_shift), _zeros_poles_scale(W))
+    if key is not None:
+        if len(_WEIGHT_CACHE) >= _WEIGHT_CACHE_SIZE:
+            _WEIGHT_CACHE.pop(next(iter(_WEIGHT_CACHE)))
+        _WEIGHT_CACHE[key] = out
+    return out
+
+
 def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | None:
     """A 1×1 weight on a size-vector signal becomes diag(W, ..., W)."""
     if W is None:
@@ -358,11 +397,12 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
         raise InputError(f"integrator_shift must be a positive finite number, got {integrator_shift!r}")
     Gs = as_statespace(G, "G", weight=False)
     p, m = Gs.noutputs, Gs.ninputs
-    W1s = _expand(as_statespace(W1, "W1", weight=True, integrator_shift=integrator_shift), p, "W1")
-    W2s = _expand(None if W2 is None else as_statespace(W2, "W2", weight=True,
-                                                       integrator_shift=integrator_shift), m, "W2")
-    W3s = _expand(None if W3 is None else as_statespace(W3, "W3", weight=True,
-                                                       integrator_shift=integrator_shift), p, "W3")
+    W1c, sc1 = _weight(W1, "W1", integrator_shift)
+    W2c, sc2 = (None, 1.0) if W2 is None else _weight(W2, "W2", integrator_shift)
+    W3c, sc3 = (None, 1.0) if W3 is None else _weight(W3, "W3", integrator_shift)
+    W1s = _expand(W1c, p, "W1")
+    W2s = _expand(W2c, m, "W2")
+    W3s = _expand(W3c, p, "W3")
 
     blocks = [("G", Gs), ("W1", W1s), ("W2", W2s), ("W3", W3s)]
     ns = {k: (0 if s is None else s.nstates) for k, s in blocks}
@@ -422,4 +462,4 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
         D[row:row + nz3, u_cols] = D3 @ Dg
     P = ct.ss(A, B, C, D)
     return GeneralizedPlant(P=P, nmeas=p, ncon=m, G=Gs, W1=W1s, W2=W2s, W3=W3s,
-                            omega_max=_zeros_poles_scale(G, W1, W2, W3), state_blocks=ns)
+                            omega_max=max(_zeros_poles_scale(G), sc1, sc2, sc3), state_blocks=ns)

@@ -339,9 +339,10 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
         P0 = ct.ss(P.A, P.B, P.C, D0)
     t_checks = time.perf_counter() - t0
     tol = (solver_opts or {}).get("tol", None)
+    om = _omega_max_of(P) if omega_max is None else float(omega_max)
     if method == "lmi":
         kw = {} if tol is None else {"tol": float(tol)}
-        sol = lmi_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma, **kw)
+        sol = lmi_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma, omega_max=om, **kw)
     else:
         from .riccati import riccati_synthesis
 
@@ -358,7 +359,6 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     timings = {"setup": t_checks + sol.timings.get("setup", 0.0),
                "solve": sol.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
     timings.update({k: v for k, v in sol.timings.items() if k != "setup"})
-    om = _omega_max_of(P) if omega_max is None else float(omega_max)
     design = _verify(P, nmeas, ncon, Kt, method, sol.gamma_opt, gb, backoff, om, timings, diag)
     total = time.perf_counter() - t0
     design.timings["total"] = total

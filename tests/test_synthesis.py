@@ -245,14 +245,75 @@ def test_affine_map_equals_cvxpy_apply_parameters():
     assert d == pytest.approx(d0, abs=AFFINE_MAP_ATOL)
 
 
-def test_unstable_plant_lmi_refuses_riccati_designs():
-    """The LMI route covers stable plants and weights (exact full-information reduction); an unstable plant gets
-    a clear error pointing to the Riccati route, which designs and verifies it."""
-    G, W1 = ct.tf([1], [1, -1]), ct.tf([1, 2], [1, 0.01])
-    with pytest.raises(InputError, match=r"eigenvalue at \+1.*use method='riccati'"):
-        mixsyn(G, W1, 0.1, method="lmi")
-    d = mixsyn(G, W1, 0.1, method="riccati")
+#: LMI and Riccati γ_opt on unstable plants: both near-exact (certified LMI root, SB10AD bisection to 1e-9 relative).
+UNSTABLE_AGREEMENT_RTOL = 1e-5
+
+UNSTABLE_HAND_PROBLEMS = [
+    ("1/(s-1)", ct.tf([1], [1, -1]), ct.tf([1, 2], [1, 0.01]), 0.1, None),
+    ("1/((s-1)(s+2))", ct.tf([1], [1, 1, -2]), ct.tf([0.5, 1], [1, 0.001]), 0.1, None),
+    ("1/((s-1)(s+2)), W3", ct.tf([1], [1, 1, -2]), ct.tf([0.5, 1], [1, 0.001]), 0.1,
+     ct.tf([1, 2.5], [0.01, 10])),
+    ("10/(s^2-0.5s+4)", ct.tf([10], [1, -0.5, 4]), ct.tf([0.5, 2], [1, 0.002]), 0.05, None),
+]
+
+
+@pytest.mark.parametrize("name,G,W1,W2,W3", UNSTABLE_HAND_PROBLEMS, ids=[p[0] for p in UNSTABLE_HAND_PROBLEMS])
+def test_unstable_plant_lmi_matches_riccati_and_is_verified(name, G, W1, W2, W3):
+    """Unstable plants: γ_opt from the reduced LMI (S-inequality on the unstable part of Ã) agrees with SB10AD,
+    and the LMI controller (stable-part copy + SGC controller) passes the same verification."""
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    r = mixsyn(G, W1, W2, W3, method="riccati")
+    assert d.diagnostics["n_unstable"] >= 1
+    assert d.gamma_opt == pytest.approx(r.gamma_opt, rel=UNSTABLE_AGREEMENT_RTOL)
     _check_delivered(d)
+
+
+def _random_unstable(rng):
+    order = int(rng.integers(1, 4))
+    scale = 10 ** rng.uniform(-1, 1)
+    poles = [scale * 10 ** rng.uniform(-0.5, 0.5)] + [-scale * 10 ** rng.uniform(-1, 1.5) for _ in range(order - 1)]
+    den = np.real(np.poly(poles))
+    G = ct.tf([10 ** rng.uniform(-1, 1) * abs(den[-1])], den)
+    wb = scale * 10 ** rng.uniform(0.0, 1.0)
+    W1 = ct.tf([1 / rng.uniform(1.5, 3.0), wb], [1, wb * 10 ** rng.uniform(-4, -2)])
+    W2 = float(10 ** rng.uniform(-2, -0.5))
+    return G, W1, W2
+
+
+def test_unstable_plants_never_report_a_wrong_ok():
+    """On random unstable plants the LMI γ_opt always matches SB10AD (where SB10AD's controller verifies), and a
+    design is either verified "ok" or says it is not; a controller LMI with no feasible point is a SolverError
+    that still reports the certified γ_opt."""
+    from hinf_lmi.errors import SolverError
+
+    rng = np.random.default_rng(7)
+    n_ok = 0
+    for _ in range(6):
+        G, W1, W2 = _random_unstable(rng)
+        r = mixsyn(G, W1, W2, method="riccati")
+        try:
+            d = mixsyn(G, W1, W2, method="lmi")
+        except SolverError as exc:
+            assert "γ_opt =" in str(exc) and "method='riccati'" in str(exc)
+            continue
+        if r.status == "ok":
+            assert d.gamma_opt == pytest.approx(r.gamma_opt, rel=UNSTABLE_AGREEMENT_RTOL)
+        if d.status == "ok":
+            _check_delivered(d)
+            n_ok += 1
+        else:
+            assert d.status in ("unstable", "unverified", "fast_poles")
+    assert n_ok >= 4  # measured 6/6 for this seed; the controller step is the weak part (see the issue note)
+
+
+def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
+    import hinf_lmi.lmi_unstable as U
+    from hinf_lmi.errors import SolverError
+
+    monkeypatch.setattr(U, "CONTROLLER_ATTEMPTS", ())
+    G, W1, W2, W3 = UNSTABLE_HAND_PROBLEMS[0][1:]
+    with pytest.raises(SolverError, match=r"γ_opt = [0-9.]+ \(certified\).*method='riccati'"):
+        mixsyn(G, W1, W2, W3, method="lmi")
 
 
 def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
