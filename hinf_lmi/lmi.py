@@ -471,6 +471,93 @@ def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
         return np.eye(n)
 
 
+#: Relative regularisation of the central full-information Riccati equation (its solution then satisfies the
+#: R-inequality strictly, by this margin relative to the equation's scale).
+CENTRAL_EPS = 1e-9
+
+
+def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The central full-information gain ``u = F x + L w`` at ``γ_b``, from the R-inequality itself.
+
+    In the normalised coordinates (``D12 = [0; I]``, z = [z_a; z_b]) the choice ``W = −C1b R − γ B2ᵀ``,
+    ``L = −D11b`` turns the full-information LMI (the bounded-real LMI of the closed loop) *exactly* into the
+    R-inequality of the γ minimisation (complete the square in the z_b block).  A Schur complement on its
+    ``[−γI D11a; D11aᵀ −γI]`` block and ``X = R⁻¹`` make that the Riccati inequality
+    ``Âᵀ X + X Â + X Ŵ X + Ĝ ≺ 0`` with ``Â = Ar + B1r N21 C1a``, ``Ĝ = C1aᵀ N11 C1a``,
+    ``Ŵ = B1r N22 B1rᵀ − γ B2 B2ᵀ`` and ``N = −[−γI D11a; D11aᵀ −γI]⁻¹``; its stabilising solution (of the
+    equation with ``Ĝ + ε I``, from the stable invariant subspace of the Hamiltonian) satisfies it strictly, and
+    ``F = W R⁻¹ = −C1b − γ B2ᵀ X`` needs no inverse.  This is the full-information part of the central H∞
+    controller (Doyle–Glover–Khargonekar–Francis), here derived from and certified by the LMI.
+
+    Returns ``(F, L, X, margin)`` (``margin``: smallest eigenvalue of minus the Riccati inequality's left side,
+    positive when it holds strictly), or None when γ_b is too small for a stabilising solution or the computation is
+    numerically unreliable (the caller then solves the controller LMI instead).
+    """
+    n, nw = B1.shape
+    nu = B2.shape[1]
+    C1a, C1b = C1[:nza], C1[nza:]
+    D11a, D11b = D11[:nza], D11[nza:]
+    Ar = A - B2 @ C1b
+    B1r = B1 - B2 @ D11b
+    M = np.block([[-gb * np.eye(nza), D11a], [D11a.T, -gb * np.eye(nw)]])
+    try:
+        if np.linalg.eigvalsh(M)[-1] >= 0:       # ‖D11a‖ ≥ γ_b: no solution at this γ
+            return None
+        Nm = -np.linalg.inv(M)
+        N11, N12, N22 = Nm[:nza, :nza], Nm[:nza, nza:], Nm[nza:, nza:]
+        Ah = Ar + B1r @ N12.T @ C1a
+        G = _sym(C1a.T @ N11 @ C1a)
+        Wm = _sym(B1r @ N22 @ B1r.T - gb * B2 @ B2.T)
+        scale = max(1.0, float(np.max(np.abs(G))), float(np.max(np.abs(Wm))))
+        G = G + CENTRAL_EPS * scale * np.eye(n)
+        H = np.block([[Ah, Wm], [-G, -Ah.T]])
+        w, V = np.linalg.eig(H)
+        order = np.argsort(w.real)
+        stable = order[:n]
+        if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
+            return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+        V1, V2 = V[:n, stable], V[n:, stable]
+        if np.linalg.cond(V1) > 1e10:
+            return None
+        X = _sym(np.real(np.linalg.solve(V1.T, V2.T)).T)
+        if np.linalg.eigvalsh(X)[0] < -1e-9 * max(1.0, float(np.max(np.abs(X)))):
+            return None
+        res = Ah.T @ X + X @ Ah + X @ Wm @ X + G
+        if not np.all(np.isfinite(res)) or np.max(np.abs(res)) > 1e-6 * scale * max(1.0, np.max(np.abs(X))) ** 2:
+            return None
+        # margin of the Riccati inequality (with the unregularised Ĝ): ≈ ε·scale > 0 when it holds strictly
+        margin = float(np.linalg.eigvalsh(-_sym(res - CENTRAL_EPS * scale * np.eye(n)))[0]) if n else 0.0
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    F = -C1b - gb * B2.T @ X
+    L = -D11b.reshape(nu, nw)
+    return F, L, X, margin
+
+
+#: The central gain is kept only if its controller's fastest pole is within this factor of ω_max; otherwise the
+#: κ-bounded controller LMI is solved (on the reference set its controllers' poles stay below 8·ω_max, while the
+#: central one reaches 750·ω_max on a few problems: within the 1e3 limit, but needlessly fast).
+CENTRAL_POLE_FACTOR = 10.0
+
+
+def _observer_controller(N: _Normalized, Tc, Ac, B1c, B2c, F, Lc) -> tuple:
+    """The output-feedback controller (original units) that runs the full-information gain on reconstructed w.
+
+    In the scaled coordinates: ``ŵ = D21⁻¹ (e − C2 x̂)``, ``x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ``,
+    ``ũ = F x̂ + L ŵ``; its closed loop equals the full-information one, plus the unobservable error dynamics Ã.
+    """
+    Bw = B1c + B2c @ Lc
+    D21i = np.linalg.inv(N.D21)
+    C2c = N.C2 @ Tc
+    AK = Ac + B2c @ F - Bw @ D21i @ C2c
+    BK = Bw @ D21i
+    CK = F - Lc @ D21i @ C2c
+    DK = Lc @ D21i
+    # undo scaling: K(s) = Su · Ks(s / w0)
+    sw = np.sqrt(N.w0)
+    return AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
+
+
 @dataclass(frozen=True)
 class LmiSolution:
     """Raw result of the LMI route (before verification)."""
@@ -491,7 +578,8 @@ def _gamma_data(N: _Normalized, T: np.ndarray) -> dict:
 
 
 def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: float = SOLVER_TOL,
-                  gamma: float | None = None, omega_max: float | None = None) -> LmiSolution:
+                  gamma: float | None = None, omega_max: float | None = None,
+                  controller: str = "central") -> LmiSolution:
     """Optimal γ and a controller at ``backoff × γ_opt`` by the LMI route described in the module docstring.
 
     Parameters
@@ -509,6 +597,10 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     omega_max : float, optional
         Bandwidth scale of the fast-pole test; used to choose among candidate controllers when
         ``A − B1 D21⁻¹ C2`` is unstable (:func:`hinf_lmi.lmi_unstable.lmi_synthesis_general`).
+    controller : {"central", "lmi"}
+        How the full-information gain at γ_b is obtained: ``"central"`` from the Riccati equation of the
+        R-inequality (:func:`central_fi_gain`; no second conic solve), falling back to the controller LMI when
+        that is unreliable; ``"lmi"`` from the κ-bounded controller LMI directly.
 
     Returns
     -------
@@ -522,6 +614,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     SolverError, InfeasibleError
     """
     t0 = time.perf_counter()
+    if controller not in ("central", "lmi"):
+        raise InputError(f"controller = {controller!r}; use 'central' or 'lmi'")
     A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
     n = A.shape[0]
     nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
@@ -599,51 +693,60 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     t2 = time.perf_counter()
     w, U = np.linalg.eigh(_sym(best[2]))
     w = np.maximum(w, 1e-6 * w[-1])
-    cprob = _controller_problem(n, nz, nu, nw)
-    # Documented remedy for a failed controller solve: relax the bound on R and the tolerance, then retry in
-    # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates.
-    attempts = [(best[1] @ (U * np.sqrt(w)), 1e4, 1e-8), (best[1] @ (U * np.sqrt(w)), 1e8, 1e-7),
-                (best[1], 1e4, 1e-8), (np.eye(n), 1e6, 1e-7)]
+    Tr = best[1] @ (U * np.sqrt(w))      # coordinates in which the γ solve's R is (nearly) the identity
+    F = None
     compile_ctrl = 0.0
-    for Tc, rho, ctol in attempts:
+    if controller == "central":
+        Tc = Tr
         Ti = np.linalg.inv(Tc)
         Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
-        vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
-                "marg": STRICT_MARGIN * gb, "rho": rho}
-        csol, cinfo = cprob.solve(vals, tol=ctol)
-        compile_ctrl += cinfo["compile_time"]
-        diag["solver_iterations"] += cinfo["iterations"]
-        if csol:
-            break
-    cinfo["compile_time"] = compile_ctrl
-    diag["controller_solve"] = cinfo
-    if not csol:
-        raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
-                          f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
-    Rc, Wc, Lc = _sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)
-    diag["cond_R"] = float(np.linalg.cond(Rc))
-    F = np.linalg.solve(Rc, Wc.T).T  # F = W R⁻¹
-    Bw, Dw = B1c + B2c @ Lc, N.D11 + N.D12 @ Lc
-    Xc = Ac @ Rc + B2c @ Wc
-    Zc = C1c @ Rc + N.D12 @ Wc
-    Ms = np.block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
-    diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-_sym(Ms))[0])
-    # controller in the scaled coordinates: an observer that reconstructs w from the measurement,
-    #   ŵ = D21⁻¹ (e − C2 x̂),  x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ,  ũ = F x̂ + L ŵ
-    D21i = np.linalg.inv(N.D21)
-    C2c = N.C2 @ Tc
-    AK = Ac + B2c @ F - Bw @ D21i @ C2c
-    BK = Bw @ D21i
-    CK = F - Lc @ D21i @ C2c
-    DK = Lc @ D21i
-    # undo scaling: K(s) = Su · Ks(s / w0)
-    sw = np.sqrt(N.w0)
-    AK, BK, CK, DK = AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+        if cen is not None:
+            Kc = _observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1])
+            om = float(max(1.0, np.max(np.abs(np.linalg.eigvals(A))))) if omega_max is None else float(omega_max)
+            fastest = float(np.max(np.abs(np.linalg.eigvals(Kc[0])))) if n else 0.0
+            diag["central_fastest_pole"] = fastest
+            if fastest <= CENTRAL_POLE_FACTOR * om:
+                F, Lc, X, margin = cen
+                K = Kc
+                diag["controller_form"] = "central (Riccati equation of the R-inequality)"
+                diag["cond_R"] = float(np.linalg.cond(X)) if n else 1.0     # R = X⁻¹: the same condition number
+                diag["lmi_min_eig_controller"] = margin
+    if F is None:
+        cprob = _controller_problem(n, nz, nu, nw)
+        # Documented remedy for a failed controller solve: relax the bound on R and the tolerance, then retry in
+        # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates.
+        attempts = [(Tr, 1e4, 1e-8), (Tr, 1e8, 1e-7), (best[1], 1e4, 1e-8), (np.eye(n), 1e6, 1e-7)]
+        for Tc, rho, ctol in attempts:
+            Ti = np.linalg.inv(Tc)
+            Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
+            vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
+                    "marg": STRICT_MARGIN * gb, "rho": rho}
+            csol, cinfo = cprob.solve(vals, tol=ctol)
+            compile_ctrl += cinfo["compile_time"]
+            diag["solver_iterations"] += cinfo["iterations"]
+            if csol:
+                break
+        cinfo["compile_time"] = compile_ctrl
+        diag["controller_solve"] = cinfo
+        if not csol:
+            raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
+                              f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
+        Rc, Wc, Lc = _sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)
+        diag["controller_form"] = "controller LMI (κ-bounded full information)"
+        diag["cond_R"] = float(np.linalg.cond(Rc))
+        F = np.linalg.solve(Rc, Wc.T).T  # F = W R⁻¹
+        Bw, Dw = B1c + B2c @ Lc, N.D11 + N.D12 @ Lc
+        Xc = Ac @ Rc + B2c @ Wc
+        Zc = C1c @ Rc + N.D12 @ Wc
+        Ms = np.block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
+        diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-_sym(Ms))[0])
+        K = _observer_controller(N, Tc, Ac, B1c, B2c, F, Lc)
     t_ctrl = time.perf_counter() - t2
     diag["gamma_b"] = gb
-    t_compile = sum(s["compile_time"] for s in solves) + diag["controller_solve"]["compile_time"]
+    t_compile = sum(s["compile_time"] for s in solves) + compile_ctrl
     diag["compile_time"] = t_compile
     # cvxpy compilation (or loading it from the disk cache) counts as setup, not as solve time
     timings = {"setup": t_setup + t_compile, "gamma_solve": t_gamma - sum(s["compile_time"] for s in solves),
-               "controller_solve": t_ctrl - diag["controller_solve"]["compile_time"]}
-    return LmiSolution(gamma_opt=float(gamma_opt), K=(AK, BK, CK, DK), diagnostics=diag, timings=timings)
+               "controller_solve": t_ctrl - compile_ctrl}
+    return LmiSolution(gamma_opt=float(gamma_opt), K=K, diagnostics=diag, timings=timings)

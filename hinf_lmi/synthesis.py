@@ -270,7 +270,10 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     nmeas, ncon : int
         Numbers of measurements ``y`` (last outputs) and controls ``u`` (last inputs).
     method : {"lmi", "riccati"}
-        ``"lmi"``: cvxpy + Clarabel (see :mod:`hinf_lmi.lmi`); ``"riccati"``: SLICOT SB10AD/SB10FD.
+        ``"lmi"``: cvxpy + Clarabel (see :mod:`hinf_lmi.lmi`); ``"riccati"``: SLICOT SB10AD/SB10FD.  The LMI
+        route's full-information gain at γ_b is the central one from the R-inequality's Riccati equation; if that
+        controller does not verify, the κ-bounded controller LMI is solved instead (``diagnostics
+        ["controller_form"]`` says which, ``diagnostics["central_attempt"]`` records a rejected central one).
     backoff : float
         The controller is designed at ``backoff × γ_opt`` (≥ 1; default 1 % above the optimum).
     solver : str
@@ -340,26 +343,41 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     t_checks = time.perf_counter() - t0
     tol = (solver_opts or {}).get("tol", None)
     om = _omega_max_of(P) if omega_max is None else float(omega_max)
-    if method == "lmi":
-        kw = {} if tol is None else {"tol": float(tol)}
-        sol = lmi_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma, omega_max=om, **kw)
-    else:
-        from .riccati import riccati_synthesis
 
-        sol = riccati_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma)
-    Kt = sol.K
-    if np.any(D22 != 0):
-        AK, BK, CK, DK = Kt
-        E = np.linalg.inv(np.eye(ncon) + DK @ D22)
-        # K = K0 (I + D22 K0)^-1  realised as a feedback of K0 around D22
-        F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
-        Kt = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
-    diag.update(sol.diagnostics)
-    gb = sol.diagnostics.get("gamma_b", backoff * sol.gamma_opt)
-    timings = {"setup": t_checks + sol.timings.get("setup", 0.0),
-               "solve": sol.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
-    timings.update({k: v for k, v in sol.timings.items() if k != "setup"})
-    design = _verify(P, nmeas, ncon, Kt, method, sol.gamma_opt, gb, backoff, om, timings, diag)
+    def design_with(controller: str) -> HinfDesign:
+        if method == "lmi":
+            kw = {} if tol is None else {"tol": float(tol)}
+            sol = lmi_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma, omega_max=om,
+                                controller=controller, **kw)
+        else:
+            from .riccati import riccati_synthesis
+
+            sol = riccati_synthesis(P0, nmeas, ncon, backoff=backoff, gamma=gamma)
+        Kt = sol.K
+        if np.any(D22 != 0):
+            AK, BK, CK, DK = Kt
+            E = np.linalg.inv(np.eye(ncon) + DK @ D22)
+            # K = K0 (I + D22 K0)^-1  realised as a feedback of K0 around D22
+            F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
+            Kt = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
+        dg = dict(diag)
+        dg.update(sol.diagnostics)
+        gb = sol.diagnostics.get("gamma_b", backoff * sol.gamma_opt)
+        timings = {"setup": t_checks + sol.timings.get("setup", 0.0),
+                   "solve": sol.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
+        timings.update({k: v for k, v in sol.timings.items() if k != "setup"})
+        return _verify(P, nmeas, ncon, Kt, method, sol.gamma_opt, gb, backoff, om, timings, dg)
+
+    design = design_with("central")
+    if (method == "lmi" and design.status != "ok"
+            and str(design.diagnostics.get("controller_form", "")).startswith("central")):
+        # documented remedy: the central gain did not verify (e.g. needlessly fast poles); solve the κ-bounded
+        # controller LMI instead and keep whichever verifies
+        retry = design_with("lmi")
+        retry.diagnostics["central_attempt"] = {"status": design.status, "gamma": design.gamma,
+                                                "max_controller_pole": design.max_controller_pole}
+        if retry.status == "ok" or design.status != "ok":
+            design = retry
     total = time.perf_counter() - t0
     design.timings["total"] = total
     return design

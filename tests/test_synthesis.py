@@ -329,3 +329,55 @@ def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
     monkeypatch.setattr(L._Compiled, "solve", failing)
     with pytest.raises(SolverError, match=r"NumericalError.*method='riccati'"):
         mixsyn(*paper_problem, method="lmi")
+
+
+def test_central_gain_satisfies_the_full_information_lmi(paper_problem):
+    """The central gain F = −C1b − γ B2ᵀX, L = −D11b makes the full-information bounded-real LMI hold with
+    R = X⁻¹ (the identity behind :func:`hinf_lmi.lmi.central_fi_gain`), and closes a loop of norm < γ_b."""
+    import hinf_lmi.lmi as L
+
+    gp = generalized_plant(*paper_problem)
+    A, B1, B2, C1, C2, D11, D12, D21, _ = L.split_plant(gp.P, gp.nmeas, gp.ncon)
+    N = L.normalize(A, B1, B2, C1, C2, D11, D12, D21)
+    T = L._lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    Ti = np.linalg.inv(T)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    nza = C1.shape[0] - B2.shape[1]
+    gb = 1.01 * 4.9748322
+    F, Lg, X, margin = L.central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+    assert margin > 0
+    R = np.linalg.inv(X)
+    W = F @ R
+    Xm, Zm = Ac @ R + B2c @ W, C1c @ R + N.D12 @ W
+    Bw, Dw = B1c + B2c @ Lg, N.D11 + N.D12 @ Lg
+    nw, nz = B1c.shape[1], C1c.shape[0]
+    M = np.block([[Xm + Xm.T, Bw, Zm.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zm, Dw, -gb * np.eye(nz)]])
+    assert np.linalg.eigvalsh((M + M.T) / 2)[-1] < 0
+    cl = ct.ss(Ac + B2c @ F, Bw, C1c + N.D12 @ F, Dw)
+    assert hinf_norm(cl)[0] < gb
+
+
+def test_controller_forms_both_verify_and_central_keeps_poles_slow(reference_problems):
+    """The default central gain is used only while its controller's poles stay within CENTRAL_POLE_FACTOR·ω_max;
+    otherwise (and with controller="lmi") the κ-bounded controller LMI gives the gain; both verify."""
+    import hinf_lmi.lmi as L
+    from hinf_lmi.synthesis import _verify
+
+    forms = set()
+    for q in reference_problems:
+        gp = generalized_plant(*(tf_or_none(q[k]) for k in ("G", "W1", "W2", "W3")))
+        d = hinfsyn(gp.P, gp.nmeas, gp.ncon, omega_max=gp.omega_max)
+        _check_delivered(d)
+        form = d.diagnostics["controller_form"]
+        forms.add(form.split()[0])
+        if form.startswith("central"):
+            assert d.max_controller_pole <= L.CENTRAL_POLE_FACTOR * d.omega_max
+    assert forms == {"central", "controller"}      # both paths are exercised by the reference set
+    gp = generalized_plant(*(tf_or_none(reference_problems[0][k]) for k in ("G", "W1", "W2", "W3")))
+    sol = L.lmi_synthesis(gp.P, gp.nmeas, gp.ncon, controller="lmi")
+    assert sol.diagnostics["controller_form"].startswith("controller LMI")
+    d = _verify(gp.P, gp.nmeas, gp.ncon, sol.K, "lmi", sol.gamma_opt, 1.01 * sol.gamma_opt, 1.01, gp.omega_max,
+                {}, sol.diagnostics)
+    _check_delivered(d)
+    with pytest.raises(InputError, match="controller = 'fast'"):
+        L.lmi_synthesis(gp.P, gp.nmeas, gp.ncon, controller="fast")
