@@ -18,9 +18,12 @@ weights.  When Ã is Hurwitz (stable plant and weights) the S-inequality is a Ly
 inaccurate on these problems: its optimal S is unbounded.  We therefore solve
 
 1. ``min γ`` subject to the (normalised) R-inequality — for γ_opt;
-2. at ``γ_b = backoff × γ_opt`` the full-information LMI in ``(R, W, L)`` for ``u = F x + L w`` with
-   ``F = W R⁻¹`` (the elimination lemma makes it equivalent to step 1's inequality), choosing the
-   well-conditioned solution that bounds ``F R Fᵀ``;
+2. at ``γ_b = backoff × γ_opt`` a full-information gain ``u = F x + L w``.  With ``W = −C1b R − γ B2ᵀ`` and
+   ``L = −D11b`` the full-information LMI in ``(R, W, L)`` *is* step 1's R-inequality, whose Riccati equation
+   (a Schur complement and ``X = R⁻¹``) has a stabilising solution for γ_b > γ_opt: the central gain
+   ``F = −C1b − γ_b B2ᵀ X`` (:func:`central_fi_gain`, no second conic solve).  When that controller would have
+   poles faster than ``CENTRAL_POLE_FACTOR × ω_max`` (the central gain grows as γ_b nears γ_opt), the
+   full-information LMI is solved instead for the well-conditioned solution that bounds ``F R Fᵀ``;
 3. the controller: an observer that reconstructs ``w`` exactly from the measurement, ``ŵ = D21⁻¹(e − C2 x̂)``,
    ``x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ``, ``u = F x̂ + L ŵ``; the closed loop equals the full-information one and
    its unobservable error dynamics are Ã.
