@@ -265,13 +265,7 @@ class _Compiled:
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
         nvar = c.shape[0]
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.tol_gap_abs = tol
-        settings.tol_gap_rel = tol
-        settings.tol_feas = tol
-        settings.max_iter = max_iter
-        solver = clarabel.DefaultSolver(sp.csc_matrix((nvar, nvar)), c, A, b, self._cones, settings)
+        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, _settings(tol, max_iter))
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
@@ -281,6 +275,24 @@ class _Compiled:
         if not np.all(np.isfinite(x)) or status not in ("Solved", "AlmostSolved"):
             return {}, info
         return self.param_prog.split(x), info
+
+
+@lru_cache(maxsize=32)
+def _zero_quadratic(nvar: int) -> sp.csc_matrix:
+    """The (empty) quadratic term of Clarabel's objective: every problem here is a linear SDP."""
+    return sp.csc_matrix((nvar, nvar))
+
+
+@lru_cache(maxsize=32)
+def _settings(tol: float, max_iter: int) -> Any:
+    """Clarabel settings for a tolerance (built once; Clarabel copies them into each solver)."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = tol
+    settings.tol_gap_rel = tol
+    settings.tol_feas = tol
+    settings.max_iter = max_iter
+    return settings
 
 
 @lru_cache(maxsize=32)
@@ -416,7 +428,10 @@ def _certify_floor(data: dict, R: np.ndarray, g_hint: float, floor: float) -> fl
         return np.inf
     R = (U * np.maximum(w, floor * w[-1])) @ U.T
     L0 = _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 0.0)
-    J = L0 - _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 1.0)
+    # L(γ) = L0 − γ J with J = blkdiag(Q, I, I) (the γ-terms of the R-inequality)
+    n = R.shape[0]
+    J = np.eye(L0.shape[0])
+    J[:n, :n] = data["Q"]
     g = max(g_hint, 1e-300) * (1 - 1e-4)
 
     def top(gv: float) -> tuple[float, np.ndarray]:
@@ -520,9 +535,7 @@ def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray
         if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
             return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
         V1, V2 = V[:n, stable], V[n:, stable]
-        if np.linalg.cond(V1) > 1e10:
-            return None
-        X = _sym(np.real(np.linalg.solve(V1.T, V2.T)).T)
+        X = _sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
         if np.linalg.eigvalsh(X)[0] < -1e-9 * max(1.0, float(np.max(np.abs(X)))):
             return None
         res = Ah.T @ X + X @ Ah + X @ Wm @ X + G

@@ -788,5 +788,9 @@ def hinf_norm(sys: Any, tol: float = 1e-10) -> tuple[float, float]:
     >>> round(norm, 6), round(w, 6)
     (5.025189, 0.989949)
     """
-    res = hinf_norm_result(sys, tol)
+    tol = float(tol)
+    if not (0.0 < tol <= 1e-2):
+        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
+    # the accuracy estimate of hinf_norm_result is not part of this result: skip it
+    res = _hinf_abcd(*_abcd(_as_statespace(sys)), tol, accuracy=False)
     return res.norm, res.peak_frequency

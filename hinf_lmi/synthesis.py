@@ -226,7 +226,7 @@ def _verify(P, nmeas, ncon, Kt: tuple, method: str, gamma_opt: float, gamma_b: f
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     diag = dict(diag)
     diag["max_controller_pole"] = fastest
-    diag["closed_loop_spectral_abscissa"] = float(np.max(np.linalg.eigvals(cl.A).real)) if cl.nstates else 0.0
+    diag["closed_loop_spectral_abscissa"] = float(stab.spectral_abscissa) if cl.nstates else 0.0
     diag["stability_certified"] = bool(stab.certified)
     bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)
     if not stable:
