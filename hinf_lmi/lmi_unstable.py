@@ -32,17 +32,27 @@ strictly coupled (``R ← V_u S_u⁻¹ V_uᵀ + ⌊R − V_u S_u⁻¹ V_uᵀ⌋`
 
 Controller
 ----------
-(With Ã Hurwitz :func:`hinf_lmi.lmi.lmi_synthesis` uses its exact-w observer instead.)  The controller is a
-full-order controller ``K_a`` for the plant *augmented* with the exact measurement ``ξ_s = V_⊥ᵀ x``
-(``V_⊥`` the orthonormal complement of ``V_u`` from the same Schur form), closed around an open-loop copy
-``η_s' = A_s η_s + V_⊥ᵀ B1 D21⁻¹ y + V_⊥ᵀ B2 u`` that rebuilds ξ_s (the error obeys ``ε' = A_s ε``: stable
-and uncontrollable from w, so the closed-loop transfer is that of the augmented loop).  For the augmented plant
-``ker [C2a D21a] = range [V_u; −Ĉ V_u]``, so its projected S-inequality *is* the reduced one: the limit
+(With Ã Hurwitz :func:`hinf_lmi.lmi.lmi_synthesis` uses its exact-w observer instead.)  ``K = K_a`` closed
+around an open-loop copy ``η_s' = A_s η_s + V_⊥ᵀ B1 D21⁻¹ y + V_⊥ᵀ B2 u`` of the stable part (``V_⊥`` the
+orthonormal complement of ``V_u`` from the same Schur form; the error obeys ``ε' = A_s ε``, stable and
+uncontrollable from w, so the closed-loop transfer is that of the augmented loop), where ``K_a`` is a
+controller of the plant *augmented* with the exact measurement ``ξ_s = V_⊥ᵀ x``.  For the augmented plant
+``ker [C2a D21a] = range [V_u; −Ĉ V_u]``, so its projected S-inequality only sees ``V_uᵀ X V_u``: the limit
 ``S → ∞`` on the stable block is realised exactly by the copy, and no LMI variable has to become large.
-``K_a`` comes from the Scherer–Gahinet–Chilali change of variables (IEEE TAC 42 (1997) 896–911) at fixed
-``γ_b`` (see :func:`_sgc_solve`).  The controller order is ``2n − n_u``.  (The Gahinet–Apkarian route with a
-finite ``S = W⁻ᵀ blkdiag(S_u, λ P_s) W⁻¹`` was tried first: the λ needed scales with ``γ‖Ĉ V_s‖²`` and made
-``X_cl`` numerically singular, cond > 1e17, on the first hand problem.)
+
+``K_a`` has order n_u (:func:`_controller_reduced`): an analysis SDP at γ_b gives the maximal-margin
+``(R, S_u)``; with ``D = S_u − V_uᵀ R⁻¹ V_u ≻ 0`` the matrix ``X = R⁻¹ + V_u D V_uᵀ`` satisfies the augmented
+S-inequality strictly and ``X − R⁻¹`` has rank n_u, so ``X_cl = [X, V_u D^{1/2}; D^{1/2} V_uᵀ, I]`` (≻ 0, the
+leading block of ``X_cl⁻¹`` is R) is the Lyapunov matrix of a closed loop with an order-n_u controller
+(Gahinet–Apkarian 1994, Thm 4.3, rank condition).  With ``X_cl`` fixed the bounded-real LMI is affine in
+``Θ = [AK BK; CK DK]`` and strictly feasible by the projection lemma; it is solved (equilibrated, compiled
+once per dimension) for the largest margin, then for the smallest ‖Θ‖ at a fraction of it.  Θ is the
+controller: there is no reconstruction step that inverts ``I − XY``.  Total controller order n.
+
+Tried first and dropped: a finite ``S = W⁻ᵀ blkdiag(S_u, λ P_s) W⁻¹`` in the Gahinet–Apkarian reconstruction (the
+λ needed scales with ``γ‖Ĉ V_s‖²`` and made ``X_cl`` numerically singular, cond > 1e17), and a full-order
+Scherer–Gahinet–Chilali LMI with X, Y free (verified 42 of 60 random unstable problems against 50 of 60 for
+the route above, and ten times slower).
 """
 
 from __future__ import annotations
@@ -54,7 +64,6 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 import scipy.linalg
-import scipy.linalg.lapack
 
 from .errors import InfeasibleError, InputError, SolverError
 from .lmi import (
@@ -73,8 +82,6 @@ from .lmi import (
 
 #: Version tag of the compiled formulations below (part of the disk-cache key).
 FORMULATION_TAG = "u1"
-#: Bound on ‖Θ‖ (normalised coordinates) in the controller SDP.
-TAUMAX = 1e6
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -305,88 +312,8 @@ def lmi_gamma_general(P: Any, nmeas: int, ncon: int, *, tol: float = SOLVER_TOL)
 # ----------------------------------------------------------------------------------------------------------
 # controller
 # ----------------------------------------------------------------------------------------------------------
-def _sgc_solve(plant: tuple, gb: float, rho: float, taumax: float, frac: float) -> tuple[tuple | None, dict]:
-    """Scherer–Gahinet–Chilali (1997) change of variables at fixed γ_b; a full-order controller for ``plant``.
-
-    Variables ``X, Y`` (Lyapunov blocks: X ↔ S, Y ↔ R) and ``Â, B̂, Ĉ, D̂``.  Stage 1 maximises the common
-    margin t of the H∞ LMI and of ``[Y I; I X] ⪰ t I`` under ``‖[Â B̂; Ĉ D̂]‖ ≤ τ_max`` and
-    ``tr X + tr Y ≤ ρ``; stage 2 keeps the H∞ LMI ⪯ −frac·t₁·I and maximises κ in ``X − κ I ⪰ Y⁻¹``, which keeps
-    ``I − XY`` well conditioned and so the controller poles slow.  Reconstruction with ``M = I``,
-    ``N = I − XY`` (``N Mᵀ = I − XY``):
-
-        DK = D̂,  CK = Ĉ − DK C2 Y,  BK = N⁻¹ (B̂ − X B2 DK),
-        AK = N⁻¹ (Â − N BK C2 Y − X B2 CK − X (A + B2 DK C2) Y).
-    """
-    A, B1, B2, C1, C2, D11, D12, D21 = plant
-    n, nu, ny, nw, nz = A.shape[0], B2.shape[1], C2.shape[0], B1.shape[1], C1.shape[0]
-    X = cp.Variable((n, n), symmetric=True)
-    Y = cp.Variable((n, n), symmetric=True)
-    Ah, Bh = cp.Variable((n, n)), cp.Variable((n, ny))
-    Ch, Dh = cp.Variable((nu, n)), cp.Variable((nu, ny))
-    t, tau, kap = cp.Variable(), cp.Variable(), cp.Variable()
-    AY = A @ Y + B2 @ Ch
-    XA = X @ A + Bh @ C2
-    Acl0 = A + B2 @ Dh @ C2
-    M = cp.bmat([[AY + AY.T, Ah.T + Acl0, B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T],
-                 [Ah + Acl0.T, XA + XA.T, X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T],
-                 [(B1 + B2 @ Dh @ D21).T, (X @ B1 + Bh @ D21).T, -gb * np.eye(nw), (D11 + D12 @ Dh @ D21).T],
-                 [C1 @ Y + D12 @ Ch, C1 + D12 @ Dh @ C2, D11 + D12 @ Dh @ D21, -gb * np.eye(nz)]])
-    m = M.shape[0]
-    Th = cp.bmat([[Ah, Bh], [Ch, Dh]])
-    bounds = [_sym(cp.bmat([[tau * np.eye(n + nu), Th], [Th.T, tau * np.eye(n + ny)]])) >> 0, tau <= taumax,
-              cp.trace(X) + cp.trace(Y) <= rho]
-    I = np.eye(n)
-    info: dict = {}
-    p1 = cp.Problem(cp.Maximize(t), [_sym(M) << -t * np.eye(m), _sym(cp.bmat([[Y, I], [I, X]])) >> t * np.eye(2 * n),
-                                     t <= gb] + bounds)
-    try:
-        p1.solve(solver="CLARABEL")
-    except cp.error.SolverError:
-        return None, {"stage1": "solver error"}
-    info["stage1"] = p1.status
-    if p1.status not in ("optimal", "optimal_inaccurate") or t.value is None or t.value <= 0:
-        info["t1"] = None if t.value is None else float(t.value)
-        return None, info
-    t1 = float(t.value)
-    info["t1"] = t1
-    p2 = cp.Problem(cp.Maximize(kap), [_sym(M) << -frac * t1 * np.eye(m),
-                                       _sym(cp.bmat([[Y, I], [I, X - kap * I]])) >> 0] + bounds)
-    try:
-        p2.solve(solver="CLARABEL")
-        ok2 = p2.status in ("optimal", "optimal_inaccurate") and X.value is not None
-    except cp.error.SolverError:
-        ok2 = False
-    info["stage2"] = p2.status if ok2 else "failed"
-    if not ok2:  # fall back to the stage-1 solution
-        p1.solve(solver="CLARABEL")
-    info["kappa"] = float(kap.value) if ok2 else None
-    Xv, Yv = _sym(X.value), _sym(Y.value)
-    Nn = np.eye(n) - Xv @ Yv
-    info["cond_N"] = float(np.linalg.cond(Nn))
-    DK = np.atleast_2d(Dh.value).reshape(nu, ny)
-    CK = np.atleast_2d(Ch.value).reshape(nu, n) - DK @ C2 @ Yv
-    BK = np.linalg.solve(Nn, np.atleast_2d(Bh.value).reshape(n, ny) - Xv @ B2 @ DK)
-    AK = np.linalg.solve(Nn, Ah.value - Nn @ BK @ C2 @ Yv - Xv @ B2 @ CK - Xv @ (A + B2 @ DK @ C2) @ Yv)
-    return (AK, BK, CK, DK), info
-
-
-def _controller_bases(N, T_lqr: np.ndarray):
-    """State bases tried for the controller LMI: the LQR basis of the γ step, the normalised plant's own
-    basis, and the diagonally balanced basis of A (LAPACK ``gebal``, scaling only)."""
-    n = N.A.shape[0]
-    yield "lqr", T_lqr
-    yield "plant", np.eye(n)
-    try:
-        _ba, _lo, _hi, sc, info = scipy.linalg.lapack.dgebal(np.asarray(N.A, dtype=float), scale=1)
-    except Exception:  # balancing is only a fallback
-        return
-    if info == 0 and np.all(np.isfinite(sc)) and np.any(sc != 1.0):
-        yield "gebal", np.diag(np.asarray(sc, dtype=float))  # D⁻¹ A D balanced
-
-
-#: (τ_max, ρ factor, stage-2 margin fraction) tried in turn for the controller SDP; the first controller that
-#: verifies is returned.
-CONTROLLER_ATTEMPTS = ((1e3, 20.0, 0.3), (1e4, 200.0, 0.3), (1e3, 20.0, 0.6), (1e5, 2e3, 0.3), (1e2, 20.0, 0.3))
+#: Version tag of the compiled controller formulations (part of the disk-cache key).
+CONTROLLER_TAG = "u2c1"
 
 
 def _verify_controller(P: Any, nmeas: int, ncon: int, K: tuple, bound: float, pole_limit: float) -> dict:
@@ -404,18 +331,233 @@ def _verify_controller(P: Any, nmeas: int, ncon: int, K: tuple, bound: float, po
     return {"ok": ok, "stable": bool(st.stable), "gamma": float(g), "fastest_pole": fast}
 
 
+def _build_analysis(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: int):
+    """max t s.t. R-inequality ⪯ −t I, reduced S-inequality ⪯ −t I, coupling ⪰ t I, tr R + tr S_u ≤ ρ (γ_b fixed).
+
+    γ_b enters through the parameters ``gQ = γ_b Q``, ``gCCu = γ_b Ĉ_uᵀĈ_u`` and ``gb`` (DPP: no products of
+    parameters).
+    """
+    Ar, B1r = cp.Parameter((n, n), name="Ar"), cp.Parameter((n, nw), name="B1r")
+    gQ = cp.Parameter((n, n), name="gQ")
+    Au, gCCu = cp.Parameter((nun, nun), name="Au"), cp.Parameter((nun, nun), name="gCCu")
+    C1tu, Vu = cp.Parameter((nz, nun), name="C1tu"), cp.Parameter((n, nun), name="Vu")
+    gb, rho = cp.Parameter(nonneg=True, name="gb"), cp.Parameter(nonneg=True, name="rho")
+    p = {"Ar": Ar, "B1r": B1r, "gQ": gQ, "Au": Au, "gCCu": gCCu, "C1tu": C1tu, "Vu": Vu, "gb": gb, "rho": rho}
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    Su = cp.Variable((nun, nun), symmetric=True, name="Su")
+    t = cp.Variable(name="t")
+    if nza:
+        C1a, D11a = cp.Parameter((nza, n), name="C1a"), cp.Parameter((nza, nw), name="D11a")
+        p.update(C1a=C1a, D11a=D11a)
+        MR = cp.bmat([[Ar @ R + R @ Ar.T - gQ, R @ C1a.T, B1r],
+                      [C1a @ R, -gb * np.eye(nza), D11a],
+                      [B1r.T, D11a.T, -gb * np.eye(nw)]])
+    else:
+        MR = cp.bmat([[Ar @ R + R @ Ar.T - gQ, B1r], [B1r.T, -gb * np.eye(nw)]])
+    MS = cp.bmat([[Au.T @ Su + Su @ Au - gCCu, C1tu.T], [C1tu, -gb * np.eye(nz)]])
+    Cpl = cp.bmat([[R, Vu], [Vu.T, Su]])
+    cons = [_sym(MR) << -t * np.eye(MR.shape[0]), _sym(MS) << -t * np.eye(MS.shape[0]),
+            _sym(Cpl) >> t * np.eye(n + nun), cp.trace(R) + cp.trace(Su) <= rho]
+    return cp.Problem(cp.Maximize(t), cons), p, {"R": R, "Su": Su, "t": t}
+
+
+@lru_cache(maxsize=64)
+def _analysis_problem(*dims: int) -> _Compiled:
+    return _Compiled(("analysis", CONTROLLER_TAG) + dims, lambda: _build_analysis(*dims))
+
+
+def _solve_analysis(N, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tuple[dict | None, dict]:
+    """Maximal-margin ``(R, S_u)`` at γ_b in the state basis ``Tc``."""
+    n, nza, nu, nw, nun, nz, ny = dims
+    dR, dS = _gamma_data(N, Tc), _s_data(N, Tc)
+    vals = {"Ar": dR["Ar"], "B1r": dR["B1r"], "gQ": gb * dR["Q"], "Au": dS["Au"],
+            "gCCu": gb * _sym(dS["Chu"].T @ dS["Chu"]), "C1tu": dS["C1tu"], "Vu": dS["Vu"], "gb": gb, "rho": rho}
+    if nza:
+        vals.update(C1a=dR["C1a"], D11a=dR["D11a"])
+    sol, info = _analysis_problem(*dims).solve(vals, tol=1e-8)
+    if not sol or sol["t"] <= 0:
+        return None, info
+    R = _sym(sol["R"])
+    Su = _sym(np.atleast_2d(sol["Su"]).reshape(nun, nun))
+    info["t"] = float(sol["t"])
+    return {"R": R, "Su": Su, "dS": dS, "t": float(sol["t"])}, info
+
+
+def _augmented(N, T: np.ndarray, nun: int):
+    """Plant in basis T, augmented with the exact measurement of the stable part, and the copy's data."""
+    dS = _s_data(N, T)
+    Ti = np.linalg.inv(T)
+    A_, B1_, B2_, C1_, C2_ = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T, N.C2 @ T
+    n = A_.shape[0]
+    ny, nw = C2_.shape[0], B1_.shape[1]
+    U = dS["U"]
+    Vu, Vp = U[:, :nun], U[:, nun:]
+    ns = n - nun
+    C2a = np.vstack([C2_ @ Vu @ Vu.T, Vp.T])
+    D21a = np.vstack([N.D21, np.zeros((ns, nw))])
+    Tm = np.block([[np.eye(ny), -C2_ @ Vp], [np.zeros((ns, ny)), np.eye(ns)]])
+    plant = (A_, B1_, B2_, C1_, C2a, N.D11, N.D12, D21a)
+    copy = {"As": dS["Tschur"][nun:, nun:], "Gy": Vp.T @ B1_ @ np.linalg.inv(N.D21), "Gu": Vp.T @ B2_, "Tm": Tm}
+    return plant, copy, dS
+
+
+def _close_copy(N, Ka: tuple, copy: dict, ny: int) -> tuple:
+    """K = K_a closed around the stable-part copy, unscaled to the original plant."""
+    AKa, BKa, CKa, DKa = Ka
+    Tm, As, Gy, Gu = copy["Tm"], copy["As"], copy["Gy"], copy["Gu"]
+    DKa, BKa = DKa @ Tm, BKa @ Tm
+    Dy, De = DKa[:, :ny], DKa[:, ny:]
+    By, Be = BKa[:, :ny], BKa[:, ny:]
+    AK = np.block([[AKa, Be], [Gu @ CKa, As + Gu @ De]])
+    BK = np.vstack([By, Gy + Gu @ Dy])
+    CK = np.hstack([CKa, De])
+    DK = Dy
+    sw = np.sqrt(N.w0)
+    return AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
+
+
+def _build_theta_gen(m: int, r: int, c: int):
+    """The LMI ``Ψ + 𝒫ᵀ Θ 𝒬 + 𝒬ᵀ Θᵀ 𝒫 ⪯ −t I`` in Θ (r×c) only, with Ψ (m×m), 𝒫ᵀ, 𝒬 as parameters.
+
+    Objective ``min a τ − b t`` with ``‖Θ‖₂ ≤ τ ≤ τ_max`` and ``t ≥ t_min`` (parameters a, b, τ_max, t_min), so
+    the same compiled problem does stage 1 (max t: a = 0, b = 1) and stage 2 (min τ at t ≥ t_min: a = 1, b = 0).
+    ``W = Θ 𝒬`` is an auxiliary variable so that every product is parameter × variable (DPP).
+    """
+    Psi = cp.Parameter((m, m), name="Psi")
+    Pt = cp.Parameter((m, r), name="Pt")
+    Qm = cp.Parameter((c, m), name="Q")
+    a, b = cp.Parameter(nonneg=True, name="a"), cp.Parameter(nonneg=True, name="b")
+    taumax, tmin = cp.Parameter(nonneg=True, name="taumax"), cp.Parameter(name="tmin")
+    Th = cp.Variable((r, c), name="Th")
+    W = cp.Variable((r, m), name="W")
+    t, tau = cp.Variable(name="t"), cp.Variable(name="tau")
+    PW = Pt @ W
+    cons = [W == Th @ Qm, _sym(Psi + PW + PW.T) << -t * np.eye(m),
+            _sym(cp.bmat([[tau * np.eye(r), Th], [Th.T, tau * np.eye(c)]])) >> 0, tau <= taumax, t >= tmin]
+    prob = cp.Problem(cp.Minimize(a * tau - b * t), cons)
+    return prob, {"Psi": Psi, "Pt": Pt, "Q": Qm, "a": a, "b": b, "taumax": taumax, "tmin": tmin}, \
+        {"Th": Th, "t": t, "tau": tau}
+
+
+@lru_cache(maxsize=64)
+def _theta_gen_problem(m: int, r: int, c: int) -> _Compiled:
+    return _Compiled(("thetag", CONTROLLER_TAG, m, r, c), lambda: _build_theta_gen(m, r, c))
+
+
+def _reduced_order_data(plant: tuple, Xcl: np.ndarray, k: int, gb: float) -> tuple:
+    """``(Ψ, 𝒫ᵀ, 𝒬)`` of the bounded-real LMI of the closed loop with an order-k controller
+    ``Θ = [AK BK; CK DK]`` and the Lyapunov matrix ``X_cl`` fixed (blocks n + k, n_w, n_z)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = plant
+    n, nu, ny, nw, nz = A.shape[0], B2.shape[1], C2.shape[0], B1.shape[1], C1.shape[0]
+    Z = np.zeros
+    A0 = np.block([[A, Z((n, k))], [Z((k, n)), Z((k, k))]])
+    B0 = np.vstack([B1, Z((k, nw))])
+    C0 = np.hstack([C1, Z((nz, k))])
+    Bb = np.block([[Z((n, k)), B2], [np.eye(k), Z((k, nu))]])
+    Cb = np.block([[Z((k, n)), np.eye(k)], [C2, Z((ny, k))]])
+    D12b = np.hstack([Z((nz, k)), D12])
+    D21b = np.vstack([Z((k, nw)), D21])
+    XA = Xcl @ A0
+    Psi = np.block([[XA + XA.T, Xcl @ B0, C0.T], [B0.T @ Xcl, -gb * np.eye(nw), D11.T], [C0, D11, -gb * np.eye(nz)]])
+    Pt = np.vstack([Xcl @ Bb, Z((nw, k + nu)), D12b])
+    Q = np.hstack([Cb, D21b, Z((k + ny, nz))])
+    return _sym(Psi), Pt, Q
+
+
+#: (X₂ scale, stage-2 margin fraction, τ_max of the scaled Θ) tried by the reduced-order controller step.
+REDUCED_ATTEMPTS = ((1.0, 0.5, 1e2), (1.0, 0.5, 1e4), (1.0, 0.2, 1e6), (1e4, 0.5, 1e4), (1e-2, 0.5, 1e4))
+
+
+def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts: list):
+    """Order-n_u controller K_a for the augmented plant from a fixed closed-loop Lyapunov matrix.
+
+    At γ_b the maximal-margin ``(R, S_u)`` gives ``X = R⁻¹ + V_u D V_uᵀ`` (``D = S_u − V_uᵀR⁻¹V_u ≻ 0``):
+    the augmented plant's projected S-inequality holds strictly (it only sees ``V_uᵀ X V_u = S_u``), the
+    R-inequality holds strictly with ``Y = R = X_cl⁻¹``'s leading block, and ``X − Y⁻¹`` has rank n_u, so
+    ``X_cl = [X  V_u D^{1/2}; D^{1/2} V_uᵀ  I]`` (≻ 0, Schur complement ``R⁻¹``) is the Lyapunov matrix of an
+    order-n_u closed loop (Gahinet–Apkarian 1994, Thm 4.3 rank condition).  The bounded-real LMI with
+    ``X_cl`` fixed is affine in ``Θ = [AK BK; CK DK]`` and strictly feasible by the projection lemma.
+    """
+    n, nza, nu, nw, nun, nz, ny = dims
+    best = None
+    w, U = np.linalg.eigh(_sym(info["R"]))
+    w = np.maximum(w, 1e-8 * w[-1])
+    Tc = info["T"] @ (U * np.sqrt(w))          # recentred: R(γ_opt) = I
+    Mc = np.linalg.inv(U * np.sqrt(w))
+    rho0 = 4.0 * (n + float(np.trace(info["Su"])))
+    for rho_f in (1.0, 10.0):
+        an, ainfo = _solve_analysis(N, Tc, dims, gb, rho0 * rho_f)
+        rec = {"route": "reduced", "analysis": ainfo.get("status"), "analysis_t": ainfo.get("t"),
+               "rho": rho0 * rho_f}
+        if an is None:
+            attempts.append(rec)
+            continue
+        Rb, Sub, Vu = an["R"], an["Su"], an["dS"]["Vu"]
+        wr, Ur = np.linalg.eigh(Rb)
+        F = Ur * np.sqrt(wr)                   # basis T2 = Tc F: R_b = I
+        T2 = Tc @ F
+        plant, copy, _dS2 = _augmented(N, T2, nun)
+        Ri = np.linalg.inv(Rb)
+        D = _sym(Sub - Vu.T @ Ri @ Vu)
+        dw, Ud = np.linalg.eigh(D)
+        if dw[0] <= 0:
+            rec["error"] = "coupling not strict"
+            attempts.append(rec)
+            continue
+        Dh = (Ud * np.sqrt(dw)) @ Ud.T
+        X = F.T @ (Ri + Vu @ D @ Vu.T) @ F
+        Ucl = F.T @ Vu @ Dh
+        for x2, frac, tau_rel in REDUCED_ATTEMPTS:
+            r2 = dict(rec, x2=x2, frac=frac, tau_rel=tau_rel)
+            attempts.append(r2)
+            Xcl = _sym(np.block([[X, Ucl * np.sqrt(x2)], [Ucl.T * np.sqrt(x2), x2 * np.eye(nun)]]))
+            Psi, Pt, Q = _reduced_order_data(plant, Xcl, nun, gb)
+            # diagonal congruence equilibrating Ψ (feasibility unchanged)
+            dg = 1.0 / np.sqrt(np.maximum(np.linalg.norm(Psi, axis=1), 1e-12))
+            Psi_s, Pt_s, Q_s = Psi * dg[:, None] * dg[None, :], Pt * dg[:, None], Q * dg[None, :]
+            # scale Θ = Dr Θ' Dc so that the columns of 𝒫ᵀ and the rows of 𝒬 have unit norm
+            dr = 1.0 / np.maximum(np.linalg.norm(Pt_s, axis=0), 1e-12)
+            dc = 1.0 / np.maximum(np.linalg.norm(Q_s, axis=1), 1e-12)
+            Pt_s, Q_s = Pt_s * dr[None, :], Q_s * dc[:, None]
+            m, r, c = Psi.shape[0], Pt.shape[1], Q.shape[0]
+            prob = _theta_gen_problem(m, r, c)
+            taumax = tau_rel
+            s1, i1 = prob.solve({"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "a": 0.0, "b": 1.0, "taumax": taumax,
+                                 "tmin": -1e3}, tol=1e-8)
+            r2["stage1"], r2["t1"] = i1["status"], (s1["t"] if s1 else None)
+            if not s1 or s1["t"] <= 0:
+                continue
+            s2, i2 = prob.solve({"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "a": 1.0, "b": 0.0, "taumax": taumax,
+                                 "tmin": frac * s1["t"]}, tol=1e-8)
+            r2["stage2"] = i2["status"]
+            sol = s2 if s2 else s1
+            r2["tau"] = float(sol["tau"])
+            Th = np.asarray(sol["Th"]).reshape(r, c) * dr[:, None] * dc[None, :]
+            k = nun
+            Ka = (Th[:k, :k], Th[:k, k:], Th[k:, :k], Th[k:, k:])
+            K = _close_copy(N, Ka, copy, ny)
+            if not all(np.all(np.isfinite(kk)) for kk in K):
+                r2["error"] = "non-finite controller"
+                continue
+            ver = _verify_controller(P, nmeas, ncon, K, gb * (1 + 1e-6), pole_limit)
+            r2["verification"] = ver
+            if best is None or (ver["ok"], -ver["gamma"]) > (best[1]["ok"], -best[1]["gamma"]):
+                best = (K, ver)
+            if ver["ok"]:
+                return best
+        if best is not None and best[1]["stable"]:
+            break
+    return best
+
+
 def lmi_synthesis_general(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
                           omega_max: float | None = None, gamma: float | None = None,
                           tol: float = SOLVER_TOL) -> LmiSolution:
     """Optimal γ and a controller at ``backoff × γ_opt`` for D21 invertible and Ã unstable.
 
-    The controller is ``K = K_a`` closed around an open-loop copy of the stable part,
-    ``η_s' = A_s η_s + V_⊥ᵀ B1 D21⁻¹ y + V_⊥ᵀ B2 u`` (``η_s − V_⊥ᵀ x`` then obeys ``ε' = A_s ε``, uncontrollable
-    from w), where ``K_a`` is a full-order controller of the plant *augmented* with the exact measurement
-    ``ξ_s = V_⊥ᵀ x``, designed at γ_b by the Scherer–Gahinet–Chilali LMI (see :func:`_sgc_solve`).  For the
-    augmented plant the projected S-inequality is exactly the reduced one (only ``V_uᵀ X V_u`` enters), so no
-    variable has to grow unboundedly.  Controller order ``2n − n_u``.  Several scalings of the controller LMI
-    are tried (:data:`CONTROLLER_ATTEMPTS` in three state bases); the first controller that verifies on the
+    The controller (module docstring) is an order-n_u controller from a fixed closed-loop Lyapunov matrix,
+    closed around the open-loop copy of the stable part.  Several scalings of its LMI are tried
+    (:data:`REDUCED_ATTEMPTS`, two bounds on the analysis SDP); the first controller that verifies on the
     original plant is returned, else the best one (the caller's verification then reports it).
 
     Parameters
@@ -464,54 +606,11 @@ def lmi_synthesis_general(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     if gb < gamma_opt * (1 - 1e-9):
         raise InfeasibleError(f"γ = {gb:.6g} is below the optimal γ = {gamma_opt:.6g}: no controller achieves it")
     diag: dict = {"gamma_solves": info["solves"], "n_unstable": nun, "w0": N.w0, "gamma_b": gb,
-                  "path": "reduced LMI (unstable Ã) + SGC controller on the plant augmented with the stable-part copy",
+                  "path": "reduced LMI (unstable Ã) + order-n_u controller from a fixed closed-loop Lyapunov matrix, "
+                          "closed around the stable-part copy",
                   "solver_iterations": sum(s["iterations"] for s in info["solves"])}
-    attempts = []
-    best = None
-    sw = np.sqrt(N.w0)
-    for basis_name, Tc in _controller_bases(N, info["T"]):
-        dS = _s_data(N, Tc)
-        Ti = np.linalg.inv(Tc)
-        A_, B1_, B2_, C1_, C2_ = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc, N.C2 @ Tc
-        U = dS["U"]
-        Vu, Vp = U[:, :nun], U[:, nun:]
-        ns = n - nun
-        # augmented measurement  [y − C2 V_⊥ ξ_s; ξ_s] = [C2 V_u V_uᵀ; V_⊥ᵀ] x + [D21; 0] w  (an invertible
-        # recombination of [y; ξ_s] that keeps large entries of C2 on the stable directions out of the LMI)
-        C2a = np.vstack([C2_ @ Vu @ Vu.T, Vp.T])
-        D21a = np.vstack([N.D21, np.zeros((ns, nw))])
-        Tm = np.block([[np.eye(ny), -C2_ @ Vp], [np.zeros((ns, ny)), np.eye(ns)]])
-        plant = (A_, B1_, B2_, C1_, C2a, N.D11, N.D12, D21a)
-        As = dS["Tschur"][nun:, nun:]
-        Gy = Vp.T @ B1_ @ np.linalg.inv(N.D21)
-        Gu = Vp.T @ B2_
-        M = np.linalg.solve(Tc, info["T"])
-        size = float(np.trace(M @ info["R"] @ M.T)) + float(np.trace(info["Su"])) + n
-        for taumax, rho_f, frac in CONTROLLER_ATTEMPTS:
-            Ka, sinfo = _sgc_solve(plant, gb, rho_f * size, taumax, frac)
-            sinfo.update(basis=basis_name, taumax=taumax, rho_factor=rho_f, frac=frac)
-            attempts.append(sinfo)
-            if Ka is None:
-                continue
-            AKa, BKa, CKa, DKa = Ka
-            DKa, BKa = DKa @ Tm, BKa @ Tm
-            Dy, De = DKa[:, :ny], DKa[:, ny:]
-            By, Be = BKa[:, :ny], BKa[:, ny:]
-            # close the copy  η_s' = A_s η_s + V_⊥ᵀ B1 D21⁻¹ y + V_⊥ᵀ B2 u  around K_a (inputs [y; η_s])
-            AK = np.block([[AKa, Be], [Gu @ CKa, As + Gu @ De]])
-            BK = np.vstack([By, Gy + Gu @ Dy])
-            CK = np.hstack([CKa, De])
-            DK = Dy
-            # undo the scaling: K(s) = Su · Ks(s / w0)
-            K = (AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK)
-            ver = _verify_controller(P, nmeas, ncon, K, gb * (1 + 1e-6), pole_limit)
-            sinfo["verification"] = ver
-            if best is None or (ver["ok"], -ver["gamma"]) > (best[1]["ok"], -best[1]["gamma"]):
-                best = (K, ver)
-            if ver["ok"]:
-                break
-        if best is not None and best[1]["ok"]:
-            break
+    attempts: list = []
+    best = _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts)
     diag["controller_attempts"] = attempts
     if best is None:
         raise SolverError(f"γ_opt = {gamma_opt:.10g} (certified), but the controller LMI at γ_b = {gb:.6g} had "

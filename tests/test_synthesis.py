@@ -260,7 +260,7 @@ UNSTABLE_HAND_PROBLEMS = [
 @pytest.mark.parametrize("name,G,W1,W2,W3", UNSTABLE_HAND_PROBLEMS, ids=[p[0] for p in UNSTABLE_HAND_PROBLEMS])
 def test_unstable_plant_lmi_matches_riccati_and_is_verified(name, G, W1, W2, W3):
     """Unstable plants: γ_opt from the reduced LMI (S-inequality on the unstable part of Ã) agrees with SB10AD,
-    and the LMI controller (stable-part copy + SGC controller) passes the same verification."""
+    and the LMI controller (stable-part copy + order-n_u controller) passes the same verification."""
     d = mixsyn(G, W1, W2, W3, method="lmi")
     r = mixsyn(G, W1, W2, W3, method="riccati")
     assert d.diagnostics["n_unstable"] >= 1
@@ -310,7 +310,7 @@ def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
     import hinf_lmi.lmi_unstable as U
     from hinf_lmi.errors import SolverError
 
-    monkeypatch.setattr(U, "CONTROLLER_ATTEMPTS", ())
+    monkeypatch.setattr(U, "REDUCED_ATTEMPTS", ())
     G, W1, W2, W3 = UNSTABLE_HAND_PROBLEMS[0][1:]
     with pytest.raises(SolverError, match=r"γ_opt = [0-9.]+ \(certified\).*method='riccati'"):
         mixsyn(G, W1, W2, W3, method="lmi")
