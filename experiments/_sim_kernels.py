@@ -116,7 +116,7 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
 orifice_root = njit(cache=True)(_orifice_root_py)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ref_value(t, tmid, P):
     """Reference r(t); the piece of a piecewise signal is chosen by ``tmid``.
 
@@ -145,7 +145,7 @@ def ref_value(t, tmid, P):
     return off - amp
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _offsets(P):
     """Sizes and the offsets of the plant/controller matrices in ``P``."""
     mode = int(P[H_MODE])
@@ -422,7 +422,7 @@ def lu_factor(M, piv):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def lu_solve(M, piv, b):
     """Solve in place with the factors of :func:`lu_factor`."""
     n = M.shape[0]
@@ -444,7 +444,7 @@ def lu_solve(M, piv, b):
         b[i] = acc / M[i, i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rms_scaled(v, scale):
     acc = 0.0
     n = v.shape[0]
@@ -454,7 +454,7 @@ def _rms_scaled(v, scale):
     return math.sqrt(acc / n)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _all_finite(v):
     for i in range(v.shape[0]):
         if not math.isfinite(v[i]):
@@ -478,7 +478,7 @@ def _factor_pair(J, h, LUr, pivr, LUc, pivc):
     return ok1 and ok2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _collocation(sc, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, tmid, uhold, P,
                  Z, F, fbuf, Jdummy, aux, stats, W, dW, ytmp, freal, fcpx):
     """Simplified Newton iteration for the Radau collocation system (Hairer-Wanner IV.8)."""
