@@ -8,7 +8,7 @@ Measures, in one run (issue 3, item 5):
    RMS -- target <= 1e-6;
 3. the speed-up over ``solve_ivp`` with a plain-Python right-hand side (and Jacobian) at the same
    accuracy -- target >= 10x.  "Same accuracy" is evaluated two ways, both printed: (a) the
-   cheapest solve_ivp run (Radau/BDF/LSODA, rtol 1e-3 ... 1e-10) whose error is at most ours,
+   cheapest solve_ivp run (Radau/BDF/LSODA, rtol 1e-3 ... 3e-11 in half decades) whose error is at most ours,
    (b) the cheapest one that meets the 1e-6 requirement; (c) isolates the compiled right-hand
    side: the same method (Radau) in solve_ivp at an error at most ours.  Baseline times count the integration
    only (its Python setup and post-processing are excluded, which favours the baseline).
@@ -48,7 +48,10 @@ ACCURACY_TARGET = 1e-6
 TIME_TARGET_S = 0.100
 SPEEDUP_TARGET = 10.0
 BASELINE_METHODS = ("Radau", "BDF", "LSODA")
-BASELINE_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+#: Baseline tolerances: half-decade steps, so that "the cheapest baseline at least as accurate as ours" is not
+#: favoured by a coarse grid.
+BASELINE_RTOLS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10,
+                  3e-11)
 
 
 def paper_controller():
@@ -93,8 +96,13 @@ def cold_compile_seconds() -> float:
 
 
 def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, methods,
-             baseline_repeats: int) -> dict:
-    """Print the three figures for one loop; return them."""
+             baseline_repeats: int, rank_rtol: float = 1e-10) -> dict:
+    """Print the three figures for one loop; return them.
+
+    [2] is measured against the issue's reference (Radau, rtol 1e-10); the errors that rank the baselines in
+    [3] (and ours, for that comparison) against a reference at ``rank_rtol``, accurate enough to tell apart
+    errors near 1e-10.
+    """
     from experiments.simulate import DEFAULT_RTOL, simulate, simulate_reference
 
     print(f"\n=== {title} ===")
@@ -115,6 +123,10 @@ def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, me
           f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {'PASS' if wall <= TIME_TARGET_S else 'FAIL'}")
     print(f"[2] force error vs solve_ivp Radau rtol=1e-10 (took {t_ref:.2f} s): relative RMS "
           f"{err:.3e}  target <= {ACCURACY_TARGET:g}: {'PASS' if err <= ACCURACY_TARGET else 'FAIL'}")
+    if rank_rtol != 1e-10:
+        ref_sol = simulate_reference(params, K, ref, t_final, rtol=rank_rtol, method="Radau")
+        err = rel_rms(res.F, ref_sol.F)
+        print(f"    errors below (ours: {err:.3e}) are against solve_ivp Radau rtol={rank_rtol:g}")
     rows = []
     for method in methods:
         for rtol in rtols:
@@ -180,13 +192,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.case in ("paper", "all"):
         run_case("paper-calibrated nonlinear loop, paper H-infinity controller, unit step, 10 s",
                  params, K, Reference("step", 1.0), T_FINAL, args.repeats, BASELINE_RTOLS,
-                 BASELINE_METHODS, 3)
+                 BASELINE_METHODS, 3, rank_rtol=1e-12)
     if args.case in ("stiff", "all"):
         pid = tune_pid(paper_plant())
         run_case(f"paper-calibrated nonlinear loop, tuned PID (crossover {pid.crossover:.4g} "
                  "rad/s), square wave +/-3000 N (87 % of stall), period 0.2 s, 2 s",
                  params, pid, Reference("square", 3000.0, 0.2), 2.0, max(3, args.repeats // 4),
-                 (1e-5, 1e-6, 1e-7, 1e-8, 1e-9), ("Radau", "LSODA"), 1)
+                 (1e-6, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10), ("Radau", "LSODA"), 1,
+                 rank_rtol=1e-11)
     return 0
 
 
