@@ -7,11 +7,13 @@ Measures, in one run (issue 3, item 5):
 2. its force error against a reference solution (``solve_ivp``, Radau, rtol = 1e-10), relative
    RMS -- target <= 1e-6;
 3. the speed-up over ``solve_ivp`` with a plain-Python right-hand side (and Jacobian) at the same
-   accuracy -- target >= 10x.  "Same accuracy" is evaluated two ways, both printed: (a) the
-   cheapest solve_ivp run (Radau/BDF/LSODA, rtol 1e-3 ... 3e-11 in half decades) whose error is at most ours,
-   (b) the cheapest one that meets the 1e-6 requirement; (c) isolates the compiled right-hand
-   side: the same method (Radau) in solve_ivp at an error at most ours.  Baseline times count the integration
-   only (its Python setup and post-processing are excluded, which favours the baseline).
+   accuracy -- target >= 10x.  "Same accuracy" is evaluated four ways, all printed: (a) the cheapest
+   solve_ivp run (Radau/BDF/LSODA, rtol 1e-3 ... 3e-11 in half decades) whose error is at most ours at
+   the default tolerance; (b) the cheapest one that meets the 1e-6 requirement, against ours at its
+   default (more accurate) tolerance; (c) the same method (Radau) in solve_ivp at an error at most ours,
+   which isolates the compiled right-hand side; (d) symmetric: each integrator at its cheapest tolerance
+   on the same grid that meets 1e-6.  Baseline times count the integration only (its Python setup and
+   post-processing are excluded, which favours the baseline).
 
 Also printed: the first-call cost (numba cache load in this process, and a cold compile in a
 subprocess with an empty cache, unless ``--no-compile``), and the same three figures for a stiff,
@@ -159,6 +161,33 @@ def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, me
               f"(error {e:.2e}); speed-up {ratio_wall:.1f}x on the whole call, {ratio_kern:.1f}x "
               f"on integration alone  target >= {SPEEDUP_TARGET:g}x: "
               f"{'PASS' if ratio_wall >= SPEEDUP_TARGET else 'FAIL'}")
+    # (d) symmetric: each integrator at its cheapest tolerance (same half-decade grid) that meets the requirement
+    ours = []
+    for rtol in rtols:
+        if rtol < 1e-12 or rtol >= 1e-1:
+            continue
+        try:
+            rr = [simulate(params, K, ref, t_final, rtol=rtol) for _ in range(max(3, repeats // 3))]
+        except Exception:  # too loose to integrate: skip
+            continue
+        ours.append((rtol, statistics.median(r.sim_time_s for r in rr), rel_rms(rr[0].F, ref_sol.F)))
+    ok_ours = [o for o in ours if o[2] <= ACCURACY_TARGET]
+    ok_base = [r for r in rows if r[3] <= ACCURACY_TARGET]
+    if ok_ours and ok_base:
+        rtol_o, t_o, e_o = min(ok_ours, key=lambda o: o[1])
+        # whole-call time at that tolerance (the loop above timed the integration)
+        walls_o = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate(params, K, ref, t_final, rtol=rtol_o)
+            walls_o.append(time.perf_counter() - t0)
+        w_o = statistics.median(walls_o)
+        method, rtol_b, t_b, e_b, _ = min(ok_base, key=lambda r: r[2])
+        out["speedup_d"] = t_b / w_o
+        print(f"[3d] each at its cheapest tolerance meeting error <= {ACCURACY_TARGET:g}: ours rtol={rtol_o:g} "
+              f"{w_o * 1e3:.2f} ms whole call (error {e_o:.2e}), baseline {method} rtol={rtol_b:g} "
+              f"{t_b * 1e3:.2f} ms (error {e_b:.2e}); speed-up {t_b / w_o:.1f}x  target >= {SPEEDUP_TARGET:g}x: "
+              f"{'PASS' if t_b / w_o >= SPEEDUP_TARGET else 'FAIL'}")
     return out
 
 
