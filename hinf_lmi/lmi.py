@@ -51,6 +51,7 @@ import numpy as np
 import scipy.sparse as sp
 from cvxpy.atoms.affine.upper_tri import upper_tri_to_full
 
+from ._blocks import block as _block
 from .errors import InfeasibleError, InputError, SolverError
 
 #: Clarabel tolerances for the γ minimisation (relative gap and feasibility).
@@ -395,7 +396,7 @@ def _r_lmi(Ar, Q, C1a, B1r, D11a, R, g):
     n, nw = B1r.shape
     nza = C1a.shape[0]
     top = [Ar @ R + R @ Ar.T - g * Q, R @ C1a.T, B1r]
-    M = np.block([top, [C1a @ R, -g * np.eye(nza), D11a], [B1r.T, D11a.T, -g * np.eye(nw)]])
+    M = _block([top, [C1a @ R, -g * np.eye(nza), D11a], [B1r.T, D11a.T, -g * np.eye(nw)]])
     return _sym(M)
 
 
@@ -474,7 +475,7 @@ def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
     try:
         Ri = np.linalg.inv(Rr)
         Ah = A - B2 @ Ri @ Sc.T
-        H = np.block([[Ah, -B2 @ Ri @ B2.T], [-(Qc - Sc @ Ri @ Sc.T), -Ah.T]])
+        H = _block([[Ah, -B2 @ Ri @ B2.T], [-(Qc - Sc @ Ri @ Sc.T), -Ah.T]])
         w, V = np.linalg.eig(H)
         stable = np.argsort(w.real)[:n]
         if np.any(w.real[stable] >= 0):
@@ -517,7 +518,7 @@ def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray
     D11a, D11b = D11[:nza], D11[nza:]
     Ar = A - B2 @ C1b
     B1r = B1 - B2 @ D11b
-    M = np.block([[-gb * np.eye(nza), D11a], [D11a.T, -gb * np.eye(nw)]])
+    M = _block([[-gb * np.eye(nza), D11a], [D11a.T, -gb * np.eye(nw)]])
     try:
         if np.linalg.eigvalsh(M)[-1] >= 0:       # ‖D11a‖ ≥ γ_b: no solution at this γ
             return None
@@ -528,7 +529,7 @@ def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray
         Wm = _sym(B1r @ N22 @ B1r.T - gb * B2 @ B2.T)
         scale = max(1.0, float(np.max(np.abs(G))), float(np.max(np.abs(Wm))))
         G = G + CENTRAL_EPS * scale * np.eye(n)
-        H = np.block([[Ah, Wm], [-G, -Ah.T]])
+        H = _block([[Ah, Wm], [-G, -Ah.T]])
         w, V = np.linalg.eig(H)
         order = np.argsort(w.real)
         stable = order[:n]
@@ -755,7 +756,7 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
         Bw, Dw = B1c + B2c @ Lc, N.D11 + N.D12 @ Lc
         Xc = Ac @ Rc + B2c @ Wc
         Zc = C1c @ Rc + N.D12 @ Wc
-        Ms = np.block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
+        Ms = _block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
         diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-_sym(Ms))[0])
         K = _observer_controller(N, Tc, Ac, B1c, B2c, F, Lc)
     t_ctrl = time.perf_counter() - t2

@@ -19,6 +19,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from ._blocks import block as _block
 from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, StabilizabilityError
 from .lmi import lmi_synthesis, split_plant
 from .norms import hinf_norm, stability
@@ -205,7 +206,7 @@ def closed_loop(P: Any, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpac
     Uu_k = Fi @ CK
     Uu_w = DK @ Ei @ D21
     Yx, Yk, Yw = Ei @ C2, Ei @ D22 @ CK, Ei @ D21
-    Acl = np.block([[A + B2 @ Uu_x, B2 @ Uu_k], [BK @ Yx, AK + BK @ Yk]])
+    Acl = _block([[A + B2 @ Uu_x, B2 @ Uu_k], [BK @ Yx, AK + BK @ Yk]])
     Bcl = np.vstack([B1 + B2 @ Uu_w, BK @ Yw])
     Ccl = np.hstack([C1 + D12 @ Uu_x, D12 @ Uu_k])
     Dcl = D11 + D12 @ Uu_w

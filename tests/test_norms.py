@@ -425,3 +425,16 @@ def test_bad_inputs_raise_typed_errors() -> None:
     with pytest.raises(InputError, match="square"):
         is_stable(np.ones((2, 3)))
     assert issubclass(InputError, ValueError)
+
+
+def test_fast_block_matches_numpy_block_including_empty_blocks():
+    from hinf_lmi._blocks import block
+
+    rng = np.random.default_rng(3)
+    for n, k, m in ((3, 2, 1), (4, 0, 2), (0, 2, 3), (1, 1, 0)):
+        a, b, c = rng.normal(size=(n, n)), rng.normal(size=(n, k)), rng.normal(size=(n, m))
+        d, e, f = rng.normal(size=(k, k)), rng.normal(size=(k, m)), rng.normal(size=(m, m))
+        rows = [[a, b, c], [b.T, d, e], [c.T, e.T, f]]
+        np.testing.assert_array_equal(block(rows), np.block(rows))
+    with pytest.raises(ValueError, match="block of shape"):
+        block([[np.ones((2, 2)), np.ones((3, 1))]])
