@@ -68,6 +68,7 @@ __all__ = [
     "hinf_norm_result",
     "is_stable",
     "stability",
+    "stability_and_norm",
     "spectral_abscissa",
     "STABILITY_REL_TOL",
     "STABILITY_ABS_TOL",
@@ -676,6 +677,32 @@ def stability(sys_or_a: Any, *, margin: float = 0.0) -> StabilityResult:
     ab, _ = _gebal(a)
     poles = np.linalg.eigvals(ab) if a.shape[0] else np.empty(0, complex)
     return _certify(ab, poles, margin)
+
+
+def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, float]:
+    """:func:`stability` and :func:`hinf_norm` of one system, sharing its balancing and eigenvalues.
+
+    What the verification of every delivered controller needs (the closed loop's certified stability and its
+    H∞ norm, ``inf`` when unstable), at the cost of one eigendecomposition less.
+
+    Parameters
+    ----------
+    sys : control.StateSpace, control.TransferFunction or static gain
+    tol : float, optional
+        As for :func:`hinf_norm`.
+
+    Returns
+    -------
+    (StabilityResult, float)
+    """
+    tol = float(tol)
+    if not (0.0 < tol <= 1e-2):
+        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
+    a, b, c, d = _abcd(_as_statespace(sys))
+    prep = _Prepared(a)
+    stab = _certify(prep.a, prep.poles, 0.0)
+    norm = _hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False).norm
+    return stab, float(norm)
 
 
 def is_stable(sys_or_a: Any, *, margin: float = 0.0) -> bool:

@@ -129,8 +129,8 @@ def _check_proper_tf(tf: ct.TransferFunction, name: str) -> None:
                 )
 
 
-def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
-    """Controllable-canonical realization of a proper SISO transfer function (numpy only: fast)."""
+def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
+    """Controllable-canonical realization (A, B, C, D) of a proper SISO transfer function, diagonally balanced."""
     num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)), "f")
     den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
     if num.size == 0:
@@ -140,7 +140,7 @@ def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
     num = np.concatenate([np.zeros(n + 1 - num.size), num])
     D = np.array([[num[0]]])
     if n == 0:
-        return ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), D)
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), D
     A = np.zeros((n, n))
     A[0, :] = -den[1:]
     A[1:, :-1] = np.eye(n - 1)
@@ -151,17 +151,21 @@ def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
     _, T = sla.matrix_balance(A, permute=False, separate=True)
     t = T[0] if isinstance(T, tuple) else T
     t = np.asarray(t, dtype=float).ravel()
-    return ct.ss(A * (1.0 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :], D)
+    return A * (1.0 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :], D
 
 
-def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
+def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
+    """Controllable-canonical realization of a proper SISO transfer function (numpy only: fast)."""
+    return ct.ss(*_siso_tf_matrices(tf))
+
+
+def _balanced_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                       poles: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """Balanced (or, failing that, diagonally balanced) realization of a stable system, same I/O map."""
-    n = sys.nstates
-    if n == 0:
-        return sys
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
     try:
-        if np.max(np.linalg.eigvals(A).real) >= 0:
+        if poles is None:
+            poles = np.linalg.eigvals(A)
+        if np.max(poles.real) >= 0:
             raise np.linalg.LinAlgError("not stable")
         Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
         Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
@@ -173,11 +177,18 @@ def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
         sq = np.sqrt(s)
         T = Lc @ Vt.T / sq  # x = T x_bal
         Ti = (U / sq).T @ Lo.T
-        return ct.ss(Ti @ A @ T, Ti @ B, C @ T, D)
+        return Ti @ A @ T, Ti @ B, C @ T, D
     except (np.linalg.LinAlgError, ValueError):
         _, T = sla.matrix_balance(A, permute=False, separate=False)
         Ti = np.diag(1.0 / np.diag(T))
-        return ct.ss(Ti @ A @ T, Ti @ B, C @ T, D)
+        return Ti @ A @ T, Ti @ B, C @ T, D
+
+
+def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
+    """Balanced (or, failing that, diagonally balanced) realization of a stable system, same I/O map."""
+    if sys.nstates == 0:
+        return sys
+    return ct.ss(*_balanced_matrices(*(np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))))
 
 
 def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift: float | None = None
@@ -228,6 +239,14 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         _check_proper_tf(sys, name)
         if weight and integrator_shift is not None:
             sys = _shift_tf_poles(sys, float(integrator_shift), name)
+        if not weight and sys.ninputs == sys.noutputs == 1:
+            # the plant: one realization, balanced when stable, one StateSpace (re-designs call this every time)
+            A, B, C, D = _siso_tf_matrices(sys)
+            if A.shape[0]:
+                poles = np.linalg.eigvals(A)
+                if np.max(poles.real) < 0:
+                    A, B, C, D = _balanced_matrices(A, B, C, D, poles)
+            return ct.ss(A, B, C, D)
         ss = _siso_tf_to_ss(sys) if sys.ninputs == sys.noutputs == 1 else ct.ss(sys)
     else:
         for M in (sys.A, sys.B, sys.C, sys.D):

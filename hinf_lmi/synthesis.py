@@ -22,7 +22,7 @@ import numpy as np
 from ._blocks import block as _block
 from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, StabilizabilityError
 from .lmi import lmi_synthesis, split_plant
-from .norms import hinf_norm, stability
+from .norms import stability_and_norm
 from .plant import GeneralizedPlant, generalized_plant
 
 #: Relative slack allowed between the achieved norm and backoff × γ_opt (the issue's acceptance bound).
@@ -220,9 +220,9 @@ def _verify(P, nmeas, ncon, Kt: tuple, method: str, gamma_opt: float, gamma_b: f
     nk = AK.shape[0] if AK.size else 0
     K = ct.ss(AK.reshape(nk, nk), BK.reshape(nk, nmeas), CK.reshape(ncon, nk), DK.reshape(ncon, nmeas))
     cl = closed_loop(P, K, nmeas, ncon)
-    stab = stability(cl.A)
+    stab, gamma = stability_and_norm(cl)
     stable = bool(stab.stable)
-    gamma = hinf_norm(cl)[0] if stable else float("inf")
+    gamma = gamma if stable else float("inf")
     poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     diag = dict(diag)

@@ -438,3 +438,14 @@ def test_fast_block_matches_numpy_block_including_empty_blocks():
         np.testing.assert_array_equal(block(rows), np.block(rows))
     with pytest.raises(ValueError, match="block of shape"):
         block([[np.ones((2, 2)), np.ones((3, 1))]])
+
+
+def test_stability_and_norm_equals_the_separate_routines():
+    from hinf_lmi.norms import stability_and_norm
+
+    sys = control.ss([[-1.0, 2.0], [0.0, -3.0]], [[1.0], [1.0]], [[1.0, 0.0]], [[0.1]])
+    stab, g = stability_and_norm(sys)
+    assert stab == stability(sys) and g == hinf_norm(sys)[0]
+    unstable = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]])
+    stab, g = stability_and_norm(unstable)
+    assert not stab.stable and g == float("inf")
