@@ -59,7 +59,11 @@ class HinfDesign:
     timings : dict
         ``setup``, ``solve`` and ``total`` seconds (plus method-specific parts).
     diagnostics : dict
-        LMI minimum eigenvalues, condition numbers, fastest controller pole, solver iterations, ...
+        LMI minimum eigenvalues (``lmi_min_eig_gamma``, ``lmi_min_eig_controller``), condition numbers of the
+        reconstruction (``cond_T``, ``cond_R``), fastest controller pole, solver iterations and statuses
+        (``gamma_solves``), ``controller_form`` (central Riccati gain or controller LMI), ``path`` (the
+        full-information reduction, or the reduced problem of an unstable plant with ``n_unstable``), and on
+        failure ``verification`` (why the design is not "ok").
     gamma_b : float
         The γ the controller was designed for (``backoff × gamma_opt``).
     """
