@@ -684,7 +684,7 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
             if gc < best[0]:
                 best = (gc, T, sol["R"])
             # converged when the solver's γ is itself certified (its R satisfies the inequality at that γ)
-            if abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
+            if np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
                 converged = True
                 break
             w, U = np.linalg.eigh(_sym(sol["R"]))

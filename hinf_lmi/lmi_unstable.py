@@ -49,6 +49,14 @@ leading block of ``X_cl⁻¹`` is R) is the Lyapunov matrix of a closed loop wit
 once per dimension) for the largest margin, then for the smallest ‖Θ‖ at a fraction of it.  Θ is the
 controller: there is no reconstruction step that inverts ``I − XY``.  Total controller order n.
 
+The Θ-LMI is posed in the orthonormal Schur basis of Ã in the balanced plant coordinates, not in the analysis
+basis (``R_b = I``) where ``X_cl`` was built: a plant basis change ``x = H x'`` is a congruence
+``blkdiag(Hᵀ, I) · blkdiag(H, I)`` of the LMI that leaves the set of Θ unchanged, but the analysis basis
+(LQR coordinates recentred on R) can have cond(H) ~ 1e6 and ``‖A‖`` a thousand times its spectral radius, so
+``‖Ψ‖`` reached 1e8 against an analysis margin of 1e-3 and the equilibrated margin vanished below the solver's
+resolution (10 of 60 random problems failed there; none fails in the Schur basis).  The analysis basis is
+kept as a fallback.
+
 Tried first and dropped: a finite ``S = W⁻ᵀ blkdiag(S_u, λ P_s) W⁻¹`` in the Gahinet–Apkarian reconstruction (the
 λ needed scales with ``γ‖Ĉ V_s‖²`` and made ``X_cl`` numerically singular, cond > 1e17), and a full-order
 Scherer–Gahinet–Chilali LMI with X, Y free (verified 42 of 60 random unstable problems against 50 of 60 for
@@ -266,7 +274,7 @@ def _solve_gamma(N, T0: np.ndarray, dims: tuple, tol: float) -> tuple[float, dic
             info["certified"] = gc
             if gc < best["g"]:
                 best = {"g": gc, "T": T, "R": R, "Su": Su, "dR": dR, "dS": dS, "g_solver": sol["g"]}
-            if abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
+            if np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
                 return best["g"], {**best, "solves": solves}
             w, U = np.linalg.eigh(R)
             w = np.maximum(w, 1e-6 * w[-1])
@@ -466,6 +474,42 @@ def _reduced_order_data(plant: tuple, Xcl: np.ndarray, k: int, gb: float) -> tup
 
 #: (X₂ scale, stage-2 margin fraction, τ_max of the scaled Θ) tried by the reduced-order controller step.
 REDUCED_ATTEMPTS = ((1.0, 0.5, 1e2), (1.0, 0.5, 1e4), (1.0, 0.2, 1e6), (1e4, 0.5, 1e4), (1e-2, 0.5, 1e4))
+#: Plant state bases of the Θ-LMI, in order: ``"schur"`` (orthonormal Schur vectors of Ã in the balanced plant
+#: coordinates: ``‖A‖`` ≈ its spectral radius, V_u = the first n_u axes) and ``"recentred"`` (the analysis
+#: basis, ``R_b = I``; its cond can reach 1e6 and ``‖A‖`` 1e3 × the spectral radius, burying the margin in ‖Ψ‖).
+CONTROLLER_BASES = ("schur", "recentred")
+#: Stage-1 margins (equilibrated units, ``‖Ψ‖ ≈ 1``) down to this value still give a candidate: the true margin
+#: is often below the solver's resolution, and the verification on the original plant is the judge.
+THETA_MARGIN_FLOOR = -1e-8
+
+
+def _theta_lmi(plant: tuple, Xcl: np.ndarray, k: int, gb: float, frac: float, taumax: float,
+               rec: dict) -> np.ndarray | None:
+    """Θ = [AK BK; CK DK] of an order-k controller from the bounded-real LMI with ``X_cl`` fixed.
+
+    The LMI is equilibrated (a diagonal congruence of Ψ, and Θ scaled so that the columns of 𝒫ᵀ and the rows
+    of 𝒬 have unit norm), solved for the largest margin t₁ (stage 1), then for the smallest ‖Θ‖ at margin
+    ``frac·t₁`` (stage 2).  Returns the unscaled Θ, or None when stage 1 failed or ``t₁`` is below
+    :data:`THETA_MARGIN_FLOOR`; ``rec`` receives the stage statuses.
+    """
+    Psi, Pt, Q = _reduced_order_data(plant, Xcl, k, gb)
+    dg = 1.0 / np.sqrt(np.maximum(np.linalg.norm(Psi, axis=1), 1e-12))
+    Psi_s, Pt_s, Q_s = Psi * dg[:, None] * dg[None, :], Pt * dg[:, None], Q * dg[None, :]
+    dr = 1.0 / np.maximum(np.linalg.norm(Pt_s, axis=0), 1e-12)
+    dc = 1.0 / np.maximum(np.linalg.norm(Q_s, axis=1), 1e-12)
+    Pt_s, Q_s = Pt_s * dr[None, :], Q_s * dc[:, None]
+    m, r, c = Psi.shape[0], Pt.shape[1], Q.shape[0]
+    prob = _theta_gen_problem(m, r, c)
+    vals = {"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "taumax": taumax}
+    s1, i1 = prob.solve({**vals, "a": 0.0, "b": 1.0, "tmin": -1e3}, tol=1e-8)
+    rec["stage1"], rec["t1"] = i1["status"], (s1["t"] if s1 else None)
+    if not s1 or s1["t"] < THETA_MARGIN_FLOOR:
+        return None
+    s2, i2 = prob.solve({**vals, "a": 1.0, "b": 0.0, "tmin": frac * s1["t"]}, tol=1e-8)
+    rec["stage2"] = i2["status"]
+    sol = s2 if s2 else s1
+    rec["tau"] = float(sol["tau"])
+    return np.asarray(sol["Th"]).reshape(r, c) * dr[:, None] * dc[None, :]
 
 
 def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts: list):
@@ -477,14 +521,18 @@ def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts:
     ``X_cl = [X  V_u D^{1/2}; D^{1/2} V_uᵀ  I]`` (≻ 0, Schur complement ``R⁻¹``) is the Lyapunov matrix of an
     order-n_u closed loop (Gahinet–Apkarian 1994, Thm 4.3 rank condition).  The bounded-real LMI with
     ``X_cl`` fixed is affine in ``Θ = [AK BK; CK DK]`` and strictly feasible by the projection lemma.
+
+    A plant state-basis change ``x = H x'`` maps ``X_cl`` to ``blkdiag(Hᵀ, I) X_cl blkdiag(H, I)`` and leaves
+    the feasible set of Θ unchanged (Θ only meets the plant through ``C2 H``, ``H⁻¹ B2``), but not the
+    numerics: the LMI is solved in each basis of :data:`CONTROLLER_BASES` in turn.
     """
     n, nza, nu, nw, nun, nz, ny = dims
     best = None
     w, U = np.linalg.eigh(_sym(info["R"]))
     w = np.maximum(w, 1e-8 * w[-1])
     Tc = info["T"] @ (U * np.sqrt(w))          # recentred: R(γ_opt) = I
-    Mc = np.linalg.inv(U * np.sqrt(w))
     rho0 = 4.0 * (n + float(np.trace(info["Su"])))
+    U0 = _s_data(N, np.eye(n))["U"]            # Schur vectors of Ã, balanced plant coordinates
     for rho_f in (1.0, 10.0):
         an, ainfo = _solve_analysis(N, Tc, dims, gb, rho0 * rho_f)
         rec = {"route": "reduced", "analysis": ainfo.get("status"), "analysis_t": ainfo.get("t"),
@@ -493,10 +541,6 @@ def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts:
             attempts.append(rec)
             continue
         Rb, Sub, Vu = an["R"], an["Su"], an["dS"]["Vu"]
-        wr, Ur = np.linalg.eigh(Rb)
-        F = Ur * np.sqrt(wr)                   # basis T2 = Tc F: R_b = I
-        T2 = Tc @ F
-        plant, copy, _dS2 = _augmented(N, T2, nun)
         Ri = np.linalg.inv(Rb)
         D = _sym(Sub - Vu.T @ Ri @ Vu)
         dw, Ud = np.linalg.eigh(D)
@@ -505,46 +549,31 @@ def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts:
             attempts.append(rec)
             continue
         Dh = (Ud * np.sqrt(dw)) @ Ud.T
-        X = F.T @ (Ri + Vu @ D @ Vu.T) @ F
-        Ucl = F.T @ Vu @ Dh
-        for x2, frac, tau_rel in REDUCED_ATTEMPTS:
-            r2 = dict(rec, x2=x2, frac=frac, tau_rel=tau_rel)
-            attempts.append(r2)
-            Xcl = _sym(np.block([[X, Ucl * np.sqrt(x2)], [Ucl.T * np.sqrt(x2), x2 * np.eye(nun)]]))
-            Psi, Pt, Q = _reduced_order_data(plant, Xcl, nun, gb)
-            # diagonal congruence equilibrating Ψ (feasibility unchanged)
-            dg = 1.0 / np.sqrt(np.maximum(np.linalg.norm(Psi, axis=1), 1e-12))
-            Psi_s, Pt_s, Q_s = Psi * dg[:, None] * dg[None, :], Pt * dg[:, None], Q * dg[None, :]
-            # scale Θ = Dr Θ' Dc so that the columns of 𝒫ᵀ and the rows of 𝒬 have unit norm
-            dr = 1.0 / np.maximum(np.linalg.norm(Pt_s, axis=0), 1e-12)
-            dc = 1.0 / np.maximum(np.linalg.norm(Q_s, axis=1), 1e-12)
-            Pt_s, Q_s = Pt_s * dr[None, :], Q_s * dc[:, None]
-            m, r, c = Psi.shape[0], Pt.shape[1], Q.shape[0]
-            prob = _theta_gen_problem(m, r, c)
-            taumax = tau_rel
-            s1, i1 = prob.solve({"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "a": 0.0, "b": 1.0, "taumax": taumax,
-                                 "tmin": -1e3}, tol=1e-8)
-            r2["stage1"], r2["t1"] = i1["status"], (s1["t"] if s1 else None)
-            if not s1 or s1["t"] <= 0:
-                continue
-            s2, i2 = prob.solve({"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "a": 1.0, "b": 0.0, "taumax": taumax,
-                                 "tmin": frac * s1["t"]}, tol=1e-8)
-            r2["stage2"] = i2["status"]
-            sol = s2 if s2 else s1
-            r2["tau"] = float(sol["tau"])
-            Th = np.asarray(sol["Th"]).reshape(r, c) * dr[:, None] * dc[None, :]
-            k = nun
-            Ka = (Th[:k, :k], Th[:k, k:], Th[k:, :k], Th[k:, k:])
-            K = _close_copy(N, Ka, copy, ny)
-            if not all(np.all(np.isfinite(kk)) for kk in K):
-                r2["error"] = "non-finite controller"
-                continue
-            ver = _verify_controller(P, nmeas, ncon, K, gb * (1 + 1e-6), pole_limit)
-            r2["verification"] = ver
-            if best is None or (ver["ok"], -ver["gamma"]) > (best[1]["ok"], -best[1]["gamma"]):
-                best = (K, ver)
-            if ver["ok"]:
-                return best
+        wr, Ur = np.linalg.eigh(Rb)
+        for basis in CONTROLLER_BASES:
+            H = Ur * np.sqrt(wr) if basis == "recentred" else np.linalg.solve(Tc, U0)
+            plant, copy, _dS2 = _augmented(N, Tc @ H, nun)
+            X = _sym(H.T @ (Ri + Vu @ D @ Vu.T) @ H)
+            Ucl = H.T @ Vu @ Dh
+            for x2, frac, tau_rel in REDUCED_ATTEMPTS:
+                r2 = dict(rec, basis=basis, x2=x2, frac=frac, tau_rel=tau_rel)
+                attempts.append(r2)
+                Xcl = _sym(np.block([[X, Ucl * np.sqrt(x2)], [Ucl.T * np.sqrt(x2), x2 * np.eye(nun)]]))
+                Th = _theta_lmi(plant, Xcl, nun, gb, frac, tau_rel, r2)
+                if Th is None:
+                    continue
+                k = nun
+                Ka = (Th[:k, :k], Th[:k, k:], Th[k:, :k], Th[k:, k:])
+                K = _close_copy(N, Ka, copy, ny)
+                if not all(np.all(np.isfinite(kk)) for kk in K):
+                    r2["error"] = "non-finite controller"
+                    continue
+                ver = _verify_controller(P, nmeas, ncon, K, gb * (1 + 1e-6), pole_limit)
+                r2["verification"] = ver
+                if best is None or (ver["ok"], -ver["gamma"]) > (best[1]["ok"], -best[1]["gamma"]):
+                    best = (K, ver)
+                if ver["ok"]:
+                    return best
         if best is not None and best[1]["stable"]:
             break
     return best
@@ -556,9 +585,10 @@ def lmi_synthesis_general(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     """Optimal γ and a controller at ``backoff × γ_opt`` for D21 invertible and Ã unstable.
 
     The controller (module docstring) is an order-n_u controller from a fixed closed-loop Lyapunov matrix,
-    closed around the open-loop copy of the stable part.  Several scalings of its LMI are tried
-    (:data:`REDUCED_ATTEMPTS`, two bounds on the analysis SDP); the first controller that verifies on the
-    original plant is returned, else the best one (the caller's verification then reports it).
+    closed around the open-loop copy of the stable part.  Several plant bases and scalings of its LMI are tried
+    (:data:`CONTROLLER_BASES`, :data:`REDUCED_ATTEMPTS`, two bounds on the analysis SDP); the first controller
+    that verifies on the original plant is returned, else the best one (the caller's verification then reports
+    it).
 
     Parameters
     ----------

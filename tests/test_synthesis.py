@@ -254,6 +254,16 @@ UNSTABLE_HAND_PROBLEMS = [
     ("1/((s-1)(s+2)), W3", ct.tf([1], [1, 1, -2]), ct.tf([0.5, 1], [1, 0.001]), 0.1,
      ct.tf([1, 2.5], [0.01, 10])),
     ("10/(s^2-0.5s+4)", ct.tf([10], [1, -0.5, 4]), ct.tf([0.5, 2], [1, 0.002]), 0.05, None),
+    # two right-half-plane poles with a high-pass W2: the controller LMI failed (no feasible point / norm 5 %
+    # above γ_b) until it was posed in the Schur basis of Ã (bench_unstable.py problems rand34, rand28)
+    ("rand34: 2 RHP poles, high-pass W2",
+     ct.tf([0.000485085154, 0.000605879451], [1.0, -0.145487528728, -0.039900101643, 0.005790343527]),
+     ct.tf([0.517552077316, 0.677403463965], [1.0, 0.001364243291]),
+     ct.tf([0.033532539207, 0.666118850932], [0.01, 19.864849686008]), None),
+    ("rand28: complex RHP pair, W3", ct.tf([0.434402768292], [1.0, -0.151156396848, 1.236063548108]),
+     ct.tf([0.427923577897, 19.268027615154], [1.0, 0.008400502199]),
+     ct.tf([0.025708119694, 2.491993528868], [0.01, 96.934103254161]),
+     ct.tf([1.0, 51.86936229198], [0.01, 138.367806076079])),
 ]
 
 
@@ -303,7 +313,7 @@ def test_unstable_plants_never_report_a_wrong_ok():
             n_ok += 1
         else:
             assert d.status in ("unstable", "unverified", "fast_poles")
-    assert n_ok >= 4  # measured 6/6 for this seed; the controller step is the weak part (see the issue note)
+    assert n_ok == 6  # every γ_opt found gets a verified controller (bench_unstable.py: 60/60, 59/60 on seed 1)
 
 
 def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
