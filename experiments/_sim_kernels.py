@@ -208,21 +208,17 @@ def _signals(t, z, tmid, uhold, P):
 
 @njit(cache=True, inline="always")
 def loop_signals(t, z, tmid, uhold, P, aux):
-    """Only the recorded signals of :func:`loop_eval` (``aux``), without the right-hand side."""
+    """The recorded signals (``aux`` = [r, F_measured, u, d, 0, input_saturated]) without the right-hand side.
+
+    The flow-clamp flag (``aux[4]`` of :func:`loop_eval`) is not evaluated here: the caller derives it from the
+    recorded states, vectorised (testing it per output point cost more than the rest of the recording).
+    """
     r, _, f_meas, _, us, d, _, _, sat_hit, _ = _signals(t, z, tmid, uhold, P)
-    clamped = False
-    if P[H_MODE] < 0.5:
-        npl = int(P[H_NPL])
-        x3 = z[npl - 2]
-        x4 = z[npl - 1]
-        ps = P[OFF_PLANT + 7]
-        s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
-        clamped = ps - s * x3 < ORIFICE_TRANSITION * ps and x4 != 0.0
     aux[0] = r
     aux[1] = f_meas
     aux[2] = us
     aux[3] = d
-    aux[4] = 1.0 if clamped else 0.0
+    aux[4] = 0.0
     aux[5] = 1.0 if sat_hit else 0.0
 
 
@@ -614,8 +610,8 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     ``stop_flag`` bit 1: discontinuity (restart the step history), bit 2: controller sample
     (digital mode).  ``stats`` = [steps, rejected, rhs, jac, lu, flow-clamped steps,
     input-saturated steps, status]; ``fstats`` = [first flow-clamp time, min step, max step,
-    failure time].  ``out_z`` (n_out, n) receives the states and ``out_aux`` (6, n_out) the signals r, F, u, d and
-    the flow-clamped and input-saturated flags at the output times.
+    failure time].  ``out_z`` (n_out, n) receives the states and ``out_aux`` (6, n_out) the signals r, F, u, d,
+    an unused row and the input-saturated flag at the output times.
     """
     mode = int(P[H_MODE])
     npl = int(P[H_NPL])

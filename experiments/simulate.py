@@ -761,6 +761,17 @@ def _fail_message(status: int, t_fail: float, z: np.ndarray, names: tuple[str, .
             "A*Ps, or add saturation")
 
 
+def _flow_clamped(setup: _Setup, z: np.ndarray) -> np.ndarray:
+    """Where the valve flow is saturated (:func:`experiments.ehss.flow_saturated`), for recorded states ``z``
+    (rows = output times); all False for a linear plant."""
+    if setup.mode != 0:
+        return np.zeros(z.shape[0], dtype=bool)
+    npl = setup.jac_lin.shape[0]
+    x3, x4 = z[:, npl - 2], z[:, npl - 1]
+    ps = setup.params.Ps
+    return (x4 != 0) & (ps - np.sign(x4) * x3 < _k.ORIFICE_TRANSITION * ps)
+
+
 # ------------------------------------------------------------------------------ simulate
 
 
@@ -862,7 +873,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
                 ck if cont else np.zeros(0), dk if cont else 0.0, cont, ref.kernel_vector(), distp,
                 satp)
     out_z = np.zeros((n_out, npl + nk))
-    out_aux = np.zeros((6, n_out))     # rows: r, F, u, d, flow clamped, input saturated
+    out_aux = np.zeros((6, n_out))     # rows: r, F, u, d, (unused), input saturated
     stats = np.zeros(8, dtype=np.int64)
     fstats = np.zeros(4)
     fail_z = np.zeros(nz)
@@ -883,7 +894,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     result = SimulationResult(
         t=t_rec, r=r_arr, F=f_arr, u=u_arr, d=d_arr, x=out_z[:, :npl].copy(),
         xk=out_z[:, npl:] @ t_map.T if cont else out_z[:, npl:].copy(),
-        state_names=tuple(names), flow_saturated=out_aux[4] > 0.5, metrics=metrics, linear=lin,
+        state_names=tuple(names), flow_saturated=_flow_clamped(setup, out_z), metrics=metrics, linear=lin,
         sample_time=None if cont else float(sample_time), n_steps=int(stats[0]),
         n_rejected=int(stats[1]), n_rhs=int(stats[2]), n_jac=int(stats[3]), n_lu=int(stats[4]),
         n_flow_saturated_steps=int(stats[5]), n_input_saturated_steps=int(stats[6]),
@@ -1106,10 +1117,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
         out_sig[j] = (r, f_meas, us, d)
     metrics = compute_metrics(t_rec, out_sig[:, 0], out_sig[:, 1], out_sig[:, 2], ref)
     names = setup.state_names
-    flow_sat = np.zeros(n_out, dtype=bool)
-    if mode == 0:
-        x3, x4 = out_z[:, i3], out_z[:, i4]
-        flow_sat = (x4 != 0) & (p.Ps - np.sign(x4) * x3 < _k.ORIFICE_TRANSITION * p.Ps)
+    flow_sat = _flow_clamped(setup, out_z)
     return SimulationResult(
         t=t_rec, r=out_sig[:, 0].copy(), F=out_sig[:, 1].copy(), u=out_sig[:, 2].copy(),
         d=out_sig[:, 3].copy(), x=out_z[:, :npl].copy(), xk=out_z[:, npl:] @ t_map.T,
