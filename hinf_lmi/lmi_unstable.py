@@ -80,6 +80,7 @@ from .lmi import (
     SOLVER_TOL,
     LmiSolution,
     _Compiled,
+    _Normalized,
     _gamma_data,
     _lqr_coordinates,
     _r_lmi,
@@ -105,7 +106,7 @@ def _split_unstable(At: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return U, Tu, int(nun)
 
 
-def _s_data(N, T: np.ndarray) -> dict:
+def _s_data(N: _Normalized, T: np.ndarray) -> dict:
     """Data of the reduced S-inequality in the state basis ``x = T x̃`` (normalised plant ``N``)."""
     Ti = np.linalg.inv(T)
     A, B1, C1, C2 = Ti @ N.A @ T, Ti @ N.B1, N.C1 @ T, N.C2 @ T
@@ -247,7 +248,7 @@ def certify_gamma_u(dR: dict, dS: dict, R: np.ndarray, Su: np.ndarray, g_hint: f
 # ----------------------------------------------------------------------------------------------------------
 # γ_opt
 # ----------------------------------------------------------------------------------------------------------
-def _solve_gamma(N, T0: np.ndarray, dims: tuple, tol: float) -> tuple[float, dict]:
+def _solve_gamma(N: _Normalized, T0: np.ndarray, dims: tuple, tol: float) -> tuple[float, dict]:
     """min γ of the reduced problem with recentring; returns the certified γ and the best solve's data."""
     n, nza, nu, nw, nun, nz, ny = dims
     prob = _gamma_problem_u(*dims)
@@ -374,7 +375,7 @@ def _analysis_problem(*dims: int) -> _Compiled:
     return _Compiled(("analysis", CONTROLLER_TAG) + dims, lambda: _build_analysis(*dims))
 
 
-def _solve_analysis(N, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tuple[dict | None, dict]:
+def _solve_analysis(N: _Normalized, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tuple[dict | None, dict]:
     """Maximal-margin ``(R, S_u)`` at γ_b in the state basis ``Tc``."""
     n, nza, nu, nw, nun, nz, ny = dims
     dR, dS = _gamma_data(N, Tc), _s_data(N, Tc)
@@ -391,7 +392,7 @@ def _solve_analysis(N, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tu
     return {"R": R, "Su": Su, "dS": dS, "t": float(sol["t"])}, info
 
 
-def _augmented(N, T: np.ndarray, nun: int):
+def _augmented(N: _Normalized, T: np.ndarray, nun: int) -> tuple[tuple, dict, dict]:
     """Plant in basis T, augmented with the exact measurement of the stable part, and the copy's data."""
     dS = _s_data(N, T)
     Ti = np.linalg.inv(T)
@@ -409,7 +410,7 @@ def _augmented(N, T: np.ndarray, nun: int):
     return plant, copy, dS
 
 
-def _close_copy(N, Ka: tuple, copy: dict, ny: int) -> tuple:
+def _close_copy(N: _Normalized, Ka: tuple, copy: dict, ny: int) -> tuple:
     """K = K_a closed around the stable-part copy, unscaled to the original plant."""
     AKa, BKa, CKa, DKa = Ka
     Tm, As, Gy, Gu = copy["Tm"], copy["As"], copy["Gy"], copy["Gu"]
@@ -512,7 +513,8 @@ def _theta_lmi(plant: tuple, Xcl: np.ndarray, k: int, gb: float, frac: float, ta
     return np.asarray(sol["Th"]).reshape(r, c) * dr[:, None] * dc[None, :]
 
 
-def _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts: list):
+def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dict, dims: tuple, gb: float,
+                        pole_limit: float, attempts: list) -> tuple[tuple, dict] | None:
     """Order-n_u controller K_a for the augmented plant from a fixed closed-loop Lyapunov matrix.
 
     At γ_b the maximal-margin ``(R, S_u)`` gives ``X = R⁻¹ + V_u D V_uᵀ`` (``D = S_u − V_uᵀR⁻¹V_u ≻ 0``):
