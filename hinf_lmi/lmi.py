@@ -418,9 +418,7 @@ def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
 def _certify_floor(data: dict, R: np.ndarray, g_hint: float, floor: float) -> float:
     """Smallest γ (to ~1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
 
-    The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``, so ``f(γ) = λ_max(L(γ))`` is convex and
-    non-increasing; Newton's method from the left of its root (``f' = −vᵀ J v``, v the top eigenvector)
-    converges monotonically without overshooting, and the returned γ is checked to satisfy ``f(γ) ≤ 0``.
+    The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``; its root is found by :func:`newton_root`.
     Returns ``inf`` when ``R`` certifies no γ (a direction the inequality cannot satisfy for any γ).
     """
     R = _sym(R)
@@ -433,6 +431,16 @@ def _certify_floor(data: dict, R: np.ndarray, g_hint: float, floor: float) -> fl
     n = R.shape[0]
     J = np.eye(L0.shape[0])
     J[:n, :n] = data["Q"]
+    return newton_root(L0, J, g_hint)
+
+
+def newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
+    """Smallest γ (to ~1e-12 relative) with ``λ_max(L0 − γ J) ≤ 0``, for ``J ⪰ 0``; ``inf`` if none.
+
+    ``f(γ) = λ_max(L0 − γ J)`` is convex and non-increasing, so Newton's method (``f' = −vᵀ J v``, v the top
+    eigenvector) started left of the root converges monotonically without overshooting; the returned γ is
+    checked to satisfy ``f(γ) ≤ 0``.  Starts just below ``g_hint``.
+    """
     g = max(g_hint, 1e-300) * (1 - 1e-4)
 
     def top(gv: float) -> tuple[float, np.ndarray]:

@@ -85,6 +85,7 @@ from .lmi import (
     _lqr_coordinates,
     _r_lmi,
     _sym,
+    newton_root,
     normalize,
     split_plant,
 )
@@ -170,39 +171,6 @@ def _gamma_problem_u(*dims: int) -> _Compiled:
 # ----------------------------------------------------------------------------------------------------------
 # certification
 # ----------------------------------------------------------------------------------------------------------
-def _newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
-    """Smallest γ (to ~1e-12 relative) with ``λ_max(L0 − γ J) ≤ 0``, for ``J ⪰ 0``; ``inf`` if none.
-
-    ``f(γ) = λ_max(L0 − γ J)`` is convex and non-increasing, so Newton's method started left of the root
-    converges monotonically from the left; the returned γ is checked to satisfy ``f(γ) ≤ 0``.
-    """
-    g = max(g_hint, 1e-300) * (1 - 1e-4)
-
-    def top(gv: float) -> tuple[float, np.ndarray]:
-        ew, ev = np.linalg.eigh(L0 - gv * J)
-        return ew[-1], ev[:, -1]
-
-    f, v = top(g)
-    if f <= 0:
-        return g
-    scale = max(1.0, float(np.max(np.abs(L0))))
-    for _ in range(60):
-        slope = float(v @ J @ v)
-        if slope <= 1e-14 * scale:
-            return np.inf
-        step = f / slope
-        g += step
-        f, v = top(g)
-        if step <= 1e-13 * g or f <= 0:
-            break
-    for _ in range(40):
-        if f <= 0:
-            return g
-        g *= 1 + 1e-11
-        f, v = top(g)
-    return np.inf
-
-
 def _floor_psd(M: np.ndarray, floor: float) -> np.ndarray:
     w, U = np.linalg.eigh(_sym(M))
     return (U * np.maximum(w, floor)) @ U.T
@@ -233,12 +201,12 @@ def certify_gamma_u(dR: dict, dS: dict, R: np.ndarray, Su: np.ndarray, g_hint: f
         Rf, Sf = _regularize(R, Su, dS["Vu"], floor)
         L0 = _r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 0.0)
         J = L0 - _r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 1.0)
-        gR = _newton_root(L0, J, g_hint)
+        gR = newton_root(L0, J, g_hint)
         gS = 0.0
         if Sf.shape[0]:
             L0s = _s_lmi(dS["Au"], dS["Chu"], dS["C1tu"], Sf, 0.0)
             Js = L0s - _s_lmi(dS["Au"], dS["Chu"], dS["C1tu"], Sf, 1.0)
-            gS = _newton_root(L0s, Js, g_hint)
+            gS = newton_root(L0s, Js, g_hint)
         best = min(best, max(gR, gS))
         if best <= g_hint * (1 + RECENTER_GAP):
             break
