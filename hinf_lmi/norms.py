@@ -679,6 +679,14 @@ def stability(sys_or_a: Any, *, margin: float = 0.0) -> StabilityResult:
     return _certify(ab, poles, margin)
 
 
+def _norm_input(sys: Any, tol: float) -> tuple[tuple[np.ndarray, ...], float]:
+    """Checked ``(A, B, C, D)`` of ``sys`` and the norm tolerance (shared by the public norm routines)."""
+    tol = float(tol)
+    if not (0.0 < tol <= 1e-2):
+        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
+    return _abcd(_as_statespace(sys)), tol
+
+
 def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, float]:
     """:func:`stability` and :func:`hinf_norm` of one system, sharing its balancing and eigenvalues.
 
@@ -695,10 +703,7 @@ def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, f
     -------
     (StabilityResult, float)
     """
-    tol = float(tol)
-    if not (0.0 < tol <= 1e-2):
-        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
-    a, b, c, d = _abcd(_as_statespace(sys))
+    (a, b, c, d), tol = _norm_input(sys, tol)
     prep = _Prepared(a)
     stab = _certify(prep.a, prep.poles, 0.0)
     norm = _hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False).norm
@@ -760,11 +765,8 @@ def hinf_norm_result(sys: Any, tol: float = 1e-10) -> HinfNormResult:
     -------
     HinfNormResult
     """
-    tol = float(tol)
-    if not (0.0 < tol <= 1e-2):
-        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
-    ss = _as_statespace(sys)
-    return _hinf_abcd(*_abcd(ss), tol)
+    abcd, tol = _norm_input(sys, tol)
+    return _hinf_abcd(*abcd, tol)
 
 
 def hinf_norm(sys: Any, tol: float = 1e-10) -> tuple[float, float]:
@@ -815,9 +817,7 @@ def hinf_norm(sys: Any, tol: float = 1e-10) -> tuple[float, float]:
     >>> round(norm, 6), round(w, 6)
     (5.025189, 0.989949)
     """
-    tol = float(tol)
-    if not (0.0 < tol <= 1e-2):
-        raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
+    abcd, tol = _norm_input(sys, tol)
     # the accuracy estimate of hinf_norm_result is not part of this result: skip it
-    res = _hinf_abcd(*_abcd(_as_statespace(sys)), tol, accuracy=False)
+    res = _hinf_abcd(*abcd, tol, accuracy=False)
     return res.norm, res.peak_frequency
