@@ -210,7 +210,7 @@ def _signals(t, z, tmid, uhold, P):
 def loop_signals(t, z, tmid, uhold, P, aux):
     """The recorded signals (``aux`` = [r, F_measured, u, d, 0, input_saturated]) without the right-hand side.
 
-    The flow-clamp flag (``aux[4]`` of :func:`loop_eval`) is not evaluated here: the caller derives it from the
+    The flow-clamp flag (``aux[4]`` of :func:`_rhs`) is not evaluated here: the caller derives it from the
     recorded states, vectorised (testing it per output point cost more than the rest of the recording).
     """
     r, _, f_meas, _, us, d, _, _, sat_hit, _ = _signals(t, z, tmid, uhold, P)
@@ -348,22 +348,10 @@ def loop_jac(t, z, tmid, uhold, P, J):
             J[npl + i, npl + j] = P[o_ak + i * nk + j]
 
 
-@njit(cache=True)
-def loop_eval(t, z, tmid, uhold, P, f, J, want_jac, aux):
-    """Closed-loop right-hand side ``f`` (and Jacobian ``J``) at (t, z).
-
-    ``z = [plant states, controller states (continuous controller only)]``; ``P`` is the packed
-    parameter vector (see :func:`pack`).  ``aux`` receives
-    ``[r, F_measured, u, d, flow_clamped, input_saturated]``.
-    """
-    _rhs(t, z, tmid, uhold, P, f, aux)
-    if want_jac:
-        loop_jac(t, z, tmid, uhold, P, J)
-
-
 @njit(cache=True, inline="always")
 def _eval_inline(sc, t, y, tmid, uhold, P, f, J, want_jac, aux):
-    """:func:`loop_eval` in scaled coordinates (inlined: the Newton iteration's hot path) y = z / sc (f and J scaled accordingly).
+    """:func:`_rhs` (and, with ``want_jac``, :func:`loop_jac`) in scaled coordinates y = z / sc, f and J scaled
+    accordingly (inlined: the Newton iteration's hot path).
 
     ``sc`` has length 2n: the scales, then a work buffer for the physical state.
     """
