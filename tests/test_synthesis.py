@@ -172,25 +172,35 @@ def test_property_lmi_matches_riccati_and_verified(prob):
 
 
 def test_compiled_problem_disk_cache(tmp_path, monkeypatch, paper_problem):
-    """The compiled cone program is written to and read back from the disk cache with identical results."""
+    """The compiled cone program is written to and read back from the disk cache with identical results; a
+    corrupt file is recompiled.  (The shipped maps are switched off so that the disk cache is exercised.)"""
     import hinf_lmi.lmi as L
 
     monkeypatch.setenv("HINF_LMI_CACHE", str(tmp_path))
+    monkeypatch.setenv("HINF_LMI_PRECOMPILED", "0")
     gp = generalized_plant(*paper_problem)
     A, B1, B2, C1, C2, D11, D12, D21, _ = L.split_plant(gp.P, 1, 1)
     N = L.normalize(A, B1, B2, C1, C2, D11, D12, D21)
     data = L._gamma_data(N, L._lqr_coordinates(N.A, N.B2, N.C1, N.D12))
-    fresh = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
-    s1, i1 = fresh.solve(data)
-    assert not fresh.from_disk and list(tmp_path.glob("gamma-4-2-1-1-*.pkl"))
-    loaded = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
-    s2, i2 = loaded.solve(data)
-    assert loaded.from_disk
+
+    def fresh():
+        return L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+
+    first = fresh()
+    s1, i1 = first.solve(data)
+    assert first.source == i1["compile_source"] == "cvxpy" and list(tmp_path.glob("gamma-4-2-1-1-*.npz"))
+    loaded = fresh()
+    s2, _ = loaded.solve(data)
+    assert loaded.source == "disk"
     assert s1["g"] == s2["g"] and np.array_equal(s1["R"], s2["R"])
-    (next(tmp_path.glob("gamma-4-2-1-1-*.pkl"))).write_bytes(b"corrupt")
-    again = L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+    (next(tmp_path.glob("gamma-4-2-1-1-*.npz"))).write_bytes(b"corrupt")
+    again = fresh()
     s3, _ = again.solve(data)
-    assert not again.from_disk and s3["g"] == s1["g"]
+    assert again.source == "cvxpy" and s3["g"] == s1["g"]
+    monkeypatch.delenv("HINF_LMI_PRECOMPILED")
+    shipped = fresh()
+    s4, _ = shipped.solve(data)
+    assert shipped.source == "shipped" and s4["g"] == pytest.approx(s1["g"], rel=AFFINE_MAP_ATOL)
 
 
 def test_imaginary_axis_zero_and_d21_rank():
@@ -234,7 +244,7 @@ def test_affine_map_equals_cvxpy_apply_parameters():
         p.value = np.abs(rng.standard_normal(p.shape)) + 1.0 if p.is_nonneg() else rng.standard_normal(p.shape)
     data, _, _ = problem.get_problem_data(cp.CLARABEL)
     pp = data[cp.settings.PARAM_PROB]
-    amap = L._AffineMap(pp, {n: p.id for n, p in params.items()}, variables)
+    amap = L._AffineMap.from_param_prog(pp, {n: p.id for n, p in params.items()}, variables, data["dims"])
     vals = {n: (np.abs(rng.standard_normal(p.shape)) + 0.5 if p.is_nonneg() else rng.standard_normal(p.shape))
             for n, p in params.items()}
     c, d, A, b = amap.apply(vals)

@@ -2,9 +2,10 @@
 
 Prints medians over repeats, measured in the same run:
   * the paper problem designed by LMI end to end as the first design of a *fresh* process, against
-    ``control.mixsyn`` on the same problem (also a fresh process): once with the compiled LMI problems loaded
-    from hinf-lmi's disk cache (the normal case after the first use on a machine), once with an empty cache
-    (cvxpy's build and canonicalisation included);
+    ``control.mixsyn`` on the same problem (also a fresh process): as installed (the LMI problems compiled by
+    cvxpy ahead of time and shipped with the package, :mod:`hinf_lmi.precompile`), then with the shipped
+    problems switched off, once loading the compiled problem from the user's disk cache and once with an
+    empty cache (cvxpy's build and canonicalisation at run time);
   * a re-design of a same-structure plant with new numbers (compiled problem reused);
   * the Riccati route of hinf-lmi.
 Run:  python tests/benchmarks/bench_synthesis.py
@@ -40,7 +41,7 @@ import hinf_lmi.lmi as L
 args = ({PAPER})
 t = time.perf_counter(); d = mixsyn(*args, method='lmi'); t_lmi = time.perf_counter() - t
 t = time.perf_counter(); ct.mixsyn(args[0], args[1], ct.tf(0.1, 1), args[3]); t_ct = time.perf_counter() - t
-print(t_lmi, t_ct, d.status)
+print(t_lmi, t_ct, d.status, d.diagnostics['gamma_solves'][0]['compile_source'])
 """
 
 
@@ -49,16 +50,24 @@ def main(repeats: int = 7) -> None:
 
     import tempfile
 
-    for label, empty_cache in (("compiled problems from the disk cache", False),
-                               ("empty cache: cvxpy build + compile included", True)):
+    configs = (
+        ("as installed: compiled problems shipped with the package, empty user cache", True, True),
+        ("shipped problems off, compiled problem from the user's disk cache", False, False),
+        ("shipped problems off, empty cache: cvxpy build + compile at run time", False, True),
+    )
+    warm_cache = tempfile.mkdtemp(prefix="hinf-lmi-bench-")
+    for label, shipped, empty_cache in configs:
         cold = []
-        for _ in range(repeats):
+        for i in range(repeats + (0 if empty_cache else 1)):
             env = dict(os.environ)
-            if empty_cache:
-                env["HINF_LMI_CACHE"] = tempfile.mkdtemp(prefix="hinf-lmi-bench-")
+            env["HINF_LMI_PRECOMPILED"] = "1" if shipped else "0"
+            env["HINF_LMI_CACHE"] = tempfile.mkdtemp(prefix="hinf-lmi-bench-") if empty_cache else warm_cache
             out = subprocess.run([sys.executable, "-c", _COLD], capture_output=True, text=True, check=True,
                                  env=env)
-            t_lmi, t_ct, status = out.stdout.split()
+            t_lmi, t_ct, status, source = out.stdout.split()
+            if not empty_cache and i == 0:
+                continue  # this run filled the disk cache
+            assert source == ("shipped" if shipped else "disk" if not empty_cache else "cvxpy"), source
             cold.append((float(t_lmi), float(t_ct)))
         med_lmi = statistics.median(c[0] for c in cold)
         med_ct = statistics.median(c[1] for c in cold)

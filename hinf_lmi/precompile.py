@@ -1,0 +1,50 @@
+"""Compile the common LMI problems with cvxpy ahead of time, for shipping with the package.
+
+cvxpy's canonicalisation of the γ-minimisation LMI (:mod:`hinf_lmi.lmi`) takes 10–15 ms per problem structure,
+more than everything else in a first design of the seed paper's problem (§4.4).  Like CVXPYgen, we therefore
+compile once, ahead of time: this module runs cvxpy's DPP compilation of the γ problem and of the controller
+LMI for the single-input single-output mixed-sensitivity structures listed in :data:`SHIPPED`, and writes the
+resulting affine maps (parameters → Clarabel's conic data) into :data:`hinf_lmi.lmi.PRECOMPILED_DIR`.  At run
+time they are loaded instead of compiled; any other structure is compiled by cvxpy on first use and kept in
+the user's disk cache.  ``tests/test_precompiled.py`` checks every shipped map against a fresh compile.
+
+Run ``python -m hinf_lmi.precompile`` after changing a formulation (and bump ``FORMULATION_VERSION``).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .lmi import PRECOMPILED_DIR, _Compiled, _controller_problem, _gamma_problem
+
+#: Largest state dimension of a shipped structure (plant plus weights).
+MAX_ORDER = 12
+
+
+def shipped_problems() -> list[_Compiled]:
+    """The compiled problems shipped with the package: one control input and one measurement, two or three
+    performance outputs (W1 with W2, optionally W3), generalized-plant order 1 to :data:`MAX_ORDER`."""
+    out = []
+    for n in range(1, MAX_ORDER + 1):
+        for nz in (2, 3):
+            # the γ problem is posed on the nz − nu outputs left after D12 is rotated to [0; I]
+            out.append(_gamma_problem.__wrapped__(n, nz - 1, 1, 1))   # fresh objects, not the cached ones
+            out.append(_controller_problem.__wrapped__(n, nz, 1, 1))
+    return out
+
+
+def main(directory: Path = PRECOMPILED_DIR) -> None:
+    """Compile every problem of :func:`shipped_problems` with cvxpy and write it into ``directory``."""
+    stale = set(Path(directory).glob("*.npz"))
+    for prob in shipped_problems():
+        prob.param_prog = prob.compile_now()
+        path = prob.write(Path(directory))
+        stale.discard(path)
+        print(f"wrote {path.name}", file=sys.stderr)
+    for path in stale:
+        path.unlink()
+
+
+if __name__ == "__main__":
+    main()
