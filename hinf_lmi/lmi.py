@@ -31,8 +31,12 @@ inaccurate on these problems: its optimal S is unbounded.  We therefore solve
 Numerical conditioning (the job, per the seed's badly scaled plant): frequency scaling ``s → ω0 s``, ``D12``
 normalised to ``[0; I]`` by an orthogonal rotation of z and a scaling of u, and state coordinates in which the
 H2 (LQR) cost-to-go matrix is the identity, so that R is O(1).  The γ returned is *certified*: the smallest γ
-for which the returned R satisfies the R-inequality, checked by eigenvalues outside the solver.  A second solve
-in coordinates recentred on the first solution is made when the first is inaccurate.
+for which the returned R satisfies the R-inequality, checked by eigenvalues outside the solver.  A solve is
+trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is certified; otherwise
+the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and the
+best certified γ is kept and polished (:func:`_polish_gamma`: bisection with R from the R-inequality's Riccati
+equation, each trial certified like a solver R).  When the κ-bounded controller LMI fails, the central controller
+is delivered (subject to the same verification).
 
 Both conic problems are built once per problem structure with cvxpy DPP parameters and cached; re-designs with
 new numbers apply the parameters to the compiled cone program and call Clarabel directly.  The common
@@ -607,23 +611,30 @@ def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray
         Ah = Ar + B1r @ N12.T @ C1a
         G = _sym(C1a.T @ N11 @ C1a)
         Wm = _sym(B1r @ N22 @ B1r.T - gb * B2 @ B2.T)
-        scale = max(1.0, float(np.max(np.abs(G))), float(np.max(np.abs(Wm))))
-        G = G + CENTRAL_EPS * scale * np.eye(n)
-        H = _block([[Ah, Wm], [-G, -Ah.T]])
+        # balance the equation: X = c·Y with c = sqrt(‖Ĝ‖/‖Ŵ‖) gives Y's equation the weights c·Ŵ and Ĝ/c of
+        # equal size (a symplectic similarity of the Hamiltonian; with cheap control ‖Ŵ‖/‖Ĝ‖ reaches 1e8 and the
+        # unbalanced Hamiltonian's eigenvalues near the imaginary axis come out with the wrong sign)
+        gmax, wmax = float(np.max(np.abs(G))), float(np.max(np.abs(Wm)))
+        c = float(np.sqrt(gmax / wmax)) if gmax > 0 and wmax > 0 else 1.0
+        Wc, Gc = c * Wm, G / c
+        scale = max(1.0, float(np.max(np.abs(Gc))), float(np.max(np.abs(Wc))))
+        reg = CENTRAL_EPS * scale * np.eye(n)
+        H = _block([[Ah, Wc], [-(Gc + reg), -Ah.T]])
         w, V = np.linalg.eig(H)
         order = np.argsort(w.real)
         stable = order[:n]
         if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
             return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
         V1, V2 = V[:n, stable], V[n:, stable]
-        X = _sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
-        if np.linalg.eigvalsh(X)[0] < -1e-9 * max(1.0, float(np.max(np.abs(X)))):
+        Y = _sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
+        if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
             return None
-        res = Ah.T @ X + X @ Ah + X @ Wm @ X + G
-        if not np.all(np.isfinite(res)) or np.max(np.abs(res)) > 1e-6 * scale * max(1.0, np.max(np.abs(X))) ** 2:
+        res = Ah.T @ Y + Y @ Ah + Y @ Wc @ Y + Gc
+        if not np.all(np.isfinite(res)) or np.max(np.abs(res + reg)) > 1e-6 * scale * max(1.0, np.max(np.abs(Y))) ** 2:
             return None
-        # margin of the Riccati inequality (with the unregularised Ĝ): ≈ ε·scale > 0 when it holds strictly
-        margin = float(np.linalg.eigvalsh(-_sym(res - CENTRAL_EPS * scale * np.eye(n)))[0]) if n else 0.0
+        X = c * Y
+        # margin of the Riccati inequality of X (unregularised Ĝ): ≈ c·ε·scale > 0 when it holds strictly
+        margin = float(c * np.linalg.eigvalsh(-_sym(res))[0]) if n else 0.0
     except (np.linalg.LinAlgError, ValueError):
         return None
     F = -C1b - gb * B2.T @ X
@@ -672,6 +683,41 @@ def _gamma_data(N: _Normalized, T: np.ndarray) -> dict:
     C1a, C1b = C1[:nza], C1[nza:]
     D11a, D11b = N.D11[:nza], N.D11[nza:]
     return {"Ar": A - B2 @ C1b, "Q": _sym(B2 @ B2.T), "C1a": C1a, "B1r": B1 - B2 @ D11b, "D11a": D11a}
+
+
+#: Relative width of the bracket at which :func:`_polish_gamma` stops.
+POLISH_RTOL = 1e-9
+
+
+def _polish_gamma(N: _Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: float) -> tuple:
+    """Lower a certified upper bound ``g_hi`` on γ_opt when no solve was accurate (AlmostSolved, loosened
+    tolerance or the state-feedback form, whose R certifies a γ up to ~1e-5 above the optimum).
+
+    Bisection on γ in ``[g_lo, g_hi]``: at each trial γ the stabilising solution X of the R-inequality's
+    Riccati equation (:func:`central_fi_gain`, in the coordinates T of the best solve) gives ``R = X⁻¹``, which
+    is certified in the R-inequality by eigenvalues like any solver R (:func:`certify_gamma`).  A trial that
+    certifies nothing raises the lower end.  Returns ``(γ, R, steps)`` with ``R = None`` if nothing improved.
+    """
+    Ti = np.linalg.inv(T)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    data = _gamma_data(N, T)
+    lo, hi, R_best, steps = g_lo, g_hi, None, 0
+    while hi - lo > POLISH_RTOL * hi and steps < 60:
+        gt = 0.5 * (lo + hi)
+        steps += 1
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
+        gc = np.inf
+        if cen is not None:
+            try:
+                R = np.linalg.inv(cen[2])
+                gc = certify_gamma(data, R, gt)
+            except np.linalg.LinAlgError:
+                pass
+        if gc < hi:
+            hi, R_best = gc, R
+        if not gc <= gt * (1 + POLISH_RTOL):
+            lo = gt
+    return hi, R_best, steps
 
 
 def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: float = SOLVER_TOL,
@@ -739,6 +785,7 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     # Documented remedy for a failed or inaccurate solve: loosen the tolerance once; recentre on the returned R
     # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
     # coordinates of the generalized plant.
+    g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
     for T0 in (T, np.eye(n)):
         T = T0
         converged = False
@@ -748,30 +795,43 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
             if not nza:
                 vals.pop("C1a")
                 vals.pop("D11a")
-            sol, info = gprob.solve(vals, tol=tol)
-            if not sol:
-                sol, info = gprob.solve(vals, tol=1e-6)
+            for stol in (tol, 1e-6):
+                sol, info = gprob.solve(vals, tol=stol)
+                solves.append(dict(info, tol=stol))
+                if sol:
+                    break
             if not sol:
                 Ti = np.linalg.inv(T)
                 sfp = _gamma_problem_sf(n, nz, nu, nw)
                 sol, info = sfp.solve({"A": Ti @ N.A @ T, "B1": Ti @ N.B1, "B2": Ti @ N.B2, "C1": N.C1 @ T,
                                        "D11": N.D11, "D12": N.D12}, tol=tol)
-                info["form"] = "state-feedback"
-            solves.append(info)
+                solves.append(dict(info, tol=tol, form="state-feedback"))
             if not sol:
                 break
             gc = certify_gamma(data, sol["R"], sol["g"])
+            g_solver = min(g_solver, sol["g"])
             if gc < best[0]:
                 best = (gc, T, sol["R"])
-            # converged when the solver's γ is itself certified (its R satisfies the inequality at that γ)
-            if np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
+            # converged when the solver reports an accurate solve of the normalised R-inequality, its γ is itself
+            # certified (its R satisfies the inequality at that γ) and no other solve certified a lower γ; an
+            # inaccurate solve (AlmostSolved, loosened tolerance, the state-feedback fallback) certifies an upper
+            # bound that may be above γ_opt, so the search goes on, the best certified γ is kept and polished
+            if (np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and gc <= best[0]
+                    and solves[-1]["status"] == "Solved" and solves[-1]["tol"] == tol
+                    and "form" not in solves[-1]):
                 converged = True
                 break
             w, U = np.linalg.eigh(_sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
-        if converged or np.isfinite(best[0]):
+        if converged:
             break
+    if not converged and np.isfinite(best[0]):
+        # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
+        g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
+        diag["gamma_polish"] = {"gamma_before": best[0], "gamma_after": g_new, "steps": steps}
+        if R_new is not None:
+            best = (g_new, best[1], R_new)
     t_gamma = time.perf_counter() - t1
     gamma_opt = best[0]
     diag["gamma_solves"] = solves
@@ -793,26 +853,26 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     Tr = best[1] @ (U * np.sqrt(w))      # coordinates in which the γ solve's R is (nearly) the identity
     F = None
     compile_ctrl = 0.0
+    central = None      # (K, F, L, X, margin) of the central controller, when it exists
     if controller == "central":
         Tc = Tr
         Ti = np.linalg.inv(Tc)
         Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
         cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
         if cen is not None:
-            Kc = _observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1])
+            central = (_observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1]),) + cen
             om = float(max(1.0, np.max(np.abs(np.linalg.eigvals(A))))) if omega_max is None else float(omega_max)
-            fastest = float(np.max(np.abs(np.linalg.eigvals(Kc[0])))) if n else 0.0
+            fastest = float(np.max(np.abs(np.linalg.eigvals(central[0][0])))) if n else 0.0
             diag["central_fastest_pole"] = fastest
             if fastest <= CENTRAL_POLE_FACTOR * om:
-                F, Lc, X, margin = cen
-                K = Kc
+                K, F, Lc, X, margin = central
                 diag["controller_form"] = "central (Riccati equation of the R-inequality)"
-                diag["cond_R"] = float(np.linalg.cond(X)) if n else 1.0     # R = X⁻¹: the same condition number
-                diag["lmi_min_eig_controller"] = margin
     if F is None:
         cprob = _controller_problem(n, nz, nu, nw)
         # Documented remedy for a failed controller solve: relax the bound on R and the tolerance, then retry in
-        # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates.
+        # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates; failing
+        # all of them, deliver the central controller (its poles are then only held to the 1e3·ω_max limit of
+        # the verification).
         attempts = [(Tr, 1e4, 1e-8), (Tr, 1e8, 1e-7), (best[1], 1e4, 1e-8), (np.eye(n), 1e6, 1e-7)]
         for Tc, rho, ctol in attempts:
             Ti = np.linalg.inv(Tc)
@@ -826,9 +886,17 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
                 break
         cinfo["compile_time"] = compile_ctrl
         diag["controller_solve"] = cinfo
-        if not csol:
+        if not csol and central is not None:
+            K, F, Lc, X, margin = central
+            diag["controller_form"] = (f"central (Riccati equation of the R-inequality; the controller LMI "
+                                       f"failed with status {cinfo['status']})")
+        elif not csol:
             raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
                               f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
+    if F is not None:  # the central controller
+        diag["cond_R"] = float(np.linalg.cond(X)) if n else 1.0     # R = X⁻¹: the same condition number
+        diag["lmi_min_eig_controller"] = margin
+    else:
         Rc, Wc, Lc = _sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)
         diag["controller_form"] = "controller LMI (κ-bounded full information)"
         diag["cond_R"] = float(np.linalg.cond(Rc))

@@ -20,7 +20,7 @@ import control as ct
 import numpy as np
 
 from ._blocks import block as _block
-from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, StabilizabilityError
+from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, SolverError, StabilizabilityError
 from .lmi import lmi_synthesis, split_plant
 from .norms import stability_and_norm
 from .plant import GeneralizedPlant, generalized_plant
@@ -374,14 +374,17 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
         return _verify(P, nmeas, ncon, Kt, method, sol.gamma_opt, gb, backoff, om, timings, dg)
 
     design = design_with("central")
-    if (method == "lmi" and design.status != "ok"
-            and str(design.diagnostics.get("controller_form", "")).startswith("central")):
-        # documented remedy: the central gain did not verify (e.g. needlessly fast poles); solve the κ-bounded
-        # controller LMI instead and keep whichever verifies
-        retry = design_with("lmi")
-        retry.diagnostics["central_attempt"] = {"status": design.status, "gamma": design.gamma,
-                                                "max_controller_pole": design.max_controller_pole}
-        if retry.status == "ok" or design.status != "ok":
+    if method == "lmi" and design.status != "ok" and "controller_solve" not in design.diagnostics:
+        # documented remedy: the central gain did not verify (e.g. needlessly fast poles) and the κ-bounded
+        # controller LMI was not tried yet: solve it instead; if Clarabel fails on it, the central design is
+        # returned with its (non-"ok") status
+        try:
+            retry = design_with("lmi")
+        except SolverError as exc:
+            design.diagnostics["controller_lmi_error"] = str(exc)
+        else:
+            retry.diagnostics["central_attempt"] = {"status": design.status, "gamma": design.gamma,
+                                                    "max_controller_pole": design.max_controller_pole}
             design = retry
     total = time.perf_counter() - t0
     design.timings["total"] = total

@@ -228,6 +228,51 @@ def test_certification_regression_near_double_pole():
     _check_delivered(d_l)
 
 
+#: Badly scaled stable problems found by ``bench_random_problems.py --kind extreme``: LMI and SB10AD γ_opt agree to
+#: this (both near-exact: certified LMI γ, SB10AD bisection to 1e-9) now that inaccurate solves are not trusted.
+EXTREME_AGREEMENT_RTOL = 1e-6
+
+
+def test_inaccurate_solve_is_not_trusted():
+    """Seed 20240611, problem 77 (cheap control, W2 = 0.0023): the normalised R-inequality fails in the LQR
+    coordinates and the state-feedback fallback is only AlmostSolved, certifying a γ 4.6e-5 too high; it used
+    to be accepted.  Now the search goes on (block-balanced coordinates) and keeps the best certified γ."""
+    prob = (ct.tf([108.62606146850716], [1.0, 17.77466775317364]),
+            ct.tf([0.3606965590760376, 17.89485411331806], [1.0, 0.08861385693857143]), 0.0023498335535539288,
+            ct.tf([1.0, 104.25603444134784], [0.01, 283.7130100393815]))
+    d_l, d_r = mixsyn(*prob, method="lmi"), mixsyn(*prob, method="riccati")
+    assert d_l.gamma_opt == pytest.approx(d_r.gamma_opt, rel=EXTREME_AGREEMENT_RTOL)
+    _check_delivered(d_l)
+
+
+def test_central_controller_when_controller_lmi_fails():
+    """Seed 1, problem 61 (G gain 2e13, poles from 1e-3 to 7e3 rad/s): the central gain needs the balanced
+    Hamiltonian (‖Ŵ‖/‖Ĝ‖ ≈ 4e6), and with the κ-bounded controller LMI failing (NumericalError) the central
+    controller is delivered and verified instead of raising SolverError."""
+    prob = (ct.tf([22580661596129.55, 6960738627497.052],
+                  [1.0, 7319.740019397426, 11439227.165545156, 1252461563.535629, 1027080376240.392]),
+            ct.tf([0.4365285385468582, 0.03419307141790309], [1.0, 4.610113485243608e-05]), 0.009033839793487328,
+            ct.tf([1.0, 0.39403349586402137], [0.01, 0.6186195831312579]))
+    d = mixsyn(*prob, method="lmi")
+    _check_delivered(d)
+    assert d.diagnostics["controller_form"].startswith("central")
+    # SB10AD's own controller is not verified here, so compare with the accuracy bound of the issue
+    assert d.gamma_opt == pytest.approx(mixsyn(*prob, method="riccati").gamma_opt, rel=GAMMA_REL_TOL)
+
+
+def test_polished_gamma():
+    """Seed 1, problem 118: no solve is accurate; the certified γ (5e-6 above SB10AD's) is polished by bisection
+    with R from the R-inequality's Riccati equation, to within EXTREME_AGREEMENT_RTOL."""
+    prob = (ct.tf([86.51408586640368], [1.0, 3.655738553844666]),
+            ct.tf([0.37161422176760095, 0.82193694826093], [1.0, 0.0020155741180205547]), 0.0012024633119320912,
+            ct.tf([1.0, 2.3133147957954527], [0.01, 5.123086463934744]))
+    d = mixsyn(*prob, method="lmi")
+    pol = d.diagnostics["gamma_polish"]
+    assert pol["gamma_after"] < pol["gamma_before"] and d.gamma_opt == pol["gamma_after"]
+    assert d.gamma_opt == pytest.approx(mixsyn(*prob, method="riccati").gamma_opt, rel=EXTREME_AGREEMENT_RTOL)
+    _check_delivered(d)
+
+
 #: Our affine map and cvxpy's apply_parameters compute the same sparse mat-vec (floating-point identical up to
 #: summation order).
 AFFINE_MAP_ATOL = 1e-12
@@ -265,7 +310,7 @@ UNSTABLE_HAND_PROBLEMS = [
      ct.tf([1, 2.5], [0.01, 10])),
     ("10/(s^2-0.5s+4)", ct.tf([10], [1, -0.5, 4]), ct.tf([0.5, 2], [1, 0.002]), 0.05, None),
     # two right-half-plane poles with a high-pass W2: the controller LMI failed (no feasible point / norm 5 %
-    # above γ_b) until it was posed in the Schur basis of Ã (bench_unstable.py problems rand34, rand28)
+    # above γ_b) until it was posed in the Schur basis of Ã (bench_random_problems.py problems rand34, rand28)
     ("rand34: 2 RHP poles, high-pass W2",
      ct.tf([0.000485085154, 0.000605879451], [1.0, -0.145487528728, -0.039900101643, 0.005790343527]),
      ct.tf([0.517552077316, 0.677403463965], [1.0, 0.001364243291]),
@@ -328,7 +373,7 @@ def test_unstable_plants_never_report_a_wrong_ok():
             n_ok += 1
         else:
             assert d.status in ("unstable", "unverified", "fast_poles")
-    assert n_ok == 6  # every γ_opt found gets a verified controller (bench_unstable.py: 60/60, 59/60 on seed 1)
+    assert n_ok == 6  # every γ_opt found gets a verified controller (bench_random_problems.py: 60/60, 59/60 on seed 1)
 
 
 def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
