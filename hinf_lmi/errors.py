@@ -49,6 +49,10 @@ class ImaginaryAxisZeroError(InputError):
     """P12 or P21 has an invariant zero on the imaginary axis."""
 
 
+class UnsupportedProblemError(InputError):
+    """A valid problem outside the chosen method's scope (the message names the method that handles it)."""
+
+
 class InfeasibleError(HinfLmiError, RuntimeError):
     """The requested gamma (or any gamma within the search bracket) is infeasible."""
 

@@ -60,7 +60,7 @@ import scipy.sparse as sp
 from cvxpy.atoms.affine.upper_tri import upper_tri_to_full
 
 from ._blocks import block as _block
-from .errors import InfeasibleError, InputError, SolverError
+from .errors import InfeasibleError, InputError, SolverError, UnsupportedProblemError
 
 #: Clarabel tolerances for the γ minimisation (relative gap and feasibility).
 SOLVER_TOL = 1e-9
@@ -92,6 +92,20 @@ class _Normalized:
     Su: np.ndarray       # u = Su ũ
     Theta: np.ndarray    # z̃ = Θ z  (orthogonal)
     nu: int
+
+
+def require_invertible_d21(D21: np.ndarray) -> None:
+    """The LMI route's scope: ``D21`` square and invertible (every mixed-sensitivity problem has ``D21 = I``).
+
+    Raises
+    ------
+    UnsupportedProblemError
+        Otherwise (such a plant is handled by ``method="riccati"``).
+    """
+    if D21.shape[0] != D21.shape[1] or np.linalg.matrix_rank(D21) < D21.shape[0]:
+        raise UnsupportedProblemError(
+            f"the LMI route needs D21 square and invertible (as in every mixed-sensitivity problem); this plant "
+            f"has D21 of shape {D21.shape}: use method='riccati'")
 
 
 def split_plant(P: Any, nmeas: int, ncon: int):
@@ -751,9 +765,10 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
 
     Raises
     ------
+    UnsupportedProblemError
+        D21 not square invertible (the LMI route's scope; use Riccati).
     InputError
-        D21 not square invertible (the LMI route's scope; use Riccati), or ``A − B1 D21⁻¹ C2`` with an
-        eigenvalue on the imaginary axis.
+        ``A − B1 D21⁻¹ C2`` with an eigenvalue on the imaginary axis.
     SolverError, InfeasibleError
     """
     t0 = time.perf_counter()
@@ -762,10 +777,7 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
     n = A.shape[0]
     nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
-    if D21.shape[0] != D21.shape[1] or np.linalg.matrix_rank(D21) < D21.shape[0]:
-        raise InputError(
-            "the LMI route needs D21 square and invertible (as in every mixed-sensitivity problem); "
-            "this plant has D21 of shape %s: use method='riccati'" % (D21.shape,))
+    require_invertible_d21(D21)
     Atil = A - B1 @ np.linalg.solve(D21, C2)
     ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
     if n and np.max(ea.real) >= -1e-12 * max(1.0, np.max(np.abs(ea))):

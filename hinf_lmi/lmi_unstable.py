@@ -73,7 +73,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from .errors import InfeasibleError, InputError, SolverError
+from .errors import ImaginaryAxisZeroError, InfeasibleError, SolverError
 from .lmi import (
     CERTIFY_FLOORS,
     RECENTER_GAP,
@@ -87,6 +87,7 @@ from .lmi import (
     _sym,
     newton_root,
     normalize,
+    require_invertible_d21,
     split_plant,
 )
 
@@ -265,15 +266,15 @@ def lmi_gamma_general(P: Any, nmeas: int, ncon: int, *, tol: float = SOLVER_TOL)
     A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
     n = A.shape[0]
     nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
-    if D21.shape[0] != D21.shape[1] or np.linalg.matrix_rank(D21) < D21.shape[0]:
-        raise InputError(f"the LMI route needs D21 square and invertible; D21 has shape {D21.shape}: "
-                         "use method='riccati'")
+    require_invertible_d21(D21)
     Atil = A - B1 @ np.linalg.solve(D21, C2)
     ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
     if n and np.min(np.abs(ea.real)) <= 1e-9 * max(1.0, np.max(np.abs(ea))):
         worst = ea[np.argmin(np.abs(ea.real))]
-        raise InputError(f"A − B1·D21⁻¹·C2 has an eigenvalue on the imaginary axis ({worst:.4g}): P21 has an "
-                         "imaginary-axis zero and the problem is singular")
+        raise ImaginaryAxisZeroError(
+            f"A − B1·D21⁻¹·C2 has an eigenvalue on the imaginary axis ({worst:.4g}): P21 has an imaginary-axis "
+            "zero (a weight or plant pole on the axis) and the problem is singular; shift it slightly into the "
+            "left half-plane")
     N = normalize(A, B1, B2, C1, C2, D11, D12, D21)
     T = _lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     nun = int(np.sum(np.linalg.eigvals(N.A - N.B1 @ np.linalg.solve(N.D21, N.C2)).real > 0))
@@ -584,8 +585,10 @@ def lmi_synthesis_general(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
 
     Raises
     ------
-    InputError
-        D21 not square invertible, or Ã with an eigenvalue on the imaginary axis.
+    UnsupportedProblemError
+        D21 not square invertible.
+    ImaginaryAxisZeroError
+        Ã with an eigenvalue on the imaginary axis.
     InfeasibleError
         ``gamma`` below γ_opt.
     SolverError

@@ -135,18 +135,21 @@ def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
     den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
     if num.size == 0:
         num = np.zeros(1)
-    num, den = num / den[0], den / den[0]
-    n = den.size - 1
-    num = np.concatenate([np.zeros(n + 1 - num.size), num])
-    D = np.array([[num[0]]])
-    if n == 0:
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), D
-    A = np.zeros((n, n))
-    A[0, :] = -den[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    B[0, 0] = 1.0
-    C = (num[1:] - num[0] * den[1:]).reshape(1, n)
+    with np.errstate(all="ignore"):  # overflow shows as non-finite entries, reported by the caller by name
+        num, den = num / den[0], den / den[0]
+        n = den.size - 1
+        num = np.concatenate([np.zeros(n + 1 - num.size), num])
+        D = np.array([[num[0]]])
+        if n == 0:
+            return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), D
+        A = np.zeros((n, n))
+        A[0, :] = -den[1:]
+        A[1:, :-1] = np.eye(n - 1)
+        B = np.zeros((n, 1))
+        B[0, 0] = 1.0
+        C = (num[1:] - num[0] * den[1:]).reshape(1, n)
+    if not all(np.all(np.isfinite(M)) for M in (A, C, D)):
+        return A, B, C, D
     # companion forms of badly scaled polynomials have entries spanning many decades: balance diagonally first
     _, T = sla.matrix_balance(A, permute=False, separate=True)
     t = T[0] if isinstance(T, tuple) else T
@@ -189,6 +192,33 @@ def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
     if sys.nstates == 0:
         return sys
     return ct.ss(*_balanced_matrices(*(np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))))
+
+
+def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
+    """``A`` with its imaginary-axis eigenvalues moved left by ``eps`` (integrators to ``−eps``).
+
+    An ordered real Schur form ``A = Z [T11 T12; 0 T22] Zᵀ`` puts the imaginary-axis eigenvalues in ``T11``;
+    replacing ``T11`` by ``T11 − eps·I`` moves exactly those, Jordan blocks included (a double integrator has
+    no eigenvector basis, so shifting through an eigendecomposition would be wrong), and leaves the others.
+    """
+    def on_axis(re: float, im: float) -> bool:
+        return abs(re) <= IMAG_AXIS_RTOL * max(1.0, float(np.hypot(re, im)))
+
+    T, Z, k = sla.schur(A, output="real", sort=on_axis)
+    if not k:
+        return A
+    T = T.copy()
+    T[:k, :k] -= eps * np.eye(k)
+    return Z @ T @ Z.T
+
+
+def _check_realisation(name: str, *mats: Any) -> None:
+    """A realisation computed from finite coefficients can still overflow (coefficients spanning ~600 decades)."""
+    with np.errstate(all="ignore"):
+        finite = all(np.all(np.isfinite(np.asarray(M, dtype=float))) for M in mats)
+    if not finite:
+        raise InputError(f"{name}'s state-space realisation overflows: its coefficients span too many orders of "
+                         f"magnitude for floating point; rescale {name} (change the time, force or length units)")
 
 
 def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift: float | None = None
@@ -242,6 +272,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         if not weight and sys.ninputs == sys.noutputs == 1:
             # the plant: one realization, balanced when stable, one StateSpace (re-designs call this every time)
             A, B, C, D = _siso_tf_matrices(sys)
+            _check_realisation(name, A, B, C, D)
             if A.shape[0]:
                 poles = np.linalg.eigvals(A)
                 if np.max(poles.real) < 0:
@@ -254,12 +285,9 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
                 raise InputError(f"{name} has non-finite state-space entries: give finite numbers")
         ss = ct.ss(sys.A, sys.B, sys.C, sys.D)
         if weight and integrator_shift is not None and ss.nstates:
-            w, V = np.linalg.eig(ss.A)
-            on_axis = np.abs(w.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(w))
-            if np.any(on_axis):
-                w = np.where(on_axis, -float(integrator_shift) + 1j * w.imag, w)
-                A = np.real(V @ np.diag(w) @ np.linalg.inv(V))
-                ss = ct.ss(A, ss.B, ss.C, ss.D)
+            ss = ct.ss(_shift_imag_axis_eigs(np.asarray(ss.A, dtype=float), float(integrator_shift)),
+                       ss.B, ss.C, ss.D)
+    _check_realisation(name, ss.A, ss.B, ss.C, ss.D)
     if weight:
         for p in _poles_of(ss):
             tol = IMAG_AXIS_RTOL * max(1.0, abs(p))

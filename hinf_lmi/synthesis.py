@@ -20,7 +20,8 @@ import control as ct
 import numpy as np
 
 from ._blocks import block as _block
-from .errors import ImaginaryAxisZeroError, InputError, RankConditionError, SolverError, StabilizabilityError
+from .errors import (DiscreteTimeError, ImaginaryAxisZeroError, InputError, RankConditionError, SolverError,
+                     StabilizabilityError)
 from .lmi import lmi_synthesis, split_plant
 from .norms import stability_and_norm
 from .plant import GeneralizedPlant, generalized_plant
@@ -162,14 +163,21 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
     ok, lam = _unstable_modes_ok(A, B2, left=False)
     if not ok:
         raise StabilizabilityError(
-            f"(A, B2) is not stabilizable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j cannot be moved by u; "
-            "remove it from the model or make the weight containing it stable")
+            f"(A, B2) is not stabilizable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j cannot be moved by u, so "
+            "no controller can stabilise it.  An unstable pole-zero cancellation in G does this (its realisation "
+            "is then not minimal): remove the cancelled factor from G (control.minreal) if it is exact in the "
+            "physical system; otherwise remove the mode from the model")
     ok, lam = _unstable_modes_ok(A, C2, left=True)
     if not ok:
+        on_axis = abs(lam.real) <= 1e-6 * max(1.0, abs(lam))
+        cause = ("a weight pole on the imaginary axis (e.g. an integrator in W1) does this: use "
+                 "integrator_shift=eps" if on_axis else
+                 "no controller can stabilise it.  An unstable pole-zero cancellation in G does this (its "
+                 "realisation is then not minimal): remove the cancelled factor from G (control.minreal) if it "
+                 "is exact in the physical system")
         raise StabilizabilityError(
             f"(A, C2) is not detectable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j is not seen by the "
-            "measurement; a weight pole on the imaginary axis (e.g. an integrator in W1) does this: "
-            "use integrator_shift=eps")
+            f"measurement; {cause}")
     diag = {}
     for name, (Bx, Cx, Dx) in {"P12": (B2, C1, D12), "P21": (B1, C2, D21)}.items():
         z = _axis_zeros(A, Bx, Cx, Dx)
@@ -263,6 +271,45 @@ def _omega_max_of(P: Any) -> float:
     return float(max(1.0, np.max(np.abs(np.linalg.eigvals(A)))))
 
 
+#: Keys of ``solver_opts`` (the LMI route's Clarabel options) and the largest accepted tolerance: γ_opt is a
+#: certified upper bound whatever the tolerance, but above 1e-3 it is no longer worth calling optimal.
+SOLVER_OPTS_KEYS = ("tol",)
+MAX_SOLVER_TOL = 1e-3
+
+
+def _real(x: Any) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def _check_arguments(method: Any, backoff: Any, solver: Any, solver_opts: Any, gamma: Any) -> None:
+    """Validate the options shared by :func:`hinfsyn` and :func:`mixsyn` (typed errors naming the fix)."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    if not (_real(backoff) and np.isfinite(backoff) and backoff > 1.0):
+        raise InputError(f"backoff must be a finite number > 1 (e.g. 1.01): the optimal γ is an infimum that no "
+                         f"controller attains; got {backoff!r}")
+    if str(solver).upper() != "CLARABEL":
+        raise InputError(f"solver {solver!r} is not supported: the LMI route uses CLARABEL (SCS is not accurate "
+                         "enough for γ to 1e-6)")
+    if gamma is not None and not (_real(gamma) and np.isfinite(gamma) and gamma > 0):
+        raise InputError(f"gamma must be a finite positive number (the γ to design the controller at), "
+                         f"got {gamma!r}")
+    if solver_opts is None:
+        return
+    if not isinstance(solver_opts, dict):
+        raise InputError(f"solver_opts must be a dict such as {{'tol': 1e-9}}, got {type(solver_opts).__name__}")
+    if solver_opts and method == "riccati":
+        raise InputError("solver_opts apply to the LMI route's Clarabel solver; method='riccati' (SLICOT) "
+                         "takes none")
+    unknown = sorted(set(solver_opts) - set(SOLVER_OPTS_KEYS))
+    if unknown:
+        raise InputError(f"solver_opts has unknown key(s) {unknown}: the supported ones are {list(SOLVER_OPTS_KEYS)}")
+    tol = solver_opts.get("tol")
+    if tol is not None and not (_real(tol) and 0 < tol <= MAX_SOLVER_TOL):
+        raise InputError(f"solver_opts['tol'] must be a number in (0, {MAX_SOLVER_TOL:g}] (default 1e-9), "
+                         f"got {tol!r}")
+
+
 def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float = 1.01,
             solver: str = "CLARABEL", solver_opts: dict | None = None, gamma: float | None = None,
             check: bool = True, omega_max: float | None = None) -> HinfDesign:
@@ -280,11 +327,12 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
         controller does not verify, the κ-bounded controller LMI is solved instead (``diagnostics
         ["controller_form"]`` says which, ``diagnostics["central_attempt"]`` records a rejected central one).
     backoff : float
-        The controller is designed at ``backoff × γ_opt`` (≥ 1; default 1 % above the optimum).
+        The controller is designed at ``backoff × γ_opt`` (> 1; default 1 % above the optimum).
     solver : str
         Conic solver for the LMI route; only ``"CLARABEL"`` is supported (SCS is not accurate enough).
     solver_opts : dict, optional
-        ``{"tol": 1e-9}`` overrides Clarabel's gap/feasibility tolerance.
+        Options of the LMI route's solver: ``{"tol": 1e-9}`` overrides Clarabel's gap/feasibility tolerance
+        (at most 1e-3).  Unknown keys, and any options with ``method="riccati"``, are rejected.
     gamma : float, optional
         Design the controller at this γ instead of ``backoff × γ_opt``.
     check : bool
@@ -317,20 +365,18 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     >>> round(d.gamma_opt, 4), d.status
     (4.9748, 'ok')
     """
-    if method not in METHODS:
-        raise InputError(f"method must be one of {METHODS}, got {method!r}")
-    if not (np.isfinite(backoff) and backoff >= 1.0):
-        raise InputError(f"backoff must be a finite number ≥ 1 (e.g. 1.01), got {backoff!r}")
-    if str(solver).upper() != "CLARABEL":
-        raise InputError(f"solver {solver!r} is not supported: the LMI route uses CLARABEL (SCS is not accurate "
-                         "enough for γ to 1e-6)")
+    _check_arguments(method, backoff, solver, solver_opts, gamma)
     if not isinstance(P, ct.StateSpace):
         raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
     if not (getattr(P, "dt", 0) in (0, None)):
-        raise InputError("P is discrete-time: hinf-lmi designs continuous-time controllers")
+        raise DiscreteTimeError(f"P is discrete-time (dt={P.dt}): hinf-lmi designs continuous-time controllers; "
+                                "convert with control.d2c or build the model in continuous time")
     for M in (P.A, P.B, P.C, P.D):
         if not np.all(np.isfinite(np.asarray(M, dtype=float))):
             raise InputError("P has non-finite entries: give finite numbers")
+    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InputError(f"{label} must be an integer (the number of measurements / controls), got {k!r}")
     if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
         raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
                          f"nmeas={nmeas}")
@@ -420,6 +466,7 @@ def mixsyn(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "lm
     >>> round(d.gamma_opt, 4), d.status
     (4.9748, 'ok')
     """
+    _check_arguments(method, backoff, solver, solver_opts, gamma)
     t0 = time.perf_counter()
     gp: GeneralizedPlant = generalized_plant(G, W1, W2, W3, integrator_shift=integrator_shift)
     t_aug = time.perf_counter() - t0

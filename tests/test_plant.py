@@ -66,3 +66,30 @@ def test_improper_discrete_nonfinite_dimension():
         generalized_plant(G, ct.ss(-np.eye(2), np.eye(2), np.eye(2), 0 * np.eye(2)), 0.1)
     with pytest.raises(InputError, match="W1 is required"):
         generalized_plant(G, None)
+
+
+#: γ_opt of two realisations of the same shifted weight: both certified LMI optima, near-exact.
+SAME_PROBLEM_RTOL = 1e-6
+
+
+def test_integrator_shift_statespace_jordan_block():
+    """A double integrator given as a StateSpace (a Jordan block, no eigenvector basis) is shifted to a double
+    pole at −eps exactly like the same weight given as a transfer function (it used to become W1 = 0)."""
+    from hinf_lmi import mixsyn
+
+    G = ct.tf([0.0119], [1, 563.33, 1.809])
+    W1_ss = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], 0.0)
+    eps = 1e-3
+    gp = generalized_plant(G, W1_ss, 0.1, integrator_shift=eps)
+    W1_poles = np.sort(np.linalg.eigvals(gp.W1.A).real)
+    np.testing.assert_allclose(W1_poles, [-eps, -eps], rtol=1e-6)
+    assert abs(complex(np.squeeze(ct.evalfr(gp.W1, 1j))) - 1 / (1j + eps) ** 2) < 1e-9
+    d_ss = mixsyn(G, W1_ss, 0.1, integrator_shift=eps)
+    d_tf = mixsyn(G, ct.tf([1], [1, 0, 0]), 0.1, integrator_shift=eps)
+    assert d_ss.status == d_tf.status == "ok"
+    assert d_ss.gamma_opt == pytest.approx(d_tf.gamma_opt, rel=SAME_PROBLEM_RTOL)
+
+
+def test_realisation_overflow_named():
+    with pytest.raises(InputError, match="G's state-space realisation overflows"):
+        generalized_plant(ct.tf([1e300], [1e-300, 1]), ct.tf([1], [1, 1]), 0.1)
