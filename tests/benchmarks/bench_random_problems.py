@@ -40,6 +40,21 @@ warnings.filterwarnings("ignore")
 AGREEMENT_RTOL = 1e-5
 
 
+def _low_pass_w1(rng: np.random.Generator, scale: float, lo: float, hi: float) -> tuple:
+    """W1 = (s/M + wb)/(s + wb·A) with wb = scale·10^U(lo, hi); returns (W1, wb)."""
+    M, Aw = rng.uniform(1.5, 3.0), 10 ** rng.uniform(-4, -2)
+    wb = scale * 10 ** rng.uniform(lo, hi)
+    return ct.tf([1 / M, wb], [1, wb * Aw]), wb
+
+
+def _optional_w3(rng: np.random.Generator, wb: float):
+    """Half of the time a high-pass W3 = (s + wt/M)/(s/100 + wt) above wb, else None."""
+    if rng.random() < 0.5:
+        wt, Mt = wb * 10 ** rng.uniform(0.5, 1.5), rng.uniform(1.5, 3.0)
+        return ct.tf([1.0, wt / Mt], [1e-2, wt])
+    return None
+
+
 def random_unstable_problem(rng: np.random.Generator) -> tuple:
     """A random mixed-sensitivity problem (G, W1, W2, W3) with an unstable plant."""
     order = int(rng.integers(1, 4))
@@ -58,19 +73,13 @@ def random_unstable_problem(rng: np.random.Generator) -> tuple:
     if order >= 2 and rng.random() < 0.4:  # a left-half-plane zero
         num = [1.0, scale * 10 ** rng.uniform(-1, 1)]
     G = ct.tf(10 ** rng.uniform(-1, 1) * abs(den[-1]) / abs(num[-1]) * np.asarray(num), den)
-    M, Aw = rng.uniform(1.5, 3.0), 10 ** rng.uniform(-4, -2)
-    wb = scale * 10 ** rng.uniform(0.0, 1.0)        # bandwidth above the unstable poles
-    W1 = ct.tf([1 / M, wb], [1, wb * Aw])
+    W1, wb = _low_pass_w1(rng, scale, 0.0, 1.0)       # bandwidth above the unstable poles
     if rng.random() < 0.5:
         W2 = float(10 ** rng.uniform(-2, -0.5))
     else:  # high-pass biproper k (s + wc)/(s/100 + wc)
         wc, k = wb * 10 ** rng.uniform(0.5, 1.5), 10 ** rng.uniform(-2, -0.5)
         W2 = ct.tf([k, k * wc], [0.01, wc])
-    W3 = None
-    if rng.random() < 0.5:
-        wt, Mt = wb * 10 ** rng.uniform(0.5, 1.5), rng.uniform(1.5, 3.0)
-        W3 = ct.tf([1.0, wt / Mt], [1e-2, wt])
-    return G, W1, W2, W3
+    return G, W1, W2, _optional_w3(rng, wb)
 
 
 def random_extreme_problem(rng: np.random.Generator) -> tuple:
@@ -91,18 +100,12 @@ def random_extreme_problem(rng: np.random.Generator) -> tuple:
     if order >= 2 and rng.random() < 0.4:  # a left-half-plane zero
         num = [1.0, 10 ** rng.uniform(lo, lo + spread)]
     G = ct.tf(10 ** rng.uniform(-3, 3) * abs(den[-1]) / abs(num[-1]) * np.asarray(num), den)
-    M, Aw = rng.uniform(1.5, 3.0), 10 ** rng.uniform(-4, -2)
-    wb = 10 ** rng.uniform(lo - 1, lo + spread)
-    W1 = ct.tf([1 / M, wb], [1, wb * Aw])
+    W1, wb = _low_pass_w1(rng, 1.0, lo - 1, lo + spread)
     W2 = float(10 ** rng.uniform(-3, 0))
     if rng.random() < 0.3:  # high-pass biproper k (s + wc)/(s/100 + wc)
         wc = wb * 10 ** rng.uniform(0.5, 1.5)
         W2 = ct.tf([W2, W2 * wc], [0.01, wc])
-    W3 = None
-    if rng.random() < 0.5:
-        wt, Mt = wb * 10 ** rng.uniform(0.5, 1.5), rng.uniform(1.5, 3.0)
-        W3 = ct.tf([1.0, wt / Mt], [1e-2, wt])
-    return G, W1, W2, W3
+    return G, W1, W2, _optional_w3(rng, wb)
 
 
 def main(argv: list[str] | None = None) -> int:
