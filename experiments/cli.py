@@ -32,6 +32,19 @@ _COMMAND_MODULES = (
 )
 
 
+def backoff_arg(text: str) -> float:
+    """argparse type of ``--backoff``: a finite number > 1 (the optimal γ itself is not attained)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 1.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 1 (e.g. 1.01), got {text}")
+    return value
+
+
 def statespace_json(sys_: Any) -> dict:
     """``{"A", "B", "C", "D"}`` of a state-space model as nested lists of floats (empty A, B, C without states)."""
     import numpy as np

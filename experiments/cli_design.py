@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from hinf_lmi.errors import HinfLmiError, InputError
+from hinf_lmi.errors import HinfLmiError, InputError, UnsupportedProblemError
 
-from .cli import statespace_json
+from .cli import backoff_arg, statespace_json
 from .compare import problem_from_dict, read_problem_file
 
 
@@ -64,6 +64,10 @@ def _run(args: argparse.Namespace) -> int:
                     # numerical warnings of a bad problem would add stderr lines; its error says it all
                     warnings.simplefilter("ignore", RuntimeWarning)
                     d = mixsyn(G, W1, W2, W3, method=m, backoff=args.backoff)
+            except UnsupportedProblemError as exc:  # outside this method's scope: the other may handle it
+                print(f"hinf-lmi design: {name} ({m}): {exc}", file=sys.stderr)
+                failed += 1
+                continue
             except InputError as exc:  # the problem itself is bad: one line, whichever the method
                 print(f"hinf-lmi design: {name}: {exc}", file=sys.stderr)
                 failed += 1
@@ -84,23 +88,12 @@ def _run(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def _backoff(text: str) -> float:
-    """argparse type of ``--backoff``: a finite number > 1 (the optimal γ itself is not attained)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 1.0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 1 (e.g. 1.01), got {text}")
-    return value
-
-
 def register(subparsers: Any) -> None:
     """Add the ``design`` sub-command."""
     p = subparsers.add_parser("design", help="design mixed-sensitivity problems from a JSON file",
                               description=__doc__)
     p.add_argument("--problem", required=True, help="JSON file: one problem or a list (problems.json format)")
     p.add_argument("--method", choices=["lmi", "riccati", "both"], default="lmi")
-    p.add_argument("--backoff", type=_backoff, default=1.01, help="design at backoff × γ_opt (> 1; default 1.01)")
+    p.add_argument("--backoff", type=backoff_arg, default=1.01, help="design at backoff × γ_opt (> 1; default 1.01)")
     p.add_argument("--json", action="store_true", help="one JSON object per problem and method")
     p.set_defaults(func=_run)

@@ -10,6 +10,8 @@ import argparse
 import json
 import sys
 
+from .cli import backoff_arg
+
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from experiments.sweep import load_config, run_sweep
@@ -82,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "pole and time side by side, with agreement statistics.",
     )
     c.add_argument("--problem", required=True, metavar="FILE", help="problem file (JSON)")
-    c.add_argument("--backoff", type=float, default=1.01, help="design at backoff x gamma_opt (default 1.01)")
+    c.add_argument("--backoff", type=backoff_arg, default=1.01,
+                   help="design at backoff x gamma_opt (> 1; default 1.01)")
     c.add_argument("--json", action="store_true", help="one JSON line per problem, then a summary line")
     c.add_argument("--markdown", metavar="FILE.md", help="also write the comparison as a Markdown section")
     c.set_defaults(func=_cmd_compare)

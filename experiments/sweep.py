@@ -365,8 +365,9 @@ def parse_config(data: Mapping[str, Any], source: str = "<dict>") -> SweepConfig
     if nominal_method not in METHODS:
         raise ConfigError(f"design.nominal_method must be one of {list(METHODS)}, got {nominal_method!r}")
     backoff = _number(design.get("backoff", 1.01), "design.backoff")
-    if not 1.0 <= backoff <= 2.0:
-        raise ConfigError(f"design.backoff must lie in [1, 2] (1.01 = 1 % above the optimum), got {backoff}")
+    if not 1.0 < backoff <= 2.0:
+        raise ConfigError(f"design.backoff must lie in (1, 2] (1.01 = 1 % above the optimum; the optimum itself "
+                          f"is not attained), got {backoff}")
 
     wspec = design.get("weights", "paper")
     if wspec in ("paper", "tuned"):

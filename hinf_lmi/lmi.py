@@ -66,9 +66,14 @@ from .errors import InfeasibleError, InputError, SolverError, UnsupportedProblem
 SOLVER_TOL = 1e-9
 #: Relative margin of strictness used in the controller LMI (LMI ≤ −margin·γ_b·I).
 STRICT_MARGIN = 1e-7
-#: The solution is recentred and re-solved while the certified γ exceeds the solver's γ by more than this (relative);
-#: the best certified γ over the solves is kept.  (The aim for γ_opt is 1e-6, the acceptance bound 1e-4.)
+#: A solve is self-certified when the certified γ exceeds the solver's γ by at most this (relative); one that is not
+#: (or is not trusted, see lmi_synthesis) is recentred and re-solved, keeping the best certified γ.  (The aim for
+#: γ_opt is 1e-6, the acceptance bound 1e-4.)
 RECENTER_GAP = 1e-7
+#: A γ solve is trusted only if its primal and dual objectives agree to this (relative to max(1, γ)).
+TRUST_GAP = 1e-7
+#: The tolerance a failed γ solve is retried with.
+LOOSE_TOL = 1e-6
 #: Eigenvalue floors (relative to λ_max(R)) tried when certifying γ from a solver's R.
 CERTIFY_FLOORS = (1e-12, 1e-10, 1e-8, 1e-6)
 #: Bumped whenever a compiled formulation changes, so stale disk caches are ignored (then regenerate the shipped
@@ -152,8 +157,9 @@ class _AffineMap:
     cvxpy's DPP compilation produces a sparse tensor ``T`` with ``data = T @ [params; 1]`` for the non-zeros of
     the conic data ``[A b]`` (fixed sparsity pattern) and a tensor for the objective.  Keeping only these arrays
     (not cvxpy's problem objects) makes applying parameters a sparse mat-vec, and the stored form plain arrays
-    (:meth:`to_arrays`, :meth:`from_arrays`): a conic program in Clarabel's convention, valid whichever cvxpy
-    version reads it.
+    (:meth:`to_arrays`, :meth:`from_arrays`): a conic program in Clarabel's convention.  Reading a stored map
+    back only relies on cvxpy's upper-triangular vectorisation of symmetric variables (:meth:`split`);
+    ``tests/test_precompiled.py`` checks the shipped maps against the installed cvxpy.
     """
 
     def __init__(self, *, red: sp.csr_matrix, indices: np.ndarray, indptr: np.ndarray, m: int,
@@ -308,15 +314,22 @@ class _Compiled:
         return _AffineMap.from_param_prog(data[cp.settings.PARAM_PROB], {n: p.id for n, p in params.items()},
                                           variables, data["dims"])
 
-    def write(self, directory: Path) -> Path:
-        """Write the compiled map into ``directory`` (atomically) and return the file's path."""
+    def write(self, directory: Path, mode: int | None = None) -> Path:
+        """Write the compiled map into ``directory`` (atomically) and return the file's path; ``mode`` sets the
+        file's permissions (the shipped files must be readable by every user; the cache keeps tempfile's)."""
         import tempfile
 
         directory.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile("wb", dir=directory, delete=False) as fh:
-            np.savez_compressed(fh, **self.param_prog.to_arrays())
             tmp = fh.name
-        os.chmod(tmp, 0o644)  # tempfile creates 0600; shipped files must be readable by every user
+            try:
+                np.savez_compressed(fh, **self.param_prog.to_arrays())
+            except BaseException:
+                fh.close()
+                os.unlink(tmp)
+                raise
+        if mode is not None:
+            os.chmod(tmp, mode)
         path = directory / self.file_name
         os.replace(tmp, path)
         return path
@@ -491,31 +504,39 @@ def _r_lmi(Ar, Q, C1a, B1r, D11a, R, g):
 
 
 def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:
-    """Smallest γ certified by ``R`` or by a slightly regularised ``R``.
+    """Smallest γ certified by ``R`` or by a slightly regularised ``R`` (see :func:`certify_gamma_r`)."""
+    return certify_gamma_r(data, R, g_hint)[0]
+
+
+def certify_gamma_r(data: dict, R: np.ndarray, g_hint: float) -> tuple[float, np.ndarray | None]:
+    """Smallest γ certified by ``R`` or by a slightly regularised ``R``, and the matrix that certifies it.
 
     An interior-point solution near the optimum has eigenvalues of R at round-off level (R → singular as
     γ → γ_opt); how they are lifted to make R positive definite decides how well the solver's γ can be
     certified, so the floors ``1e-12 … 1e-6 × λ_max(R)`` are tried and the smallest certified γ is kept.
-    """
-    best = np.inf
-    for floor in CERTIFY_FLOORS:
-        best = min(best, _certify_floor(data, R, g_hint, floor))
-        if best <= g_hint * (1 + RECENTER_GAP):
-            break
-    return best
-
-
-def _certify_floor(data: dict, R: np.ndarray, g_hint: float, floor: float) -> float:
-    """Smallest γ (to ~1e-12 relative) at which ``R`` (made positive definite) satisfies the R-inequality.
-
-    The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``; its root is found by :func:`newton_root`.
-    Returns ``inf`` when ``R`` certifies no γ (a direction the inequality cannot satisfy for any γ).
+    Returns ``(inf, None)`` when no floor certifies anything.
     """
     R = _sym(R)
     w, U = np.linalg.eigh(R)
     if w[-1] <= 0:
-        return np.inf
-    R = (U * np.maximum(w, floor * w[-1])) @ U.T
+        return np.inf, None
+    best: tuple[float, np.ndarray | None] = (np.inf, None)
+    for floor in CERTIFY_FLOORS:
+        Rf = (U * np.maximum(w, floor * w[-1])) @ U.T
+        g = _certify_pd(data, Rf, g_hint)
+        if g < best[0]:
+            best = (g, Rf)
+        if best[0] <= g_hint * (1 + RECENTER_GAP):
+            break
+    return best
+
+
+def _certify_pd(data: dict, R: np.ndarray, g_hint: float) -> float:
+    """Smallest γ (to ~1e-12 relative) at which the positive definite ``R`` satisfies the R-inequality.
+
+    The R-inequality is ``L(γ) = L0 − γ J ⪯ 0`` with ``J ⪰ 0``; its root is found by :func:`newton_root`.
+    Returns ``inf`` when ``R`` certifies no γ (a direction the inequality cannot satisfy for any γ).
+    """
     L0 = _r_lmi(data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"], R, 0.0)
     # L(γ) = L0 − γ J with J = blkdiag(Q, I, I) (the γ-terms of the R-inequality)
     n = R.shape[0]
@@ -593,7 +614,8 @@ def _lqr_coordinates(A, B2, C1, D12) -> np.ndarray:
 CENTRAL_EPS = 1e-9
 
 
-def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray, nza: int,
+                    gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
     """The central full-information gain ``u = F x + L w`` at ``γ_b``, from the R-inequality itself.
 
     In the normalised coordinates (``D12 = [0; I]``, z = [z_a; z_b]) the choice ``W = −C1b R − γ B2ᵀ``,
@@ -601,14 +623,16 @@ def central_fi_gain(A, B1, B2, C1, D11, nza: int, gb: float) -> tuple[np.ndarray
     R-inequality of the γ minimisation (complete the square in the z_b block).  A Schur complement on its
     ``[−γI D11a; D11aᵀ −γI]`` block and ``X = R⁻¹`` make that the Riccati inequality
     ``Âᵀ X + X Â + X Ŵ X + Ĝ ≺ 0`` with ``Â = Ar + B1r N21 C1a``, ``Ĝ = C1aᵀ N11 C1a``,
-    ``Ŵ = B1r N22 B1rᵀ − γ B2 B2ᵀ`` and ``N = −[−γI D11a; D11aᵀ −γI]⁻¹``; its stabilising solution (of the
-    equation with ``Ĝ + ε I``, from the stable invariant subspace of the Hamiltonian) satisfies it strictly, and
+    ``Ŵ = B1r N22 B1rᵀ − γ B2 B2ᵀ`` and ``N = −[−γI D11a; D11aᵀ −γI]⁻¹``.  With ``X = c·Y`` and
+    ``c = sqrt(‖Ĝ‖/‖Ŵ‖)`` (balancing), the stabilising solution of Y's equation with weights ``c·Ŵ`` and
+    ``Ĝ/c + ε I`` (from the stable invariant subspace of its Hamiltonian) satisfies the inequality strictly, and
     ``F = W R⁻¹ = −C1b − γ B2ᵀ X`` needs no inverse.  This is the full-information part of the central H∞
     controller (Doyle–Glover–Khargonekar–Francis), here derived from and certified by the LMI.
 
     Returns ``(F, L, X, margin)`` (``margin``: smallest eigenvalue of minus the Riccati inequality's left side,
     positive when it holds strictly), or None when γ_b is too small for a stabilising solution or the computation is
-    numerically unreliable (the caller then solves the controller LMI instead).
+    numerically unreliable (the controller step then solves the controller LMI instead; :func:`_polish_gamma`
+    takes γ_b as below the optimum).
     """
     n, nw = B1.shape
     nu = B2.shape[1]
@@ -699,38 +723,44 @@ def _gamma_data(N: _Normalized, T: np.ndarray) -> dict:
     return {"Ar": A - B2 @ C1b, "Q": _sym(B2 @ B2.T), "C1a": C1a, "B1r": B1 - B2 @ D11b, "D11a": D11a}
 
 
-#: Relative width of the bracket at which :func:`_polish_gamma` stops.
+#: Relative width of the bracket at which :func:`_polish_gamma` stops, and how many trials in a row with a Riccati
+#: solution that certifies nothing better it makes before giving up.
 POLISH_RTOL = 1e-9
+POLISH_MAX_MISSES = 6
 
 
 def _polish_gamma(N: _Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: float) -> tuple:
-    """Lower a certified upper bound ``g_hi`` on γ_opt when no solve was accurate (AlmostSolved, loosened
-    tolerance or the state-feedback form, whose R certifies a γ up to ~1e-5 above the optimum).
+    """Lower a certified upper bound ``g_hi`` on γ_opt when no solve was trusted (AlmostSolved, loosened
+    tolerance or the state-feedback form, whose R can certify a γ up to ~1e-5 above the optimum).
 
     Bisection on γ in ``[g_lo, g_hi]``: at each trial γ the stabilising solution X of the R-inequality's
     Riccati equation (:func:`central_fi_gain`, in the coordinates T of the best solve) gives ``R = X⁻¹``, which
-    is certified in the R-inequality by eigenvalues like any solver R (:func:`certify_gamma`).  A trial that
-    certifies nothing raises the lower end.  Returns ``(γ, R, steps)`` with ``R = None`` if nothing improved.
+    is certified in the R-inequality by eigenvalues like any solver R (:func:`certify_gamma_r`).  No stabilising
+    solution raises the lower end; one that exists lowers the search's upper end (γ_opt is below it), and the
+    certified bound whenever its R certifies a lower γ.  Stops when the bracket is narrower than
+    :data:`POLISH_RTOL` or after :data:`POLISH_MAX_MISSES` trials in a row that certify nothing new.
+    Returns ``(γ, R, steps)``: the best certified γ and its R (``None`` if nothing improved).
     """
     Ti = np.linalg.inv(T)
     Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
     data = _gamma_data(N, T)
-    lo, hi, R_best, steps = g_lo, g_hi, None, 0
-    while hi - lo > POLISH_RTOL * hi and steps < 60:
-        gt = 0.5 * (lo + hi)
+    lo, up, hi, R_best, steps, misses = g_lo, g_hi, g_hi, None, 0, 0
+    while up - lo > POLISH_RTOL * up and misses < POLISH_MAX_MISSES:
+        gt = 0.5 * (lo + up)
         steps += 1
         cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
-        gc = np.inf
-        if cen is not None:
-            try:
-                R = np.linalg.inv(cen[2])
-                gc = certify_gamma(data, R, gt)
-            except np.linalg.LinAlgError:
-                pass
-        if gc < hi:
-            hi, R_best = gc, R
-        if not gc <= gt * (1 + POLISH_RTOL):
+        if cen is None:
             lo = gt
+            continue
+        up = gt
+        try:
+            gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
+        except np.linalg.LinAlgError:
+            gc, Rc = np.inf, None
+        if gc < hi:
+            hi, R_best, misses = gc, Rc, 0
+        else:
+            misses += 1
     return hi, R_best, steps
 
 
@@ -767,8 +797,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     ------
     UnsupportedProblemError
         D21 not square invertible (the LMI route's scope; use Riccati).
-    InputError
-        ``A − B1 D21⁻¹ C2`` with an eigenvalue on the imaginary axis.
+    ImaginaryAxisZeroError
+        ``A − B1 D21⁻¹ C2`` with an eigenvalue on the imaginary axis (P21 has an imaginary-axis zero).
     SolverError, InfeasibleError
     """
     t0 = time.perf_counter()
@@ -798,16 +828,16 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
     # coordinates of the generalized plant.
     g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
+    converged = polish_now = False
     for T0 in (T, np.eye(n)):
         T = T0
-        converged = False
         for _attempt in range(3):
             data = _gamma_data(N, T)
             vals = dict(data)
             if not nza:
                 vals.pop("C1a")
                 vals.pop("D11a")
-            for stol in (tol, 1e-6):
+            for stol in dict.fromkeys((tol, max(tol, LOOSE_TOL))):
                 sol, info = gprob.solve(vals, tol=stol)
                 solves.append(dict(info, tol=stol))
                 if sol:
@@ -820,23 +850,29 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
                 solves.append(dict(info, tol=tol, form="state-feedback"))
             if not sol:
                 break
-            gc = certify_gamma(data, sol["R"], sol["g"])
+            gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
             g_solver = min(g_solver, sol["g"])
             if gc < best[0]:
-                best = (gc, T, sol["R"])
-            # converged when the solver reports an accurate solve of the normalised R-inequality, its γ is itself
-            # certified (its R satisfies the inequality at that γ) and no other solve certified a lower γ; an
-            # inaccurate solve (AlmostSolved, loosened tolerance, the state-feedback fallback) certifies an upper
-            # bound that may be above γ_opt, so the search goes on, the best certified γ is kept and polished
-            if (np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and gc <= best[0]
-                    and solves[-1]["status"] == "Solved" and solves[-1]["tol"] == tol
-                    and "form" not in solves[-1]):
+                best = (gc, T, Rc)
+            last = solves[-1]
+            self_certified = np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and gc <= best[0]
+            # Trusted (converged): a solve of the normalised R-inequality at the requested tolerance whose γ is
+            # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
+            # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
+            # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
+            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates, then in
+            # the block-balanced ones, keeping the best certified γ.
+            if (self_certified and "form" not in last and last["tol"] == tol
+                    and abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(gc))):
                 converged = True
+                break
+            if self_certified and "form" in last:
+                polish_now = True
                 break
             w, U = np.linalg.eigh(_sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
-        if converged:
+        if converged or polish_now:
             break
     if not converged and np.isfinite(best[0]):
         # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
@@ -852,7 +888,9 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
         status = solves[-1]["status"] if solves else "no solve"
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {status}) even after "
                           "loosening the tolerance and recentring; try method='riccati'")
-    diag["gamma_dual_bound"] = max(s["obj_dual"] for s in solves)
+    # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
+    duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
+    diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
     diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-_r_lmi(**_gamma_data(N, best[1]), R=_sym(best[2]),
                                                                    g=gamma_opt))[0])
     # ---- controller at γ_b

@@ -195,11 +195,13 @@ def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
 
 
 def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
-    """``A`` with its imaginary-axis eigenvalues moved left by ``eps`` (integrators to ``−eps``).
+    """``A − eps·P``, P the spectral projector onto the imaginary-axis eigenvalues: those move left by ``eps``
+    (integrators to ``−eps``), the others and every residue stay, whatever the realisation.
 
     An ordered real Schur form ``A = Z [T11 T12; 0 T22] Zᵀ`` puts the imaginary-axis eigenvalues in ``T11``;
-    replacing ``T11`` by ``T11 − eps·I`` moves exactly those, Jordan blocks included (a double integrator has
-    no eigenvector basis, so shifting through an eigendecomposition would be wrong), and leaves the others.
+    the Sylvester equation ``T11 X − X T22 = −T12`` block-diagonalises it, and in that basis ``P`` is
+    ``[I −X; 0 0]``.  Jordan blocks are shifted whole (a double integrator has no eigenvector basis, so an
+    eigendecomposition would be wrong).
     """
     def on_axis(re: float, im: float) -> bool:
         return abs(re) <= IMAG_AXIS_RTOL * max(1.0, float(np.hypot(re, im)))
@@ -207,9 +209,12 @@ def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
     T, Z, k = sla.schur(A, output="real", sort=on_axis)
     if not k:
         return A
-    T = T.copy()
-    T[:k, :k] -= eps * np.eye(k)
-    return Z @ T @ Z.T
+    n = A.shape[0]
+    Pt = np.zeros((n, n))
+    Pt[:k, :k] = np.eye(k)
+    if k < n:
+        Pt[:k, k:] = -sla.solve_sylvester(T[:k, :k], -T[k:, k:], -T[:k, k:])
+    return A - eps * (Z @ Pt @ Z.T)
 
 
 def _check_realisation(name: str, *mats: Any) -> None:

@@ -39,7 +39,7 @@ def main(directory: Path = PRECOMPILED_DIR) -> None:
     stale = set(Path(directory).glob("*.npz"))
     for prob in shipped_problems():
         prob.param_prog = prob.compile_now()
-        path = prob.write(Path(directory))
+        path = prob.write(Path(directory), mode=0o644)
         stale.discard(path)
         print(f"wrote {path.name}", file=sys.stderr)
     for path in stale:

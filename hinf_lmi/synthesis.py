@@ -63,8 +63,10 @@ class HinfDesign:
         LMI minimum eigenvalues (``lmi_min_eig_gamma``, ``lmi_min_eig_controller``), condition numbers of the
         reconstruction (``cond_T``, ``cond_R``), fastest controller pole, solver iterations and statuses
         (``gamma_solves``), ``controller_form`` (central Riccati gain or controller LMI), ``path`` (the
-        full-information reduction, or the reduced problem of an unstable plant with ``n_unstable``), and on
-        failure ``verification`` (why the design is not "ok").
+        full-information reduction, or the reduced problem of an unstable plant with ``n_unstable``),
+        ``gamma_polish`` (when no γ solve was trusted: the certified γ before and after polishing),
+        ``central_attempt`` / ``controller_lmi_error`` (see :func:`hinfsyn`), and on failure ``verification``
+        (why the design is not "ok").
     gamma_b : float
         The γ the controller was designed for (``backoff × gamma_opt``).
     """
@@ -324,8 +326,10 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     method : {"lmi", "riccati"}
         ``"lmi"``: cvxpy + Clarabel (see :mod:`hinf_lmi.lmi`); ``"riccati"``: SLICOT SB10AD/SB10FD.  The LMI
         route's full-information gain at γ_b is the central one from the R-inequality's Riccati equation; if that
-        controller does not verify, the κ-bounded controller LMI is solved instead (``diagnostics
-        ["controller_form"]`` says which, ``diagnostics["central_attempt"]`` records a rejected central one).
+        controller has needlessly fast poles or does not verify, the κ-bounded controller LMI is solved instead,
+        and if Clarabel fails on that, the central controller is kept (``diagnostics["controller_form"]`` says
+        which; ``diagnostics["central_attempt"]`` records a rejected central design and
+        ``diagnostics["controller_lmi_error"]`` a failed retry, the design then keeping its non-"ok" status).
     backoff : float
         The controller is designed at ``backoff × γ_opt`` (> 1; default 1 % above the optimum).
     solver : str
@@ -420,7 +424,8 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
         return _verify(P, nmeas, ncon, Kt, method, sol.gamma_opt, gb, backoff, om, timings, dg)
 
     design = design_with("central")
-    if method == "lmi" and design.status != "ok" and "controller_solve" not in design.diagnostics:
+    if (method == "lmi" and design.status != "ok" and "controller_solve" not in design.diagnostics
+            and str(design.diagnostics.get("controller_form", "")).startswith("central")):
         # documented remedy: the central gain did not verify (e.g. needlessly fast poles) and the κ-bounded
         # controller LMI was not tried yet: solve it instead; if Clarabel fails on it, the central design is
         # returned with its (non-"ok") status

@@ -158,3 +158,21 @@ def test_redesign_reuses_compiled_problem(paper_problem):
     d = mixsyn(ct.tf([0.013], [1, 500.0, 2.0]), W1, W2, W3)
     assert d.diagnostics["compile_time"] == 0.0
     assert all(s["compile_time"] == 0.0 for s in d.diagnostics["gamma_solves"])
+
+
+def test_no_controller_retry_on_unstable_route(monkeypatch):
+    """The κ-bounded retry is only for a rejected central controller: an unstable plant's design (its own
+    controller construction) that fails verification is not synthesised a second time."""
+    import hinf_lmi.synthesis as S
+
+    calls = []
+    real = S.lmi_synthesis
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("controller"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(S, "lmi_synthesis", counting)
+    gp = generalized_plant(ct.tf([1], [1, 1, -2]), ct.tf([0.5, 1], [1, 0.001]), 0.1)
+    d = hinfsyn(gp.P, gp.nmeas, gp.ncon, omega_max=1e-9)   # every controller pole is "needlessly fast"
+    assert d.status == "fast_poles" and calls == ["central"] and "central_attempt" not in d.diagnostics

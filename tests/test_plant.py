@@ -93,3 +93,24 @@ def test_integrator_shift_statespace_jordan_block():
 def test_realisation_overflow_named():
     with pytest.raises(InputError, match="G's state-space realisation overflows"):
         generalized_plant(ct.tf([1e300], [1e-300, 1]), ct.tf([1], [1, 1]), 0.1)
+
+
+#: Linear algebra on a 2-state weight (Schur form and one Sylvester equation).
+SHIFT_ATOL = 1e-9
+
+
+def test_integrator_shift_independent_of_realisation():
+    """W = (s + 2)/(s (s + 5)) as a StateSpace under several similarity transforms: the shifted weight is the
+    same transfer function, (2/5)/(s + eps) + (3/5)/(s + 5) (poles moved, residues kept)."""
+    eps = 0.01
+    W = ct.ss(ct.tf([1, 2], [1, 5, 0]))
+    expected = ct.tf([0.4], [1, eps]) + ct.tf([0.6], [1, 5])
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        Tm = rng.standard_normal((2, 2)) + 2 * np.eye(2)
+        Wt = ct.ss(np.linalg.solve(Tm, W.A @ Tm), np.linalg.solve(Tm, W.B), W.C @ Tm, W.D)
+        gp = generalized_plant(ct.tf([1], [1, 1]), Wt, 0.1, integrator_shift=eps)
+        for s in (0.0, 0.3j, 2.0j):
+            got = complex(np.squeeze(ct.evalfr(gp.W1, s)))
+            want = complex(np.squeeze(ct.evalfr(expected, s)))
+            assert abs(got - want) <= SHIFT_ATOL * abs(want)

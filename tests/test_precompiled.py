@@ -3,6 +3,8 @@ ones cvxpy compiles now: same cones, and the same conic data for any parameter v
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -34,7 +36,7 @@ def test_shipped_map_equals_fresh_cvxpy_compile(prob):
     fresh = prob.compile_now()
     assert shipped.dims == fresh.dims and shipped.m == fresh.m and shipped.nvar == fresh.nvar
     assert shipped.cols.keys() == fresh.cols.keys() and shipped.vars.keys() == fresh.vars.keys()
-    rng = np.random.default_rng(abs(hash(prob.file_name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(prob.file_name.encode()))  # reproducible across processes
     for _ in range(2):
         params = {name: rng.standard_normal(size) for name, (_col, size) in fresh.cols.items()}
         point = {name: rng.standard_normal(size) for name, (_col, size, _s, _y) in fresh.vars.items()}
@@ -49,10 +51,17 @@ def test_shipped_map_equals_fresh_cvxpy_compile(prob):
 
 
 def test_stale_formulation_is_refused(tmp_path, monkeypatch):
-    """A stored map from another formulation version is refused (and :class:`L._Compiled` then compiles)."""
+    """A stored map from another formulation version is refused, and _Compiled then compiles with cvxpy."""
     prob = shipped_problems()[0]
     prob.param_prog = prob.compile_now()
     path = prob.write(tmp_path)
     monkeypatch.setattr(L, "FORMULATION_VERSION", L.FORMULATION_VERSION + 1)
     with np.load(path, allow_pickle=False) as arrs, pytest.raises(ValueError, match="formulation"):
         L._AffineMap.from_arrays(arrs)
+    # the same bytes under the current version's name: read, refused, recompiled
+    path.rename(tmp_path / prob.file_name)
+    monkeypatch.setenv("HINF_LMI_CACHE", str(tmp_path))
+    monkeypatch.setenv("HINF_LMI_PRECOMPILED", "0")
+    fresh = L._Compiled(prob.key, prob._builder)
+    fresh._compile()
+    assert fresh.source == "cvxpy"

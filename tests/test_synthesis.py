@@ -246,18 +246,17 @@ def test_inaccurate_solve_is_not_trusted():
 
 
 def test_central_controller_when_controller_lmi_fails():
-    """Seed 1, problem 61 (G gain 2e13, poles from 1e-3 to 7e3 rad/s): the central gain needs the balanced
-    Hamiltonian (‖Ŵ‖/‖Ĝ‖ ≈ 4e6), and with the κ-bounded controller LMI failing (NumericalError) the central
-    controller is delivered and verified instead of raising SolverError."""
-    prob = (ct.tf([22580661596129.55, 6960738627497.052],
-                  [1.0, 7319.740019397426, 11439227.165545156, 1252461563.535629, 1027080376240.392]),
-            ct.tf([0.4365285385468582, 0.03419307141790309], [1.0, 4.610113485243608e-05]), 0.009033839793487328,
-            ct.tf([1.0, 0.39403349586402137], [0.01, 0.6186195831312579]))
+    """Seed 20240611, problem 13 (G gain 1e17, poles spread over 7 decades): the κ-bounded controller LMI fails
+    (NumericalError) in every coordinate system tried; the central controller (poles above 10·ω_max, but within
+    the 1e3·ω_max limit) is delivered and verified instead of raising SolverError."""
+    prob = (ct.tf([386685835212861.75, 5.557995344973434e+17],
+                  [1.0, 74008.77045332805, 212650400591.61215, 67077250833515.34, 4.736763632595612e+18]),
+            ct.tf([0.499242842037714, 6.198617239465373], [1.0, 0.005701935722054064]),
+            ct.tf([0.3377823077471004, 7.971082641201733], [0.01, 23.598283445827274]), None)
     d = mixsyn(*prob, method="lmi")
     _check_delivered(d)
-    assert d.diagnostics["controller_form"].startswith("central")
-    # SB10AD's own controller is not verified here, so compare with the accuracy bound of the issue
-    assert d.gamma_opt == pytest.approx(mixsyn(*prob, method="riccati").gamma_opt, rel=GAMMA_REL_TOL)
+    assert "the controller LMI failed" in d.diagnostics["controller_form"]
+    assert d.gamma_opt == pytest.approx(mixsyn(*prob, method="riccati").gamma_opt, rel=EXTREME_AGREEMENT_RTOL)
 
 
 def test_polished_gamma():
