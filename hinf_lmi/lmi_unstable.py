@@ -417,6 +417,12 @@ def _build_theta_gen(m: int, r: int, c: int):
         {"Th": Th, "t": t, "tau": tau}
 
 
+def theta_dims(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: int) -> tuple[int, int, int]:
+    """``(m, r, c)`` of the Θ-LMI for a plant of these dimensions: an order-n_u controller (Θ is
+    (n_u + nu) × (n_u + ny + n − n_u)) on the plant augmented with the n − n_u stable-part measurements."""
+    return n + nun + nw + nz, nun + nu, n + ny
+
+
 @lru_cache(maxsize=64)
 def _theta_gen_problem(m: int, r: int, c: int) -> _Compiled:
     return _Compiled(("thetag", CONTROLLER_TAG, m, r, c), lambda: _build_theta_gen(m, r, c))
