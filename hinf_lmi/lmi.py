@@ -860,8 +860,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
             # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
             # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
-            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates, then in
-            # the block-balanced ones, keeping the best certified γ.
+            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates (then, if
+            # nothing was certified, in the block-balanced ones), and the best certified γ is polished.
             if (self_certified and "form" not in last and last["tol"] == tol
                     and abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(gc))):
                 converged = True
@@ -872,8 +872,8 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
             w, U = np.linalg.eigh(_sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
-        if converged or polish_now:
-            break
+        if converged or polish_now or np.isfinite(best[0]):
+            break   # the block-balanced coordinates only when these certified nothing; otherwise polish
     if not converged and np.isfinite(best[0]):
         # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
         g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
