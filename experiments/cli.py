@@ -45,6 +45,27 @@ def backoff_arg(text: str) -> float:
     return value
 
 
+def out_file_arg(text: str) -> str:
+    """argparse type of an output file: its directory must exist (checked before any work is done)."""
+    from pathlib import Path
+
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a directory: give a file name")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"directory {str(path.parent)!r} does not exist: create it first")
+    return text
+
+
+def out_dir_arg(text: str) -> str:
+    """argparse type of an output directory: it may not exist yet, but must not be a file."""
+    from pathlib import Path
+
+    if Path(text).exists() and not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"{text} exists and is not a directory: choose another directory")
+    return text
+
+
 def statespace_json(sys_: Any) -> dict:
     """``{"A", "B", "C", "D"}`` of a state-space model as nested lists of floats (empty A, B, C without states)."""
     import numpy as np

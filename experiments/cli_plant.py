@@ -17,7 +17,7 @@ import math
 import time
 from typing import Any
 
-from .cli import statespace_json
+from .cli import out_file_arg, statespace_json
 
 #: Default reference amplitude [N] per model: the paper's figures are normalised (unit step);
 #: on the physical actuator 1 kN (29 % of its stall force) exercises the nonlinearity.
@@ -174,6 +174,9 @@ def _parse_disturbance(specs: list[str] | None, plant_for_dc: Any, duration: flo
             raise InputError(f"--disturbance {spec!r}: use load=F[@T] (step load force [N] at T s), "
                              "state=KAPPA[@T] (Sec. 5.3 state-dependent input disturbance) or "
                              "paper[@T]") from None
+        if t_at is not None and not (math.isfinite(t_at) and 0.0 <= t_at < duration):
+            raise InputError(f"--disturbance {spec!r}: the switch-on time {t_at:g} s must lie in [0, --duration = "
+                             f"{duration:g} s)")
     if kappa != 0.0:
         d = section53_disturbance(plant_for_dc, fraction=kappa, start_time=kappa_t)
         return Disturbance(load_force=load, load_time=load_t, state_gain=d.state_gain,
@@ -277,16 +280,25 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive(name: str):
-    def conv(text: str) -> float:
+def _checked(name: str, cast: Any, ok: Any, what: str):
+    """argparse type: ``cast(text)`` that satisfies ``ok``, else an error saying ``name must be what``."""
+    def conv(text: str):
         try:
-            v = float(text)
+            v = cast(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (v > 0 and math.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"{name} must be a positive number, got {text!r}")
+            v = None
+        if v is None or not ok(v):
+            raise argparse.ArgumentTypeError(f"{name} must be {what}, got {text!r}")
         return v
     return conv
+
+
+def _positive_int(name: str):
+    return _checked(name, int, lambda v: v >= 1, "an integer >= 1")
+
+
+def _positive(name: str):
+    return _checked(name, float, lambda v: v > 0 and math.isfinite(v), "a positive number")
 
 
 def register(subparsers: Any) -> None:
@@ -299,7 +311,8 @@ def register(subparsers: Any) -> None:
                    help="paper: paper-calibrated set (rigid load, Eq. 11 at zero force); "
                    "physical: Alleyne & Hedrick set (mass load)")
     p.add_argument("--force", type=float, default=0.0, help="held actuator force [N] (default 0)")
-    p.add_argument("--order", type=int, default=2, help="order of the balanced reduction (default 2)")
+    p.add_argument("--order", type=_positive_int("--order"), default=2,
+                   help="order of the balanced reduction (>= 1; default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_linearize)
 
@@ -330,7 +343,7 @@ def register(subparsers: Any) -> None:
                    help="valve command limit |u| <= U")
     s.add_argument("--rtol", type=float, default=None, help="integrator relative tolerance")
     s.add_argument("--points", type=int, default=2001, help="output samples (default 2001)")
-    s.add_argument("--out", metavar="FILE.csv", default=None, help="write t, r, F, u as CSV")
+    s.add_argument("--out", metavar="FILE.csv", type=out_file_arg, default=None, help="write t, r, F, u as CSV")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=_run_simulate_cmd)
 

@@ -9,6 +9,8 @@ import argparse
 import sys
 import time
 
+from .cli import out_dir_arg
+
 __all__ = ["register"]
 
 #: Default output folder (relative to the working directory).
@@ -42,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Design the paper's controller (LMI and Riccati), the tuned controller and a "
         "PID on the paper's plant, simulate them on the linear and nonlinear models, and write "
         "the figures (PNG + PDF), REPORT.md and metrics.json.")
-    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", type=out_dir_arg,
                    help=f"output folder (default: {DEFAULT_OUT}/)")
     p.add_argument("--quick", action="store_true",
                    help="shorter horizons and coarser output grids (for tests; <= 30 s)")

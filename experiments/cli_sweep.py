@@ -10,21 +10,26 @@ import argparse
 import json
 import sys
 
-from .cli import backoff_arg
+from .cli import backoff_arg, out_dir_arg, out_file_arg
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from experiments.sweep import load_config, run_sweep
 
     config = load_config(args.config)
+    problems = None
+    if args.compare:  # read (and validate) the problem file before the sweep, not after it
+        from experiments.compare import load_problems
+
+        problems = load_problems(args.compare)
     res = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                     chunk_size=args.chunk_size, progress=not args.no_progress)
-    if args.compare:
+    if problems is not None:
         from pathlib import Path
 
-        from experiments.compare import compare, format_markdown, load_problems
+        from experiments.compare import compare, format_markdown
 
-        result = compare(load_problems(args.compare), backoff=config.backoff)
+        result = compare(problems, backoff=config.backoff)
         summary = Path(args.out) / "summary.md"
         with open(summary, "a", encoding="utf-8") as fh:
             fh.write("\n" + format_markdown(result, title=f"LMI versus Riccati on `{args.compare}`"))
@@ -52,6 +57,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(json.dumps({"summary": result.summary.to_dict()}))
     else:
         print(format_table(result))
+    fails = result.summary.failures
+    both = sorted(set(fails.get("lmi", ())) & set(fails.get("riccati", ())))
+    if both:  # a problem neither method could design is a bad problem, as in `hinf-lmi design`
+        print(f"hinf-lmi compare: {len(both)} problem(s) failed with both methods: {', '.join(both)}",
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -64,7 +75,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Every finished point is stored at once in DIR/sweep.sqlite; --resume continues an interrupted sweep.",
     )
     p.add_argument("--config", required=True, metavar="FILE.toml", help="sweep configuration")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (store, CSV, heatmaps, summary)")
+    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg,
+                   help="output directory (store, CSV, heatmaps, summary)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler, e.g. tcp://host:8786")
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores; "
                    "0: in this process)")
@@ -87,5 +99,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--backoff", type=backoff_arg, default=1.01,
                    help="design at backoff x gamma_opt (> 1; default 1.01)")
     c.add_argument("--json", action="store_true", help="one JSON line per problem, then a summary line")
-    c.add_argument("--markdown", metavar="FILE.md", help="also write the comparison as a Markdown section")
+    c.add_argument("--markdown", metavar="FILE.md", type=out_file_arg,
+                   help="also write the comparison as a Markdown section")
     c.set_defaults(func=_cmd_compare)

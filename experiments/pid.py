@@ -39,6 +39,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hinf_lmi.errors import InputError
+from hinf_lmi.plant import check_finite_tf
 
 __all__ = ["PIDResult", "LoopMargins", "tune_pid", "pid_statespace", "loop_margins"]
 
@@ -166,6 +167,7 @@ def pid_statespace(Kp: float, Ki: float, Kd: float = 0.0, Tf: float = 0.0) -> co
 
 def _as_siso_ss(G: Any) -> control.StateSpace:
     if isinstance(G, control.TransferFunction):
+        check_finite_tf(G, "the plant G")
         G = control.ss(G)
     if not isinstance(G, control.StateSpace):
         raise InputError(f"G must be a control.StateSpace or TransferFunction, got "

@@ -417,8 +417,9 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
           ]
     if w:
         L += ["### The published weights cannot reach crossover", "",
-              f"* W1(0) = {_fmt(w['W1_dc'])}, so the cost bounds \\|S(0)\\| ≤ γ/W1(0) = "
-              f"{_fmt(w['S0_bound'], '.4f')}; measured \\|S(0)\\| = {_fmt(w['S0_measured'], '.4f')}. "
+              f"* W1(0) = {_fmt(w['W1_dc'])}, so a controller achieving γ has \\|S(0)\\| ≤ γ/W1(0): "
+              f"{_fmt(w['S0_bound'], '.4f')} for the delivered one (γ = {_fmt(w['gamma_achieved'], '.4f')}; measured "
+              f"\\|S(0)\\| = {_fmt(w['S0_measured'], '.4f')}), {_fmt(w['S0_bound_optimum'], '.4f')} at the optimum. "
               "With γ ≈ 5 the performance weight asks for almost nothing.",
               f"* The delivered controller is designed at 1.01·γ_opt and is one of many in that suboptimal set; the "
               f"controller at {_fmt(w['near_optimal_backoff'], '.4f')}·γ_opt (status {w['near_optimal_status']}) has "

@@ -393,15 +393,17 @@ def inconsistency_evidence(G: Any = None, published: ControllerCase | None = Non
     if published is not None and published.weights is not None:
         W1, W2, W3 = (published.weights[k] for k in ("W1", "W2", "W3"))
         g = float(published.design.gamma_opt)
+        g_ach = float(published.design.gamma)   # the bounds hold for the γ the delivered controller achieves
         w1_0 = abs(float(np.real(control.dcgain(W1))))
         w2 = abs(float(np.real(control.dcgain(W2))))
         w3_num, w3_den = W3.num[0][0], W3.den[0][0]
         w3_inf = float(w3_num[0] / w3_den[0]) if len(np.trim_zeros(w3_num, "f")) == len(w3_den) else 0.0
         g0 = abs(float(np.real(control.dcgain(G))))
         ev["weights"] = {
-            "gamma_opt": g, "W1_dc": w1_0, "S0_bound": g / w1_0, "S0_measured": published.s0,
-            "W2": w2, "KS_bound": g / w2, "plant_dc_gain": g0,
-            "loop_gain_bound_dc": g0 * g / w2 / max(1e-300, published.s0),
+            "gamma_opt": g, "gamma_achieved": g_ach, "W1_dc": w1_0, "S0_bound": g_ach / w1_0,
+            "S0_bound_optimum": g / w1_0, "S0_measured": published.s0,
+            "W2": w2, "KS_bound": g_ach / w2, "plant_dc_gain": g0,
+            "loop_gain_bound_dc": g0 * g_ach / w2 / max(1e-300, published.s0),
             "loop_gain_max": published.loop_gain_max,
             "W3_hf_gain": w3_inf, "W3_dc": abs(float(np.real(control.dcgain(W3)))),
             "has_gain_crossover": bool(published.margins.gain_crossovers),

@@ -50,6 +50,7 @@ import control
 import numpy as np
 
 from hinf_lmi.errors import InputError, SimulationError
+from hinf_lmi.plant import check_finite_tf
 
 from . import _sim_kernels as _k
 from .ehss import EHSSParams, linearize, orifice_root
@@ -449,6 +450,7 @@ def controller_statespace(controller: Any) -> control.StateSpace:
     if isinstance(obj, (int, float)) and math.isfinite(float(obj)):
         obj = control.ss([], [], [], [[float(obj)]])
     if isinstance(obj, control.TransferFunction):
+        check_finite_tf(obj, "the controller")
         try:
             obj = control.ss(obj)
         except ValueError as exc:
@@ -574,7 +576,12 @@ def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
         return _Setup(1, p.kernel_vector(), ap, bu, bl, cp, p.rigid, tuple(p.state_names),
                       ap, bu, cp, p)
     if isinstance(plant, (control.StateSpace, control.TransferFunction)):
+        if isinstance(plant, control.TransferFunction):
+            check_finite_tf(plant, "the LTI plant")
         g = control.ss(plant) if isinstance(plant, control.TransferFunction) else plant
+        for name in ("A", "B", "C", "D"):
+            if not np.all(np.isfinite(np.asarray(getattr(g, name), dtype=float))):
+                raise InputError(f"the LTI plant's {name} matrix is not finite")
         if g.ninputs != 1 or g.noutputs != 1:
             raise InputError("an LTI plant must be SISO (u -> F)")
         if not g.isctime():
@@ -710,16 +717,20 @@ def _stop_grid_cached(t_final: float, n_points: int, breaks_bytes: bytes,
     return stops, flags, t_out
 
 
+def _real_number(x: Any) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+
+
 def _check_common(t_final: float, rtol: float, n_points: int, sample_time: float | None) -> None:
-    if not (isinstance(t_final, (int, float)) and math.isfinite(t_final) and t_final > 0):
+    if not (_real_number(t_final) and math.isfinite(t_final) and t_final > 0):
         raise InputError(f"t_final = {t_final!r} must be a finite positive time [s]")
-    if not (math.isfinite(rtol) and 1e-14 <= rtol < 1e-1):
-        raise InputError(f"rtol = {rtol!r} must lie in [1e-14, 0.1)")
-    if int(n_points) != n_points or n_points < 2:
+    if not (_real_number(rtol) and math.isfinite(rtol) and 1e-14 <= rtol < 1e-1):
+        raise InputError(f"rtol = {rtol!r} must be a number in [1e-14, 0.1)")
+    if not _real_number(n_points) or int(n_points) != n_points or n_points < 2:
         raise InputError(f"n_points = {n_points!r} must be an integer >= 2")
     if sample_time is not None:
-        if not (math.isfinite(sample_time) and 0 < sample_time <= t_final):
-            raise InputError(f"sample_time = {sample_time!r} must be in (0, t_final]")
+        if not (_real_number(sample_time) and math.isfinite(sample_time) and 0 < sample_time <= t_final):
+            raise InputError(f"sample_time = {sample_time!r} must be a number in (0, t_final]")
 
 
 def _saturation_vector(saturation: Any) -> np.ndarray:
@@ -842,8 +853,8 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     dist = disturbance if disturbance is not None else Disturbance()
     if not isinstance(dist, Disturbance):
         raise InputError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
-    t_final = float(t_final) if isinstance(t_final, (int, float)) else t_final
-    _check_common(t_final, float(rtol), n_points, sample_time)
+    _check_common(t_final, rtol, n_points, sample_time)
+    t_final, rtol = float(t_final), float(rtol)
     if discretization not in ("tustin", "zoh"):
         raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
     k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
@@ -951,7 +962,8 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
 
     ref = _as_reference(reference)
     dist = disturbance if disturbance is not None else Disturbance()
-    _check_common(float(t_final), float(rtol), n_points, None)
+    _check_common(t_final, rtol, n_points, None)
+    t_final, rtol = float(t_final), float(rtol)
     k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
     scales = _state_scales(setup, k, ref.peak, dist.load_force)
     atol = atol_factor * float(rtol) * scales

@@ -898,6 +898,8 @@ def run_sweep(
     if chunk_size is not None and chunk_size < 1:
         raise ConfigError(f"--chunk-size must be >= 1, got {chunk_size}")
     n_workers = _default_workers() if workers is None else workers
+    # more processes than points only costs start-up time (100000 workers never started a 4-point grid)
+    n_workers = min(n_workers, config.n_points)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     store_path = out / "sweep.sqlite"

@@ -217,6 +217,18 @@ def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
     return A - eps * (Z @ Pt @ Z.T)
 
 
+def check_finite_tf(sys: ct.TransferFunction, name: str) -> None:
+    """Raise :class:`InputError` naming ``name`` if a numerator or denominator coefficient is not finite.
+
+    Call it before any state-space conversion: slycot's realisation of a NaN polynomial does not return.
+    """
+    for i in range(sys.noutputs):
+        for j in range(sys.ninputs):
+            if not (np.all(np.isfinite(np.asarray(sys.num[i][j], dtype=float)))
+                    and np.all(np.isfinite(np.asarray(sys.den[i][j], dtype=float)))):
+                raise InputError(f"{name} has non-finite coefficients: give finite numbers")
+
+
 def _check_realisation(name: str, *mats: Any) -> None:
     """A realisation computed from finite coefficients can still overflow (coefficients spanning ~600 decades)."""
     with np.errstate(all="ignore"):
@@ -267,10 +279,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
             "convert with control.d2c or build the model in continuous time"
         )
     if isinstance(sys, ct.TransferFunction):
-        for i in range(sys.noutputs):
-            for j in range(sys.ninputs):
-                if not (np.all(np.isfinite(sys.num[i][j])) and np.all(np.isfinite(sys.den[i][j]))):
-                    raise InputError(f"{name} has non-finite coefficients: give finite numbers")
+        check_finite_tf(sys, name)
         _check_proper_tf(sys, name)
         if weight and integrator_shift is not None:
             sys = _shift_tf_poles(sys, float(integrator_shift), name)

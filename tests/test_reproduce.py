@@ -144,7 +144,10 @@ def test_inconsistency_evidence_is_consistent(cases):
     assert math.isclose(o["true_force_N"], o["force_N"], rel_tol=1e-9)
     assert math.isclose(o["paper_y_over_force"], 1 / ah.A, rel_tol=1e-6)
     w = ev["weights"]
-    assert math.isclose(w["S0_bound"], c["published"].design.gamma_opt / 5.0, rel_tol=ALGEBRA_TOL)
+    assert math.isclose(w["S0_bound"], c["published"].design.gamma / 5.0, rel_tol=ALGEBRA_TOL)
+    assert math.isclose(w["S0_bound_optimum"], c["published"].design.gamma_opt / 5.0, rel_tol=ALGEBRA_TOL)
+    # the bound holds for the delivered controller (it did not with γ_opt: 0.9950 < 0.9961 measured)
+    assert w["S0_measured"] <= w["S0_bound"]
     assert w["W3_hf_gain"] == 0.0 and not w["has_gain_crossover"]
 
 

@@ -55,6 +55,10 @@ import numpy as np
 
 from hinf_lmi.errors import InfeasibleError, InputError, SolverError
 
+#: A returned weight misses no hard bound by more than this (dB); the LP enforces them on its grid, and the
+#: root repairs after it can move the response slightly.
+BOUND_TOL_DB = 1e-3
+
 __all__ = ["magshape", "MagshapeResult"]
 
 #: Bisection stops when the bracket on the worst error is narrower than this (dB).
@@ -650,6 +654,14 @@ def magshape(
             return -math.inf
         return float(np.max(sign * 20.0 * np.log10(_abs_response(gain * num, den, bw) / bm)))
 
+    up_v, lo_v = violation(up_w, up_m, 1.0), violation(lo_w, lo_m, -1.0)
+    for kind, v, bw, bm, sign in (("upper", up_v, up_w, up_m, 1.0), ("lower", lo_v, lo_w, lo_m, -1.0)):
+        if v > BOUND_TOL_DB:
+            k = int(np.argmax(sign * 20.0 * np.log10(_abs_response(gain * num, den, bw) / bm)))
+            raise InfeasibleError(
+                f"magshape: the order-{n} fit misses the {kind} bound {bm[k]:.4g} at f = {bw[k]:.4g} by {v:.3g} dB "
+                "(the hard bounds contradict each other or the magnitude points, or need a higher order): relax "
+                "that bound or raise the order")
     return MagshapeResult(
         W=W,
         max_error_db=float(np.max(np.abs(err_db))),
@@ -659,8 +671,8 @@ def magshape(
         bisection_iterations=iterations,
         solver_status=str(status),
         moved_zeros=int(moved),
-        upper_violation_db=violation(up_w, up_m, 1.0),
-        lower_violation_db=violation(lo_w, lo_m, -1.0),
+        upper_violation_db=up_v,
+        lower_violation_db=lo_v,
         freq_scale=omega0,
         solve_time=time.perf_counter() - start,
         diagnostics={

@@ -52,6 +52,11 @@ from hinf_lmi.errors import InputError
 __all__ = ["makeweight", "butterworth_poles"]
 
 
+#: Highest order accepted: the Butterworth pattern's polynomial coefficients are computed from its roots, which
+#: keeps the crossover exact to 1e-11 up to order 20 but not much beyond (order 50: 8e-4 off).
+MAX_ORDER = 20
+
+
 def butterworth_poles(order: int) -> np.ndarray:
     """Poles of the normalised (unit cut-off) analog Butterworth polynomial of the given order.
 
@@ -144,8 +149,9 @@ def makeweight(
     dc = _real_number(dc_gain, "dc_gain")
     hf = _real_number(hf_gain, "hf_gain")
     freq, mag = _parse_crossover(crossover)
-    if isinstance(order, bool) or not isinstance(order, numbers.Integral) or int(order) < 1:
-        raise InputError(f"makeweight: order must be an integer >= 1, got {order!r}")
+    if isinstance(order, bool) or not isinstance(order, numbers.Integral) or not 1 <= int(order) <= MAX_ORDER:
+        raise InputError(f"makeweight: order must be an integer from 1 to {MAX_ORDER} (the Butterworth "
+                         f"polynomial loses accuracy above), got {order!r}")
     n = int(order)
     if dc <= 0.0:
         raise InputError(f"makeweight: dc_gain must be positive, got {dc!r}")
@@ -163,13 +169,20 @@ def makeweight(
             f"makeweight: crossover magnitude {mag!r} must lie strictly between dc_gain={dc!r} and "
             f"hf_gain={hf!r} ({what}); move mag inside ({lo!r}, {hi!r})"
         )
-    # omega0: corner of the Butterworth interpolation; exact for |W(j freq)| = mag.
-    omega0 = freq * ((mag * mag - hf * hf) / (dc * dc - mag * mag)) ** (1.0 / (2 * n))
-    p = butterworth_poles(n)
-    den = np.real(np.poly(omega0 * p))  # monic, constant term omega0^n
-    if hf == 0.0:
-        num = np.array([dc * omega0**n])
-    else:
-        a = omega0 * (dc / hf) ** (1.0 / n)
-        num = hf * np.real(np.poly(a * p))  # leading hf, constant hf * a^n = dc * omega0^n
+    # omega0: corner of the Butterworth interpolation; exact for |W(j freq)| = mag.  Gains near the limits of
+    # floating point overflow or underflow here: numpy arithmetic turns that into inf/nan, reported below.
+    with np.errstate(all="ignore"):
+        d, m, h = np.float64(dc), np.float64(mag), np.float64(hf)
+        omega0 = float(freq * ((m * m - h * h) / (d * d - m * m)) ** (1.0 / (2 * n)))
+        p = butterworth_poles(n)
+        den = np.real(np.poly(omega0 * p))  # monic, constant term omega0^n
+        if hf == 0.0:
+            num = np.array([dc * omega0**n])
+        else:
+            a = omega0 * (d / h) ** (1.0 / n)
+            num = hf * np.real(np.poly(a * p))  # leading hf, constant hf * a^n = dc * omega0^n
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den)) and np.all(np.isfinite([omega0]))
+            and omega0 > 0):
+        raise InputError(f"makeweight: dc_gain={dc!r}, mag={mag!r}, hf_gain={hf!r}, crossover={freq!r} over- or underflow "
+                         "floating point (coefficients beyond 1e±308): rescale the gains or the frequency unit")
     return control.tf(num, den)

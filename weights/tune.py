@@ -134,6 +134,9 @@ class TuneSpec:
                 raise ConfigError(f"TuneSpec.{f.name} = {v!r} must be a number")
             if f.name in ("gamma_max", "s0_max", "overshoot_max", "ks_max", "settling_max") and v <= 0:
                 raise ConfigError(f"TuneSpec.{f.name} = {v!r} must be > 0")
+            if f.name != "settling_max" and not math.isfinite(float(v)):
+                raise ConfigError(f"TuneSpec.{f.name} = {v!r} must be finite (only settling_max may be inf: "
+                                  "no settling requirement)")
             object.__setattr__(self, f.name, float(v))
 
     @classmethod
@@ -161,6 +164,8 @@ class TuneSpec:
             data = tomllib.loads(p.read_text())
         except FileNotFoundError as exc:
             raise ConfigError(f"tune spec file {str(p)!r} does not exist") from exc
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"cannot read tune spec file {str(p)!r}: {exc}") from exc
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"tune spec file {str(p)!r} is not valid TOML: {exc}") from exc
         if set(data) == {"spec"} and isinstance(data["spec"], dict):
@@ -309,7 +314,8 @@ def _violations(m: dict, spec: TuneSpec) -> dict[str, float]:
     def rel(value: float, limit: float, upper: bool) -> float:
         if math.isnan(value):
             return math.inf
-        return (value - limit) / abs(limit) if upper else (limit - value) / abs(limit)
+        scale = abs(limit) if limit != 0 else 1.0   # a zero limit (e.g. pm_min_deg = 0): absolute units
+        return (value - limit) / scale if upper else (limit - value) / scale
     return {
         "gamma": rel(m["gamma"], spec.gamma_max, True),
         "gm": rel(m["gm_db"], spec.gm_min_db, False),
@@ -519,6 +525,11 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
         raise InputError(f"tune: search must be a SearchSpace, got {type(search).__name__}")
     if not isinstance(G, (control.TransferFunction, control.StateSpace)) or G.ninputs != 1 or G.noutputs != 1:
         raise InputError("tune: G must be a SISO control.TransferFunction or control.StateSpace")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"tune: seed must be a non-negative integer, got {seed!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                or workers < 1):
+        raise InputError(f"tune: workers must be an integer >= 1 (1 = in this process), got {workers!r}")
     t_start = time.perf_counter()
     tot = {"synthesis": 0.0, "verification": 0.0, "step": 0.0}
     candidates: list[dict] = []
