@@ -138,3 +138,12 @@ def test_frequency_grid_default() -> None:
     np.testing.assert_allclose(frequency_grid(0.1, None)[[0, -1]], [1e-3, 1e3])
     grid = frequency_grid(control.tf([1.0], [1.0, 10.0]))
     np.testing.assert_allclose(grid[[0, -1]], [0.1, 1000.0])
+
+
+def test_frequency_grid_of_a_mimo_transfer_matrix():
+    """python-control has no zeros() for a MIMO transfer function: the grid uses its entries' zeros."""
+    from weights.plots import frequency_grid
+
+    W = control.tf([[[1, 1], [0]], [[0], [1, 2]]], [[[1, 0.01], [1]], [[1], [1, 0.02]]])
+    w = frequency_grid(W)
+    assert w[0] <= 0.01 / 10 and w[-1] >= 2 * 10   # the slowest pole and the fastest zero, with margin

@@ -120,7 +120,13 @@ def frequency_grid(*systems: Any, n: int = N_FREQ) -> np.ndarray:
     mags: list[float] = []
     for sys in systems:
         if isinstance(sys, (control.TransferFunction, control.StateSpace)):
-            roots = np.concatenate([np.atleast_1d(sys.poles()), np.atleast_1d(sys.zeros())])
+            try:
+                zeros = np.atleast_1d(sys.zeros())
+            except NotImplementedError:  # python-control has no zeros of a MIMO transfer matrix: its entries'
+                tf = control.tf(sys) if isinstance(sys, control.StateSpace) else sys
+                zeros = np.concatenate([np.roots(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)))
+                                        for i in range(tf.noutputs) for j in range(tf.ninputs)])
+            roots = np.concatenate([np.atleast_1d(sys.poles()), zeros])
             roots = np.abs(roots[np.isfinite(roots)])
             mags.extend(roots[roots > 0.0].tolist())
     if not mags:
