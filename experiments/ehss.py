@@ -204,6 +204,8 @@ class EHSSParams:
         for fname in self._POSITIVE + self._NONNEGATIVE:
             value = getattr(self, fname)
             try:
+                if isinstance(value, (bool, np.bool_, str, bytes)):
+                    raise TypeError   # True, "1e9": not a physical value (float() would accept them)
                 v = float(value)
             except (TypeError, ValueError):
                 raise ParameterError(
@@ -602,6 +604,8 @@ def operating_point(params: EHSSParams, force: float = 0.0) -> OperatingPoint:
         is asked to hold a nonzero force (no static equilibrium).
     """
     p = _check_params(params)
+    if isinstance(force, (bool, np.bool_)) or not isinstance(force, (int, float, np.integer, np.floating)):
+        raise InputError(f"force = {force!r} must be a number [N] (the steady actuator force)")
     f = float(force)
     if not math.isfinite(f):
         raise InputError(f"force = {force!r} is not finite")

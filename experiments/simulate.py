@@ -236,8 +236,11 @@ class Disturbance:
 def _dc_gain(plant: Any) -> float:
     if isinstance(plant, EHSSParams):
         g = linearize(plant)
-    else:
+    elif isinstance(plant, (control.StateSpace, control.TransferFunction)):
         g = plant
+    else:
+        raise InputError(f"plant must be an EHSSParams or a control.StateSpace/TransferFunction (its DC gain "
+                         f"scales the Sec. 5.3 disturbance), got {type(plant).__name__}")
     return float(np.real(control.dcgain(g)))
 
 

@@ -4,6 +4,7 @@ that breaks its own contract)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -134,3 +135,19 @@ def test_cli_compare_exit_status(tmp_path, capsys):
                               "W3": None}]))
     assert main(["compare", "--problem", str(f)]) == 1
     assert "1 problem(s) failed with both methods: unstableW1" in capsys.readouterr().err
+
+
+def test_experiment_argument_types():
+    from experiments.ehss import EHSSParams, operating_point
+    from experiments.simulate import section53_disturbance
+    from hinf_lmi.errors import ParameterError
+    from weights.tune import build_weights
+
+    with pytest.raises(ParameterError, match="EHSSParams.A must be a real number"):
+        dataclasses.replace(EHSSParams.paper_calibrated(), A=True)
+    with pytest.raises(InputError, match="force = None must be a number"):
+        operating_point(EHSSParams.paper_calibrated(), None)
+    with pytest.raises(InputError, match="plant must be an EHSSParams"):
+        section53_disturbance("P")
+    with pytest.raises(InputError, match="are missing"):
+        build_weights({"w1_dc": 100})

@@ -248,6 +248,9 @@ def build_weights(params: dict) -> dict[str, Any]:
 
     ``params`` has keys ``w1_dc, w1_crossover, w1_hf, w3_dc, w3_ratio, w3_hf, w2`` and optional ``order``.
     """
+    missing = sorted({"w1_dc", "w1_crossover", "w1_hf", "w3_dc", "w3_ratio", "w3_hf", "w2"} - set(params))
+    if missing:
+        raise InputError(f"build_weights: parameters {missing} are missing (see SearchSpace for their meaning)")
     order = int(params.get("order", 1))
     W1 = makeweight(params["w1_dc"], params["w1_crossover"], params["w1_hf"], order=order)
     W3 = makeweight(params["w3_dc"], params["w3_ratio"] * params["w1_crossover"], params["w3_hf"], order=order)
