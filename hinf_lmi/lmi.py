@@ -113,6 +113,16 @@ def require_invertible_d21(D21: np.ndarray) -> None:
             f"has D21 of shape {D21.shape}: use method='riccati'")
 
 
+def split_lmi_plant(P: Any, nmeas: int, ncon: int) -> tuple[tuple, np.ndarray]:
+    """The blocks of :func:`split_plant`, checked against the LMI route's scope
+    (:func:`require_invertible_d21`), and the eigenvalues of ``Ã = A − B1 D21⁻¹ C2`` (which decide the route)."""
+    blocks = split_plant(P, nmeas, ncon)
+    A, B1, C2, D21 = blocks[0], blocks[1], blocks[4], blocks[7]
+    require_invertible_d21(D21)
+    ea = np.linalg.eigvals(A - B1 @ np.linalg.solve(D21, C2)) if A.shape[0] else np.zeros(0)
+    return blocks, ea
+
+
 def split_plant(P: Any, nmeas: int, ncon: int):
     """Partition a generalized plant into A, B1, B2, C1, C2, D11, D12, D21, D22."""
     A = np.asarray(P.A, dtype=float)
@@ -804,12 +814,9 @@ def lmi_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01, tol: 
     t0 = time.perf_counter()
     if controller not in ("central", "lmi"):
         raise InputError(f"controller = {controller!r}; use 'central' or 'lmi'")
-    A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
+    (A, B1, B2, C1, C2, D11, D12, D21, _D22), ea = split_lmi_plant(P, nmeas, ncon)
     n = A.shape[0]
     nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
-    require_invertible_d21(D21)
-    Atil = A - B1 @ np.linalg.solve(D21, C2)
-    ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
     if n and np.max(ea.real) >= -1e-12 * max(1.0, np.max(np.abs(ea))):
         # an unstable plant (or weight): the S-inequality matters on the unstable part of Ã
         from .lmi_unstable import lmi_synthesis_general

@@ -87,8 +87,7 @@ from .lmi import (
     _sym,
     newton_root,
     normalize,
-    require_invertible_d21,
-    split_plant,
+    split_lmi_plant,
 )
 
 #: Version tag of the compiled formulations below (part of the disk-cache key).
@@ -263,12 +262,9 @@ def lmi_gamma_general(P: Any, nmeas: int, ncon: int, *, tol: float = SOLVER_TOL)
     info : dict
         The normalised plant, state basis and solver solution (used by the controller step).
     """
-    A, B1, B2, C1, C2, D11, D12, D21, _D22 = split_plant(P, nmeas, ncon)
+    (A, B1, B2, C1, C2, D11, D12, D21, _D22), ea = split_lmi_plant(P, nmeas, ncon)
     n = A.shape[0]
     nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
-    require_invertible_d21(D21)
-    Atil = A - B1 @ np.linalg.solve(D21, C2)
-    ea = np.linalg.eigvals(Atil) if n else np.zeros(0)
     if n and np.min(np.abs(ea.real)) <= 1e-9 * max(1.0, np.max(np.abs(ea))):
         worst = ea[np.argmin(np.abs(ea.real))]
         raise ImaginaryAxisZeroError(
