@@ -1,4 +1,4 @@
-"""Shared fixtures: the seed paper's problem and the reference set in ../shared (skipped when absent)."""
+"""Shared fixtures: the seed paper's problem and the reference problem set (``tests/data``)."""
 
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ import pytest
 
 warnings.filterwarnings("ignore", category=FutureWarning, module="control")
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-REFERENCE = SHARED / "reference" / "problems.json"
+DATA = Path(__file__).resolve().parent / "data"
+REFERENCE = DATA / "reference_problems.json"
 
 
 def tf_or_none(d):
@@ -27,8 +27,6 @@ def tf_or_none(d):
 
 @pytest.fixture(scope="session")
 def reference_problems():
-    if not REFERENCE.is_file():
-        pytest.skip(f"reference problems not found at {REFERENCE} (the ../shared data of the project)")
     return json.loads(REFERENCE.read_text())
 
 

@@ -1,6 +1,6 @@
 """Accuracy and verification of the LMI and Riccati routes (issue: certified mixed-sensitivity synthesis).
 
-Reference numbers come from ``../shared/reference/problems.json`` (SLICOT SB10AD through slycot, with the norm its
+Reference numbers come from ``tests/data/reference_problems.json`` (SLICOT SB10AD through slycot, with the norm its
 own controller achieves), in the style of pyhf's regression tests: each published number with a stated tolerance.
 """
 

@@ -59,7 +59,7 @@ def median_call_time(func: Callable[[object], object], items: list, repeats: int
 
 def paper_closed_loop() -> control.StateSpace | None:
     """Closed loop of control.mixsyn on the seed paper's problem (8 states), if data exist."""
-    path = ROOT.parent / "shared" / "reference" / "problems.json"
+    path = ROOT / "tests" / "data" / "reference_problems.json"
     if not path.is_file():
         return None
     import json
