@@ -2,21 +2,33 @@
 
 Built for the seed paper "Mixed Sensitivity H∞ Controller Design for Force Tracking Control of an
 Electro-Hydraulic Servo System" (its §4 problem ``‖[W1 S; W2 K S; W3 T]‖∞ ≤ γ``).
+
+Layout: :mod:`~hinf_lmi.plant` (generalized plants), :mod:`~hinf_lmi.assumptions`, :mod:`~hinf_lmi.synthesis`
+(``hinfsyn``/``mixsyn``: the pipeline), :mod:`~hinf_lmi.methods` (the registry of synthesis methods, one module
+each), :mod:`~hinf_lmi.verify` (closed loop and verification), :mod:`~hinf_lmi.norms`, :mod:`~hinf_lmi.loops`,
+:mod:`~hinf_lmi.tolerances` (shared thresholds) and :mod:`~hinf_lmi.errors`.
 """
 
 from . import errors
+from .assumptions import check_assumptions
 from .loops import LoopFunctions, LoopMargins, loop_functions, margins
+from .methods import METHODS, get_method, method_names
 from .norms import hinf_norm, is_stable, spectral_abscissa
-from .plant import GeneralizedPlant, generalized_plant
-from .synthesis import HinfDesign, check_assumptions, closed_loop, hinfsyn, mixsyn
+from .plant import GeneralizedPlant, PlantBlocks, check_finite_tf, generalized_plant, split_plant
+from .synthesis import design_gamma, hinfsyn, mixsyn
+from .verify import HinfDesign, closed_loop
 
 __all__ = [
     "errors",
     "GeneralizedPlant",
+    "PlantBlocks",
     "generalized_plant",
+    "split_plant",
+    "check_finite_tf",
     "HinfDesign",
     "hinfsyn",
     "mixsyn",
+    "design_gamma",
     "check_assumptions",
     "closed_loop",
     "hinf_norm",
@@ -26,5 +38,8 @@ __all__ = [
     "margins",
     "LoopFunctions",
     "LoopMargins",
+    "METHODS",
+    "get_method",
+    "method_names",
 ]
 __version__ = "0.1.0"

@@ -49,17 +49,16 @@ import scipy.optimize
 
 from .errors import DimensionError, InputError
 from .norms import (
-    _IMAG_ABS_TOL,
-    _IMAG_REL_TOL,
-    _abcd,
-    _as_statespace,
-    _balance,
-    _freqresp,
-    _hinf_abcd,
-    _level_crossings,
-    _Prepared,
-    _scale_bc,
+    PreparedRealization,
+    abcd,
+    balance,
+    freqresp,
+    hinf_abcd,
+    level_crossings,
+    scale_bc,
+    statespace_of,
 )
+from .tolerances import HAMILTONIAN_IMAG_ATOL, HAMILTONIAN_IMAG_RTOL
 
 __all__ = [
     "LoopFunctions",
@@ -179,10 +178,10 @@ class LoopMargins:
 
 def _loop_data(G: Any, K: Any) -> dict[str, np.ndarray]:
     """State-space matrices of L and of the closed loop (S, T, KS share A and B)."""
-    gss = _as_statespace(G, "G")
-    kss = _as_statespace(K, "K")
-    ag, bg, cg, dg = _abcd(gss, "G")
-    ak, bk, ck, dk = _abcd(kss, "K")
+    gss = statespace_of(G, "G")
+    kss = statespace_of(K, "K")
+    ag, bg, cg, dg = abcd(gss, "G")
+    ak, bk, ck, dk = abcd(kss, "K")
     p, m = dg.shape
     if dk.shape != (m, p):
         raise DimensionError(
@@ -338,7 +337,7 @@ def _siso_response(a, b, c, d) -> Callable[[np.ndarray], np.ndarray]:
     """Vectorised ``w -> G(jw)`` of a SISO realisation (complex array)."""
 
     def resp(w: np.ndarray) -> np.ndarray:
-        return _freqresp(a, b, c, d, np.asarray(w, dtype=float))[:, 0, 0]
+        return freqresp(a, b, c, d, np.asarray(w, dtype=float))[:, 0, 0]
 
     return resp
 
@@ -365,7 +364,7 @@ def _phase_crossing_candidates(a, b, c, poles: np.ndarray) -> np.ndarray | None:
         return np.empty(0)
     mod = np.abs(z)
     rho = max(mod.max(), np.abs(poles).max() if poles.size else 0.0)
-    on_axis = (np.abs(z.real) <= _IMAG_REL_TOL * mod + _IMAG_ABS_TOL * rho) & (z.imag >= 0.0)
+    on_axis = (np.abs(z.real) <= HAMILTONIAN_IMAG_RTOL * mod + HAMILTONIAN_IMAG_ATOL * rho) & (z.imag >= 0.0)
     return np.unique(z.imag[on_axis])
 
 
@@ -422,17 +421,17 @@ def margins(G: Any, K: Any, *, disk: bool = True) -> LoopMargins:
     # ---- closed loop: stability, peaks of S and T, disk margin (shared A and B) -----------
     acl, bcl = d["acl"], d["bcl"]
     if acl.shape[0]:
-        prep = _Prepared(acl)
+        prep = PreparedRealization(acl)
         stable, absc = prep.bad < 0, float(prep.poles.real.max())
     else:
         prep = None
         stable, absc = True, -np.inf
     if stable:
-        rs = _hinf_abcd(acl, bcl, d["cs"], d["ds"], prep=prep, accuracy=False)
-        rt = _hinf_abcd(acl, bcl, d["ct"], d["dt"], prep=prep, accuracy=False)
+        rs = hinf_abcd(acl, bcl, d["cs"], d["ds"], prep=prep, accuracy=False)
+        rt = hinf_abcd(acl, bcl, d["ct"], d["dt"], prep=prep, accuracy=False)
         peak_s, w_s, peak_t, w_t = rs.norm, rs.peak_frequency, rt.norm, rt.peak_frequency
         if disk:
-            rdisk = _hinf_abcd(acl, bcl, d["cs"], d["ds"] - 0.5, prep=prep, accuracy=False)
+            rdisk = hinf_abcd(acl, bcl, d["cs"], d["ds"] - 0.5, prep=prep, accuracy=False)
             alpha = 1.0 / rdisk.norm if rdisk.norm > 0 else np.inf
             w_disk = rdisk.peak_frequency
         else:
@@ -487,7 +486,7 @@ def _crossovers(al, bl, cl, dl):
     Returns ``(gain_crossovers, phase_crossovers, response)`` with ``response(w) = L(jw)``
     evaluated on the balanced realisation.
     """
-    al, bl, cl = _balance(al, bl, cl)
+    al, bl, cl = balance(al, bl, cl)
     resp = _siso_response(al, bl, cl, dl)
     lpoles = np.linalg.eigvals(al) if al.shape[0] else np.empty(0, complex)
 
@@ -502,7 +501,7 @@ def _crossovers(al, bl, cl, dl):
     wpc: list[float] = []
     if al.shape[0]:
         if abs(abs(dl[0, 0]) - 1.0) > 1e-8:
-            wgc = _polish(log_mag, _level_crossings(al, bl, cl, dl, 1.0))
+            wgc = _polish(log_mag, level_crossings(al, bl, cl, dl, 1.0))
         else:  # |L(j inf)| = 1: the Hamiltonian at level 1 is undefined
             wgc = _grid_roots(log_mag, lpoles)
         cand = _phase_crossing_candidates(al, bl, cl, lpoles)
@@ -523,7 +522,7 @@ def _bandwidth(acl, bcl, ct, dt, prep) -> float:
     """First frequency where |T(jw)| < 10**(BANDWIDTH_DB_DROP/20) |T(0)| (certified stable T)."""
     if acl.shape[0] == 0:
         return np.inf
-    bb, cb = _scale_bc(bcl, ct, prep.scale)
+    bb, cb = scale_bc(bcl, ct, prep.scale)
     resp = _siso_response(prep.a, bb, cb, dt)
     t0 = abs(resp(np.array([0.0]))[0])
     if t0 == 0.0:
@@ -536,7 +535,7 @@ def _bandwidth(acl, bcl, ct, dt, prep) -> float:
             return np.log(np.abs(resp(w))) - log_level
 
     if abs(abs(dt[0, 0]) / level - 1.0) > 1e-8:
-        roots = _polish(f, _level_crossings(prep.a, bb, cb, dt, level))
+        roots = _polish(f, level_crossings(prep.a, bb, cb, dt, level))
     else:
         roots = _grid_roots(f, prep.poles)
     return float(roots[0]) if roots else np.inf

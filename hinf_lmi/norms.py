@@ -60,6 +60,9 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from .errors import DiscreteTimeError, ImproperWeightError, InputError, SolverError
+# imaginary-axis test for Hamiltonian eigenvalues, |Re| <= rel*|lambda| + abs*rho(H): generous on purpose (see the
+# module docstring), false positives only cost one evaluation
+from .tolerances import HAMILTONIAN_IMAG_ATOL, HAMILTONIAN_IMAG_RTOL
 
 __all__ = [
     "HinfNormResult",
@@ -82,10 +85,6 @@ STABILITY_REL_TOL = 1e-12
 #: of a backward-stable eigensolver): an exact integrator computed as -1e-16*rho is unstable, while
 #: slow weight poles (4e-5 rad/s beside controller poles at 1e9 rad/s) remain stable.
 STABILITY_ABS_TOL = 1e-15
-#: Imaginary-axis test for Hamiltonian eigenvalues: |Re| <= rel*|lambda| + abs*rho(H).
-#: Generous on purpose (see module docstring): false positives only cost one evaluation.
-_IMAG_REL_TOL = 1e-6
-_IMAG_ABS_TOL = 1e-8
 #: Safety cap; the quadratic convergence needs 1-4 iterations in practice.
 _MAX_ITER = 200
 #: Interior sample points of a wide crossing interval [lo, hi] (hi > _WIDE * lo), as fractions
@@ -179,7 +178,7 @@ class HinfNormResult:
 # --------------------------------------------------------------------------------------------
 
 
-def _as_statespace(sys: Any, name: str = "sys") -> control.StateSpace:
+def statespace_of(sys: Any, name: str = "sys") -> control.StateSpace:
     """Convert ``sys`` to a continuous-time ``StateSpace`` or raise a typed error."""
     if isinstance(sys, control.TransferFunction):
         if not sys.isctime():
@@ -216,7 +215,7 @@ def _as_statespace(sys: Any, name: str = "sys") -> control.StateSpace:
     return sys
 
 
-def _abcd(sys: control.StateSpace, name: str = "sys") -> tuple[np.ndarray, ...]:
+def abcd(sys: control.StateSpace, name: str = "sys") -> tuple[np.ndarray, ...]:
     """Real float64 copies of the state-space matrices, checked to be finite."""
     mats = []
     for label, mat in zip("ABCD", (sys.A, sys.B, sys.C, sys.D)):
@@ -232,7 +231,7 @@ def _abcd(sys: control.StateSpace, name: str = "sys") -> tuple[np.ndarray, ...]:
 def _as_matrix_a(sys_or_a: Any, name: str) -> np.ndarray:
     """The A matrix of a system, or a square array given directly."""
     if isinstance(sys_or_a, (control.StateSpace, control.TransferFunction)):
-        return _abcd(_as_statespace(sys_or_a, name), name)[0]
+        return abcd(statespace_of(sys_or_a, name), name)[0]
     try:
         a = np.array(sys_or_a, dtype=float)
     except (TypeError, ValueError):
@@ -269,7 +268,7 @@ def _gebal(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return ba, scale
 
 
-def _scale_bc(b: np.ndarray, c: np.ndarray, scale: np.ndarray):
+def scale_bc(b: np.ndarray, c: np.ndarray, scale: np.ndarray):
     """Apply the state scaling to B, C and equalise their norms by a scalar similarity."""
     b = b / scale[:, None]
     c = c * scale[None, :]
@@ -282,14 +281,14 @@ def _scale_bc(b: np.ndarray, c: np.ndarray, scale: np.ndarray):
     return b, c
 
 
-def _balance(a: np.ndarray, b: np.ndarray, c: np.ndarray):
+def balance(a: np.ndarray, b: np.ndarray, c: np.ndarray):
     """Diagonal state similarity (gebal, no permutation) + scalar B/C equalisation."""
     ab, scale = _gebal(a)
-    bb, cb = _scale_bc(b, c, scale)
+    bb, cb = scale_bc(b, c, scale)
     return ab, bb, cb
 
 
-def _freqresp(a, b, c, d, w: np.ndarray) -> np.ndarray:
+def freqresp(a, b, c, d, w: np.ndarray) -> np.ndarray:
     """``G(j w_k)`` for a vector of finite frequencies, shape ``(len(w), p, m)``."""
     n = a.shape[0]
     if n == 0:
@@ -423,12 +422,12 @@ def _imag_axis_frequencies(h: np.ndarray) -> np.ndarray:
     ev = np.linalg.eigvals(h)
     mod = np.abs(ev)
     rho = mod.max() if mod.size else 0.0
-    on_axis = (np.abs(ev.real) <= _IMAG_REL_TOL * mod + _IMAG_ABS_TOL * rho) & (ev.imag >= 0.0)
+    on_axis = (np.abs(ev.real) <= HAMILTONIAN_IMAG_RTOL * mod + HAMILTONIAN_IMAG_ATOL * rho) & (ev.imag >= 0.0)
     # complex eigenvalues of a real matrix come in exact conjugate pairs: keep Im >= 0 only
     return np.unique(ev.imag[on_axis])
 
 
-def _level_crossings(a, b, c, d, level: float) -> np.ndarray:
+def level_crossings(a, b, c, d, level: float) -> np.ndarray:
     """Candidate frequencies where a singular value of ``G(jw)`` equals ``level``.
 
     Eigenvalues of ``H(level)`` on the imaginary axis (generous test, so the result is a superset
@@ -548,7 +547,7 @@ def _sensitivity(a, b, c, d, w: float, value: float) -> float:
     return float(np.max(np.abs(vals - value)) / value)
 
 
-class _Prepared:
+class PreparedRealization:
     """Balanced state matrix, its scaling, poles and stability test (shared by several B, C, D)."""
 
     __slots__ = ("a", "scale", "poles", "bad")
@@ -559,8 +558,8 @@ class _Prepared:
         self.bad = _unstable_index(self.poles)
 
 
-def _hinf_abcd(
-    a, b, c, d, tol: float = 1e-10, prep: _Prepared | None = None, accuracy: bool = True
+def hinf_abcd(
+    a, b, c, d, tol: float = 1e-10, prep: PreparedRealization | None = None, accuracy: bool = True
 ) -> HinfNormResult:
     """Bruinsma-Steinbuch iteration on plain matrices (see :func:`hinf_norm`).
 
@@ -573,13 +572,13 @@ def _hinf_abcd(
         g = float(np.linalg.norm(d, 2)) if d.size else 0.0
         return HinfNormResult(g, 0.0, g, 0, True, -np.inf, 0.0)
     if prep is None:
-        prep = _Prepared(a)
+        prep = PreparedRealization(a)
     poles = prep.poles
     absc = float(poles.real.max())
     if prep.bad >= 0:
         w_bad = float(abs(poles[prep.bad].imag))
         return HinfNormResult(np.inf, w_bad, np.inf, 0, False, absc, np.nan)
-    bb, cb = _scale_bc(b, c, prep.scale)
+    bb, cb = scale_bc(b, c, prep.scale)
     real = _Realization(prep.a, bb, cb, d)
 
     # starting lower bound: omega in {0, inf, |p_i|, |Im p_i|}
@@ -684,7 +683,7 @@ def _norm_input(sys: Any, tol: float) -> tuple[tuple[np.ndarray, ...], float]:
     tol = float(tol)
     if not (0.0 < tol <= 1e-2):
         raise InputError(f"tol must lie in (0, 0.01], got {tol}.")
-    return _abcd(_as_statespace(sys)), tol
+    return abcd(statespace_of(sys)), tol
 
 
 def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, float]:
@@ -704,9 +703,9 @@ def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, f
     (StabilityResult, float)
     """
     (a, b, c, d), tol = _norm_input(sys, tol)
-    prep = _Prepared(a)
+    prep = PreparedRealization(a)
     stab = _certify(prep.a, prep.poles, 0.0)
-    norm = _hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False).norm
+    norm = hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False).norm
     return stab, float(norm)
 
 
@@ -766,7 +765,7 @@ def hinf_norm_result(sys: Any, tol: float = 1e-10) -> HinfNormResult:
     HinfNormResult
     """
     abcd, tol = _norm_input(sys, tol)
-    return _hinf_abcd(*abcd, tol)
+    return hinf_abcd(*abcd, tol)
 
 
 def hinf_norm(sys: Any, tol: float = 1e-10) -> tuple[float, float]:
@@ -819,5 +818,5 @@ def hinf_norm(sys: Any, tol: float = 1e-10) -> tuple[float, float]:
     """
     abcd, tol = _norm_input(sys, tol)
     # the accuracy estimate of hinf_norm_result is not part of this result: skip it
-    res = _hinf_abcd(*abcd, tol, accuracy=False)
+    res = hinf_abcd(*abcd, tol, accuracy=False)
     return res.norm, res.peak_frequency

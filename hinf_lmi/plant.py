@@ -32,9 +32,7 @@ from .errors import (
     InputError,
     UnstableWeightError,
 )
-
-#: Poles with |Re p| ≤ this × max(1, |p|) count as lying on the imaginary axis.
-IMAG_AXIS_RTOL = 1e-9
+from .tolerances import IMAG_AXIS_RTOL
 
 SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
 
@@ -73,6 +71,87 @@ class GeneralizedPlant:
     def __iter__(self) -> Iterator[Any]:
         """Unpack as ``P, nmeas, ncon``."""
         return iter((self.P, self.nmeas, self.ncon))
+
+
+@dataclass(frozen=True)
+class PlantBlocks:
+    """The partition of a generalized plant ``P`` with inputs ``[w; u]`` and outputs ``[z; y]``.
+
+    ``ẋ = A x + B1 w + B2 u``, ``z = C1 x + D11 w + D12 u``, ``y = C2 x + D21 w + D22 u`` (float arrays).
+    """
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    D22: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return self.A.shape[0]
+
+    @property
+    def nw(self) -> int:
+        """Number of exogenous inputs w."""
+        return self.B1.shape[1]
+
+    @property
+    def nu(self) -> int:
+        """Number of control inputs u."""
+        return self.B2.shape[1]
+
+    @property
+    def nz(self) -> int:
+        """Number of performance outputs z."""
+        return self.C1.shape[0]
+
+    @property
+    def ny(self) -> int:
+        """Number of measurements y."""
+        return self.C2.shape[0]
+
+
+def split_plant(P: Any, nmeas: int, ncon: int) -> PlantBlocks:
+    """Partition a generalized plant into its named blocks.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Numbers of measurements (last outputs) and controls (last inputs).
+
+    Returns
+    -------
+    PlantBlocks
+
+    Raises
+    ------
+    InputError
+        If ``nmeas``/``ncon`` exceed the plant's outputs/inputs.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> b = split_plant(ct.ss([[-1.0]], [[1.0, 2.0]], [[1.0], [3.0]], [[0.0, 1.0], [1.0, 0.0]]), 1, 1)
+    >>> b.nw, b.nu, b.nz, b.ny, float(b.B2[0, 0]), float(b.C2[0, 0])
+    (1, 1, 1, 1, 2.0, 3.0)
+    """
+    A = np.asarray(P.A, dtype=float)
+    B = np.asarray(P.B, dtype=float)
+    C = np.asarray(P.C, dtype=float)
+    D = np.asarray(P.D, dtype=float)
+    nw = B.shape[1] - ncon
+    nz = C.shape[0] - nmeas
+    if nw < 0 or nz < 0:
+        raise InputError(f"nmeas={nmeas}, ncon={ncon} exceed the plant's {C.shape[0]} outputs / {B.shape[1]} inputs")
+    return PlantBlocks(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], C2=C[nz:], D11=D[:nz, :nw], D12=D[:nz, nw:],
+                       D21=D[nz:, :nw], D22=D[nz:, nw:])
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -40,7 +40,7 @@ import scipy.stats.qmc
 
 from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InfeasibleError, InputError
-from hinf_lmi.synthesis import HinfDesign
+from hinf_lmi import HinfDesign
 
 from .makeweight import makeweight
 

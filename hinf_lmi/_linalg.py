@@ -1,13 +1,16 @@
-"""A fast ``numpy.block`` for 2-D float blocks (the synthesis path assembles many tiny block matrices).
+"""Small linear-algebra helpers shared by the synthesis modules (an internal module of hinf_lmi).
+
+:func:`block` is a fast ``numpy.block`` for 2-D float blocks (the synthesis path assembles many tiny block
+matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated.
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
-:mod:`hinf_lmi.synthesis`, whose budget is a few milliseconds per design.
+:mod:`hinf_lmi.verify`, whose budget is a few milliseconds per design.
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -46,3 +49,8 @@ def block(rows: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
             c0 += w
         r0 += h
     return out
+
+
+def sym(M: Any) -> Any:
+    """The symmetric part ``(M + Mᵀ)/2`` (numpy arrays and cvxpy expressions alike)."""
+    return (M + M.T) / 2

@@ -428,7 +428,7 @@ def test_bad_inputs_raise_typed_errors() -> None:
 
 
 def test_fast_block_matches_numpy_block_including_empty_blocks():
-    from hinf_lmi._blocks import block
+    from hinf_lmi._linalg import block
 
     rng = np.random.default_rng(3)
     for n, k, m in ((3, 2, 1), (4, 0, 2), (0, 2, 3), (1, 1, 0)):

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hinf_lmi import generalized_plant, hinf_norm, hinfsyn, mixsyn
+from hinf_lmi import generalized_plant, hinf_norm, hinfsyn, mixsyn, split_plant
 from hinf_lmi.errors import InfeasibleError, InputError, RankConditionError, StabilizabilityError
 
-from .conftest import tf_or_none
+from ..conftest import tf_or_none
 
 #: γ_opt agrees with SB10AD's γ where SB10AD's own controller confirms it (the issue's acceptance bound).
 GAMMA_REL_TOL = 1e-4
@@ -174,17 +174,18 @@ def test_property_lmi_matches_riccati_and_verified(prob):
 def test_compiled_problem_disk_cache(tmp_path, monkeypatch, paper_problem):
     """The compiled cone program is written to and read back from the disk cache with identical results; a
     corrupt file is recompiled.  (The shipped maps are switched off so that the disk cache is exercised.)"""
-    import hinf_lmi.lmi as L
+    from hinf_lmi.methods.lmi.certify import gamma_data
+    from hinf_lmi.methods.lmi.full_information import new_gamma_problem
+    from hinf_lmi.methods.lmi.scaling import lqr_coordinates, normalize_blocks
 
     monkeypatch.setenv("HINF_LMI_CACHE", str(tmp_path))
     monkeypatch.setenv("HINF_LMI_PRECOMPILED", "0")
     gp = generalized_plant(*paper_problem)
-    A, B1, B2, C1, C2, D11, D12, D21, _ = L.split_plant(gp.P, 1, 1)
-    N = L.normalize(A, B1, B2, C1, C2, D11, D12, D21)
-    data = L._gamma_data(N, L._lqr_coordinates(N.A, N.B2, N.C1, N.D12))
+    N = normalize_blocks(split_plant(gp.P, 1, 1))
+    data = gamma_data(N, lqr_coordinates(N.A, N.B2, N.C1, N.D12))
 
     def fresh():
-        return L._Compiled(("gamma", 4, 2, 1, 1), lambda: L._build_gamma(4, 2, 1, 1))
+        return new_gamma_problem(4, 2, 1, 1)
 
     first = fresh()
     s1, i1 = first.solve(data)
@@ -280,15 +281,16 @@ AFFINE_MAP_ATOL = 1e-12
 def test_affine_map_equals_cvxpy_apply_parameters():
     import cvxpy as cp
 
-    import hinf_lmi.lmi as L
+    from hinf_lmi.methods.lmi.compiled import AffineMap
+    from hinf_lmi.methods.lmi.full_information import new_controller_problem
 
-    problem, params, variables = L._build_controller(4, 3, 1, 1)
+    problem, params, variables = new_controller_problem(4, 3, 1, 1).builder()
     rng = np.random.default_rng(1)
     for p in params.values():
         p.value = np.abs(rng.standard_normal(p.shape)) + 1.0 if p.is_nonneg() else rng.standard_normal(p.shape)
     data, _, _ = problem.get_problem_data(cp.CLARABEL)
     pp = data[cp.settings.PARAM_PROB]
-    amap = L._AffineMap.from_param_prog(pp, {n: p.id for n, p in params.items()}, variables, data["dims"])
+    amap = AffineMap.from_param_prog(pp, {n: p.id for n, p in params.items()}, variables, data["dims"])
     vals = {n: (np.abs(rng.standard_normal(p.shape)) + 0.5 if p.is_nonneg() else rng.standard_normal(p.shape))
             for n, p in params.items()}
     c, d, A, b = amap.apply(vals)
@@ -376,7 +378,7 @@ def test_unstable_plants_never_report_a_wrong_ok():
 
 
 def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
-    import hinf_lmi.lmi_unstable as U
+    import hinf_lmi.methods.lmi.unstable as U
     from hinf_lmi.errors import SolverError
 
     monkeypatch.setattr(U, "REDUCED_ATTEMPTS", ())
@@ -388,32 +390,35 @@ def test_unstable_plant_controller_failure_is_a_solver_error(monkeypatch):
 def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
     """A conic solver that fails every attempt (after the documented remedies) gives a SolverError naming the
     problem and the way out, not a traceback or a None."""
-    import hinf_lmi.lmi as L
     from hinf_lmi.errors import SolverError
+    from hinf_lmi.methods.lmi.compiled import SOLVER_TOL, CompiledProblem
 
-    def failing(self, values, tol=L.SOLVER_TOL, max_iter=200):
+    def failing(self, values, tol=SOLVER_TOL, max_iter=200):
         return {}, {"status": "NumericalError", "iterations": 7, "solve_time": 0.0, "obj_primal": np.nan,
                     "obj_dual": np.nan, "compile_time": 0.0}
 
-    monkeypatch.setattr(L._Compiled, "solve", failing)
+    monkeypatch.setattr(CompiledProblem, "solve", failing)
     with pytest.raises(SolverError, match=r"NumericalError.*method='riccati'"):
         mixsyn(*paper_problem, method="lmi")
 
 
 def test_central_gain_satisfies_the_full_information_lmi(paper_problem):
     """The central gain F = −C1b − γ B2ᵀX, L = −D11b makes the full-information bounded-real LMI hold with
-    R = X⁻¹ (the identity behind :func:`hinf_lmi.lmi.central_fi_gain`), and closes a loop of norm < γ_b."""
-    import hinf_lmi.lmi as L
+    R = X⁻¹ (the identity behind :func:`hinf_lmi.methods.lmi.full_information.central_fi_gain`), and closes a loop
+    of norm < γ_b."""
+    from hinf_lmi.methods.lmi.full_information import central_fi_gain
+    from hinf_lmi.methods.lmi.scaling import lqr_coordinates, normalize_blocks
 
     gp = generalized_plant(*paper_problem)
-    A, B1, B2, C1, C2, D11, D12, D21, _ = L.split_plant(gp.P, gp.nmeas, gp.ncon)
-    N = L.normalize(A, B1, B2, C1, C2, D11, D12, D21)
-    T = L._lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    b = split_plant(gp.P, gp.nmeas, gp.ncon)
+    C1, B2 = b.C1, b.B2
+    N = normalize_blocks(b)
+    T = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     Ti = np.linalg.inv(T)
     Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
     nza = C1.shape[0] - B2.shape[1]
     gb = 1.01 * 4.9748322
-    F, Lg, X, margin = L.central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+    F, Lg, X, margin = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
     assert margin > 0
     R = np.linalg.inv(X)
     W = F @ R
@@ -429,8 +434,10 @@ def test_central_gain_satisfies_the_full_information_lmi(paper_problem):
 def test_controller_forms_both_verify_and_central_keeps_poles_slow(reference_problems):
     """The default central gain is used only while its controller's poles stay within CENTRAL_POLE_FACTOR·ω_max;
     otherwise (and with controller="lmi") the κ-bounded controller LMI gives the gain; both verify."""
-    import hinf_lmi.lmi as L
-    from hinf_lmi.synthesis import _verify
+    from hinf_lmi.methods import METHODS
+    from hinf_lmi.methods.base import Problem
+    from hinf_lmi.methods.lmi.full_information import CENTRAL_POLE_FACTOR
+    from hinf_lmi.verify import verify_controller
 
     forms = set()
     for q in reference_problems:
@@ -440,13 +447,16 @@ def test_controller_forms_both_verify_and_central_keeps_poles_slow(reference_pro
         form = d.diagnostics["controller_form"]
         forms.add(form.split()[0])
         if form.startswith("central"):
-            assert d.max_controller_pole <= L.CENTRAL_POLE_FACTOR * d.omega_max
+            assert d.max_controller_pole <= CENTRAL_POLE_FACTOR * d.omega_max
     assert forms == {"central", "controller"}      # both paths are exercised by the reference set
     gp = generalized_plant(*(tf_or_none(reference_problems[0][k]) for k in ("G", "W1", "W2", "W3")))
-    sol = L.lmi_synthesis(gp.P, gp.nmeas, gp.ncon, controller="lmi")
+    problem = Problem(P=gp.P, nmeas=gp.nmeas, ncon=gp.ncon, blocks=split_plant(gp.P, gp.nmeas, gp.ncon),
+                      omega_max=gp.omega_max)
+    lmi = METHODS["lmi"]
+    step = lmi.optimal_gamma(problem)
+    sol = lmi.controller(problem, step, 1.01 * step.gamma_opt, variant="lmi")
     assert sol.diagnostics["controller_form"].startswith("controller LMI")
-    d = _verify(gp.P, gp.nmeas, gp.ncon, sol.K, "lmi", sol.gamma_opt, 1.01 * sol.gamma_opt, 1.01, gp.omega_max,
-                {}, sol.diagnostics)
-    _check_delivered(d)
+    v = verify_controller(gp.P, gp.nmeas, gp.ncon, sol.K, sol.gamma_b, gp.omega_max)
+    assert v.ok and v.gamma <= 1.01 * step.gamma_opt * (1 + 1e-6)
     with pytest.raises(InputError, match="controller = 'fast'"):
-        L.lmi_synthesis(gp.P, gp.nmeas, gp.ncon, controller="fast")
+        lmi.controller(problem, step, 1.01 * step.gamma_opt, variant="fast")

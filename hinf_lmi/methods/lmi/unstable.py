@@ -1,7 +1,8 @@
 """LMI H∞ synthesis for plants with D21 invertible and ``Ã = A − B1 D21⁻¹ C2`` unstable (an unstable plant).
 
-Used by :func:`hinf_lmi.lmi.lmi_synthesis` when Ã is not Hurwitz: mixed-sensitivity design (seed paper §4.4)
-of an unstable plant G, whose poles are eigenvalues of Ã.
+The LMI method (:mod:`hinf_lmi.methods.lmi`) takes this route when Ã is not Hurwitz (otherwise
+:mod:`hinf_lmi.methods.lmi.full_information`): mixed-sensitivity design (seed paper §4.4) of an unstable plant G,
+whose poles are eigenvalues of Ã.
 
 Formulation (γ_opt)
 -------------------
@@ -23,7 +24,7 @@ and ``V_u (V_uᵀ S V_u)⁻¹ V_uᵀ ⪯ S⁻¹ ⪯ R`` (``S^{1/2} V_u (V_uᵀ S
 projector).  Sufficiency: with ``W = [V_u V_s]`` block-diagonalising Ã and ``S = W⁻ᵀ blkdiag(S_u, λ P_s) W⁻¹``
 (``A_sᵀ P_s + P_s A_s = −I``) the full S-inequality holds for λ large (Schur complement) and
 ``S⁻¹ = V_u S_u⁻¹ V_uᵀ + V_s P_s⁻¹ V_sᵀ / λ``, so a *strict* reduced coupling gives a strict full one for λ large.
-With ``n_u = 0`` it is the full-information problem of :func:`hinf_lmi.lmi.lmi_synthesis`.
+With ``n_u = 0`` it is the full-information problem of :mod:`hinf_lmi.methods.lmi.full_information`.
 
 The γ returned is certified outside the solver: the solver's ``S_u`` and ``R`` are made positive definite /
 strictly coupled (``R ← V_u S_u⁻¹ V_uᵀ + ⌊R − V_u S_u⁻¹ V_uᵀ⌋``, eigenvalues floored at a small multiple of
@@ -32,7 +33,7 @@ strictly coupled (``R ← V_u S_u⁻¹ V_uᵀ + ⌊R − V_u S_u⁻¹ V_uᵀ⌋`
 
 Controller
 ----------
-(With Ã Hurwitz :func:`hinf_lmi.lmi.lmi_synthesis` uses its exact-w observer instead.)  ``K = K_a`` closed
+(With Ã Hurwitz :mod:`hinf_lmi.methods.lmi.full_information` uses its exact-w observer instead.)  ``K = K_a`` closed
 around an open-loop copy ``η_s' = A_s η_s + V_⊥ᵀ B1 D21⁻¹ y + V_⊥ᵀ B2 u`` of the stable part (``V_⊥`` the
 orthonormal complement of ``V_u`` from the same Schur form; the error obeys ``ε' = A_s ε``, stable and
 uncontrollable from w, so the closed-loop transfer is that of the augmented loop), where ``K_a`` is a
@@ -66,6 +67,7 @@ the route above, and ten times slower).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -73,22 +75,18 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from .errors import ImaginaryAxisZeroError, InfeasibleError, SolverError
-from .lmi import (
-    CERTIFY_FLOORS,
-    RECENTER_GAP,
-    SOLVER_TOL,
-    LmiSolution,
-    _Compiled,
-    _Normalized,
-    _gamma_data,
-    _lqr_coordinates,
-    _r_lmi,
-    _sym,
-    newton_root,
-    normalize,
-    split_lmi_plant,
-)
+from ..._linalg import sym
+from ...errors import ImaginaryAxisZeroError, SolverError
+from ...plant import PlantBlocks
+from ...tolerances import IMAG_AXIS_RTOL
+from ...verify import verify_controller
+from .certify import CERTIFY_FLOORS, RECENTER_GAP, gamma_data, newton_root, r_lmi
+from .compiled import SOLVER_TOL, CompiledProblem
+from .scaling import Normalized, lqr_coordinates, normalize_blocks, tilde_a_eigenvalues
+
+__all__ = ["UnstableState", "analysis_problem", "certify_gamma_u", "controller_step", "gamma_problem_u",
+           "gamma_step", "new_analysis_problem", "new_gamma_problem_u", "new_theta_problem", "theta_dims",
+           "theta_problem"]
 
 #: Version tag of the compiled formulations below (part of the disk-cache key).
 FORMULATION_TAG = "u1"
@@ -107,7 +105,7 @@ def _split_unstable(At: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return U, Tu, int(nun)
 
 
-def _s_data(N: _Normalized, T: np.ndarray) -> dict:
+def _s_data(N: Normalized, T: np.ndarray) -> dict:
     """Data of the reduced S-inequality in the state basis ``x = T x̃`` (normalised plant ``N``)."""
     Ti = np.linalg.inv(T)
     A, B1, C1, C2 = Ti @ N.A @ T, Ti @ N.B1, N.C1 @ T, N.C2 @ T
@@ -124,7 +122,7 @@ def _s_lmi(Au, Chu, C1tu, Su, g) -> np.ndarray:
     """The reduced S-inequality matrix (negative definite when satisfied)."""
     nz = C1tu.shape[0]
     M = np.block([[Au.T @ Su + Su @ Au - g * Chu.T @ Chu, C1tu.T], [C1tu, -g * np.eye(nz)]])
-    return _sym(M)
+    return sym(M)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -159,48 +157,51 @@ def _build_gamma_u(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: in
     MS = cp.bmat([[p["Au"].T @ Su + Su @ p["Au"] - g * p["CCu"], p["C1tu"].T],
                   [p["C1tu"], -g * np.eye(nz)]])
     Cpl = cp.bmat([[R, p["Vu"]], [p["Vu"].T, Su]])
-    prob = cp.Problem(cp.Minimize(g), [_sym(MR) << 0, _sym(MS) << 0, _sym(Cpl) >> 0])
+    prob = cp.Problem(cp.Minimize(g), [sym(MR) << 0, sym(MS) << 0, sym(Cpl) >> 0])
     return prob, p, {"R": R, "Su": Su, "g": g}
 
 
-@lru_cache(maxsize=64)
-def _gamma_problem_u(*dims: int) -> _Compiled:
-    return _Compiled(("gamma", FORMULATION_TAG) + dims, lambda: _build_gamma_u(*dims))
+def new_gamma_problem_u(*dims: int) -> CompiledProblem:
+    """A fresh reduced γ problem (R-inequality, reduced S-inequality, reduced coupling) for these dimensions."""
+    return CompiledProblem(("gamma", FORMULATION_TAG) + dims, lambda: _build_gamma_u(*dims))
+
+
+gamma_problem_u = lru_cache(maxsize=64)(new_gamma_problem_u)
 
 
 # ----------------------------------------------------------------------------------------------------------
 # certification
 # ----------------------------------------------------------------------------------------------------------
 def _floor_psd(M: np.ndarray, floor: float) -> np.ndarray:
-    w, U = np.linalg.eigh(_sym(M))
+    w, U = np.linalg.eigh(sym(M))
     return (U * np.maximum(w, floor)) @ U.T
 
 
 def _regularize(R: np.ndarray, Su: np.ndarray, Vu: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray]:
     """Positive definite ``S_u`` and ``R`` with ``R − V_u S_u⁻¹ V_uᵀ ≻ 0``, close to the given ones."""
     nun = Su.shape[0]
-    rmax = max(float(np.linalg.eigvalsh(_sym(R))[-1]), 1e-300)
+    rmax = max(float(np.linalg.eigvalsh(sym(R))[-1]), 1e-300)
     if nun == 0:
         return _floor_psd(R, floor * rmax), Su
-    smax = max(float(np.linalg.eigvalsh(_sym(Su))[-1]), 1e-300)
+    smax = max(float(np.linalg.eigvalsh(sym(Su))[-1]), 1e-300)
     Su = _floor_psd(Su, floor * smax)
     P = Vu @ np.linalg.solve(Su, Vu.T)
     E = _floor_psd(R - P, floor * rmax)
-    return _sym(P + E), Su
+    return sym(P + E), Su
 
 
 def certify_gamma_u(dR: dict, dS: dict, R: np.ndarray, Su: np.ndarray, g_hint: float) -> float:
     """Smallest γ certified by (a regularisation of) ``(R, S_u)`` for the reduced problem.
 
-    For each eigenvalue floor in :data:`hinf_lmi.lmi.CERTIFY_FLOORS` (relative to ``λ_max``), ``S_u`` is made
+    For each eigenvalue floor in :data:`hinf_lmi.methods.lmi.certify.CERTIFY_FLOORS` (relative to ``λ_max``), ``S_u`` is made
     positive definite and ``R`` strictly coupled (:func:`_regularize`); the certified γ is the larger of the
     two Newton roots of the R- and S-inequalities.  The smallest over the floors is returned.
     """
     best = np.inf
     for floor in CERTIFY_FLOORS:
         Rf, Sf = _regularize(R, Su, dS["Vu"], floor)
-        L0 = _r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 0.0)
-        J = L0 - _r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 1.0)
+        L0 = r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 0.0)
+        J = L0 - r_lmi(dR["Ar"], dR["Q"], dR["C1a"], dR["B1r"], dR["D11a"], Rf, 1.0)
         gR = newton_root(L0, J, g_hint)
         gS = 0.0
         if Sf.shape[0]:
@@ -216,29 +217,29 @@ def certify_gamma_u(dR: dict, dS: dict, R: np.ndarray, Su: np.ndarray, g_hint: f
 # ----------------------------------------------------------------------------------------------------------
 # γ_opt
 # ----------------------------------------------------------------------------------------------------------
-def _solve_gamma(N: _Normalized, T0: np.ndarray, dims: tuple, tol: float) -> tuple[float, dict]:
+def _solve_gamma(N: Normalized, T0: np.ndarray, dims: tuple, tol: float) -> tuple[float, dict]:
     """min γ of the reduced problem with recentring; returns the certified γ and the best solve's data."""
     n, nza, nu, nw, nun, nz, ny = dims
-    prob = _gamma_problem_u(*dims)
+    prob = gamma_problem_u(*dims)
     best: dict = {"g": np.inf}
     solves = []
     for Tstart in (T0, np.eye(n)):
         T = Tstart
         for _attempt in range(3):
-            dR = _gamma_data(N, T)
+            dR = gamma_data(N, T)
             dS = _s_data(N, T)
             vals = {k: dR[k] for k in ("Ar", "Q", "B1r")}
             if nza:
                 vals.update(C1a=dR["C1a"], D11a=dR["D11a"])
             vals.update({k: dS[k] for k in ("Au", "C1tu", "Vu")})
-            vals["CCu"] = _sym(dS["Chu"].T @ dS["Chu"])
+            vals["CCu"] = sym(dS["Chu"].T @ dS["Chu"])
             sol, info = prob.solve(vals, tol=tol)
             if not sol:
                 sol, info = prob.solve(vals, tol=1e-6)
             solves.append(info)
             if not sol:
                 break
-            R, Su = _sym(sol["R"]), _sym(np.atleast_2d(sol["Su"]).reshape(nun, nun))
+            R, Su = sym(sol["R"]), sym(np.atleast_2d(sol["Su"]).reshape(nun, nun))
             gc = certify_gamma_u(dR, dS, R, Su, sol["g"])
             info["certified"] = gc
             if gc < best["g"]:
@@ -253,34 +254,54 @@ def _solve_gamma(N: _Normalized, T0: np.ndarray, dims: tuple, tol: float) -> tup
     return best["g"], {**best, "solves": solves}
 
 
-def lmi_gamma_general(P: Any, nmeas: int, ncon: int, *, tol: float = SOLVER_TOL) -> tuple[float, dict]:
+@dataclass(frozen=True)
+class UnstableState:
+    """What :func:`gamma_step` hands to :func:`controller_step`: the normalised plant, the dimensions and the
+    best γ solve (state basis, R, S_u and their data)."""
+
+    N: Normalized
+    dims: tuple
+    info: dict
+
+
+def gamma_step(b: PlantBlocks, *, tol: float = SOLVER_TOL) -> tuple[float, UnstableState, dict, dict]:
     """Certified optimal γ of the reduced LMI problem (see the module docstring).
 
     Returns
     -------
-    gamma_opt : float
-    info : dict
-        The normalised plant, state basis and solver solution (used by the controller step).
+    (gamma_opt, state, diagnostics, timings)
+
+    Raises
+    ------
+    ImaginaryAxisZeroError
+        Ã with an eigenvalue on the imaginary axis.
+    SolverError
+        The γ minimisation failed after its remedies.
     """
-    (A, B1, B2, C1, C2, D11, D12, D21, _D22), ea = split_lmi_plant(P, nmeas, ncon)
-    n = A.shape[0]
-    nw, nz, nu = B1.shape[1], C1.shape[0], B2.shape[1]
-    if n and np.min(np.abs(ea.real)) <= 1e-9 * max(1.0, np.max(np.abs(ea))):
+    t0 = time.perf_counter()
+    ea = tilde_a_eigenvalues(b)
+    n = b.n
+    nw, nz, nu = b.nw, b.nz, b.nu
+    if n and np.min(np.abs(ea.real)) <= IMAG_AXIS_RTOL * max(1.0, np.max(np.abs(ea))):
         worst = ea[np.argmin(np.abs(ea.real))]
         raise ImaginaryAxisZeroError(
             f"A − B1·D21⁻¹·C2 has an eigenvalue on the imaginary axis ({worst:.4g}): P21 has an imaginary-axis "
             "zero (a weight or plant pole on the axis) and the problem is singular; shift it slightly into the "
             "left half-plane")
-    N = normalize(A, B1, B2, C1, C2, D11, D12, D21)
-    T = _lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    N = normalize_blocks(b)
+    T = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     nun = int(np.sum(np.linalg.eigvals(N.A - N.B1 @ np.linalg.solve(N.D21, N.C2)).real > 0))
-    dims = (n, nz - nu, nu, nw, nun, nz, nmeas)
+    dims = (n, nz - nu, nu, nw, nun, nz, b.ny)
     g, info = _solve_gamma(N, T, dims, tol)
     if not np.isfinite(g):
         st = info["solves"][-1]["status"] if info["solves"] else "no solve"
         raise SolverError(f"Clarabel could not solve the reduced γ-minimisation LMI (status {st})")
-    info.update(N=N, dims=dims)
-    return g, info
+    diag = {"gamma_solves": info["solves"], "n_unstable": nun, "w0": N.w0,
+            "path": "reduced LMI (unstable Ã) + order-n_u controller from a fixed closed-loop Lyapunov matrix, "
+                    "closed around the stable-part copy",
+            "solver_iterations": sum(s["iterations"] for s in info["solves"])}
+    return float(g), UnstableState(N=N, dims=dims, info=info), diag, {"setup": 0.0,
+                                                                       "gamma_solve": time.perf_counter() - t0}
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -290,19 +311,11 @@ def lmi_gamma_general(P: Any, nmeas: int, ncon: int, *, tol: float = SOLVER_TOL)
 CONTROLLER_TAG = "u2c1"
 
 
-def _verify_controller(P: Any, nmeas: int, ncon: int, K: tuple, bound: float, pole_limit: float) -> dict:
-    """Closed loop with the original plant: stability, achieved norm and fastest controller pole."""
-    import control as ct
-
-    from .norms import hinf_norm, stability
-    from .synthesis import closed_loop
-
-    cl = closed_loop(P, ct.ss(*K), nmeas, ncon)
-    st = stability(cl.A)
-    g = hinf_norm(cl)[0] if st.stable else np.inf
-    fast = float(np.max(np.abs(np.linalg.eigvals(K[0])))) if K[0].size else 0.0
-    ok = bool(st.stable and st.certified and g <= bound and fast <= pole_limit)
-    return {"ok": ok, "stable": bool(st.stable), "gamma": float(g), "fastest_pole": fast}
+def _check_candidate(P: Any, nmeas: int, ncon: int, K: tuple, gb: float, omega_max: float) -> dict:
+    """Closed loop with the original plant: stability, achieved norm and fastest controller pole
+    (:func:`hinf_lmi.verify.verify_controller`)."""
+    v = verify_controller(P, nmeas, ncon, K, gb, omega_max)
+    return {"ok": v.ok, "stable": v.stable, "gamma": v.gamma, "fastest_pole": v.max_controller_pole}
 
 
 def _build_analysis(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: int):
@@ -330,34 +343,37 @@ def _build_analysis(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: i
         MR = cp.bmat([[Ar @ R + R @ Ar.T - gQ, B1r], [B1r.T, -gb * np.eye(nw)]])
     MS = cp.bmat([[Au.T @ Su + Su @ Au - gCCu, C1tu.T], [C1tu, -gb * np.eye(nz)]])
     Cpl = cp.bmat([[R, Vu], [Vu.T, Su]])
-    cons = [_sym(MR) << -t * np.eye(MR.shape[0]), _sym(MS) << -t * np.eye(MS.shape[0]),
-            _sym(Cpl) >> t * np.eye(n + nun), cp.trace(R) + cp.trace(Su) <= rho]
+    cons = [sym(MR) << -t * np.eye(MR.shape[0]), sym(MS) << -t * np.eye(MS.shape[0]),
+            sym(Cpl) >> t * np.eye(n + nun), cp.trace(R) + cp.trace(Su) <= rho]
     return cp.Problem(cp.Maximize(t), cons), p, {"R": R, "Su": Su, "t": t}
 
 
-@lru_cache(maxsize=64)
-def _analysis_problem(*dims: int) -> _Compiled:
-    return _Compiled(("analysis", CONTROLLER_TAG) + dims, lambda: _build_analysis(*dims))
+def new_analysis_problem(*dims: int) -> CompiledProblem:
+    """A fresh maximal-margin analysis SDP at fixed γ_b for these dimensions."""
+    return CompiledProblem(("analysis", CONTROLLER_TAG) + dims, lambda: _build_analysis(*dims))
 
 
-def _solve_analysis(N: _Normalized, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tuple[dict | None, dict]:
+analysis_problem = lru_cache(maxsize=64)(new_analysis_problem)
+
+
+def _solve_analysis(N: Normalized, Tc: np.ndarray, dims: tuple, gb: float, rho: float) -> tuple[dict | None, dict]:
     """Maximal-margin ``(R, S_u)`` at γ_b in the state basis ``Tc``."""
     n, nza, nu, nw, nun, nz, ny = dims
-    dR, dS = _gamma_data(N, Tc), _s_data(N, Tc)
+    dR, dS = gamma_data(N, Tc), _s_data(N, Tc)
     vals = {"Ar": dR["Ar"], "B1r": dR["B1r"], "gQ": gb * dR["Q"], "Au": dS["Au"],
-            "gCCu": gb * _sym(dS["Chu"].T @ dS["Chu"]), "C1tu": dS["C1tu"], "Vu": dS["Vu"], "gb": gb, "rho": rho}
+            "gCCu": gb * sym(dS["Chu"].T @ dS["Chu"]), "C1tu": dS["C1tu"], "Vu": dS["Vu"], "gb": gb, "rho": rho}
     if nza:
         vals.update(C1a=dR["C1a"], D11a=dR["D11a"])
-    sol, info = _analysis_problem(*dims).solve(vals, tol=1e-8)
+    sol, info = analysis_problem(*dims).solve(vals, tol=1e-8)
     if not sol or sol["t"] <= 0:
         return None, info
-    R = _sym(sol["R"])
-    Su = _sym(np.atleast_2d(sol["Su"]).reshape(nun, nun))
+    R = sym(sol["R"])
+    Su = sym(np.atleast_2d(sol["Su"]).reshape(nun, nun))
     info["t"] = float(sol["t"])
     return {"R": R, "Su": Su, "dS": dS, "t": float(sol["t"])}, info
 
 
-def _augmented(N: _Normalized, T: np.ndarray, nun: int) -> tuple[tuple, dict, dict]:
+def _augmented(N: Normalized, T: np.ndarray, nun: int) -> tuple[tuple, dict, dict]:
     """Plant in basis T, augmented with the exact measurement of the stable part, and the copy's data."""
     dS = _s_data(N, T)
     Ti = np.linalg.inv(T)
@@ -375,7 +391,7 @@ def _augmented(N: _Normalized, T: np.ndarray, nun: int) -> tuple[tuple, dict, di
     return plant, copy, dS
 
 
-def _close_copy(N: _Normalized, Ka: tuple, copy: dict, ny: int) -> tuple:
+def _close_copy(N: Normalized, Ka: tuple, copy: dict, ny: int) -> tuple:
     """K = K_a closed around the stable-part copy, unscaled to the original plant."""
     AKa, BKa, CKa, DKa = Ka
     Tm, As, Gy, Gu = copy["Tm"], copy["As"], copy["Gy"], copy["Gu"]
@@ -406,8 +422,8 @@ def _build_theta_gen(m: int, r: int, c: int):
     W = cp.Variable((r, m), name="W")
     t, tau = cp.Variable(name="t"), cp.Variable(name="tau")
     PW = Pt @ W
-    cons = [W == Th @ Qm, _sym(Psi + PW + PW.T) << -t * np.eye(m),
-            _sym(cp.bmat([[tau * np.eye(r), Th], [Th.T, tau * np.eye(c)]])) >> 0, tau <= taumax, t >= tmin]
+    cons = [W == Th @ Qm, sym(Psi + PW + PW.T) << -t * np.eye(m),
+            sym(cp.bmat([[tau * np.eye(r), Th], [Th.T, tau * np.eye(c)]])) >> 0, tau <= taumax, t >= tmin]
     prob = cp.Problem(cp.Minimize(a * tau - b * t), cons)
     return prob, {"Psi": Psi, "Pt": Pt, "Q": Qm, "a": a, "b": b, "taumax": taumax, "tmin": tmin}, \
         {"Th": Th, "t": t, "tau": tau}
@@ -419,9 +435,12 @@ def theta_dims(n: int, nza: int, nu: int, nw: int, nun: int, nz: int, ny: int) -
     return n + nun + nw + nz, nun + nu, n + ny
 
 
-@lru_cache(maxsize=64)
-def _theta_gen_problem(m: int, r: int, c: int) -> _Compiled:
-    return _Compiled(("thetag", CONTROLLER_TAG, m, r, c), lambda: _build_theta_gen(m, r, c))
+def new_theta_problem(m: int, r: int, c: int) -> CompiledProblem:
+    """A fresh Θ-LMI (controller with the closed-loop Lyapunov matrix fixed) of these dimensions."""
+    return CompiledProblem(("thetag", CONTROLLER_TAG, m, r, c), lambda: _build_theta_gen(m, r, c))
+
+
+theta_problem = lru_cache(maxsize=64)(new_theta_problem)
 
 
 def _reduced_order_data(plant: tuple, Xcl: np.ndarray, k: int, gb: float) -> tuple:
@@ -441,7 +460,7 @@ def _reduced_order_data(plant: tuple, Xcl: np.ndarray, k: int, gb: float) -> tup
     Psi = np.block([[XA + XA.T, Xcl @ B0, C0.T], [B0.T @ Xcl, -gb * np.eye(nw), D11.T], [C0, D11, -gb * np.eye(nz)]])
     Pt = np.vstack([Xcl @ Bb, Z((nw, k + nu)), D12b])
     Q = np.hstack([Cb, D21b, Z((k + ny, nz))])
-    return _sym(Psi), Pt, Q
+    return sym(Psi), Pt, Q
 
 
 #: (X₂ scale, stage-2 margin fraction, τ_max of the scaled Θ) tried by the reduced-order controller step.
@@ -471,7 +490,7 @@ def _theta_lmi(plant: tuple, Xcl: np.ndarray, k: int, gb: float, frac: float, ta
     dc = 1.0 / np.maximum(np.linalg.norm(Q_s, axis=1), 1e-12)
     Pt_s, Q_s = Pt_s * dr[None, :], Q_s * dc[:, None]
     m, r, c = Psi.shape[0], Pt.shape[1], Q.shape[0]
-    prob = _theta_gen_problem(m, r, c)
+    prob = theta_problem(m, r, c)
     vals = {"Psi": Psi_s, "Pt": Pt_s, "Q": Q_s, "taumax": taumax}
     s1, i1 = prob.solve({**vals, "a": 0.0, "b": 1.0, "tmin": -1e3}, tol=1e-8)
     rec["stage1"], rec["t1"] = i1["status"], (s1["t"] if s1 else None)
@@ -484,8 +503,8 @@ def _theta_lmi(plant: tuple, Xcl: np.ndarray, k: int, gb: float, frac: float, ta
     return np.asarray(sol["Th"]).reshape(r, c) * dr[:, None] * dc[None, :]
 
 
-def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dict, dims: tuple, gb: float,
-                        pole_limit: float, attempts: list) -> tuple[tuple, dict] | None:
+def _controller_reduced(P: Any, nmeas: int, ncon: int, N: Normalized, info: dict, dims: tuple, gb: float,
+                        omega_max: float, attempts: list) -> tuple[tuple, dict] | None:
     """Order-n_u controller K_a for the augmented plant from a fixed closed-loop Lyapunov matrix.
 
     At γ_b the maximal-margin ``(R, S_u)`` gives ``X = R⁻¹ + V_u D V_uᵀ`` (``D = S_u − V_uᵀR⁻¹V_u ≻ 0``):
@@ -501,7 +520,7 @@ def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dic
     """
     n, nza, nu, nw, nun, nz, ny = dims
     best = None
-    w, U = np.linalg.eigh(_sym(info["R"]))
+    w, U = np.linalg.eigh(sym(info["R"]))
     w = np.maximum(w, 1e-8 * w[-1])
     Tc = info["T"] @ (U * np.sqrt(w))          # recentred: R(γ_opt) = I
     rho0 = 4.0 * (n + float(np.trace(info["Su"])))
@@ -515,7 +534,7 @@ def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dic
             continue
         Rb, Sub, Vu = an["R"], an["Su"], an["dS"]["Vu"]
         Ri = np.linalg.inv(Rb)
-        D = _sym(Sub - Vu.T @ Ri @ Vu)
+        D = sym(Sub - Vu.T @ Ri @ Vu)
         dw, Ud = np.linalg.eigh(D)
         if dw[0] <= 0:
             rec["error"] = "coupling not strict"
@@ -526,12 +545,12 @@ def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dic
         for basis in CONTROLLER_BASES:
             H = Ur * np.sqrt(wr) if basis == "recentred" else np.linalg.solve(Tc, U0)
             plant, copy, _dS2 = _augmented(N, Tc @ H, nun)
-            X = _sym(H.T @ (Ri + Vu @ D @ Vu.T) @ H)
+            X = sym(H.T @ (Ri + Vu @ D @ Vu.T) @ H)
             Ucl = H.T @ Vu @ Dh
             for x2, frac, tau_rel in REDUCED_ATTEMPTS:
                 r2 = dict(rec, basis=basis, x2=x2, frac=frac, tau_rel=tau_rel)
                 attempts.append(r2)
-                Xcl = _sym(np.block([[X, Ucl * np.sqrt(x2)], [Ucl.T * np.sqrt(x2), x2 * np.eye(nun)]]))
+                Xcl = sym(np.block([[X, Ucl * np.sqrt(x2)], [Ucl.T * np.sqrt(x2), x2 * np.eye(nun)]]))
                 Th = _theta_lmi(plant, Xcl, nun, gb, frac, tau_rel, r2)
                 if Th is None:
                     continue
@@ -541,7 +560,7 @@ def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dic
                 if not all(np.all(np.isfinite(kk)) for kk in K):
                     r2["error"] = "non-finite controller"
                     continue
-                ver = _verify_controller(P, nmeas, ncon, K, gb * (1 + 1e-6), pole_limit)
+                ver = _check_candidate(P, nmeas, ncon, K, gb, omega_max)
                 r2["verification"] = ver
                 if best is None or (ver["ok"], -ver["gamma"]) > (best[1]["ok"], -best[1]["gamma"]):
                     best = (K, ver)
@@ -552,76 +571,32 @@ def _controller_reduced(P: Any, nmeas: int, ncon: int, N: _Normalized, info: dic
     return best
 
 
-def lmi_synthesis_general(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
-                          omega_max: float | None = None, gamma: float | None = None,
-                          tol: float = SOLVER_TOL) -> LmiSolution:
-    """Optimal γ and a controller at ``backoff × γ_opt`` for D21 invertible and Ã unstable.
+def controller_step(P: Any, nmeas: int, ncon: int, state: UnstableState, gb: float, *,
+                    omega_max: float) -> tuple[tuple, dict, dict]:
+    """An order-n_u controller from a fixed closed-loop Lyapunov matrix, closed around the stable-part copy.
 
-    The controller (module docstring) is an order-n_u controller from a fixed closed-loop Lyapunov matrix,
-    closed around the open-loop copy of the stable part.  Several plant bases and scalings of its LMI are tried
-    (:data:`CONTROLLER_BASES`, :data:`REDUCED_ATTEMPTS`, two bounds on the analysis SDP); the first controller
-    that verifies on the original plant is returned, else the best one (the caller's verification then reports
-    it).
-
-    Parameters
-    ----------
-    P : control.StateSpace
-        Generalized plant with ``D22 = 0``, inputs ``[w; u]``, outputs ``[z; y]``.
-    nmeas, ncon : int
-        Numbers of measurements and controls.
-    backoff : float
-        The controller is designed at ``backoff × γ_opt`` (> 1).
-    omega_max : float, optional
-        Bandwidth scale of the fast-pole test used to choose among candidate controllers (mixsyn's
-        ``GeneralizedPlant.omega_max``); default ``max(1, spectral radius of A)``.
-    gamma : float, optional
-        Design the controller at this γ (≥ γ_opt) instead of ``backoff × γ_opt``.
-    tol : float
-        Clarabel's tolerances for the γ minimisation.
+    Several plant bases and scalings of its LMI are tried (:data:`CONTROLLER_BASES`, :data:`REDUCED_ATTEMPTS`,
+    two bounds on the analysis SDP); the first controller that verifies on the original plant ``P`` (D22 = 0) is
+    returned, else the best one (the caller's verification then reports it).
 
     Returns
     -------
-    LmiSolution
-        ``gamma_opt`` (certified), ``K = (AK, BK, CK, DK)`` for the original plant, diagnostics (including
-        the internal verification of the returned controller), timings.
+    (K, diagnostics, timings)
+        ``K = (AK, BK, CK, DK)`` for the original plant; the diagnostics include the internal verification of
+        the returned controller and every attempt.
 
     Raises
     ------
-    UnsupportedProblemError
-        D21 not square invertible.
-    ImaginaryAxisZeroError
-        Ã with an eigenvalue on the imaginary axis.
-    InfeasibleError
-        ``gamma`` below γ_opt.
     SolverError
-        The γ minimisation failed after its remedies, or no controller LMI was strictly feasible (the message
-        gives the certified γ_opt).
+        No controller LMI was strictly feasible (the message gives the certified γ_opt).
     """
-    t0 = time.perf_counter()
-    A = np.asarray(P.A, dtype=float)
-    n = A.shape[0]
-    if omega_max is None:
-        omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(A))))) if n else 1.0
-    pole_limit = 1e3 * omega_max
-    gamma_opt, info = lmi_gamma_general(P, nmeas, ncon, tol=tol)
     t1 = time.perf_counter()
-    N, dims = info["N"], info["dims"]
-    n, nza, nu, nw, nun, nz, ny = dims
-    gb = backoff * gamma_opt if gamma is None else float(gamma)
-    if gb < gamma_opt * (1 - 1e-9):
-        raise InfeasibleError(f"γ = {gb:.6g} is below the optimal γ = {gamma_opt:.6g}: no controller achieves it")
-    diag: dict = {"gamma_solves": info["solves"], "n_unstable": nun, "w0": N.w0, "gamma_b": gb,
-                  "path": "reduced LMI (unstable Ã) + order-n_u controller from a fixed closed-loop Lyapunov matrix, "
-                          "closed around the stable-part copy",
-                  "solver_iterations": sum(s["iterations"] for s in info["solves"])}
+    gamma_opt = state.info["g"]
     attempts: list = []
-    best = _controller_reduced(P, nmeas, ncon, N, info, dims, gb, pole_limit, attempts)
-    diag["controller_attempts"] = attempts
+    best = _controller_reduced(P, nmeas, ncon, state.N, state.info, state.dims, gb, omega_max, attempts)
     if best is None:
         raise SolverError(f"γ_opt = {gamma_opt:.10g} (certified), but the controller LMI at γ_b = {gb:.6g} had "
                           f"no strictly feasible solution in any of {len(attempts)} attempts (unstable plant); "
                           "try a larger backoff or method='riccati'")
-    diag["verification"] = best[1]
-    t2 = time.perf_counter()
-    return LmiSolution(gamma_opt=float(gamma_opt), K=best[0], diagnostics=diag,
-                       timings={"setup": 0.0, "gamma_solve": t1 - t0, "controller_solve": t2 - t1})
+    diag = {"controller_attempts": attempts, "verification": best[1]}
+    return best[0], diag, {"controller_solve": time.perf_counter() - t1}

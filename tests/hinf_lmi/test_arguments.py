@@ -163,16 +163,17 @@ def test_redesign_reuses_compiled_problem(paper_problem):
 def test_no_controller_retry_on_unstable_route(monkeypatch):
     """The κ-bounded retry is only for a rejected central controller: an unstable plant's design (its own
     controller construction) that fails verification is not synthesised a second time."""
-    import hinf_lmi.synthesis as S
+    from hinf_lmi.methods import METHODS
 
     calls = []
-    real = S.lmi_synthesis
+    lmi = METHODS["lmi"]
+    real = lmi.controller
 
     def counting(*args, **kwargs):
-        calls.append(kwargs.get("controller"))
+        calls.append(kwargs.get("variant"))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(S, "lmi_synthesis", counting)
+    monkeypatch.setattr(lmi, "controller", counting)
     gp = generalized_plant(ct.tf([1], [1, 1, -2]), ct.tf([0.5, 1], [1, 0.001]), 0.1)
     d = hinfsyn(gp.P, gp.nmeas, gp.ncon, omega_max=1e-9)   # every controller pole is "needlessly fast"
-    assert d.status == "fast_poles" and calls == ["central"] and "central_attempt" not in d.diagnostics
+    assert d.status == "fast_poles" and calls == [None] and "central_attempt" not in d.diagnostics

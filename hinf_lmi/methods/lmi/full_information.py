@@ -1,0 +1,484 @@
+"""The full-information route of the LMI method: plants with ``D21`` invertible and ``A − B1 D21⁻¹ C2`` Hurwitz.
+
+Gahinet & Apkarian, "A linear matrix inequality approach to H∞ control", Int. J. Robust Nonlinear Control 4
+(1994) 421–448, Thm 4.3, for the mixed-sensitivity problems of the seed paper (§4.4): ``D21 = I`` and, with a
+stable plant and weights, ``Ã = A − B1 D21⁻¹ C2`` is Hurwitz, so the S-inequality is a Lyapunov inequality that
+any ``S = λ P`` with λ → ∞ satisfies, the coupling drops out, and the optimal γ is that of the full-information
+problem, given by the R-inequality alone (:func:`gamma_step`).  The controller at γ_b (:func:`controller_step`)
+is an observer that reconstructs w exactly from the measurement, running a full-information gain: the central
+one from the R-inequality's Riccati equation (:func:`central_fi_gain`), or that of the κ-bounded controller LMI.
+See :mod:`hinf_lmi.methods.lmi` for the whole route.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from ..._linalg import block, sym
+from ...errors import InputError, SolverError
+from ...plant import PlantBlocks
+from .certify import RECENTER_GAP, certify_gamma_r, gamma_data, r_lmi
+from .compiled import SOLVER_TOL, CompiledProblem
+from .scaling import Normalized, lqr_coordinates, normalize_blocks
+
+__all__ = ["CENTRAL_EPS", "CENTRAL_POLE_FACTOR", "FullInformationState", "central_fi_gain", "controller_problem",
+           "controller_step", "gamma_problem", "gamma_problem_sf", "gamma_step", "new_controller_problem",
+           "new_gamma_problem", "new_gamma_problem_sf"]
+
+#: Relative margin of strictness used in the controller LMI (LMI ≤ −margin·γ_b·I).
+STRICT_MARGIN = 1e-7
+#: A γ solve is trusted only if its primal and dual objectives agree to this (relative to max(1, γ)).
+TRUST_GAP = 1e-7
+#: The tolerance a failed γ solve is retried with.
+LOOSE_TOL = 1e-6
+
+
+def _build_gamma(n: int, nza: int, nu: int, nw: int):
+    """min γ s.t. the normalised R-inequality (D12 = [0; I]), R ≥ 0."""
+    Ar = cp.Parameter((n, n), name="Ar")        # A − B2 C1b
+    Q = cp.Parameter((n, n), name="Q")  # B2 B2ᵀ
+    C1a = cp.Parameter((nza, n), name="C1a")
+    B1r = cp.Parameter((n, nw), name="B1r")     # B1 − B2 D11b
+    D11a = cp.Parameter((nza, nw), name="D11a")
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    g = cp.Variable(name="g")
+    blocks = [[Ar @ R + R @ Ar.T - g * Q, R @ C1a.T, B1r],
+              [C1a @ R, -g * np.eye(nza), D11a],
+              [B1r.T, D11a.T, -g * np.eye(nw)]] if nza else \
+             [[Ar @ R + R @ Ar.T - g * Q, B1r], [B1r.T, -g * np.eye(nw)]]
+    M = cp.bmat(blocks)
+    prob = cp.Problem(cp.Minimize(g), [sym(M) << 0, R >> 0])
+    params = {"Ar": Ar, "Q": Q, "C1a": C1a, "B1r": B1r, "D11a": D11a}
+    if not nza:
+        params.pop("C1a")
+        params.pop("D11a")
+    return prob, params, {"R": R, "g": g}
+
+
+def _plant_parameters(n: int, nz: int, nu: int, nw: int) -> tuple:
+    """cvxpy parameters A, B1, B2, C1, D11, D12 of a generalized plant (without the measurement rows)."""
+    return (cp.Parameter((n, n), name="A"), cp.Parameter((n, nw), name="B1"), cp.Parameter((n, nu), name="B2"),
+            cp.Parameter((nz, n), name="C1"), cp.Parameter((nz, nw), name="D11"),
+            cp.Parameter((nz, nu), name="D12"))
+
+
+def _build_controller(n: int, nz: int, nu: int, nw: int):
+    """Full-information LMI at fixed γ_b (``u = F x + L w``, ``F = W R⁻¹``) with a bound κ on F R Fᵀ: min κ."""
+    A, B1, B2, C1, D11, D12 = _plant_parameters(n, nz, nu, nw)
+    gb = cp.Parameter(nonneg=True, name="gb")
+    marg = cp.Parameter(nonneg=True, name="marg")
+    rho = cp.Parameter(nonneg=True, name="rho")
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    W = cp.Variable((nu, n), name="W")
+    Lw = cp.Variable((nu, nw), name="L")
+    kappa = cp.Variable(name="kappa")
+    X = A @ R + B2 @ W
+    Z = C1 @ R + D12 @ W
+    Bw = B1 + B2 @ Lw
+    Dw = D11 + D12 @ Lw
+    M = cp.bmat([[X + X.T, Bw, Z.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Z, Dw, -gb * np.eye(nz)]])
+    N = cp.bmat([[kappa * np.eye(nu), W], [W.T, R]])
+    # R ⪰ 0 follows from N ⪰ 0; the trace bound keeps the problem bounded (κ falls as R grows) at the cost
+    # of one linear inequality instead of a PSD cone
+    cons = [sym(M) << -marg * np.eye(n + nw + nz), sym(N) >> 0, cp.trace(R) <= rho * n]
+    prob = cp.Problem(cp.Minimize(kappa), cons)
+    params = {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12, "gb": gb, "marg": marg,
+              "rho": rho}
+    return prob, params, {"R": R, "W": W, "L": Lw, "kappa": kappa}
+
+
+def _build_gamma_sf(n: int, nz: int, nu: int, nw: int):
+    """min γ over the state-feedback LMI in (R, W): the fallback when B2 is so large (cheap control) that the
+    normalised R-inequality is badly conditioned; by the elimination lemma it has the same optimum."""
+    A, B1, B2, C1, D11, D12 = _plant_parameters(n, nz, nu, nw)
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    W = cp.Variable((nu, n), name="W")
+    g = cp.Variable(name="g")
+    X = A @ R + B2 @ W
+    Z = C1 @ R + D12 @ W
+    M = cp.bmat([[X + X.T, B1, Z.T], [B1.T, -g * np.eye(nw), D11.T], [Z, D11, -g * np.eye(nz)]])
+    prob = cp.Problem(cp.Minimize(g), [sym(M) << 0, R >> 0])
+    return prob, {"A": A, "B1": B1, "B2": B2, "C1": C1, "D11": D11, "D12": D12}, {"R": R, "W": W, "g": g}
+
+
+def new_gamma_problem(n: int, nza: int, nu: int, nw: int) -> CompiledProblem:
+    """A fresh (not yet compiled) γ problem of the normalised R-inequality for these dimensions."""
+    return CompiledProblem(("gamma", n, nza, nu, nw), lambda: _build_gamma(n, nza, nu, nw))
+
+
+def new_gamma_problem_sf(n: int, nz: int, nu: int, nw: int) -> CompiledProblem:
+    """A fresh γ problem of the state-feedback form (the fallback for cheap control)."""
+    return CompiledProblem(("gamma_sf", n, nz, nu, nw), lambda: _build_gamma_sf(n, nz, nu, nw))
+
+
+def new_controller_problem(n: int, nz: int, nu: int, nw: int) -> CompiledProblem:
+    """A fresh κ-bounded full-information controller LMI."""
+    return CompiledProblem(("controller", n, nz, nu, nw), lambda: _build_controller(n, nz, nu, nw))
+
+
+#: The problems of a process, compiled (or loaded) once per structure and reused by every re-design.
+gamma_problem = lru_cache(maxsize=64)(new_gamma_problem)
+gamma_problem_sf = lru_cache(maxsize=64)(new_gamma_problem_sf)
+controller_problem = lru_cache(maxsize=64)(new_controller_problem)
+
+
+#: Relative regularisation of the central full-information Riccati equation (its solution then satisfies the
+#: R-inequality strictly, by this margin relative to the equation's scale).
+CENTRAL_EPS = 1e-9
+
+
+def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray, nza: int,
+                    gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
+    """The central full-information gain ``u = F x + L w`` at ``γ_b``, from the R-inequality itself.
+
+    In the normalised coordinates (``D12 = [0; I]``, z = [z_a; z_b]) the choice ``W = −C1b R − γ B2ᵀ``,
+    ``L = −D11b`` turns the full-information LMI (the bounded-real LMI of the closed loop) *exactly* into the
+    R-inequality of the γ minimisation (complete the square in the z_b block).  A Schur complement on its
+    ``[−γI D11a; D11aᵀ −γI]`` block and ``X = R⁻¹`` make that the Riccati inequality
+    ``Âᵀ X + X Â + X Ŵ X + Ĝ ≺ 0`` with ``Â = Ar + B1r N21 C1a``, ``Ĝ = C1aᵀ N11 C1a``,
+    ``Ŵ = B1r N22 B1rᵀ − γ B2 B2ᵀ`` and ``N = −[−γI D11a; D11aᵀ −γI]⁻¹``.  With ``X = c·Y`` and
+    ``c = sqrt(‖Ĝ‖/‖Ŵ‖)`` (balancing), the stabilising solution of Y's equation with weights ``c·Ŵ`` and
+    ``Ĝ/c + ε I`` (from the stable invariant subspace of its Hamiltonian) satisfies the inequality strictly, and
+    ``F = W R⁻¹ = −C1b − γ B2ᵀ X`` needs no inverse.  This is the full-information part of the central H∞
+    controller (Doyle–Glover–Khargonekar–Francis), here derived from and certified by the LMI.
+
+    Returns ``(F, L, X, margin)`` (``margin``: smallest eigenvalue of minus the Riccati inequality's left side,
+    positive when it holds strictly), or None when γ_b is too small for a stabilising solution or the computation is
+    numerically unreliable (the controller step then solves the controller LMI instead; :func:`_polish_gamma`
+    takes γ_b as below the optimum).
+    """
+    n, nw = B1.shape
+    nu = B2.shape[1]
+    C1a, C1b = C1[:nza], C1[nza:]
+    D11a, D11b = D11[:nza], D11[nza:]
+    Ar = A - B2 @ C1b
+    B1r = B1 - B2 @ D11b
+    M = block([[-gb * np.eye(nza), D11a], [D11a.T, -gb * np.eye(nw)]])
+    try:
+        if np.linalg.eigvalsh(M)[-1] >= 0:       # ‖D11a‖ ≥ γ_b: no solution at this γ
+            return None
+        Nm = -np.linalg.inv(M)
+        N11, N12, N22 = Nm[:nza, :nza], Nm[:nza, nza:], Nm[nza:, nza:]
+        Ah = Ar + B1r @ N12.T @ C1a
+        G = sym(C1a.T @ N11 @ C1a)
+        Wm = sym(B1r @ N22 @ B1r.T - gb * B2 @ B2.T)
+        # balance the equation: X = c·Y with c = sqrt(‖Ĝ‖/‖Ŵ‖) gives Y's equation the weights c·Ŵ and Ĝ/c of
+        # equal size (a symplectic similarity of the Hamiltonian; with cheap control ‖Ŵ‖/‖Ĝ‖ reaches 1e8 and the
+        # unbalanced Hamiltonian's eigenvalues near the imaginary axis come out with the wrong sign)
+        gmax, wmax = float(np.max(np.abs(G))), float(np.max(np.abs(Wm)))
+        c = float(np.sqrt(gmax / wmax)) if gmax > 0 and wmax > 0 else 1.0
+        Wc, Gc = c * Wm, G / c
+        scale = max(1.0, float(np.max(np.abs(Gc))), float(np.max(np.abs(Wc))))
+        reg = CENTRAL_EPS * scale * np.eye(n)
+        H = block([[Ah, Wc], [-(Gc + reg), -Ah.T]])
+        w, V = np.linalg.eig(H)
+        order = np.argsort(w.real)
+        stable = order[:n]
+        if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
+            return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+        V1, V2 = V[:n, stable], V[n:, stable]
+        Y = sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
+        if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
+            return None
+        res = Ah.T @ Y + Y @ Ah + Y @ Wc @ Y + Gc
+        if not np.all(np.isfinite(res)) or np.max(np.abs(res + reg)) > 1e-6 * scale * max(1.0, np.max(np.abs(Y))) ** 2:
+            return None
+        X = c * Y
+        # margin of the Riccati inequality of X (unregularised Ĝ): ≈ c·ε·scale > 0 when it holds strictly
+        margin = float(c * np.linalg.eigvalsh(-sym(res))[0]) if n else 0.0
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    F = -C1b - gb * B2.T @ X
+    L = -D11b.reshape(nu, nw)
+    return F, L, X, margin
+
+
+#: The central gain is kept only if its controller's fastest pole is within this factor of ω_max; otherwise the
+#: κ-bounded controller LMI is solved (on the reference set its controllers' poles stay below 8·ω_max, while the
+#: central one reaches 750·ω_max on a few problems: within the 1e3 limit, but needlessly fast).
+CENTRAL_POLE_FACTOR = 10.0
+
+
+def _observer_controller(N: Normalized, Tc: np.ndarray, Ac: np.ndarray, B1c: np.ndarray, B2c: np.ndarray,
+                         F: np.ndarray, Lc: np.ndarray) -> tuple:
+    """The output-feedback controller (original units) that runs the full-information gain on reconstructed w.
+
+    In the scaled coordinates: ``ŵ = D21⁻¹ (e − C2 x̂)``, ``x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ``,
+    ``ũ = F x̂ + L ŵ``; its closed loop equals the full-information one, plus the unobservable error dynamics Ã.
+    """
+    Bw = B1c + B2c @ Lc
+    D21i = np.linalg.inv(N.D21)
+    C2c = N.C2 @ Tc
+    AK = Ac + B2c @ F - Bw @ D21i @ C2c
+    BK = Bw @ D21i
+    CK = F - Lc @ D21i @ C2c
+    DK = Lc @ D21i
+    # undo scaling: K(s) = Su · Ks(s / w0)
+    sw = np.sqrt(N.w0)
+    return AK * N.w0, BK * sw, N.Su @ CK * sw, N.Su @ DK
+
+
+
+#: Relative width of the bracket at which :func:`_polish_gamma` stops, and how many trials in a row with a Riccati
+#: solution that certifies nothing better it makes before giving up.
+POLISH_RTOL = 1e-9
+POLISH_MAX_MISSES = 6
+
+
+def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: float) -> tuple:
+    """Lower a certified upper bound ``g_hi`` on γ_opt when no solve was trusted (AlmostSolved, loosened
+    tolerance or the state-feedback form, whose R can certify a γ up to ~1e-5 above the optimum).
+
+    Bisection on γ in ``[g_lo, g_hi]``: at each trial γ the stabilising solution X of the R-inequality's
+    Riccati equation (:func:`central_fi_gain`, in the coordinates T of the best solve) gives ``R = X⁻¹``, which
+    is certified in the R-inequality by eigenvalues like any solver R (:func:`certify_gamma_r`).  No stabilising
+    solution raises the lower end; one that exists lowers the search's upper end (γ_opt is below it), and the
+    certified bound whenever its R certifies a lower γ.  Stops when the bracket is narrower than
+    :data:`POLISH_RTOL` or after :data:`POLISH_MAX_MISSES` trials in a row that certify nothing new.
+    Returns ``(γ, R, steps)``: the best certified γ and its R (``None`` if nothing improved).
+    """
+    Ti = np.linalg.inv(T)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    data = gamma_data(N, T)
+    lo, up, hi, R_best, steps, misses = g_lo, g_hi, g_hi, None, 0, 0
+    while up - lo > POLISH_RTOL * up and misses < POLISH_MAX_MISSES:
+        gt = 0.5 * (lo + up)
+        steps += 1
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
+        if cen is None:
+            lo = gt
+            continue
+        up = gt
+        try:
+            gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
+        except np.linalg.LinAlgError:
+            gc, Rc = np.inf, None
+        if gc < hi:
+            hi, R_best, misses = gc, Rc, 0
+        else:
+            misses += 1
+    return hi, R_best, steps
+
+
+@dataclass(frozen=True)
+class FullInformationState:
+    """What :func:`gamma_step` hands to :func:`controller_step`: the normalised plant and the best γ solve."""
+
+    N: Normalized
+    nza: int
+    T: np.ndarray      # state basis of the best solve
+    R: np.ndarray      # its (regularised) certifying R
+
+
+def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInformationState, dict, dict]:
+    """Certified γ_opt of the full-information problem (the R-inequality alone).
+
+    A solve is trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is
+    certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing;
+    otherwise the problem is re-solved in coordinates recentred on the solution, then in block-balanced
+    coordinates, and the best certified γ is polished (:func:`_polish_gamma`).
+
+    Returns
+    -------
+    (gamma_opt, state, diagnostics, timings)
+
+    Raises
+    ------
+    SolverError
+        No solve certified any γ after loosening the tolerance and recentring.
+    """
+    t0 = time.perf_counter()
+    n, nw, nz, nu = b.n, b.nw, b.nz, b.nu
+    N = normalize_blocks(b)
+    nza = nz - nu
+    T = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    t_setup = time.perf_counter() - t0
+    gprob = gamma_problem(n, nza, nu, nw)
+    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T))}
+    solves = []
+    best = (np.inf, None, None)
+    t1 = time.perf_counter()
+    # Documented remedy for a failed or inaccurate solve: loosen the tolerance once; recentre on the returned R
+    # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
+    # coordinates of the generalized plant.
+    g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
+    converged = polish_now = False
+    for T0 in (T, np.eye(n)):
+        T = T0
+        for _attempt in range(3):
+            data = gamma_data(N, T)
+            vals = dict(data)
+            if not nza:
+                vals.pop("C1a")
+                vals.pop("D11a")
+            for stol in dict.fromkeys((tol, max(tol, LOOSE_TOL))):
+                sol, info = gprob.solve(vals, tol=stol)
+                solves.append(dict(info, tol=stol))
+                if sol:
+                    break
+            if not sol:
+                Ti = np.linalg.inv(T)
+                sfp = gamma_problem_sf(n, nz, nu, nw)
+                sol, info = sfp.solve({"A": Ti @ N.A @ T, "B1": Ti @ N.B1, "B2": Ti @ N.B2, "C1": N.C1 @ T,
+                                       "D11": N.D11, "D12": N.D12}, tol=tol)
+                solves.append(dict(info, tol=tol, form="state-feedback"))
+            if not sol:
+                break
+            gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
+            g_solver = min(g_solver, sol["g"])
+            if gc < best[0]:
+                best = (gc, T, Rc)
+            last = solves[-1]
+            self_certified = np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and gc <= best[0]
+            # Trusted (converged): a solve of the normalised R-inequality at the requested tolerance whose γ is
+            # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
+            # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
+            # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
+            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates (then, if
+            # nothing was certified, in the block-balanced ones), and the best certified γ is polished.
+            if (self_certified and "form" not in last and last["tol"] == tol
+                    and abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(gc))):
+                converged = True
+                break
+            if self_certified and "form" in last:
+                polish_now = True
+                break
+            w, U = np.linalg.eigh(sym(sol["R"]))
+            w = np.maximum(w, 1e-6 * w[-1])
+            T = T @ (U * np.sqrt(w))
+        if converged or polish_now or np.isfinite(best[0]):
+            break   # the block-balanced coordinates only when these certified nothing; otherwise polish
+    if not converged and np.isfinite(best[0]):
+        # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
+        g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
+        diag["gamma_polish"] = {"gamma_before": best[0], "gamma_after": g_new, "steps": steps}
+        if R_new is not None:
+            best = (g_new, best[1], R_new)
+    t_gamma = time.perf_counter() - t1
+    gamma_opt = best[0]
+    diag["gamma_solves"] = solves
+    diag["solver_iterations"] = sum(s["iterations"] for s in solves)
+    if not np.isfinite(gamma_opt):
+        status = solves[-1]["status"] if solves else "no solve"
+        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {status}) even after "
+                          "loosening the tolerance and recentring; try method='riccati'")
+    # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
+    duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
+    diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
+    diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-r_lmi(**gamma_data(N, best[1]), R=sym(best[2]),
+                                                                 g=gamma_opt))[0])
+    t_compile = sum(s["compile_time"] for s in solves)
+    diag["compile_time"] = t_compile
+    # cvxpy compilation (or loading it from the disk cache) counts as setup, not as solve time
+    timings = {"setup": t_setup + t_compile, "gamma_solve": t_gamma - t_compile}
+    return float(gamma_opt), FullInformationState(N=N, nza=nza, T=best[1], R=best[2]), diag, timings
+
+
+def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, omega_max: float,
+                    controller: str = "central") -> tuple[tuple, dict, dict, bool]:
+    """The output-feedback controller at ``γ_b`` (original units) from the γ step's normalised plant and R.
+
+    Parameters
+    ----------
+    b : PlantBlocks
+        The plant (``D22 = 0``).
+    state : FullInformationState
+        From :func:`gamma_step`.
+    gb : float
+        The design γ (≥ γ_opt).
+    omega_max : float
+        Bandwidth scale: the central gain is kept only if its controller's poles stay below
+        ``CENTRAL_POLE_FACTOR × omega_max``.
+    controller : {"central", "lmi"}
+        ``"central"``: the central gain of the R-inequality's Riccati equation (no conic solve), falling back to
+        the κ-bounded controller LMI when that gain is unreliable or needlessly fast; ``"lmi"``: the controller LMI
+        directly.
+
+    Returns
+    -------
+    (K, diagnostics, timings, lmi_untried)
+        ``K = (AK, BK, CK, DK)``; ``lmi_untried`` is True when the central gain was delivered without trying the
+        controller LMI (which a caller may then try if the central controller does not verify).
+
+    Raises
+    ------
+    SolverError
+        The controller LMI failed and no central controller exists.
+    """
+    if controller not in ("central", "lmi"):
+        raise InputError(f"controller = {controller!r}; use 'central' or 'lmi'")
+    N, nza, n = state.N, state.nza, b.n
+    nw, nz, nu = b.nw, b.nz, b.nu
+    diag: dict = {}
+    t2 = time.perf_counter()
+    w, U = np.linalg.eigh(sym(state.R))
+    w = np.maximum(w, 1e-6 * w[-1])
+    Tr = state.T @ (U * np.sqrt(w))      # coordinates in which the γ solve's R is (nearly) the identity
+    F = None
+    compile_ctrl = 0.0
+    iterations = 0
+    central = None      # (K, F, L, X, margin) of the central controller, when it exists
+    if controller == "central":
+        Tc = Tr
+        Ti = np.linalg.inv(Tc)
+        Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+        if cen is not None:
+            central = (_observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1]),) + cen
+            fastest = float(np.max(np.abs(np.linalg.eigvals(central[0][0])))) if n else 0.0
+            diag["central_fastest_pole"] = fastest
+            if fastest <= CENTRAL_POLE_FACTOR * omega_max:
+                K, F, Lc, X, margin = central
+                diag["controller_form"] = "central (Riccati equation of the R-inequality)"
+    lmi_untried = F is not None
+    if F is None:
+        cprob = controller_problem(n, nz, nu, nw)
+        # Documented remedy for a failed controller solve: relax the bound on R and the tolerance, then retry in
+        # the coordinates of the γ solve (not recentred) and in the plant's block-balanced coordinates; failing
+        # all of them, deliver the central controller (its poles are then only held to the 1e3·ω_max limit of
+        # the verification).
+        attempts = [(Tr, 1e4, 1e-8), (Tr, 1e8, 1e-7), (state.T, 1e4, 1e-8), (np.eye(n), 1e6, 1e-7)]
+        for Tc, rho, ctol in attempts:
+            Ti = np.linalg.inv(Tc)
+            Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
+            vals = {"A": Ac, "B1": B1c, "B2": B2c, "C1": C1c, "D11": N.D11, "D12": N.D12, "gb": gb,
+                    "marg": STRICT_MARGIN * gb, "rho": rho}
+            csol, cinfo = cprob.solve(vals, tol=ctol)
+            compile_ctrl += cinfo["compile_time"]
+            iterations += cinfo["iterations"]
+            if csol:
+                break
+        cinfo["compile_time"] = compile_ctrl
+        diag["controller_solve"] = cinfo
+        if not csol and central is not None:
+            K, F, Lc, X, margin = central
+            diag["controller_form"] = (f"central (Riccati equation of the R-inequality; the controller LMI "
+                                       f"failed with status {cinfo['status']})")
+        elif not csol:
+            raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
+                              f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
+    if F is not None:  # the central controller
+        diag["cond_R"] = float(np.linalg.cond(X)) if n else 1.0     # R = X⁻¹: the same condition number
+        diag["lmi_min_eig_controller"] = margin
+    else:
+        Rc, Wc, Lc = sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)
+        diag["controller_form"] = "controller LMI (κ-bounded full information)"
+        diag["cond_R"] = float(np.linalg.cond(Rc))
+        F = np.linalg.solve(Rc, Wc.T).T  # F = W R⁻¹
+        Bw, Dw = B1c + B2c @ Lc, N.D11 + N.D12 @ Lc
+        Xc = Ac @ Rc + B2c @ Wc
+        Zc = C1c @ Rc + N.D12 @ Wc
+        Ms = block([[Xc + Xc.T, Bw, Zc.T], [Bw.T, -gb * np.eye(nw), Dw.T], [Zc, Dw, -gb * np.eye(nz)]])
+        diag["lmi_min_eig_controller"] = float(np.linalg.eigvalsh(-sym(Ms))[0])
+        K = _observer_controller(N, Tc, Ac, B1c, B2c, F, Lc)
+    t_ctrl = time.perf_counter() - t2
+    diag["controller_iterations"] = iterations
+    diag["controller_compile_time"] = compile_ctrl
+    timings = {"setup": compile_ctrl, "controller_solve": t_ctrl - compile_ctrl}
+    return K, diag, timings, lmi_untried

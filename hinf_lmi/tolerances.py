@@ -1,0 +1,59 @@
+"""Every threshold that more than one part of hinf-lmi relies on, named once with its reason.
+
+The verification rules of a design (seed paper §4.4 problem ``‖[W1 S; W2 K S; W3 T]‖∞ ≤ γ``, any generalized
+plant for :func:`hinf_lmi.hinfsyn`) and the decisions "on the imaginary axis", "rank deficient" and "below the
+optimum" are shared by the plant builder, the assumption checks, the synthesis methods and the verification;
+defining them here keeps those parts consistent.  Thresholds private to one algorithm (solver tolerances of the
+LMI route, the norm routine's bisection) stay in that algorithm's module.
+"""
+
+from __future__ import annotations
+
+#: A pole, zero or eigenvalue λ with ``|Re λ| ≤ IMAG_AXIS_RTOL · max(1, |λ|)`` lies on the imaginary axis: a
+#: weight pole there is integral action (shifted by ``integrator_shift``), a zero there makes the H∞ problem
+#: singular, and an eigenvalue of ``A − B1 D21⁻¹ C2`` there is an imaginary-axis zero of P21.
+IMAG_AXIS_RTOL = 1e-9
+
+#: Eigenvalues with ``|Re λ| ≤ AXIS_CANDIDATE_RTOL · max(1, |λ|)`` are tested (by a rank test) for being invariant
+#: zeros on the axis; the candidates are deliberately many, the rank test decides.
+AXIS_CANDIDATE_RTOL = 1e-6
+
+#: Rank decisions: singular values ``≤ RANK_RTOL · max(1, σ_max)`` count as zero.
+RANK_RTOL = 1e-10
+
+#: PBH tests (stabilizability, detectability): a smallest singular value ``≤ PBH_RTOL · max(1, σ_max)`` of
+#: ``[A − λI, B]`` (or ``[A − λI; C]``) makes the mode λ uncontrollable (unobservable).
+PBH_RTOL = 1e-9
+
+#: Relative slack allowed between the achieved closed-loop norm and the γ a controller was designed for: the
+#: norm routine's own accuracy (1e-10) plus rounding in forming the closed loop.
+GAMMA_VERIFY_RTOL = 1e-6
+
+#: A requested γ more than this (relative) below γ_opt is infeasible; within it, it is the optimum itself up to
+#: the accuracy of γ_opt.
+GAMMA_BELOW_OPT_RTOL = 1e-9
+
+#: A controller pole faster than ``FAST_POLE_FACTOR × ω_max`` is needlessly fast (ω_max: the plant's and weights'
+#: bandwidth scale): such a controller cannot be implemented and signals a design at the edge of the optimum.
+FAST_POLE_FACTOR = 1e3
+
+#: Condition number of ``I − D22·DK`` above which the feedback loop counts as ill-posed.
+ILL_POSED_COND = 1e12
+
+#: Eigenvalues of a Hamiltonian matrix with ``|Re λ| ≤ HAMILTONIAN_IMAG_RTOL · |λ| + HAMILTONIAN_IMAG_ATOL`` are
+#: taken as imaginary by the H∞-norm routine (level crossings of σ_max); the candidates are then refined.
+HAMILTONIAN_IMAG_RTOL = 1e-6
+HAMILTONIAN_IMAG_ATOL = 1e-8
+
+__all__ = [
+    "IMAG_AXIS_RTOL",
+    "AXIS_CANDIDATE_RTOL",
+    "RANK_RTOL",
+    "PBH_RTOL",
+    "GAMMA_VERIFY_RTOL",
+    "GAMMA_BELOW_OPT_RTOL",
+    "FAST_POLE_FACTOR",
+    "ILL_POSED_COND",
+    "HAMILTONIAN_IMAG_RTOL",
+    "HAMILTONIAN_IMAG_ATOL",
+]

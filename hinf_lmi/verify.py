@@ -1,0 +1,238 @@
+"""Independent verification of an H∞ controller, and the verified design it yields.
+
+Every controller hinf-lmi returns — whatever method produced it — is checked here the same way, outside that
+method: the closed loop ``F_l(P, K)`` is formed from the *original* generalized plant (seed paper §4.4,
+``T_y1u1 = [W1 S; W2 K S; W3 T]`` for ``mixsyn``), its stability is decided on its A matrix and certified against
+rounding (:func:`hinf_lmi.norms.stability`), its H∞ norm is computed by our own Bruinsma–Steinbuch routine
+(:func:`hinf_lmi.norms.hinf_norm`), and the fastest controller pole is compared with the bandwidth scale.
+``status == "ok"`` only when the loop is stable and certified, the achieved norm satisfies
+``γ ≤ γ_b × (1 + GAMMA_VERIFY_RTOL)`` and no controller pole exceeds ``FAST_POLE_FACTOR × ω_max``
+(:mod:`hinf_lmi.tolerances`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from ._linalg import block
+from .errors import InputError
+from .norms import stability_and_norm
+from .plant import split_plant
+from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND
+
+__all__ = ["HinfDesign", "Verification", "closed_loop", "controller_statespace", "verify_controller"]
+
+
+@dataclass(frozen=True)
+class HinfDesign:
+    """A verified H∞ design.
+
+    Attributes
+    ----------
+    K : control.StateSpace
+        The controller, ``u = K y`` (for ``mixsyn``: ``u = K e``, ``e = r − y``).
+    gamma_opt : float
+        The optimal γ found by the method (LMI: certified upper bound of the infimum; Riccati: SB10AD).
+    gamma : float
+        The closed-loop H∞ norm that ``K`` achieves (our own norm routine; ``inf`` if unstable).
+    closed_loop : control.StateSpace
+        The closed loop from w to z.
+    method : str
+        The synthesis method's registry name (``"lmi"`` or ``"riccati"``).
+    status : str
+        ``"ok"`` only for a verified design; otherwise ``"unstable"``, ``"unverified"`` (stability not
+        certified, or norm above the bound) or ``"fast_poles"``.
+    timings : dict
+        ``setup``, ``solve``, ``verify`` and ``total`` seconds (plus method-specific parts).
+    diagnostics : dict
+        LMI minimum eigenvalues (``lmi_min_eig_gamma``, ``lmi_min_eig_controller``), condition numbers of the
+        reconstruction (``cond_T``, ``cond_R``), fastest controller pole, solver iterations and statuses
+        (``gamma_solves``), ``controller_form`` (central Riccati gain or controller LMI), ``path`` (the
+        full-information reduction, or the reduced problem of an unstable plant with ``n_unstable``),
+        ``gamma_polish`` (when no γ solve was trusted: the certified γ before and after polishing),
+        ``central_attempt`` / ``controller_lmi_error`` (see :func:`hinf_lmi.hinfsyn`), and on failure
+        ``verification`` (why the design is not "ok").
+    gamma_b : float
+        The γ the controller was designed for (``backoff × gamma_opt``).
+    stable : bool
+        Closed-loop stability.
+    controller_order : int
+        Number of controller states.
+    max_controller_pole : float
+        Modulus of the fastest controller pole (rad/s).
+    omega_max : float
+        The bandwidth scale of the fast-pole test (rad/s).
+    """
+
+    K: ct.StateSpace
+    gamma_opt: float
+    gamma: float
+    closed_loop: ct.StateSpace
+    method: str
+    status: str
+    timings: dict = field(default_factory=dict)
+    diagnostics: dict = field(default_factory=dict)
+    gamma_b: float = float("nan")
+    stable: bool = False
+    controller_order: int = 0
+    max_controller_pole: float = 0.0
+    omega_max: float = 1.0
+
+    @property
+    def ok(self) -> bool:
+        """True when the design passed verification."""
+        return self.status == "ok"
+
+
+def closed_loop(P: Any, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpace:
+    """Lower LFT ``F_l(P, K)`` for ``u = K y`` (handles D22 ≠ 0 and DK ≠ 0).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
+    K : control.StateSpace
+        Controller from the ``nmeas`` measurements to the ``ncon`` controls.
+    nmeas, ncon : int
+        Numbers of measurements and controls.
+
+    Returns
+    -------
+    control.StateSpace
+        The closed loop from w to z, states ``[x; x_K]``.
+
+    Raises
+    ------
+    InputError
+        If ``I − D22 DK`` is singular (the loop is ill-posed).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> cl = closed_loop(P, ct.ss([], [], [], [[-2.0]]), 1, 1)
+    >>> float(cl.A[0, 0])
+    -3.0
+    """
+    b = split_plant(P, nmeas, ncon)
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = b.A, b.B1, b.B2, b.C1, b.C2, b.D11, b.D12, b.D21, b.D22
+    AK, BK, CK, DK = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
+    nk = AK.shape[0]
+    BK = BK.reshape(nk, nmeas)
+    CK = CK.reshape(ncon, nk)
+    E = np.eye(nmeas) - D22 @ DK
+    if np.linalg.cond(E) > ILL_POSED_COND:
+        raise InputError("the feedback loop is ill-posed: I − D22·DK is singular")
+    Ei = np.linalg.inv(E)  # y = Ei (C2 x + D21 w + D22 CK xk)
+    Fi = np.eye(ncon) + DK @ Ei @ D22  # u = CK xk + DK y
+    # u = Fi CK xk + DK Ei (C2 x + D21 w)
+    Uu_x = DK @ Ei @ C2
+    Uu_k = Fi @ CK
+    Uu_w = DK @ Ei @ D21
+    Yx, Yk, Yw = Ei @ C2, Ei @ D22 @ CK, Ei @ D21
+    Acl = block([[A + B2 @ Uu_x, B2 @ Uu_k], [BK @ Yx, AK + BK @ Yk]])
+    Bcl = np.vstack([B1 + B2 @ Uu_w, BK @ Yw])
+    Ccl = np.hstack([C1 + D12 @ Uu_x, D12 @ Uu_k])
+    Dcl = D11 + D12 @ Uu_w
+    return ct.ss(Acl, Bcl, Ccl, Dcl)
+
+
+def controller_statespace(Kt: tuple, nmeas: int, ncon: int) -> ct.StateSpace:
+    """The controller ``(AK, BK, CK, DK)`` (arrays of any compatible shape) as a ``control.StateSpace``."""
+    AK, BK, CK, DK = (np.atleast_2d(np.asarray(M, dtype=float)) for M in Kt)
+    nk = AK.shape[0] if AK.size else 0
+    return ct.ss(AK.reshape(nk, nk), BK.reshape(nk, nmeas), CK.reshape(ncon, nk), DK.reshape(ncon, nmeas))
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The outcome of :func:`verify_controller`: what the controller achieves on the original plant."""
+
+    K: ct.StateSpace
+    closed_loop: ct.StateSpace
+    status: str
+    stable: bool
+    certified: bool
+    gamma: float
+    bound: float
+    max_controller_pole: float
+    spectral_abscissa: float
+    reason: str | None
+
+    @property
+    def ok(self) -> bool:
+        """True when the controller passed every check."""
+        return self.status == "ok"
+
+    def diagnostics(self) -> dict:
+        """The verification's entries of a design's diagnostics."""
+        out = {"max_controller_pole": self.max_controller_pole,
+               "closed_loop_spectral_abscissa": self.spectral_abscissa,
+               "stability_certified": self.certified}
+        if self.reason is not None:
+            out["verification"] = self.reason
+        return out
+
+
+def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, gamma_b: float,
+                      omega_max: float) -> Verification:
+    """Verify a controller on the generalized plant ``P``: certified stability, achieved norm, fast poles.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        The original generalized plant (with its D22).
+    nmeas, ncon : int
+        Numbers of measurements and controls.
+    Kt : tuple or control.StateSpace
+        The controller ``(AK, BK, CK, DK)``.
+    gamma_b : float
+        The γ the controller was designed for; the achieved norm may exceed it by ``GAMMA_VERIFY_RTOL``.
+    omega_max : float
+        Bandwidth scale of the fast-pole test.
+
+    Returns
+    -------
+    Verification
+        ``status`` is ``"ok"``, ``"unstable"``, ``"unverified"`` or ``"fast_poles"``, with the reason.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> v = verify_controller(P, 1, 1, ct.ss([], [], [], [[-2.0]]), gamma_b=0.34, omega_max=1.0)
+    >>> v.status, round(v.gamma, 6)
+    ('ok', 0.333333)
+    """
+    K = Kt if isinstance(Kt, ct.StateSpace) else controller_statespace(Kt, nmeas, ncon)
+    nk = K.nstates
+    cl = closed_loop(P, K, nmeas, ncon)
+    stab, gamma = stability_and_norm(cl)
+    stable = bool(stab.stable)
+    gamma = float(gamma) if stable else float("inf")
+    poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
+    fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
+    bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)
+    reason = None
+    if not stable:
+        status = "unstable"
+    elif not stab.certified:
+        status = "unverified"
+        reason = ("closed-loop stability cannot be certified in floating point (poles too close to the imaginary "
+                  "axis for the conditioning of the closed-loop A matrix)")
+    elif not gamma <= bound:
+        status = "unverified"
+        reason = f"achieved γ = {gamma:.10g} exceeds the design bound {bound:.10g}"
+    elif fastest > FAST_POLE_FACTOR * omega_max:
+        status = "fast_poles"
+        reason = (f"fastest controller pole {fastest:.3g} rad/s exceeds {FAST_POLE_FACTOR:g} × ω_max = "
+                  f"{FAST_POLE_FACTOR * omega_max:.3g} rad/s")
+    else:
+        status = "ok"
+    return Verification(K=K, closed_loop=cl, status=status, stable=stable, certified=bool(stab.certified),
+                        gamma=gamma, bound=bound, max_controller_pole=fastest,
+                        spectral_abscissa=float(stab.spectral_abscissa) if cl.nstates else 0.0, reason=reason)
