@@ -10,7 +10,8 @@ from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hi
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

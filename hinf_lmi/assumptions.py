@@ -122,7 +122,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
     (1, 1, 0)
     """
     b = split_plant(P, nmeas, ncon)
-    A, B1, B2, C1, C2, D11, D12, D21 = b.A, b.B1, b.B2, b.C1, b.C2, b.D11, b.D12, b.D21
+    A, B1, B2, C1, C2, D12, D21 = b.A, b.B1, b.B2, b.C1, b.C2, b.D12, b.D21
     r12, r21 = rank(D12), rank(D21)
     if r12 < D12.shape[1]:
         raise RankConditionError(
@@ -159,7 +159,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
         on = z[np.abs(z.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(z))] if z.size else z
         if on.size:
             zz = on[0]
-            hint = ("a plant zero on the imaginary axis (G(s) has a zero at %+.4g%+.4gj)" % (zz.real, zz.imag)
+            hint = (f"a plant zero on the imaginary axis (G(s) has a zero at {zz.real:+.4g}{zz.imag:+.4g}j)"
                     if name == "P12" else "a weight or plant pole on the imaginary axis")
             raise ImaginaryAxisZeroError(
                 f"{name} has an invariant zero on the imaginary axis at {zz.real:+.4g}{zz.imag:+.4g}j ({hint}): "

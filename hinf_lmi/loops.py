@@ -39,8 +39,9 @@ disk margins", *IEEE Control Systems Magazine* 40(5):78-95, 2020: :math:`\\alpha
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import control
 import numpy as np
@@ -289,7 +290,7 @@ def _polish(
         if f0 == 0.0:
             roots.append(float(w0))
             continue
-        for j, (lo, hi, vlo, vhi) in enumerate(zip(w0 - hl, w0 + hr, fl, fr)):
+        for lo, hi, vlo, vhi in zip(w0 - hl, w0 + hr, fl, fr):
             if not (np.isfinite(vlo) and np.isfinite(vhi)):
                 break
             # f is smooth: on a bracket of relative width <= 2e-9 the secant root is exact to

@@ -60,6 +60,7 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from .errors import DiscreteTimeError, ImproperWeightError, InputError, SolverError
+
 # imaginary-axis test for Hamiltonian eigenvalues, |Re| <= rel*|lambda| + abs*rho(H): generous on purpose (see the
 # module docstring), false positives only cost one evaluation
 from .tolerances import HAMILTONIAN_IMAG_ATOL, HAMILTONIAN_IMAG_RTOL

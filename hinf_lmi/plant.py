@@ -17,8 +17,9 @@ gain 0.0119) — the first scaling step the LMI solver relies on.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 import control as ct
 import numpy as np

@@ -171,7 +171,7 @@ def _hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str, backoff: float, solv
     _check_arguments(method, backoff, solver, solver_opts, gamma)
     if not isinstance(P, ct.StateSpace):
         raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
-    if not (getattr(P, "dt", 0) in (0, None)):
+    if getattr(P, "dt", 0) not in (0, None):
         raise DiscreteTimeError(f"P is discrete-time (dt={P.dt}): hinf-lmi designs continuous-time controllers; "
                                 "convert with control.d2c or build the model in continuous time")
     for M in (P.A, P.B, P.C, P.D):

@@ -87,7 +87,8 @@ def _parse_crossover(crossover: object) -> tuple[float, float]:
     if isinstance(crossover, numbers.Real) and not isinstance(crossover, bool):
         freq, mag = _real_number(crossover, "crossover"), 1.0
     elif isinstance(crossover, (Sequence, np.ndarray)) and not isinstance(crossover, (str, bytes)):
-        items = list(np.asarray(crossover, dtype=object).ravel()) if isinstance(crossover, np.ndarray) else list(crossover)
+        items = (list(np.asarray(crossover, dtype=object).ravel()) if isinstance(crossover, np.ndarray)
+                 else list(crossover))
         if len(items) != 2:
             raise InputError(
                 f"makeweight: crossover must be a frequency wc (then |W(j wc)| = 1) or a pair (freq, mag); "
@@ -183,6 +184,7 @@ def makeweight(
             num = hf * np.real(np.poly(a * p))  # leading hf, constant hf * a^n = dc * omega0^n
     if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den)) and np.all(np.isfinite([omega0]))
             and omega0 > 0):
-        raise InputError(f"makeweight: dc_gain={dc!r}, mag={mag!r}, hf_gain={hf!r}, crossover={freq!r} over- or underflow "
-                         "floating point (coefficients beyond 1e±308): rescale the gains or the frequency unit")
+        raise InputError(f"makeweight: dc_gain={dc!r}, mag={mag!r}, hf_gain={hf!r}, crossover={freq!r} over- or "
+                         "underflow floating point (coefficients beyond 1e±308): rescale the gains or the frequency "
+                         "unit")
     return control.tf(num, den)

@@ -22,8 +22,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hinf_lmi.errors import InputError
 from hinf_lmi import loop_functions
+from hinf_lmi.errors import InputError
 
 __all__ = [
     "plot_weights",

@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+
 try:  # Python >= 3.11
     import tomllib
 except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
@@ -38,9 +39,8 @@ import control
 import numpy as np
 import scipy.stats.qmc
 
-from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
+from hinf_lmi import HinfDesign, hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InfeasibleError, InputError
-from hinf_lmi import HinfDesign
 
 from .makeweight import makeweight
 
@@ -143,7 +143,7 @@ class TuneSpec:
             object.__setattr__(self, f.name, float(v))
 
     @classmethod
-    def from_dict(cls, data: dict) -> "TuneSpec":
+    def from_dict(cls, data: dict) -> TuneSpec:
         """Build a spec from a mapping; an unknown key raises :class:`ConfigError` naming it."""
         if not isinstance(data, dict):
             raise ConfigError(f"tune spec must be a table/mapping, got {type(data).__name__}")
@@ -154,7 +154,7 @@ class TuneSpec:
         return cls(**data)
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> "TuneSpec":
+    def from_toml(cls, path: str | Path) -> TuneSpec:
         """Read a spec from a TOML file (keys at top level or under a ``[spec]`` table).
 
         Raises
@@ -454,7 +454,7 @@ _REQ_TEXT = {
 }
 
 
-def _evaluate_candidate(G: Any, spec: "TuneSpec", i: int, p: dict) -> tuple[dict, HinfDesign | None]:
+def _evaluate_candidate(G: Any, spec: TuneSpec, i: int, p: dict) -> tuple[dict, HinfDesign | None]:
     """One candidate of the search: its record (index, params, status, metrics, feasibility) and design."""
     try:
         w = build_weights(p)

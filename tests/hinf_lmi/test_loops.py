@@ -18,7 +18,6 @@ from hinf_lmi.errors import DimensionError, DiscreteTimeError, InputError
 from hinf_lmi.loops import BANDWIDTH_DB_DROP, LoopFunctions, LoopMargins, loop_functions, margins
 from hinf_lmi.norms import hinf_norm
 
-
 #: Frequency-response identities (S + T = I etc.) on small well-conditioned loops: round-off.
 IDENTITY_RTOL = 1e-11
 #: python-control's polynomial margins come from np.roots of products of the numerator and

@@ -25,7 +25,6 @@ from hinf_lmi.norms import (
     stability,
 )
 
-
 #: Agreement with control.linfnorm(tol=1e-12): both are within 2e-10 of the norm by construction.
 LINFNORM_RTOL = 1e-9
 #: Closed-form norms: our result is within 2*tol = 2e-10 of the peak (default tol 1e-10).

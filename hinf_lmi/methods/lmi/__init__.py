@@ -41,7 +41,8 @@ is delivered (subject to the same verification).
 Both conic problems are built once per problem structure with cvxpy DPP parameters and cached; re-designs with
 new numbers apply the parameters to the compiled cone program and call Clarabel directly.  The common
 single-input single-output structures are compiled by cvxpy ahead of time and shipped with the package
-(:mod:`hinf_lmi.methods.lmi.precompile`), because cvxpy's canonicalisation (10–15 ms) costs more than the rest of a design.
+(:mod:`hinf_lmi.methods.lmi.precompile`), because cvxpy's canonicalisation (10–15 ms) costs more than the rest
+of a design.
 """
 
 from __future__ import annotations

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import clarabel
 import cvxpy as cp
@@ -62,7 +63,7 @@ class AffineMap:
         self._A_indptr = self.indptr[:-1]
 
     @classmethod
-    def from_param_prog(cls, pp: Any, param_ids: dict, variables: dict, dims: Any) -> "AffineMap":
+    def from_param_prog(cls, pp: Any, param_ids: dict, variables: dict, dims: Any) -> AffineMap:
         """Extract the map from cvxpy's ``ParamConeProg`` (``param_ids``: name → cvxpy id; ``variables``:
         name → cvxpy Variable; ``dims``: cvxpy's cone dimensions)."""
         from cvxpy.lin_ops import lin_op as lo
@@ -104,7 +105,7 @@ class AffineMap:
                 "floats": np.concatenate([self.red.data, self.qt.data]).astype(float)}
 
     @classmethod
-    def from_arrays(cls, arrs: Any) -> "AffineMap":
+    def from_arrays(cls, arrs: Any) -> AffineMap:
         import json
 
         meta = json.loads(str(arrs["meta"]))

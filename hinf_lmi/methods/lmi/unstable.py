@@ -193,9 +193,9 @@ def _regularize(R: np.ndarray, Su: np.ndarray, Vu: np.ndarray, floor: float) -> 
 def certify_gamma_u(dR: dict, dS: dict, R: np.ndarray, Su: np.ndarray, g_hint: float) -> float:
     """Smallest γ certified by (a regularisation of) ``(R, S_u)`` for the reduced problem.
 
-    For each eigenvalue floor in :data:`hinf_lmi.methods.lmi.certify.CERTIFY_FLOORS` (relative to ``λ_max``), ``S_u`` is made
-    positive definite and ``R`` strictly coupled (:func:`_regularize`); the certified γ is the larger of the
-    two Newton roots of the R- and S-inequalities.  The smallest over the floors is returned.
+    For each eigenvalue floor in :data:`hinf_lmi.methods.lmi.certify.CERTIFY_FLOORS` (relative to ``λ_max``),
+    ``S_u`` is made positive definite and ``R`` strictly coupled (:func:`_regularize`); the certified γ is the
+    larger of the two Newton roots of the R- and S-inequalities.  The smallest over the floors is returned.
     """
     best = np.inf
     for floor in CERTIFY_FLOORS:
