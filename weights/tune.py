@@ -1,4 +1,4 @@
-"""Automatic search of mixed-sensitivity weights that meet margin and tracking specs (issue 4, item 3).
+"""Automatic search of mixed-sensitivity weights that meet margin and tracking specs.
 
 This is the automatic version of the MAGSHAPE loop the seed paper ran by hand (its Sec. 4.4: weights tuned
 "so that desirable gain and phase margin could be achieved").  Candidate weight sets are drawn
@@ -92,7 +92,7 @@ class TuneInfeasibleError(InfeasibleError):
 # --------------------------------------------------------------------------------------------- spec
 @dataclass(frozen=True)
 class TuneSpec:
-    """Closed-loop requirements of the weight search (issue 4, item 3).
+    """Closed-loop requirements of the weight search.
 
     Attributes
     ----------

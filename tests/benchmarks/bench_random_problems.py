@@ -1,4 +1,4 @@
-"""Benchmark: the LMI route on random problems (issue: certified synthesis), against SLICOT SB10AD.
+"""Benchmark: the LMI route on random problems, against SLICOT SB10AD.
 
 Two families of random mixed-sensitivity problems (fixed seed):
 

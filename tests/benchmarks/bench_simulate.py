@@ -1,6 +1,6 @@
 """Benchmark: 10 s of the paper-calibrated nonlinear EHSS loop with the paper's H-infinity controller.
 
-Measures, in one run (issue 3, item 5):
+Measures, in one run:
 
 1. wall time of :func:`experiments.simulate.simulate` at default settings (median of repeats; the
    whole call and the compiled integration alone) -- target <= 100 ms;
@@ -101,7 +101,7 @@ def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, me
              baseline_repeats: int, rank_rtol: float = 1e-10) -> dict:
     """Print the three figures for one loop; return them.
 
-    [2] is measured against the issue's reference (Radau, rtol 1e-10); the errors that rank the baselines in
+    [2] is measured against the reference (Radau, rtol 1e-10); the errors that rank the baselines in
     [3] (and ours, for that comparison) against a reference at ``rank_rtol``, accurate enough to tell apart
     errors near 1e-10.
     """
@@ -196,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--no-compile", action="store_true", help="skip the cold-compile run")
     parser.add_argument("--case", choices=("paper", "stiff", "all"), default="all",
-                        help="paper: the issue's loop; stiff: a tuned PID driving the actuator "
+                        help="paper: the paper's loop; stiff: a tuned PID driving the actuator "
                         "near its stall force (where compiled integration pays off)")
     args = parser.parse_args(argv)
 

@@ -1,4 +1,4 @@
-"""Benchmark of ``hinf-lmi sweep`` (issue 6, item 7): throughput with 1 and 2 workers, cost growth with grid
+"""Benchmark of ``hinf-lmi sweep``: throughput with 1 and 2 workers, cost growth with grid
 size, and the full 50 x 50 grid (both methods + the nominal-controller evaluation) against its 120 s target.
 
 Run: ``python tests/benchmarks/bench_sweep.py [--repeats 3] [--no-full]``.  Every figure is measured in this

@@ -1,9 +1,9 @@
-"""Benchmark of the synthesis core (issue: certified mixed-sensitivity synthesis, item 8).
+"""Benchmark of the synthesis core.
 
 Prints medians over repeats, measured in the same run:
   * the paper problem designed by LMI end to end as the first design of a *fresh* process, against
     ``control.mixsyn`` on the same problem (also a fresh process): as installed (the LMI problems compiled by
-    cvxpy ahead of time and shipped with the package, :mod:`hinf_lmi.precompile`), then with the shipped
+    cvxpy ahead of time and shipped with the package, :mod:`hinf_lmi.methods.lmi.precompile`), then with the shipped
     problems switched off, once loading the compiled problem from the user's disk cache and once with an
     empty cache (cvxpy's build and canonicalisation at run time);
   * a re-design of a same-structure plant with new numbers (compiled problem reused);
@@ -37,7 +37,6 @@ _COLD = f"""
 import time, warnings; warnings.filterwarnings('ignore')
 import control as ct
 from hinf_lmi import mixsyn
-import hinf_lmi.lmi as L
 args = ({PAPER})
 t = time.perf_counter(); d = mixsyn(*args, method='lmi'); t_lmi = time.perf_counter() - t
 t = time.perf_counter(); ct.mixsyn(args[0], args[1], ct.tf(0.1, 1), args[3]); t_ct = time.perf_counter() - t

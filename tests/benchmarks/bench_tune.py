@@ -1,4 +1,4 @@
-"""Benchmark of the weight search ``weights.tune.tune`` (issue 4, item 5: >= 400 candidates in <= 10 s).
+"""Benchmark of the weight search ``weights.tune.tune`` (target: >= 400 candidates in <= 10 s).
 
 Plain script (not collected by pytest): ``python tests/benchmarks/bench_tune.py [--candidates N] [--repeats R]``.
 Prints candidates per second (median over repeats), the split between synthesis, verification (margins,

@@ -1,4 +1,4 @@
-"""Bad arguments and ill-posed problems give typed errors naming the culprit and the fix (issue 2, item 5);
+"""Bad arguments and ill-posed problems give typed errors naming the culprit and the fix;
 the options that are accepted do what they say."""
 
 from __future__ import annotations

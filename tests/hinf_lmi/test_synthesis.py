@@ -1,4 +1,4 @@
-"""Accuracy and verification of the LMI and Riccati routes (issue: certified mixed-sensitivity synthesis).
+"""Accuracy and verification of the LMI and Riccati routes.
 
 Reference numbers come from ``tests/data/reference_problems.json`` (SLICOT SB10AD through slycot, with the norm its
 own controller achieves), in the style of pyhf's regression tests: each published number with a stated tolerance.
@@ -17,7 +17,7 @@ from hinf_lmi.errors import InfeasibleError, InputError, RankConditionError, Sta
 
 from ..conftest import tf_or_none
 
-#: γ_opt agrees with SB10AD's γ where SB10AD's own controller confirms it (the issue's acceptance bound).
+#: γ_opt agrees with SB10AD's γ where SB10AD's own controller confirms it (the acceptance bound of the LMI route).
 GAMMA_REL_TOL = 1e-4
 #: ... where SB10AD's controller achieves its γ to this, SB10AD's γ is trusted as the optimum.
 SLYCOT_CONFIRMED = 1e-5

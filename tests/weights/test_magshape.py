@@ -13,7 +13,7 @@ from hinf_lmi.errors import InfeasibleError, InputError
 from weights import MagshapeResult, magshape, makeweight
 from weights.magshape import ZERO_SHIFT, _grid_cuts, _repair_axis_roots
 
-#: Acceptance criterion of issue 4: a weight is recovered from its own samples to 0.1 dB.
+#: Acceptance criterion of the fit: a weight is recovered from its own samples to 0.1 dB.
 RECOVERY_DB = 0.1
 #: Realisable data are fitted to LP precision: Clarabel's 1e-8 tolerance, bisection stopped at 1e-5 dB.
 EXACT_DB = 1e-2

@@ -1,4 +1,4 @@
-"""Tests of the automatic weight search (weights.tune), the stored designs and ``hinf-lmi tune`` (issue 4)."""
+"""Tests of the automatic weight search (weights.tune), the stored designs and ``hinf-lmi tune``."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ G_PAPER = control.tf([0.0119], [1.0, 563.33, 1.809])
 
 
 # ----------------------------------------------------------------------------------------- spec / config
-def test_spec_defaults_are_the_issue_requirements():
+def test_spec_defaults_are_the_documented_requirements():
     s = TuneSpec()
     assert (s.gamma_max, s.gm_min_db, s.pm_min_deg, s.s0_max, s.overshoot_max) == (1.0, 6.0, 45.0, 0.01, 0.05)
     assert s.ks_max > 150.0 and s.objective == "bandwidth"
@@ -132,7 +132,7 @@ def test_step_metrics_first_order_settling():
 # ----------------------------------------------------------------------------------------- designs
 def test_paper_weights_are_the_published_ones():
     w = paper_weights()
-    ref = makeweight(5, 0.984, 0.09)  # the paper's W1 is makeweight(5, 0.984, 0.09) (issue 4, item 1)
+    ref = makeweight(5, 0.984, 0.09)  # the paper's W1 is makeweight(5, 0.984, 0.09)
     np.testing.assert_allclose(w["W1"].num[0][0], ref.num[0][0], atol=COEF_TOL)
     np.testing.assert_allclose(w["W1"].den[0][0], ref.den[0][0], atol=COEF_TOL)
     np.testing.assert_allclose(w["W3"].num[0][0], [2.522])
@@ -258,7 +258,7 @@ def test_cli_json_output(capsys, monkeypatch):
 
 
 def test_tune_meets_the_spec_on_the_physical_model():
-    """Issue 4 item 4, physical half: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
+    """The physical model: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
     meeting every requirement, through the parallel search (a named StateSpace plant, which does not pickle)."""
     from experiments import ehss
 
