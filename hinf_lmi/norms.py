@@ -59,6 +59,7 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
+from .checks import check_tf
 from .errors import DiscreteTimeError, ImproperWeightError, InputError, SolverError
 
 # imaginary-axis test for Hamiltonian eigenvalues, |Re| <= rel*|lambda| + abs*rho(H): generous on purpose (see the
@@ -186,6 +187,7 @@ def statespace_of(sys: Any, name: str = "sys") -> control.StateSpace:
             raise DiscreteTimeError(
                 f"{name} is discrete-time (dt={sys.dt}); pass a continuous-time system (dt=0)."
             )
+        check_tf(sys, name)
         try:
             sys = control.ss(sys)
         except ValueError as exc:  # improper transfer functions cannot be realised

@@ -25,6 +25,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
+from .checks import check_finite_tf, check_tf
 from .errors import (
     DimensionError,
     DiscreteTimeError,
@@ -34,6 +35,9 @@ from .errors import (
     UnstableWeightError,
 )
 from .tolerances import IMAG_AXIS_RTOL
+
+__all__ = ["GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "generalized_plant",
+           "split_plant"]
 
 SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
 
@@ -297,18 +301,6 @@ def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
     return A - eps * (Z @ Pt @ Z.T)
 
 
-def check_finite_tf(sys: ct.TransferFunction, name: str) -> None:
-    """Raise :class:`InputError` naming ``name`` if a numerator or denominator coefficient is not finite.
-
-    Call it before any state-space conversion: slycot's realisation of a NaN polynomial does not return.
-    """
-    for i in range(sys.noutputs):
-        for j in range(sys.ninputs):
-            if not (np.all(np.isfinite(np.asarray(sys.num[i][j], dtype=float)))
-                    and np.all(np.isfinite(np.asarray(sys.den[i][j], dtype=float)))):
-                raise InputError(f"{name} has non-finite coefficients: give finite numbers")
-
-
 def _check_realisation(name: str, *mats: Any) -> None:
     """A realisation computed from finite coefficients can still overflow (coefficients spanning ~600 decades)."""
     with np.errstate(all="ignore"):
@@ -356,10 +348,11 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
     if not _is_continuous(sys):
         raise DiscreteTimeError(
             f"{name} is discrete-time (dt={sys.dt}): hinf-lmi designs continuous-time controllers; "
-            "convert with control.d2c or build the model in continuous time"
+            "give the continuous-time model (dt=0): python-control has no d2c; discretise the controller "
+                                "after design"
         )
     if isinstance(sys, ct.TransferFunction):
-        check_finite_tf(sys, name)
+        check_tf(sys, name)
         _check_proper_tf(sys, name)
         if weight and integrator_shift is not None:
             sys = _shift_tf_poles(sys, float(integrator_shift), name)
@@ -439,6 +432,20 @@ def _weight(W: SystemLike, name: str, integrator_shift: float | None) -> tuple[c
             _WEIGHT_CACHE.pop(next(iter(_WEIGHT_CACHE)))
         _WEIGHT_CACHE[key] = out
     return out
+
+
+def _is_zero_system(sys: ct.StateSpace) -> bool:
+    """Whether the transfer function of ``sys`` is identically zero (no feedthrough and no controllable and
+    observable path: every Markov parameter ``C Aᵏ B``, k < n, vanishes)."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    if np.any(D != 0):
+        return False
+    M = B
+    for _ in range(A.shape[0]):
+        if np.any(C @ M != 0):
+            return False
+        M = A @ M
+    return True
 
 
 def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | None:
@@ -544,6 +551,12 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
     W1s = _expand(W1c, p, "W1")
     W2s = _expand(W2c, m, "W2")
     W3s = _expand(W3c, p, "W3")
+    for label, sys, remedy in (("G", Gs, "no controller can act on a plant with no input-output path: check the "
+                                          "model's coefficients"),
+                               ("W1", W1s, "the problem then has no tracking objective: give a weight on S that is "
+                                           "large at low frequency")):
+        if _is_zero_system(sys):
+            raise InputError(f"{label} is identically zero: {remedy}")
 
     blocks = [("G", Gs), ("W1", W1s), ("W2", W2s), ("W3", W3s)]
     ns = {k: (0 if s is None else s.nstates) for k, s in blocks}

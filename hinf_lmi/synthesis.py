@@ -173,7 +173,8 @@ def _hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str, backoff: float, solv
         raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
     if getattr(P, "dt", 0) not in (0, None):
         raise DiscreteTimeError(f"P is discrete-time (dt={P.dt}): hinf-lmi designs continuous-time controllers; "
-                                "convert with control.d2c or build the model in continuous time")
+                                "give the continuous-time model (dt=0): python-control has no d2c; discretise the "
+                                "controller after design")
     for M in (P.A, P.B, P.C, P.D):
         if not np.all(np.isfinite(np.asarray(M, dtype=float))):
             raise InputError("P has non-finite entries: give finite numbers")

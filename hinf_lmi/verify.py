@@ -87,6 +87,16 @@ class HinfDesign:
         """True when the design passed verification."""
         return self.status == "ok"
 
+    def __iter__(self):
+        """Unpack like ``control.mixsyn``'s result: ``K, CL, (gamma, rcond) = design`` (``rcond``: SLICOT's
+        reciprocal condition estimates for the Riccati route, None for the LMI route)."""
+        return iter((self.K, self.closed_loop, (self.gamma, self.diagnostics.get("rcond"))))
+
+    def __repr__(self) -> str:
+        """One line: method, status, γ_opt, achieved γ, design γ and controller order (the rest is in the fields)."""
+        return (f"HinfDesign(method={self.method!r}, status={self.status!r}, gamma_opt={self.gamma_opt:.6g}, "
+                f"gamma={self.gamma:.6g}, gamma_b={self.gamma_b:.6g}, controller_order={self.controller_order})")
+
 
 def closed_loop(P: Any, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpace:
     """Lower LFT ``F_l(P, K)`` for ``u = K y`` (handles D22 ≠ 0 and DK ≠ 0).

@@ -41,6 +41,8 @@ import scipy.stats.qmc
 
 from hinf_lmi import HinfDesign, hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InfeasibleError, InputError
+from hinf_lmi.parallel import worker_initializer
+from hinf_lmi.plant import as_statespace
 
 from .makeweight import makeweight
 
@@ -531,6 +533,7 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
         raise InputError(f"tune: search must be a SearchSpace, got {type(search).__name__}")
     if not isinstance(G, (control.TransferFunction, control.StateSpace)) or G.ninputs != 1 or G.noutputs != 1:
         raise InputError("tune: G must be a SISO control.TransferFunction or control.StateSpace")
+    as_statespace(G, "G", weight=False)  # the plant's errors (discrete time, NaN, ...) before any worker starts
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"tune: seed must be a non-negative integer, got {seed!r}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
@@ -549,7 +552,7 @@ def tune(G: Any, spec: TuneSpec | None = None, *, search: SearchSpace | None = N
         ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
         n_chunks = 4 * workers
         chunks = [sample[k::n_chunks] for k in range(n_chunks)]
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_initializer) as pool:
             payload = _plant_payload(G)
             for records in pool.map(_evaluate_chunk, [(payload, spec, ch) for ch in chunks]):
                 candidates.extend(records)
