@@ -35,6 +35,16 @@ def _upper_bound(problem: Problem) -> float:
     return float(max(2.0 * g, 1e-6)) if np.isfinite(g) else FALLBACK_START
 
 
+def _slicot_reason(exc: Exception) -> str:
+    """What SLICOT reported, never empty: its message (first line, without the routine's documentation) or the
+    exception type and INFO code."""
+    text = str(exc).strip().splitlines()[0].strip() if str(exc).strip() else ""
+    info = getattr(exc, "info", None)
+    if not text:
+        text = f"{type(exc).__name__} without a message"
+    return text if info is None else f"{text} (INFO = {info})"
+
+
 def _matrices(problem: Problem) -> tuple:
     P = problem.P
     return tuple(np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
@@ -74,7 +84,8 @@ class RiccatiMethod(SynthesisMethod):
             except (SlycotArithmeticError, SlycotError, ValueError) as exc:
                 err = exc
         if gamma_opt is None:
-            raise SolverError(f"SLICOT SB10AD failed: {err}")
+            raise SolverError(f"SLICOT SB10AD failed from the starts γ = {g0:.6g} and {FALLBACK_START:.3g}: "
+                              f"{_slicot_reason(err)}; try method='lmi'")
         t2 = time.perf_counter()
         return GammaStep(gamma_opt=gamma_opt, diagnostics={"gamma_start": g0, "slycot_gamma_est": gamma_opt},
                          timings={"setup": t1 - t0, "gamma_solve": t2 - t1})
@@ -96,7 +107,9 @@ class RiccatiMethod(SynthesisMethod):
         try:
             AK, BK, CK, DK, rcond = sb10fd(n, m, np_, problem.ncon, problem.nmeas, gamma_b, A, B, C, D)
         except (SlycotArithmeticError, SlycotError, ValueError) as exc:
-            raise SolverError(f"SLICOT SB10FD failed at γ = {gamma_b:.6g}: {exc}") from exc
+            raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g} (γ_opt = {step.gamma_opt:.6g} from "
+                              f"SB10AD): {_slicot_reason(exc)}; SB10AD's γ_opt can lie below what its own "
+                              "controller achieves: design with a larger backoff or with method='lmi'") from exc
         diag = {"gamma_b": gamma_b, "rcond": [float(x) for x in np.atleast_1d(rcond)]}
         return Solution(K=(AK, BK, CK, DK), gamma_b=gamma_b, diagnostics=diag,
                         timings={"controller_solve": time.perf_counter() - t0})
