@@ -92,7 +92,8 @@ def _rank(M: np.ndarray) -> int:
     return int(np.sum(s > RANK_RTOL * max(1.0, s[0])))
 
 
-def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float = 1.0001) -> H2Design:
+def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float = 1.0,
+          recentre: int = 0) -> H2Design:
     """H2-optimal output-feedback controller for the generalized plant ``P`` (MATLAB's ``h2syn``).
 
     Parameters
@@ -104,7 +105,12 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
     method : {"lmi", "riccati"}
         See the module docstring.
     backoff : float
-        LMI route only: the controller is designed for ``ν ≤ backoff·ν_opt`` (in ``[1, 2]``).
+        LMI route only: the controller is designed for ``ν ≤ backoff·ν_opt`` (in ``[1, 2]``).  The default 1 takes
+        the controller from the optimal LMI solution (one conic solve; the H2 optimum is attained, and the
+        achieved norm is verified either way).
+    recentre : int
+        LMI route only: re-solves in coordinates centred on the previous solution (more accurate ``nu_opt``, one
+        more conic solve each; see :func:`hinf_lmi.multiobjective.multiobjective_lmi`).
 
     Returns
     -------
@@ -160,7 +166,7 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
         status = "ok" if hinf_lmi.is_stable(cl) and math.isfinite(h2) else "unstable"
     else:
         d = multiobjective_lmi(P, nmeas, ncon, h2_channel=(slice(None), slice(None)), objective="min_nu",
-                               backoff=backoff)
+                               backoff=backoff, recentre=recentre)
         t_solve = d.timings["setup"] + d.timings["solve"]
         K, cl, nu_opt, nu_bound, h2 = d.K, d.closed_loop, d.nu_opt, d.nu_bound, d.nu
         diag.update(d.diagnostics)

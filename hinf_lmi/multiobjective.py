@@ -63,6 +63,7 @@ from .regions import DESIGN_MARGIN, PoleRegion
 __all__ = [
     "OBJECTIVES",
     "VERIFY_RTOL",
+    "clear_compiled_cache",
     "MultiObjectiveDesign",
     "PlantData",
     "ScaledPlant",
@@ -83,6 +84,7 @@ STRICT = 1e-7
 T_CAP = 1.0
 #: Clarabel tolerances (gap and feasibility).
 SOLVER_TOL = 1e-8
+#: Print Clarabel's iteration log (debugging aid).
 VERBOSE = False
 #: Re-solves of stage 1 in coordinates centred on the previous solution (an LMI solution with a badly conditioned
 #: Lyapunov matrix loses accuracy); stop when the objective improves by less than RECENTER_GAIN (relative).
@@ -457,6 +459,12 @@ def _finish(cons: list, Pm: dict, V: dict, terms: list, Xv, m: int, stage: int) 
     return _Compiled(problem=prob, params=Pm, vars=V)
 
 
+def clear_compiled_cache() -> None:
+    """Forget the compiled cvxpy problems (the next design compiles afresh; for timing a cold start)."""
+    _build.cache_clear()
+    _build_fi.cache_clear()
+
+
 def _solve(comp: _Compiled) -> dict:
     prob = comp.problem
     try:
@@ -661,10 +669,12 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
                        region: PoleRegion | None = None, objective: str | None = None,
                        weights: tuple[float, float] = (1.0, 1.0), gamma_max: float | None = None,
                        nu_max: float | None = None, backoff: float = 1.01, form: str = "auto",
-                       omega0: float | None = None) -> MultiObjectiveDesign:
+                       omega0: float | None = None, recentre: int = RECENTER_MAX) -> MultiObjectiveDesign:
     """The common engine of :func:`h2hinfsyn`, :func:`hinfsyn_region` and ``h2syn(method="lmi")``.
 
-    See :func:`h2hinfsyn` for the parameters; ``omega0`` overrides the frequency scale of :func:`scale_plant`.
+    See :func:`h2hinfsyn` for the parameters; ``omega0`` overrides the frequency scale of :func:`scale_plant`
+    (default: the better of the largest |eig(A)| and the geometric mean of the extreme ones), ``recentre`` is the number of stage-1 re-solves in
+    centred coordinates (0 for speed).
     """
     t0 = time.perf_counter()
     data = split_generalized_plant(P, nmeas, ncon)
@@ -706,6 +716,8 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
         raise InputError(f"backoff={backoff!r} must be a number in [1, 2] (the design is at backoff × optimum)")
     if omega0 is not None:
         omega0 = _positive(omega0, "omega0", allow_none=False)
+    if not _is_int(recentre) or not 0 <= recentre <= 10:
+        raise InputError(f"recentre={recentre!r} must be an integer in [0, 10]")
     if form not in FORMS:
         raise InputError(f"form={form!r} is unknown: use one of {FORMS}")
 
@@ -759,7 +771,7 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
             tried.append({"omega0": w0, "error": str(exc)})
             continue
         history = [objective_value(s1, w0)]
-        for _ in range(RECENTER_MAX):
+        for _ in range(recentre):
             T = _centring_transform(s1, use_fi)
             if T is None:
                 break
