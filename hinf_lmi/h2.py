@@ -93,7 +93,7 @@ def _rank(M: np.ndarray) -> int:
 
 
 def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float = 1.0,
-          recentre: int = 0) -> H2Design:
+          recentre: int = 0, form: str = "auto") -> H2Design:
     """H2-optimal output-feedback controller for the generalized plant ``P`` (MATLAB's ``h2syn``).
 
     Parameters
@@ -111,6 +111,10 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
     recentre : int
         LMI route only: re-solves in coordinates centred on the previous solution (more accurate ``nu_opt``, one
         more conic solve each; see :func:`hinf_lmi.multiobjective.multiobjective_lmi`).
+    form : {"auto", "sgc", "fi"}
+        LMI route only: ``"sgc"`` the SGC output-feedback LMIs; ``"fi"`` the full-information LMIs with an exact
+        observer (D21 invertible, A − B1 D21⁻¹ C2 stable); ``"auto"`` picks "fi" when it applies
+        (``diagnostics["form"]`` says which).
 
     Returns
     -------
@@ -166,7 +170,7 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
         status = "ok" if hinf_lmi.is_stable(cl) and math.isfinite(h2) else "unstable"
     else:
         d = multiobjective_lmi(P, nmeas, ncon, h2_channel=(slice(None), slice(None)), objective="min_nu",
-                               backoff=backoff, recentre=recentre)
+                               backoff=backoff, recentre=recentre, form=form)
         t_solve = d.timings["setup"] + d.timings["solve"]
         K, cl, nu_opt, nu_bound, h2 = d.K, d.closed_loop, d.nu_opt, d.nu_bound, d.nu
         diag.update(d.diagnostics)

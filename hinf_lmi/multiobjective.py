@@ -26,20 +26,39 @@ turns the closed-loop Lyapunov conditions with one *common* Lyapunov matrix into
 
 Because all specifications share one Lyapunov matrix, the method is **conservative**: the optimum of the LMI
 problem is an upper bound of the true multi-objective optimum (it is exact for a single H∞ or H2 objective
-without a region).  The product ``𝐃 C2`` (parameter–variable–parameter) is carried by an auxiliary variable
-``W = 𝐃 [C2 D21]`` so that the cvxpy problems are DPP: each problem structure is compiled once and re-solved with
-new numbers.
+without a region).  On the seed paper's problem with an extra H2 output, for instance, the mixed curve stays well
+above the H2-only optimum even for a large γ_max.  With an H2 channel the controller is strictly proper (``𝐃 = 0``),
+so the H2 channel's feedthrough ``D11 + D12 DK D21`` vanishes exactly.
+
+Full-information form.  When ``D21`` is square and invertible and ``Ã = A − B1 D21⁻¹ C2`` is stable (the
+mixed-sensitivity problems of the seed paper: Ã has the poles of G and the weights), the optimal ``Y`` of the
+coupled LMIs is unbounded (the states are estimated exactly), which makes them numerically hard.  Then
+(``form="auto"``) the specifications are imposed on the *full-information* closed loop ``u = F x + L w``
+(``A + B2 F``, ``B1 + B2 L``, ``C1 + D12 F``, ``D11 + D12 L``) with one Lyapunov matrix ``P`` and ``Z = F P``
+(Chilali & Gahinet's and SGC's state-feedback LMIs), and the controller is the observer that reconstructs ``w``
+exactly, ``ŵ = D21⁻¹ (y − C2 x̂)``: the closed loop ``w → z`` is the full-information one, its other poles are the
+eigenvalues of Ã, which must lie in the region (checked; otherwise the SGC form is used).  Otherwise (``"sgc"``)
+the general SGC LMIs are solved with ``‖X‖, ‖Y‖ ≤ KAPPA``; where the optimal ``Y`` is unbounded (e.g. SGC's
+Example 7, where D21 is square but Ã unstable) this bound makes the result slightly conservative.
+
+The products ``𝐃 C2``, ``L S`` and ``cot θ · A(v)`` (parameter–variable–parameter) are carried by auxiliary
+variables so that every cvxpy problem is DPP: each problem structure is compiled once (cached) and re-solved
+with new numbers.
 
 Numerical conditioning (:func:`scale_plant`): the plant is frequency-scaled (``s = ω0 s̃``; a pole region is mapped
 with it, and ``ν`` picks up ``√ω0``), ``u`` and ``y`` are scaled to unit-norm columns/rows, and a diagonal state
-coordinate change balances ``[A B; C 0]``.  X and Y are bounded by ``KAPPA`` in the scaled coordinates.
+coordinate change balances ``[A B; C 0]``.  Two frequency scales are tried (the largest ``|eig A|`` and the
+geometric mean of the extreme ones: the seed paper's problem is accurate with the latter, its tuned-weights variant
+only with the former) and stage 1 is re-solved once in coordinates centred on its solution (``P = I``, or X and Y
+balanced); the best objective wins.
 
 Design procedure: stage 1 solves the optimisation (``gamma_opt``, ``nu_opt``); stage 2 fixes the objective at
-``backoff`` times its optimum and, in a region tightened by :data:`hinf_lmi.regions.DESIGN_MARGIN`, maximises the
-smallest eigenvalue of ``X(v)`` (capped) so that ``I − X Y`` is well conditioned; every LMI is imposed with a
-strictness margin.  The controller is then verified outside the method (closed-loop stability by
-``hinf_lmi.is_stable``, H∞ by ``hinf_lmi.hinf_norm``, H2 by :func:`hinf_lmi.gramian.h2norm`, poles by
-:meth:`PoleRegion.contains`).
+``backoff`` times its optimum and maximises the smallest eigenvalue of the Lyapunov matrix (capped at
+``T_CAP``), so that the controller reconstruction is well conditioned.  Both stages use a region tightened by
+:data:`hinf_lmi.regions.DESIGN_MARGIN` and impose every LMI with the margin ``STRICT``, so that rounding cannot push a
+pole out of the region nor a norm above its bound.  The controller is then verified outside the method
+(closed-loop stability by ``hinf_lmi.is_stable``, H∞ by ``hinf_lmi.hinf_norm``, H2 by
+:func:`hinf_lmi.gramian.h2norm`, poles by :meth:`PoleRegion.contains`).
 """
 
 from __future__ import annotations
@@ -63,10 +82,10 @@ from .regions import DESIGN_MARGIN, PoleRegion
 __all__ = [
     "OBJECTIVES",
     "VERIFY_RTOL",
-    "clear_compiled_cache",
     "MultiObjectiveDesign",
     "PlantData",
     "ScaledPlant",
+    "clear_compiled_cache",
     "h2hinfsyn",
     "hinfsyn_region",
     "multiobjective_lmi",
@@ -88,7 +107,7 @@ SOLVER_TOL = 1e-8
 VERBOSE = False
 #: Re-solves of stage 1 in coordinates centred on the previous solution (an LMI solution with a badly conditioned
 #: Lyapunov matrix loses accuracy); stop when the objective improves by less than RECENTER_GAIN (relative).
-RECENTER_MAX = 3
+RECENTER_MAX = 1
 RECENTER_GAIN = 1e-6
 #: Largest condition number of D21 for the full-information form.
 FI_COND_MAX = 1e8
@@ -623,7 +642,11 @@ class MultiObjectiveDesign:
     region : PoleRegion or None
     objective : str
     diagnostics : dict
-        Scaling (``omega0``), stage statuses and iterations, condition number of ``I − XY``, the design region.
+        ``form`` ("fi" or "sgc") and ``form_reason``, ``design_region`` (the tightened region), ``stage1`` (per
+        frequency scale tried: objectives before/after recentring, status, iterations), the chosen scaling
+        (``omega0``, ``state_scaling``, ``u_scaling``, ``y_scaling``), ``stage2`` (status, ``t``, or the error that
+        made the design fall back to the stage-1 solution), ``cond_P`` or ``cond_I_minus_XY`` (reconstruction),
+        and ``verification`` (why the status is not "ok").
     timings : dict
         ``setup`` (scaling and parameters), ``solve`` (both cvxpy/Clarabel stages), ``verify``, ``total`` seconds.
     """

@@ -122,6 +122,7 @@ def test_ex7_h2_lmi(ex7_h2):
     d = h2syn(ex7_h2, 1, 1, method="lmi")
     r = h2syn(ex7_h2, 1, 1, method="riccati")
     assert d.status == "ok", d.diagnostics
+    assert d.diagnostics["form"] == "sgc"   # Ã = A − B1 D21⁻¹ C2 is unstable here: the SGC output-feedback LMIs
     assert d.nu_opt == pytest.approx(7.748, abs=EX7_H2_ATOL)
     assert d.nu_opt == pytest.approx(ref, abs=EX7_H2_ATOL)
     assert d.nu_opt == pytest.approx(r.nu_opt, rel=LMI_VS_RICCATI_RTOL)

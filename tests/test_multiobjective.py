@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
 from pathlib import Path
@@ -146,7 +147,7 @@ def test_tighter_region_never_lowers_gamma(paper_plant):
         check_design(d, paper_plant, 1, 1, hinf_channel=([0], [0, 1, 2]))
         gammas.append(d.gamma_opt)
         prev = region
-    assert all(b >= a * (1 - MONOTONE_RTOL) for a, b in zip(gammas, gammas[1:])), gammas
+    assert all(b >= a * (1 - MONOTONE_RTOL) for a, b in itertools.pairwise(gammas)), gammas
 
 
 def test_region_excluding_a_weight_pole_is_infeasible(paper_plant):
@@ -165,7 +166,7 @@ def test_pareto_sweep_is_monotone():
         check_design(d, P, 1, 1, hinf_channel=hinf_ch, h2_channel=h2_ch)
         assert d.gamma_bound <= gmax * (1 + VERIFY_RTOL)
         nus.append(d.nu_opt)
-    assert all(b <= a * (1 + MONOTONE_RTOL) for a, b in zip(nus, nus[1:])), nus
+    assert all(b <= a * (1 + MONOTONE_RTOL) for a, b in itertools.pairwise(nus)), nus
     # the H2-only optimum is a lower bound of every point of the curve
     nu_h2 = h2hinfsyn(P, 1, 1, h2_channel=h2_ch).nu_opt
     assert min(nus) >= nu_h2 * (1 - MONOTONE_RTOL)
