@@ -113,6 +113,10 @@ RECENTER_GAIN = 1e-6
 FI_COND_MAX = 1e8
 #: Forms of the LMI problem: "sgc" (SGC change of variables), "fi" (full information + exact observer), "auto".
 FORMS = ("auto", "sgc", "fi")
+#: Clarabel tolerance of the screening solves that pick the frequency scale (the winner is re-solved at SOLVER_TOL
+#: by the recentring step) and of stage 2 (a feasibility problem with the objective capped at backoff × optimum).
+SCREEN_TOL = 1e-6
+STAGE2_TOL = 1e-7
 #: Objectives of :func:`h2hinfsyn`.
 OBJECTIVES = ("min_gamma", "min_nu", "weighted")
 
@@ -484,11 +488,10 @@ def clear_compiled_cache() -> None:
     _build_fi.cache_clear()
 
 
-def _solve(comp: _Compiled) -> dict:
+def _solve(comp: _Compiled, tol: float = SOLVER_TOL) -> dict:
     prob = comp.problem
     try:
-        prob.solve(solver=cp.CLARABEL, verbose=VERBOSE, tol_gap_abs=SOLVER_TOL, tol_gap_rel=SOLVER_TOL,
-                   tol_feas=SOLVER_TOL, max_iter=200)
+        prob.solve(solver=cp.CLARABEL, verbose=VERBOSE, tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol, max_iter=200)
     except cp.error.SolverError as exc:
         raise SolverError(f"Clarabel failed on the multi-objective LMI problem: {exc}") from None
     st = prob.status
@@ -788,36 +791,43 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
             values["q_cap"] = nu_max ** 2 / w0
         _set_params(c1, d, hinf, h2, sregion, values)
         try:
-            s1 = _solve(c1)
+            s1 = _solve(c1, SCREEN_TOL if recentre and len(candidates) > 1 else SOLVER_TOL)
         except (SolverError, InfeasibleError) as exc:
             last_error = exc
             tried.append({"omega0": w0, "error": str(exc)})
             continue
-        history = [objective_value(s1, w0)]
-        for _ in range(recentre):
-            T = _centring_transform(s1, use_fi)
-            if T is None:
-                break
-            d_new = _transform_states(d, T)
-            _set_params(c1, d_new, hinf, h2, sregion, values)
-            try:
-                s_new = _solve(c1)
-            except (SolverError, InfeasibleError):
-                break
-            old, new_obj = history[-1], objective_value(s_new, w0)
-            history.append(new_obj)
-            if new_obj <= old:
-                d, s1 = d_new, s_new
-            if not new_obj < old * (1 - RECENTER_GAIN):
-                break
-        obj = min(history)
-        tried.append({"omega0": w0, "objectives": history, "status": s1["status"], "iterations": s1["iterations"]})
+        obj = objective_value(s1, w0)
+        tried.append({"omega0": w0, "objective": obj, "status": s1["status"], "iterations": s1["iterations"]})
         if best is None or obj < best[0]:
             best = (obj, sp, d, s1, sregion, values)
-    diag["stage1"] = tried
     if best is None:
         raise last_error if last_error is not None else SolverError("no stage-1 solve succeeded")
-    _, sp, d, s1, sregion, values = best
+    obj, sp, d, s1, sregion, values = best
+    # re-solve the winner in coordinates centred on its solution
+    _set_params(c1, d, hinf, h2, sregion, values)
+    history = [obj]
+    screened = bool(recentre and len(candidates) > 1)  # the winner's solve was at SCREEN_TOL only
+    for _ in range(recentre):
+        T = _centring_transform(s1, use_fi)
+        if T is None:
+            break
+        d_new = _transform_states(d, T)
+        _set_params(c1, d_new, hinf, h2, sregion, values)
+        try:
+            s_new = _solve(c1)
+        except (SolverError, InfeasibleError):
+            break
+        old, new_obj = history[-1], objective_value(s_new, sp.omega0)
+        history.append(new_obj)
+        if new_obj <= old or screened:
+            d, s1 = d_new, s_new
+        if screened:
+            screened = False
+            continue
+        if not new_obj < old * (1 - RECENTER_GAIN):
+            break
+    diag["stage1"] = tried
+    diag["recentred_objectives"] = history
     w0 = sp.omega0
     diag.update({"omega0": w0, "state_scaling": sp.t.tolist(), "u_scaling": sp.su.tolist(),
                  "y_scaling": sp.sy.tolist()})
@@ -835,7 +845,7 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
         c2 = build(2)
         _set_params(c2, d, hinf, h2, sregion, v2)
         try:
-            sol = _solve(c2)
+            sol = _solve(c2, STAGE2_TOL)
             diag["stage2"] = {"status": sol["status"], "iterations": sol["iterations"], "t": float(sol["t"])}
         except (SolverError, InfeasibleError) as exc:
             diag["stage2"] = {"error": str(exc)}
