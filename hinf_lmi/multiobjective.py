@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -491,7 +492,11 @@ def clear_compiled_cache() -> None:
 def _solve(comp: _Compiled, tol: float = SOLVER_TOL) -> dict:
     prob = comp.problem
     try:
-        prob.solve(solver=cp.CLARABEL, verbose=VERBOSE, tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol, max_iter=200)
+        with warnings.catch_warnings():
+            # cvxpy warns on "optimal_inaccurate"; the status is handled below and every design is verified
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL, verbose=VERBOSE, tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol,
+                       max_iter=200)
     except cp.error.SolverError as exc:
         raise SolverError(f"Clarabel failed on the multi-objective LMI problem: {exc}") from None
     st = prob.status
@@ -993,12 +998,6 @@ def hinfsyn_region(P: Any, nmeas: int, ncon: int, region: PoleRegion | None = No
     >>> d.status, bool(max(d.poles.real) < -2)
     ('ok', True)
     """
-    if not isinstance(P, (ct.StateSpace, ct.TransferFunction)):
-        raise InputError(f"P is a {type(P).__name__}, not a control.StateSpace: give the generalized plant")
-    Pss = ct.ss(P) if isinstance(P, ct.TransferFunction) else P
-    if isinstance(nmeas, (int, np.integer)) and isinstance(ncon, (int, np.integer)):
-        nw, nz = Pss.ninputs - int(ncon), Pss.noutputs - int(nmeas)
-    else:
-        nw = nz = 1
-    return multiobjective_lmi(P, nmeas, ncon, hinf_channel=(slice(None), slice(None)) if nw > 0 and nz > 0 else
-                              (0, 0), region=region, objective="min_gamma", backoff=backoff, form=form)
+    split_generalized_plant(P, nmeas, ncon)  # validates P, nmeas and ncon (w and z are then non-empty)
+    return multiobjective_lmi(P, nmeas, ncon, hinf_channel=(slice(None), slice(None)), region=region,
+                              objective="min_gamma", backoff=backoff, form=form)

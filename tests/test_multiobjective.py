@@ -319,3 +319,30 @@ def test_speed_vs_mixsyn(paper_plant, capsys):
     with capsys.disabled():
         print(f"\npaper problem: hinfsyn_region no region {m_none:.1f} ms, with region {m_reg:.1f} ms, "
               f"mixsyn(lmi) {m_mix:.1f} ms (ratios {m_none / m_mix:.1f}x, {m_reg / m_mix:.1f}x)")
+
+
+def test_d22_loop_shift():
+    """D22 ≠ 0 changes no achievable performance: same optima as with D22 = 0, and the verified loop uses D22."""
+    P0 = _random_noise_plant(np.random.default_rng(100))
+    D = np.asarray(P0.D).copy()
+    D[2, 2] = 0.7
+    P = ct.ss(P0.A, P0.B, P0.C, D)
+    region = PoleRegion(damping=0.3)
+    d, d0 = hinfsyn_region(P, 1, 1, region), hinfsyn_region(P0, 1, 1, region)
+    check_design(d, P, 1, 1, hinf_channel=([0, 1], [0, 1]))
+    assert d.gamma_opt == pytest.approx(d0.gamma_opt, rel=MONOTONE_RTOL)
+    e, e0 = h2hinfsyn(P, 1, 1, h2_channel=([0, 1], [0, 1])), h2hinfsyn(P0, 1, 1, h2_channel=([0, 1], [0, 1]))
+    check_design(e, P, 1, 1, h2_channel=([0, 1], [0, 1]))
+    assert e.nu_opt == pytest.approx(e0.nu_opt, rel=MONOTONE_RTOL)
+
+
+def test_full_information_and_sgc_forms_agree(paper_plant):
+    d_fi = hinfsyn_region(paper_plant, 1, 1, PAPER_REGION, form="fi")
+    d_sgc = hinfsyn_region(paper_plant, 1, 1, PAPER_REGION, form="sgc")
+    assert (d_fi.diagnostics["form"], d_sgc.diagnostics["form"]) == ("fi", "sgc")
+    for d in (d_fi, d_sgc):
+        check_design(d, paper_plant, 1, 1, hinf_channel=([0], [0, 1, 2]))
+    assert d_sgc.gamma_opt == pytest.approx(d_fi.gamma_opt, rel=LMI_VS_MIXSYN_RTOL)
+    # Example 7: A − B1 D21⁻¹ C2 is unstable, so the full-information form does not apply
+    with pytest.raises(InputError, match="form='fi' does not apply"):
+        hinfsyn_region(_ex7("hinf"), 1, 1, form="fi")
