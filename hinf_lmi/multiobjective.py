@@ -26,9 +26,8 @@ turns the closed-loop Lyapunov conditions with one *common* Lyapunov matrix into
 
 Because all specifications share one Lyapunov matrix, the method is **conservative**: the optimum of the LMI
 problem is an upper bound of the true multi-objective optimum (it is exact for a single H∞ or H2 objective
-without a region).  On the seed paper's problem with an extra H2 output, for instance, the mixed curve stays well
-above the H2-only optimum even for a large γ_max.  With an H2 channel the controller is strictly proper (``𝐃 = 0``),
-so the H2 channel's feedthrough ``D11 + D12 DK D21`` vanishes exactly.
+without a region).  With an H2 channel the controller is strictly proper (``𝐃 = 0``), so the H2 channel's
+feedthrough ``D11 + D12 DK D21`` vanishes exactly; this restriction is a further source of conservatism.
 
 Full-information form.  When ``D21`` is square and invertible and ``Ã = A − B1 D21⁻¹ C2`` is stable (the
 mixed-sensitivity problems of the seed paper: Ã has the poles of G and the weights), the optimal ``Y`` of the
@@ -39,7 +38,9 @@ coupled LMIs is unbounded (the states are estimated exactly), which makes them n
 exactly, ``ŵ = D21⁻¹ (y − C2 x̂)``: the closed loop ``w → z`` is the full-information one, its other poles are the
 eigenvalues of Ã, which must lie in the region (checked; otherwise the SGC form is used).  Otherwise (``"sgc"``)
 the general SGC LMIs are solved with ``‖X‖, ‖Y‖ ≤ KAPPA``; where the optimal ``Y`` is unbounded (e.g. SGC's
-Example 7, where D21 is square but Ã unstable) this bound makes the result slightly conservative.
+Example 7, where D21 is square but Ã unstable) this bound makes the result conservative: on Example 7 the pure H2
+and H∞ optima are still reproduced (to 1e-6 relative), but the mixed problem "min ν s.t. γ ≤ γ_max" is infeasible
+up to γ_max ≈ 60 although the H2-optimal controller itself achieves γ = 24.9.
 
 The products ``𝐃 C2``, ``L S`` and ``cot θ · A(v)`` (parameter–variable–parameter) are carried by auxiliary
 variables so that every cvxpy problem is DPP: each problem structure is compiled once (cached) and re-solved
