@@ -141,6 +141,8 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
     if method not in ("lmi", "riccati"):
         raise InputError(f"method={method!r} is unknown: use 'lmi' or 'riccati'")
     data = split_generalized_plant(P, nmeas, ncon)
+    if isinstance(P, ct.TransferFunction):
+        P = ct.ss(P)
     n, nw, nu, nz, ny = data.dims
     if np.any(data.D11 != 0):
         i, j = np.argwhere(data.D11 != 0)[0]
@@ -155,8 +157,7 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
             raise RankConditionError("D21 does not have full row rank (SB10HD needs noise on every measurement)")
         import slycot
 
-        Pss = ct.ss(P) if isinstance(P, ct.TransferFunction) else P
-        A, B, C, D = (np.asarray(M, dtype=float) for M in (Pss.A, Pss.B, Pss.C, Pss.D))
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
         try:
             AK, BK, CK, DK, rcond = slycot.sb10hd(n, nw + nu, nz + ny, nu, nmeas, A, B, C, D)
         except (ValueError, ArithmeticError) as exc:

@@ -119,6 +119,8 @@ FORMS = ("auto", "sgc", "fi")
 #: by the recentring step) and of stage 2 (a feasibility problem with the objective capped at backoff × optimum).
 SCREEN_TOL = 1e-6
 STAGE2_TOL = 1e-7
+#: A solve that fails numerically is retried once with this tolerance (the design is verified either way).
+RETRY_TOL = 1e-6
 #: Objectives of :func:`h2hinfsyn`.
 OBJECTIVES = ("min_gamma", "min_nu", "weighted")
 
@@ -499,8 +501,12 @@ def _solve(comp: _Compiled, tol: float = SOLVER_TOL) -> dict:
             prob.solve(solver=cp.CLARABEL, verbose=VERBOSE, tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol,
                        max_iter=200)
     except cp.error.SolverError as exc:
+        if tol < RETRY_TOL:
+            return _solve(comp, RETRY_TOL)
         raise SolverError(f"Clarabel failed on the multi-objective LMI problem: {exc}") from None
     st = prob.status
+    if st not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) and tol < RETRY_TOL:
+        return _solve(comp, RETRY_TOL)
     if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
         raise InfeasibleError("the multi-objective LMI problem is infeasible: no controller meets all "
                               "specifications with a common Lyapunov matrix (loosen the region or the bounds)")
@@ -710,6 +716,8 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
     """
     t0 = time.perf_counter()
     data = split_generalized_plant(P, nmeas, ncon)
+    if isinstance(P, ct.TransferFunction):
+        P = ct.ss(P)
     n, nw, nu, nz, ny = data.dims
     if hinf_channel is None and h2_channel is None:
         raise InputError("no objective: give hinf_channel and/or h2_channel")
