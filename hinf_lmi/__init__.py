@@ -6,15 +6,21 @@ Electro-Hydraulic Servo System" (its §4 problem ``‖[W1 S; W2 K S; W3 T]‖∞
 Layout: :mod:`~hinf_lmi.plant` (generalized plants), :mod:`~hinf_lmi.assumptions`, :mod:`~hinf_lmi.synthesis`
 (``hinfsyn``/``mixsyn``: the pipeline), :mod:`~hinf_lmi.methods` (the registry of synthesis methods, one module
 each), :mod:`~hinf_lmi.verify` (closed loop and verification), :mod:`~hinf_lmi.norms`, :mod:`~hinf_lmi.loops`,
-:mod:`~hinf_lmi.tolerances` (shared thresholds) and :mod:`~hinf_lmi.errors`.
+:mod:`~hinf_lmi.tolerances` (shared thresholds) and :mod:`~hinf_lmi.errors`; beyond H∞ alone: pole regions
+(:mod:`~hinf_lmi.regions`), the H2 norm (:mod:`~hinf_lmi.gramian`), H2 synthesis (:mod:`~hinf_lmi.h2`) and
+multi-objective H2/H∞/region synthesis (:mod:`~hinf_lmi.multiobjective`).
 """
 
 from . import errors
 from .assumptions import check_assumptions
+from .gramian import h2norm
+from .h2 import H2Design, h2syn
 from .loops import LoopFunctions, LoopMargins, loop_functions, margins
 from .methods import METHODS, get_method, method_names
+from .multiobjective import MultiObjectiveDesign, h2hinfsyn, hinfsyn_region
 from .norms import hinf_norm, is_stable, spectral_abscissa
 from .plant import GeneralizedPlant, PlantBlocks, check_finite_tf, generalized_plant, split_plant
+from .regions import PoleRegion
 from .synthesis import design_gamma, hinfsyn, mixsyn
 from .verify import HinfDesign, closed_loop
 
@@ -41,5 +47,12 @@ __all__ = [
     "METHODS",
     "get_method",
     "method_names",
+    "PoleRegion",
+    "h2norm",
+    "h2syn",
+    "H2Design",
+    "h2hinfsyn",
+    "hinfsyn_region",
+    "MultiObjectiveDesign",
 ]
 __version__ = "0.1.0"

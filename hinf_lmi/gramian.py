@@ -20,9 +20,8 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-import hinf_lmi
-
 from .errors import DiscreteTimeError, InputError, SolverError
+from .norms import is_stable
 
 __all__ = ["LYAPUNOV_RESIDUAL_TOL", "h2norm"]
 
@@ -88,7 +87,7 @@ def h2norm(sys: Any) -> float:
         return math.inf
     if n == 0 or B.size == 0 or C.size == 0:
         return 0.0
-    if not hinf_lmi.is_stable(A):
+    if not is_stable(A):
         return math.inf
     A, B, C = _balance(A, B, C)
     BB = B @ B.T

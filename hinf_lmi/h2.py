@@ -23,11 +23,11 @@ from typing import Any
 import control as ct
 import numpy as np
 
-import hinf_lmi
-
 from .errors import InputError, RankConditionError, SolverError
 from .gramian import h2norm
 from .multiobjective import multiobjective_lmi, split_generalized_plant
+from .norms import is_stable
+from .verify import closed_loop
 
 __all__ = ["H2_VERIFY_RTOL", "H2Design", "h2syn"]
 
@@ -165,10 +165,10 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
         diag["rcond"] = [float(r) for r in np.atleast_1d(rcond)]
         t_solve = time.perf_counter() - t0
         K = ct.ss(AK, BK, CK, DK)
-        cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
+        cl = closed_loop(P, K, nmeas, ncon)
         h2 = h2norm(cl)
         nu_opt = nu_bound = h2
-        status = "ok" if hinf_lmi.is_stable(cl) and math.isfinite(h2) else "unstable"
+        status = "ok" if is_stable(cl) and math.isfinite(h2) else "unstable"
     else:
         d = multiobjective_lmi(P, nmeas, ncon, h2_channel=(slice(None), slice(None)), objective="min_nu",
                                backoff=backoff, recentre=recentre, form=form)
@@ -177,7 +177,7 @@ def h2syn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float 
         diag.update(d.diagnostics)
         status = "ok" if d.stable else "unstable"
     t1 = time.perf_counter()
-    stable = bool(hinf_lmi.is_stable(cl))
+    stable = bool(is_stable(cl))
     if not stable:
         status = "unstable"
     elif not h2 <= nu_bound * (1 + H2_VERIFY_RTOL):

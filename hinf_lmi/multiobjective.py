@@ -75,17 +75,17 @@ import control as ct
 import cvxpy as cp
 import numpy as np
 
-import hinf_lmi
-
 from .errors import DiscreteTimeError, InfeasibleError, InputError, SolverError
 from .gramian import h2norm
+from .norms import hinf_norm, is_stable
+from .plant import PlantBlocks, split_plant
 from .regions import DESIGN_MARGIN, PoleRegion
+from .verify import closed_loop
 
 __all__ = [
     "OBJECTIVES",
     "VERIFY_RTOL",
     "MultiObjectiveDesign",
-    "PlantData",
     "ScaledPlant",
     "clear_compiled_cache",
     "h2hinfsyn",
@@ -128,31 +128,11 @@ OBJECTIVES = ("min_gamma", "min_nu", "weighted")
 # ----------------------------------------------------------------------------------------------------------
 # plant data
 # ----------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PlantData:
-    """The partitioned matrices of a generalized plant (inputs ``[w; u]``, outputs ``[z; y]``)."""
-
-    A: np.ndarray
-    B1: np.ndarray
-    B2: np.ndarray
-    C1: np.ndarray
-    C2: np.ndarray
-    D11: np.ndarray
-    D12: np.ndarray
-    D21: np.ndarray
-    D22: np.ndarray
-
-    @property
-    def dims(self) -> tuple[int, int, int, int, int]:
-        """``(n, nw, nu, nz, ny)``."""
-        return (self.A.shape[0], self.B1.shape[1], self.B2.shape[1], self.C1.shape[0], self.C2.shape[0])
-
-
 def _is_int(v: Any) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
-def split_generalized_plant(P: Any, nmeas: int, ncon: int) -> PlantData:
+def split_generalized_plant(P: Any, nmeas: int, ncon: int) -> PlantBlocks:
     """Validate a continuous-time generalized plant and split it into its blocks.
 
     Raises
@@ -179,9 +159,7 @@ def split_generalized_plant(P: Any, nmeas: int, ncon: int) -> PlantData:
             kind = "outputs" if name == "nmeas" else "inputs"
             raise InputError(f"{name}={v!r} is invalid: it must be an integer in [1, {total - 1}] (P has {total} "
                              f"{kind}, and at least one must be left for w/z)")
-    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
-    return PlantData(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], C2=C[nz:], D11=D[:nz, :nw], D12=D[:nz, nw:],
-                     D21=D[nz:, :nw], D22=D[nz:, nw:])
+    return split_plant(ct.ss(A, B, C, D), nmeas, ncon)
 
 
 def _channel(channel: Any, name: str, nw: int, nz: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
@@ -218,7 +196,7 @@ class ScaledPlant:
     """A plant in well-conditioned coordinates: ``s = omega0·s̃``, ``x = diag(t) x̃``, ``u = diag(su) ũ``,
     ``y = diag(sy) ỹ``.  ``data`` holds the scaled blocks (with ``D22`` scaled as well)."""
 
-    data: PlantData
+    data: PlantBlocks
     omega0: float
     t: np.ndarray
     su: np.ndarray
@@ -229,7 +207,7 @@ def _pow2(x: np.ndarray) -> np.ndarray:
     return np.exp2(np.round(np.log2(x)))
 
 
-def scale_plant(p: PlantData, omega0: float | None = None) -> ScaledPlant:
+def scale_plant(p: PlantBlocks, omega0: float | None = None) -> ScaledPlant:
     """Frequency, input/output and diagonal state scaling of a plant (see the module docstring).
 
     ``omega0`` defaults to the largest ``|eig(A)|`` rounded to a power of 2 (the scaled poles then lie in the unit
@@ -268,7 +246,7 @@ def scale_plant(p: PlantData, omega0: float | None = None) -> ScaledPlant:
     A = A * Ti[:, None] * T[None, :]
     B1, B2 = B1 * Ti[:, None], B2 * Ti[:, None]
     C1, C2 = C1 * T[None, :], C2 * T[None, :]
-    data = PlantData(A=A, B1=B1, B2=B2, C1=C1, C2=C2, D11=D11, D12=D12, D21=D21, D22=D22)
+    data = PlantBlocks(A=A, B1=B1, B2=B2, C1=C1, C2=C2, D11=D11, D12=D12, D21=D21, D22=D22)
     return ScaledPlant(data=data, omega0=float(omega0), t=t, su=su, sy=sy)
 
 
@@ -520,7 +498,7 @@ def _solve(comp: _Compiled, tol: float = SOLVER_TOL) -> dict:
     return out
 
 
-def _set_params(comp: _Compiled, d: PlantData, hinf, h2, region: PoleRegion | None, values: dict) -> None:
+def _set_params(comp: _Compiled, d: PlantBlocks, hinf, h2, region: PoleRegion | None, values: dict) -> None:
     P = comp.params
     P["A"].value, P["B2"].value = d.A, d.B2
     if "C2" in P:
@@ -549,7 +527,7 @@ def _set_params(comp: _Compiled, d: PlantData, hinf, h2, region: PoleRegion | No
             P[k].value = v
 
 
-def _reconstruct(d: PlantData, sol: dict) -> tuple:
+def _reconstruct(d: PlantBlocks, sol: dict) -> tuple:
     """Controller ``(AK, BK, CK, DK)`` from the LMI variables (SGC eq. 27 inverted, M, N from an SVD)."""
     X, Y, Ah, Bh, Ch, DK = (sol[k] for k in ("X", "Y", "Ah", "Bh", "Ch", "Dh"))
     X, Y = _sym(X), _sym(Y)
@@ -567,7 +545,7 @@ def _reconstruct(d: PlantData, sol: dict) -> tuple:
     return AK, BK, CK, DK, float(s[0] / s[-1])
 
 
-def _reconstruct_fi(d: PlantData, sol: dict) -> tuple:
+def _reconstruct_fi(d: PlantBlocks, sol: dict) -> tuple:
     """Observer-based controller realising the full-information gain ``u = F x + L w`` exactly.
 
     ``ŵ = D21⁻¹ (y − C2 x̂)``, ``x̂' = A x̂ + B1 ŵ + B2 u``, ``u = F x̂ + L ŵ``: the estimation error obeys
@@ -602,14 +580,14 @@ def _centring_transform(sol: dict, fi: bool) -> np.ndarray | None:
         return None
 
 
-def _transform_states(d: PlantData, T: np.ndarray) -> PlantData:
+def _transform_states(d: PlantBlocks, T: np.ndarray) -> PlantBlocks:
     """The plant in the coordinates ``x = T x̃``."""
     Ti = np.linalg.inv(T)
-    return PlantData(A=Ti @ d.A @ T, B1=Ti @ d.B1, B2=Ti @ d.B2, C1=d.C1 @ T, C2=d.C2 @ T, D11=d.D11, D12=d.D12,
+    return PlantBlocks(A=Ti @ d.A @ T, B1=Ti @ d.B1, B2=Ti @ d.B2, C1=d.C1 @ T, C2=d.C2 @ T, D11=d.D11, D12=d.D12,
                      D21=d.D21, D22=d.D22)
 
 
-def _fi_applicable(d: PlantData, region: PoleRegion | None) -> tuple[bool, str]:
+def _fi_applicable(d: PlantBlocks, region: PoleRegion | None) -> tuple[bool, str]:
     """Whether the full-information form is exact: D21 square and invertible, Ã stable and in the region."""
     ny, nw = d.D21.shape
     if ny != nw:
@@ -618,7 +596,7 @@ def _fi_applicable(d: PlantData, region: PoleRegion | None) -> tuple[bool, str]:
         return False, "D21 is (nearly) singular"
     At = d.A - d.B1 @ np.linalg.solve(d.D21, d.C2)
     ev = np.linalg.eigvals(At) if At.size else np.zeros(0)
-    if ev.size and not hinf_lmi.is_stable(At):
+    if ev.size and not is_stable(At):
         return False, "A − B1·D21⁻¹·C2 is not stable"
     if region is not None and not region.contains(ev):
         return False, "an eigenvalue of A − B1·D21⁻¹·C2 lies outside the design region"
@@ -711,8 +689,8 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
     """The common engine of :func:`h2hinfsyn`, :func:`hinfsyn_region` and ``h2syn(method="lmi")``.
 
     See :func:`h2hinfsyn` for the parameters; ``omega0`` overrides the frequency scale of :func:`scale_plant`
-    (default: the better of the largest |eig(A)| and the geometric mean of the extreme ones), ``recentre`` is the number of stage-1 re-solves in
-    centred coordinates (0 for speed).
+    (default: the better of the largest |eig(A)| and the geometric mean of the extreme ones), ``recentre`` is the
+    number of stage-1 re-solves in centred coordinates (0 for speed).
     """
     t0 = time.perf_counter()
     data = split_generalized_plant(P, nmeas, ncon)
@@ -881,10 +859,10 @@ def multiobjective_lmi(P: Any, nmeas: int, ncon: int, *, hinf_channel: Any = Non
     K = ct.ss(*Kt)
     g_bound = float(sol["gamma"]) if hinf is not None else math.nan
     nu_bound = math.sqrt(max(float(np.trace(sol["Q"])), 0.0) * w0) if h2 is not None else math.nan
-    cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
+    cl = closed_loop(P, K, nmeas, ncon)
     poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, dtype=complex)
-    stable = bool(hinf_lmi.is_stable(cl))
-    gamma = hinf_lmi.hinf_norm(_subsystem(cl, hinf))[0] if hinf is not None else math.nan
+    stable = bool(is_stable(cl))
+    gamma = hinf_norm(_subsystem(cl, hinf))[0] if hinf is not None else math.nan
     nu = h2norm(_subsystem(cl, h2)) if h2 is not None else math.nan
     in_region = True if region is None else region.contains(poles)
     failures = []

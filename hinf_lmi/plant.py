@@ -120,6 +120,11 @@ class PlantBlocks:
         """Number of measurements y."""
         return self.C2.shape[0]
 
+    @property
+    def dims(self) -> tuple[int, int, int, int, int]:
+        """``(n, nw, nu, nz, ny)``."""
+        return (self.n, self.nw, self.nu, self.nz, self.ny)
+
 
 def split_plant(P: Any, nmeas: int, ncon: int) -> PlantBlocks:
     """Partition a generalized plant into its named blocks.

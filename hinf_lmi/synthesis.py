@@ -20,7 +20,9 @@ from .assumptions import check_assumptions
 from .errors import DiscreteTimeError, InfeasibleError, InputError, SolverError
 from .methods import get_method, method_names
 from .methods.base import Problem, Solution
+from .multiobjective import hinfsyn_region
 from .plant import GeneralizedPlant, generalized_plant, split_plant
+from .regions import PoleRegion
 from .tolerances import GAMMA_BELOW_OPT_RTOL
 from .verify import HinfDesign, Verification, verify_controller
 
@@ -234,6 +236,24 @@ def _hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str, backoff: float, solv
                       omega_max=float(om))
 
 
+def _region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_aug: float) -> HinfDesign:
+    """A mixed-sensitivity design with a pole region, as a :class:`HinfDesign` (the region design's own
+    verification — stability, achieved norm ≤ bound, poles in the region — plus the fast-pole rule)."""
+    t0 = time.perf_counter()
+    check = check_assumptions(gp.P, gp.nmeas, gp.ncon)
+    md = hinfsyn_region(gp.P, gp.nmeas, gp.ncon, region, backoff=backoff)
+    ver = verify_controller(gp.P, gp.nmeas, gp.ncon, md.K, md.gamma_bound, gp.omega_max)
+    status = md.status if md.status != "ok" else ver.status
+    diag = {**check, **md.diagnostics, **ver.diagnostics(), "region": region.describe(),
+            "poles_in_region": bool(md.poles_in_region), "path": f"pole region ({md.diagnostics.get('form')})"}
+    timings = {**md.timings, "setup": t_aug + md.timings.get("setup", 0.0),
+               "total": t_aug + time.perf_counter() - t0}
+    return HinfDesign(K=md.K, gamma_opt=float(md.gamma_opt), gamma=float(md.gamma), closed_loop=md.closed_loop,
+                      method="lmi", status=status, timings=timings, diagnostics=diag, gamma_b=float(md.gamma_bound),
+                      stable=bool(md.stable), controller_order=md.K.nstates,
+                      max_controller_pole=ver.max_controller_pole, omega_max=float(gp.omega_max))
+
+
 def _verify(P: Any, nmeas: int, ncon: int, sol: Solution, omega_max: float,
             D22: np.ndarray) -> tuple[Verification, float]:
     """The verification of a method's controller on the original plant, and its time (s)."""
@@ -244,7 +264,7 @@ def _verify(P: Any, nmeas: int, ncon: int, sol: Solution, omega_max: float,
 
 def mixsyn(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "lmi", backoff: float = 1.01,
            solver: str = "CLARABEL", solver_opts: dict | None = None, gamma: float | None = None,
-           integrator_shift: float | None = None) -> HinfDesign:
+           integrator_shift: float | None = None, region: PoleRegion | None = None) -> HinfDesign:
     """Mixed-sensitivity H∞ design, minimising ``‖[W1 S; W2 K S; W3 T]‖∞`` (seed paper §4.4, Fig. 5).
 
     Parameters
@@ -257,6 +277,11 @@ def mixsyn(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "lm
         As for :func:`hinfsyn`.
     integrator_shift : float, optional
         Move imaginary-axis weight poles to ``-integrator_shift``.
+    region : PoleRegion, optional
+        Keep every closed-loop pole in this LMI region (Chilali & Gahinet 1996; ``method="lmi"`` only): the design
+        is then :func:`hinf_lmi.multiobjective.hinfsyn_region`, with one common Lyapunov matrix for the H∞ bound
+        and the region (conservative: γ_opt is an upper bound of the region-constrained optimum).
+        ``diagnostics["poles_in_region"]`` reports the membership test and ``status`` is "ok" only when it holds.
 
     Returns
     -------
@@ -272,8 +297,16 @@ def mixsyn(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "lm
     (4.9748, 'ok')
     """
     _check_arguments(method, backoff, solver, solver_opts, gamma)
+    if region is not None and not isinstance(region, PoleRegion):
+        raise InputError(f"region must be a hinf_lmi.PoleRegion (e.g. PoleRegion.parse('damping=0.7')), "
+                         f"got {type(region).__name__}")
+    if region is not None and (method != "lmi" or gamma is not None or solver_opts):
+        raise InputError("a pole region is an LMI constraint: use method='lmi' without gamma or solver_opts "
+                         "(the region design chooses its own γ)")
     t0 = time.perf_counter()
     gp: GeneralizedPlant = generalized_plant(G, W1, W2, W3, integrator_shift=integrator_shift)
     t_aug = time.perf_counter() - t0
+    if region is not None:
+        return _region_design(gp, region, backoff, t_aug)
     return _hinfsyn(gp.P, gp.nmeas, gp.ncon, method=method, backoff=backoff, solver=solver,
                     solver_opts=solver_opts, gamma=gamma, check=True, omega_max=gp.omega_max, extra_setup=t_aug)

@@ -17,7 +17,7 @@ from hinf_lmi.gramian import h2norm
 from hinf_lmi.multiobjective import VERIFY_RTOL, h2hinfsyn, hinfsyn_region
 from hinf_lmi.regions import PoleRegion
 
-DATA = Path(__file__).resolve().parent / "data" / "scherer_ex7.json"
+DATA = Path(__file__).resolve().parents[1] / "data" / "scherer_ex7.json"
 
 #: SB10AD's γ_opt on Example 7 (tests/data/scherer_ex7.json) is reproduced by hinfsyn(method="riccati") to this.
 RICCATI_RTOL = 1e-6
@@ -346,3 +346,30 @@ def test_full_information_and_sgc_forms_agree(paper_plant):
     # Example 7: A − B1 D21⁻¹ C2 is unstable, so the full-information form does not apply
     with pytest.raises(InputError, match="form='fi' does not apply"):
         hinfsyn_region(_ex7("hinf"), 1, 1, form="fi")
+
+
+def test_mixsyn_with_a_region_is_a_verified_design_no_better_than_without(paper_problem):
+    """``mixsyn(..., region=...)``: poles in the region by the membership test, achieved γ within its bound, and
+    γ_opt at least the unconstrained optimum (up to the LMI solver's tolerance)."""
+    from hinf_lmi import PoleRegion, mixsyn
+
+    region = PoleRegion(damping=0.7, radius=2 * np.pi * 500)
+    plain = mixsyn(*paper_problem)
+    d = mixsyn(*paper_problem, region=region)
+    assert d.status == "ok" and d.diagnostics["poles_in_region"]
+    assert region.contains(np.linalg.eigvals(d.closed_loop.A))
+    assert d.gamma <= d.gamma_b * (1 + 1e-6)
+    assert d.gamma_opt >= plain.gamma_opt * (1 - REGION_GAMMA_RTOL)
+
+
+#: The region design's γ_opt and the plain LMI route's are separate conic solves, each accurate to about 1e-6.
+REGION_GAMMA_RTOL = 1e-5
+
+
+def test_mixsyn_region_arguments_are_checked(paper_problem):
+    from hinf_lmi import PoleRegion, mixsyn
+
+    with pytest.raises(InputError, match="region must be a hinf_lmi.PoleRegion"):
+        mixsyn(*paper_problem, region="damping=0.7")
+    with pytest.raises(InputError, match="method='lmi'"):
+        mixsyn(*paper_problem, method="riccati", region=PoleRegion(damping=0.7))

@@ -17,7 +17,7 @@ from hinf_lmi.errors import DiscreteTimeError, InputError
 from hinf_lmi.gramian import h2norm
 from hinf_lmi.h2 import H2_VERIFY_RTOL, h2syn
 
-DATA = Path(__file__).resolve().parent / "data" / "scherer_ex7.json"
+DATA = Path(__file__).resolve().parents[1] / "data" / "scherer_ex7.json"
 
 #: Gramian H2 norm vs the frequency integral (1/2π)∫‖G(jω)‖_F² dω by adaptive quadrature (quad's own accuracy).
 FREQ_INTEGRAL_RTOL = 1e-6
