@@ -1,0 +1,731 @@
+"""Discrete-time H∞ synthesis: Riccati (SLICOT SB10DD) and LMI (discrete bounded-real lemma) routes.
+
+Riccati route
+    SB10DD (Green & Limebeer, *Linear Robust Control*, 1995, ch. 8; Petkov, Gu & Konstantinov, Leicester
+    report 99-8, 1999) computes the suboptimal controller for a given γ.  SB10DD has no γ-iteration, so γ_opt
+    is found by bisection on a *verified* feasibility test: SB10DD succeeds, its Riccati solutions X and Z are
+    positive semidefinite, and the controller it returns gives a Schur-stable closed loop of discrete H∞ norm
+    ≤ γ.  SB10DD on its own is not a monotone test: on its documentation example it returns controllers for
+    γ ∈ [24, 85] although Z is indefinite there and the loop is unstable (γ_opt ≈ 111.29).
+
+LMI route
+    The discrete bounded-real lemma: ``A_cl`` is Schur-stable and ``‖T_zw‖∞ < γ`` iff some ``𝒫 > 0`` gives
+    ``[𝒫⁻¹, A_cl, B_cl, 0; A_clᵀ, 𝒫, 0, C_clᵀ; B_clᵀ, 0, γI, D_clᵀ; 0, C_cl, D_cl, γI] > 0``.  With the
+    linearising change of variables of Scherer, Gahinet & Chilali (IEEE TAC 42(7), 1997, §IV; discrete form as
+    in de Oliveira, Geromel & Bernussou, IJC 75(9), 2002) — ``𝒫 = [X, N; Nᵀ, ·]``, ``𝒫⁻¹ = [Y, M; Mᵀ, ·]``,
+    ``NMᵀ = I − XY`` and the new controller variables ``Â, B̂, Ĉ, D̂`` — the condition becomes one LMI in
+    ``(X, Y, Â, B̂, Ĉ, D̂, γ)``, linear in γ:
+
+    .. math::
+
+        \\begin{bmatrix} \\mathbf{X} & \\mathcal{A} & \\mathcal{B} & 0 \\\\
+        \\mathcal{A}^T & \\mathbf{X} & 0 & \\mathcal{C}^T \\\\
+        \\mathcal{B}^T & 0 & \\gamma I & \\mathcal{D}^T \\\\
+        0 & \\mathcal{C} & \\mathcal{D} & \\gamma I \\end{bmatrix} \\succ 0,\\qquad
+        \\mathbf{X} = \\begin{bmatrix} Y & I \\\\ I & X\\end{bmatrix},
+
+    ``𝒜 = [AY + B₂Ĉ, A + B₂D̂C₂; Â, XA + B̂C₂]``, ``ℬ = [B₁ + B₂D̂D₂₁; XB₁ + B̂D₂₁]``,
+    ``𝒞 = [C₁Y + D₁₂Ĉ, C₁ + D₁₂D̂C₂]``, ``𝒟 = D₁₁ + D₁₂D̂D₂₁``.  γ_opt is the minimum of γ (one SDP, no
+    bisection) — computed in the equivalent projected form of Gahinet & Apkarian (IJRNC 4(4), 1994, Thm 5.3)
+    in ``(R, S, γ)`` only, which is smaller and better conditioned.  The controller is rebuilt from a second SDP at ``γ_b = backoff·γ_opt`` that maximises α in
+    ``[Y, αI; αI, X] ⪰ 0`` under a trace bound, which keeps ``I − XY`` away from singular; then
+    ``D_K = D̂``, ``C_K = (Ĉ − D_K C₂Y) M⁻ᵀ``, ``B_K = N⁻¹(B̂ − XB₂D_K)`` and
+    ``A_K = N⁻¹(Â − X(A + B₂D_KC₂)Y − NB_KC₂Y − XB₂C_KMᵀ) M⁻ᵀ``.  A plant with ``D22 ≠ 0`` is handled by the
+    loop shift ``K = K₀(I + D₂₂K₀)⁻¹``.
+
+Every controller is verified outside the method that produced it (as :func:`hinf_lmi.hinfsyn` does): the closed
+loop is formed from the original plant, its Schur stability is checked and its discrete H∞ norm computed by
+:func:`hinf_lmi.discrete_norm.hinf_norm_discrete`; ``status == "ok"`` only when the loop is stable and the
+achieved norm is ``≤ γ_b·(1 + 1e-6)``.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from typing import Any
+
+import control as ct
+import numpy as np
+import scipy.linalg as sla
+
+import hinf_lmi
+from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_radius
+from hinf_lmi.errors import (DimensionError, DiscreteTimeError, InfeasibleError, InputError, RankConditionError,
+                             SolverError)
+
+#: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
+GAMMA_VERIFY_RTOL = 1e-6
+#: Relative width at which the γ bisection on SB10DD feasibility stops.
+BISECTION_RTOL = 1e-8
+#: Upper limit of the bisection's bracket search (γ beyond this is treated as "no stabilising controller").
+GAMMA_MAX = 1e12
+#: Riccati solutions X, Z count as positive semidefinite when λ_min ≥ −PSD_RTOL·max(1, ‖·‖).
+PSD_RTOL = 1e-9
+#: Rank decisions on D12, D21 use this relative tolerance on singular values.
+RANK_RTOL = 1e-10
+#: Clarabel tolerance of the LMI route (gap and feasibility).
+LMI_TOL = 1e-9
+#: "auto" LMI form: the z-domain LMIs are used only when every plant pole is at least this far from z = 1
+#: (fast sampling puts poles near 1, where A·R·Aᵀ − R cancels and Clarabel fails on the z-domain SDP).
+Z_FORM_MIN_DISTANCE = 1e-2
+LMI_FORMS = ("auto", "z", "bilinear")
+#: The controller SDP keeps trace(X) + trace(Y) below this multiple of its value at the γ-optimum.
+TRACE_FACTOR = 10.0
+
+METHODS = ("riccati", "lmi")
+
+__all__ = ["hinfsyn_discrete", "mixsyn_discrete", "discrete_generalized_plant", "closed_loop_discrete",
+           "sb10dd_feasible", "bilinear_to_discrete"]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# input checks and plumbing
+# ----------------------------------------------------------------------------------------------------------
+def _is_discrete(sys: Any) -> bool:
+    dt = getattr(sys, "dt", None)
+    return dt is not None and dt is not True and dt is not False and float(dt) > 0
+
+
+def _check_plant(P: Any, nmeas: Any, ncon: Any) -> float:
+    if not isinstance(P, ct.StateSpace):
+        raise InputError(f"P must be a discrete-time control.StateSpace generalized plant, not {type(P).__name__}")
+    if not _is_discrete(P):
+        raise DiscreteTimeError(f"P is continuous-time (dt={P.dt!r}): hinfsyn_discrete needs a sampled plant; "
+                                "discretise it (control.c2d(P, Ts, 'zoh')) or use hinf_lmi.hinfsyn")
+    if not np.isfinite(float(P.dt)):
+        raise InputError(f"P.dt must be a finite sample time, got {P.dt!r}")
+    for M in (P.A, P.B, P.C, P.D):
+        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+            raise InputError("P has non-finite entries: give finite numbers")
+    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InputError(f"{label} must be an integer (the number of measurements / controls), got {k!r}")
+    if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
+        raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
+                         f"nmeas={nmeas}")
+    return float(P.dt)
+
+
+def _split(P: ct.StateSpace, nmeas: int, ncon: int) -> tuple[np.ndarray, ...]:
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    nw = B.shape[1] - ncon
+    nz = C.shape[0] - nmeas
+    return A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw], D[nz:, nw:]
+
+
+def _rank(M: np.ndarray) -> int:
+    s = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
+    return int(np.sum(s > RANK_RTOL * max(1.0, s[0]))) if s.size else 0
+
+
+def _check_ranks(D12: np.ndarray, D21: np.ndarray) -> None:
+    if _rank(D12) < D12.shape[1]:
+        raise RankConditionError("D12 does not have full column rank (no direct penalty on every control input): "
+                                 "add a weight on u (W2 with a nonzero feedthrough)")
+    if _rank(D21) < D21.shape[0]:
+        raise RankConditionError("D21 does not have full row rank (a measurement without direct noise): add "
+                                 "measurement noise to w (a small identity feedthrough)")
+
+
+def closed_loop_discrete(P: ct.StateSpace, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpace:
+    """Lower LFT ``F_l(P, K)`` of a discrete plant and controller with the same sample time.
+
+    Raises
+    ------
+    InputError
+        ``P`` and ``K`` have different sample times (or one of them is continuous).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]], 0.1)
+    >>> cl = closed_loop_discrete(P, ct.ss([], [], [], [[-0.25]], 0.1), 1, 1)
+    >>> round(float(cl.A[0, 0]), 6), cl.dt
+    (0.25, 0.1)
+    """
+    if not isinstance(K, ct.StateSpace):
+        raise InputError(f"K must be a control.StateSpace, not {type(K).__name__}")
+    if not (_is_discrete(P) and _is_discrete(K)) or not np.isclose(float(P.dt), float(K.dt), rtol=1e-12):
+        raise InputError(f"plant and controller have different sample times (P.dt={P.dt!r}, K.dt={K.dt!r}): "
+                         "discretise both at the same rate")
+    cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
+    return ct.ss(cl.A, cl.B, cl.C, cl.D, P.dt)
+
+
+def _ss(AK, BK, CK, DK, dt, nmeas, ncon) -> ct.StateSpace:
+    AK = np.atleast_2d(np.asarray(AK, dtype=float))
+    nk = AK.shape[0] if AK.size else 0
+    return ct.ss(AK.reshape(nk, nk), np.asarray(BK, dtype=float).reshape(nk, nmeas),
+                 np.asarray(CK, dtype=float).reshape(ncon, nk), np.asarray(DK, dtype=float).reshape(ncon, nmeas),
+                 dt)
+
+
+def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace]:
+    cl = closed_loop_discrete(P, K, nmeas, ncon)
+    g, _ = hinf_norm_discrete(cl)
+    return bool(np.isfinite(g)), float(g), cl
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Riccati route (SB10DD)
+# ----------------------------------------------------------------------------------------------------------
+def _sb10dd(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float):
+    from slycot import sb10dd
+    from slycot.exceptions import SlycotArithmeticError, SlycotParameterError
+
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    n, m = B.shape
+    p = C.shape[0]
+    try:
+        out = sb10dd(n, m, p, ncon, nmeas, float(gamma), A, B, C, D)
+    except SlycotArithmeticError as exc:
+        return None, str(exc).strip().splitlines()[-1] if str(exc).strip() else "SB10DD failed"
+    except SlycotParameterError as exc:  # pragma: no cover - argument checks are done before
+        raise InputError(f"SB10DD rejected the plant: {exc}") from exc
+    return out, ""
+
+
+def _psd(M: np.ndarray) -> bool:
+    if M.size == 0:
+        return True
+    S = 0.5 * (M + M.T)
+    ev = np.linalg.eigvalsh(S)
+    return bool(ev[0] >= -PSD_RTOL * max(1.0, float(np.max(np.abs(ev)))))
+
+
+def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tuple[bool, dict]:
+    """Verified feasibility of γ for SB10DD: success, ``X ⪰ 0``, ``Z ⪰ 0``, stable loop with norm ≤ γ.
+
+    Returns
+    -------
+    feasible : bool
+    info : dict
+        ``reason`` (why not), ``controller`` (the SB10DD matrices when it returned any), ``norm`` and
+        ``rcond``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]], 1.0)
+    >>> sb10dd_feasible(P, 1, 1, 10.0)[0], sb10dd_feasible(P, 1, 1, 0.5)[0]
+    (True, False)
+    """
+    out, why = _sb10dd(P, nmeas, ncon, gamma)
+    if out is None:
+        return False, {"reason": why}
+    _, AK, BK, CK, DK, X, Z, rcond = out
+    info = {"controller": (AK, BK, CK, DK), "rcond": np.asarray(rcond).tolist()}
+    if not (_psd(X) and _psd(Z)):
+        info["reason"] = "SB10DD returned an indefinite Riccati solution (X or Z not ⪰ 0): γ is not admissible"
+        return False, info
+    K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
+    stable, g, _ = _norm_of_loop(P, K, nmeas, ncon)
+    info["norm"] = g
+    if not stable:
+        info["reason"] = "the SB10DD controller does not stabilise the loop"
+        return False, info
+    if g > gamma * (1 + GAMMA_VERIFY_RTOL):
+        info["reason"] = f"the SB10DD controller achieves {g:.10g} > γ"
+        return False, info
+    return True, info
+
+
+def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int]:
+    nw = P.ninputs - ncon
+    nz = P.noutputs - nmeas
+    A = np.asarray(P.A, dtype=float)
+    hi = 1.0
+    if spectral_radius(A) < 1.0:
+        P11 = ct.ss(A, np.asarray(P.B)[:, :nw], np.asarray(P.C)[:nz], np.asarray(P.D)[:nz, :nw], P.dt)
+        g11 = hinf_norm_discrete(P11)[0]
+        hi = max(2.0 * g11, 1e-6)
+    calls = 0
+    while True:
+        calls += 1
+        ok, _ = sb10dd_feasible(P, nmeas, ncon, hi)
+        if ok:
+            break
+        hi *= 10.0
+        if hi > GAMMA_MAX:
+            raise InfeasibleError(f"no γ ≤ {GAMMA_MAX:g} is feasible for SB10DD: the plant has no stabilising "
+                                  "controller or violates the H∞ assumptions (stabilizability, no unit-circle "
+                                  "zeros of P12 / P21)")
+    # lower bound: σ̄ of the part of D11 no controller can touch is a lower bound; 0 is always safe
+    lo = 0.0
+    while hi - lo > BISECTION_RTOL * hi:
+        mid = 0.5 * (lo + hi) if lo > 0 or hi < 1e-3 else (np.sqrt(max(lo, 1e-3 * hi) * hi))
+        calls += 1
+        if sb10dd_feasible(P, nmeas, ncon, mid)[0]:
+            hi = mid
+        else:
+            lo = mid
+    return float(hi), calls
+
+
+# ----------------------------------------------------------------------------------------------------------
+# LMI route (discrete bounded-real lemma, change of variables)
+# ----------------------------------------------------------------------------------------------------------
+def _gamma_problem(A, B1, B2, C1, C2, D11, D12, D21):
+    """Gahinet–Apkarian's projected LMIs (discrete form, IJRNC 4, 1994, Thm 5.3) in (R, S, γ): minimise γ."""
+    import cvxpy as cp
+
+    n = A.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    NR = sla.null_space(np.hstack([B2.T, D12.T]))
+    NS = sla.null_space(np.hstack([C2, D21]))
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
+    TR = sla.block_diag(NR, np.eye(nw))
+    TS = sla.block_diag(NS, np.eye(nz))
+    MR = cp.bmat([[A @ R @ A.T - R, A @ R @ C1.T, B1],
+                  [C1 @ R @ A.T, -g * np.eye(nz) + C1 @ R @ C1.T, D11],
+                  [B1.T, D11.T, -g * np.eye(nw)]])
+    MS = cp.bmat([[A.T @ S @ A - S, A.T @ S @ B1, C1.T],
+                  [B1.T @ S @ A, -g * np.eye(nw) + B1.T @ S @ B1, D11.T],
+                  [C1, D11, -g * np.eye(nz)]])
+    LR = TR.T @ MR @ TR
+    LS = TS.T @ MS @ TS
+    cons = [0.5 * (LR + LR.T) << 0, 0.5 * (LS + LS.T) << 0, cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> 0]
+    return cp.Problem(cp.Minimize(g), cons), {"R": R, "S": S, "g": g}
+
+
+def _controller_problem(A, B1, B2, C1, C2, D11, D12, D21, gamma: float, trace_bound: float):
+    """The change-of-variables BRL at fixed γ, maximising α in [Y, αI; αI, X] ⪰ 0 (module docstring)."""
+    import cvxpy as cp
+
+    n = A.shape[0]
+    nw, nu = B1.shape[1], B2.shape[1]
+    nz, ny = C1.shape[0], C2.shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((n, n), symmetric=True)
+    Ah = cp.Variable((n, n))
+    Bh = cp.Variable((n, ny))
+    Ch = cp.Variable((nu, n))
+    Dh = cp.Variable((nu, ny))
+    alpha = cp.Variable()
+    In = np.eye(n)
+    XX = cp.bmat([[Y, In], [In, X]])
+    AA = cp.bmat([[A @ Y + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, X @ A + Bh @ C2]])
+    BB = cp.vstack([B1 + B2 @ Dh @ D21, X @ B1 + Bh @ D21])
+    CC = cp.hstack([C1 @ Y + D12 @ Ch, C1 + D12 @ Dh @ C2])
+    DD = D11 + D12 @ Dh @ D21
+    Z2nz = np.zeros((2 * n, nz))
+    M = cp.bmat([[XX, AA, BB, Z2nz],
+                 [AA.T, XX, np.zeros((2 * n, nw)), CC.T],
+                 [BB.T, np.zeros((nw, 2 * n)), gamma * np.eye(nw), DD.T],
+                 [Z2nz.T, CC, DD, gamma * np.eye(nz)]])
+    cons = [0.5 * (M + M.T) >> 0, cp.bmat([[Y, alpha * In], [alpha * In, X]]) >> 0, alpha >= 1.0,
+            cp.trace(X) + cp.trace(Y) <= trace_bound]
+    prob = cp.Problem(cp.Maximize(alpha), cons)
+    return prob, {"X": X, "Y": Y, "Ah": Ah, "Bh": Bh, "Ch": Ch, "Dh": Dh, "alpha": alpha}
+
+
+def _solve(prob, what: str) -> None:
+    import cvxpy as cp
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "solution may be inaccurate": the status is recorded
+            prob.solve(solver=cp.CLARABEL, tol_gap_abs=LMI_TOL, tol_gap_rel=LMI_TOL, tol_feas=LMI_TOL)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Clarabel failed on the {what} SDP: {exc}") from exc
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        raise SolverError(f"Clarabel returned {prob.status!r} on the {what} SDP; the problem may be badly scaled "
+                          "(balance the plant realisation) or infeasible")
+
+
+def _state_scaling(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Diagonal state scaling ``s`` (x = diag(s) x̃) balancing |A| + b cᵀ, b, c the row/column sums of |B|, |C|."""
+    if A.size == 0:
+        return np.ones(0)
+    M = np.abs(A) + np.outer(np.abs(B).sum(axis=1), np.abs(C).sum(axis=0))
+    _, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
+    return np.asarray(sc, dtype=float)
+
+
+def _lmi_design(P0: ct.StateSpace, nmeas: int, ncon: int, backoff: float, gamma: float | None) -> dict:
+    A, B1, B2, C1, C2, D11, D12, D21, _ = _split(P0, nmeas, ncon)
+    n = A.shape[0]
+    s = _state_scaling(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
+    Ti, T = np.diag(1.0 / s), np.diag(s)
+    A, B1, B2, C1, C2 = Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T
+    t0 = time.perf_counter()
+    prob, v = _gamma_problem(A, B1, B2, C1, C2, D11, D12, D21)
+    _solve(prob, "γ-minimisation")
+    gamma_opt = float(v["g"].value)
+    t_gamma = time.perf_counter() - t0
+    tr0 = float(np.trace(v["R"].value) + np.trace(v["S"].value))
+    gb = backoff * gamma_opt if gamma is None else float(gamma)
+    if gamma is not None and gamma < gamma_opt * (1 - 1e-6):
+        raise InfeasibleError(f"gamma={gamma:.6g} is below the LMI optimum γ_opt={gamma_opt:.6g}: "
+                              "choose gamma ≥ γ_opt")
+    t1 = time.perf_counter()
+    prob2, w = _controller_problem(A, B1, B2, C1, C2, D11, D12, D21, gb, TRACE_FACTOR * max(tr0, 2.0 * n))
+    _solve(prob2, f"controller (γ_b = {gb:.6g})")
+    X, Y = w["X"].value, w["Y"].value
+    X, Y = 0.5 * (X + X.T), 0.5 * (Y + Y.T)
+    Ah, Bh, Ch, Dh = (np.asarray(w[k].value) for k in ("Ah", "Bh", "Ch", "Dh"))
+    U, sig, Vt = np.linalg.svd(np.eye(n) - X @ Y)
+    N = U * np.sqrt(sig)          # N Mᵀ = I − XY
+    Mm = Vt.T * np.sqrt(sig)
+    DK = Dh
+    CK = np.linalg.solve(Mm, (Ch - DK @ C2 @ Y).T).T
+    BK = np.linalg.solve(N, Bh - X @ B2 @ DK)
+    inner = Ah - X @ (A + B2 @ DK @ C2) @ Y - N @ BK @ C2 @ Y - X @ B2 @ CK @ Mm.T
+    AK = np.linalg.solve(Mm, np.linalg.solve(N, inner).T).T
+    t_ctrl = time.perf_counter() - t1
+    return {"gamma_opt": gamma_opt, "gamma_b": gb, "K": (AK, BK, CK, DK),
+            "timings": {"gamma_solve": t_gamma, "controller_solve": t_ctrl},
+            "diagnostics": {"alpha": float(w["alpha"].value), "cond_I_minus_XY": float(sig[0] / sig[-1]),
+                            "solver_status": (prob.status, prob2.status)}}
+
+
+def bilinear_to_discrete(sys: ct.StateSpace, dt: float) -> ct.StateSpace:
+    """Inverse of :func:`hinf_lmi.discrete_norm.bilinear_to_continuous`: ``H_d(z) = H_c((z − 1)/(z + 1))``.
+
+    ``A = (I − A_c)⁻¹(I + A_c)``, ``B = √2 (I − A_c)⁻¹B_c``, ``C = √2 C_c(I − A_c)⁻¹``,
+    ``D = D_c + C_c(I − A_c)⁻¹B_c``; defined unless ``A_c`` has an eigenvalue at ``s = 1``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> Hd = bilinear_to_discrete(ct.ss([[-1.0 / 3.0]], [[1.0]], [[1.0]], [[0.0]]), 0.1)
+    >>> round(float(Hd.A[0, 0]), 6), Hd.dt
+    (0.5, 0.1)
+    """
+    Ac, Bc, Cc, Dc = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    n = Ac.shape[0]
+    if n == 0:
+        return ct.ss([], [], [], Dc, dt)
+    E = np.eye(n) - Ac
+    if 1.0 / np.linalg.cond(E) < 1e-14:
+        raise InputError("the continuous system has a pole at s = 1 (it maps to z = ∞): no proper discrete image")
+    EiB = np.linalg.solve(E, Bc)
+    CEi = np.linalg.solve(E.T, Cc.T).T
+    return ct.ss(np.linalg.solve(E, np.eye(n) + Ac), np.sqrt(2.0) * EiB, np.sqrt(2.0) * CEi, Dc + Cc @ EiB, dt)
+
+
+def _bilinear_design(P: ct.StateSpace, nmeas: int, ncon: int, backoff: float, gamma: float | None) -> dict:
+    """The discrete BRL in Cayley coordinates: the plant mapped by ``z = (1 + s)/(1 − s)`` satisfies the continuous
+    BRL with the same Lyapunov matrix, so γ_opt and the controller come from :func:`hinf_lmi.hinfsyn`
+    (LMI route) on the mapped plant and the controller is mapped back by :func:`bilinear_to_discrete`."""
+    Pc = bilinear_to_continuous(P)
+    t0 = time.perf_counter()
+    d = hinf_lmi.hinfsyn(Pc, nmeas, ncon, method="lmi", backoff=backoff, gamma=gamma)
+    K = bilinear_to_discrete(d.K, float(P.dt))
+    return {"gamma_opt": d.gamma_opt, "gamma_b": d.gamma_b, "K": (K.A, K.B, K.C, K.D),
+            "timings": {"gamma_solve": d.timings.get("gamma_solve", d.timings.get("solve", 0.0)),
+                        "controller_solve": d.timings.get("controller_solve", 0.0),
+                        "continuous_total": time.perf_counter() - t0},
+            "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma}}
+
+
+def _loop_shift(Kt: tuple, D22: np.ndarray, nmeas: int, ncon: int) -> tuple:
+    """``K = K₀(I + D₂₂K₀)⁻¹`` for a controller designed on the plant with D22 set to zero."""
+    AK, BK, CK, DK = Kt
+    E = np.linalg.inv(np.eye(ncon) + DK @ D22)
+    F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
+    return AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F
+
+
+# ----------------------------------------------------------------------------------------------------------
+# public synthesis
+# ----------------------------------------------------------------------------------------------------------
+def _check_options(method: Any, backoff: Any, gamma: Any) -> None:
+    if not isinstance(method, str) or method not in METHODS:
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    if isinstance(backoff, bool) or not isinstance(backoff, (int, float, np.floating)) or not (
+            np.isfinite(backoff) and backoff > 1.0):
+        raise InputError(f"backoff must be a finite number > 1 (e.g. 1.01), got {backoff!r}")
+    if gamma is not None and (isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating))
+                              or not (np.isfinite(gamma) and gamma > 0)):
+        raise InputError(f"gamma must be a finite positive number, got {gamma!r}")
+
+
+def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "riccati", backoff: float = 1.01,
+                     *, gamma: float | None = None, lmi_form: str = "auto") -> hinf_lmi.HinfDesign:
+    """Discrete-time H∞ synthesis with independent verification of the controller.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Discrete-time generalized plant (``dt > 0``), inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Numbers of measurements (last outputs) and controls (last inputs).
+    method : {"riccati", "lmi"}
+        ``"riccati"``: γ_opt by bisection on verified SB10DD feasibility, controller from SB10DD at γ_b.
+        ``"lmi"``: γ_opt minimised in one SDP (discrete bounded-real lemma, change of variables), controller
+        from a second SDP at γ_b (see the module docstring).
+    backoff : float
+        The controller is designed at ``γ_b = backoff × γ_opt`` (> 1).
+    gamma : float, optional
+        Design at this γ instead (γ_opt is still computed; it must be ≥ γ_opt).
+    lmi_form : {"auto", "z", "bilinear"}
+        LMI route only.  ``"z"``: the z-domain LMIs of the module docstring.  ``"bilinear"``: the same discrete
+        bounded-real lemma written in Cayley coordinates (the plant mapped by ``z = (1 + s)/(1 − s)`` has the
+        same Lyapunov matrix in the continuous BRL), solved by :func:`hinf_lmi.hinfsyn` and mapped back — exact,
+        and well conditioned for fast sampling where plant poles crowd ``z = 1``.  ``"auto"`` (default): ``"z"``
+        when every pole is at least :data:`Z_FORM_MIN_DISTANCE` from ``z = 1``, else ``"bilinear"``; a Clarabel
+        failure in the z form falls back to ``"bilinear"`` (``diagnostics["lmi_form"]``, ``["z_form_error"]``).
+
+    Returns
+    -------
+    hinf_lmi.HinfDesign
+        ``K`` is a discrete ``StateSpace`` with the plant's ``dt``; ``gamma`` the achieved discrete H∞ norm;
+        ``status`` ``"ok"`` (stable, ``gamma ≤ gamma_b·(1+1e-6)``), ``"unstable"`` or ``"unverified"``.
+
+    Raises
+    ------
+    DiscreteTimeError
+        ``P`` is continuous-time.
+    InputError, RankConditionError
+        Bad arguments, rank-deficient D12 / D21.
+    InfeasibleError
+        ``gamma`` below γ_opt, or no finite γ is feasible.
+    SolverError
+        Clarabel failed (LMI route).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]], 1.0)
+    >>> d = hinfsyn_discrete(P, 1, 1)
+    >>> round(d.gamma_opt, 4), d.status, d.K.dt
+    (1.0, 'ok', 1.0)
+    """
+    _check_options(method, backoff, gamma)
+    if lmi_form not in LMI_FORMS:
+        raise InputError(f"lmi_form must be one of {LMI_FORMS}, got {lmi_form!r}")
+    dt = _check_plant(P, nmeas, ncon)
+    t0 = time.perf_counter()
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = _split(P, nmeas, ncon)
+    _check_ranks(D12, D21)
+    diag: dict = {}
+    timings: dict = {"setup": time.perf_counter() - t0}
+    if method == "riccati":
+        t1 = time.perf_counter()
+        gamma_opt, calls = _bisect_sb10dd(P, nmeas, ncon)
+        timings["gamma_solve"] = time.perf_counter() - t1
+        diag["sb10dd_calls"] = calls
+        if gamma is not None and gamma < gamma_opt * (1 - 1e-6):
+            raise InfeasibleError(f"gamma={gamma:.6g} is below γ_opt={gamma_opt:.6g} (SB10DD): choose gamma ≥ "
+                                  "γ_opt")
+        gb = backoff * gamma_opt if gamma is None else float(gamma)
+        t2 = time.perf_counter()
+        out, why = _sb10dd(P, nmeas, ncon, gb)
+        if out is None:
+            raise SolverError(f"SB10DD failed at γ_b = {gb:.10g} although γ_opt = {gamma_opt:.10g} is feasible: "
+                              f"{why}; try a larger backoff")
+        Kt = out[1:5]
+        diag["rcond"] = np.asarray(out[7]).tolist()
+        timings["controller_solve"] = time.perf_counter() - t2
+    else:
+        P0 = P
+        if np.any(D22 != 0):
+            D0 = np.asarray(P.D, dtype=float).copy()
+            D0[-nmeas:, -ncon:] = 0.0
+            P0 = ct.ss(P.A, P.B, P.C, D0, dt)
+        form = lmi_form
+        if form == "auto":
+            lam = np.linalg.eigvals(np.asarray(P.A, dtype=float)) if P.nstates else np.zeros(0)
+            form = "z" if (lam.size == 0 or np.min(np.abs(1.0 - lam)) >= Z_FORM_MIN_DISTANCE) else "bilinear"
+        if form == "z":
+            try:
+                sol = _lmi_design(P0, nmeas, ncon, backoff, gamma)
+            except SolverError as exc:
+                if lmi_form == "z":
+                    raise
+                diag["z_form_error"] = str(exc)
+                form = "bilinear"
+        if form == "bilinear":
+            sol = _bilinear_design(P0, nmeas, ncon, backoff, gamma)
+        diag["lmi_form"] = form
+        gamma_opt, gb, Kt = sol["gamma_opt"], sol["gamma_b"], sol["K"]
+        if np.any(D22 != 0):
+            Kt = _loop_shift(Kt, D22, nmeas, ncon)
+        timings.update(sol["timings"])
+        diag.update(sol["diagnostics"])
+    timings["solve"] = timings.get("gamma_solve", 0.0) + timings.get("controller_solve", 0.0)
+    t3 = time.perf_counter()
+    K = _ss(*Kt, dt, nmeas, ncon)
+    stable, g, cl = _norm_of_loop(P, K, nmeas, ncon)
+    bound = gb * (1 + GAMMA_VERIFY_RTOL)
+    if not stable:
+        status = "unstable"
+        diag["verification"] = "the closed loop is not Schur-stable"
+    elif not g <= bound:
+        status = "unverified"
+        diag["verification"] = f"achieved γ = {g:.10g} exceeds the design bound {bound:.10g}"
+    else:
+        status = "ok"
+    poles = np.linalg.eigvals(K.A) if K.nstates else np.zeros(0)
+    fastest = float(np.max(np.abs(np.log(poles + 0j)))) / dt if poles.size and np.all(poles != 0) else 0.0
+    diag["closed_loop_spectral_radius"] = spectral_radius(cl.A)
+    diag["max_controller_pole"] = fastest
+    timings["verify"] = time.perf_counter() - t3
+    timings["total"] = time.perf_counter() - t0
+    return hinf_lmi.HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=float(g), closed_loop=cl, method=method,
+                               status=status, timings=timings, diagnostics=diag, gamma_b=float(gb), stable=stable,
+                               controller_order=K.nstates, max_controller_pole=fastest, omega_max=np.pi / dt)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# mixed sensitivity
+# ----------------------------------------------------------------------------------------------------------
+def _as_dss(W: Any, name: str, dt: float | None) -> ct.StateSpace | None:
+    if W is None:
+        return None
+    if isinstance(W, (int, float, np.integer, np.floating)) and not isinstance(W, bool):
+        if dt is None:
+            raise InputError(f"{name} is a number but G gives no sample time")
+        return ct.ss([], [], [], [[float(W)]], dt)
+    if isinstance(W, ct.TransferFunction):
+        if not _is_discrete(W) and all(len(np.atleast_1d(np.squeeze(d))) == 1 for d in W.den[0]) and all(
+                len(np.atleast_1d(np.squeeze(nn))) == 1 for nn in W.num[0]):
+            # a static gain given as a continuous TransferFunction: take it at the plant's rate
+            return ct.ss([], [], [], [[float(np.squeeze(W.num[0][0]) / np.squeeze(W.den[0][0]))]], dt)
+        W = ct.ss(W)
+    if not isinstance(W, ct.StateSpace):
+        raise InputError(f"{name} must be a discrete control.TransferFunction/StateSpace or a number, "
+                         f"not {type(W).__name__}")
+    if not _is_discrete(W):
+        raise DiscreteTimeError(f"{name} is continuous-time (dt={W.dt!r}): mixsyn_discrete needs every weight "
+                                "sampled at the plant's rate (control.c2d(W, Ts, 'tustin'))")
+    if dt is not None and not np.isclose(float(W.dt), dt, rtol=1e-12):
+        raise InputError(f"{name} has sample time {W.dt} but the plant has {dt}: discretise all at the same rate")
+    for M in (W.A, W.B, W.C, W.D):
+        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+            raise InputError(f"{name} has non-finite entries")
+    if W.nstates and spectral_radius(W.A) >= 1.0:
+        raise InputError(f"{name} has a pole on or outside the unit circle (|z| = {spectral_radius(W.A):.6g}): "
+                         "weights must be stable")
+    return W
+
+
+def _balanced_blocks(S: ct.StateSpace) -> tuple[np.ndarray, ...]:
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (S.A, S.B, S.C, S.D))
+    if A.size == 0:
+        return np.zeros((0, 0)), np.zeros((0, B.shape[1] if B.ndim == 2 else D.shape[1])), \
+            np.zeros((D.shape[0], 0)), D
+    sc = _state_scaling(A, B, C)
+    return A / sc[:, None] * sc[None, :], B / sc[:, None], C * sc[None, :], D
+
+
+def discrete_generalized_plant(G: Any, W1: Any, W2: Any = None, W3: Any = None) -> Any:
+    """The discrete augmented plant of ``‖[W1 S; W2 K S; W3 T]‖∞`` (MATLAB ``augw`` convention).
+
+    ``z = [W1 e; W2 u; W3 y]``, ``e = r − G u``, ``u = K e``; inputs ``[r; u]``, outputs ``[z; e]``, states
+    ``[G, W1, W2, W3]`` (each block diagonally balanced).
+
+    Returns
+    -------
+    GeneralizedPlant-like
+        A :class:`hinf_lmi.GeneralizedPlant` with ``P``, ``nmeas``, ``ncon`` (``omega_max = π/dt``).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> G = ct.c2d(ct.tf([1.0], [1.0, 1.0]), 0.01)
+    >>> gp = discrete_generalized_plant(G, ct.c2d(ct.tf([1.0], [1.0, 0.1]), 0.01, "tustin"), 0.1)
+    >>> gp.P.nstates, gp.nmeas, gp.ncon, gp.P.dt
+    (2, 1, 1, 0.01)
+    """
+    if isinstance(G, ct.TransferFunction):
+        G = ct.ss(G)
+    if not isinstance(G, ct.StateSpace):
+        raise InputError(f"G must be a discrete control.TransferFunction or StateSpace, not {type(G).__name__}")
+    if not _is_discrete(G):
+        raise DiscreteTimeError(f"G is continuous-time (dt={G.dt!r}): discretise it (control.c2d(G, Ts, 'zoh')) "
+                                "or use hinf_lmi.mixsyn")
+    dt = float(G.dt)
+    G = _as_dss(G, "G", dt)
+    Ws = {k: _as_dss(W, k, dt) for k, W in (("W1", W1), ("W2", W2), ("W3", W3))}
+    if Ws["W1"] is None:
+        raise InputError("W1 is required (the weight on S)")
+    ny, nu = G.noutputs, G.ninputs
+    Ag, Bg, Cg, Dg = _balanced_blocks(G)
+    blocks = []
+    for k, nin in (("W1", ny), ("W2", nu), ("W3", ny)):
+        W = Ws[k]
+        if W is None:
+            continue
+        if W.ninputs != nin:
+            raise DimensionError(f"{k} has {W.ninputs} inputs, expected {nin}")
+        blocks.append((k, *_balanced_blocks(W)))
+    ng = Ag.shape[0]
+    n = ng + sum(b[1].shape[0] for b in blocks)
+    nz = sum(b[4].shape[0] for b in blocks)
+    A = np.zeros((n, n))
+    B = np.zeros((n, ny + nu))
+    C = np.zeros((nz + ny, n))
+    D = np.zeros((nz + ny, ny + nu))
+    A[:ng, :ng], B[:ng, ny:] = Ag, Bg
+    # signals as (state map, r map, u map): e = r − Cg xg − Dg u, y = Cg xg + Dg u, u = u
+    eX, eR, eU = -Cg, np.eye(ny), -Dg
+    yX, yR, yU = Cg, np.zeros((ny, ny)), Dg
+    uX, uR, uU = np.zeros((nu, ng)), np.zeros((nu, ny)), np.eye(nu)
+    sig = {"W1": (eX, eR, eU), "W2": (uX, uR, uU), "W3": (yX, yR, yU)}
+    i, r = ng, 0
+    sizes = {}
+    for k, Aw, Bw, Cw, Dw in blocks:
+        sX, sR, sU = sig[k]
+        ni, nzi = Aw.shape[0], Dw.shape[0]
+        A[i:i + ni, i:i + ni] = Aw
+        A[i:i + ni, :ng] = Bw @ sX
+        B[i:i + ni, :ny] = Bw @ sR
+        B[i:i + ni, ny:] = Bw @ sU
+        C[r:r + nzi, i:i + ni] = Cw
+        C[r:r + nzi, :ng] = Dw @ sX
+        D[r:r + nzi, :ny] = Dw @ sR
+        D[r:r + nzi, ny:] = Dw @ sU
+        sizes[k] = ni
+        i += ni
+        r += nzi
+    C[nz:, :ng], D[nz:, :ny], D[nz:, ny:] = eX, eR, eU
+    P = ct.ss(A, B, C, D, dt)
+    return hinf_lmi.GeneralizedPlant(P=P, nmeas=ny, ncon=nu, G=G, W1=Ws["W1"], W2=Ws["W2"], W3=Ws["W3"],
+                                     omega_max=np.pi / dt, state_blocks={"G": ng, **sizes})
+
+
+def mixsyn_discrete(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "riccati",
+                    backoff: float = 1.01, gamma: float | None = None, lmi_form: str = "auto") -> hinf_lmi.HinfDesign:
+    """Discrete mixed-sensitivity design, minimising ``‖[W1 S; W2 K S; W3 T]‖∞`` over the unit circle.
+
+    Parameters
+    ----------
+    G : discrete TransferFunction or StateSpace
+        The sampled plant (e.g. ``control.c2d(G, Ts, "zoh")``).
+    W1, W2, W3 : discrete TransferFunction / StateSpace, number, or None
+        Stable weights with the plant's sample time (numbers and static gains are taken at that rate).
+    method, backoff, gamma, lmi_form
+        As for :func:`hinfsyn_discrete`.
+
+    Returns
+    -------
+    hinf_lmi.HinfDesign
+        ``K`` acts as ``u = K e``, ``e = r − y``, with the plant's ``dt``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> Ts = 0.01
+    >>> G = ct.c2d(ct.tf([1.0], [1.0, 1.0]), Ts)
+    >>> d = mixsyn_discrete(G, ct.c2d(ct.tf([1.0], [1.0, 0.1]), Ts, "tustin"), 0.1)
+    >>> d.status, d.K.dt
+    ('ok', 0.01)
+    """
+    t0 = time.perf_counter()
+    _check_options(method, backoff, gamma)
+    gp = discrete_generalized_plant(G, W1, W2, W3)
+    t_aug = time.perf_counter() - t0
+    d = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method=method, backoff=backoff, gamma=gamma,
+                         lmi_form=lmi_form)
+    timings = dict(d.timings)
+    timings["setup"] += t_aug
+    timings["total"] += t_aug
+    return hinf_lmi.HinfDesign(K=d.K, gamma_opt=d.gamma_opt, gamma=d.gamma, closed_loop=d.closed_loop,
+                               method=d.method, status=d.status, timings=timings, diagnostics=d.diagnostics,
+                               gamma_b=d.gamma_b, stable=d.stable, controller_order=d.controller_order,
+                               max_controller_pole=d.max_controller_pole, omega_max=d.omega_max)
