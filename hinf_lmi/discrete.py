@@ -51,8 +51,14 @@ import scipy.linalg as sla
 
 import hinf_lmi
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_radius
-from hinf_lmi.errors import (DimensionError, DiscreteTimeError, InfeasibleError, InputError, RankConditionError,
-                             SolverError)
+from hinf_lmi.errors import (
+    DimensionError,
+    DiscreteTimeError,
+    InfeasibleError,
+    InputError,
+    RankConditionError,
+    SolverError,
+)
 
 #: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
 GAMMA_VERIFY_RTOL = 1e-6
@@ -75,8 +81,14 @@ TRACE_FACTOR = 10.0
 
 METHODS = ("riccati", "lmi")
 
-__all__ = ["hinfsyn_discrete", "mixsyn_discrete", "discrete_generalized_plant", "closed_loop_discrete",
-           "sb10dd_feasible", "bilinear_to_discrete"]
+__all__ = [
+    "bilinear_to_discrete",
+    "closed_loop_discrete",
+    "discrete_generalized_plant",
+    "hinfsyn_discrete",
+    "mixsyn_discrete",
+    "sb10dd_feasible",
+]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -207,8 +219,11 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tu
     Examples
     --------
     >>> import control as ct
-    >>> P = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]], 1.0)
-    >>> sb10dd_feasible(P, 1, 1, 10.0)[0], sb10dd_feasible(P, 1, 1, 0.5)[0]
+    >>> Ts = 1e-3                               # the seed paper's problem sampled at 1 kHz
+    >>> gp = discrete_generalized_plant(ct.c2d(ct.tf([0.0119], [1, 563.33, 1.809]), Ts),
+    ...                                 ct.c2d(ct.tf([0.09, 1], [1, 0.2]), Ts, "tustin"), 0.1,
+    ...                                 ct.c2d(ct.tf([2.522], [1, 0.23]), Ts, "tustin"))
+    >>> sb10dd_feasible(gp.P, 1, 1, 5.0)[0], sb10dd_feasible(gp.P, 1, 1, 4.9)[0]
     (True, False)
     """
     out, why = _sb10dd(P, nmeas, ncon, gamma)
@@ -490,17 +505,20 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     Examples
     --------
     >>> import control as ct
-    >>> P = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]], 1.0)
-    >>> d = hinfsyn_discrete(P, 1, 1)
+    >>> Ts = 1e-3                               # the seed paper's problem sampled at 1 kHz
+    >>> gp = discrete_generalized_plant(ct.c2d(ct.tf([0.0119], [1, 563.33, 1.809]), Ts),
+    ...                                 ct.c2d(ct.tf([0.09, 1], [1, 0.2]), Ts, "tustin"), 0.1,
+    ...                                 ct.c2d(ct.tf([2.522], [1, 0.23]), Ts, "tustin"))
+    >>> d = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon)
     >>> round(d.gamma_opt, 4), d.status, d.K.dt
-    (1.0, 'ok', 1.0)
+    (4.9748, 'ok', 0.001)
     """
     _check_options(method, backoff, gamma)
     if lmi_form not in LMI_FORMS:
         raise InputError(f"lmi_form must be one of {LMI_FORMS}, got {lmi_form!r}")
     dt = _check_plant(P, nmeas, ncon)
     t0 = time.perf_counter()
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = _split(P, nmeas, ncon)
+    *_, D12, D21, D22 = _split(P, nmeas, ncon)
     _check_ranks(D12, D21)
     diag: dict = {}
     timings: dict = {"setup": time.perf_counter() - t0}
