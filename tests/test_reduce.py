@@ -98,7 +98,7 @@ def test_coprime_factors_are_normalised_and_factor_k():
 
 
 def test_discrete_design_reduction(paper_problem):
-    G, W1, W2, W3 = paper_problem
+    G, W1, _, W3 = paper_problem
     Ts = 1e-3
     Gd, W1d, W3d = ct.c2d(G, Ts, "zoh"), ct.c2d(W1, Ts, "tustin"), ct.c2d(W3, Ts, "tustin")
     d = mixsyn_discrete(Gd, W1d, 0.1, W3d)
@@ -119,7 +119,7 @@ def test_order_out_of_range(paper, order):
 
 
 def test_order_not_integer_and_bad_method(paper):
-    G, W1, W2, W3, d = paper
+    G, W1, _, _, d = paper
     with pytest.raises(InputError, match="integer"):
         reduce(d, 2.0, G=G, W1=W1)
     with pytest.raises(InputError, match="method"):
