@@ -112,7 +112,8 @@ def makeweight(
     hf_gain: float,
     *,
     order: int = 1,
-) -> control.TransferFunction:
+    Ts: float | None = None,
+) -> control.TransferFunction | control.StateSpace:
     """Monotonic weight with given DC gain, high-frequency gain and one magnitude crossing (MATLAB semantics).
 
     Parameters
@@ -128,27 +129,55 @@ def makeweight(
     order : int, optional
         Order ``n >= 1`` of the weight (default 1).  For ``n > 1`` poles and zeros lie on two Butterworth circles,
         see the module docstring for the closed form.
+    Ts : float, optional
+        Sample time in seconds: return the discrete weight ``W(z)`` with ``W(1) = dc_gain``,
+        ``W(−1) = hf_gain`` and ``|W(e^{j freq Ts})| = mag`` (MATLAB's ``makeweight(dc, [freq, mag], hf, Ts)``;
+        ``0 < freq < π/Ts``).  It is the continuous weight designed at the prewarped frequency
+        ``(2/Ts) tan(freq Ts/2)`` and mapped by the bilinear transform ``s = (2/Ts)(z − 1)/(z + 1)`` — i.e.
+        Tustin prewarped at the crossover, which maps ``e^{j freq Ts}`` onto the continuous crossover, ``z = 1``
+        onto ``s = 0`` and ``z = −1`` onto ``s = ∞``.
 
     Returns
     -------
-    control.TransferFunction
-        The stable, minimum-phase weight, denominator monic.
+    control.TransferFunction or control.StateSpace
+        The stable, minimum-phase weight, denominator monic.  With ``Ts``: a discrete ``StateSpace`` with
+        ``dt = Ts`` — a state-space model because the z-polynomial coefficients of a transfer function cannot
+        hold poles clustered within ``ω0·Ts`` of ``z = 1`` to double precision (order 3 at ``ω0·Ts = 2e-4``
+        already loses 6e-7 of the DC gain), while ``I − A`` of the state-space model keeps them.
 
     Raises
     ------
     InputError
         If a gain is non-positive or non-finite, ``dc_gain == hf_gain``, ``mag`` is not strictly between the two
-        gains, ``order`` is not an integer ``>= 1``, or ``crossover`` is malformed.
+        gains, ``order`` is not an integer ``>= 1``, ``crossover`` is malformed, or ``Ts`` is not positive or puts
+        the crossover frequency at or above the Nyquist frequency ``π/Ts``.
 
     Examples
     --------
     The seed paper's performance weight:
 
     >>> W1 = makeweight(5, 0.984, 0.09)     # (0.09 s + 1.00025)/(s + 0.20005)
+
+    Its discrete counterpart at 1 kHz keeps the three magnitudes:
+
+    >>> W1d = makeweight(5, 0.984, 0.09, Ts=1e-3)
+    >>> [round(float(abs(W1d(z))), 6) for z in (1.0, np.exp(0.984j * 1e-3), -1.0)]  # W(1), |W(e^{jωTs})|, W(−1)
+    [5.0, 1.0, 0.09]
     """
     dc = _real_number(dc_gain, "dc_gain")
     hf = _real_number(hf_gain, "hf_gain")
     freq, mag = _parse_crossover(crossover)
+    if Ts is not None:
+        Ts = _real_number(Ts, "Ts")
+        if Ts <= 0.0:
+            raise InputError(f"makeweight: Ts must be a positive sample time in seconds (or None for a continuous "
+                             f"weight), got {Ts!r}")
+        if not freq < math.pi / Ts:
+            raise InputError(f"makeweight: the crossover frequency {freq!r} rad/s must lie below the Nyquist "
+                             f"frequency π/Ts = {math.pi / Ts:.6g} rad/s: lower it or sample faster")
+        warped = 2.0 / Ts * math.tan(freq * Ts / 2.0)
+        Wc = makeweight(dc_gain, (warped, mag), hf_gain, order=order)
+        return control.c2d(control.ss(Wc), Ts, method="tustin")
     if isinstance(order, bool) or not isinstance(order, numbers.Integral) or not 1 <= int(order) <= MAX_ORDER:
         raise InputError(f"makeweight: order must be an integer from 1 to {MAX_ORDER} (the Butterworth "
                          f"polynomial loses accuracy above), got {order!r}")
