@@ -54,16 +54,21 @@ from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, s
 from hinf_lmi.errors import (
     DimensionError,
     DiscreteTimeError,
+    HinfLmiError,
     InfeasibleError,
     InputError,
     RankConditionError,
     SolverError,
+    UnsupportedProblemError,
 )
 
 #: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
 GAMMA_VERIFY_RTOL = 1e-6
 #: Relative width at which the γ bisection on SB10DD feasibility stops.
 BISECTION_RTOL = 1e-8
+#: The bisection starts from [est·(1 − BRACKET_RTOL), est·(1 + BRACKET_RTOL)] around the Cayley/SB10AD estimate
+#: when SB10DD confirms both ends (SB10AD's γ tolerance is 1e-9 relative).
+BRACKET_RTOL = 1e-6
 #: Upper limit of the bisection's bracket search (γ beyond this is treated as "no stabilising controller").
 GAMMA_MAX = 1e12
 #: Riccati solutions X, Z count as positive semidefinite when λ_min ≥ −PSD_RTOL·max(1, ‖·‖).
@@ -206,8 +211,12 @@ def _psd(M: np.ndarray) -> bool:
     return bool(ev[0] >= -PSD_RTOL * max(1.0, float(np.max(np.abs(ev)))))
 
 
-def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tuple[bool, dict]:
+def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
+                    check_norm: bool = True) -> tuple[bool, dict]:
     """Verified feasibility of γ for SB10DD: success, ``X ⪰ 0``, ``Z ⪰ 0``, stable loop with norm ≤ γ.
+
+    With ``check_norm=False`` the (costlier) closed-loop norm is not computed: SB10DD success, ``X, Z ⪰ 0``
+    and a Schur-stable closed loop (the bisection's test; the delivered controller is always fully verified).
 
     Returns
     -------
@@ -235,6 +244,12 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tu
         info["reason"] = "SB10DD returned an indefinite Riccati solution (X or Z not ⪰ 0): γ is not admissible"
         return False, info
     K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
+    if not check_norm:
+        cl = closed_loop_discrete(P, K, nmeas, ncon)
+        if spectral_radius(cl.A) >= 1.0:
+            info["reason"] = "the SB10DD controller does not stabilise the loop"
+            return False, info
+        return True, info
     stable, g, _ = _norm_of_loop(P, K, nmeas, ncon)
     info["norm"] = g
     if not stable:
@@ -246,36 +261,58 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tu
     return True, info
 
 
-def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int]:
-    nw = P.ninputs - ncon
-    nz = P.noutputs - nmeas
-    A = np.asarray(P.A, dtype=float)
-    hi = 1.0
-    if spectral_radius(A) < 1.0:
-        P11 = ct.ss(A, np.asarray(P.B)[:, :nw], np.asarray(P.C)[:nz], np.asarray(P.D)[:nz, :nw], P.dt)
-        g11 = hinf_norm_discrete(P11)[0]
-        hi = max(2.0 * g11, 1e-6)
+def _cayley_estimate(P: ct.StateSpace, nmeas: int, ncon: int) -> float | None:
+    """γ_opt of the Cayley-mapped continuous problem (equal to the discrete one, see :mod:`.discrete_norm`) by
+    SB10AD through :func:`hinf_lmi.hinfsyn`; ``None`` when that route does not apply to the mapped plant."""
+    try:
+        d = hinf_lmi.hinfsyn(bilinear_to_continuous(P), nmeas, ncon, method="riccati", check=False)
+    except (HinfLmiError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return None
+    g = float(d.gamma_opt)
+    return g if np.isfinite(g) and g > 0 else None
+
+
+def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
+    """Bisection on verified SB10DD feasibility; bracketed around the Cayley estimate when it is confirmed."""
     calls = 0
-    while True:
+    info: dict = {}
+
+    def feasible(g: float) -> bool:
+        nonlocal calls
         calls += 1
-        ok, _ = sb10dd_feasible(P, nmeas, ncon, hi)
-        if ok:
-            break
-        hi *= 10.0
-        if hi > GAMMA_MAX:
-            raise InfeasibleError(f"no γ ≤ {GAMMA_MAX:g} is feasible for SB10DD: the plant has no stabilising "
-                                  "controller or violates the H∞ assumptions (stabilizability, no unit-circle "
-                                  "zeros of P12 / P21)")
-    # lower bound: σ̄ of the part of D11 no controller can touch is a lower bound; 0 is always safe
-    lo = 0.0
+        return sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)[0]
+
+    lo, hi = 0.0, None
+    est = _cayley_estimate(P, nmeas, ncon)
+    info["cayley_sb10ad_estimate"] = est
+    if est is not None:
+        up, down = est * (1 + BRACKET_RTOL), est * (1 - BRACKET_RTOL)
+        if feasible(up):
+            hi = up
+            if not feasible(down):
+                lo = down
+    if hi is None:
+        nw = P.ninputs - ncon
+        nz = P.noutputs - nmeas
+        A = np.asarray(P.A, dtype=float)
+        hi = 1.0
+        if spectral_radius(A) < 1.0:
+            P11 = ct.ss(A, np.asarray(P.B)[:, :nw], np.asarray(P.C)[:nz], np.asarray(P.D)[:nz, :nw], P.dt)
+            hi = max(2.0 * hinf_norm_discrete(P11)[0], 1e-6)
+        while not feasible(hi):
+            hi *= 10.0
+            if hi > GAMMA_MAX:
+                raise InfeasibleError(f"no γ ≤ {GAMMA_MAX:g} is feasible for SB10DD: the plant has no stabilising "
+                                      "controller or violates the H∞ assumptions (stabilizability, no unit-circle "
+                                      "zeros of P12 / P21)")
     while hi - lo > BISECTION_RTOL * hi:
-        mid = 0.5 * (lo + hi) if lo > 0 or hi < 1e-3 else (np.sqrt(max(lo, 1e-3 * hi) * hi))
-        calls += 1
-        if sb10dd_feasible(P, nmeas, ncon, mid)[0]:
+        # geometric steps while the lower end is 0, then halving
+        mid = 0.5 * (lo + hi) if lo > 0 else float(np.sqrt(1e-3) * hi)
+        if feasible(mid):
             hi = mid
         else:
             lo = mid
-    return float(hi), calls
+    return float(hi), calls, info
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -481,9 +518,10 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         LMI route only.  ``"z"``: the z-domain LMIs of the module docstring.  ``"bilinear"``: the same discrete
         bounded-real lemma written in Cayley coordinates (the plant mapped by ``z = (1 + s)/(1 − s)`` has the
         same Lyapunov matrix in the continuous BRL), solved by :func:`hinf_lmi.hinfsyn` and mapped back — exact,
-        and well conditioned for fast sampling where plant poles crowd ``z = 1``.  ``"auto"`` (default): ``"z"``
-        when every pole is at least :data:`Z_FORM_MIN_DISTANCE` from ``z = 1``, else ``"bilinear"``; a Clarabel
-        failure in the z form falls back to ``"bilinear"`` (``diagnostics["lmi_form"]``, ``["z_form_error"]``).
+        and well conditioned for fast sampling where plant poles crowd ``z = 1``; it needs ``D21`` square (the
+        continuous LMI route's scope).  ``"auto"`` (default): ``"z"`` first when every pole is at least
+        :data:`Z_FORM_MIN_DISTANCE` from ``z = 1``, else ``"bilinear"`` first; a Clarabel failure or an
+        out-of-scope plant falls back to the other form (``diagnostics["lmi_form"]``, ``["lmi_form_errors"]``).
 
     Returns
     -------
@@ -524,9 +562,10 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     timings: dict = {"setup": time.perf_counter() - t0}
     if method == "riccati":
         t1 = time.perf_counter()
-        gamma_opt, calls = _bisect_sb10dd(P, nmeas, ncon)
+        gamma_opt, calls, binfo = _bisect_sb10dd(P, nmeas, ncon)
         timings["gamma_solve"] = time.perf_counter() - t1
         diag["sb10dd_calls"] = calls
+        diag.update(binfo)
         if gamma is not None and gamma < gamma_opt * (1 - 1e-6):
             raise InfeasibleError(f"gamma={gamma:.6g} is below γ_opt={gamma_opt:.6g} (SB10DD): choose gamma ≥ "
                                   "γ_opt")
@@ -545,20 +584,25 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             D0 = np.asarray(P.D, dtype=float).copy()
             D0[-nmeas:, -ncon:] = 0.0
             P0 = ct.ss(P.A, P.B, P.C, D0, dt)
-        form = lmi_form
-        if form == "auto":
+        if lmi_form == "auto":
             lam = np.linalg.eigvals(np.asarray(P.A, dtype=float)) if P.nstates else np.zeros(0)
-            form = "z" if (lam.size == 0 or np.min(np.abs(1.0 - lam)) >= Z_FORM_MIN_DISTANCE) else "bilinear"
-        if form == "z":
+            near_one = lam.size > 0 and np.min(np.abs(1.0 - lam)) < Z_FORM_MIN_DISTANCE
+            forms = ["bilinear", "z"] if near_one else ["z", "bilinear"]
+        else:
+            forms = [lmi_form]
+        sol, errors = None, {}
+        for form in forms:
             try:
-                sol = _lmi_design(P0, nmeas, ncon, backoff, gamma)
-            except SolverError as exc:
-                if lmi_form == "z":
+                sol = (_lmi_design if form == "z" else _bilinear_design)(P0, nmeas, ncon, backoff, gamma)
+                break
+            except (SolverError, UnsupportedProblemError) as exc:
+                if len(forms) == 1:
                     raise
-                diag["z_form_error"] = str(exc)
-                form = "bilinear"
-        if form == "bilinear":
-            sol = _bilinear_design(P0, nmeas, ncon, backoff, gamma)
+                errors[form] = str(exc)
+        if sol is None:
+            raise SolverError("both LMI forms failed: " + "; ".join(f"{k}: {v}" for k, v in errors.items()))
+        if errors:
+            diag["lmi_form_errors"] = errors
         diag["lmi_form"] = form
         gamma_opt, gb, Kt = sol["gamma_opt"], sol["gamma_b"], sol["K"]
         if np.any(D22 != 0):
