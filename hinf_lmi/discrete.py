@@ -48,13 +48,13 @@ from typing import Any
 import control as ct
 import numpy as np
 import scipy.linalg as sla
+import scipy.signal as sig
 
 import hinf_lmi
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_radius
 from hinf_lmi.errors import (
     DimensionError,
     DiscreteTimeError,
-    HinfLmiError,
     InfeasibleError,
     InputError,
     RankConditionError,
@@ -64,11 +64,13 @@ from hinf_lmi.errors import (
 
 #: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
 GAMMA_VERIFY_RTOL = 1e-6
-#: Relative width at which the γ bisection on SB10DD feasibility stops.
-BISECTION_RTOL = 1e-8
-#: The bisection starts from [est·(1 − BRACKET_RTOL), est·(1 + BRACKET_RTOL)] around the Cayley/SB10AD estimate
-#: when SB10DD confirms both ends (SB10AD's γ tolerance is 1e-9 relative).
-BRACKET_RTOL = 1e-6
+#: Relative width at which the γ bisection on SB10DD feasibility stops (γ_opt is its verified upper end).
+BISECTION_RTOL = 1e-7
+#: The bisection starts from [est·(1 − w), est·(1 + w)] around the Cayley/SB10AD estimate, w = BRACKET_RTOL,
+#: widened ×100 up to BRACKET_MAX_RTOL until SB10DD confirms the upper end (SB10AD stops at SB10AD_GTOL).
+BRACKET_RTOL = 5e-8
+BRACKET_MAX_RTOL = 1e-3
+SB10AD_GTOL = 1e-9
 #: Upper limit of the bisection's bracket search (γ beyond this is treated as "no stabilising controller").
 GAMMA_MAX = 1e12
 #: Riccati solutions X, Z count as positive semidefinite when λ_min ≥ −PSD_RTOL·max(1, ‖·‖).
@@ -178,6 +180,17 @@ def _ss(AK, BK, CK, DK, dt, nmeas, ncon) -> ct.StateSpace:
                  dt)
 
 
+def _closed_loop_a(P: ct.StateSpace, nmeas: int, ncon: int, AK, BK, CK, DK) -> np.ndarray:
+    """The A matrix of ``F_l(P, K)`` (numpy only; the bisection's stability test), D22 ≠ 0 included."""
+    A, _, B2, _, C2, _, _, _, D22 = _split(P, nmeas, ncon)
+    AK, BK, CK, DK = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (AK, BK, CK, DK))
+    nk = AK.shape[0] if AK.size else 0
+    BK, CK, DK = BK.reshape(nk, nmeas), CK.reshape(ncon, nk), DK.reshape(ncon, nmeas)
+    Ei = np.linalg.inv(np.eye(nmeas) - D22 @ DK)
+    Fi = np.eye(ncon) + DK @ Ei @ D22
+    return np.block([[A + B2 @ DK @ Ei @ C2, B2 @ Fi @ CK], [BK @ Ei @ C2, AK + BK @ Ei @ D22 @ CK]])
+
+
 def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace]:
     cl = closed_loop_discrete(P, K, nmeas, ncon)
     g, _ = hinf_norm_discrete(cl)
@@ -243,13 +256,12 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     if not (_psd(X) and _psd(Z)):
         info["reason"] = "SB10DD returned an indefinite Riccati solution (X or Z not ⪰ 0): γ is not admissible"
         return False, info
-    K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
     if not check_norm:
-        cl = closed_loop_discrete(P, K, nmeas, ncon)
-        if spectral_radius(cl.A) >= 1.0:
+        if spectral_radius(_closed_loop_a(P, nmeas, ncon, AK, BK, CK, DK)) >= 1.0:
             info["reason"] = "the SB10DD controller does not stabilise the loop"
             return False, info
         return True, info
+    K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
     stable, g, _ = _norm_of_loop(P, K, nmeas, ncon)
     info["norm"] = g
     if not stable:
@@ -261,14 +273,38 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     return True, info
 
 
-def _cayley_estimate(P: ct.StateSpace, nmeas: int, ncon: int) -> float | None:
-    """γ_opt of the Cayley-mapped continuous problem (equal to the discrete one, see :mod:`.discrete_norm`) by
-    SB10AD through :func:`hinf_lmi.hinfsyn`; ``None`` when that route does not apply to the mapped plant."""
-    try:
-        d = hinf_lmi.hinfsyn(bilinear_to_continuous(P), nmeas, ncon, method="riccati", check=False)
-    except (HinfLmiError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+def _p11_bound(P: ct.StateSpace, nmeas: int, ncon: int) -> float | None:
+    """``2‖P11‖∞`` (γ of K = 0, with margin) for a Schur-stable plant, else ``None``."""
+    A = np.asarray(P.A, dtype=float)
+    if A.size and spectral_radius(A) >= 1.0:
         return None
-    g = float(d.gamma_opt)
+    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
+    P11 = ct.ss(A, np.asarray(P.B)[:, :nw], np.asarray(P.C)[:nz], np.asarray(P.D)[:nz, :nw], P.dt)
+    g = hinf_norm_discrete(P11)[0]
+    return float(max(2.0 * g, 1e-6)) if np.isfinite(g) else None
+
+
+def _cayley_estimate(P: ct.StateSpace, nmeas: int, ncon: int, start: float | None) -> float | None:
+    """γ_opt of the Cayley-mapped continuous problem by SLICOT SB10AD (its γ-iteration).
+
+    The map preserves the closed-loop norm and stability for every controller (:mod:`.discrete_norm`), so this
+    is the discrete γ_opt; D22 is set to zero first (the loop shift ``K ↦ K(I + D22 K)⁻¹`` is a bijection of
+    the controllers and does not change γ_opt).  ``None`` if SB10AD does not apply to the mapped plant.
+    """
+    from slycot import sb10ad
+    from slycot.exceptions import SlycotError
+
+    try:
+        Pc = bilinear_to_continuous(P)
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (Pc.A, Pc.B, Pc.C, Pc.D))
+        D = D.copy()
+        D[-nmeas:, -ncon:] = 0.0
+        n, m, p = A.shape[0], B.shape[1], C.shape[0]
+        out = sb10ad(n, m, p, ncon, nmeas, float(start if start is not None else 1e8), A, B, C, D, job=1,
+                     gtol=SB10AD_GTOL)
+    except (SlycotError, InputError, ValueError, np.linalg.LinAlgError):
+        return None  # SLICOT failed or the mapped plant is out of SB10AD's scope: the bisection runs unbracketed
+    g = float(out[0])
     return g if np.isfinite(g) and g > 0 else None
 
 
@@ -283,22 +319,21 @@ def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
         return sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)[0]
 
     lo, hi = 0.0, None
-    est = _cayley_estimate(P, nmeas, ncon)
+    start = _p11_bound(P, nmeas, ncon)
+    est = _cayley_estimate(P, nmeas, ncon, start)
     info["cayley_sb10ad_estimate"] = est
     if est is not None:
-        up, down = est * (1 + BRACKET_RTOL), est * (1 - BRACKET_RTOL)
-        if feasible(up):
-            hi = up
-            if not feasible(down):
-                lo = down
+        width = BRACKET_RTOL
+        while width <= BRACKET_MAX_RTOL:
+            up, down = est * (1 + width), est * (1 - width)
+            if feasible(up):
+                hi = up
+                if not feasible(down):
+                    lo = down
+                break
+            width *= 100.0
     if hi is None:
-        nw = P.ninputs - ncon
-        nz = P.noutputs - nmeas
-        A = np.asarray(P.A, dtype=float)
-        hi = 1.0
-        if spectral_radius(A) < 1.0:
-            P11 = ct.ss(A, np.asarray(P.B)[:, :nw], np.asarray(P.C)[:nz], np.asarray(P.D)[:nz, :nw], P.dt)
-            hi = max(2.0 * hinf_norm_discrete(P11)[0], 1e-6)
+        hi = start if start is not None else 1.0
         while not feasible(hi):
             hi *= 10.0
             if hi > GAMMA_MAX:
@@ -648,7 +683,14 @@ def _as_dss(W: Any, name: str, dt: float | None) -> ct.StateSpace | None:
                 len(np.atleast_1d(np.squeeze(nn))) == 1 for nn in W.num[0]):
             # a static gain given as a continuous TransferFunction: take it at the plant's rate
             return ct.ss([], [], [], [[float(np.squeeze(W.num[0][0]) / np.squeeze(W.den[0][0]))]], dt)
-        W = ct.ss(W)
+        if W.ninputs == 1 and W.noutputs == 1 and _is_discrete(W):
+            # SISO: scipy's controllable-canonical realisation (much faster than control.ss's SLICOT TD04AD)
+            num, den = np.atleast_1d(np.squeeze(W.num[0][0])), np.atleast_1d(np.squeeze(W.den[0][0]))
+            if num.size > den.size:
+                raise InputError(f"{name} is improper (more zeros than poles)")
+            W = ct.ss(*sig.tf2ss(num, den), W.dt)
+        else:
+            W = ct.ss(W)
     if not isinstance(W, ct.StateSpace):
         raise InputError(f"{name} must be a discrete control.TransferFunction/StateSpace or a number, "
                          f"not {type(W).__name__}")

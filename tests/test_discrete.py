@@ -37,14 +37,14 @@ LMI_VS_RICCATI_RTOL = 1e-4
 #: GNU Octave pkg-control inst/hinfsyn.m, optimal discrete test: controller entries within 1e-1, γ within 1e-3
 #: (absolute) of 111.294.  Octave's bisection (tolgam 1e-4) ends at some γ inside a bracket of relative width
 #: 1e-4 around the optimum, and the controller entries move by ~5 per unit relative γ there; our γ_opt is
-#: accurate to 1e-8, so we design 1e-5 above it (inside Octave's bracket).
+#: accurate to 1e-7, so we design 1e-5 above it (inside Octave's bracket).
 OCTAVE_K_ATOL = 1e-1
 OCTAVE_GAMMA_ATOL = 1e-3
 OCTAVE_BACKOFF = 1 + 1e-5
 #: Sampling the paper problem at 1 kHz (ZOH plant, Tustin weights) moves γ_opt from the continuous 4.9748 by
 #: less than this (the loop's bandwidth is ~3 decades below the Nyquist frequency; measured 1e-8 relative).
 PAPER_DISCRETE_RTOL = 1e-4
-#: Two routes on the same discrete problem agree on γ_opt to this (SB10DD bisection stops at 1e-8 relative; the
+#: Two routes on the same discrete problem agree on γ_opt to this (SB10DD bisection stops at 1e-7 relative; the
 #: LMI γ is certified to ~1e-7 on this problem).
 ROUTES_RTOL = 1e-6
 
