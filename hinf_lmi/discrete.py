@@ -374,8 +374,10 @@ def _gamma_problem(A, B1, B2, C1, C2, D11, D12, D21):
                   [C1, D11, -g * np.eye(nz)]])
     LR = TR.T @ MR @ TR
     LS = TS.T @ MS @ TS
-    cons = [0.5 * (LR + LR.T) << 0, 0.5 * (LS + LS.T) << 0, cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> 0]
-    return cp.Problem(cp.Minimize(g), cons), {"R": R, "S": S, "g": g}
+    LRs, LSs = 0.5 * (LR + LR.T), 0.5 * (LS + LS.T)
+    RS = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
+    cons = [LRs << 0, LSs << 0, RS >> 0]
+    return cp.Problem(cp.Minimize(g), cons), {"R": R, "S": S, "g": g, "lmis": (LRs, LSs, -RS)}
 
 
 def _controller_problem(A, B1, B2, C1, C2, D11, D12, D21, gamma: float, trace_bound: float):
@@ -442,6 +444,8 @@ def _lmi_design(P0: ct.StateSpace, nmeas: int, ncon: int, backoff: float, gamma:
     prob, v = _gamma_problem(A, B1, B2, C1, C2, D11, D12, D21)
     _solve(prob, "γ-minimisation")
     gamma_opt = float(v["g"].value)
+    # certificate of the returned γ: the three LMIs evaluated at the returned (R, S, γ) in double precision
+    lmi_max_eig = max(float(np.max(np.linalg.eigvalsh(np.asarray(M.value)))) for M in v["lmis"])
     t_gamma = time.perf_counter() - t0
     tr0 = float(np.trace(v["R"].value) + np.trace(v["S"].value))
     gb = backoff * gamma_opt if gamma is None else float(gamma)
@@ -454,9 +458,9 @@ def _lmi_design(P0: ct.StateSpace, nmeas: int, ncon: int, backoff: float, gamma:
     X, Y = w["X"].value, w["Y"].value
     X, Y = 0.5 * (X + X.T), 0.5 * (Y + Y.T)
     Ah, Bh, Ch, Dh = (np.asarray(w[k].value) for k in ("Ah", "Bh", "Ch", "Dh"))
-    U, sig, Vt = np.linalg.svd(np.eye(n) - X @ Y)
-    N = U * np.sqrt(sig)          # N Mᵀ = I − XY
-    Mm = Vt.T * np.sqrt(sig)
+    U, sv, Vt = np.linalg.svd(np.eye(n) - X @ Y)
+    N = U * np.sqrt(sv)          # N Mᵀ = I − XY
+    Mm = Vt.T * np.sqrt(sv)
     DK = Dh
     CK = np.linalg.solve(Mm, (Ch - DK @ C2 @ Y).T).T
     BK = np.linalg.solve(N, Bh - X @ B2 @ DK)
@@ -465,7 +469,8 @@ def _lmi_design(P0: ct.StateSpace, nmeas: int, ncon: int, backoff: float, gamma:
     t_ctrl = time.perf_counter() - t1
     return {"gamma_opt": gamma_opt, "gamma_b": gb, "K": (AK, BK, CK, DK),
             "timings": {"gamma_solve": t_gamma, "controller_solve": t_ctrl},
-            "diagnostics": {"alpha": float(w["alpha"].value), "cond_I_minus_XY": float(sig[0] / sig[-1]),
+            "diagnostics": {"alpha": float(w["alpha"].value), "cond_I_minus_XY": float(sv[0] / sv[-1]),
+                            "gamma_lmi_max_eig": lmi_max_eig, "gamma_certified": lmi_max_eig <= 0.0,
                             "solver_status": (prob.status, prob2.status)}}
 
 

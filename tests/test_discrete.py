@@ -20,7 +20,7 @@ from hinf_lmi.discrete import (
     sb10dd_feasible,
 )
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, hinf_norm_discrete_result
-from hinf_lmi.errors import DiscreteTimeError, InfeasibleError, InputError
+from hinf_lmi.errors import DiscreteTimeError, InfeasibleError, InputError, SolverError, UnsupportedProblemError
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -41,9 +41,10 @@ LMI_VS_RICCATI_RTOL = 1e-4
 OCTAVE_K_ATOL = 1e-1
 OCTAVE_GAMMA_ATOL = 1e-3
 OCTAVE_BACKOFF = 1 + 1e-5
-#: Sampling the paper problem at 1 kHz (ZOH plant, Tustin weights) moves γ_opt from the continuous 4.9748 by
-#: less than this (the loop's bandwidth is ~3 decades below the Nyquist frequency; measured 1e-8 relative).
-PAPER_DISCRETE_RTOL = 1e-4
+#: Sampling the paper problem at 1 kHz (ZOH plant, Tustin weights) moves γ_opt from the continuous one by less
+#: than this: the loop's bandwidth is ~3 decades below the Nyquist frequency, and the bisection tolerances
+#: (1e-7 relative) dominate (measured 5e-8).
+PAPER_DISCRETE_RTOL = 1e-6
 #: Two routes on the same discrete problem agree on γ_opt to this (SB10DD bisection stops at 1e-7 relative; the
 #: LMI γ is certified to ~1e-7 on this problem).
 ROUTES_RTOL = 1e-6
@@ -180,8 +181,9 @@ def test_gamma_below_optimum_is_infeasible(sb10dd_example):
 # ---------------------------------------------------------------------------------------------------------
 # paper problem at 1 kHz
 # ---------------------------------------------------------------------------------------------------------
-def test_paper_problem_1khz_both_routes(paper_1khz):
+def test_paper_problem_1khz_both_routes(paper_problem, paper_1khz):
     Gd, W1d, W2, W3d = paper_1khz
+    g_cont = hinf_lmi.mixsyn(*paper_problem, method="riccati").gamma_opt
     ric = mixsyn_discrete(Gd, W1d, W2, W3d, method="riccati")
     lmi = mixsyn_discrete(Gd, W1d, W2, W3d, method="lmi")
     print(f"paper problem at 1 kHz: γ_opt riccati {ric.gamma_opt:.8f}, lmi {lmi.gamma_opt:.8f} "
@@ -189,7 +191,8 @@ def test_paper_problem_1khz_both_routes(paper_1khz):
     for d in (ric, lmi):
         assert d.status == "ok"
         assert d.K.dt == 1e-3
-        assert d.gamma_opt == pytest.approx(4.9748, rel=PAPER_DISCRETE_RTOL)
+        assert round(d.gamma_opt, 4) == 4.9748
+        assert d.gamma_opt == pytest.approx(g_cont, rel=PAPER_DISCRETE_RTOL)
         assert d.gamma <= d.gamma_b * (1 + 1e-6)
     assert lmi.gamma_opt == pytest.approx(ric.gamma_opt, rel=ROUTES_RTOL)
 
@@ -237,6 +240,33 @@ def test_continuous_plant_rejected(paper_problem):
         hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon)
     with pytest.raises(DiscreteTimeError, match="continuous-time"):
         mixsyn_discrete(*paper_problem)
+
+
+def test_discrete_plant_rejected_by_continuous_synthesis(paper_1khz):
+    gp = discrete_generalized_plant(*paper_1khz)
+    with pytest.raises(DiscreteTimeError, match="discrete-time"):
+        hinf_lmi.hinfsyn(gp.P, gp.nmeas, gp.ncon)
+
+
+def test_lmi_forms(sb10dd_example, paper_1khz):
+    """The bilinear form needs square D21 (refused for the SB10DD example); "auto" falls back to the z form."""
+    P, (*_, ncon, nmeas), _, _ = sb10dd_example
+    with pytest.raises(UnsupportedProblemError, match="D21"):
+        hinfsyn_discrete(P, nmeas, ncon, method="lmi", lmi_form="bilinear")
+    d = hinfsyn_discrete(P, nmeas, ncon, method="lmi")
+    assert d.diagnostics["lmi_form"] == "z" and d.status == "ok"
+    # on the sampled paper problem (poles at z = 1 − 3e-6) "auto" uses the bilinear form; the z form is badly
+    # conditioned there: Clarabel either fails or stops early, and whatever it returns is still verified
+    gp = discrete_generalized_plant(*paper_1khz)
+    assert hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi").diagnostics["lmi_form"] == "bilinear"
+    try:
+        z = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi", lmi_form="z")
+    except SolverError as exc:
+        print(f"z form on the 1 kHz paper problem: {exc}")
+    else:
+        print(f"z form on the 1 kHz paper problem: γ_opt {z.gamma_opt:.6f} (certified: "
+              f"{z.diagnostics['gamma_certified']}), status {z.status}")
+        assert z.status != "ok" or z.gamma <= z.gamma_b * (1 + 1e-6)
 
 
 def test_continuous_weight_rejected(paper_problem, paper_1khz):
