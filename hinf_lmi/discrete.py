@@ -27,11 +27,22 @@ LMI route
     ``𝒜 = [AY + B₂Ĉ, A + B₂D̂C₂; Â, XA + B̂C₂]``, ``ℬ = [B₁ + B₂D̂D₂₁; XB₁ + B̂D₂₁]``,
     ``𝒞 = [C₁Y + D₁₂Ĉ, C₁ + D₁₂D̂C₂]``, ``𝒟 = D₁₁ + D₁₂D̂D₂₁``.  γ_opt is the minimum of γ (one SDP, no
     bisection) — computed in the equivalent projected form of Gahinet & Apkarian (IJRNC 4(4), 1994, Thm 5.3)
-    in ``(R, S, γ)`` only, which is smaller and better conditioned.  The controller is rebuilt from a second SDP at ``γ_b = backoff·γ_opt`` that maximises α in
-    ``[Y, αI; αI, X] ⪰ 0`` under a trace bound, which keeps ``I − XY`` away from singular; then
+    in ``(R, S, γ)`` only, which is smaller and better conditioned; ``diagnostics["gamma_certified"]`` says
+    whether those LMIs hold at the returned ``(R, S, γ)`` in double precision.  The controller is rebuilt from
+    a second SDP at ``γ_b = backoff·γ_opt`` that maximises α in ``[Y, αI; αI, X] ⪰ 0`` under a trace bound,
+    which keeps ``I − XY`` away from singular; then
     ``D_K = D̂``, ``C_K = (Ĉ − D_K C₂Y) M⁻ᵀ``, ``B_K = N⁻¹(B̂ − XB₂D_K)`` and
     ``A_K = N⁻¹(Â − X(A + B₂D_KC₂)Y − NB_KC₂Y − XB₂C_KMᵀ) M⁻ᵀ``.  A plant with ``D22 ≠ 0`` is handled by the
     loop shift ``K = K₀(I + D₂₂K₀)⁻¹``.
+
+    Fast sampling puts plant poles near ``z = 1``, where ``A R Aᵀ − R`` cancels and the z-domain SDP is badly
+    conditioned (the seed paper's problem at 1 kHz, poles at ``1 − 3·10⁻⁶``: Clarabel stops at γ = 5.0000, 0.5 %
+    above the optimum 4.9748, uncertified).  The *bilinear form* solves the same bounded-real lemma in Cayley
+    coordinates: the plant mapped by ``z = (1 + s)/(1 − s)`` (:func:`hinf_lmi.discrete_norm.bilinear_to_continuous`)
+    satisfies the continuous BRL with the same Lyapunov matrix, so :func:`hinf_lmi.hinfsyn` (LMI route) on it
+    gives the discrete γ_opt and a controller that :func:`bilinear_to_discrete` maps back; exact, well
+    conditioned, but limited to square ``D21`` (the continuous LMI route's scope).  ``lmi_form="auto"`` picks the
+    form by the distance of the poles from ``z = 1`` and falls back to the other one.
 
 Every controller is verified outside the method that produced it (as :func:`hinf_lmi.hinfsyn` does): the closed
 loop is formed from the original plant, its Schur stability is checked and its discrete H∞ norm computed by

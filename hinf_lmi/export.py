@@ -230,10 +230,10 @@ def sos_coefficients(K: ct.StateSpace) -> tuple[np.ndarray, float]:
     """Second-order sections ``[b0, b1, b2, 1, a1, a2]`` (rows, in z⁻¹) and the input gain of a SISO controller.
 
     Poles are the eigenvalues of A, zeros the invariant zeros (``control.zeros``), the gain comes from one
-    evaluation of the frequency response.  Poles and zeros are paired by :func:`scipy.signal.zpk2sos` (``pairing="nearest"``), which pads a strictly
-    proper controller with zeros at ``z = 0``, i.e. multiplies it by ``z^d`` (``d`` = poles − finite zeros); that
-    advance is undone by shifting ``d`` section numerators that have such a zero by one sample (``b2 = 0``:
-    ``[b0, b1, 0] → [0, b0, b1]``).  Each numerator is scaled to max-modulus 1 and the product of the scale
+    evaluation of the frequency response.  Poles and zeros are paired by :func:`scipy.signal.zpk2sos`
+    (``pairing="nearest"``), which pads a strictly proper controller with zeros at ``z = 0``, i.e. multiplies it
+    by ``z^d`` (``d`` = poles − finite zeros); that advance is undone by shifting ``d`` section numerators that
+    have such a zero by one sample (``b2 = 0``: ``[b0, b1, 0] → [0, b0, b1]``).  Each numerator is scaled to max-modulus 1 and the product of the scale
     factors is returned as the gain applied to the input.
 
     Examples
