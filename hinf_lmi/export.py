@@ -47,8 +47,10 @@ class ControllerBandwidth:
     Attributes
     ----------
     omega : float
-        Largest modulus of a finite pole or zero, rad/s (for a discrete controller, of their images
-        ``log(z)/Ts``); 0 for a static gain.
+        Largest modulus of a finite pole or zero, rad/s; for a discrete controller, of its poles' images
+        ``log(z)/Ts`` (zeros are left out: Tustin puts the image of ``s = ∞`` at ``z = −1``).  A discrete pole
+        on the negative real axis is at or above the Nyquist frequency, the signature of a too slow rate for
+        a discretised continuous controller.  0 for a static gain.
     hz : float
         ``omega / 2π``.
     min_rate_hz : float
@@ -90,7 +92,7 @@ def controller_bandwidth(K: Any) -> ControllerBandwidth:
     if K.nstates == 0:
         return ControllerBandwidth(0.0, 0.0, 0.0)
     roots = [np.linalg.eigvals(np.asarray(K.A, dtype=float))]
-    if K.ninputs == 1 and K.noutputs == 1:
+    if K.ninputs == 1 and K.noutputs == 1 and not _is_discrete(K):
         roots.append(np.atleast_1d(ct.zeros(K) if hasattr(ct, "zeros") else ct.zero(K)))
     r = np.concatenate(roots)
     r = r[np.isfinite(r)]

@@ -162,6 +162,9 @@ def test_rate_below_twice_the_bandwidth(paper_controller):
     Kd = discretize_controller(paper_controller, 200.0)
     with pytest.raises(InputError, match="below twice"):
         export_c(Kd, bandwidth=1000.0)
+    # a discrete pole on the negative real axis oscillates at the Nyquist frequency and beyond
+    with pytest.raises(InputError, match="below twice the controller's bandwidth for export"):
+        export_c(ct.ss([[-0.5]], [[1.0]], [[1.0]], [[0.0]], 1e-3))
 
 
 def test_export_rejects_continuous_and_bad_options(paper_controller):
@@ -189,3 +192,56 @@ def test_write_export_refuses_paths(tmp_path):
     f.write_text("")
     with pytest.raises(InputError, match="not a directory"):
         write_export({"a.c": ""}, f)
+
+
+MIMO_DRIVER = r"""
+#include <stdio.h>
+#include "{name}.h"
+int main(void) {{
+    {name}_state_t s;
+    {name}_real_t y[{N}_NY], u[{N}_NU];
+    int n, k, i;
+    {name}_init(&s);
+    if (scanf("%d", &n) != 1) return 1;
+    for (k = 0; k < n; ++k) {{
+        for (i = 0; i < {N}_NY; ++i) {{
+            double v;
+            if (scanf("%lf", &v) != 1) return 2;
+            y[i] = ({name}_real_t)v;
+        }}
+        {name}_step(&s, y, u);
+        for (i = 0; i < {N}_NU; ++i) printf("%.17g\n", (double)u[i]);
+    }}
+    return 0;
+}}
+"""
+
+
+@needs_cc
+def test_mimo_state_space_export(tmp_path):
+    """A 2-input, 3-output, 3-state controller (state-space form) against the Python recursion."""
+    rng = np.random.default_rng(7)
+    A = np.diag([0.9, 0.5, 0.3]) + 0.05 * rng.standard_normal((3, 3))
+    K = ct.ss(A, rng.standard_normal((3, 2)), rng.standard_normal((3, 3)), rng.standard_normal((3, 2)), 1e-3)
+    name = "mimo"
+    files = export_c(K, name=name)
+    write_export(files, tmp_path)
+    (tmp_path / "main.c").write_text(MIMO_DRIVER.format(name=name, N=name.upper()))
+    exe = tmp_path / "prog"
+    subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-o", str(exe),
+                    str(tmp_path / "main.c"), str(tmp_path / f"{name}.c")], check=True, capture_output=True)
+    Y = np.column_stack([np.ones(200), np.sin(0.05 * np.arange(200))])
+    inp = f"{len(Y)}\n" + "\n".join(" ".join(repr(float(v)) for v in row) for row in Y) + "\n"
+    out = subprocess.run([str(exe)], input=inp, capture_output=True, text=True, check=True).stdout.split()
+    U = np.array(out, dtype=float).reshape(len(Y), 3)
+    ref = simulate_discrete(K, Y)
+    assert np.max(np.abs(U - ref)) <= DOUBLE_RTOL * np.max(np.abs(ref))
+
+
+@needs_cc
+@pytest.mark.parametrize("form", ["ss", "sos"])
+def test_static_gain_export(tmp_path, form):
+    K = ct.ss([], [], [], [[2.5]], 1e-3)
+    files = export_c(K, name="gain", form=form)
+    u, _ = build_and_run(files, "gain", tmp_path, np.array([1.0, -2.0, 0.5]))
+    assert u.tolist() == [2.5, -5.0, 1.25]
