@@ -120,6 +120,9 @@ def _is_discrete(sys: Any) -> bool:
 def _check_plant(P: Any, nmeas: Any, ncon: Any) -> float:
     if not isinstance(P, ct.StateSpace):
         raise InputError(f"P must be a discrete-time control.StateSpace generalized plant, not {type(P).__name__}")
+    if P.dt is True:
+        raise InputError("P is discrete with an unspecified sample time (dt=True): give dt in seconds (the "
+                         "controller runs at that rate)")
     if not _is_discrete(P):
         raise DiscreteTimeError(f"P is continuous-time (dt={P.dt!r}): hinfsyn_discrete needs a sampled plant; "
                                 "discretise it (control.c2d(P, Ts, 'zoh')) or use hinf_lmi.hinfsyn")

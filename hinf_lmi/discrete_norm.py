@@ -83,7 +83,10 @@ def _discrete_ss(sys: Any, name: str = "sys") -> ct.StateSpace:
         raise InputError(f"{name} must be a discrete-time control.StateSpace or TransferFunction, "
                          f"not {type(sys).__name__}")
     dt = sys.dt
-    if dt is None or dt is True or dt == 0:
+    if dt is True:
+        raise InputError(f"{name} is discrete with an unspecified sample time (dt=True): give dt in seconds "
+                         "(the peak frequency depends on it)")
+    if dt is None or dt == 0:
         raise DiscreteTimeError(f"{name} is continuous-time (dt={dt!r}): use hinf_lmi.hinf_norm, or discretise "
                                 "it first (control.c2d) and give it a sample time dt > 0")
     if not (isinstance(dt, (int, float, np.floating, np.integer)) and np.isfinite(dt) and dt > 0):

@@ -118,9 +118,11 @@ def test_norm_unstable_is_inf():
     assert hinf_norm_discrete(ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 0.1))[0] == np.inf
 
 
-def test_norm_rejects_continuous():
+def test_norm_rejects_continuous_and_unspecified_dt():
     with pytest.raises(DiscreteTimeError, match="continuous-time"):
         hinf_norm_discrete(ct.tf([1.0], [1.0, 1.0]))
+    with pytest.raises(InputError, match="unspecified sample time"):
+        hinf_norm_discrete(ct.tf([1.0], [1.0, 0.5], True))
 
 
 def test_bilinear_round_trip():
@@ -236,6 +238,8 @@ def test_timing_against_continuous(paper_problem, paper_1khz):
 # ---------------------------------------------------------------------------------------------------------
 def test_continuous_plant_rejected(paper_problem):
     gp = hinf_lmi.generalized_plant(*paper_problem)
+    with pytest.raises(InputError, match="unspecified sample time"):
+        hinfsyn_discrete(ct.ss(gp.P.A, gp.P.B, gp.P.C, gp.P.D, True), gp.nmeas, gp.ncon)
     with pytest.raises(DiscreteTimeError, match="continuous-time"):
         hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon)
     with pytest.raises(DiscreteTimeError, match="continuous-time"):
