@@ -52,6 +52,7 @@ achieved norm is ``≤ γ_b·(1 + 1e-6)``.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from typing import Any
@@ -104,6 +105,7 @@ __all__ = [
     "closed_loop_discrete",
     "discrete_generalized_plant",
     "hinfsyn_discrete",
+    "margins_discrete",
     "mixsyn_discrete",
     "sb10dd_feasible",
 ]
@@ -526,6 +528,47 @@ def _bilinear_design(P: ct.StateSpace, nmeas: int, ncon: int, backoff: float, ga
                         "controller_solve": d.timings.get("controller_solve", 0.0),
                         "continuous_total": time.perf_counter() - t0},
             "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma}}
+
+
+def margins_discrete(G: Any, K: Any, *, disk: bool = True) -> Any:
+    """Gain, phase and disk margins of a sampled SISO loop ``L(z) = G(z) K(z)`` (frequencies in rad/s).
+
+    The bilinear map ``z = (1 + s)/(1 − s)`` takes the unit circle onto the imaginary axis and preserves every
+    value of ``L`` (and closed-loop stability), so the margins of the mapped loop (:func:`hinf_lmi.margins`)
+    are those of the sampled loop; only the frequencies are warped, ``ω = 2 atan(ω_c) / dt``, which is undone
+    here.  The result is a :class:`hinf_lmi.LoopMargins`; its ``spectral_abscissa`` is that of the mapped
+    closed loop (negative iff the sampled loop is Schur-stable).
+
+    Raises
+    ------
+    InputError
+        ``G`` and ``K`` have different sample times, or one of them is continuous.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> m = margins_discrete(ct.c2d(ct.tf([1.0], [1.0, 1.0, 0.0]), 0.01), ct.ss([], [], [], [[1.0]], 0.01))
+    >>> round(m.pm_deg, 1), round(m.wc_gain, 3)
+    (51.6, 0.786)
+    """
+    G = ct.ss(G) if isinstance(G, ct.TransferFunction) else G
+    K = ct.ss(K) if isinstance(K, ct.TransferFunction) else K
+    if not (isinstance(G, ct.StateSpace) and isinstance(K, ct.StateSpace)):
+        raise InputError("G and K must be control.StateSpace or TransferFunction models")
+    if not (_is_discrete(G) and _is_discrete(K)) or not np.isclose(float(G.dt), float(K.dt), rtol=1e-12):
+        raise InputError(f"G and K have different sample times (G.dt={G.dt!r}, K.dt={K.dt!r}): margins_discrete "
+                         "needs both sampled at the same rate (use hinf_lmi.margins for continuous loops)")
+    dt = float(G.dt)
+    m = hinf_lmi.margins(bilinear_to_continuous(G), bilinear_to_continuous(K), disk=disk)
+
+    def warp(w: float) -> float:
+        return float(2.0 * np.arctan(w) / dt) if np.isfinite(w) else (np.pi / dt if w > 0 else float(w))
+
+    return dataclasses.replace(
+        m, wc_gain=warp(m.wc_gain), wc_phase=warp(m.wc_phase), w_peak_S=warp(m.w_peak_S),
+        w_peak_T=warp(m.w_peak_T), bandwidth=warp(m.bandwidth), w_disk=warp(m.w_disk),
+        gain_crossovers=tuple(warp(w) for w in m.gain_crossovers),
+        phase_crossovers=tuple(warp(w) for w in m.phase_crossovers))
 
 
 def _loop_shift(Kt: tuple, D22: np.ndarray, nmeas: int, ncon: int) -> tuple:

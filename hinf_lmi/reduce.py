@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 import hinf_lmi
-from hinf_lmi.discrete import bilinear_to_discrete, closed_loop_discrete, discrete_generalized_plant
+from hinf_lmi.discrete import bilinear_to_discrete, closed_loop_discrete, discrete_generalized_plant, margins_discrete
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete
 from hinf_lmi.errors import InputError, SolverError
 
@@ -65,7 +65,8 @@ class ReducedController:
     method : str
         ``"balanced"`` or ``"coprime"``.
     margins : hinf_lmi.LoopMargins or None
-        GM/PM etc. of ``G·K_red`` (continuous mixsyn designs with ``G`` known), else ``None``.
+        GM/PM etc. of ``G·K_red`` (SISO mixsyn designs with ``G`` known; :func:`hinf_lmi.margins`, or
+        :func:`hinf_lmi.discrete.margins_discrete` for a sampled design), else ``None``.
     hsv : tuple of float
         Hankel singular values the truncation used (of K's stable part, or of the coprime factors).
     error_bound : float
@@ -301,8 +302,8 @@ def reduce(design: Any, order: int, method: str = "balanced", P: Any = None, nme
     else:
         status = "ok"
     marg = None
-    if Gm is not None and not _is_discrete(Kr):
-        marg = hinf_lmi.margins(Gm, Kr)
+    if Gm is not None and Gm.ninputs == 1 and Gm.noutputs == 1:
+        marg = margins_discrete(Gm, Kr) if _is_discrete(Kr) else hinf_lmi.margins(Gm, Kr)
     return ReducedController(order=Kr.nstates, K_red=Kr, gamma=gamma, bound=bnd, status=status, method=method,
                              margins=marg, hsv=hsv, error_bound=err, full_order=n, full_gamma=float(design.gamma),
                              diagnostics=diag)
@@ -329,7 +330,7 @@ def reduction_table(design: Any, G: Any, W1: Any, W2: Any = None, W3: Any = None
     gp = discrete_generalized_plant(G, W1, W2, W3) if discrete else hinf_lmi.generalized_plant(G, W1, W2, W3)
     rows = [reduce(design, k, method, gp.P, gp.nmeas, gp.ncon, G=G) for k in range(1, n)]
     g_full = _verify(gp.P, gp.nmeas, gp.ncon, K)
-    marg = None if discrete else hinf_lmi.margins(G, K)
+    marg = margins_discrete(G, K) if discrete else hinf_lmi.margins(G, K)
     status = "ok" if np.isfinite(g_full) and g_full <= design.gamma_b * (1 + GAMMA_VERIFY_RTOL) else "exceeds_bound"
     rows.append(ReducedController(order=n, K_red=K, gamma=g_full, bound=float(design.gamma_b), status=status,
                                   method="full", margins=marg, hsv=(), error_bound=0.0, full_order=n,

@@ -16,6 +16,7 @@ from hinf_lmi.discrete import (
     closed_loop_discrete,
     discrete_generalized_plant,
     hinfsyn_discrete,
+    margins_discrete,
     mixsyn_discrete,
     sb10dd_feasible,
 )
@@ -210,6 +211,38 @@ def test_paper_problem_generalized_plant_matches_loop(paper_1khz):
     S = 1.0 / (1.0 + L)
     ref = np.vstack([W1d(z) * S, W2 * K(z) * S, W3d(z) * L * S])
     assert np.allclose(cl(z)[:, 0, :], ref, rtol=1e-8)
+
+
+#: margins_discrete against control.margin (frequency-response based, its own polishing: ~1e-8 relative) and
+#: against the loop evaluated on the unit circle at the reported crossovers.
+MARGIN_RTOL = 1e-6
+#: The phase at a reported phase crossover is ±180° to this (degrees; crossovers are polished to ~1e-10 rad/s).
+PHASE_ATOL_DEG = 1e-4
+
+
+@pytest.mark.filterwarnings("ignore:stability_margins:UserWarning")
+def test_margins_discrete(paper_1khz):
+    G2 = ct.c2d(ct.tf([1.0], [1.0, 1.0, 0.0]), 0.01)
+    K2 = ct.c2d(ct.tf([2.0, 1.0], [1.0, 4.0]), 0.01, "tustin")
+    m = margins_discrete(G2, K2)
+    gm, pm, wpc, wgc = ct.margin(ct.tf(G2) * ct.tf(K2))
+    assert m.gm_db == pytest.approx(20 * np.log10(gm), rel=MARGIN_RTOL)
+    assert m.wc_phase == pytest.approx(wpc, rel=MARGIN_RTOL)
+    assert m.pm_deg == pytest.approx(pm, rel=MARGIN_RTOL)
+    assert m.wc_gain == pytest.approx(wgc, rel=MARGIN_RTOL)
+    # the sampled paper loop (near pole-zero cancellations at z ≈ 1, where control.margin falls back to a grid
+    # and reports a phase crossover at 0.125 rad/s with phase −118°): check against the loop itself
+    Gd = paper_1khz[0]
+    Kd = mixsyn_discrete(*paper_1khz).K
+    m = margins_discrete(Gd, Kd)
+    L = Gd(np.exp(1j * m.wc_phase * 1e-3)) * Kd(np.exp(1j * m.wc_phase * 1e-3))
+    assert abs(abs(np.degrees(np.angle(L))) - 180.0) <= PHASE_ATOL_DEG
+    assert m.gm_db == pytest.approx(-20 * np.log10(abs(L)), rel=MARGIN_RTOL)
+    th = np.linspace(1e-5, np.pi, 200001)
+    Lg = Gd(np.exp(1j * th)) * Kd(np.exp(1j * th))
+    assert np.max(np.abs(Lg)) < 1.0 and m.pm_deg == np.inf  # |L| < 1 everywhere: no gain crossover
+    with pytest.raises(InputError, match="different sample times"):
+        margins_discrete(Gd, ct.c2d(ct.tf([1.0], [1.0, 1.0]), 2e-3))
 
 
 def test_timing_against_continuous(paper_problem, paper_1khz):

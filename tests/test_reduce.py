@@ -106,6 +106,12 @@ def test_discrete_design_reduction(paper_problem):
         r = reduce(d, 2, method, G=Gd, W1=W1d, W2=0.1, W3=W3d)
         assert r.K_red.dt == Ts and r.order == 2
         assert r.status == "ok", (method, r.gamma, r.bound)
+        assert np.isfinite(r.gm_db)
+    t = reduction_table(d, Gd, W1d, 0.1, W3d)
+    print("paper problem at 1 kHz, balanced: " + ", ".join(f"{r.order}: γ={r.gamma:.5f} GM={r.gm_db:.1f} dB "
+                                                          f"{r.status}" for r in t.rows))
+    assert t.rows[-1].gamma == pytest.approx(d.gamma, rel=1e-9)
+    assert t.lowest_order_within == 1
 
 
 # ---------------------------------------------------------------------------------------------------------
