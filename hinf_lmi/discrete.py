@@ -83,6 +83,14 @@ BISECTION_RTOL = 1e-7
 BRACKET_RTOL = 5e-8
 BRACKET_MAX_RTOL = 1e-3
 SB10AD_GTOL = 1e-9
+#: SB10DD INFO codes that do not decide feasibility (Riccati equation not solved, SVD failure).
+AMBIGUOUS_INFO = (6, 7, 9)
+#: Points lo + u·(hi − lo) tried in turn by the bisection until SB10DD decides one of them.
+PROBE_FRACTIONS = (0.5, 0.45, 0.55, 0.3, 0.7, 0.15, 0.85)
+#: Budget of SB10DD calls of one bisection.
+MAX_SB10DD_CALLS = 400
+#: Bisection and Cayley/SB10AD γ_opt further apart than this (relative) are flagged in the diagnostics.
+CAYLEY_AGREE_RTOL = 1e-4
 #: Upper limit of the bisection's bracket search (γ beyond this is treated as "no stabilising controller").
 GAMMA_MAX = 1e12
 #: Riccati solutions X, Z count as positive semidefinite when λ_min ≥ −PSD_RTOL·max(1, ‖·‖).
@@ -226,7 +234,8 @@ def _sb10dd(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float):
     try:
         out = sb10dd(n, m, p, ncon, nmeas, float(gamma), A, B, C, D)
     except SlycotArithmeticError as exc:
-        return None, str(exc).strip().splitlines()[-1] if str(exc).strip() else "SB10DD failed"
+        msg = " ".join(str(exc).split()) or "SB10DD failed"
+        return None, f"SB10DD INFO={getattr(exc, 'info', '?')}: {msg}"
     except SlycotParameterError as exc:  # pragma: no cover - argument checks are done before
         raise InputError(f"SB10DD rejected the plant: {exc}") from exc
     return out, ""
@@ -242,10 +251,12 @@ def _psd(M: np.ndarray) -> bool:
 
 def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
                     check_norm: bool = True) -> tuple[bool, dict]:
-    """Verified feasibility of γ for SB10DD: success, ``X ⪰ 0``, ``Z ⪰ 0``, stable loop with norm ≤ γ.
+    """Verified feasibility of γ for SB10DD: SB10DD succeeds, its controller gives a Schur-stable closed loop,
+    and either ``X, Z ⪰ 0`` (within :data:`PSD_RTOL`) or the closed-loop norm is ≤ γ.
 
-    With ``check_norm=False`` the (costlier) closed-loop norm is not computed: SB10DD success, ``X, Z ⪰ 0``
-    and a Schur-stable closed loop (the bisection's test; the delivered controller is always fully verified).
+    With ``check_norm=True`` (default) the norm is always computed and must be ≤ γ; with ``False`` (the
+    bisection's test) it is computed only when X or Z is not certified ⪰ 0.  The delivered controller is
+    always verified in full.
 
     Returns
     -------
@@ -266,25 +277,27 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     """
     out, why = _sb10dd(P, nmeas, ncon, gamma)
     if out is None:
-        return False, {"reason": why}
+        return False, {"reason": why, "ambiguous": any(f"INFO={k}:" in why for k in AMBIGUOUS_INFO)}
     _, AK, BK, CK, DK, X, Z, rcond = out
     info = {"controller": (AK, BK, CK, DK), "rcond": np.asarray(rcond).tolist()}
-    if not (_psd(X) and _psd(Z)):
-        info["reason"] = "SB10DD returned an indefinite Riccati solution (X or Z not ⪰ 0): γ is not admissible"
+    psd = _psd(X) and _psd(Z)
+    info["riccati_psd"] = psd
+    indefinite = "" if psd else "SB10DD returned an indefinite Riccati solution (X or Z not ⪰ 0) and "
+    if spectral_radius(_closed_loop_a(P, nmeas, ncon, AK, BK, CK, DK)) >= 1.0:
+        info["reason"] = f"{indefinite}the SB10DD controller does not stabilise the loop"
         return False, info
-    if not check_norm:
-        if spectral_radius(_closed_loop_a(P, nmeas, ncon, AK, BK, CK, DK)) >= 1.0:
-            info["reason"] = "the SB10DD controller does not stabilise the loop"
-            return False, info
+    if psd and not check_norm:
         return True, info
+    # the norm decides when asked for, and when X, Z are not certified ⪰ 0 (an ill-conditioned Riccati
+    # equation returns solutions at rounding level with either sign)
     K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
     stable, g, _ = _norm_of_loop(P, K, nmeas, ncon)
     info["norm"] = g
     if not stable:
-        info["reason"] = "the SB10DD controller does not stabilise the loop"
+        info["reason"] = f"{indefinite}the SB10DD controller does not stabilise the loop"
         return False, info
     if g > gamma * (1 + GAMMA_VERIFY_RTOL):
-        info["reason"] = f"the SB10DD controller achieves {g:.10g} > γ"
+        info["reason"] = f"{indefinite}the SB10DD controller achieves {g:.10g} > γ"
         return False, info
     return True, info
 
@@ -334,6 +347,16 @@ def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
         calls += 1
         return sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)[0]
 
+    def decide(g: float) -> bool | None:
+        """True (feasible), False (definitely infeasible) or None (SB10DD failed for numerical reasons only:
+        INFO 6, 7 or 9, which is not monotone in γ)."""
+        nonlocal calls
+        calls += 1
+        ok, why = sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)
+        if ok:
+            return True
+        return None if why.get("ambiguous") else False
+
     lo, hi = 0.0, None
     start = _p11_bound(P, nmeas, ncon)
     est = _cayley_estimate(P, nmeas, ncon, start)
@@ -344,25 +367,48 @@ def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
             up, down = est * (1 + width), est * (1 - width)
             if feasible(up):
                 hi = up
-                if not feasible(down):
+                if decide(down) is False:
                     lo = down
                 break
             width *= 100.0
     if hi is None:
-        hi = start if start is not None else 1.0
-        while not feasible(hi):
-            hi *= 10.0
-            if hi > GAMMA_MAX:
-                raise InfeasibleError(f"no γ ≤ {GAMMA_MAX:g} is feasible for SB10DD: the plant has no stabilising "
-                                      "controller or violates the H∞ assumptions (stabilizability, no unit-circle "
-                                      "zeros of P12 / P21)")
+        # SB10DD can fail with "numerical difficulties" at large γ on an ill-conditioned plant while it works
+        # nearer the optimum: search a bounded geometric grid around the start in both directions
+        g0 = start if start is not None else (est if est is not None else 1.0)
+        grid = [g0 * 10.0 ** k for k in (0, 1, -1, 2, -2, 3, -3, 4, -4, 6, -6, 8)]
+        for g in grid:
+            if g <= GAMMA_MAX and feasible(g):
+                hi = g
+                break
+        if hi is None:
+            raise InfeasibleError(f"SB10DD found no feasible γ on the grid {g0:.3g}·10^k (k = −6 … 8): the plant "
+                                  "has no stabilising controller, violates the H∞ assumptions (stabilizability, "
+                                  "no unit-circle zeros of P12 / P21), or is too ill-conditioned for SB10DD "
+                                  "(try method='lmi')")
     while hi - lo > BISECTION_RTOL * hi:
-        # geometric steps while the lower end is 0, then halving
-        mid = 0.5 * (lo + hi) if lo > 0 else float(np.sqrt(1e-3) * hi)
-        if feasible(mid):
-            hi = mid
+        # geometric steps while the lower end is 0, then halving; where SB10DD is undecided at the midpoint,
+        # other points of (lo, hi) are tried; the lower end only moves on a definite infeasibility
+        if lo > 0:
+            points = [lo + u * (hi - lo) for u in PROBE_FRACTIONS]
         else:
-            lo = mid
+            points = [float(np.sqrt(1e-3) * hi), 0.1 * hi, 0.5 * hi]
+        for q in points:
+            verdict = decide(q)
+            if verdict is None:
+                info["ambiguous_failures"] = info.get("ambiguous_failures", 0) + 1
+                continue
+            if verdict:
+                hi = q
+            else:
+                lo = q
+            break
+        else:
+            info["bisection_stopped"] = (f"SB10DD undecided (numerical failures) everywhere tried in ({lo:.8g}, "
+                                         f"{hi:.8g}); γ_opt is the verified upper end")
+            break
+        if calls > MAX_SB10DD_CALLS:
+            info["bisection_stopped"] = f"more than {MAX_SB10DD_CALLS} SB10DD calls; bracket ({lo:.8g}, {hi:.8g})"
+            break
     return float(hi), calls, info
 
 
@@ -663,15 +709,39 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         timings["gamma_solve"] = time.perf_counter() - t1
         diag["sb10dd_calls"] = calls
         diag.update(binfo)
+        est = binfo.get("cayley_sb10ad_estimate")
+        if est is not None and abs(gamma_opt - est) > CAYLEY_AGREE_RTOL * est:
+            diag["gamma_opt_warning"] = (f"SB10DD bisection γ_opt = {gamma_opt:.8g} disagrees with SB10AD on the "
+                                         f"Cayley-mapped plant ({est:.8g}): SB10DD is unreliable on this plant; "
+                                         "compare with method='lmi'")
         if gamma is not None and gamma < gamma_opt * (1 - 1e-6):
             raise InfeasibleError(f"gamma={gamma:.6g} is below γ_opt={gamma_opt:.6g} (SB10DD): choose gamma ≥ "
                                   "γ_opt")
         gb = backoff * gamma_opt if gamma is None else float(gamma)
         t2 = time.perf_counter()
-        out, why = _sb10dd(P, nmeas, ncon, gb)
-        if out is None:
-            raise SolverError(f"SB10DD failed at γ_b = {gb:.10g} although γ_opt = {gamma_opt:.10g} is feasible: "
-                              f"{why}; try a larger backoff")
+        # SB10DD at γ_b; where it fails ("numerical difficulties" is not monotone in γ) or its controller does
+        # not verify, at γ closer to the optimum (still ≤ γ_b, so the design bound is unchanged), last at the
+        # bisection's feasible end; the first controller that verifies is kept, else the first one SB10DD gave
+        first, chosen, rejected = None, None, []
+        for g in (gb, *(gamma_opt + f * (gb - gamma_opt) for f in (0.5, 0.25, 0.1)), gamma_opt):
+            out, why = _sb10dd(P, nmeas, ncon, g)
+            if out is None:
+                rejected.append((float(g), why))
+                continue
+            if first is None:
+                first = (g, out)
+            stable_g, norm_g, _ = _norm_of_loop(P, _ss(*out[1:5], dt, nmeas, ncon), nmeas, ncon)
+            if stable_g and norm_g <= gb * (1 + GAMMA_VERIFY_RTOL):
+                chosen = (g, out)
+                break
+            rejected.append((float(g), f"controller achieves {norm_g:.8g} (bound {gb:.8g})"))
+        if first is None:
+            raise SolverError(f"SB10DD failed at γ_b = {gb:.10g} and at every γ down to γ_opt = {gamma_opt:.10g}: "
+                              f"{rejected[-1][1]}; try method='lmi'")
+        g, out = chosen if chosen is not None else first
+        diag["gamma_design"] = float(g)
+        if rejected:
+            diag["sb10dd_rejected"] = rejected
         Kt = out[1:5]
         diag["rcond"] = np.asarray(out[7]).tolist()
         timings["controller_solve"] = time.perf_counter() - t2
@@ -733,7 +803,7 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
 # ----------------------------------------------------------------------------------------------------------
 # mixed sensitivity
 # ----------------------------------------------------------------------------------------------------------
-def _as_dss(W: Any, name: str, dt: float | None) -> ct.StateSpace | None:
+def _as_dss(W: Any, name: str, dt: float | None, *, weight: bool = True) -> ct.StateSpace | None:
     if W is None:
         return None
     if isinstance(W, (int, float, np.integer, np.floating)) and not isinstance(W, bool):
@@ -748,9 +818,15 @@ def _as_dss(W: Any, name: str, dt: float | None) -> ct.StateSpace | None:
         if W.ninputs == 1 and W.noutputs == 1 and _is_discrete(W):
             # SISO: scipy's controllable-canonical realisation (much faster than control.ss's SLICOT TD04AD)
             num, den = np.atleast_1d(np.squeeze(W.num[0][0])), np.atleast_1d(np.squeeze(W.den[0][0]))
+            num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
             if num.size > den.size:
                 raise InputError(f"{name} is improper (more zeros than poles)")
-            W = ct.ss(*sig.tf2ss(num, den), W.dt)
+            k = num[0] / den[0] if num.size == den.size else 0.0
+            if num.size == den.size and np.allclose(num, k * den, rtol=1e-13, atol=0.0):
+                # a static gain written with common factors, e.g. control.c2d of a constant: (a z − a)/(z − 1)
+                W = ct.ss([], [], [], [[float(k)]], W.dt)
+            else:
+                W = ct.ss(*sig.tf2ss(num, den), W.dt)
         else:
             W = ct.ss(W)
     if not isinstance(W, ct.StateSpace):
@@ -764,7 +840,7 @@ def _as_dss(W: Any, name: str, dt: float | None) -> ct.StateSpace | None:
     for M in (W.A, W.B, W.C, W.D):
         if not np.all(np.isfinite(np.asarray(M, dtype=float))):
             raise InputError(f"{name} has non-finite entries")
-    if W.nstates and spectral_radius(W.A) >= 1.0:
+    if weight and W.nstates and spectral_radius(W.A) >= 1.0:
         raise InputError(f"{name} has a pole on or outside the unit circle (|z| = {spectral_radius(W.A):.6g}): "
                          "weights must be stable")
     return W
@@ -806,7 +882,7 @@ def discrete_generalized_plant(G: Any, W1: Any, W2: Any = None, W3: Any = None) 
         raise DiscreteTimeError(f"G is continuous-time (dt={G.dt!r}): discretise it (control.c2d(G, Ts, 'zoh')) "
                                 "or use hinf_lmi.mixsyn")
     dt = float(G.dt)
-    G = _as_dss(G, "G", dt)
+    G = _as_dss(G, "G", dt, weight=False)
     Ws = {k: _as_dss(W, k, dt) for k, W in (("W1", W1), ("W2", W2), ("W3", W3))}
     if Ws["W1"] is None:
         raise InputError("W1 is required (the weight on S)")
