@@ -710,7 +710,10 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         diag["sb10dd_calls"] = calls
         diag.update(binfo)
         est = binfo.get("cayley_sb10ad_estimate")
-        if est is not None and abs(gamma_opt - est) > CAYLEY_AGREE_RTOL * est:
+        if "bisection_stopped" in binfo:
+            diag["gamma_opt_warning"] = (f"{binfo['bisection_stopped']}: γ_opt may lie well above the optimum; "
+                                         "compare with method='lmi'")
+        elif est is not None and abs(gamma_opt - est) > CAYLEY_AGREE_RTOL * est:
             diag["gamma_opt_warning"] = (f"SB10DD bisection γ_opt = {gamma_opt:.8g} disagrees with SB10AD on the "
                                          f"Cayley-mapped plant ({est:.8g}): SB10DD is unreliable on this plant; "
                                          "compare with method='lmi'")

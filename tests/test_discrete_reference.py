@@ -1,0 +1,73 @@
+"""The 25 reference mixed-sensitivity problems sampled at 1 kHz, designed by both discrete routes.
+
+Each problem of ``tests/data/reference_problems.json`` (continuous G, W1, W2, W3) is sampled at 1 kHz (ZOH
+plant, Tustin weights) and designed by ``mixsyn_discrete`` with ``method="riccati"`` and ``"lmi"``.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+from hinf_lmi.discrete import mixsyn_discrete
+from hinf_lmi.errors import HinfLmiError
+
+from .conftest import tf_or_none
+
+TS = 1e-3
+#: Unit-circle grid used to re-check every "ok" design's γ independently of the norm routine (a grid maximum
+#: can only be below the true norm, so it must not exceed γ_b).
+GRID_POINTS = 4000
+#: Both routes "ok": their γ_opt agree to this on most problems (SB10DD bisection vs the certified LMI bound).
+AGREE_RTOL = 1e-2
+#: Measured at the time of writing: 21 of the 25 problems have both routes "ok" and agreeing to AGREE_RTOL; the
+#: rest are SB10DD failures or SB10DD suboptimal results (case00: +7 %, case12: ×27, flagged in the
+#: diagnostics) and one LMI "unverified".  A drop below this is a regression.
+MIN_AGREEING = 21
+
+
+def sampled(p):
+    G, W1, W2, W3 = (tf_or_none(p[k]) for k in ("G", "W1", "W2", "W3"))
+    return (ct.c2d(G, TS, "zoh"),) + tuple(None if W is None else ct.c2d(W, TS, "tustin") for W in (W1, W2, W3))
+
+
+def grid_gamma(cl) -> float:
+    th = np.linspace(0.0, np.pi, GRID_POINTS)
+    fr = cl(np.exp(1j * th))
+    return float(max(np.linalg.svd(fr[:, :, k], compute_uv=False)[0] for k in range(th.size)))
+
+
+def test_reference_problems_at_1khz(reference_problems):
+    agreeing, rows = 0, []
+    for p in reference_problems:
+        res = {}
+        for method in ("riccati", "lmi"):
+            try:
+                d = mixsyn_discrete(*sampled(p), method=method)
+            except HinfLmiError as exc:  # a typed error naming the cause is an acceptable outcome
+                res[method] = (None, type(exc).__name__)
+                continue
+            res[method] = (d, d.status)
+            if d.status == "ok":
+                assert np.all(np.abs(np.linalg.eigvals(d.closed_loop.A)) < 1)
+                assert grid_gamma(d.closed_loop) <= d.gamma_b * (1 + 1e-6)
+            else:
+                assert d.diagnostics.get("verification")
+        (r, rs), (m, ms) = res["riccati"], res["lmi"]
+        if rs == ms == "ok" and abs(r.gamma_opt - m.gamma_opt) <= AGREE_RTOL * m.gamma_opt:
+            agreeing += 1
+        rows.append(f"{p['name']}: riccati {rs} {r.gamma_opt if r else float('nan'):.6g}, "
+                    f"lmi {ms} {m.gamma_opt if m else float('nan'):.6g}")
+    print("\n".join(rows))
+    print(f"{agreeing} of {len(reference_problems)} agree")
+    assert agreeing >= MIN_AGREEING
+
+
+@pytest.mark.parametrize("name", ["case00", "case12"])
+def test_suboptimal_sb10dd_is_flagged(reference_problems, name):
+    p = next(q for q in reference_problems if q["name"] == name)
+    r = mixsyn_discrete(*sampled(p), method="riccati")
+    m = mixsyn_discrete(*sampled(p), method="lmi")
+    if r.gamma_opt > (1 + AGREE_RTOL) * m.gamma_opt:
+        assert "gamma_opt_warning" in r.diagnostics
