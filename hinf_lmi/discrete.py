@@ -3,10 +3,18 @@
 Riccati route
     SB10DD (Green & Limebeer, *Linear Robust Control*, 1995, ch. 8; Petkov, Gu & Konstantinov, Leicester
     report 99-8, 1999) computes the suboptimal controller for a given γ.  SB10DD has no γ-iteration, so γ_opt
-    is found by bisection on a *verified* feasibility test: SB10DD succeeds, its Riccati solutions X and Z are
-    positive semidefinite, and the controller it returns gives a Schur-stable closed loop of discrete H∞ norm
-    ≤ γ.  SB10DD on its own is not a monotone test: on its documentation example it returns controllers for
-    γ ∈ [24, 85] although Z is indefinite there and the loop is unstable (γ_opt ≈ 111.29).
+    is found by bisection on a *verified* feasibility test: SB10DD succeeds, the controller it returns gives a
+    Schur-stable closed loop, and either its Riccati solutions X, Z are positive semidefinite or the closed-loop
+    norm is ≤ γ.  SB10DD on its own is not a monotone test: on its documentation example it returns controllers
+    for γ ∈ [24, 85] although Z is indefinite there and the loop is unstable (γ_opt ≈ 111.29); on ill-conditioned
+    plants it fails with "Riccati equation not solved" (INFO 6/7) at scattered γ on both sides of the optimum.
+    Such undecided points never move the lower end of the bisection (other points of the bracket are tried);
+    the bracket starts around γ_opt of the Cayley-mapped continuous problem from SB10AD (equal in exact
+    arithmetic), and a disagreement with it, or a bisection that had to stop, is reported in
+    ``diagnostics["gamma_opt_warning"]``.  The delivered controller is SB10DD's at ``γ_b``, or — where that
+    fails or does not verify — at γ between γ_opt and γ_b.  On the 25 reference problems sampled at 1 kHz
+    (``tests/test_discrete_reference.py``) 21 agree with the LMI route to 1 %; SB10DD fails on one and is
+    suboptimal (flagged) on two.
 
 LMI route
     The discrete bounded-real lemma: ``A_cl`` is Schur-stable and ``‖T_zw‖∞ < γ`` iff some ``𝒫 > 0`` gives
