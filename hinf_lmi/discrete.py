@@ -14,7 +14,7 @@ Riccati route
     ``diagnostics["gamma_opt_warning"]``.  The delivered controller is SB10DD's at ``γ_b``, or — where that
     fails or does not verify — at γ between γ_opt and γ_b.  On the 25 reference problems sampled at 1 kHz
     (``tests/test_discrete_reference.py``) 21 agree with the LMI route to 1 %; SB10DD fails on one and is
-    suboptimal (flagged) on two.
+    suboptimal (flagged) on two; on the fourth the LMI controller does not verify ("unverified").
 
 LMI route
     The discrete bounded-real lemma: ``A_cl`` is Schur-stable and ``‖T_zw‖∞ < γ`` iff some ``𝒫 > 0`` gives
