@@ -671,8 +671,9 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         same Lyapunov matrix in the continuous BRL), solved by :func:`hinf_lmi.hinfsyn` and mapped back — exact,
         and well conditioned for fast sampling where plant poles crowd ``z = 1``; it needs ``D21`` square (the
         continuous LMI route's scope).  ``"auto"`` (default): ``"z"`` first when every pole is at least
-        :data:`Z_FORM_MIN_DISTANCE` from ``z = 1``, else ``"bilinear"`` first; a Clarabel failure or an
-        out-of-scope plant falls back to the other form (``diagnostics["lmi_form"]``, ``["lmi_form_errors"]``).
+        :data:`Z_FORM_MIN_DISTANCE` from ``z = 1``, else ``"bilinear"`` first; a Clarabel failure, an
+        out-of-scope plant or a controller that does not verify falls back to the other form
+        (``diagnostics["lmi_form"]``, ``["lmi_form_errors"]``).
 
     Returns
     -------
@@ -768,23 +769,32 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             forms = ["bilinear", "z"] if near_one else ["z", "bilinear"]
         else:
             forms = [lmi_form]
-        sol, errors = None, {}
+        # each form in turn until one gives a controller that verifies (a form out of scope, a Clarabel
+        # failure or a controller that does not verify moves on to the other form in "auto" mode)
+        first, chosen, errors = None, None, {}
         for form in forms:
             try:
                 sol = (_lmi_design if form == "z" else _bilinear_design)(P0, nmeas, ncon, backoff, gamma)
-                break
             except (SolverError, UnsupportedProblemError) as exc:
                 if len(forms) == 1:
                     raise
                 errors[form] = str(exc)
-        if sol is None:
+                continue
+            Kf = _loop_shift(sol["K"], D22, nmeas, ncon) if np.any(D22 != 0) else sol["K"]
+            entry = (form, sol, Kf)
+            first = first or entry
+            stable_f, g_f, _ = _norm_of_loop(P, _ss(*Kf, dt, nmeas, ncon), nmeas, ncon)
+            if stable_f and g_f <= sol["gamma_b"] * (1 + GAMMA_VERIFY_RTOL):
+                chosen = entry
+                break
+            errors[form] = f"controller does not verify (achieved γ = {g_f:.8g}, bound {sol['gamma_b']:.8g})"
+        if first is None:
             raise SolverError("both LMI forms failed: " + "; ".join(f"{k}: {v}" for k, v in errors.items()))
+        form, sol, Kt = chosen if chosen is not None else first
         if errors:
             diag["lmi_form_errors"] = errors
         diag["lmi_form"] = form
-        gamma_opt, gb, Kt = sol["gamma_opt"], sol["gamma_b"], sol["K"]
-        if np.any(D22 != 0):
-            Kt = _loop_shift(Kt, D22, nmeas, ncon)
+        gamma_opt, gb = sol["gamma_opt"], sol["gamma_b"]
         timings.update(sol["timings"])
         diag.update(sol["diagnostics"])
     timings["solve"] = timings.get("gamma_solve", 0.0) + timings.get("controller_solve", 0.0)
