@@ -30,10 +30,11 @@ warnings.filterwarnings("ignore")
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import hinf_lmi  # noqa: E402
-from hinf_lmi.discrete import hinfsyn_discrete, mixsyn_discrete  # noqa: E402
-from hinf_lmi.export import discretize_controller, export_c, write_export  # noqa: E402
-from test_discrete import read_sb10dd  # noqa: E402
+from test_discrete import read_sb10dd
+
+import hinf_lmi
+from hinf_lmi.discrete import hinfsyn_discrete, mixsyn_discrete
+from hinf_lmi.export import discretize_controller, export_c, write_export
 
 REPEATS = 21
 
