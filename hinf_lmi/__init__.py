@@ -8,11 +8,16 @@ Layout: :mod:`~hinf_lmi.plant` (generalized plants), :mod:`~hinf_lmi.assumptions
 each), :mod:`~hinf_lmi.verify` (closed loop and verification), :mod:`~hinf_lmi.norms`, :mod:`~hinf_lmi.loops`,
 :mod:`~hinf_lmi.tolerances` (shared thresholds) and :mod:`~hinf_lmi.errors`; beyond H∞ alone: pole regions
 (:mod:`~hinf_lmi.regions`), the H2 norm (:mod:`~hinf_lmi.gramian`), H2 synthesis (:mod:`~hinf_lmi.h2`) and
-multi-objective H2/H∞/region synthesis (:mod:`~hinf_lmi.multiobjective`).
+multi-objective H2/H∞/region synthesis (:mod:`~hinf_lmi.multiobjective`); toward a real-time target: discrete-time
+synthesis and norms (:mod:`~hinf_lmi.discrete`, :mod:`~hinf_lmi.discrete_norm`), controller order reduction
+(:mod:`~hinf_lmi.reduce`) and C code export (:mod:`~hinf_lmi.export`).
 """
 
 from . import errors
 from .assumptions import check_assumptions
+from .discrete import hinfsyn_discrete, mixsyn_discrete
+from .discrete_norm import hinf_norm_discrete
+from .export import discretize_controller, export_c, write_export
 from .gramian import h2norm
 from .h2 import H2Design, h2syn
 from .loops import LoopFunctions, LoopMargins, loop_functions, margins
@@ -20,6 +25,7 @@ from .methods import METHODS, get_method, method_names
 from .multiobjective import MultiObjectiveDesign, h2hinfsyn, hinfsyn_region
 from .norms import hinf_norm, is_stable, spectral_abscissa
 from .plant import GeneralizedPlant, PlantBlocks, check_finite_tf, generalized_plant, split_plant
+from .reduce import ReducedController, reduce, reduction_table
 from .regions import PoleRegion
 from .synthesis import design_gamma, hinfsyn, mixsyn
 from .verify import HinfDesign, closed_loop
@@ -54,5 +60,14 @@ __all__ = [
     "h2hinfsyn",
     "hinfsyn_region",
     "MultiObjectiveDesign",
+    "hinfsyn_discrete",
+    "mixsyn_discrete",
+    "hinf_norm_discrete",
+    "discretize_controller",
+    "export_c",
+    "write_export",
+    "reduce",
+    "reduction_table",
+    "ReducedController",
 ]
 __version__ = "0.1.0"

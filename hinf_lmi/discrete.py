@@ -70,9 +70,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as sig
 
-import hinf_lmi
-from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_radius
-from hinf_lmi.errors import (
+from .discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_radius
+from .errors import (
     DimensionError,
     DiscreteTimeError,
     InfeasibleError,
@@ -81,6 +80,10 @@ from hinf_lmi.errors import (
     SolverError,
     UnsupportedProblemError,
 )
+from .loops import margins
+from .pipeline import continuous_hinfsyn
+from .plant import GeneralizedPlant
+from .verify import HinfDesign, closed_loop
 
 #: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
 GAMMA_VERIFY_RTOL = 1e-6
@@ -200,7 +203,7 @@ def closed_loop_discrete(P: ct.StateSpace, K: ct.StateSpace, nmeas: int, ncon: i
     if not (_is_discrete(P) and _is_discrete(K)) or not np.isclose(float(P.dt), float(K.dt), rtol=1e-12):
         raise InputError(f"plant and controller have different sample times (P.dt={P.dt!r}, K.dt={K.dt!r}): "
                          "discretise both at the same rate")
-    cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
+    cl = closed_loop(P, K, nmeas, ncon)
     return ct.ss(cl.A, cl.B, cl.C, cl.D, P.dt)
 
 
@@ -575,7 +578,7 @@ def _bilinear_design(P: ct.StateSpace, nmeas: int, ncon: int, backoff: float, ga
     (LMI route) on the mapped plant and the controller is mapped back by :func:`bilinear_to_discrete`."""
     Pc = bilinear_to_continuous(P)
     t0 = time.perf_counter()
-    d = hinf_lmi.hinfsyn(Pc, nmeas, ncon, method="lmi", backoff=backoff, gamma=gamma)
+    d = continuous_hinfsyn(Pc, nmeas, ncon, method="lmi", backoff=backoff, gamma=gamma)
     K = bilinear_to_discrete(d.K, float(P.dt))
     return {"gamma_opt": d.gamma_opt, "gamma_b": d.gamma_b, "K": (K.A, K.B, K.C, K.D),
             "timings": {"gamma_solve": d.timings.get("gamma_solve", d.timings.get("solve", 0.0)),
@@ -613,7 +616,7 @@ def margins_discrete(G: Any, K: Any, *, disk: bool = True) -> Any:
         raise InputError(f"G and K have different sample times (G.dt={G.dt!r}, K.dt={K.dt!r}): margins_discrete "
                          "needs both sampled at the same rate (use hinf_lmi.margins for continuous loops)")
     dt = float(G.dt)
-    m = hinf_lmi.margins(bilinear_to_continuous(G), bilinear_to_continuous(K), disk=disk)
+    m = margins(bilinear_to_continuous(G), bilinear_to_continuous(K), disk=disk)
 
     def warp(w: float) -> float:
         return float(2.0 * np.arctan(w) / dt) if np.isfinite(w) else (np.pi / dt if w > 0 else float(w))
@@ -648,7 +651,7 @@ def _check_options(method: Any, backoff: Any, gamma: Any) -> None:
 
 
 def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "riccati", backoff: float = 1.01,
-                     *, gamma: float | None = None, lmi_form: str = "auto") -> hinf_lmi.HinfDesign:
+                     *, gamma: float | None = None, lmi_form: str = "auto") -> HinfDesign:
     """Discrete-time H∞ synthesis with independent verification of the controller.
 
     Parameters
@@ -816,7 +819,7 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     diag["max_controller_pole"] = fastest
     timings["verify"] = time.perf_counter() - t3
     timings["total"] = time.perf_counter() - t0
-    return hinf_lmi.HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=float(g), closed_loop=cl, method=method,
+    return HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=float(g), closed_loop=cl, method=method,
                                status=status, timings=timings, diagnostics=diag, gamma_b=float(gb), stable=stable,
                                controller_order=K.nstates, max_controller_pole=fastest, omega_max=np.pi / dt)
 
@@ -948,12 +951,12 @@ def discrete_generalized_plant(G: Any, W1: Any, W2: Any = None, W3: Any = None) 
         r += nzi
     C[nz:, :ng], D[nz:, :ny], D[nz:, ny:] = eX, eR, eU
     P = ct.ss(A, B, C, D, dt)
-    return hinf_lmi.GeneralizedPlant(P=P, nmeas=ny, ncon=nu, G=G, W1=Ws["W1"], W2=Ws["W2"], W3=Ws["W3"],
+    return GeneralizedPlant(P=P, nmeas=ny, ncon=nu, G=G, W1=Ws["W1"], W2=Ws["W2"], W3=Ws["W3"],
                                      omega_max=np.pi / dt, state_blocks={"G": ng, **sizes})
 
 
 def mixsyn_discrete(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "riccati",
-                    backoff: float = 1.01, gamma: float | None = None, lmi_form: str = "auto") -> hinf_lmi.HinfDesign:
+                    backoff: float = 1.01, gamma: float | None = None, lmi_form: str = "auto") -> HinfDesign:
     """Discrete mixed-sensitivity design, minimising ``‖[W1 S; W2 K S; W3 T]‖∞`` over the unit circle.
 
     Parameters
@@ -988,7 +991,7 @@ def mixsyn_discrete(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: 
     timings = dict(d.timings)
     timings["setup"] += t_aug
     timings["total"] += t_aug
-    return hinf_lmi.HinfDesign(K=d.K, gamma_opt=d.gamma_opt, gamma=d.gamma, closed_loop=d.closed_loop,
+    return HinfDesign(K=d.K, gamma_opt=d.gamma_opt, gamma=d.gamma, closed_loop=d.closed_loop,
                                method=d.method, status=d.status, timings=timings, diagnostics=d.diagnostics,
                                gamma_b=d.gamma_b, stable=d.stable, controller_order=d.controller_order,
                                max_controller_pole=d.max_controller_pole, omega_max=d.omega_max)

@@ -37,8 +37,8 @@ from typing import Any
 import control as ct
 import numpy as np
 
-import hinf_lmi
-from hinf_lmi.errors import DiscreteTimeError, InputError
+from .errors import DiscreteTimeError, InputError
+from .norms import hinf_norm
 
 #: Eigenvalues with |λ| ≥ 1 − SCHUR_RTOL count as unstable (a pole this close to the unit circle is not
 #: distinguishable from one on it after rounding of a realisation with entries of order one).
@@ -164,7 +164,7 @@ def hinf_norm_discrete_result(sys: Any, tol: float = 1e-10) -> DiscreteNormResul
         k = int(np.argmax(np.abs(lam)))
         return DiscreteNormResult(float("inf"), float(abs(np.angle(lam[k]))) / dt, dt, False, rho)
     Hc = bilinear_to_continuous(sys)
-    norm, wc = hinf_lmi.hinf_norm(Hc, tol)
+    norm, wc = hinf_norm(Hc, tol)
     if not np.isfinite(norm):
         # the mapped system failed the continuous stability certificate although A is Schur-stable: a pole
         # within rounding of the unit circle; report it as unstable rather than guess

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 import scipy.signal as sig
 
-from hinf_lmi.errors import DiscreteTimeError, InputError
+from .errors import DiscreteTimeError, InputError
 
 #: The sample rate must be at least this multiple of the controller's bandwidth (in Hz): Nyquist.
 MIN_RATE_FACTOR = 2.0
@@ -235,8 +235,8 @@ def sos_coefficients(K: ct.StateSpace) -> tuple[np.ndarray, float]:
     evaluation of the frequency response.  Poles and zeros are paired by :func:`scipy.signal.zpk2sos`
     (``pairing="nearest"``), which pads a strictly proper controller with zeros at ``z = 0``, i.e. multiplies it
     by ``z^d`` (``d`` = poles − finite zeros); that advance is undone by shifting ``d`` section numerators that
-    have such a zero by one sample (``b2 = 0``: ``[b0, b1, 0] → [0, b0, b1]``).  Each numerator is scaled to max-modulus 1 and the product of the scale
-    factors is returned as the gain applied to the input.
+    have such a zero by one sample (``b2 = 0``: ``[b0, b1, 0] → [0, b0, b1]``).  Each numerator is scaled to
+    max-modulus 1 and the product of the scale factors is returned as the gain applied to the input.
 
     Examples
     --------

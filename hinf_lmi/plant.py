@@ -352,9 +352,9 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         )
     if not _is_continuous(sys):
         raise DiscreteTimeError(
-            f"{name} is discrete-time (dt={sys.dt}): hinf-lmi designs continuous-time controllers; "
-            "give the continuous-time model (dt=0): python-control has no d2c; discretise the controller "
-                                "after design"
+            f"{name} is discrete-time (dt={sys.dt}): generalized_plant builds continuous-time plants; for a "
+            "discrete-time design give every model the same dt to hinf_lmi.mixsyn (it designs in discrete time) or "
+            "use hinf_lmi.discrete.discrete_generalized_plant"
         )
     if isinstance(sys, ct.TransferFunction):
         check_tf(sys, name)

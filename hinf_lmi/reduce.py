@@ -32,10 +32,13 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-import hinf_lmi
-from hinf_lmi.discrete import bilinear_to_discrete, closed_loop_discrete, discrete_generalized_plant, margins_discrete
-from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete
-from hinf_lmi.errors import InputError, SolverError
+from .discrete import bilinear_to_discrete, closed_loop_discrete, discrete_generalized_plant, margins_discrete
+from .discrete_norm import bilinear_to_continuous, hinf_norm_discrete
+from .errors import InputError, SolverError
+from .loops import margins
+from .norms import hinf_norm
+from .plant import generalized_plant
+from .verify import closed_loop
 
 #: Relative slack of the γ check (the same as the synthesis routes' acceptance bound).
 GAMMA_VERIFY_RTOL = 1e-6
@@ -215,7 +218,7 @@ def _full_plant(design: Any, P: Any, nmeas: Any, ncon: Any, G: Any, W1: Any, W2:
             raise InputError("P given as a StateSpace needs nmeas and ncon")
         return P, int(nmeas), int(ncon), G
     if G is not None and W1 is not None:
-        gp = discrete_generalized_plant(G, W1, W2, W3) if discrete else hinf_lmi.generalized_plant(G, W1, W2, W3)
+        gp = discrete_generalized_plant(G, W1, W2, W3) if discrete else generalized_plant(G, W1, W2, W3)
         return gp.P, gp.nmeas, gp.ncon, G
     raise InputError("the full plant is needed to verify the reduced controller: give P (and nmeas, ncon), a "
                      "GeneralizedPlant, or G and W1 (W2, W3) of the mixsyn design")
@@ -229,7 +232,7 @@ def _verify(P, nmeas, ncon, K: ct.StateSpace) -> float:
     if _is_discrete(P):
         raise InputError(f"plant and controller have different dt (P.dt={P.dt}, K continuous): use the same "
                          "time base")
-    return float(hinf_lmi.hinf_norm(hinf_lmi.closed_loop(P, K, nmeas, ncon))[0])
+    return float(hinf_norm(closed_loop(P, K, nmeas, ncon))[0])
 
 
 def reduce(design: Any, order: int, method: str = "balanced", P: Any = None, nmeas: int | None = None,
@@ -303,7 +306,7 @@ def reduce(design: Any, order: int, method: str = "balanced", P: Any = None, nme
         status = "ok"
     marg = None
     if Gm is not None and Gm.ninputs == 1 and Gm.noutputs == 1:
-        marg = margins_discrete(Gm, Kr) if _is_discrete(Kr) else hinf_lmi.margins(Gm, Kr)
+        marg = margins_discrete(Gm, Kr) if _is_discrete(Kr) else margins(Gm, Kr)
     return ReducedController(order=Kr.nstates, K_red=Kr, gamma=gamma, bound=bnd, status=status, method=method,
                              margins=marg, hsv=hsv, error_bound=err, full_order=n, full_gamma=float(design.gamma),
                              diagnostics=diag)
@@ -327,10 +330,10 @@ def reduction_table(design: Any, G: Any, W1: Any, W2: Any = None, W3: Any = None
     K = design.K
     n = K.nstates
     discrete = _is_discrete(K)
-    gp = discrete_generalized_plant(G, W1, W2, W3) if discrete else hinf_lmi.generalized_plant(G, W1, W2, W3)
+    gp = discrete_generalized_plant(G, W1, W2, W3) if discrete else generalized_plant(G, W1, W2, W3)
     rows = [reduce(design, k, method, gp.P, gp.nmeas, gp.ncon, G=G) for k in range(1, n)]
     g_full = _verify(gp.P, gp.nmeas, gp.ncon, K)
-    marg = margins_discrete(G, K) if discrete else hinf_lmi.margins(G, K)
+    marg = margins_discrete(G, K) if discrete else margins(G, K)
     status = "ok" if np.isfinite(g_full) and g_full <= design.gamma_b * (1 + GAMMA_VERIFY_RTOL) else "exceeds_bound"
     rows.append(ReducedController(order=n, K_red=K, gamma=g_full, bound=float(design.gamma_b), status=status,
                                   method="full", margins=marg, hsv=(), error_bound=0.0, full_order=n,

@@ -30,8 +30,8 @@ import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Callable  # noqa: E402
 
 import control  # noqa: E402
 import numpy as np  # noqa: E402
@@ -39,9 +39,10 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from tests.test_norms import random_stable  # noqa: E402
+
 from hinf_lmi.loops import loop_functions, margins  # noqa: E402
 from hinf_lmi.norms import hinf_norm  # noqa: E402
-from tests.test_norms import random_stable  # noqa: E402
 
 
 def median_call_time(func: Callable[[object], object], items: list, repeats: int) -> float:

@@ -45,9 +45,9 @@ print(t_lmi, t_ct, d.status, d.diagnostics['gamma_solves'][0]['compile_source'])
 
 
 def main(repeats: int = 7) -> None:
-    from hinf_lmi import mixsyn
-
     import tempfile
+
+    from hinf_lmi import mixsyn
 
     configs = (
         ("as installed: compiled problems shipped with the package, empty user cache", True, True),

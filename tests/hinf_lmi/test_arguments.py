@@ -66,10 +66,11 @@ def test_bad_channel_counts(paper_gp, nmeas, ncon):
         hinfsyn(paper_gp.P, nmeas, ncon)
 
 
-def test_discrete_generalized_plant(paper_gp):
-    Pd = ct.ss(paper_gp.P.A, paper_gp.P.B, paper_gp.P.C, paper_gp.P.D, 0.01)
-    with pytest.raises(DiscreteTimeError, match="P is discrete-time"):
-        hinfsyn(Pd, 1, 1)
+def test_discrete_generalized_plant_is_designed_in_discrete_time(paper_gp):
+    """A discrete-time generalized plant takes the discrete route: the controller shares its sample time."""
+    Pd = ct.c2d(paper_gp.P, 1e-3, "zoh")
+    d = hinfsyn(Pd, 1, 1)
+    assert d.status == "ok" and d.K.dt == pytest.approx(1e-3)
 
 
 def test_lmi_scope_d21_not_square():

@@ -64,10 +64,12 @@ def test_zero_plant_or_zero_w1_is_refused(G_, W1_):
 
 
 def test_discrete_time_message_names_no_missing_function():
-    Pd = ct.ss([[0.5]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]], 0.01)
+    """python-control has no d2c: the remedy names what exists (the discrete route)."""
+    from hinf_lmi import generalized_plant
+
     with pytest.raises(DiscreteTimeError) as info:
-        hinfsyn(Pd, 1, 1)
-    assert "control.d2c or" not in str(info.value) and "dt=0" in str(info.value)
+        generalized_plant(ct.tf([0.01], [1, -0.9], 0.01), W1, 0.1)
+    assert "d2c" not in str(info.value) and "discrete_generalized_plant" in str(info.value)
 
 
 def test_tune_refuses_a_discrete_plant_before_starting_workers():

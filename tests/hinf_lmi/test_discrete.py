@@ -23,7 +23,7 @@ from hinf_lmi.discrete import (
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, hinf_norm_discrete_result
 from hinf_lmi.errors import DiscreteTimeError, InfeasibleError, InputError, SolverError, UnsupportedProblemError
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 #: The dense grid (20001 points on [0, π]) misses the true peak by at most this relative amount for the
 #: random 5-state systems below (peaks are at least 1e-2 wide in θ); the norm must not be below the grid maximum.
@@ -279,10 +279,18 @@ def test_continuous_plant_rejected(paper_problem):
         mixsyn_discrete(*paper_problem)
 
 
-def test_discrete_plant_rejected_by_continuous_synthesis(paper_1khz):
+def test_discrete_plant_through_the_public_entry_points(paper_1khz):
+    """hinfsyn and mixsyn take discrete-time plants to the discrete route (the controller shares dt); the
+    continuous pipeline itself refuses them."""
+    from hinf_lmi.pipeline import continuous_hinfsyn
+
     gp = discrete_generalized_plant(*paper_1khz)
+    d = hinf_lmi.hinfsyn(gp.P, gp.nmeas, gp.ncon)
+    assert d.status == "ok" and d.K.dt == gp.P.dt
+    m = hinf_lmi.mixsyn(*paper_1khz)
+    assert m.status == "ok" and m.K.dt == gp.P.dt and abs(m.gamma_opt - d.gamma_opt) <= 1e-6 * d.gamma_opt
     with pytest.raises(DiscreteTimeError, match="discrete-time"):
-        hinf_lmi.hinfsyn(gp.P, gp.nmeas, gp.ncon)
+        continuous_hinfsyn(gp.P, gp.nmeas, gp.ncon)
 
 
 def test_lmi_forms(sb10dd_example, paper_1khz):

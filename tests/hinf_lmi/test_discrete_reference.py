@@ -13,7 +13,7 @@ import pytest
 from hinf_lmi.discrete import mixsyn_discrete
 from hinf_lmi.errors import HinfLmiError
 
-from .conftest import tf_or_none
+from ..conftest import tf_or_none
 
 TS = 1e-3
 #: Unit-circle grid used to re-check every "ok" design's γ independently of the norm routine (a grid maximum
