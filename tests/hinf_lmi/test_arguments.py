@@ -11,7 +11,6 @@ import pytest
 
 from hinf_lmi import generalized_plant, hinfsyn, mixsyn
 from hinf_lmi.errors import (
-    DiscreteTimeError,
     ImaginaryAxisZeroError,
     InfeasibleError,
     InputError,

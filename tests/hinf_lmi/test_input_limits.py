@@ -10,7 +10,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from hinf_lmi import hinf_norm, hinfsyn, margins, mixsyn
+from hinf_lmi import hinf_norm, margins, mixsyn
 from hinf_lmi.checks import MAX_TF_DEGREE
 from hinf_lmi.errors import DiscreteTimeError, ImproperWeightError, InputError
 from hinf_lmi.parallel import OPENBLAS_API, limit_blas_threads, restore_blas_threads, worker_initializer
