@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-# single-threaded BLAS for tiny matrices (see experiments/cli.py); set before numpy is imported
+# single-threaded BLAS for tiny matrices (see experiments/cli/__init__.py); set before numpy is imported
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
@@ -32,6 +32,8 @@ def reference_problems():
 
 @pytest.fixture(scope="session")
 def paper_problem():
-    """The seed paper's Eq. 11 plant and its published weights (§4.4)."""
-    return (ct.tf([0.0119], [1, 563.33, 1.809]), ct.tf([0.09, 1], [1, 0.2]), ct.tf([0.1], [1]),
-            ct.tf([2.522], [1, 0.23]))
+    """The seed paper's Eq. 11 plant and its published weights (§4.4), from :mod:`experiments.models.paper`."""
+    from experiments.models.paper import paper_plant, paper_weights
+
+    w = paper_weights()
+    return paper_plant(), w["W1"], w["W2"], w["W3"]

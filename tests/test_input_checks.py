@@ -18,33 +18,6 @@ from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
 MAX_ORDER_CROSSOVER_RTOL = 1e-10
 
 
-def test_nan_transfer_functions_fail_fast():
-    """slycot's realisation of a NaN polynomial never returns: the coefficients are checked first."""
-    from experiments.ehss import EHSSParams
-    from experiments.pid import tune_pid
-    from experiments.simulate import simulate
-
-    nan_tf = control.tf([np.nan], [1, 1])
-    with pytest.raises(InputError, match="the controller has non-finite coefficients"):
-        simulate(EHSSParams.paper_calibrated(), nan_tf, "step", 0.1)
-    with pytest.raises(InputError, match="the plant G has non-finite coefficients"):
-        tune_pid(nan_tf)
-    with pytest.raises(InputError, match="the LTI plant has non-finite coefficients"):
-        simulate(control.tf([np.nan], [1, 1, 1]), control.tf([1], [1, 1]), "step", 0.1)
-
-
-def test_simulate_argument_types():
-    from experiments.ehss import EHSSParams
-    from experiments.simulate import simulate
-
-    p, K = EHSSParams.paper_calibrated(), control.tf([1], [1, 1])
-    for kwargs, match in (({"rtol": "a"}, "rtol"), ({"sample_time": "a"}, "sample_time"),
-                          ({"n_points": 2.5}, "n_points")):
-        with pytest.raises(InputError, match=match):
-            simulate(p, K, "step", 0.1, **kwargs)
-    assert simulate(p, K, "step", np.float32(0.1)).t[-1] == pytest.approx(0.1)
-
-
 def test_tune_spec_limits():
     from weights.tune import TuneSpec, _violations
 
@@ -99,55 +72,3 @@ def test_makeweight_order_and_range():
     for args in ((1e160, 1, 0.1), (1e308, 1, 0.1), (1e-300, (1e-301, 5e-301), 1e-310)):
         with pytest.raises(InputError, match="over- or underflow floating point"):
             makeweight(*args)
-
-
-@pytest.mark.parametrize("argv, err", [
-    (["linearize", "--order", "0"], "--order must be an integer >= 1"),
-    (["simulate", "--out", "/nonexistent-dir/x.csv"], "does not exist: create it first"),
-])
-def test_cli_arguments_checked_first(capsys, argv, err):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2 and err in capsys.readouterr().err
-
-
-def test_cli_output_directory_is_a_file(tmp_path, capsys):
-    f = tmp_path / "file"
-    f.write_text("x")
-    with pytest.raises(SystemExit):
-        main(["reproduce", "--out", str(f)])
-    assert "exists and is not a directory" in capsys.readouterr().err
-
-
-def test_cli_disturbance_after_the_horizon(capsys):
-    assert main(["simulate", "--disturbance", "paper@1e9"]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and "switch-on time 1e+09 s must lie in [0, --duration" in err[0]
-
-
-def test_cli_compare_exit_status(tmp_path, capsys):
-    """A problem that neither method can design makes ``compare`` exit 1 (as ``design`` does)."""
-    import json
-
-    f = tmp_path / "bad.json"
-    f.write_text(json.dumps([{"name": "unstableW1", "G": {"num": [1], "den": [1, 1]},
-                              "W1": {"num": [1], "den": [1, -0.2]}, "W2": {"num": [0.1], "den": [1]},
-                              "W3": None}]))
-    assert main(["compare", "--problem", str(f)]) == 1
-    assert "1 problem(s) failed with both methods: unstableW1" in capsys.readouterr().err
-
-
-def test_experiment_argument_types():
-    from experiments.ehss import EHSSParams, operating_point
-    from experiments.simulate import section53_disturbance
-    from hinf_lmi.errors import ParameterError
-    from weights.tune import build_weights
-
-    with pytest.raises(ParameterError, match="EHSSParams.A must be a real number"):
-        dataclasses.replace(EHSSParams.paper_calibrated(), A=True)
-    with pytest.raises(InputError, match="force = None must be a number"):
-        operating_point(EHSSParams.paper_calibrated(), None)
-    with pytest.raises(InputError, match="plant must be an EHSSParams"):
-        section53_disturbance("P")
-    with pytest.raises(InputError, match="are missing"):
-        build_weights({"w1_dc": 100})

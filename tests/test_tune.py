@@ -9,7 +9,7 @@ import control
 import numpy as np
 import pytest
 
-from experiments.designs import TUNED_PARAMS, paper_plant_tf, paper_weights, tuned_weights
+from experiments.models.paper import TUNED_PARAMS, paper_plant_tf, paper_weights, tuned_weights
 from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
 from weights.makeweight import makeweight
 from weights.tune import (
@@ -27,8 +27,6 @@ from weights.tune import (
 STEP_OVERSHOOT_TOL = 1e-4
 #: Settling time is read on the sample grid: one sample (8/2000 of the horizon) of slack.
 STEP_GRID_FRACTION = 8.0 / 2000
-#: Coefficients of a makeweight result against printed coefficients (closed-form arithmetic).
-COEF_TOL = 1e-3
 #: Budget of the re-run of tune in the tests (keeps the file well under the time budget).
 SMALL_BUDGET = 12
 
@@ -36,6 +34,8 @@ G_PAPER = control.tf([0.0119], [1.0, 563.33, 1.809])
 
 
 # ----------------------------------------------------------------------------------------- spec / config
+
+
 def test_spec_defaults_are_the_issue_requirements():
     s = TuneSpec()
     assert (s.gamma_max, s.gm_min_db, s.pm_min_deg, s.s0_max, s.overshoot_max) == (1.0, 6.0, 45.0, 0.01, 0.05)
@@ -75,7 +75,6 @@ def test_spec_missing_or_invalid_file(tmp_path):
         TuneSpec.from_toml(f)
 
 
-# ----------------------------------------------------------------------------------------- search space
 def test_search_space_rejects_low_pass_w3_and_bad_ranges():
     with pytest.raises(InputError, match="high-pass"):
         SearchSpace(w3_dc=(0.5, 2.0))
@@ -100,18 +99,6 @@ def test_sample_is_deterministic_and_in_range():
     assert strata == list(range(20))
 
 
-def test_build_weights_shapes():
-    w = build_weights(TUNED_PARAMS)
-    p = TUNED_PARAMS
-    W1, W3 = w["W1"], w["W3"]
-    assert abs(control.dcgain(W1)) == pytest.approx(p["w1_dc"], rel=1e-10)
-    assert abs(control.evalfr(W1, 1j * p["w1_crossover"])) == pytest.approx(1.0, rel=1e-10)
-    assert abs(control.dcgain(W3)) == pytest.approx(p["w3_dc"], rel=1e-10)
-    assert abs(control.evalfr(W3, 1e9j)) == pytest.approx(p["w3_hf"], rel=1e-6)  # high-pass: large at HF
-    assert abs(control.evalfr(W3, 1j * p["w3_ratio"] * p["w1_crossover"])) == pytest.approx(1.0, rel=1e-10)
-
-
-# ----------------------------------------------------------------------------------------- step metrics
 def test_step_metrics_second_order_overshoot():
     zeta, wn = 0.5, 2.0
     T = control.tf([wn ** 2], [1.0, 2 * zeta * wn, wn ** 2])
@@ -129,34 +116,6 @@ def test_step_metrics_first_order_settling():
     assert abs(m["settling_time"] - math.log(50.0)) <= 8.0 * STEP_GRID_FRACTION
 
 
-# ----------------------------------------------------------------------------------------- designs
-def test_paper_weights_are_the_published_ones():
-    w = paper_weights()
-    ref = makeweight(5, 0.984, 0.09)  # the paper's W1 is makeweight(5, 0.984, 0.09) (issue 4, item 1)
-    np.testing.assert_allclose(w["W1"].num[0][0], ref.num[0][0], atol=COEF_TOL)
-    np.testing.assert_allclose(w["W1"].den[0][0], ref.den[0][0], atol=COEF_TOL)
-    np.testing.assert_allclose(w["W3"].num[0][0], [2.522])
-    np.testing.assert_allclose(w["W3"].den[0][0], [1.0, 0.23])
-    assert float(control.dcgain(w["W2"])) == 0.1
-
-
-def test_stored_tuned_weights_meet_the_spec():
-    spec = TuneSpec()
-    w = tuned_weights()
-    d, m = evaluate_weights(paper_plant_tf(), w["W1"], w["W2"], w["W3"], spec)
-    assert d.status == "ok"
-    assert m["gamma"] <= spec.gamma_max
-    assert m["gm_db"] >= spec.gm_min_db
-    assert m["pm_deg"] >= spec.pm_min_deg
-    assert m["s0"] <= spec.s0_max
-    assert m["overshoot"] <= spec.overshoot_max
-    assert m["ks_peak"] <= spec.ks_max
-    assert m["feasible"] and m["failed"] is None
-    # the loop really acts now: crossover far above the paper design's (which has none)
-    assert m["bandwidth"] > 1.0
-
-
-# ----------------------------------------------------------------------------------------- tune
 @pytest.fixture(scope="module")
 def small_tune() -> TuneResult:
     return tune(G_PAPER, TuneSpec(), search=SearchSpace(n_candidates=SMALL_BUDGET), seed=0)
@@ -219,54 +178,3 @@ def test_tune_rejects_bad_input():
         tune(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))))
     with pytest.raises(InputError, match="TuneSpec"):
         tune(G_PAPER, {"gamma_max": 1.0})
-
-
-# ----------------------------------------------------------------------------------------- CLI
-def test_cli_unknown_spec_key_exits_2(tmp_path, capsys):
-    from experiments.cli import main
-
-    f = tmp_path / "bad.toml"
-    f.write_text("bandwith = 3\n")
-    assert main(["tune", "--plant", "paper", "--spec", str(f)]) == 2
-    assert "bandwith" in capsys.readouterr().err
-
-
-def test_cli_infeasible_spec_exits_nonzero(tmp_path, capsys, monkeypatch):
-    import experiments.cli_tune as cli_tune
-    from experiments.cli import main
-
-    monkeypatch.setattr(cli_tune, "_search_for", lambda name, G: SearchSpace(n_candidates=4))
-    f = tmp_path / "hard.toml"
-    f.write_text("overshoot_max = 0.05\ns0_max = 1e-12\n")
-    assert main(["tune", "--plant", "paper", "--spec", str(f)]) == 1
-    assert "closest failed requirement is |S(0)|" in capsys.readouterr().err
-
-
-def test_cli_json_output(capsys, monkeypatch):
-    import experiments.cli_tune as cli_tune
-    from experiments.cli import main
-
-    monkeypatch.setattr(cli_tune, "_search_for", lambda name, G: SearchSpace(n_candidates=SMALL_BUDGET))
-    assert main(["tune", "--plant", "paper", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    for key in ("weights", "gamma_opt", "gamma", "gm_db", "pm_deg", "bandwidth", "overshoot",
-                "steady_state_error", "controller", "candidates", "time_s"):
-        assert key in out
-    assert set(out["weights"]) == {"W1", "W2", "W3"} and out["candidates"] == SMALL_BUDGET
-    assert out["gamma"] <= 1.0 and out["steady_state_error"] <= 0.01
-    assert set(out["controller"]) == {"A", "B", "C", "D"}
-
-
-def test_tune_meets_the_spec_on_the_physical_model():
-    """Issue 4 item 4, physical half: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
-    meeting every requirement, through the parallel search (a named StateSpace plant, which does not pickle)."""
-    from experiments import ehss
-
-    G = ehss.linearize(ehss.EHSSParams.alleyne_hedrick())
-    spec = TuneSpec()
-    res = tune(G, spec, search=SearchSpace(), seed=0, workers=2)
-    m = res.metrics
-    assert res.design.status == "ok"
-    assert m["gamma"] <= spec.gamma_max
-    assert m["gm_db"] >= spec.gm_min_db and m["pm_deg"] >= spec.pm_min_deg
-    assert m["s0"] <= spec.s0_max and m["overshoot"] <= spec.overshoot_max

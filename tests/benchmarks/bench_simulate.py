@@ -2,7 +2,7 @@
 
 Measures, in one run (issue 3, item 5):
 
-1. wall time of :func:`experiments.simulate.simulate` at default settings (median of repeats; the
+1. wall time of :func:`experiments.simulation.closed_loop.simulate` at default settings (median of repeats; the
    whole call and the compiled integration alone) -- target <= 100 ms;
 2. its force error against a reference solution (``solve_ivp``, Radau, rtol = 1e-10), relative
    RMS -- target <= 1e-6;
@@ -60,7 +60,7 @@ def paper_controller():
     """The paper's H-infinity controller: hinf_lmi.mixsyn if available, else control.mixsyn."""
     import control
 
-    from experiments.ehss import paper_plant
+    from experiments.models.paper import paper_plant
 
     G = paper_plant()
     W1 = control.tf([0.09, 1.0], [1.0, 0.2])
@@ -84,8 +84,9 @@ def cold_compile_seconds() -> float:
     """First call in a fresh interpreter with an empty numba cache (compilation included)."""
     code = (
         "import time, warnings; warnings.simplefilter('ignore'); t0 = time.perf_counter();\n"
-        "import control; from experiments.ehss import EHSSParams, paper_plant;\n"
-        "from experiments.simulate import simulate;\n"
+        "import control; from experiments.models.ehss import EHSSParams
+from experiments.models.paper import paper_plant;\n"
+        "from experiments.simulation.closed_loop import simulate;\n"
         "K = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]);\n"
         "t1 = time.perf_counter(); simulate(EHSSParams.paper_calibrated(), K, 'step', 0.01);\n"
         "print(time.perf_counter() - t1)\n"
@@ -105,7 +106,7 @@ def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, me
     [3] (and ours, for that comparison) against a reference at ``rank_rtol``, accurate enough to tell apart
     errors near 1e-10.
     """
-    from experiments.simulate import DEFAULT_RTOL, simulate, simulate_reference
+    from experiments.simulation.closed_loop import DEFAULT_RTOL, simulate, simulate_reference
 
     print(f"\n=== {title} ===")
     walls, kernels = [], []
@@ -201,9 +202,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     t_import = time.perf_counter()
-    from experiments.ehss import EHSSParams, paper_plant
-    from experiments.pid import tune_pid
-    from experiments.simulate import Reference, simulate
+    from experiments.models.ehss import EHSSParams
+from experiments.models.paper import paper_plant
+    from experiments.models.pid import tune_pid
+    from experiments.simulation.closed_loop import Reference, simulate
     t_import = time.perf_counter() - t_import
 
     params = EHSSParams.paper_calibrated()

@@ -33,7 +33,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from experiments import sweep  # noqa: E402
+from experiments.studies import bulk_leakage as sweep  # noqa: E402
+from experiments.sweeps import config as sweep_config  # noqa: E402
+from experiments.sweeps import engine as sweep_engine  # noqa: E402
 
 try:
     import tomllib
@@ -43,14 +45,14 @@ except ModuleNotFoundError:  # pragma: no cover
 FULL_TARGET_S = 120.0
 
 
-def _config(n_bulk: int, n_leak: int, base: dict) -> sweep.SweepConfig:
+def _config(n_bulk: int, n_leak: int, base: dict) -> sweep_config.SweepConfig:
     data = copy.deepcopy(base)
     data["grid"]["bulk_modulus"]["num"] = n_bulk
     data["grid"]["leakage"]["num"] = n_leak
-    return sweep.parse_config(data, source=f"bench {n_bulk}x{n_leak}")
+    return sweep_config.parse_config(data, source=f"bench {n_bulk}x{n_leak}")
 
 
-def _run(cfg: sweep.SweepConfig, workers: int, tmp: Path, export: bool = True) -> sweep.SweepResult:
+def _run(cfg: sweep_config.SweepConfig, workers: int, tmp: Path, export: bool = True) -> sweep.SweepResult:
     out = tmp / f"run{time.perf_counter_ns()}"
     try:
         return sweep.run_sweep(cfg, out, workers=workers, progress=False, export_files=export)
@@ -81,8 +83,8 @@ def main() -> int:
 
     base = tomllib.loads(Path(args.config).read_text())
     try:
-        sweep.parse_config(base)
-    except sweep.ConfigError as exc:  # e.g. tuned weights not available yet
+        sweep_config.parse_config(base)
+    except sweep_config.ConfigError as exc:  # e.g. tuned weights not available yet
         print(f"note: {exc}; benchmarking with the paper's weights instead")
         base["design"]["weights"] = "paper"
     with tempfile.TemporaryDirectory() as d:
@@ -91,8 +93,8 @@ def main() -> int:
         # 1. per-point cost in this process (no pool; single-threaded BLAS, as in the workers)
         cfg = _config(args.size, args.size, base)
         sweep.sweep_context(cfg)  # nominal design and imports out of the timing
-        blas = sweep.limit_blas_threads(1)
-        pts = sweep.grid_points(cfg)
+        blas = sweep_engine.limit_blas_threads(1)
+        pts = sweep_config.grid_points(cfg)
         per_point, synth = [], {m: [] for m in cfg.methods}
         for p in pts:
             t = time.perf_counter()
@@ -101,7 +103,7 @@ def main() -> int:
             for r in rows:
                 if r.get("synth_time_s") is not None:
                     synth[r["method"]].append(r["synth_time_s"])
-        sweep.restore_blas_threads(blas)
+        sweep_engine.restore_blas_threads(blas)
         med = statistics.median(per_point)
         med_synth = {m: statistics.median(v) for m, v in synth.items()}
         rest = med - sum(med_synth.values())

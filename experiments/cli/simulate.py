@@ -1,0 +1,202 @@
+"""Sub-command ``hinf-lmi simulate``: the force loop u = K (r - F) (paper Eq. 13) on the EHSS model.
+
+``--model paper`` is :meth:`experiments.models.ehss.EHSSParams.paper_calibrated`, ``--model physical``
+:meth:`~experiments.models.ehss.EHSSParams.alleyne_hedrick`.  ``--controller hinf`` designs with
+:func:`hinf_lmi.mixsyn` and the paper's weights (:func:`experiments.models.paper.paper_weights`, Sec. 4.4) on
+the model's zero-force linearization (Eq. 11 itself for ``paper``); ``--controller pid`` uses
+:func:`experiments.models.pid.tune_pid` on the same linearization.  Heavy modules are imported inside the
+handlers so that ``hinf-lmi --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from typing import Any
+
+from experiments.cli.args import design_plant, model_params, out_file_arg, positive_arg, statespace_json
+from experiments.jsonsafe import json_number
+
+__all__ = ["design_controller", "register", "run_simulation", "write_csv"]
+
+#: Default reference amplitude [N] per model: the paper's figures are normalised (unit step);
+#: on the physical actuator 1 kN (29 % of its stall force) exercises the nonlinearity.
+DEFAULT_AMPLITUDE = {"paper": 1.0, "physical": 1000.0}
+#: Default fraction kappa of the Sec. 5.3 disturbance selected by ``--disturbance paper``.
+PAPER_DISTURBANCE_FRACTION = 0.2
+
+
+def _parse_disturbance(specs: list[str] | None, plant_for_dc: Any, duration: float):
+    """``load=F[@T]``, ``state=KAPPA[@T]``, ``paper[@T]`` (kappa 0.2, default T = duration/2)."""
+    from experiments.simulation.closed_loop import Disturbance, section53_disturbance
+    from hinf_lmi.errors import InputError
+
+    if not specs:
+        return None
+    load, load_t, kappa, kappa_t = 0.0, 0.0, 0.0, 0.0
+    for spec in specs:
+        body, _, at = spec.partition("@")
+        try:
+            t_at = float(at) if at else None
+            if body == "paper":
+                kappa, kappa_t = PAPER_DISTURBANCE_FRACTION, (duration / 2 if t_at is None else t_at)
+            elif body.startswith("load="):
+                load, load_t = float(body[5:]), (0.0 if t_at is None else t_at)
+            elif body.startswith("state="):
+                kappa, kappa_t = float(body[6:]), (0.0 if t_at is None else t_at)
+            else:
+                raise ValueError
+        except ValueError:
+            raise InputError(f"--disturbance {spec!r}: use load=F[@T] (step load force [N] at T s), "
+                             "state=KAPPA[@T] (Sec. 5.3 state-dependent input disturbance) or "
+                             "paper[@T]") from None
+        if t_at is not None and not (math.isfinite(t_at) and 0.0 <= t_at < duration):
+            raise InputError(f"--disturbance {spec!r}: the switch-on time {t_at:g} s must lie in [0, --duration = "
+                             f"{duration:g} s)")
+    if kappa != 0.0:
+        d = section53_disturbance(plant_for_dc, fraction=kappa, start_time=kappa_t)
+        return Disturbance(load_force=load, load_time=load_t, state_gain=d.state_gain,
+                           state_time=d.state_time)
+    return Disturbance(load_force=load, load_time=load_t)
+
+
+def design_controller(kind: str, G: Any) -> tuple[Any, dict[str, Any]]:
+    """The H-infinity (paper weights) or PID controller for plant ``G`` and a JSON-able summary."""
+
+    from hinf_lmi.errors import VerificationError
+
+    if kind == "pid":
+        from experiments.models.pid import tune_pid
+
+        res = tune_pid(G)
+        info = {"type": "pid", "Kp": res.Kp, "Ki": res.Ki, "Kd": res.Kd, "Tf": res.Tf,
+                "crossover": json_number(res.crossover), "phase_margin": json_number(res.phase_margin),
+                "gain_margin_db": json_number(res.gain_margin_db), "limited_by": res.limited_by,
+                "rule": res.rule}
+        return res.controller, info
+    from experiments.models.paper import paper_weights
+    from hinf_lmi import mixsyn
+
+    W = paper_weights()
+    d = mixsyn(G, W["W1"], W["W2"], W["W3"])
+    if d.status != "ok":
+        raise VerificationError(f"the H-infinity design with the paper's weights is not verified "
+                                f"(status {d.status!r}); use --controller pid or another model")
+    return d.K, {"type": "hinf", "weights": "paper", "gamma": float(d.gamma),
+                 "gamma_opt": float(d.gamma_opt), "status": d.status}
+
+
+def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float, float]:
+    """Design and simulate as the ``simulate`` sub-command does; returns
+    ``(result, controller info, wall time of simulate(), one-time kernel load time)``."""
+    from experiments.simulation import closed_loop as sim
+
+    params = model_params(args.model)
+    G = design_plant(args.model, params)
+    K, info = design_controller(args.controller, G)
+    amp = DEFAULT_AMPLITUDE[args.model] if args.amplitude is None else args.amplitude
+    ref = sim.Reference(args.reference, amplitude=amp, period=args.period, offset=args.offset,
+                        delay=args.delay)
+    dist = _parse_disturbance(args.disturbance, G, args.duration)
+    plant = params
+    t0 = time.perf_counter()
+    sim.warm_up()
+    jit = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = sim.simulate(plant, K, ref, args.duration, linear=args.linear, disturbance=dist,
+                       sample_time=args.sample_time, saturation=args.saturation, rtol=args.rtol,
+                       n_points=args.points, discretization=args.discretization)
+    wall = time.perf_counter() - t0
+    info = dict(info)
+    Kss = sim.controller_statespace(K)
+    info.update(statespace_json(Kss))
+    return res, info, wall, jit
+
+
+def write_csv(result: Any, path: str) -> None:
+    """Write columns t, r, F, u of a :class:`experiments.simulation.closed_loop.SimulationResult`."""
+    import numpy as np
+
+    data = np.column_stack([result.t, result.r, result.F, result.u])
+    np.savetxt(path, data, delimiter=",", header="t,r,F,u", comments="", fmt="%.17g")
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    res, info, wall, jit = run_simulation(args)
+    if args.out:
+        write_csv(res, args.out)
+    summary = {
+        "model": args.model, "linear": bool(res.linear), "duration": float(args.duration),
+        "reference": {"kind": args.reference, "amplitude": float(res.settings["reference"].amplitude),
+                      "period": args.period, "offset": args.offset, "delay": args.delay},
+        "disturbance": {k: float(getattr(res.settings["disturbance"], k)) for k in
+                        ("load_force", "load_time", "state_gain", "state_time")},
+        "sample_time": res.sample_time, "saturation": res.settings["saturation"],
+        "metrics": res.metrics.as_dict(),
+        "sim_time_s": wall, "integration_time_s": res.sim_time_s, "jit_load_s": jit,
+        "n_steps": res.n_steps, "n_rejected": res.n_rejected,
+        "flow_saturation": {"steps": res.n_flow_saturated_steps,
+                            "first_time": res.first_flow_saturation},
+        "input_saturated_steps": res.n_input_saturated_steps,
+        "controller": info,
+        "out": args.out,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    m = res.metrics
+    print(f"{args.model} model ({'linearized' if res.linear else 'nonlinear'}), "
+          f"{info['type']} controller, {args.reference} reference, {args.duration:g} s")
+    print(f"  IAE {m.iae:.6g}  ITAE {m.itae:.6g}  RMS error {m.rms_error:.6g}  overshoot "
+          f"{m.overshoot:.4g} %  settling {m.settling_time:.4g} s  steady-state error "
+          f"{m.steady_state_error:.6g}  peak |u| {m.peak_u:.6g}")
+    print(f"  simulated in {wall * 1e3:.2f} ms ({res.n_steps} steps; kernel load {jit * 1e3:.0f} ms); "
+          f"flow saturation in {res.n_flow_saturated_steps} steps"
+          + (f"; CSV written to {args.out}" if args.out else ""))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``simulate`` sub-command."""
+    s = subparsers.add_parser(
+        "simulate", help="simulate the force loop (H-infinity or PID) on the EHSS model",
+        description="Closed-loop force tracking u = K (r - F) on the nonlinear EHSS model (or its "
+        "linearization with --linear), with the paper's H-infinity design or a tuned PID.")
+    s.add_argument("--model", choices=("paper", "physical"), default="paper")
+    s.add_argument("--controller", choices=("hinf", "pid"), default="hinf",
+                   help="hinf: hinf_lmi.mixsyn with the paper's weights; pid: experiments.models.pid.tune_pid")
+    s.add_argument("--reference", choices=("step", "sawtooth", "sine", "square"), default="step")
+    s.add_argument("--amplitude", type=float, default=None,
+                   help="reference amplitude [N] (default 1 for paper, 1000 for physical)")
+    s.add_argument("--period", type=positive_arg("--period"), default=1.0, help="period [s] (default 1)")
+    s.add_argument("--offset", type=float, default=0.0, help="reference offset [N]")
+    s.add_argument("--delay", type=float, default=0.0, help="reference start time [s]")
+    s.add_argument("--duration", type=positive_arg("--duration"), default=10.0,
+                   help="horizon [s] (default 10)")
+    s.add_argument("--linear", action="store_true", help="simulate the zero-force linearization")
+    s.add_argument("--disturbance", action="append", metavar="SPEC",
+                   help="load=F[@T]: step load force F [N] at T; state=KAPPA[@T]: Sec. 5.3 "
+                   "disturbance d = KAPPA*F/G(0) at the valve input from T on; paper[@T]: "
+                   f"state={PAPER_DISTURBANCE_FRACTION} from T (default duration/2). Repeatable.")
+    s.add_argument("--sample-time", type=positive_arg("--sample-time"), default=None,
+                   help="run the controller digitally with this period [s]")
+    s.add_argument("--discretization", choices=("tustin", "zoh"), default="tustin")
+    s.add_argument("--saturation", type=positive_arg("--saturation"), default=None,
+                   help="valve command limit |u| <= U")
+    s.add_argument("--rtol", type=float, default=None, help="integrator relative tolerance")
+    s.add_argument("--points", type=int, default=2001, help="output samples (default 2001)")
+    s.add_argument("--out", metavar="FILE.csv", type=out_file_arg, default=None, help="write t, r, F, u as CSV")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.set_defaults(func=_run_simulate_cmd)
+
+
+
+
+def _run_simulate_cmd(args: argparse.Namespace) -> int:
+    from experiments.simulation.closed_loop import DEFAULT_RTOL
+
+    if args.rtol is None:
+        args.rtol = DEFAULT_RTOL
+    return _cmd_simulate(args)

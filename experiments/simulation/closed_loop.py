@@ -1,0 +1,1142 @@
+"""Closed-loop force-tracking simulation of the EHSS (paper Sec. 5) and its performance metrics.
+
+The loop is the paper's Fig. 3/6 with the controller acting on the tracking error,
+:math:`u = K(r - F)` (paper Eq. 13), around either the nonlinear model of
+:mod:`experiments.models.ehss` (paper Eq. 6, corrected) or its linearization.  Signals:
+
+* references (:class:`Reference`): step, sine, sawtooth, square, each with amplitude, period, offset
+  and start delay (sawtooth/square follow :mod:`scipy.signal`);
+* disturbances (:class:`Disturbance`):
+
+  - a step *load force* :math:`F_f` of the paper's Eq. 5.  On a mass load it pushes the piston
+    (:math:`\\dot x_2 = (\\dots - F_f)/m`).  A rigid load (or a pure LTI plant) has no motion for it
+    to act on, so there it is the paper's output disturbance of Eq. 12, :math:`y = F + d`: the
+    measured force is :math:`F + F_f`;
+  - the paper's *state-dependent disturbance at the plant input* (Sec. 5.3, which does not give
+    its formula).  We define it as :math:`d(t) = g\\,F(x(t))` for :math:`t \\ge t_d`, added to the
+    valve command, with :math:`F = A x_3` the actuator force (a function of the state
+    :math:`x_3 = P_L`).  It is a pressure-feedback path at the valve input (as a flow force or a
+    pressure-dependent amplifier offset would be); :func:`section53_disturbance` chooses
+    :math:`g = \\kappa / G(0)`, so that :math:`d` equals the fraction :math:`\\kappa` of the
+    command that would hold the present force statically.  It is switched on as a step at
+    :math:`t_d` (the paper's "step disturbance");
+
+* an optional valve-input saturation (the plant input is :math:`\\mathrm{sat}(u) + d`);
+* an optional digital controller (``sample_time``): the controller is discretized (Tustin by
+  default, or ZOH; :func:`control.sample_system`), samples :math:`e = r - F` at :math:`kT_s` and
+  holds :math:`u` (zero-order hold) in between, as a real implementation would.
+
+Integration: a compiled Radau IIA (order 5) integrator (:mod:`experiments.simulation.kernels`) with the
+analytic Jacobian of the closed loop, restarting exactly at every discontinuity and controller
+sample and reading the outputs from its dense output.  Before integration the controller is
+brought to a balanced realization (cached per controller) and the states are scaled by their
+expected magnitudes, so the tolerances mean the same for pascals, micrometres and controller
+states.  :func:`simulate_reference` solves the same loop with :func:`scipy.integrate.solve_ivp`
+and a plain-Python right-hand side, for verification and as the speed baseline.
+
+Metrics (:class:`Metrics`): IAE :math:`\\int|e|dt`, ITAE :math:`\\int (t - t_0)|e|dt`, RMS error,
+overshoot and 2 % settling time (step references), steady-state error and peak :math:`|u|`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import control
+import numpy as np
+
+from experiments.models.ehss import EHSSParams, linearize, orifice_root
+from experiments.simulation import kernels as _k
+from experiments.jsonsafe import json_number
+from hinf_lmi.errors import InputError, SimulationError
+from hinf_lmi.plant import check_finite_tf
+
+__all__ = [
+    "DEFAULT_POINTS",
+    "DEFAULT_RTOL",
+    "PRESSURE_LIMIT_FACTOR",
+    "Disturbance",
+    "Metrics",
+    "Reference",
+    "SimulationResult",
+    "compute_metrics",
+    "controller_statespace",
+    "section53_disturbance",
+    "simulate",
+    "simulate_reference",
+    "warm_up",
+]
+
+#: Default relative tolerance of the compiled integrator: with it the 10 s paper loop agrees with
+#: a Radau rtol=1e-10 reference to well below 1e-6 relative RMS in force (see the benchmark).
+DEFAULT_RTOL = 1e-8
+#: Absolute tolerance of each state relative to rtol times its expected magnitude (closed-loop
+#: frequency-response peak times the input amplitudes).
+ATOL_FACTOR = 1e-3
+#: Default number of output samples over [0, t_final].
+DEFAULT_POINTS = 2001
+#: |P_L| beyond this multiple of the supply pressure means the chambers would have to burst or
+#: cavitate: the nonlinear model has left its physical range and the simulation stops.
+PRESSURE_LIMIT_FACTOR = 2.0
+#: A state larger than this multiple of its expected magnitude means the loop diverges.
+DIVERGENCE_FACTOR = 1e12
+#: Upper bound on accepted integrator steps, beyond the one step per stop that the grid itself
+#: needs (guards against a stalled integration).
+MAX_STEPS = 2_000_000
+
+_REF_KINDS = {"step": _k.REF_STEP, "sine": _k.REF_SINE, "sawtooth": _k.REF_SAWTOOTH,
+              "square": _k.REF_SQUARE}
+_STATUS_TEXT = {
+    _k.STATUS_NONFINITE: "the state became non-finite (NaN/inf): the loop diverged",
+    _k.STATUS_PRESSURE: "the load pressure left the physical range |P_L| <= {pf:g} Ps",
+    _k.STATUS_STEP_TOO_SMALL: "the integrator step size fell below the round-off limit "
+                              "(a discontinuity it cannot resolve, or a finite-time blow-up)",
+    _k.STATUS_TOO_MANY_STEPS: "more than {ms} integrator steps were needed",
+    _k.STATUS_DIVERGED: "a state exceeded 1e12 times its expected magnitude: the loop diverges",
+}
+
+
+# ------------------------------------------------------------------------------ signals
+
+
+
+def _finite_fields(obj: Any, names: tuple[str, ...]) -> None:
+    """Coerce the named fields of a frozen dataclass to finite floats, or raise InputError naming the field."""
+    cls = type(obj).__name__
+    for name in names:
+        v = getattr(obj, name)
+        try:
+            fv = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"{cls}.{name} must be a number, got {v!r}") from None
+        if not math.isfinite(fv):
+            raise InputError(f"{cls}.{name} = {v!r} is not finite")
+        object.__setattr__(obj, name, fv)
+
+@dataclass(frozen=True)
+class Reference:
+    """A force reference r(t) [N].
+
+    Parameters
+    ----------
+    kind : {"step", "sine", "sawtooth", "square"}
+        ``step``: ``offset + amplitude`` from ``delay`` on.  ``sine``:
+        ``offset + amplitude*sin(2 pi (t - delay)/period)``.  ``sawtooth``: a ramp rising from
+        ``offset - amplitude`` to ``offset + amplitude`` every period.  ``square``:
+        ``offset + amplitude`` for the first half-period, ``offset - amplitude`` for the second.
+        Every kind equals ``offset`` before ``delay``.
+    amplitude, period, offset, delay : float
+        [N], [s] (> 0), [N], [s] (>= 0).
+    """
+
+    kind: Literal["step", "sine", "sawtooth", "square"] = "step"
+    amplitude: float = 1.0
+    period: float = 1.0
+    offset: float = 0.0
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in _REF_KINDS:
+            raise InputError(f"Reference.kind = {self.kind!r}; use one of {sorted(_REF_KINDS)}")
+        _finite_fields(self, ("amplitude", "period", "offset", "delay"))
+        if self.period <= 0.0:
+            raise InputError(f"Reference.period = {self.period!r} must be > 0 s")
+        if self.delay < 0.0:
+            raise InputError(f"Reference.delay = {self.delay!r} must be >= 0 s")
+
+    @property
+    def code(self) -> int:
+        """Kernel code of :attr:`kind`."""
+        return _REF_KINDS[self.kind]
+
+    def kernel_vector(self) -> np.ndarray:
+        """``[kind, amplitude, period, offset, delay]`` for the compiled kernel."""
+        return np.array([self.code, self.amplitude, self.period, self.offset, self.delay])
+
+    def breakpoints(self, t_final: float) -> np.ndarray:
+        """Times in (0, t_final) where r(t) or its derivative jumps."""
+        pts: list[float] = []
+        if self.delay > 0.0:
+            pts.append(self.delay)
+        if self.kind in ("sawtooth", "square"):
+            step = self.period if self.kind == "sawtooth" else 0.5 * self.period
+            nmax = int(math.floor((t_final - self.delay) / step)) + 1
+            pts.extend(self.delay + step * np.arange(1, max(nmax, 0) + 1))
+        arr = np.asarray(pts, dtype=float)
+        return arr[(arr > 0.0) & (arr < t_final)]
+
+    def value(self, t: Any) -> np.ndarray:
+        """r(t), right-continuous at jumps (vectorised)."""
+        tt = np.asarray(t, dtype=float)
+        out = np.full(tt.shape, self.offset)
+        on = tt >= self.delay
+        ph = (tt - self.delay) / self.period
+        if self.kind == "step":
+            out = np.where(on, self.offset + self.amplitude, out)
+        elif self.kind == "sine":
+            out = np.where(on, self.offset + self.amplitude * np.sin(2 * np.pi * ph), out)
+        elif self.kind == "sawtooth":
+            frac = ph - np.floor(ph)
+            out = np.where(on, self.offset + self.amplitude * (2 * frac - 1), out)
+        else:
+            half = np.floor(2 * ph) % 2 == 0
+            out = np.where(on, np.where(half, self.offset + self.amplitude,
+                                        self.offset - self.amplitude), out)
+        return out
+
+    @property
+    def peak(self) -> float:
+        """max |r(t)|."""
+        return abs(self.offset) + abs(self.amplitude)
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Disturbances of the force loop (see the module docstring for the model).
+
+    Parameters
+    ----------
+    load_force : float
+        Step load force [N] (paper Eq. 5 F_f on a mass load; output disturbance of Eq. 12 on a
+        rigid load or LTI plant).
+    load_time : float
+        When the load step occurs [s].
+    state_gain : float
+        g in d(t) = g F(x(t)) [units of u per N], the state-dependent input disturbance of
+        Sec. 5.3.
+    state_time : float
+        When the state-dependent disturbance is switched on [s].
+    """
+
+    load_force: float = 0.0
+    load_time: float = 0.0
+    state_gain: float = 0.0
+    state_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, ("load_force", "load_time", "state_gain", "state_time"))
+        if self.load_time < 0.0 or self.state_time < 0.0:
+            raise InputError("Disturbance.load_time and state_time must be >= 0 s")
+
+    def breakpoints(self, t_final: float) -> np.ndarray:
+        """Switching times in (0, t_final)."""
+        pts = []
+        if self.load_force != 0.0:
+            pts.append(self.load_time)
+        if self.state_gain != 0.0:
+            pts.append(self.state_time)
+        arr = np.asarray(pts, dtype=float)
+        return arr[(arr > 0.0) & (arr < t_final)]
+
+
+def _dc_gain(plant: Any) -> float:
+    if isinstance(plant, EHSSParams):
+        g = linearize(plant)
+    elif isinstance(plant, (control.StateSpace, control.TransferFunction)):
+        g = plant
+    else:
+        raise InputError(f"plant must be an EHSSParams or a control.StateSpace/TransferFunction (its DC gain "
+                         f"scales the Sec. 5.3 disturbance), got {type(plant).__name__}")
+    return float(np.real(control.dcgain(g)))
+
+
+def section53_disturbance(plant: EHSSParams | control.LTI, *, fraction: float = 0.2,
+                          start_time: float = 0.0, load_force: float = 0.0,
+                          load_time: float = 0.0) -> Disturbance:
+    """The state-dependent input disturbance of the paper's Sec. 5.3, as defined here.
+
+    From ``start_time`` on, the valve command receives :math:`d(t) = \\kappa F(t)/G(0)`, where
+    :math:`G(0)` is the DC gain F/u of the plant (linearized at rest): the fraction
+    :math:`\\kappa` (``fraction``) of the command that would statically hold the present force.
+    :math:`\\kappa > 0` is positive feedback (it erodes the stability margin), :math:`\\kappa < 0`
+    negative.
+
+    Parameters
+    ----------
+    plant : EHSSParams or LTI
+        Where G(0) comes from.
+    fraction : float
+        :math:`\\kappa`, dimensionless.
+    start_time : float
+        Switch-on time [s].
+    load_force, load_time : float
+        An optional simultaneous step load force (see :class:`Disturbance`).
+
+    Returns
+    -------
+    Disturbance
+    """
+    g0 = _dc_gain(plant)
+    if not math.isfinite(g0) or g0 == 0.0:
+        raise InputError(f"the plant's DC gain {g0!r} is not finite and nonzero; the Sec. 5.3 "
+                         "disturbance is scaled by it")
+    return Disturbance(load_force=load_force, load_time=load_time,
+                       state_gain=float(fraction) / g0, state_time=start_time)
+
+
+# ------------------------------------------------------------------------------ metrics
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Tracking metrics of one simulation (e = r - F).
+
+    Attributes
+    ----------
+    iae : float
+        :math:`\\int_0^T |e|\\,dt` [N s].
+    itae : float
+        :math:`\\int_0^T (t - t_0)^+ |e|\\,dt` with t_0 the reference delay [N s^2].
+    rms_error : float
+        :math:`\\sqrt{T^{-1}\\int_0^T e^2 dt}` [N].
+    overshoot : float
+        Step references: peak excursion beyond the final value in % of the step; else NaN.
+    settling_time : float
+        Step references: time after the step until |F - r_final| stays within 2 % of the step
+        (inf if it never settles within the horizon); else NaN.
+    steady_state_error : float
+        Step references: r_final - F(T) [N].  Periodic references: RMS error over the last full
+        period [N] (NaN if the horizon is shorter than one period after the delay).
+    peak_u : float
+        max |u| over the horizon.
+    """
+
+    iae: float
+    itae: float
+    rms_error: float
+    overshoot: float
+    settling_time: float
+    steady_state_error: float
+    peak_u: float
+
+    def as_dict(self) -> dict[str, float | None]:
+        """JSON-friendly dict (:func:`experiments.jsonsafe.json_number`: NaN -> None, ±inf -> "inf"/"-inf")."""
+        return {k: json_number(getattr(self, k)) for k in ("iae", "itae", "rms_error", "overshoot", "settling_time",
+                                                            "steady_state_error", "peak_u")}
+
+
+def compute_metrics(t: Any, r: Any, F: Any, u: Any, reference: Reference | None = None,
+                    *, settle_band: float = 0.02) -> Metrics:
+    """Tracking metrics of sampled signals (trapezoidal integrals on the given grid).
+
+    Parameters
+    ----------
+    t, r, F, u : array_like, shape (n,)
+        Time [s], reference, force, control input.
+    reference : Reference, optional
+        Selects step or periodic metrics; ``None`` treats the signal as a step from r[0] to
+        r[-1] at t[0].
+    settle_band : float
+        Settling band as a fraction of the step size (0.02 = 2 %).
+
+    Returns
+    -------
+    Metrics
+    """
+    t, r, F, u = (np.ascontiguousarray(x, dtype=float) for x in (t, r, F, u))
+    if not (t.ndim == r.ndim == F.ndim == u.ndim == 1 and t.size == r.size == F.size == u.size):
+        raise InputError("t, r, F, u must be 1-D arrays of the same length")
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise InputError("t must hold at least two strictly increasing times")
+    return _metrics(t, r, F, u, reference, settle_band)
+
+
+def _metrics(t: np.ndarray, r: np.ndarray, F: np.ndarray, u: np.ndarray,
+             reference: Reference | None, settle_band: float) -> Metrics:
+    """:func:`compute_metrics` on validated float arrays (one compiled pass)."""
+    if reference is None:
+        is_step, t0, r_final, step, period = True, t[0], r[-1], r[-1] - r[0], 1.0
+    else:
+        is_step, t0, period = reference.kind == "step", reference.delay, reference.period
+        r_final, step = reference.offset + reference.amplitude, reference.amplitude
+    iae, itae, rms, overshoot, settling, sse, peak_u = _k.tracking_metrics(
+        t, r, F, u, is_step, float(t0), float(r_final), float(step), float(settle_band),
+        float(period))
+    return Metrics(iae=iae, itae=itae, rms_error=rms, overshoot=overshoot,
+                   settling_time=settling, steady_state_error=sse, peak_u=peak_u)
+
+
+# ------------------------------------------------------------------------------ result
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of :func:`simulate` / :func:`simulate_reference`.
+
+    Attributes
+    ----------
+    t, r, F, u, d : numpy.ndarray, shape (n,)
+        Time [s], reference [N], measured force [N], valve command after saturation, and the
+        state-dependent input disturbance (the plant input is u + d).
+    x : numpy.ndarray, shape (n, n_plant)
+        Plant states (``state_names``).
+    xk : numpy.ndarray, shape (n, n_controller)
+        Controller states in the coordinates of the controller as given (for a digital
+        controller: the states of its discretization, which have no such correspondence).
+    state_names : tuple of str
+    flow_saturated : numpy.ndarray of bool, shape (n,)
+        Where the valve flow was saturated by the load pressure (see
+        :func:`experiments.models.ehss.flow_saturated`; nonlinear model only).
+    metrics : Metrics
+    linear : bool
+    sample_time : float or None
+    n_steps, n_rejected, n_rhs, n_jac, n_lu : int
+        Integrator work.
+    n_flow_saturated_steps, n_input_saturated_steps : int
+        Accepted steps ending with the valve flow saturated / the valve command saturated.
+    first_flow_saturation : float or None
+        First time the valve flow was saturated [s].
+    min_step, max_step : float
+        Smallest/largest accepted step [s].
+    sim_time_s : float
+        Wall time of the integration alone (setup excluded) [s].
+    method : str
+        Integrator used.
+    """
+
+    t: np.ndarray
+    r: np.ndarray
+    F: np.ndarray
+    u: np.ndarray
+    d: np.ndarray
+    x: np.ndarray
+    xk: np.ndarray
+    state_names: tuple[str, ...]
+    flow_saturated: np.ndarray
+    metrics: Metrics
+    linear: bool
+    sample_time: float | None
+    n_steps: int
+    n_rejected: int
+    n_rhs: int
+    n_jac: int
+    n_lu: int
+    n_flow_saturated_steps: int
+    n_input_saturated_steps: int
+    first_flow_saturation: float | None
+    min_step: float
+    max_step: float
+    sim_time_s: float
+    method: str = "radau5-numba"
+    settings: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def any_flow_saturation(self) -> bool:
+        """True if the valve flow was saturated at any point."""
+        return self.n_flow_saturated_steps > 0 or bool(np.any(self.flow_saturated))
+
+
+# ------------------------------------------------------------------------------ setup
+
+
+def controller_statespace(controller: Any) -> control.StateSpace:
+    """Coerce a controller (StateSpace, TransferFunction, HinfDesign, PIDResult) to a SISO
+    continuous-time :class:`control.StateSpace` u = K e.
+
+    Raises
+    ------
+    InputError
+        For a non-LTI, MIMO, discrete-time, improper or non-finite controller.
+    """
+    obj = controller
+    for attr in ("K", "controller"):
+        if not isinstance(obj, (control.StateSpace, control.TransferFunction)) and hasattr(obj, attr):
+            obj = getattr(obj, attr)
+    if isinstance(obj, (int, float)) and math.isfinite(float(obj)):
+        obj = control.ss([], [], [], [[float(obj)]])
+    if isinstance(obj, control.TransferFunction):
+        check_finite_tf(obj, "the controller")
+        try:
+            obj = control.ss(obj)
+        except ValueError as exc:
+            raise InputError(f"the controller transfer function has no state-space realisation "
+                             f"({exc}); an improper controller needs a filter pole") from None
+    if not isinstance(obj, control.StateSpace):
+        raise InputError(f"controller must be a control.StateSpace/TransferFunction, a HinfDesign "
+                         f"(.K) or a PIDResult (.controller); got {type(controller).__name__}")
+    if obj.ninputs != 1 or obj.noutputs != 1:
+        raise InputError(f"the controller must be SISO (e -> u); it has {obj.ninputs} inputs and "
+                         f"{obj.noutputs} outputs")
+    if not obj.isctime():
+        raise InputError("the controller must be continuous-time; give sample_time to run it "
+                         "digitally")
+    for name in ("A", "B", "C", "D"):
+        if not np.all(np.isfinite(np.asarray(getattr(obj, name), dtype=float))):
+            raise InputError(f"the controller's {name} matrix is not finite")
+    return obj
+
+
+@dataclass(frozen=True)
+class _Setup:
+    mode: int
+    pp: np.ndarray
+    Ap: np.ndarray
+    Bu: np.ndarray
+    Bl: np.ndarray
+    Cp: np.ndarray
+    load_on_output: bool
+    state_names: tuple[str, ...]
+    jac_lin: np.ndarray       # plant Jacobian at rest (for scaling)
+    ju_lin: np.ndarray
+    c_lin: np.ndarray
+    params: EHSSParams | None
+
+
+def _conditioned_realization(k: control.StateSpace) -> tuple[control.StateSpace, np.ndarray]:
+    """A numerically benign realization of the controller and the map x_given = T x_new.
+
+    Controllers from Riccati/LMI formulas often come in realizations whose state equations are
+    sums of huge, cancelling terms (entries of 1e6 for poles of 1e3); the round-off of such a
+    right-hand side then exceeds what a tight Newton tolerance asks for.  A stable controller is
+    brought to balanced form (square-root method after diagonal scaling), otherwise only
+    diagonally scaled (LAPACK ``gebal``); the input-output map is unchanged.
+    """
+    import scipy.linalg
+
+    from experiments.models.ehss import psd_sqrt_factor
+
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (k.A, k.B, k.C, k.D))
+    n = a.shape[0]
+    if n == 0:
+        return k, np.eye(0)
+    _, (sc, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
+    a1 = a / sc[:, None] * sc[None, :]
+    b1 = b / sc[:, None]
+    c1 = c * sc[None, :]
+    t_map = np.diag(sc)
+    if np.max(np.linalg.eigvals(a1).real) < 0.0:
+        try:
+            wc = scipy.linalg.solve_continuous_lyapunov(a1, -b1 @ b1.T)
+            wo = scipy.linalg.solve_continuous_lyapunov(a1.T, -c1.T @ c1)
+            lc, lo = psd_sqrt_factor(wc), psd_sqrt_factor(wo)
+            u_, hsv, vt = np.linalg.svd(lo.T @ lc)
+            if hsv[-1] > hsv[0] * 1e-12:
+                srt = 1.0 / np.sqrt(hsv)
+                t = lc @ vt.T * srt[None, :]
+                ti = (srt[:, None] * u_.T) @ lo.T
+                if np.linalg.norm(ti @ t - np.eye(n)) < 1e-6:
+                    a1, b1, c1 = ti @ a1 @ t, ti @ b1, c1 @ t
+                    t_map = t_map @ t
+        except (np.linalg.LinAlgError, ValueError):
+            pass
+    return control.ss(a1, b1, c1, d), t_map
+
+
+@functools.lru_cache(maxsize=128)
+def _conditioned_cached(key: tuple) -> tuple[control.StateSpace, np.ndarray]:
+    n, a, b, c, d = key
+    k = control.ss(np.frombuffer(a).reshape(n, n), np.frombuffer(b).reshape(n, 1),
+                   np.frombuffer(c).reshape(1, n), np.frombuffer(d).reshape(1, 1))
+    return _conditioned_realization(k)
+
+
+def _prepared_controller(k: control.StateSpace) -> tuple[control.StateSpace, np.ndarray]:
+    """:func:`_conditioned_realization`, cached on the controller's matrices (sweeps and
+    repeated runs reuse one controller many times)."""
+    n = k.nstates
+    arrs = [np.ascontiguousarray(np.asarray(m, dtype=float)) for m in (k.A, k.B, k.C, k.D)]
+    return _conditioned_cached((n,) + tuple(x.tobytes() for x in arrs))
+
+
+def _plant_setup(plant: Any, linear: bool) -> _Setup:
+    if isinstance(plant, EHSSParams):
+        return _ehss_setup(plant, bool(linear))     # cached: parameters are frozen and hashable
+    return _plant_setup_uncached(plant, linear)
+
+
+@functools.lru_cache(maxsize=128)
+def _ehss_setup(plant: EHSSParams, linear: bool) -> _Setup:
+    return _plant_setup_uncached(plant, linear)
+
+
+def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
+    empty2 = np.zeros((0, 0))
+    empty1 = np.zeros(0)
+    if isinstance(plant, EHSSParams):
+        p = plant
+        if not linear:
+            from experiments.models.ehss import jacobian
+            jx, ju = jacobian(np.zeros(4), p)
+            c = np.array([0.0, 0.0, p.A, 0.0])
+            # a rigid load's clamped piston states are identically zero: the ODE leaves them out
+            keep = slice(2, 4) if p.rigid else slice(0, 4)
+            return _Setup(0, p.kernel_vector(), empty2, empty1, empty1, empty1, p.rigid,
+                          tuple(p.state_names), jx[keep, keep].copy(), ju[keep].copy(),
+                          c[keep].copy(), p)
+        g = linearize(p, load_input=not p.rigid)
+        ap = np.asarray(g.A, dtype=float)
+        bu = np.asarray(g.B, dtype=float)[:, 0].copy()
+        bl = np.asarray(g.B, dtype=float)[:, 1].copy() if g.ninputs > 1 else np.zeros(g.nstates)
+        cp = np.asarray(g.C, dtype=float)[0].copy()
+        return _Setup(1, p.kernel_vector(), ap, bu, bl, cp, p.rigid, tuple(p.state_names),
+                      ap, bu, cp, p)
+    if isinstance(plant, (control.StateSpace, control.TransferFunction)):
+        if isinstance(plant, control.TransferFunction):
+            check_finite_tf(plant, "the LTI plant")
+        g = control.ss(plant) if isinstance(plant, control.TransferFunction) else plant
+        for name in ("A", "B", "C", "D"):
+            if not np.all(np.isfinite(np.asarray(getattr(g, name), dtype=float))):
+                raise InputError(f"the LTI plant's {name} matrix is not finite")
+        if g.ninputs != 1 or g.noutputs != 1:
+            raise InputError("an LTI plant must be SISO (u -> F)")
+        if not g.isctime():
+            raise InputError("an LTI plant must be continuous-time")
+        if np.any(np.asarray(g.D, dtype=float) != 0.0):
+            raise InputError("the LTI plant must be strictly proper (D = 0): a feedthrough closes "
+                             "an algebraic loop with the controller")
+        ap = np.asarray(g.A, dtype=float)
+        if ap.shape[0] == 0:
+            raise InputError("the LTI plant has no states")
+        bu = np.asarray(g.B, dtype=float)[:, 0].copy()
+        cp = np.asarray(g.C, dtype=float)[0].copy()
+        for name, m in (("A", ap), ("B", bu), ("C", cp)):
+            if not np.all(np.isfinite(m)):
+                raise InputError(f"the plant's {name} matrix is not finite")
+        names = tuple(g.state_labels) if len(g.state_labels) == ap.shape[0] else tuple(
+            f"x{i}" for i in range(ap.shape[0]))
+        return _Setup(1, np.zeros(11), ap, bu, np.zeros(ap.shape[0]), cp, True, names,
+                      ap, bu, cp, None)
+    raise InputError(f"plant must be EHSSParams or a control.StateSpace/TransferFunction, got "
+                     f"{type(plant).__name__}")
+
+
+@functools.lru_cache(maxsize=256)
+def _unit_peaks(key: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """Peak closed-loop frequency response from a unit reference / unit load force to each state."""
+    npl, nk, jx, ju, c, bl, ak, bk, ck, dk, load_mode = key
+    jx = np.frombuffer(jx).reshape(npl, npl)
+    ju, c, bl = np.frombuffer(ju), np.frombuffer(c), np.frombuffer(bl)
+    ak = np.frombuffer(ak).reshape(nk, nk)
+    bk, ck = np.frombuffer(bk), np.frombuffer(ck)
+    n = npl + nk
+    acl = np.zeros((n, n))
+    acl[:npl, :npl] = jx - dk * np.outer(ju, c)
+    if nk:
+        acl[:npl, npl:] = np.outer(ju, ck)
+        acl[npl:, :npl] = -np.outer(bk, c)
+        acl[npl:, npl:] = ak
+    b_r = np.zeros(n)
+    b_r[:npl] = ju * dk
+    b_r[npl:] = bk
+    if load_mode == 0:          # load force as an output disturbance: enters like -r
+        b_l = -b_r
+    else:                       # load force in the motion equation
+        b_l = np.zeros(n)
+        b_l[:npl] = bl
+    lam = np.linalg.eigvals(acl)
+    mags = np.abs(lam[np.abs(lam) > 0])
+    lo = mags.min() if mags.size else 1.0
+    hi = mags.max() if mags.size else 1.0
+    freqs = np.geomspace(lo * 1e-3, hi * 1e2, 40)
+    bmat = np.column_stack([b_r, b_l]).astype(complex)
+    mats = 1j * freqs[:, None, None] * np.eye(n)[None] - acl[None]
+    with np.errstate(all="ignore"):
+        try:
+            resp = np.abs(np.linalg.solve(mats, np.broadcast_to(bmat, (freqs.size, n, 2))))
+        except np.linalg.LinAlgError:      # a closed-loop pole on the grid: no scaling
+            return np.ones(n), np.zeros(n)
+    resp = np.where(np.isfinite(resp), resp, 0.0)
+    peaks = resp.max(axis=0)
+    return peaks[:, 0].copy(), peaks[:, 1].copy()
+
+
+def _state_scales(setup: _Setup, k: control.StateSpace, amplitude: float,
+                  load: float) -> np.ndarray:
+    """Expected magnitude of each closed-loop state.
+
+    The peak over frequency of the zero-force linearized closed loop's response from the
+    reference (and the load force) to the state, times their amplitudes (cached per loop).  Used
+    as the state scaling of the integrator (absolute tolerances, divergence test).
+    """
+    npl = setup.jac_lin.shape[0]
+    nk = k.nstates
+    arr = lambda m: np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
+    if setup.load_on_output:
+        load_mode, bl = 0, np.zeros(npl)
+    else:
+        load_mode = 1
+        bl = setup.Bl if setup.mode == 1 else np.array([0.0, -1.0 / setup.params.m, 0.0, 0.0])
+    key = (npl, nk, arr(setup.jac_lin), arr(setup.ju_lin), arr(setup.c_lin), arr(bl),
+           arr(np.asarray(k.A).reshape(nk, nk)), arr(np.asarray(k.B).reshape(nk)),
+           arr(np.asarray(k.C).reshape(nk)), float(np.asarray(k.D)[0, 0]), load_mode)
+    p_r, p_l = _unit_peaks(key)
+    peak = p_r * max(amplitude, 0.0) + p_l * abs(load)
+    # states the inputs cannot reach (the clamped x_p, v_p of a rigid load) stay at 0: any
+    # positive scale will do for them
+    return np.where(peak > 0.0, peak, 1.0)
+
+
+def _stop_grid(t_final: float, n_points: int, breaks: np.ndarray,
+               sample_time: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integration stops (0, discontinuities, samples, t_final) with flags, and output times.
+
+    Flag bit 1 marks a discontinuity of the reference/disturbance, bit 2 a controller sample.
+    Output times within round-off of a stop are snapped onto it.  Cached (repeated runs and
+    sweeps use one grid many times); the arrays returned are fresh copies.
+    """
+    breaks = np.ascontiguousarray(breaks, dtype=float)
+    stops, flags, t_out = _stop_grid_cached(float(t_final), int(n_points), breaks.tobytes(),
+                                            None if sample_time is None else float(sample_time))
+    return stops.copy(), flags.copy(), t_out.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _stop_grid_cached(t_final: float, n_points: int, breaks_bytes: bytes,
+                      sample_time: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    breaks = np.frombuffer(breaks_bytes)
+    tol = 1e-12 * t_final
+    t_out = np.linspace(0.0, t_final, n_points)
+    cand = [np.array([0.0, t_final]), np.asarray(breaks, dtype=float)]
+    fl = [np.zeros(2, dtype=np.int64), np.ones(len(breaks), dtype=np.int64)]
+    if sample_time is not None:
+        ts = sample_time * np.arange(int(math.floor(t_final / sample_time * (1 + 1e-12))) + 1)
+        ts = ts[ts <= t_final + tol]
+        cand.append(ts)
+        fl.append(np.full(ts.size, 2, dtype=np.int64))
+    allt = np.concatenate(cand)
+    allf = np.concatenate(fl)
+    order = np.argsort(allt, kind="stable")
+    allt, allf = allt[order], allf[order]
+    new_group = np.concatenate([[True], np.diff(allt) > tol])
+    gid = np.cumsum(new_group) - 1
+    stops = allt[new_group]
+    flags = np.zeros(stops.size, dtype=np.int64)
+    np.bitwise_or.at(flags, gid, allf)
+    stops[-1] = t_final
+    stops[0] = 0.0
+    # snap outputs onto stops
+    idx = np.clip(np.searchsorted(stops, t_out), 0, stops.size - 1)
+    for cand_idx in (idx, np.clip(idx - 1, 0, stops.size - 1)):
+        close = np.abs(stops[cand_idx] - t_out) <= tol
+        t_out[close] = stops[cand_idx][close]
+    return stops, flags, t_out
+
+
+def _real_number(x: Any) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+
+
+def _check_common(t_final: float, rtol: float, n_points: int, sample_time: float | None) -> None:
+    if not (_real_number(t_final) and math.isfinite(t_final) and t_final > 0):
+        raise InputError(f"t_final = {t_final!r} must be a finite positive time [s]")
+    if not (_real_number(rtol) and math.isfinite(rtol) and 1e-14 <= rtol < 1e-1):
+        raise InputError(f"rtol = {rtol!r} must be a number in [1e-14, 0.1)")
+    if not _real_number(n_points) or int(n_points) != n_points or n_points < 2:
+        raise InputError(f"n_points = {n_points!r} must be an integer >= 2")
+    if sample_time is not None:
+        if not (_real_number(sample_time) and math.isfinite(sample_time) and 0 < sample_time <= t_final):
+            raise InputError(f"sample_time = {sample_time!r} must be a number in (0, t_final]")
+
+
+def _saturation_vector(saturation: Any) -> np.ndarray:
+    if saturation is None:
+        return np.array([0.0, -np.inf, np.inf])
+    if np.isscalar(saturation):
+        s = float(saturation)
+        if not (s > 0 and math.isfinite(s)):
+            raise InputError(f"saturation = {saturation!r} must be a positive limit |u| <= s")
+        return np.array([1.0, -s, s])
+    try:
+        lo, hi = (float(v) for v in saturation)
+    except (TypeError, ValueError):
+        raise InputError(f"saturation must be a positive number or a (low, high) pair, got "
+                         f"{saturation!r}") from None
+    if not (lo < hi) or math.isnan(lo) or math.isnan(hi):
+        raise InputError(f"saturation = {saturation!r} needs low < high")
+    return np.array([1.0, lo, hi])
+
+
+def _as_reference(reference: Any) -> Reference:
+    if isinstance(reference, Reference):
+        return reference
+    if isinstance(reference, str):
+        return Reference(kind=reference)  # type: ignore[arg-type]
+    raise InputError(f"reference must be a Reference or one of {sorted(_REF_KINDS)}, got "
+                     f"{reference!r}")
+
+
+def _fail_message(status: int, t_fail: float, z: np.ndarray, names: tuple[str, ...],
+                  npl: int) -> str:
+    text = _STATUS_TEXT.get(status, f"integrator status {status}").format(
+        pf=PRESSURE_LIMIT_FACTOR, ms=MAX_STEPS)
+    parts = ", ".join(f"{nm}={v:.6g}" for nm, v in zip(names, z[:npl]))
+    ctrl = z[npl:]
+    cs = f"; controller state [{', '.join(f'{v:.6g}' for v in ctrl)}]" if ctrl.size else ""
+    return (f"simulation stopped at t = {t_fail:.9g} s: {text}; plant state {parts}{cs}. "
+            "Check closed-loop stability, the reference amplitude against the stall force "
+            "A*Ps, or add saturation")
+
+
+def _flow_clamped(setup: _Setup, z: np.ndarray) -> np.ndarray:
+    """Where the valve flow is saturated (:func:`experiments.models.ehss.flow_saturated`), for recorded states ``z``
+    (rows = output times); all False for a linear plant."""
+    if setup.mode != 0:
+        return np.zeros(z.shape[0], dtype=bool)
+    npl = setup.jac_lin.shape[0]
+    x3, x4 = z[:, npl - 2], z[:, npl - 1]
+    ps = setup.params.Ps
+    return (x4 != 0) & (ps - np.sign(x4) * x3 < _k.ORIFICE_TRANSITION * ps)
+
+
+# ------------------------------------------------------------------------------ simulate
+
+
+
+def _loop_prologue(params: Any, controller: Any, linear: bool, saturation: Any) -> tuple:
+    """What :func:`simulate` and :func:`simulate_reference` both need: the prepared controller (and its time
+    map), the plant setup, the saturation vector, the sizes and the controller matrices as flat arrays."""
+    k, t_map = _prepared_controller(controller_statespace(controller))
+    lin = bool(linear) or not isinstance(params, EHSSParams)
+    setup = _plant_setup(params, lin)
+    satp = _saturation_vector(saturation)
+    npl = setup.jac_lin.shape[0]
+    nk = k.nstates
+    ak = np.ascontiguousarray(np.asarray(k.A, dtype=float).reshape(nk, nk))
+    bk = np.ascontiguousarray(np.asarray(k.B, dtype=float).reshape(nk))
+    ck = np.ascontiguousarray(np.asarray(k.C, dtype=float).reshape(nk))
+    dk = float(np.asarray(k.D, dtype=float)[0, 0])
+    return k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk
+
+
+def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Reference | str,
+             t_final: float, *, linear: bool = False, disturbance: Disturbance | None = None,
+             sample_time: float | None = None, saturation: float | tuple[float, float] | None = None,
+             rtol: float = DEFAULT_RTOL, n_points: int = DEFAULT_POINTS,
+             discretization: Literal["tustin", "zoh"] = "tustin",
+             max_step: float | None = None) -> SimulationResult:
+    """Simulate the force loop u = K (r - F) around the EHSS, starting at rest (zero force).
+
+    Parameters
+    ----------
+    params : EHSSParams or control.StateSpace/TransferFunction
+        The physical model (nonlinear Eq. 6, or its zero-force linearization with
+        ``linear=True``), or directly an LTI plant F/u such as :func:`experiments.models.ehss.paper_plant`.
+    controller : control.StateSpace, TransferFunction, HinfDesign or PIDResult
+        SISO, continuous time, acting on e = r - F.
+    reference : Reference or str
+        A string gives that kind with amplitude 1 N, period 1 s.
+    t_final : float
+        Horizon [s].
+    linear : bool
+        Simulate the linearization at rest instead of the nonlinear model.
+    disturbance : Disturbance, optional
+    sample_time : float, optional
+        Run the controller digitally with this period (``discretization``) and a ZOH output.
+    saturation : float or (float, float), optional
+        Limit of the valve command: |u| <= s, or low <= u <= high.
+    rtol : float
+        Relative tolerance of the integrator.
+    n_points : int
+        Number of equally spaced output samples on [0, t_final].
+    discretization : {"tustin", "zoh"}
+    max_step : float, optional
+        Largest integrator step [s] (the output spacing bounds it anyway).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    InputError
+        For a bad argument.
+    SimulationError
+        If the loop diverges or the nonlinear model leaves its physical range; the message names
+        the time and the state.
+    """
+    ref = _as_reference(reference)
+    dist = disturbance if disturbance is not None else Disturbance()
+    if not isinstance(dist, Disturbance):
+        raise InputError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
+    _check_common(t_final, rtol, n_points, sample_time)
+    t_final, rtol = float(t_final), float(rtol)
+    if discretization not in ("tustin", "zoh"):
+        raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
+    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
+    cont = sample_time is None
+    if cont:
+        ad, bd, cd, dd = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
+    else:
+        kd = control.sample_system(k, float(sample_time), method=discretization)
+        ad = np.ascontiguousarray(np.asarray(kd.A, dtype=float).reshape(nk, nk))
+        bd = np.ascontiguousarray(np.asarray(kd.B, dtype=float).reshape(nk))
+        cd = np.ascontiguousarray(np.asarray(kd.C, dtype=float).reshape(nk))
+        dd = float(np.asarray(kd.D, dtype=float)[0, 0])
+    scales = _state_scales(setup, k, ref.peak, dist.load_force)
+    breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
+    stops, flags, t_rec = _stop_grid(t_final, int(n_points), breaks, sample_time)
+    n_out = t_rec.size
+    nz = npl + (nk if cont else 0)
+    z0 = np.zeros(nz)
+    xk0 = np.zeros(nk)
+    sc = np.ascontiguousarray(scales[:nz])
+    atol = np.full(nz, ATOL_FACTOR * float(rtol))
+    zmax = np.full(nz, DIVERGENCE_FACTOR)
+    distp = np.array([dist.load_force, dist.load_time, dist.state_gain, dist.state_time,
+                      1.0 if setup.load_on_output else 0.0])
+    P = _k.pack(setup.mode, setup.pp, setup.Ap, setup.Bu, setup.Bl, setup.Cp,
+                ak if cont else np.zeros((0, 0)), bk if cont else np.zeros(0),
+                ck if cont else np.zeros(0), dk if cont else 0.0, cont, ref.kernel_vector(), distp,
+                satp)
+    out_z = np.zeros((n_out, npl + nk))
+    out_aux = np.zeros((6, n_out))     # rows: r, F, u, d, (unused), input saturated
+    stats = np.zeros(8, dtype=np.int64)
+    fstats = np.zeros(4)
+    fail_z = np.zeros(nz)
+    pmax = PRESSURE_LIMIT_FACTOR * (setup.params.Ps if setup.params is not None else np.inf)
+    mstep = np.inf if max_step is None else float(max_step)
+    if not mstep > 0:
+        raise InputError(f"max_step = {max_step!r} must be > 0")
+    t0 = time.perf_counter()
+    _k.integrate(P, ad, bd, cd, dd, sc, z0, xk0, stops, flags, t_rec, atol, float(rtol),
+                 mstep, MAX_STEPS + 2 * stops.size, pmax, zmax, out_z, out_aux, stats, fstats, fail_z)
+    wall = time.perf_counter() - t0
+    status = int(stats[7])
+    names = setup.state_names
+    if status != 0:
+        raise SimulationError(_fail_message(status, float(fstats[3]), fail_z, names, npl))
+    r_arr, f_arr, u_arr, d_arr = out_aux[0], out_aux[1], out_aux[2], out_aux[3]
+    metrics = _metrics(t_rec, r_arr, f_arr, u_arr, ref, 0.02)
+    result = SimulationResult(
+        t=t_rec, r=r_arr, F=f_arr, u=u_arr, d=d_arr, x=out_z[:, :npl].copy(),
+        xk=out_z[:, npl:] @ t_map.T if cont else out_z[:, npl:].copy(),
+        state_names=tuple(names), flow_saturated=_flow_clamped(setup, out_z), metrics=metrics, linear=lin,
+        sample_time=None if cont else float(sample_time), n_steps=int(stats[0]),
+        n_rejected=int(stats[1]), n_rhs=int(stats[2]), n_jac=int(stats[3]), n_lu=int(stats[4]),
+        n_flow_saturated_steps=int(stats[5]), n_input_saturated_steps=int(stats[6]),
+        first_flow_saturation=None if fstats[0] < 0 else float(fstats[0]),
+        min_step=float(fstats[1]), max_step=float(fstats[2]), sim_time_s=wall,
+        settings={"rtol": float(rtol), "n_points": int(n_points), "discretization": discretization,
+                  "saturation": None if satp[0] == 0 else (float(satp[1]), float(satp[2])),
+                  "reference": ref, "disturbance": dist},
+    )
+    for arr in (result.t, result.r, result.F, result.u, result.d, result.x, result.xk,
+                result.flow_saturated):
+        arr.setflags(write=False)
+    return result
+
+
+def warm_up() -> float:
+    """Load (or compile, the first time ever) the compiled kernel; return the seconds it took.
+
+    The first :func:`simulate` call in a process pays this once; call it to keep it out of a
+    timed run.
+    """
+    t0 = time.perf_counter()
+    simulate(EHSSParams.paper_calibrated(), control.ss([], [], [], [[1.0]]), "step", 1e-3,
+             n_points=2)
+    return time.perf_counter() - t0
+
+
+# ------------------------------------------------------------------------------ reference
+
+
+def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
+                       reference: Reference | str, t_final: float, *, linear: bool = False,
+                       disturbance: Disturbance | None = None,
+                       saturation: float | tuple[float, float] | None = None,
+                       rtol: float = 1e-10, atol_factor: float = ATOL_FACTOR,
+                       n_points: int = DEFAULT_POINTS, method: str = "Radau",
+                       analytic_jacobian: bool = True, dense: bool = True) -> SimulationResult:
+    """The same continuous-time loop as :func:`simulate`, solved by :func:`scipy.integrate.solve_ivp`
+    with a plain-Python right-hand side (and, for implicit methods, a plain-Python analytic
+    Jacobian), segment by segment on the same grid.
+
+    It is the accuracy reference (Radau, rtol = 1e-10) and the speed baseline of the benchmark.
+    Digital controllers are not supported here.  The controller gets the same well-conditioned
+    realization as in :func:`simulate`.  ``dense=True`` integrates each smooth piece (between
+    discontinuities) in one call and reads the outputs from solve_ivp's dense output
+    (``t_eval``), the natural way to use it; ``dense=False`` stops at every output time.
+
+    Returns
+    -------
+    SimulationResult
+        ``method`` is ``"solve_ivp-<method>"``; step counters hold solve_ivp's nfev/njev/nlu.
+    """
+    from scipy.integrate import solve_ivp
+
+    ref = _as_reference(reference)
+    dist = disturbance if disturbance is not None else Disturbance()
+    _check_common(t_final, rtol, n_points, None)
+    t_final, rtol = float(t_final), float(rtol)
+    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
+    scales = _state_scales(setup, k, ref.peak, dist.load_force)
+    atol = atol_factor * float(rtol) * scales
+    breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
+    stops, flags, t_rec = _stop_grid(float(t_final), int(n_points), breaks, None)
+    p = setup.params
+    mode = setup.mode
+    i3, i4 = npl - 2, npl - 1     # P_L and x_v in the nonlinear model's state vector
+    if mode == 0:
+        A, m, b, kk = p.A, p.m, p.b, p.k
+        alpha, beta, gamma, ps, tau, kv = p.alpha, p.beta, p.gamma, p.Ps, p.tau, p.K
+        rigid = p.rigid
+    ap, bu, bl, cp = setup.Ap, setup.Bu, setup.Bl, setup.Cp
+    on_output = setup.load_on_output
+    lo, hi, sat_on = satp[1], satp[2], satp[0] > 0.5
+
+    def signals(t, z, tmid):
+        if mode == 0:
+            f_true = A * z[i3]
+        else:
+            f_true = float(cp @ z[:npl])
+        fload = dist.load_force if (dist.load_force != 0.0 and tmid >= dist.load_time) else 0.0
+        f_meas = f_true + (fload if on_output else 0.0)
+        r = _ref_py(t, tmid)
+        e = r - f_meas
+        uc = dk * e + (float(ck @ z[npl:]) if nk else 0.0)
+        sat_hit = sat_on and (uc < lo or uc > hi)
+        us = min(max(uc, lo), hi) if sat_on else uc
+        st_on = dist.state_gain != 0.0 and tmid >= dist.state_time
+        d = dist.state_gain * f_true if st_on else 0.0
+        return r, f_true, f_meas, e, us, d, sat_hit, st_on, (0.0 if on_output else fload)
+
+    def _ref_py(t, tmid):
+        kind = ref.kind
+        if tmid < ref.delay:
+            return ref.offset
+        if kind == "step":
+            return ref.offset + ref.amplitude
+        if kind == "sine":
+            return ref.offset + ref.amplitude * math.sin(2 * math.pi * (t - ref.delay) / ref.period)
+        if kind == "sawtooth":
+            kp = math.floor((tmid - ref.delay) / ref.period)
+            return ref.offset + ref.amplitude * (2 * ((t - ref.delay) / ref.period - kp) - 1)
+        kp = math.floor((tmid - ref.delay) / (0.5 * ref.period))
+        return ref.offset + (ref.amplitude if kp % 2 == 0 else -ref.amplitude)
+
+    def make_fun(tmid):
+        def fun(t, z):
+            _, _, _, e, us, d, _, _, pfl = signals(t, z, tmid)
+            up = us + d
+            dz = np.empty(npl + nk)
+            if mode == 0:
+                x3, x4 = z[i3], z[i4]
+                s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
+                flow = gamma * x4 * orifice_root(ps - s * x3, ps)[0]
+                if rigid:
+                    dz[0] = -beta * x3 + flow
+                else:
+                    x1, x2 = z[0], z[1]
+                    dz[0] = x2
+                    dz[1] = (-kk * x1 - b * x2 + A * x3 - pfl) / m
+                    dz[2] = -alpha * x2 - beta * x3 + flow
+                dz[i4] = (-x4 + kv * up) / tau
+            else:
+                dz[:npl] = ap @ z[:npl] + bu * up + bl * pfl
+            if nk:
+                dz[npl:] = ak @ z[npl:] + bk * e
+            return dz
+
+        def jac(t, z):
+            _, _, _, _, _, _, sat_hit, st_on, _ = signals(t, z, tmid)
+            n = npl + nk
+            J = np.zeros((n, n))
+            if mode == 0:
+                c = np.zeros(npl)
+                c[i3] = A
+                ju = np.zeros(npl)
+                ju[i4] = kv / tau
+                if not rigid:
+                    J[0, 1] = 1.0
+                    J[1, 0] = -kk / m
+                    J[1, 1] = -b / m
+                    J[1, 2] = A / m
+                    J[2, 1] = -alpha
+                J[i3, i3] = -beta
+                x3, x4 = z[i3], z[i4]
+                s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
+                root, droot = orifice_root(ps - s * x3, ps)
+                J[i3, i3] += -gamma * abs(x4) * droot
+                J[i3, i4] = gamma * root
+                J[i4, i4] = -1.0 / tau
+            else:
+                c, ju = cp, bu
+                J[:npl, :npl] = ap
+            dup = np.zeros(npl)
+            if st_on:
+                dup += dist.state_gain * c
+            if not sat_hit:
+                dup += -dk * c
+            J[:npl, :npl] += np.outer(ju, dup)
+            if nk:
+                if not sat_hit:
+                    J[:npl, npl:] = np.outer(ju, ck)
+                J[npl:, :npl] = -np.outer(bk, c)
+                J[npl:, npl:] = ak
+            return J
+
+        return fun, jac
+
+    z = np.zeros(npl + nk)
+    n_out = t_rec.size
+    out_z = np.zeros((n_out, npl + nk))
+    out_sig = np.zeros((n_out, 4))
+    nfev = njev = nlu = 0
+    implicit = method in ("Radau", "BDF", "LSODA")
+    t0 = time.perf_counter()
+
+    def run(ta, tb, z, t_eval):
+        tmid = 0.5 * (ta + tb)
+        fun, jac = make_fun(tmid)
+        kwargs = {"jac": jac} if (implicit and analytic_jacobian) else {}
+        sol = solve_ivp(fun, (ta, tb), z, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
+                        **kwargs)
+        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+            raise SimulationError(
+                f"solve_ivp ({method}) failed at t = {sol.t[-1]:.9g} s: {sol.message}; state "
+                f"{sol.y[:, -1].tolist()}")
+        return sol
+
+    if dense:
+        # one solve_ivp call per smooth piece, outputs from its dense output (t_eval)
+        edges = np.concatenate([[0.0], breaks, [float(t_final)]])
+        for i in range(edges.size - 1):
+            ta, tb = edges[i], edges[i + 1]
+            last_piece = i == edges.size - 2
+            sel = (t_rec >= ta) & ((t_rec < tb) | last_piece)
+            t_eval = t_rec[sel]
+            if t_eval.size == 0 or t_eval[-1] < tb:
+                t_eval = np.append(t_eval, tb)
+            sol = run(ta, tb, z, t_eval)
+            out_z[sel] = sol.y[:, :int(sel.sum())].T
+            nfev, njev, nlu = nfev + sol.nfev, njev + sol.njev, nlu + sol.nlu
+            z = sol.y[:, -1].copy()
+    else:
+        grid = np.union1d(stops, t_rec)
+        pos = {float(tv): j for j, tv in enumerate(t_rec)}
+        for i in range(grid.size - 1):
+            ta, tb = grid[i], grid[i + 1]
+            if float(ta) in pos:
+                out_z[pos[float(ta)]] = z
+            sol = run(ta, tb, z, None)
+            nfev, njev, nlu = nfev + sol.nfev, njev + sol.njev, nlu + sol.nlu
+            z = sol.y[:, -1].copy()
+        out_z[pos[float(grid[-1])]] = z
+    wall = time.perf_counter() - t0      # integration only, as sim_time_s of simulate()
+    # signals at the outputs, with the right-continuous piece (as the kernel records them)
+    piece_edges = np.concatenate([[0.0], breaks, [float(t_final)]])
+    for j in range(n_out):
+        tj = t_rec[j]
+        kpiece = min(int(np.searchsorted(piece_edges, tj, side="right")) - 1, piece_edges.size - 2)
+        tmid = 0.5 * (piece_edges[kpiece] + piece_edges[kpiece + 1])
+        r, _, f_meas, _, us, d, _, _, _ = signals(tj, out_z[j], tmid)
+        out_sig[j] = (r, f_meas, us, d)
+    metrics = compute_metrics(t_rec, out_sig[:, 0], out_sig[:, 1], out_sig[:, 2], ref)
+    names = setup.state_names
+    flow_sat = _flow_clamped(setup, out_z)
+    return SimulationResult(
+        t=t_rec, r=out_sig[:, 0].copy(), F=out_sig[:, 1].copy(), u=out_sig[:, 2].copy(),
+        d=out_sig[:, 3].copy(), x=out_z[:, :npl].copy(), xk=out_z[:, npl:] @ t_map.T,
+        state_names=tuple(names), flow_saturated=flow_sat, metrics=metrics, linear=lin,
+        sample_time=None, n_steps=0, n_rejected=0, n_rhs=int(nfev), n_jac=int(njev),
+        n_lu=int(nlu), n_flow_saturated_steps=int(flow_sat.sum()), n_input_saturated_steps=0,
+        first_flow_saturation=float(t_rec[flow_sat][0]) if flow_sat.any() else None,
+        min_step=float("nan"), max_step=float("nan"), sim_time_s=wall,
+        method=f"solve_ivp-{method}", settings={"rtol": float(rtol), "reference": ref,
+                                               "disturbance": dist},
+    )

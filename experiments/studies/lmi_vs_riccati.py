@@ -1,0 +1,455 @@
+"""LMI versus Riccati: both synthesis routes side by side on a set of mixed-sensitivity problems.
+
+For every problem, :func:`compare` designs the controller with ``hinf_lmi.mixsyn(..., method="lmi")`` (the
+projected-LMI / change-of-variables route of Gahinet & Apkarian 1994 as implemented in :mod:`hinf_lmi`) and
+``method="riccati"`` (the two-Riccati γ-iteration of Doyle, Glover, Khargonekar & Francis 1989 through SLICOT
+SB10AD), records what each delivers — γ_opt, the verified achieved γ, the verification status, the controller
+order and fastest pole, the synthesis time — and summarizes the agreement: the relative γ_opt difference
+``|γ_lmi − γ_ric| / γ_ric`` over the problems both methods solved ("ok"), who failed where, and the speed ratio
+(median Riccati time over median LMI time).
+
+The problem file format is that of ``../shared/reference/problems.json``: one problem or a list, each with
+``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}`` (descending powers of s; ``W2``/``W3`` may be
+null) and an optional ``name``; other fields are ignored.  The sweep (:mod:`experiments.studies.bulk_leakage`) uses
+:func:`summarize` on its grid points too.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import control
+import numpy as np
+
+from experiments.jsonsafe import json_number
+from hinf_lmi.errors import InputError
+
+#: The two synthesis routes, in the order they are reported.
+METHODS = ("lmi", "riccati")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One mixed-sensitivity problem: plant G and weights W1 (on e), W2 (on u), W3 (on y).
+
+    Attributes
+    ----------
+    name : str
+    G, W1 : control.TransferFunction
+    W2, W3 : control.TransferFunction or None
+    """
+
+    name: str
+    G: control.TransferFunction
+    W1: control.TransferFunction
+    W2: control.TransferFunction | None = None
+    W3: control.TransferFunction | None = None
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """What one method delivered on one problem.
+
+    Attributes
+    ----------
+    name : str
+        The problem's name.
+    method : str
+        ``"lmi"`` or ``"riccati"``.
+    status : str
+        The design's verification status (``"ok"`` only when verified), or ``"error"`` when the design raised.
+    gamma_opt, gamma : float
+        The optimal γ found and the verified closed-loop H∞ norm achieved (NaN on error).
+    controller_order : int
+        Number of controller states (-1 on error).
+    max_controller_pole : float
+        Largest |pole| of the controller, rad/s (NaN on error).
+    time_s : float
+        Total synthesis wall time reported by the design (measured around the call on error).
+    error : str
+        The exception's type and message when ``status == "error"``, else ``""``.
+    """
+
+    name: str
+    method: str
+    status: str
+    gamma_opt: float
+    gamma: float
+    controller_order: int
+    max_controller_pole: float
+    time_s: float
+    error: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the fields as a JSON-friendly dict."""
+        return {
+            "status": self.status,
+            "gamma_opt": json_number(self.gamma_opt),
+            "gamma": json_number(self.gamma),
+            "controller_order": self.controller_order,
+            "max_controller_pole": json_number(self.max_controller_pole),
+            "time_s": self.time_s,
+            "error": self.error,
+        }
+
+
+@dataclass(frozen=True)
+class CompareSummary:
+    """Agreement statistics of two methods over a set of problems.
+
+    Attributes
+    ----------
+    n_problems : int
+        Problems compared.
+    n_both_ok : int
+        Problems on which both methods returned status ``"ok"``.
+    median_rel_gamma_opt_diff, max_rel_gamma_opt_diff : float
+        Median and maximum of ``|γ_opt,lmi − γ_opt,riccati| / γ_opt,riccati`` where both are ok (NaN if none).
+    worst_problem : str
+        Name of the problem with the largest relative difference (``""`` if none).
+    median_rel_gamma_diff : float
+        The same median for the achieved (verified) γ.
+    lmi_below_riccati : int
+        Both-ok problems where the LMI's γ_opt is strictly the smaller one.
+    failures : dict of str to tuple of str
+        For each method, the names of the problems where its status was not ``"ok"``.
+    median_time_s : dict of str to float
+        Median synthesis time per method over all problems.
+    speed_ratio : float
+        ``median_time_s["riccati"] / median_time_s["lmi"]`` (> 1: the LMI route is faster).
+    """
+
+    n_problems: int
+    n_both_ok: int
+    median_rel_gamma_opt_diff: float
+    max_rel_gamma_opt_diff: float
+    worst_problem: str
+    median_rel_gamma_diff: float
+    lmi_below_riccati: int
+    failures: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    median_time_s: dict[str, float] = field(default_factory=dict)
+    speed_ratio: float = math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the summary as a JSON-friendly dict."""
+        return {
+            "n_problems": self.n_problems,
+            "n_both_ok": self.n_both_ok,
+            "median_rel_gamma_opt_diff": json_number(self.median_rel_gamma_opt_diff),
+            "max_rel_gamma_opt_diff": json_number(self.max_rel_gamma_opt_diff),
+            "worst_problem": self.worst_problem,
+            "median_rel_gamma_diff": json_number(self.median_rel_gamma_diff),
+            "lmi_below_riccati": self.lmi_below_riccati,
+            "failures": {m: list(v) for m, v in self.failures.items()},
+            "median_time_s": {m: json_number(v) for m, v in self.median_time_s.items()},
+            "speed_ratio": json_number(self.speed_ratio),
+        }
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """Both methods on every problem, and the summary.
+
+    Attributes
+    ----------
+    results : tuple of MethodResult
+        One entry per problem and method, problems in input order, methods in :data:`METHODS` order.
+    summary : CompareSummary
+    """
+
+    results: tuple[MethodResult, ...]
+    summary: CompareSummary
+
+    def by_problem(self) -> dict[str, dict[str, MethodResult]]:
+        """Return ``{problem name: {method: MethodResult}}``."""
+        out: dict[str, dict[str, MethodResult]] = {}
+        for r in self.results:
+            out.setdefault(r.name, {})[r.method] = r
+        return out
+
+
+# -- problem files ---------------------------------------------------------------------------------------
+def _tf(spec: Any, where: str) -> control.TransferFunction:
+    if not isinstance(spec, Mapping) or set(spec) - {"num", "den"} or not {"num", "den"} <= set(spec):
+        raise InputError(f"{where}: expected {{\"num\": [...], \"den\": [...]}}, got {spec!r:.80}")
+    try:
+        num = np.asarray(spec["num"], dtype=float)
+        den = np.asarray(spec["den"], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: num and den must be lists of numbers") from None
+    if num.ndim != 1 or den.ndim != 1 or num.size == 0 or den.size == 0:
+        raise InputError(f"{where}: num and den must be non-empty flat lists of numbers")
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+        raise InputError(f"{where}: coefficients must be finite")
+    if den[0] == 0:
+        raise InputError(f"{where}: the leading denominator coefficient is zero; drop leading zeros")
+    return control.tf(num, den)
+
+
+def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") -> Problem:
+    """Build a :class:`Problem` from one entry of a problem file.
+
+    Parameters
+    ----------
+    data : mapping
+        ``{"name"?, "G", "W1", "W2"?, "W3"?}``; transfer functions as ``{"num", "den"}``; other keys ignored.
+    default_name : str
+        Name used when ``data`` has none.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    InputError
+        Naming the problem and the field that is missing or malformed.
+    """
+    if not isinstance(data, Mapping):
+        raise InputError(f"{default_name}: a problem must be a JSON object, got {type(data).__name__}")
+    name = str(data.get("name", default_name))
+    for key in ("G", "W1"):
+        if data.get(key) is None:
+            raise InputError(f"problem {name!r}: field {key!r} is missing")
+    w = {k: (None if data.get(k) is None else _tf(data[k], f"problem {name!r}, field {k!r}"))
+         for k in ("W2", "W3")}
+    return Problem(
+        name=name,
+        G=_tf(data["G"], f"problem {name!r}, field 'G'"),
+        W1=_tf(data["W1"], f"problem {name!r}, field 'W1'"),
+        W2=w["W2"],
+        W3=w["W3"],
+    )
+
+
+def read_problem_file(path: str | os.PathLike) -> list:
+    """Read a problem file's raw entries: a JSON object (one problem) or a list of them.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, is not JSON or holds no problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"cannot read problem file {path}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    items = data if isinstance(data, list) else [data]
+    if not items:
+        raise InputError(f"{path}: the problem list is empty")
+    return items
+
+
+def load_problems(path: str | os.PathLike) -> list[Problem]:
+    """Read a problem file: a JSON object (one problem) or a list of them.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    list of Problem
+
+    Raises
+    ------
+    InputError
+        If the file is missing, is not JSON, or holds a malformed problem (the message names which).
+    """
+    return [problem_from_dict(d, default_name=f"problem{i}") for i, d in enumerate(read_problem_file(path))]
+
+
+# -- comparison ------------------------------------------------------------------------------------------
+def design_one(problem: Problem, method: str, *, backoff: float = 1.01) -> MethodResult:
+    """Design one problem with one method; an exception becomes status ``"error"`` with its message.
+
+    Parameters
+    ----------
+    problem : Problem
+    method : {"lmi", "riccati"}
+    backoff : float
+        Passed to ``hinf_lmi.mixsyn``.
+
+    Returns
+    -------
+    MethodResult
+    """
+    from hinf_lmi import mixsyn
+
+    t0 = time.perf_counter()
+    try:
+        d = mixsyn(problem.G, problem.W1, problem.W2, problem.W3, method=method, backoff=backoff)
+    except Exception as exc:  # a failing problem is a result of the comparison, not its end
+        return MethodResult(problem.name, method, "error", math.nan, math.nan, -1, math.nan,
+                            time.perf_counter() - t0, f"{type(exc).__name__}: {exc}")
+    return MethodResult(
+        name=problem.name,
+        method=method,
+        status=str(d.status),
+        gamma_opt=float(d.gamma_opt),
+        gamma=float(d.gamma),
+        controller_order=int(d.controller_order),
+        max_controller_pole=float(d.max_controller_pole),
+        time_s=float(d.timings["total"]),
+    )
+
+
+def summarize(results: Iterable[MethodResult | Mapping[str, Any]]) -> CompareSummary:
+    """Agreement statistics of the two methods.
+
+    Parameters
+    ----------
+    results : iterable of MethodResult or mapping
+        Entries with ``name`` (the problem, or any key identifying it), ``method``, ``status``, ``gamma_opt``,
+        ``gamma`` and ``time_s``; mappings may use ``synth_time_s`` for the time (sweep rows).
+
+    Returns
+    -------
+    CompareSummary
+    """
+    table: dict[str, dict[str, dict[str, Any]]] = {}
+    for r in results:
+        d = asdict(r) if isinstance(r, MethodResult) else dict(r)
+        if "time_s" not in d:
+            d["time_s"] = d.get("synth_time_s")
+        table.setdefault(str(d["name"]), {})[d["method"]] = d
+
+    def num(x: Any) -> float:
+        return math.nan if x is None else float(x)
+
+    rel_opt, rel_ach, names, lmi_lower = [], [], [], 0
+    failures: dict[str, list[str]] = {m: [] for m in METHODS}
+    times: dict[str, list[float]] = {m: [] for m in METHODS}
+    for name, per in table.items():
+        for m in METHODS:
+            if m not in per:
+                continue
+            if per[m]["status"] != "ok":
+                failures[m].append(name)
+            t = num(per[m]["time_s"])
+            if math.isfinite(t):
+                times[m].append(t)
+        if all(m in per and per[m]["status"] == "ok" for m in METHODS):
+            g_l, g_r = num(per["lmi"]["gamma_opt"]), num(per["riccati"]["gamma_opt"])
+            rel_opt.append(abs(g_l - g_r) / abs(g_r))
+            names.append(name)
+            lmi_lower += g_l < g_r
+            a_l, a_r = num(per["lmi"]["gamma"]), num(per["riccati"]["gamma"])
+            rel_ach.append(abs(a_l - a_r) / abs(a_r))
+    med_t = {m: (float(np.median(v)) if v else math.nan) for m, v in times.items()}
+    worst = names[int(np.argmax(rel_opt))] if rel_opt else ""
+    return CompareSummary(
+        n_problems=len(table),
+        n_both_ok=len(rel_opt),
+        median_rel_gamma_opt_diff=float(np.median(rel_opt)) if rel_opt else math.nan,
+        max_rel_gamma_opt_diff=float(np.max(rel_opt)) if rel_opt else math.nan,
+        worst_problem=worst,
+        median_rel_gamma_diff=float(np.median(rel_ach)) if rel_ach else math.nan,
+        lmi_below_riccati=int(lmi_lower),
+        failures={m: tuple(v) for m, v in failures.items()},
+        median_time_s=med_t,
+        speed_ratio=med_t["riccati"] / med_t["lmi"] if med_t["lmi"] > 0 else math.nan,
+    )
+
+
+def compare(problems: Sequence[Problem | Mapping[str, Any]], *, backoff: float = 1.01) -> CompareResult:
+    """Design every problem with both methods and summarize how they compare.
+
+    Parameters
+    ----------
+    problems : sequence of Problem or mapping
+        Problems (mappings in the problem-file format are converted with :func:`problem_from_dict`).
+    backoff : float
+        Passed to ``hinf_lmi.mixsyn`` for both methods.
+
+    Returns
+    -------
+    CompareResult
+
+    Raises
+    ------
+    InputError
+        If ``problems`` is empty or holds a malformed problem, or two problems share a name.
+
+    Examples
+    --------
+    >>> res = compare(load_problems("../shared/reference/problems.json"))   # doctest: +SKIP
+    >>> res.summary.max_rel_gamma_opt_diff, res.summary.speed_ratio          # doctest: +SKIP
+    """
+    probs = [p if isinstance(p, Problem) else problem_from_dict(p, default_name=f"problem{i}")
+             for i, p in enumerate(problems)]
+    if not probs:
+        raise InputError("compare: no problems given")
+    names = [p.name for p in probs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(f"compare: problem names must be unique, repeated: {dup}")
+    results = tuple(design_one(p, m, backoff=backoff) for p in probs for m in METHODS)
+    return CompareResult(results=results, summary=summarize(results))
+
+
+def format_table(result: CompareResult) -> str:
+    """Render a :class:`CompareResult` as a readable text table with the summary below it."""
+    head = (f"{'problem':<12} {'method':<8} {'status':<12} {'gamma_opt':>12} {'gamma':>12} "
+            f"{'order':>5} {'max pole':>10} {'time ms':>9}")
+    lines = [head, "-" * len(head)]
+    for r in result.results:
+        lines.append(
+            f"{r.name:<12} {r.method:<8} {r.status:<12} {r.gamma_opt:>12.7g} {r.gamma:>12.7g} "
+            f"{r.controller_order:>5d} {r.max_controller_pole:>10.3g} {1e3 * r.time_s:>9.2f}"
+            + (f"  {r.error}" if r.error else "")
+        )
+    s = result.summary
+    lines += [
+        "",
+        f"both ok on {s.n_both_ok}/{s.n_problems} problems; relative gamma_opt difference: "
+        f"median {s.median_rel_gamma_opt_diff:.3g}, max {s.max_rel_gamma_opt_diff:.3g}"
+        + (f" ({s.worst_problem})" if s.worst_problem else ""),
+        f"LMI gamma_opt lower on {s.lmi_below_riccati}; achieved gamma median relative difference "
+        f"{s.median_rel_gamma_diff:.3g}",
+        "failures: " + "; ".join(f"{m}: {', '.join(v) if v else 'none'}" for m, v in s.failures.items()),
+        "median time: " + ", ".join(f"{m} {1e3 * t:.2f} ms" for m, t in s.median_time_s.items())
+        + f"; speed ratio riccati/lmi {s.speed_ratio:.2f}",
+    ]
+    return "\n".join(lines)
+
+
+def format_markdown(result: CompareResult, *, title: str = "LMI versus Riccati") -> str:
+    """Render a :class:`CompareResult` as a Markdown section (table of both methods and the findings)."""
+    s = result.summary
+    lines = [f"## {title}", "",
+             "| problem | LMI status | LMI γ_opt | LMI γ | Riccati status | Riccati γ_opt | Riccati γ | "
+             "fastest pole LMI / Riccati (rad/s) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, per in result.by_problem().items():
+        lm, rc = per.get("lmi"), per.get("riccati")
+        cells = []
+        for r in (lm, rc):
+            cells += ([r.status, f"{r.gamma_opt:.8g}", f"{r.gamma:.6g}"] if r else ["—", "—", "—"])
+        poles = " / ".join(f"{r.max_controller_pole:.3g}" if r else "—" for r in (lm, rc))
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {poles} |")
+    lines += [
+        "",
+        f"- both methods verified (\"ok\") on {s.n_both_ok} of {s.n_problems} problems",
+        f"- relative γ_opt difference where both are ok: median {s.median_rel_gamma_opt_diff:.3g}, "
+        f"max {s.max_rel_gamma_opt_diff:.3g}" + (f" ({s.worst_problem})" if s.worst_problem else ""),
+        f"- LMI γ_opt strictly lower on {s.lmi_below_riccati}; achieved γ median relative difference "
+        f"{s.median_rel_gamma_diff:.3g}",
+        "- not verified: " + "; ".join(f"{m}: {', '.join(v) if v else 'none'}" for m, v in s.failures.items()),
+        "- median synthesis time: " + ", ".join(f"{m} {1e3 * t:.2f} ms" for m, t in s.median_time_s.items())
+        + f" (Riccati/LMI time ratio {s.speed_ratio:.2f})",
+        "",
+    ]
+    return "\n".join(lines)

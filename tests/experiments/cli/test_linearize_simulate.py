@@ -1,0 +1,106 @@
+"""Tests of ``hinf-lmi linearize`` and ``hinf-lmi simulate`` (experiments.cli.simulate)."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from experiments.cli import main
+from experiments.models.ehss import EHSSParams
+from experiments.models.paper import PAPER_DEN, PAPER_NUM
+
+#: Eq. 11 through the CLI's JSON (round-trip of doubles is exact; the linearization is 1e-9).
+EQ11_RTOL = 1e-9
+
+
+def _run_json(capsys, argv):
+    status = main(argv)
+    out = capsys.readouterr().out
+    assert status == 0
+    return json.loads(out)
+
+
+def test_linearize_paper_json_has_eq11(capsys):
+    d = _run_json(capsys, ["linearize", "--model", "paper", "--json"])
+    for key in ("poles", "dc_gain", "A", "B", "C", "D", "zeros", "operating_point"):
+        assert key in d
+    poles = sorted(complex(re, im).real for re, im in d["poles"])
+    np.testing.assert_allclose(poles, sorted(np.roots(PAPER_DEN).real), rtol=EQ11_RTOL)
+    assert all(im == 0.0 for _, im in d["poles"])
+    assert d["dc_gain"] == pytest.approx(PAPER_NUM[0] / PAPER_DEN[2], rel=EQ11_RTOL)
+    assert d["zeros"] == []
+    assert np.array(d["A"]).shape == (2, 2) and np.array(d["B"]).shape == (2, 1)
+
+
+def test_linearize_physical_at_a_force(capsys):
+    d = _run_json(capsys, ["linearize", "--model", "physical", "--force", "1000", "--json"])
+    p = EHSSParams.alleyne_hedrick()
+    assert d["operating_point"]["x"][2] == pytest.approx(1000.0 / p.A, rel=1e-12)
+    assert np.array(d["A"]).shape == (4, 4)
+    red = d["reduced"]
+    assert red["order"] == 2 and red["hinf_error"] <= red["error_bound"] * (1 + 1e-6)
+    assert d["paper_eq11"]["den"] == list(PAPER_DEN)
+
+
+def test_linearize_text_output(capsys):
+    assert main(["linearize", "--model", "physical"]) == 0
+    out = capsys.readouterr().out
+    assert "poles:" in out and "DC gain" in out and "paper Eq. 11" in out
+
+
+def test_simulate_pid_json_and_csv(capsys, tmp_path):
+    out_csv = tmp_path / "run.csv"
+    d = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "pid", "--reference",
+                           "square", "--amplitude", "500", "--period", "0.02", "--duration",
+                           "0.05", "--points", "101", "--disturbance", "paper", "--out",
+                           str(out_csv), "--json"])
+    for key in ("iae", "itae", "rms_error", "overshoot", "settling_time", "steady_state_error",
+                "peak_u"):
+        assert key in d["metrics"]
+    assert d["sim_time_s"] > 0.0
+    for key in ("A", "B", "C", "D"):
+        assert key in d["controller"]
+    assert d["controller"]["type"] == "pid"
+    assert d["disturbance"]["state_gain"] != 0.0 and d["disturbance"]["state_time"] == 0.025
+    with open(out_csv, newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["t", "r", "F", "u"]
+    assert len(rows) == 102
+    data = np.array(rows[1:], dtype=float)
+    assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(0.05, rel=1e-12)
+    assert np.all(np.abs(data[:, 1]) == 500.0)
+
+
+def test_simulate_physical_linear_with_load_and_saturation(capsys):
+    d = _run_json(capsys, ["simulate", "--model", "physical", "--controller", "pid",
+                           "--duration", "0.1", "--linear", "--disturbance", "load=200@0.05",
+                           "--saturation", "5", "--json"])
+    assert d["linear"] is True
+    assert d["metrics"]["peak_u"] <= 5.0
+    assert d["disturbance"]["load_force"] == 200.0 and d["disturbance"]["load_time"] == 0.05
+
+
+@pytest.mark.skipif(importlib.util.find_spec("hinf_lmi.synthesis") is None,
+                    reason="hinf_lmi.mixsyn (issue 2) is not available yet")
+def test_simulate_hinf_uses_the_paper_design(capsys):
+    d = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "hinf", "--duration",
+                           "1", "--json"])
+    assert d["controller"]["type"] == "hinf" and d["controller"]["status"] == "ok"
+    assert np.array(d["controller"]["A"]).shape[0] >= 2
+    # the paper's controller barely acts: the force stays near zero (|S(0)| ~ 0.995)
+    assert d["metrics"]["steady_state_error"] > 0.9
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["simulate", "--disturbance", "wind=3"], "--disturbance"),
+    (["linearize", "--model", "physical", "--force", "1e5"], "stall force"),
+    (["simulate", "--controller", "pid", "--duration", "0.01", "--rtol", "2"], "rtol"),
+])
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, match):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert match in err and err.count("\n") == 1
