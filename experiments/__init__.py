@@ -112,7 +112,7 @@ _EXPORTS = {
     "scaled_realization": "experiments.models.ehss",
     "scenarios": "experiments.studies.reproduction",
     "section53_disturbance": "experiments.simulation.closed_loop",
-    "simulate_reference": "experiments.simulation.closed_loop",
+    "simulate_reference": "experiments.simulation.reference",
     "start_pool": "experiments.sweeps.engine",
     "state_names": "experiments.models.ehss",
     "summarize": "experiments.studies.lmi_vs_riccati",

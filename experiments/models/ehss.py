@@ -63,6 +63,7 @@ approximation with the Enns/Glover bound :math:`\\|G - G_r\\|_\\infty \\le 2\\su
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -78,6 +79,9 @@ from hinf_lmi.errors import InputError, ParameterError
 __all__ = [
     "ORIFICE_TRANSITION",
     "EHSSParams",
+    "EQ6_COEFFICIENTS",
+    "eq6_derivatives",
+    "eq6_jacobian",
     "OperatingPoint",
     "ReducedModel",
     "flow_coefficients",
@@ -247,16 +251,18 @@ class EHSSParams:
         """Names of the dynamic states of this load model (as used by :func:`linearize`)."""
         return _RIGID_STATES if self.rigid else _MASS_STATES
 
+    @functools.cached_property
+    def coefficients(self) -> tuple[float, ...]:
+        """The Eq. 6 coefficients as floats in the order of :data:`EQ6_COEFFICIENTS` (rigid: 1.0 or 0.0)."""
+        return tuple((1.0 if self.rigid else 0.0) if n == "rigid" else float(getattr(self, n))
+                     for n in EQ6_COEFFICIENTS)
+
     def kernel_vector(self) -> np.ndarray:
         """Pack the coefficients for the compiled simulation kernel.
 
-        Layout: ``[A, m, b, k, alpha, beta, gamma, Ps, tau, K, rigid]``.
+        Layout: :data:`EQ6_COEFFICIENTS`, ``[A, m, b, k, alpha, beta, gamma, Ps, tau, K, rigid]``.
         """
-        return np.array(
-            [self.A, self.m, self.b, self.k, self.alpha, self.beta, self.gamma, self.Ps,
-             self.tau, self.K, 1.0 if self.rigid else 0.0],
-            dtype=float,
-        )
+        return np.array(self.coefficients, dtype=float)
 
     # ------------------------------------------------------------------ named parameter sets
     @classmethod
@@ -395,6 +401,57 @@ def _sgn(v: float) -> float:
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
+#: Order of the Eq. 6 coefficients in :meth:`EHSSParams.kernel_vector` (read by the core functions below and by
+#: the compiled simulation kernels): ``rigid`` is 1.0 for a rigid load, 0.0 for a mass load.
+EQ6_COEFFICIENTS = ("A", "m", "b", "k", "alpha", "beta", "gamma", "Ps", "tau", "K", "rigid")
+C_A, C_M, C_B, C_K, C_ALPHA, C_BETA, C_GAMMA, C_PS, C_TAU, C_KV, C_RIGID = range(len(EQ6_COEFFICIENTS))
+
+
+def eq6_derivatives(c: Any, o: int, x1: float, x2: float, x3: float, x4: float, u: float, load_force: float,
+                    root: float) -> tuple[float, float, float, float]:
+    """Eq. 6 (corrected): dx/dt for the states [x_p, v_p, P_L, x_v], the single definition of the model.
+
+    Plain Python written for numba (the compiled simulation kernels njit it): scalars in and out, the
+    coefficients read from ``c[o + C_*]`` (:data:`EQ6_COEFFICIENTS`; ``c`` is any indexable, e.g.
+    :meth:`EHSSParams.kernel_vector` or the kernels' packed vector).  ``root`` is the orifice factor
+    ``orifice_root(Ps - sgn(x4) x3, Ps)[0]``, computed by the caller.  For a rigid load the first two
+    derivatives are 0.
+
+    Examples
+    --------
+    >>> p = EHSSParams.paper_calibrated()
+    >>> c = p.kernel_vector()
+    >>> d = eq6_derivatives(c, 0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, orifice_root(p.Ps, p.Ps)[0])
+    >>> d[:3], bool(d[3] == p.K / p.tau)
+    ((0.0, 0.0, 0.0), True)
+    """
+    flow = c[o + C_GAMMA] * x4 * root
+    dx4 = (-x4 + c[o + C_KV] * u) / c[o + C_TAU]
+    if c[o + C_RIGID] > 0.5:
+        return 0.0, 0.0, -c[o + C_BETA] * x3 + flow, dx4
+    return (x2, (-c[o + C_K] * x1 - c[o + C_B] * x2 + c[o + C_A] * x3 - load_force) / c[o + C_M],
+            -c[o + C_ALPHA] * x2 - c[o + C_BETA] * x3 + flow, dx4)
+
+
+def eq6_jacobian(c: Any, o: int, x4: float, root: float, droot: float
+                 ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The nonzero partial derivatives of :func:`eq6_derivatives`, the single definition of its Jacobian.
+
+    Returns ``(d1/dx2, d2/dx1, d2/dx2, d2/dx3, d3/dx2, d3/dx3, d3/dx4, d4/dx4, d4/du)`` (the first five are 0
+    for a rigid load), with ``(root, droot)`` = ``orifice_root(Ps - s x3, Ps)`` on the branch ``s`` chosen by
+    the caller.  Plain Python written for numba, like :func:`eq6_derivatives`.
+    """
+    tau = c[o + C_TAU]
+    j33 = -c[o + C_BETA] - c[o + C_GAMMA] * abs(x4) * droot
+    j34 = c[o + C_GAMMA] * root
+    j44 = -1.0 / tau
+    ju4 = c[o + C_KV] / tau
+    if c[o + C_RIGID] > 0.5:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, j33, j34, j44, ju4
+    m = c[o + C_M]
+    return 1.0, -c[o + C_K] / m, -c[o + C_B] / m, c[o + C_A] / m, -c[o + C_ALPHA], j33, j34, j44, ju4
+
+
 def state_names(params: EHSSParams) -> tuple[str, ...]:
     """Names of the dynamic states of ``params``' load model."""
     return _check_params(params).state_names
@@ -426,20 +483,8 @@ def rhs(x: Any, u: float, params: EHSSParams, load_force: float = 0.0) -> np.nda
     """
     p = _check_params(params)
     x1, x2, x3, x4 = _state_vector(x)
-    s = _sgn(x4)
-    root, _ = orifice_root(p.Ps - s * x3, p.Ps)
-    flow = p.gamma * x4 * root
-    dx = np.empty(4)
-    if p.rigid:
-        dx[0] = 0.0
-        dx[1] = 0.0
-        dx[2] = -p.beta * x3 + flow
-    else:
-        dx[0] = x2
-        dx[1] = (-p.k * x1 - p.b * x2 + p.A * x3 - float(load_force)) / p.m
-        dx[2] = -p.alpha * x2 - p.beta * x3 + flow
-    dx[3] = (-x4 + p.K * float(u)) / p.tau
-    return dx
+    root, _ = orifice_root(p.Ps - _sgn(x4) * x3, p.Ps)
+    return np.array(eq6_derivatives(p.coefficients, 0, x1, x2, x3, x4, float(u), float(load_force), root))
 
 
 def output(x: Any, params: EHSSParams) -> float:
@@ -502,16 +547,9 @@ def jacobian(x: Any, params: EHSSParams, *, valve_branch: int | None = None
     root, droot = orifice_root(p.Ps - s * x3, p.Ps)
     jx = np.zeros((4, 4))
     ju = np.zeros(4)
+    j12, j21, j22, j23, j32, jx[2, 2], jx[2, 3], jx[3, 3], ju[3] = eq6_jacobian(p.coefficients, 0, x4, root, droot)
     if not p.rigid:
-        jx[0, 1] = 1.0
-        jx[1, 0] = -p.k / p.m
-        jx[1, 1] = -p.b / p.m
-        jx[1, 2] = p.A / p.m
-        jx[2, 1] = -p.alpha
-    jx[2, 2] = -p.beta - p.gamma * x4 * s * droot
-    jx[2, 3] = p.gamma * root
-    jx[3, 3] = -1.0 / p.tau
-    ju[3] = p.K / p.tau
+        jx[0, 1], jx[1, 0], jx[1, 1], jx[1, 2], jx[2, 1] = j12, j21, j22, j23, j32
     return jx, ju
 
 

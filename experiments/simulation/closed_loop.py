@@ -2,24 +2,8 @@
 
 The loop is the paper's Fig. 3/6 with the controller acting on the tracking error,
 :math:`u = K(r - F)` (paper Eq. 13), around either the nonlinear model of
-:mod:`experiments.models.ehss` (paper Eq. 6, corrected) or its linearization.  Signals:
-
-* references (:class:`Reference`): step, sine, sawtooth, square, each with amplitude, period, offset
-  and start delay (sawtooth/square follow :mod:`scipy.signal`);
-* disturbances (:class:`Disturbance`):
-
-  - a step *load force* :math:`F_f` of the paper's Eq. 5.  On a mass load it pushes the piston
-    (:math:`\\dot x_2 = (\\dots - F_f)/m`).  A rigid load (or a pure LTI plant) has no motion for it
-    to act on, so there it is the paper's output disturbance of Eq. 12, :math:`y = F + d`: the
-    measured force is :math:`F + F_f`;
-  - the paper's *state-dependent disturbance at the plant input* (Sec. 5.3, which does not give
-    its formula).  We define it as :math:`d(t) = g\\,F(x(t))` for :math:`t \\ge t_d`, added to the
-    valve command, with :math:`F = A x_3` the actuator force (a function of the state
-    :math:`x_3 = P_L`).  It is a pressure-feedback path at the valve input (as a flow force or a
-    pressure-dependent amplifier offset would be); :func:`section53_disturbance` chooses
-    :math:`g = \\kappa / G(0)`, so that :math:`d` equals the fraction :math:`\\kappa` of the
-    command that would hold the present force statically.  It is switched on as a step at
-    :math:`t_d` (the paper's "step disturbance");
+:mod:`experiments.models.ehss` (paper Eq. 6, corrected) or its linearization.  Signals (references, the load and Sec. 5.3
+disturbances) are defined in :mod:`experiments.simulation.signals`; the loop adds
 
 * an optional valve-input saturation (the plant input is :math:`\\mathrm{sat}(u) + d`);
 * an optional digital controller (``sample_time``): the controller is discretized (Tustin by
@@ -31,8 +15,9 @@ analytic Jacobian of the closed loop, restarting exactly at every discontinuity 
 sample and reading the outputs from its dense output.  Before integration the controller is
 brought to a balanced realization (cached per controller) and the states are scaled by their
 expected magnitudes, so the tolerances mean the same for pascals, micrometres and controller
-states.  :func:`simulate_reference` solves the same loop with :func:`scipy.integrate.solve_ivp`
-and a plain-Python right-hand side, for verification and as the speed baseline.
+states.  :func:`experiments.simulation.reference.simulate_reference` solves the same loop with
+:func:`scipy.integrate.solve_ivp` and the model's plain-Python functions, for verification and as the speed
+baseline.
 
 Metrics (:class:`Metrics`): IAE :math:`\\int|e|dt`, ITAE :math:`\\int (t - t_0)|e|dt`, RMS error,
 overshoot and 2 % settling time (step references), steady-state error and peak :math:`|u|`.
@@ -49,13 +34,46 @@ from typing import Any, Literal
 import control
 import numpy as np
 
-from experiments.models.ehss import EHSSParams, linearize, orifice_root
-from experiments.simulation import kernels as _k
 from experiments.jsonsafe import json_number
+from experiments.models.ehss import ORIFICE_TRANSITION, EHSSParams, linearize
+from experiments.simulation import kernels
+from experiments.simulation.layout import (
+    AUX_D,
+    AUX_F,
+    AUX_LEN,
+    AUX_R,
+    AUX_U,
+    FST_LEN,
+    MODE_LINEAR,
+    MODE_NONLINEAR,
+    PLANT_LEN,
+    REF_KINDS,
+    SAT_HIGH,
+    SAT_LOW,
+    SAT_ON,
+    ST_FLOW_CLAMPED,
+    ST_INPUT_SATURATED,
+    ST_JAC,
+    ST_LEN,
+    ST_LU,
+    ST_REJECTED,
+    ST_RHS,
+    ST_STATUS,
+    ST_STEPS,
+    STATUS_DIVERGED,
+    STATUS_NONFINITE,
+    STATUS_PRESSURE,
+    STATUS_STEP_TOO_SMALL,
+    STATUS_TOO_MANY_STEPS,
+    disturbance_vector,
+    saturation_vector,
+)
+from experiments.simulation.signals import Disturbance, Reference, section53_disturbance
 from hinf_lmi.errors import InputError, SimulationError
 from hinf_lmi.plant import check_finite_tf
 
 __all__ = [
+    "ATOL_FACTOR",
     "DEFAULT_POINTS",
     "DEFAULT_RTOL",
     "PRESSURE_LIMIT_FACTOR",
@@ -63,11 +81,16 @@ __all__ = [
     "Metrics",
     "Reference",
     "SimulationResult",
+    "as_reference",
+    "check_common",
     "compute_metrics",
     "controller_statespace",
+    "flow_clamped",
+    "loop_prologue",
     "section53_disturbance",
     "simulate",
-    "simulate_reference",
+    "state_scales",
+    "stop_grid",
     "warm_up",
 ]
 
@@ -88,194 +111,14 @@ DIVERGENCE_FACTOR = 1e12
 #: needs (guards against a stalled integration).
 MAX_STEPS = 2_000_000
 
-_REF_KINDS = {"step": _k.REF_STEP, "sine": _k.REF_SINE, "sawtooth": _k.REF_SAWTOOTH,
-              "square": _k.REF_SQUARE}
 _STATUS_TEXT = {
-    _k.STATUS_NONFINITE: "the state became non-finite (NaN/inf): the loop diverged",
-    _k.STATUS_PRESSURE: "the load pressure left the physical range |P_L| <= {pf:g} Ps",
-    _k.STATUS_STEP_TOO_SMALL: "the integrator step size fell below the round-off limit "
+    STATUS_NONFINITE: "the state became non-finite (NaN/inf): the loop diverged",
+    STATUS_PRESSURE: "the load pressure left the physical range |P_L| <= {pf:g} Ps",
+    STATUS_STEP_TOO_SMALL: "the integrator step size fell below the round-off limit "
                               "(a discontinuity it cannot resolve, or a finite-time blow-up)",
-    _k.STATUS_TOO_MANY_STEPS: "more than {ms} integrator steps were needed",
-    _k.STATUS_DIVERGED: "a state exceeded 1e12 times its expected magnitude: the loop diverges",
+    STATUS_TOO_MANY_STEPS: "more than {ms} integrator steps were needed",
+    STATUS_DIVERGED: "a state exceeded 1e12 times its expected magnitude: the loop diverges",
 }
-
-
-# ------------------------------------------------------------------------------ signals
-
-
-
-def _finite_fields(obj: Any, names: tuple[str, ...]) -> None:
-    """Coerce the named fields of a frozen dataclass to finite floats, or raise InputError naming the field."""
-    cls = type(obj).__name__
-    for name in names:
-        v = getattr(obj, name)
-        try:
-            fv = float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"{cls}.{name} must be a number, got {v!r}") from None
-        if not math.isfinite(fv):
-            raise InputError(f"{cls}.{name} = {v!r} is not finite")
-        object.__setattr__(obj, name, fv)
-
-@dataclass(frozen=True)
-class Reference:
-    """A force reference r(t) [N].
-
-    Parameters
-    ----------
-    kind : {"step", "sine", "sawtooth", "square"}
-        ``step``: ``offset + amplitude`` from ``delay`` on.  ``sine``:
-        ``offset + amplitude*sin(2 pi (t - delay)/period)``.  ``sawtooth``: a ramp rising from
-        ``offset - amplitude`` to ``offset + amplitude`` every period.  ``square``:
-        ``offset + amplitude`` for the first half-period, ``offset - amplitude`` for the second.
-        Every kind equals ``offset`` before ``delay``.
-    amplitude, period, offset, delay : float
-        [N], [s] (> 0), [N], [s] (>= 0).
-    """
-
-    kind: Literal["step", "sine", "sawtooth", "square"] = "step"
-    amplitude: float = 1.0
-    period: float = 1.0
-    offset: float = 0.0
-    delay: float = 0.0
-
-    def __post_init__(self) -> None:
-        if self.kind not in _REF_KINDS:
-            raise InputError(f"Reference.kind = {self.kind!r}; use one of {sorted(_REF_KINDS)}")
-        _finite_fields(self, ("amplitude", "period", "offset", "delay"))
-        if self.period <= 0.0:
-            raise InputError(f"Reference.period = {self.period!r} must be > 0 s")
-        if self.delay < 0.0:
-            raise InputError(f"Reference.delay = {self.delay!r} must be >= 0 s")
-
-    @property
-    def code(self) -> int:
-        """Kernel code of :attr:`kind`."""
-        return _REF_KINDS[self.kind]
-
-    def kernel_vector(self) -> np.ndarray:
-        """``[kind, amplitude, period, offset, delay]`` for the compiled kernel."""
-        return np.array([self.code, self.amplitude, self.period, self.offset, self.delay])
-
-    def breakpoints(self, t_final: float) -> np.ndarray:
-        """Times in (0, t_final) where r(t) or its derivative jumps."""
-        pts: list[float] = []
-        if self.delay > 0.0:
-            pts.append(self.delay)
-        if self.kind in ("sawtooth", "square"):
-            step = self.period if self.kind == "sawtooth" else 0.5 * self.period
-            nmax = int(math.floor((t_final - self.delay) / step)) + 1
-            pts.extend(self.delay + step * np.arange(1, max(nmax, 0) + 1))
-        arr = np.asarray(pts, dtype=float)
-        return arr[(arr > 0.0) & (arr < t_final)]
-
-    def value(self, t: Any) -> np.ndarray:
-        """r(t), right-continuous at jumps (vectorised)."""
-        tt = np.asarray(t, dtype=float)
-        out = np.full(tt.shape, self.offset)
-        on = tt >= self.delay
-        ph = (tt - self.delay) / self.period
-        if self.kind == "step":
-            out = np.where(on, self.offset + self.amplitude, out)
-        elif self.kind == "sine":
-            out = np.where(on, self.offset + self.amplitude * np.sin(2 * np.pi * ph), out)
-        elif self.kind == "sawtooth":
-            frac = ph - np.floor(ph)
-            out = np.where(on, self.offset + self.amplitude * (2 * frac - 1), out)
-        else:
-            half = np.floor(2 * ph) % 2 == 0
-            out = np.where(on, np.where(half, self.offset + self.amplitude,
-                                        self.offset - self.amplitude), out)
-        return out
-
-    @property
-    def peak(self) -> float:
-        """max |r(t)|."""
-        return abs(self.offset) + abs(self.amplitude)
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """Disturbances of the force loop (see the module docstring for the model).
-
-    Parameters
-    ----------
-    load_force : float
-        Step load force [N] (paper Eq. 5 F_f on a mass load; output disturbance of Eq. 12 on a
-        rigid load or LTI plant).
-    load_time : float
-        When the load step occurs [s].
-    state_gain : float
-        g in d(t) = g F(x(t)) [units of u per N], the state-dependent input disturbance of
-        Sec. 5.3.
-    state_time : float
-        When the state-dependent disturbance is switched on [s].
-    """
-
-    load_force: float = 0.0
-    load_time: float = 0.0
-    state_gain: float = 0.0
-    state_time: float = 0.0
-
-    def __post_init__(self) -> None:
-        _finite_fields(self, ("load_force", "load_time", "state_gain", "state_time"))
-        if self.load_time < 0.0 or self.state_time < 0.0:
-            raise InputError("Disturbance.load_time and state_time must be >= 0 s")
-
-    def breakpoints(self, t_final: float) -> np.ndarray:
-        """Switching times in (0, t_final)."""
-        pts = []
-        if self.load_force != 0.0:
-            pts.append(self.load_time)
-        if self.state_gain != 0.0:
-            pts.append(self.state_time)
-        arr = np.asarray(pts, dtype=float)
-        return arr[(arr > 0.0) & (arr < t_final)]
-
-
-def _dc_gain(plant: Any) -> float:
-    if isinstance(plant, EHSSParams):
-        g = linearize(plant)
-    elif isinstance(plant, (control.StateSpace, control.TransferFunction)):
-        g = plant
-    else:
-        raise InputError(f"plant must be an EHSSParams or a control.StateSpace/TransferFunction (its DC gain "
-                         f"scales the Sec. 5.3 disturbance), got {type(plant).__name__}")
-    return float(np.real(control.dcgain(g)))
-
-
-def section53_disturbance(plant: EHSSParams | control.LTI, *, fraction: float = 0.2,
-                          start_time: float = 0.0, load_force: float = 0.0,
-                          load_time: float = 0.0) -> Disturbance:
-    """The state-dependent input disturbance of the paper's Sec. 5.3, as defined here.
-
-    From ``start_time`` on, the valve command receives :math:`d(t) = \\kappa F(t)/G(0)`, where
-    :math:`G(0)` is the DC gain F/u of the plant (linearized at rest): the fraction
-    :math:`\\kappa` (``fraction``) of the command that would statically hold the present force.
-    :math:`\\kappa > 0` is positive feedback (it erodes the stability margin), :math:`\\kappa < 0`
-    negative.
-
-    Parameters
-    ----------
-    plant : EHSSParams or LTI
-        Where G(0) comes from.
-    fraction : float
-        :math:`\\kappa`, dimensionless.
-    start_time : float
-        Switch-on time [s].
-    load_force, load_time : float
-        An optional simultaneous step load force (see :class:`Disturbance`).
-
-    Returns
-    -------
-    Disturbance
-    """
-    g0 = _dc_gain(plant)
-    if not math.isfinite(g0) or g0 == 0.0:
-        raise InputError(f"the plant's DC gain {g0!r} is not finite and nonzero; the Sec. 5.3 "
-                         "disturbance is scaled by it")
-    return Disturbance(load_force=load_force, load_time=load_time,
-                       state_gain=float(fraction) / g0, state_time=start_time)
 
 
 # ------------------------------------------------------------------------------ metrics
@@ -353,7 +196,7 @@ def _metrics(t: np.ndarray, r: np.ndarray, F: np.ndarray, u: np.ndarray,
     else:
         is_step, t0, period = reference.kind == "step", reference.delay, reference.period
         r_final, step = reference.offset + reference.amplitude, reference.amplitude
-    iae, itae, rms, overshoot, settling, sse, peak_u = _k.tracking_metrics(
+    iae, itae, rms, overshoot, settling, sse, peak_u = kernels.tracking_metrics(
         t, r, F, u, is_step, float(t0), float(r_final), float(step), float(settle_band),
         float(period))
     return Metrics(iae=iae, itae=itae, rms_error=rms, overshoot=overshoot,
@@ -564,7 +407,7 @@ def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
             c = np.array([0.0, 0.0, p.A, 0.0])
             # a rigid load's clamped piston states are identically zero: the ODE leaves them out
             keep = slice(2, 4) if p.rigid else slice(0, 4)
-            return _Setup(0, p.kernel_vector(), empty2, empty1, empty1, empty1, p.rigid,
+            return _Setup(MODE_NONLINEAR, p.kernel_vector(), empty2, empty1, empty1, empty1, p.rigid,
                           tuple(p.state_names), jx[keep, keep].copy(), ju[keep].copy(),
                           c[keep].copy(), p)
         g = linearize(p, load_input=not p.rigid)
@@ -572,7 +415,7 @@ def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
         bu = np.asarray(g.B, dtype=float)[:, 0].copy()
         bl = np.asarray(g.B, dtype=float)[:, 1].copy() if g.ninputs > 1 else np.zeros(g.nstates)
         cp = np.asarray(g.C, dtype=float)[0].copy()
-        return _Setup(1, p.kernel_vector(), ap, bu, bl, cp, p.rigid, tuple(p.state_names),
+        return _Setup(MODE_LINEAR, p.kernel_vector(), ap, bu, bl, cp, p.rigid, tuple(p.state_names),
                       ap, bu, cp, p)
     if isinstance(plant, (control.StateSpace, control.TransferFunction)):
         if isinstance(plant, control.TransferFunction):
@@ -598,7 +441,7 @@ def _plant_setup_uncached(plant: Any, linear: bool) -> _Setup:
                 raise InputError(f"the plant's {name} matrix is not finite")
         names = tuple(g.state_labels) if len(g.state_labels) == ap.shape[0] else tuple(
             f"x{i}" for i in range(ap.shape[0]))
-        return _Setup(1, np.zeros(11), ap, bu, np.zeros(ap.shape[0]), cp, True, names,
+        return _Setup(MODE_LINEAR, np.zeros(PLANT_LEN), ap, bu, np.zeros(ap.shape[0]), cp, True, names,
                       ap, bu, cp, None)
     raise InputError(f"plant must be EHSSParams or a control.StateSpace/TransferFunction, got "
                      f"{type(plant).__name__}")
@@ -644,7 +487,7 @@ def _unit_peaks(key: tuple) -> tuple[np.ndarray, np.ndarray]:
     return peaks[:, 0].copy(), peaks[:, 1].copy()
 
 
-def _state_scales(setup: _Setup, k: control.StateSpace, amplitude: float,
+def state_scales(setup: _Setup, k: control.StateSpace, amplitude: float,
                   load: float) -> np.ndarray:
     """Expected magnitude of each closed-loop state.
 
@@ -659,7 +502,7 @@ def _state_scales(setup: _Setup, k: control.StateSpace, amplitude: float,
         load_mode, bl = 0, np.zeros(npl)
     else:
         load_mode = 1
-        bl = setup.Bl if setup.mode == 1 else np.array([0.0, -1.0 / setup.params.m, 0.0, 0.0])
+        bl = setup.Bl if setup.mode == MODE_LINEAR else np.array([0.0, -1.0 / setup.params.m, 0.0, 0.0])
     key = (npl, nk, arr(setup.jac_lin), arr(setup.ju_lin), arr(setup.c_lin), arr(bl),
            arr(np.asarray(k.A).reshape(nk, nk)), arr(np.asarray(k.B).reshape(nk)),
            arr(np.asarray(k.C).reshape(nk)), float(np.asarray(k.D)[0, 0]), load_mode)
@@ -670,7 +513,7 @@ def _state_scales(setup: _Setup, k: control.StateSpace, amplitude: float,
     return np.where(peak > 0.0, peak, 1.0)
 
 
-def _stop_grid(t_final: float, n_points: int, breaks: np.ndarray,
+def stop_grid(t_final: float, n_points: int, breaks: np.ndarray,
                sample_time: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integration stops (0, discontinuities, samples, t_final) with flags, and output times.
 
@@ -720,7 +563,7 @@ def _real_number(x: Any) -> bool:
     return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
 
 
-def _check_common(t_final: float, rtol: float, n_points: int, sample_time: float | None) -> None:
+def check_common(t_final: float, rtol: float, n_points: int, sample_time: float | None) -> None:
     if not (_real_number(t_final) and math.isfinite(t_final) and t_final > 0):
         raise InputError(f"t_final = {t_final!r} must be a finite positive time [s]")
     if not (_real_number(rtol) and math.isfinite(rtol) and 1e-14 <= rtol < 1e-1):
@@ -734,12 +577,12 @@ def _check_common(t_final: float, rtol: float, n_points: int, sample_time: float
 
 def _saturation_vector(saturation: Any) -> np.ndarray:
     if saturation is None:
-        return np.array([0.0, -np.inf, np.inf])
+        return saturation_vector()
     if np.isscalar(saturation):
         s = float(saturation)
         if not (s > 0 and math.isfinite(s)):
             raise InputError(f"saturation = {saturation!r} must be a positive limit |u| <= s")
-        return np.array([1.0, -s, s])
+        return saturation_vector(-s, s)
     try:
         lo, hi = (float(v) for v in saturation)
     except (TypeError, ValueError):
@@ -747,15 +590,15 @@ def _saturation_vector(saturation: Any) -> np.ndarray:
                          f"{saturation!r}") from None
     if not (lo < hi) or math.isnan(lo) or math.isnan(hi):
         raise InputError(f"saturation = {saturation!r} needs low < high")
-    return np.array([1.0, lo, hi])
+    return saturation_vector(lo, hi)
 
 
-def _as_reference(reference: Any) -> Reference:
+def as_reference(reference: Any) -> Reference:
     if isinstance(reference, Reference):
         return reference
     if isinstance(reference, str):
         return Reference(kind=reference)  # type: ignore[arg-type]
-    raise InputError(f"reference must be a Reference or one of {sorted(_REF_KINDS)}, got "
+    raise InputError(f"reference must be a Reference or one of {sorted(REF_KINDS)}, got "
                      f"{reference!r}")
 
 
@@ -771,22 +614,22 @@ def _fail_message(status: int, t_fail: float, z: np.ndarray, names: tuple[str, .
             "A*Ps, or add saturation")
 
 
-def _flow_clamped(setup: _Setup, z: np.ndarray) -> np.ndarray:
+def flow_clamped(setup: _Setup, z: np.ndarray) -> np.ndarray:
     """Where the valve flow is saturated (:func:`experiments.models.ehss.flow_saturated`), for recorded states ``z``
     (rows = output times); all False for a linear plant."""
-    if setup.mode != 0:
+    if setup.mode != MODE_NONLINEAR:
         return np.zeros(z.shape[0], dtype=bool)
     npl = setup.jac_lin.shape[0]
     x3, x4 = z[:, npl - 2], z[:, npl - 1]
     ps = setup.params.Ps
-    return (x4 != 0) & (ps - np.sign(x4) * x3 < _k.ORIFICE_TRANSITION * ps)
+    return (x4 != 0) & (ps - np.sign(x4) * x3 < ORIFICE_TRANSITION * ps)
 
 
 # ------------------------------------------------------------------------------ simulate
 
 
 
-def _loop_prologue(params: Any, controller: Any, linear: bool, saturation: Any) -> tuple:
+def loop_prologue(params: Any, controller: Any, linear: bool, saturation: Any) -> tuple:
     """What :func:`simulate` and :func:`simulate_reference` both need: the prepared controller (and its time
     map), the plant setup, the saturation vector, the sizes and the controller matrices as flat arrays."""
     k, t_map = _prepared_controller(controller_statespace(controller))
@@ -848,15 +691,15 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         If the loop diverges or the nonlinear model leaves its physical range; the message names
         the time and the state.
     """
-    ref = _as_reference(reference)
+    ref = as_reference(reference)
     dist = disturbance if disturbance is not None else Disturbance()
     if not isinstance(dist, Disturbance):
         raise InputError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
-    _check_common(t_final, rtol, n_points, sample_time)
+    check_common(t_final, rtol, n_points, sample_time)
     t_final, rtol = float(t_final), float(rtol)
     if discretization not in ("tustin", "zoh"):
         raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
-    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
+    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = loop_prologue(params, controller, linear, saturation)
     cont = sample_time is None
     if cont:
         ad, bd, cd, dd = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
@@ -866,9 +709,9 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         bd = np.ascontiguousarray(np.asarray(kd.B, dtype=float).reshape(nk))
         cd = np.ascontiguousarray(np.asarray(kd.C, dtype=float).reshape(nk))
         dd = float(np.asarray(kd.D, dtype=float)[0, 0])
-    scales = _state_scales(setup, k, ref.peak, dist.load_force)
+    scales = state_scales(setup, k, ref.peak, dist.load_force)
     breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
-    stops, flags, t_rec = _stop_grid(t_final, int(n_points), breaks, sample_time)
+    stops, flags, t_rec = stop_grid(t_final, int(n_points), breaks, sample_time)
     n_out = t_rec.size
     nz = npl + (nk if cont else 0)
     z0 = np.zeros(nz)
@@ -876,42 +719,42 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     sc = np.ascontiguousarray(scales[:nz])
     atol = np.full(nz, ATOL_FACTOR * float(rtol))
     zmax = np.full(nz, DIVERGENCE_FACTOR)
-    distp = np.array([dist.load_force, dist.load_time, dist.state_gain, dist.state_time,
-                      1.0 if setup.load_on_output else 0.0])
-    P = _k.pack(setup.mode, setup.pp, setup.Ap, setup.Bu, setup.Bl, setup.Cp,
+    distp = disturbance_vector(dist.load_force, dist.load_time, dist.state_gain, dist.state_time,
+                               setup.load_on_output)
+    P = kernels.pack(setup.mode, setup.pp, setup.Ap, setup.Bu, setup.Bl, setup.Cp,
                 ak if cont else np.zeros((0, 0)), bk if cont else np.zeros(0),
                 ck if cont else np.zeros(0), dk if cont else 0.0, cont, ref.kernel_vector(), distp,
                 satp)
     out_z = np.zeros((n_out, npl + nk))
-    out_aux = np.zeros((6, n_out))     # rows: r, F, u, d, (unused), input saturated
-    stats = np.zeros(8, dtype=np.int64)
-    fstats = np.zeros(4)
+    out_aux = np.zeros((AUX_LEN, n_out))     # rows: AUX_*
+    stats = np.zeros(ST_LEN, dtype=np.int64)
+    fstats = np.zeros(FST_LEN)
     fail_z = np.zeros(nz)
     pmax = PRESSURE_LIMIT_FACTOR * (setup.params.Ps if setup.params is not None else np.inf)
     mstep = np.inf if max_step is None else float(max_step)
     if not mstep > 0:
         raise InputError(f"max_step = {max_step!r} must be > 0")
     t0 = time.perf_counter()
-    _k.integrate(P, ad, bd, cd, dd, sc, z0, xk0, stops, flags, t_rec, atol, float(rtol),
+    kernels.integrate(P, ad, bd, cd, dd, sc, z0, xk0, stops, flags, t_rec, atol, float(rtol),
                  mstep, MAX_STEPS + 2 * stops.size, pmax, zmax, out_z, out_aux, stats, fstats, fail_z)
     wall = time.perf_counter() - t0
-    status = int(stats[7])
+    status = int(stats[ST_STATUS])
     names = setup.state_names
     if status != 0:
-        raise SimulationError(_fail_message(status, float(fstats[3]), fail_z, names, npl))
-    r_arr, f_arr, u_arr, d_arr = out_aux[0], out_aux[1], out_aux[2], out_aux[3]
+        raise SimulationError(_fail_message(status, float(fstats[ST_JAC]), fail_z, names, npl))
+    r_arr, f_arr, u_arr, d_arr = out_aux[AUX_R], out_aux[AUX_F], out_aux[AUX_U], out_aux[AUX_D]
     metrics = _metrics(t_rec, r_arr, f_arr, u_arr, ref, 0.02)
     result = SimulationResult(
         t=t_rec, r=r_arr, F=f_arr, u=u_arr, d=d_arr, x=out_z[:, :npl].copy(),
         xk=out_z[:, npl:] @ t_map.T if cont else out_z[:, npl:].copy(),
-        state_names=tuple(names), flow_saturated=_flow_clamped(setup, out_z), metrics=metrics, linear=lin,
-        sample_time=None if cont else float(sample_time), n_steps=int(stats[0]),
-        n_rejected=int(stats[1]), n_rhs=int(stats[2]), n_jac=int(stats[3]), n_lu=int(stats[4]),
-        n_flow_saturated_steps=int(stats[5]), n_input_saturated_steps=int(stats[6]),
-        first_flow_saturation=None if fstats[0] < 0 else float(fstats[0]),
-        min_step=float(fstats[1]), max_step=float(fstats[2]), sim_time_s=wall,
+        state_names=tuple(names), flow_saturated=flow_clamped(setup, out_z), metrics=metrics, linear=lin,
+        sample_time=None if cont else float(sample_time), n_steps=int(stats[ST_STEPS]),
+        n_rejected=int(stats[ST_REJECTED]), n_rhs=int(stats[ST_RHS]), n_jac=int(stats[ST_JAC]), n_lu=int(stats[ST_LU]),
+        n_flow_saturated_steps=int(stats[ST_FLOW_CLAMPED]), n_input_saturated_steps=int(stats[ST_INPUT_SATURATED]),
+        first_flow_saturation=None if fstats[ST_STEPS] < 0 else float(fstats[ST_STEPS]),
+        min_step=float(fstats[ST_REJECTED]), max_step=float(fstats[ST_RHS]), sim_time_s=wall,
         settings={"rtol": float(rtol), "n_points": int(n_points), "discretization": discretization,
-                  "saturation": None if satp[0] == 0 else (float(satp[1]), float(satp[2])),
+                  "saturation": None if satp[SAT_ON] == 0 else (float(satp[SAT_LOW]), float(satp[SAT_HIGH])),
                   "reference": ref, "disturbance": dist},
     )
     for arr in (result.t, result.r, result.F, result.u, result.d, result.x, result.xk,
@@ -930,213 +773,3 @@ def warm_up() -> float:
     simulate(EHSSParams.paper_calibrated(), control.ss([], [], [], [[1.0]]), "step", 1e-3,
              n_points=2)
     return time.perf_counter() - t0
-
-
-# ------------------------------------------------------------------------------ reference
-
-
-def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
-                       reference: Reference | str, t_final: float, *, linear: bool = False,
-                       disturbance: Disturbance | None = None,
-                       saturation: float | tuple[float, float] | None = None,
-                       rtol: float = 1e-10, atol_factor: float = ATOL_FACTOR,
-                       n_points: int = DEFAULT_POINTS, method: str = "Radau",
-                       analytic_jacobian: bool = True, dense: bool = True) -> SimulationResult:
-    """The same continuous-time loop as :func:`simulate`, solved by :func:`scipy.integrate.solve_ivp`
-    with a plain-Python right-hand side (and, for implicit methods, a plain-Python analytic
-    Jacobian), segment by segment on the same grid.
-
-    It is the accuracy reference (Radau, rtol = 1e-10) and the speed baseline of the benchmark.
-    Digital controllers are not supported here.  The controller gets the same well-conditioned
-    realization as in :func:`simulate`.  ``dense=True`` integrates each smooth piece (between
-    discontinuities) in one call and reads the outputs from solve_ivp's dense output
-    (``t_eval``), the natural way to use it; ``dense=False`` stops at every output time.
-
-    Returns
-    -------
-    SimulationResult
-        ``method`` is ``"solve_ivp-<method>"``; step counters hold solve_ivp's nfev/njev/nlu.
-    """
-    from scipy.integrate import solve_ivp
-
-    ref = _as_reference(reference)
-    dist = disturbance if disturbance is not None else Disturbance()
-    _check_common(t_final, rtol, n_points, None)
-    t_final, rtol = float(t_final), float(rtol)
-    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = _loop_prologue(params, controller, linear, saturation)
-    scales = _state_scales(setup, k, ref.peak, dist.load_force)
-    atol = atol_factor * float(rtol) * scales
-    breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
-    stops, flags, t_rec = _stop_grid(float(t_final), int(n_points), breaks, None)
-    p = setup.params
-    mode = setup.mode
-    i3, i4 = npl - 2, npl - 1     # P_L and x_v in the nonlinear model's state vector
-    if mode == 0:
-        A, m, b, kk = p.A, p.m, p.b, p.k
-        alpha, beta, gamma, ps, tau, kv = p.alpha, p.beta, p.gamma, p.Ps, p.tau, p.K
-        rigid = p.rigid
-    ap, bu, bl, cp = setup.Ap, setup.Bu, setup.Bl, setup.Cp
-    on_output = setup.load_on_output
-    lo, hi, sat_on = satp[1], satp[2], satp[0] > 0.5
-
-    def signals(t, z, tmid):
-        if mode == 0:
-            f_true = A * z[i3]
-        else:
-            f_true = float(cp @ z[:npl])
-        fload = dist.load_force if (dist.load_force != 0.0 and tmid >= dist.load_time) else 0.0
-        f_meas = f_true + (fload if on_output else 0.0)
-        r = _ref_py(t, tmid)
-        e = r - f_meas
-        uc = dk * e + (float(ck @ z[npl:]) if nk else 0.0)
-        sat_hit = sat_on and (uc < lo or uc > hi)
-        us = min(max(uc, lo), hi) if sat_on else uc
-        st_on = dist.state_gain != 0.0 and tmid >= dist.state_time
-        d = dist.state_gain * f_true if st_on else 0.0
-        return r, f_true, f_meas, e, us, d, sat_hit, st_on, (0.0 if on_output else fload)
-
-    def _ref_py(t, tmid):
-        kind = ref.kind
-        if tmid < ref.delay:
-            return ref.offset
-        if kind == "step":
-            return ref.offset + ref.amplitude
-        if kind == "sine":
-            return ref.offset + ref.amplitude * math.sin(2 * math.pi * (t - ref.delay) / ref.period)
-        if kind == "sawtooth":
-            kp = math.floor((tmid - ref.delay) / ref.period)
-            return ref.offset + ref.amplitude * (2 * ((t - ref.delay) / ref.period - kp) - 1)
-        kp = math.floor((tmid - ref.delay) / (0.5 * ref.period))
-        return ref.offset + (ref.amplitude if kp % 2 == 0 else -ref.amplitude)
-
-    def make_fun(tmid):
-        def fun(t, z):
-            _, _, _, e, us, d, _, _, pfl = signals(t, z, tmid)
-            up = us + d
-            dz = np.empty(npl + nk)
-            if mode == 0:
-                x3, x4 = z[i3], z[i4]
-                s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
-                flow = gamma * x4 * orifice_root(ps - s * x3, ps)[0]
-                if rigid:
-                    dz[0] = -beta * x3 + flow
-                else:
-                    x1, x2 = z[0], z[1]
-                    dz[0] = x2
-                    dz[1] = (-kk * x1 - b * x2 + A * x3 - pfl) / m
-                    dz[2] = -alpha * x2 - beta * x3 + flow
-                dz[i4] = (-x4 + kv * up) / tau
-            else:
-                dz[:npl] = ap @ z[:npl] + bu * up + bl * pfl
-            if nk:
-                dz[npl:] = ak @ z[npl:] + bk * e
-            return dz
-
-        def jac(t, z):
-            _, _, _, _, _, _, sat_hit, st_on, _ = signals(t, z, tmid)
-            n = npl + nk
-            J = np.zeros((n, n))
-            if mode == 0:
-                c = np.zeros(npl)
-                c[i3] = A
-                ju = np.zeros(npl)
-                ju[i4] = kv / tau
-                if not rigid:
-                    J[0, 1] = 1.0
-                    J[1, 0] = -kk / m
-                    J[1, 1] = -b / m
-                    J[1, 2] = A / m
-                    J[2, 1] = -alpha
-                J[i3, i3] = -beta
-                x3, x4 = z[i3], z[i4]
-                s = 1.0 if x4 > 0 else (-1.0 if x4 < 0 else 0.0)
-                root, droot = orifice_root(ps - s * x3, ps)
-                J[i3, i3] += -gamma * abs(x4) * droot
-                J[i3, i4] = gamma * root
-                J[i4, i4] = -1.0 / tau
-            else:
-                c, ju = cp, bu
-                J[:npl, :npl] = ap
-            dup = np.zeros(npl)
-            if st_on:
-                dup += dist.state_gain * c
-            if not sat_hit:
-                dup += -dk * c
-            J[:npl, :npl] += np.outer(ju, dup)
-            if nk:
-                if not sat_hit:
-                    J[:npl, npl:] = np.outer(ju, ck)
-                J[npl:, :npl] = -np.outer(bk, c)
-                J[npl:, npl:] = ak
-            return J
-
-        return fun, jac
-
-    z = np.zeros(npl + nk)
-    n_out = t_rec.size
-    out_z = np.zeros((n_out, npl + nk))
-    out_sig = np.zeros((n_out, 4))
-    nfev = njev = nlu = 0
-    implicit = method in ("Radau", "BDF", "LSODA")
-    t0 = time.perf_counter()
-
-    def run(ta, tb, z, t_eval):
-        tmid = 0.5 * (ta + tb)
-        fun, jac = make_fun(tmid)
-        kwargs = {"jac": jac} if (implicit and analytic_jacobian) else {}
-        sol = solve_ivp(fun, (ta, tb), z, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
-                        **kwargs)
-        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
-            raise SimulationError(
-                f"solve_ivp ({method}) failed at t = {sol.t[-1]:.9g} s: {sol.message}; state "
-                f"{sol.y[:, -1].tolist()}")
-        return sol
-
-    if dense:
-        # one solve_ivp call per smooth piece, outputs from its dense output (t_eval)
-        edges = np.concatenate([[0.0], breaks, [float(t_final)]])
-        for i in range(edges.size - 1):
-            ta, tb = edges[i], edges[i + 1]
-            last_piece = i == edges.size - 2
-            sel = (t_rec >= ta) & ((t_rec < tb) | last_piece)
-            t_eval = t_rec[sel]
-            if t_eval.size == 0 or t_eval[-1] < tb:
-                t_eval = np.append(t_eval, tb)
-            sol = run(ta, tb, z, t_eval)
-            out_z[sel] = sol.y[:, :int(sel.sum())].T
-            nfev, njev, nlu = nfev + sol.nfev, njev + sol.njev, nlu + sol.nlu
-            z = sol.y[:, -1].copy()
-    else:
-        grid = np.union1d(stops, t_rec)
-        pos = {float(tv): j for j, tv in enumerate(t_rec)}
-        for i in range(grid.size - 1):
-            ta, tb = grid[i], grid[i + 1]
-            if float(ta) in pos:
-                out_z[pos[float(ta)]] = z
-            sol = run(ta, tb, z, None)
-            nfev, njev, nlu = nfev + sol.nfev, njev + sol.njev, nlu + sol.nlu
-            z = sol.y[:, -1].copy()
-        out_z[pos[float(grid[-1])]] = z
-    wall = time.perf_counter() - t0      # integration only, as sim_time_s of simulate()
-    # signals at the outputs, with the right-continuous piece (as the kernel records them)
-    piece_edges = np.concatenate([[0.0], breaks, [float(t_final)]])
-    for j in range(n_out):
-        tj = t_rec[j]
-        kpiece = min(int(np.searchsorted(piece_edges, tj, side="right")) - 1, piece_edges.size - 2)
-        tmid = 0.5 * (piece_edges[kpiece] + piece_edges[kpiece + 1])
-        r, _, f_meas, _, us, d, _, _, _ = signals(tj, out_z[j], tmid)
-        out_sig[j] = (r, f_meas, us, d)
-    metrics = compute_metrics(t_rec, out_sig[:, 0], out_sig[:, 1], out_sig[:, 2], ref)
-    names = setup.state_names
-    flow_sat = _flow_clamped(setup, out_z)
-    return SimulationResult(
-        t=t_rec, r=out_sig[:, 0].copy(), F=out_sig[:, 1].copy(), u=out_sig[:, 2].copy(),
-        d=out_sig[:, 3].copy(), x=out_z[:, :npl].copy(), xk=out_z[:, npl:] @ t_map.T,
-        state_names=tuple(names), flow_saturated=flow_sat, metrics=metrics, linear=lin,
-        sample_time=None, n_steps=0, n_rejected=0, n_rhs=int(nfev), n_jac=int(njev),
-        n_lu=int(nlu), n_flow_saturated_steps=int(flow_sat.sum()), n_input_saturated_steps=0,
-        first_flow_saturation=float(t_rec[flow_sat][0]) if flow_sat.any() else None,
-        min_step=float("nan"), max_step=float("nan"), sim_time_s=wall,
-        method=f"solve_ivp-{method}", settings={"rtol": float(rtol), "reference": ref,
-                                               "disturbance": dist},
-    )

@@ -17,7 +17,10 @@ from the collocation polynomial of the step covering them.
 Compiled rather than Python because a 10 s closed loop with poles from 3e-3 to 4.4e3 rad/s needs
 thousands of implicit steps, each with several right-hand-side and linear-solve calls: in plain
 Python the interpreter overhead per call (tens of microseconds) dominates by two orders of
-magnitude.  Layouts of the packed parameter vectors are documented in :mod:`experiments.simulation.closed_loop`.
+magnitude.  The layouts of the packed arrays are declared in :mod:`experiments.simulation.layout`; the model
+(:func:`experiments.models.ehss.eq6_derivatives`, :func:`~experiments.models.ehss.eq6_jacobian`,
+:func:`~experiments.models.ehss.orifice_root`) and the reference (:func:`experiments.simulation.signals.reference_value`)
+are the plain-Python definitions, compiled here.
 """
 
 from __future__ import annotations
@@ -27,23 +30,63 @@ import math
 import numpy as np
 from numba import njit
 
-from experiments.models.ehss import ORIFICE_TRANSITION
+from experiments.models.ehss import C_A, C_PS, C_RIGID, ORIFICE_TRANSITION
+from experiments.models.ehss import eq6_derivatives as _eq6_derivatives_py
+from experiments.models.ehss import eq6_jacobian as _eq6_jacobian_py
 from experiments.models.ehss import orifice_root as _orifice_root_py
-
-# --- reference kinds ---------------------------------------------------------------------
-REF_CONST = 0
-REF_STEP = 1
-REF_SINE = 2
-REF_SAWTOOTH = 3
-REF_SQUARE = 4
-
-# --- status codes ------------------------------------------------------------------------
-STATUS_OK = 0
-STATUS_NONFINITE = 1
-STATUS_PRESSURE = 2
-STATUS_STEP_TOO_SMALL = 3
-STATUS_TOO_MANY_STEPS = 4
-STATUS_DIVERGED = 5
+from experiments.simulation.layout import (
+    AUX_D,
+    AUX_F,
+    AUX_FLOW_CLAMPED,
+    AUX_INPUT_SATURATED,
+    AUX_LEN,
+    AUX_R,
+    AUX_U,
+    DIST_LEN,
+    DIST_LOAD_FORCE,
+    DIST_LOAD_TIME,
+    DIST_ON_OUTPUT,
+    DIST_STATE_GAIN,
+    DIST_STATE_TIME,
+    H_CONT,
+    H_DK,
+    H_MODE,
+    H_NK,
+    H_NPL,
+    MODE_LINEAR,
+    MODE_NONLINEAR,
+    OFF_DIST,
+    OFF_MAT,
+    OFF_PLANT,
+    OFF_REF,
+    OFF_SAT,
+    PLANT_LEN,
+    REF_AMPLITUDE,
+    REF_DELAY,
+    REF_KIND,
+    REF_LEN,
+    REF_OFFSET,
+    REF_PERIOD,
+    SAT_HIGH,
+    SAT_LEN,
+    SAT_LOW,
+    SAT_ON,
+    ST_FLOW_CLAMPED,
+    ST_INPUT_SATURATED,
+    ST_JAC,
+    ST_LU,
+    ST_REJECTED,
+    ST_RHS,
+    ST_STATUS,
+    ST_STEPS,
+    STATUS_DIVERGED,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_PRESSURE,
+    STATUS_STEP_TOO_SMALL,
+    STATUS_TOO_MANY_STEPS,
+)
+from experiments.simulation.signals import reference_value as _reference_value_py
 
 # --- Radau IIA (order 5) constants, Hairer & Wanner IV.8 -------------------------------
 _S6 = 6.0 ** 0.5
@@ -69,31 +112,9 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
 
-# --- layout of the packed parameter vector P (one array: cheap calls) --------------------
-#: header: mode (0 nonlinear EHSS, 1 linear plant), plant order (nonlinear: 4 states for a mass load,
-#: 2 -- P_L, x_v -- for a rigid one), controller order in the ODE
-#: (0 for a digital controller), controller feedthrough D_K, continuous controller (1) or
-#: digital (0)
-H_MODE = 0
-H_NPL = 1
-H_NK = 2
-H_DK = 3
-H_CONT = 4
-#: EHSS coefficients [A, m, b, k, alpha, beta, gamma, Ps, tau, K, rigid]
-OFF_PLANT = 5
-#: reference [kind, amplitude, period, offset, delay]
-OFF_REF = 16
-#: disturbance [load force, load time, state gain, state time, load force on output (0/1)]
-OFF_DIST = 21
-#: saturation [on, low, high]
-OFF_SAT = 26
-#: then Ap (npl x npl, row major), Bu, Bl, Cp (npl each), Ak (nk x nk), Bk, Ck (nk each)
-OFF_MAT = 29
-
-
 def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
     """Build the packed parameter vector P (plain Python, called once per simulation)."""
-    npl = (2 if plant[10] > 0.5 else 4) if mode == 0 else ap.shape[0]
+    npl = (2 if plant[C_RIGID] > 0.5 else 4) if mode == MODE_NONLINEAR else ap.shape[0]
     nk = ak.shape[0]
     head = np.zeros(OFF_MAT)
     head[H_MODE] = mode
@@ -101,12 +122,12 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
     head[H_NK] = nk
     head[H_DK] = dk
     head[H_CONT] = 1.0 if cont else 0.0
-    head[OFF_PLANT:OFF_PLANT + 11] = plant
-    head[OFF_REF:OFF_REF + 5] = refp
-    head[OFF_DIST:OFF_DIST + 5] = distp
-    head[OFF_SAT:OFF_SAT + 3] = satp
+    head[OFF_PLANT:OFF_PLANT + PLANT_LEN] = plant
+    head[OFF_REF:OFF_REF + REF_LEN] = refp
+    head[OFF_DIST:OFF_DIST + DIST_LEN] = distp
+    head[OFF_SAT:OFF_SAT + SAT_LEN] = satp
     parts = [head]
-    if mode == 1:
+    if mode == MODE_LINEAR:
         parts += [np.ravel(ap), bu, bl, cp]
     parts += [np.ravel(ak), bk, ck]
     return np.ascontiguousarray(np.concatenate([np.asarray(x, dtype=np.float64) for x in parts]))
@@ -114,35 +135,18 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
 
 #: The regularized orifice law of :func:`experiments.models.ehss.orifice_root`, compiled (one definition of the law).
 orifice_root = njit(cache=True)(_orifice_root_py)
+#: Eq. 6 and its Jacobian (:mod:`experiments.models.ehss`), compiled (one definition of the model).
+eq6_derivatives = njit(cache=True, inline="always")(_eq6_derivatives_py)
+eq6_jacobian = njit(cache=True, inline="always")(_eq6_jacobian_py)
+#: The reference r(t) of :func:`experiments.simulation.signals.reference_value`, compiled.
+reference_value = njit(cache=True)(_reference_value_py)
 
 
 @njit(cache=True)
 def ref_value(t, tmid, P):
-    """Reference r(t); the piece of a piecewise signal is chosen by ``tmid``.
-
-    Before the delay every kind equals the offset.  Sawtooth and square follow ``scipy.signal``
-    (rising ramp -A..A; +A then -A).
-    """
-    kind = int(P[OFF_REF])
-    amp = P[OFF_REF + 1]
-    per = P[OFF_REF + 2]
-    off = P[OFF_REF + 3]
-    dly = P[OFF_REF + 4]
-    if kind == REF_CONST or tmid < dly:
-        return off
-    if kind == REF_STEP:
-        return off + amp
-    if kind == REF_SINE:
-        return off + amp * math.sin(2.0 * math.pi * (t - dly) / per)
-    if kind == REF_SAWTOOTH:
-        ph = (t - dly) / per
-        k = math.floor((tmid - dly) / per)
-        return off + amp * (2.0 * (ph - k) - 1.0)
-    # square
-    k = math.floor((tmid - dly) / (0.5 * per))
-    if k % 2 == 0:
-        return off + amp
-    return off - amp
+    """Reference r(t) from the packed vector (:func:`reference_value`)."""
+    return reference_value(int(P[OFF_REF + REF_KIND]), P[OFF_REF + REF_AMPLITUDE], P[OFF_REF + REF_PERIOD],
+                           P[OFF_REF + REF_OFFSET], P[OFF_REF + REF_DELAY], t, tmid)
 
 
 @njit(cache=True)
@@ -152,10 +156,10 @@ def _offsets(P):
     npl = int(P[H_NPL])
     nk = int(P[H_NK])
     o_ap = OFF_MAT
-    o_bu = o_ap + (npl * npl if mode == 1 else 0)
-    o_bl = o_bu + (npl if mode == 1 else 0)
-    o_cp = o_bl + (npl if mode == 1 else 0)
-    o_ak = o_cp + (npl if mode == 1 else 0)
+    o_bu = o_ap + (npl * npl if mode == MODE_LINEAR else 0)
+    o_bl = o_bu + (npl if mode == MODE_LINEAR else 0)
+    o_cp = o_bl + (npl if mode == MODE_LINEAR else 0)
+    o_ak = o_cp + (npl if mode == MODE_LINEAR else 0)
     o_bk = o_ak + nk * nk
     o_ck = o_bk + nk
     return mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck
@@ -172,15 +176,15 @@ def _signals(t, z, tmid, uhold, P):
     mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
     dk = P[H_DK]
     cont = P[H_CONT] > 0.5
-    if mode == 0:
-        f_true = P[OFF_PLANT] * z[npl - 2]
+    if mode == MODE_NONLINEAR:
+        f_true = P[OFF_PLANT + C_A] * z[npl - 2]
     else:
         f_true = 0.0
         for i in range(npl):
             f_true += P[o_cp + i] * z[i]
-    load_on = P[OFF_DIST] != 0.0 and tmid >= P[OFF_DIST + 1]
-    fload = P[OFF_DIST] if load_on else 0.0
-    on_output = P[OFF_DIST + 4] > 0.5
+    load_on = P[OFF_DIST + DIST_LOAD_FORCE] != 0.0 and tmid >= P[OFF_DIST + DIST_LOAD_TIME]
+    fload = P[OFF_DIST + DIST_LOAD_FORCE] if load_on else 0.0
+    on_output = P[OFF_DIST + DIST_ON_OUTPUT] > 0.5
     f_meas = f_true + (fload if on_output else 0.0)
     plant_fload = 0.0 if on_output else fload
     r = ref_value(t, tmid, P)
@@ -193,15 +197,15 @@ def _signals(t, z, tmid, uhold, P):
         uc = uhold
     us = uc
     sat_hit = False
-    if P[OFF_SAT] > 0.5:
-        if uc < P[OFF_SAT + 1]:
-            us = P[OFF_SAT + 1]
+    if P[OFF_SAT + SAT_ON] > 0.5:
+        if uc < P[OFF_SAT + SAT_LOW]:
+            us = P[OFF_SAT + SAT_LOW]
             sat_hit = True
-        elif uc > P[OFF_SAT + 2]:
-            us = P[OFF_SAT + 2]
+        elif uc > P[OFF_SAT + SAT_HIGH]:
+            us = P[OFF_SAT + SAT_HIGH]
             sat_hit = True
-    gain = P[OFF_DIST + 2]
-    state_on = gain != 0.0 and tmid >= P[OFF_DIST + 3]
+    gain = P[OFF_DIST + DIST_STATE_GAIN]
+    state_on = gain != 0.0 and tmid >= P[OFF_DIST + DIST_STATE_TIME]
     d = gain * f_true if state_on else 0.0
     return r, f_true, f_meas, e, us, d, us + d, plant_fload, sat_hit, state_on
 
@@ -210,16 +214,16 @@ def _signals(t, z, tmid, uhold, P):
 def loop_signals(t, z, tmid, uhold, P, aux):
     """The recorded signals (``aux`` = [r, F_measured, u, d, 0, input_saturated]) without the right-hand side.
 
-    The flow-clamp flag (``aux[4]`` of :func:`_rhs`) is not evaluated here: the caller derives it from the
+    The flow-clamp flag (``aux[AUX_FLOW_CLAMPED]`` of :func:`_rhs`) is not evaluated here: the caller derives it from the
     recorded states, vectorised (testing it per output point cost more than the rest of the recording).
     """
     r, _, f_meas, _, us, d, _, _, sat_hit, _ = _signals(t, z, tmid, uhold, P)
-    aux[0] = r
-    aux[1] = f_meas
-    aux[2] = us
-    aux[3] = d
-    aux[4] = 0.0
-    aux[5] = 1.0 if sat_hit else 0.0
+    aux[AUX_R] = r
+    aux[AUX_F] = f_meas
+    aux[AUX_U] = us
+    aux[AUX_D] = d
+    aux[AUX_FLOW_CLAMPED] = 0.0
+    aux[AUX_INPUT_SATURATED] = 1.0 if sat_hit else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -236,32 +240,18 @@ def _rhs(t, z, tmid, uhold, P, f, aux):
     r, f_true, f_meas, e, us, d, up, plant_fload, sat_hit, state_on = _signals(t, z, tmid, uhold, P)
     clamped = False
     # plant
-    if mode == 0:
-        A = P[OFF_PLANT]
-        m = P[OFF_PLANT + 1]
-        b = P[OFF_PLANT + 2]
-        k = P[OFF_PLANT + 3]
-        alpha = P[OFF_PLANT + 4]
-        beta = P[OFF_PLANT + 5]
-        gamma = P[OFF_PLANT + 6]
-        ps = P[OFF_PLANT + 7]
-        tau = P[OFF_PLANT + 8]
-        kv = P[OFF_PLANT + 9]
-        rigid = P[OFF_PLANT + 10] > 0.5
+    if mode == MODE_NONLINEAR:
+        ps = P[OFF_PLANT + C_PS]
         x3 = z[i3]
         x4 = z[i4]
         s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
         dp = ps - s * x3
         root, _ = orifice_root(dp, ps)
-        flow = gamma * x4 * root
         clamped = dp < ORIFICE_TRANSITION * ps and x4 != 0.0
-        if rigid:
-            f[0] = -beta * x3 + flow
+        if P[OFF_PLANT + C_RIGID] > 0.5:    # the clamped piston states are left out of the ODE
+            _, _, f[0], f[i4] = eq6_derivatives(P, OFF_PLANT, 0.0, 0.0, x3, x4, up, plant_fload, root)
         else:
-            f[0] = z[1]
-            f[1] = (-k * z[0] - b * z[1] + A * x3 - plant_fload) / m
-            f[2] = -alpha * z[1] - beta * x3 + flow
-        f[i4] = (-x4 + kv * up) / tau
+            f[0], f[1], f[2], f[i4] = eq6_derivatives(P, OFF_PLANT, z[0], z[1], x3, x4, up, plant_fload, root)
     else:
         for i in range(npl):
             acc = P[o_bu + i] * up + P[o_bl + i] * plant_fload
@@ -275,12 +265,12 @@ def _rhs(t, z, tmid, uhold, P, f, aux):
         for j in range(nk):
             acc += P[row + j] * z[npl + j]
         f[npl + i] = acc
-    aux[0] = r
-    aux[1] = f_meas
-    aux[2] = us
-    aux[3] = d
-    aux[4] = 1.0 if clamped else 0.0
-    aux[5] = 1.0 if sat_hit else 0.0
+    aux[AUX_R] = r
+    aux[AUX_F] = f_meas
+    aux[AUX_U] = us
+    aux[AUX_D] = d
+    aux[AUX_FLOW_CLAMPED] = 1.0 if clamped else 0.0
+    aux[AUX_INPUT_SATURATED] = 1.0 if sat_hit else 0.0
 
 
 @njit(cache=True)
@@ -292,7 +282,7 @@ def loop_jac(t, z, tmid, uhold, P, J):
     i3 = npl - 2
     i4 = npl - 1
     _, _, _, _, _, _, _, _, sat_hit, state_on = _signals(t, z, tmid, uhold, P)
-    gain = P[OFF_DIST + 2]
+    gain = P[OFF_DIST + DIST_STATE_GAIN]
     n = npl + nk
     for i in range(n):
         for j in range(n):
@@ -300,26 +290,21 @@ def loop_jac(t, z, tmid, uhold, P, J):
     # c = dF_true/dxp; ju = df_plant/du_p
     c = np.zeros(npl)
     ju = np.zeros(npl)
-    if mode == 0:
-        A = P[OFF_PLANT]
-        m = P[OFF_PLANT + 1]
-        c[i3] = A
-        ju[i4] = P[OFF_PLANT + 9] / P[OFF_PLANT + 8]
-        if P[OFF_PLANT + 10] < 0.5:
-            J[0, 1] = 1.0
-            J[1, 0] = -P[OFF_PLANT + 3] / m
-            J[1, 1] = -P[OFF_PLANT + 2] / m
-            J[1, 2] = A / m
-            J[2, 1] = -P[OFF_PLANT + 4]
-        J[i3, i3] = -P[OFF_PLANT + 5]
+    if mode == MODE_NONLINEAR:
+        c[i3] = P[OFF_PLANT + C_A]
         x3 = z[i3]
         x4 = z[i4]
-        ps = P[OFF_PLANT + 7]
+        ps = P[OFF_PLANT + C_PS]
         s = 1.0 if x4 > 0.0 else (-1.0 if x4 < 0.0 else 0.0)
         root, droot = orifice_root(ps - s * x3, ps)
-        J[i3, i3] += -P[OFF_PLANT + 6] * abs(x4) * droot
-        J[i3, i4] = P[OFF_PLANT + 6] * root
-        J[i4, i4] = -1.0 / P[OFF_PLANT + 8]
+        j12, j21, j22, j23, j32, J[i3, i3], J[i3, i4], J[i4, i4], ju[i4] = eq6_jacobian(P, OFF_PLANT, x4, root,
+                                                                                          droot)
+        if P[OFF_PLANT + C_RIGID] < 0.5:
+            J[0, 1] = j12
+            J[1, 0] = j21
+            J[1, 1] = j22
+            J[1, 2] = j23
+            J[2, 1] = j32
     else:
         for i in range(npl):
             c[i] = P[o_cp + i]
@@ -486,7 +471,7 @@ def _collocation(sc, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, tmid, uhold,
             for j in range(n):
                 ytmp[j] = y[j] + Z[i, j]
             _eval_inline(sc, t + h * RC[i], ytmp, tmid, uhold, P, fbuf, Jdummy, False, aux)
-            stats[2] += 1
+            stats[ST_RHS] += 1
             for j in range(n):
                 F[i, j] = fbuf[j]
             if not _all_finite(fbuf):
@@ -625,7 +610,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     fbuf = np.empty(n)
     J = np.zeros((n, n))
     Jd = np.zeros((n, n))
-    aux = np.zeros(6)
+    aux = np.zeros(AUX_LEN)
     LUr = np.empty((n, n))
     LUc = np.empty((n, n), dtype=np.complex128)
     pivr = np.zeros(n, dtype=np.int64)
@@ -649,10 +634,10 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     current_jac = False
     t_old = t
     h_sol = 1.0
-    fstats[0] = -1.0
-    fstats[1] = np.inf
-    fstats[2] = 0.0
-    stats[7] = 0
+    fstats[ST_STEPS] = -1.0
+    fstats[ST_REJECTED] = np.inf
+    fstats[ST_RHS] = 0.0
+    stats[ST_STATUS] = STATUS_OK
     first_flow = True
     n_out = t_out.shape[0]
     j_out = 0
@@ -665,7 +650,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
         if (flag & 2) != 0 and not cont:
             # controller sample at ta: e from the measured force with the post-jump reference
             _eval(sc, ta, y, tmid, uhold, P, fbuf, Jd, False, aux)
-            e = aux[0] - aux[1]
+            e = aux[AUX_R] - aux[AUX_F]
             u_new = Dd * e
             for i in range(nk_ctrl):
                 u_new += Cd[i] * xkd[i]
@@ -684,8 +669,8 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
             j_out += 1
         if ist == 0 or (flag & 3) != 0:
             _eval(sc, ta, y, tmid, uhold, P, f, J, True, aux)
-            stats[2] += 1
-            stats[3] += 1
+            stats[ST_RHS] += 1
+            stats[ST_JAC] += 1
             current_jac = True
             lu_valid = False
             sol_valid = False
@@ -693,7 +678,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
             h_abs_old = -1.0
             h_start = _initial_step(sc, ta, y, f, tmid, uhold, P, atol, rtol, tb - ta,
                                     max_step, fbuf, Jd, aux)
-            stats[2] += 1
+            stats[ST_RHS] += 1
             if h_abs < 0.0 or h_start < h_abs:
                 h_abs = h_start
         while t < tb:
@@ -715,8 +700,8 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
             t_new = t
             while not accepted:
                 if h_abs < min_step:
-                    stats[7] = 3
-                    fstats[3] = t
+                    stats[ST_STATUS] = STATUS_STEP_TOO_SMALL
+                    fstats[ST_JAC] = t
                     for i in range(n):
                         fail_z[i] = y[i] * sc[i]
                     return
@@ -742,7 +727,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                 while not converged:
                     if not lu_valid or abs(h - h_lu) > 1e-3 * h_lu:
                         _factor_pair(J, h, LUr, pivr, LUc, pivc)
-                        stats[4] += 1
+                        stats[ST_LU] += 1
                         lu_valid = True
                         h_lu = h
                     converged, n_iter, rate = _collocation(
@@ -752,14 +737,14 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                         if current_jac:
                             break
                         _eval(sc, t, y, tmid, uhold, P, fbuf, J, True, aux)
-                        stats[2] += 1
-                        stats[3] += 1
+                        stats[ST_RHS] += 1
+                        stats[ST_JAC] += 1
                         current_jac = True
                         lu_valid = False
                 if not converged:
                     h_abs *= 0.5
                     lu_valid = False
-                    stats[1] += 1
+                    stats[ST_REJECTED] += 1
                     continue
                 for j in range(n):
                     ytmp[j] = y[j] + Z[2, j]
@@ -776,7 +761,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                     for j in range(n):
                         yerr[j] = y[j] + err[j]
                     _eval(sc, t, yerr, tmid, uhold, P, fbuf, Jd, False, aux)
-                    stats[2] += 1
+                    stats[ST_RHS] += 1
                     for j in range(n):
                         ze = (Z[0, j] * RE[0] + Z[1, j] * RE[1] + Z[2, j] * RE[2]) / h
                         err[j] = fbuf[j] + ze
@@ -791,14 +776,14 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                     h_abs *= fac
                     lu_valid = False
                     rejected = True
-                    stats[1] += 1
+                    stats[ST_REJECTED] += 1
                 else:
                     accepted = True
             # accepted step t -> t_new
-            stats[0] += 1
-            if stats[0] > max_steps:
-                stats[7] = 4
-                fstats[3] = t
+            stats[ST_STEPS] += 1
+            if stats[ST_STEPS] > max_steps:
+                stats[ST_STATUS] = STATUS_TOO_MANY_STEPS
+                fstats[ST_JAC] = t
                 for i in range(n):
                     fail_z[i] = y[i] * sc[i]
                 return
@@ -818,8 +803,8 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
             t_old = t
             h_sol = h_abs
             sol_valid = True
-            fstats[1] = min(fstats[1], h_abs)
-            fstats[2] = max(fstats[2], h_abs)
+            fstats[ST_REJECTED] = min(fstats[ST_REJECTED], h_abs)
+            fstats[ST_RHS] = max(fstats[ST_RHS], h_abs)
             # outputs inside (t_old, t_new): dense output; at t_new < tb: the new state
             while j_out < n_out and (t_out[j_out] < t_new or
                                      (t_out[j_out] == t_new and t_new < tb)):
@@ -840,38 +825,38 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
             t = t_new
             # physical range / divergence checks
             if not _all_finite(y):
-                stats[7] = 1
-                fstats[3] = t
+                stats[ST_STATUS] = STATUS_NONFINITE
+                fstats[ST_JAC] = t
                 for i in range(n):
                     fail_z[i] = y[i] * sc[i]
                 return
-            if mode == 0 and abs(y[npl - 2] * sc[npl - 2]) > pmax:
-                stats[7] = 2
-                fstats[3] = t
+            if mode == MODE_NONLINEAR and abs(y[npl - 2] * sc[npl - 2]) > pmax:
+                stats[ST_STATUS] = STATUS_PRESSURE
+                fstats[ST_JAC] = t
                 for i in range(n):
                     fail_z[i] = y[i] * sc[i]
                 return
             for i in range(n):
                 if abs(y[i]) > zmax[i]:
-                    stats[7] = 5
-                    fstats[3] = t
+                    stats[ST_STATUS] = STATUS_DIVERGED
+                    fstats[ST_JAC] = t
                     for q in range(n):
                         fail_z[q] = y[q] * sc[q]
                     return
             _eval(sc, t, y, tmid, uhold, P, f, J, recompute_jac, aux)
-            stats[2] += 1
+            stats[ST_RHS] += 1
             if recompute_jac:
-                stats[3] += 1
+                stats[ST_JAC] += 1
                 current_jac = True
             else:
                 current_jac = False
-            if aux[4] > 0.5:
-                stats[5] += 1
+            if aux[AUX_FLOW_CLAMPED] > 0.5:
+                stats[ST_FLOW_CLAMPED] += 1
                 if first_flow:
-                    fstats[0] = t
+                    fstats[ST_STEPS] = t
                     first_flow = False
-            if aux[5] > 0.5:
-                stats[6] += 1
+            if aux[AUX_INPUT_SATURATED] > 0.5:
+                stats[ST_INPUT_SATURATED] += 1
             h_abs_old = h_abs
             err_old = error_norm
             new_h = h_abs * factor
@@ -886,7 +871,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
         _record(sc, j_out, tl, 0.5 * (tl + tprev), y, npl, nk_ctrl, cont, xkd, uhold,
                 P, fbuf, Jd, aux, out_z, out_aux)
         j_out += 1
-    stats[7] = 0
+    stats[ST_STATUS] = STATUS_OK
 
 
 @njit(cache=True)

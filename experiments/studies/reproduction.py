@@ -21,7 +21,6 @@ taken.  No file I/O happens here.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -30,11 +29,11 @@ from typing import Any
 import control
 import numpy as np
 
+from experiments.jsonsafe import jsonable
 from experiments.models.ehss import EHSSParams, operating_point, paper_plant
 from experiments.models.paper import paper_weights, tuned_weights
 from experiments.models.pid import tune_pid
 from experiments.simulation.closed_loop import Disturbance, Reference, SimulationResult, section53_disturbance, simulate
-from experiments.jsonsafe import jsonable
 from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InputError
 

@@ -106,7 +106,8 @@ def run_case(title: str, params, K, ref, t_final: float, repeats: int, rtols, me
     [3] (and ours, for that comparison) against a reference at ``rank_rtol``, accurate enough to tell apart
     errors near 1e-10.
     """
-    from experiments.simulation.closed_loop import DEFAULT_RTOL, simulate, simulate_reference
+    from experiments.simulation.closed_loop import DEFAULT_RTOL, simulate
+    from experiments.simulation.reference import simulate_reference
 
     print(f"\n=== {title} ===")
     walls, kernels = [], []

@@ -12,8 +12,8 @@ from experiments.models.ehss import EHSSParams, linearize
 from experiments.models.paper import paper_plant
 from experiments.models.pid import tune_pid
 from experiments.simulation.closed_loop import (Disturbance, Reference, SimulationResult, compute_metrics,
-                                  controller_statespace, section53_disturbance, simulate,
-                                  simulate_reference)
+                                  controller_statespace, section53_disturbance, simulate)
+from experiments.simulation.reference import simulate_reference
 from hinf_lmi.errors import InputError, SimulationError
 
 #: Compiled Radau (rtol 1e-8) against solve_ivp Radau (rtol 1e-10): both are ODE solutions; the
