@@ -1,15 +1,24 @@
-"""The electro-hydraulic servo (EHSS) case study of the seed paper: model, simulation, sweeps, studies and the
-``hinf-lmi`` command line.
+"""The electro-hydraulic servo (EHSS) case study of the seed paper ("Mixed Sensitivity H-infinity Controller
+Design for Force Tracking Control of an Electro-Hydraulic Servo System"): model, simulation, sweeps, studies and
+the ``hinf-lmi`` command line.
 
-Sub-packages: :mod:`experiments.models` (Eq. 6 model, the paper's Eq. 11 plant and weights, PID),
-:mod:`experiments.simulation` (closed loop, reference signals, compiled kernels), :mod:`experiments.sweeps`
-(configuration, execution, store, export), :mod:`experiments.studies` (bulk modulus × leakage, paper
-reproduction, LMI versus Riccati) and :mod:`experiments.cli`.
+Sub-packages: :mod:`experiments.models` (the Eq. 6 model, the paper's Eq. 11 plant and weights, the PID),
+:mod:`experiments.simulation` (closed loop of Sec. 5, signals, compiled kernels, the reference integrator),
+:mod:`experiments.sweeps` (configuration, execution, store, export), :mod:`experiments.studies` (bulk modulus
+× leakage, the paper reproduction, LMI versus Riccati) and :mod:`experiments.cli`.
 
 The public names of the sub-packages are also attributes of this package (``experiments.EHSSParams``), and the
 names of the former flat modules (``experiments.ehss``, ``experiments.simulate``, ...) resolve to the modules
 that hold their code now.  Both are looked up on first use, so that importing :mod:`experiments` (as the
 command line does before it sets up single-threaded BLAS) imports neither numpy nor numba.
+
+Examples
+--------
+>>> import experiments
+>>> experiments.EHSSParams.__module__
+'experiments.models.ehss'
+>>> experiments.simulate.__name__
+'experiments.simulation.closed_loop'
 """
 
 from __future__ import annotations
@@ -17,8 +26,9 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-#: Public name -> module that defines it.
+#: Public name -> the module that defines it.
 _EXPORTS = {
+    "ATOL_FACTOR": "experiments.simulation.closed_loop",
     "COLUMN_NAMES": "experiments.sweeps.config",
     "CONTROLLERS": "experiments.studies.reproduction",
     "CompareResult": "experiments.studies.lmi_vs_riccati",
@@ -26,19 +36,22 @@ _EXPORTS = {
     "ControllerCase": "experiments.studies.reproduction",
     "DEFAULT_POINTS": "experiments.simulation.closed_loop",
     "DEFAULT_RTOL": "experiments.simulation.closed_loop",
-    "Disturbance": "experiments.simulation.closed_loop",
+    "Disturbance": "experiments.simulation.signals",
     "EHSSParams": "experiments.models.ehss",
+    "EQ6_COEFFICIENTS": "experiments.models.ehss",
     "EXPORT_COLUMNS": "experiments.sweeps.export",
     "FIGURES": "experiments.studies.reproduction_report",
     "MAX_CHUNK": "experiments.sweeps.engine",
-    "METHODS": "experiments.studies.lmi_vs_riccati",
+    "METHODS": "experiments.sweeps.config",
     "MethodResult": "experiments.studies.lmi_vs_riccati",
     "Metrics": "experiments.simulation.closed_loop",
     "ORIFICE_TRANSITION": "experiments.models.ehss",
     "OperatingPoint": "experiments.models.ehss",
     "PAPER_ALPHA": "experiments.studies.reproduction",
     "PAPER_BETA": "experiments.studies.reproduction",
+    "PAPER_DEN": "experiments.models.paper",
     "PAPER_GAMMA_CLAIM": "experiments.studies.reproduction",
+    "PAPER_NUM": "experiments.models.paper",
     "PIDLoopMargins": "experiments.models.pid",
     "PIDResult": "experiments.models.pid",
     "PLANT_BASES": "experiments.sweeps.config",
@@ -46,7 +59,7 @@ _EXPORTS = {
     "Problem": "experiments.studies.lmi_vs_riccati",
     "ROW_COLUMNS": "experiments.sweeps.config",
     "ReducedModel": "experiments.models.ehss",
-    "Reference": "experiments.simulation.closed_loop",
+    "Reference": "experiments.simulation.signals",
     "ReproductionResult": "experiments.studies.reproduction",
     "SCHEMA_VERSION": "experiments.sweeps.store",
     "Scenario": "experiments.studies.reproduction",
@@ -59,8 +72,10 @@ _EXPORTS = {
     "SweepSummary": "experiments.sweeps.export",
     "SweepWorkerError": "experiments.sweeps.engine",
     "TUNED_PARAMS": "experiments.models.paper",
+    "as_reference": "experiments.simulation.closed_loop",
     "auto_chunk": "experiments.sweeps.engine",
     "base_params": "experiments.sweeps.config",
+    "check_common": "experiments.simulation.closed_loop",
     "chunks": "experiments.sweeps.engine",
     "compute_metrics": "experiments.simulation.closed_loop",
     "connect_dask": "experiments.sweeps.engine",
@@ -68,11 +83,14 @@ _EXPORTS = {
     "default_workers": "experiments.sweeps.engine",
     "design_cases": "experiments.studies.reproduction",
     "design_one": "experiments.studies.lmi_vs_riccati",
+    "eq6_derivatives": "experiments.models.ehss",
+    "eq6_jacobian": "experiments.models.ehss",
     "error_text": "experiments.sweeps.engine",
     "evaluate_chunk": "experiments.studies.bulk_leakage",
     "evaluate_point": "experiments.studies.bulk_leakage",
     "export": "experiments.sweeps.export",
     "figure_names": "experiments.studies.reproduction_report",
+    "flow_clamped": "experiments.simulation.closed_loop",
     "flow_coefficients": "experiments.models.ehss",
     "flow_saturated": "experiments.models.ehss",
     "format_markdown": "experiments.studies.lmi_vs_riccati",
@@ -80,18 +98,23 @@ _EXPORTS = {
     "grid_points": "experiments.sweeps.config",
     "inconsistency_evidence": "experiments.studies.reproduction",
     "jacobian": "experiments.models.ehss",
+    "json_number": "experiments.jsonsafe",
+    "jsonable": "experiments.jsonsafe",
     "limit_blas_threads": "experiments.sweeps.engine",
     "linearize": "experiments.models.ehss",
     "load_config": "experiments.sweeps.config",
     "load_problems": "experiments.studies.lmi_vs_riccati",
     "loop_margins": "experiments.models.pid",
+    "loop_prologue": "experiments.simulation.closed_loop",
     "make_figures": "experiments.studies.reproduction_report",
     "nonlinear_system": "experiments.models.ehss",
     "open_store": "experiments.sweeps.store",
     "operating_point": "experiments.models.ehss",
     "orifice_root": "experiments.models.ehss",
     "output": "experiments.models.ehss",
+    "paper_plant": "experiments.models.paper",
     "paper_plant_tf": "experiments.models.paper",
+    "paper_poles": "experiments.models.paper",
     "paper_weights": "experiments.models.paper",
     "parse_config": "experiments.sweeps.config",
     "pid_statespace": "experiments.models.pid",
@@ -103,6 +126,7 @@ _EXPORTS = {
     "read_problem_file": "experiments.studies.lmi_vs_riccati",
     "read_rows": "experiments.sweeps.store",
     "reduce_model": "experiments.models.ehss",
+    "reference_value": "experiments.simulation.signals",
     "render_report": "experiments.studies.reproduction_report",
     "restore_blas_threads": "experiments.sweeps.engine",
     "rhs": "experiments.models.ehss",
@@ -111,10 +135,12 @@ _EXPORTS = {
     "run_sweep": "experiments.studies.bulk_leakage",
     "scaled_realization": "experiments.models.ehss",
     "scenarios": "experiments.studies.reproduction",
-    "section53_disturbance": "experiments.simulation.closed_loop",
+    "section53_disturbance": "experiments.simulation.signals",
     "simulate_reference": "experiments.simulation.reference",
     "start_pool": "experiments.sweeps.engine",
     "state_names": "experiments.models.ehss",
+    "state_scales": "experiments.simulation.closed_loop",
+    "stop_grid": "experiments.simulation.closed_loop",
     "summarize": "experiments.studies.lmi_vs_riccati",
     "summarize_sweep": "experiments.sweeps.export",
     "sweep_context": "experiments.studies.bulk_leakage",
@@ -130,8 +156,9 @@ _EXPORTS = {
     "write_summary": "experiments.sweeps.export",
 }
 
-#: Former flat module -> the module holding its public API now (``experiments.sweep``'s configuration, engine
-#: and export parts are in :mod:`experiments.sweeps`; the names it exported are attributes of this package).
+#: Former flat module -> the module holding its code now.  ``experiments.sweep`` maps to the study; its
+#: configuration, execution and export parts are in :mod:`experiments.sweeps` (their names are attributes of
+#: this package).
 _MODULES = {
     "ehss": "experiments.models.ehss",
     "designs": "experiments.models.paper",
@@ -144,7 +171,134 @@ _MODULES = {
     "store": "experiments.sweeps.store",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = [
+    "ATOL_FACTOR",
+    "COLUMN_NAMES",
+    "CONTROLLERS",
+    "DEFAULT_POINTS",
+    "DEFAULT_RTOL",
+    "EQ6_COEFFICIENTS",
+    "EXPORT_COLUMNS",
+    "FIGURES",
+    "MAX_CHUNK",
+    "METHODS",
+    "ORIFICE_TRANSITION",
+    "PAPER_ALPHA",
+    "PAPER_BETA",
+    "PAPER_DEN",
+    "PAPER_GAMMA_CLAIM",
+    "PAPER_NUM",
+    "PLANT_BASES",
+    "PRESSURE_LIMIT_FACTOR",
+    "ROW_COLUMNS",
+    "SCHEMA_VERSION",
+    "TUNED_PARAMS",
+    "CompareResult",
+    "CompareSummary",
+    "ControllerCase",
+    "Disturbance",
+    "EHSSParams",
+    "MethodResult",
+    "Metrics",
+    "OperatingPoint",
+    "PIDLoopMargins",
+    "PIDResult",
+    "Problem",
+    "ReducedModel",
+    "Reference",
+    "ReproductionResult",
+    "Scenario",
+    "SimulationResult",
+    "StoreLockedError",
+    "SweepConfig",
+    "SweepContext",
+    "SweepResult",
+    "SweepStore",
+    "SweepSummary",
+    "SweepWorkerError",
+    "as_reference",
+    "auto_chunk",
+    "base_params",
+    "check_common",
+    "chunks",
+    "compute_metrics",
+    "connect_dask",
+    "controller_statespace",
+    "default_workers",
+    "design_cases",
+    "design_one",
+    "eq6_derivatives",
+    "eq6_jacobian",
+    "error_text",
+    "evaluate_chunk",
+    "evaluate_point",
+    "export",
+    "figure_names",
+    "flow_clamped",
+    "flow_coefficients",
+    "flow_saturated",
+    "format_markdown",
+    "format_table",
+    "grid_points",
+    "inconsistency_evidence",
+    "jacobian",
+    "json_number",
+    "jsonable",
+    "limit_blas_threads",
+    "linearize",
+    "load_config",
+    "load_problems",
+    "loop_margins",
+    "loop_prologue",
+    "make_figures",
+    "nonlinear_system",
+    "open_store",
+    "operating_point",
+    "orifice_root",
+    "output",
+    "paper_plant",
+    "paper_plant_tf",
+    "paper_poles",
+    "paper_weights",
+    "parse_config",
+    "pid_statespace",
+    "point_failed",
+    "problem_from_dict",
+    "progress_bar",
+    "psd_sqrt_factor",
+    "published_weights",
+    "read_problem_file",
+    "read_rows",
+    "reduce_model",
+    "reference_value",
+    "render_report",
+    "restore_blas_threads",
+    "rhs",
+    "run_dask",
+    "run_local",
+    "run_sweep",
+    "scaled_realization",
+    "scenarios",
+    "section53_disturbance",
+    "simulate_reference",
+    "start_pool",
+    "state_names",
+    "state_scales",
+    "stop_grid",
+    "summarize",
+    "summarize_sweep",
+    "sweep_context",
+    "tune_pid",
+    "tuned_params",
+    "tuned_weights",
+    "warm_up",
+    "write_csv",
+    "write_figures",
+    "write_heatmaps",
+    "write_parquet",
+    "write_report",
+    "write_summary",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -4,14 +4,12 @@ that breaks its own contract)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import control
 import numpy as np
 import pytest
 
-from experiments.cli import main
 from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
 
 #: The Butterworth pattern's crossover at the highest accepted order (polynomial from its roots).

@@ -71,7 +71,7 @@ def linearize_report(model: str, force: float = 0.0, order: int = 2) -> dict[str
             "error_bound": red.error_bound, "hinf_error": red.hinf_error,
             "relative_hinf_error": red.relative_hinf_error,
         }
-    except Exception as exc:  # reduction is informative only (e.g. an unstable linearization)
+    except Exception as exc:  # noqa: BLE001 - reduction is informative only (e.g. an unstable linearization)
         out["reduced"] = {"error": f"{type(exc).__name__}: {exc}"}
     pp = paper_plant()
     out["paper_eq11"] = {"num": list(PAPER_NUM), "den": list(PAPER_DEN),

@@ -67,23 +67,23 @@ import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import control
 import numpy as np
 import scipy.linalg
 
-from experiments.models.paper import PAPER_DEN, PAPER_NUM, paper_plant, paper_poles
+from experiments.models.paper import PAPER_NUM, paper_poles
 from hinf_lmi.errors import InputError, ParameterError
 
 __all__ = [
+    "EQ6_COEFFICIENTS",
     "ORIFICE_TRANSITION",
     "EHSSParams",
-    "EQ6_COEFFICIENTS",
-    "eq6_derivatives",
-    "eq6_jacobian",
     "OperatingPoint",
     "ReducedModel",
+    "eq6_derivatives",
+    "eq6_jacobian",
     "flow_coefficients",
     "flow_saturated",
     "jacobian",
@@ -92,11 +92,11 @@ __all__ = [
     "operating_point",
     "orifice_root",
     "output",
+    "psd_sqrt_factor",
     "reduce_model",
     "rhs",
     "scaled_realization",
     "state_names",
-    "psd_sqrt_factor",
 ]
 
 #: Alleyne & Hedrick (1995) lumped constants: 4 beta_e / V_t [N/m^5], leakage term
@@ -180,7 +180,7 @@ class EHSSParams:
 
     _POSITIVE = ("beta_e", "Vt", "Cd", "w", "rho", "Ps", "A", "m", "tau", "K")
     _NONNEGATIVE = ("Ctm", "b", "k")
-    _UNITS = {
+    _UNITS: ClassVar[dict[str, str]] = {
         "beta_e": "Pa", "Vt": "m^3", "Ctm": "m^3/(s Pa)", "Cd": "-", "w": "m", "rho": "kg/m^3",
         "Ps": "Pa", "A": "m^2", "m": "kg", "b": "N s/m", "k": "N/m", "tau": "s",
         "K": "m per unit of u",
@@ -422,8 +422,8 @@ def eq6_derivatives(c: Any, o: int, x1: float, x2: float, x3: float, x4: float, 
     >>> p = EHSSParams.paper_calibrated()
     >>> c = p.kernel_vector()
     >>> d = eq6_derivatives(c, 0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, orifice_root(p.Ps, p.Ps)[0])
-    >>> d[:3], bool(d[3] == p.K / p.tau)
-    ((0.0, 0.0, 0.0), True)
+    >>> [float(v) for v in d[:3]], bool(d[3] == p.K / p.tau)
+    ([0.0, 0.0, 0.0], True)
     """
     flow = c[o + C_GAMMA] * x4 * root
     dx4 = (-x4 + c[o + C_KV] * u) / c[o + C_TAU]

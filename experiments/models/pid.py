@@ -197,7 +197,7 @@ def _characteristic_freqs(sys: control.StateSpace) -> np.ndarray:
     vals = np.abs(np.linalg.eigvals(a)) if a.size else np.zeros(0)
     try:
         z = np.abs(np.asarray(control.zeros(sys)))
-    except Exception:  # pragma: no cover - zeros of a degenerate system
+    except Exception:  # noqa: BLE001 - pragma: no cover - zeros of a degenerate system
         z = np.zeros(0)
     allv = np.concatenate([vals, z])
     allv = allv[np.isfinite(allv) & (allv > 0)]

@@ -536,7 +536,7 @@ def _stop_grid_cached(t_final: float, n_points: int, breaks_bytes: bytes,
     cand = [np.array([0.0, t_final]), np.asarray(breaks, dtype=float)]
     fl = [np.zeros(2, dtype=np.int64), np.ones(len(breaks), dtype=np.int64)]
     if sample_time is not None:
-        ts = sample_time * np.arange(int(math.floor(t_final / sample_time * (1 + 1e-12))) + 1)
+        ts = sample_time * np.arange(math.floor(t_final / sample_time * (1 + 1e-12)) + 1)
         ts = ts[ts <= t_final + tol]
         cand.append(ts)
         fl.append(np.full(ts.size, 2, dtype=np.int64))
@@ -570,9 +570,9 @@ def check_common(t_final: float, rtol: float, n_points: int, sample_time: float 
         raise InputError(f"rtol = {rtol!r} must be a number in [1e-14, 0.1)")
     if not _real_number(n_points) or int(n_points) != n_points or n_points < 2:
         raise InputError(f"n_points = {n_points!r} must be an integer >= 2")
-    if sample_time is not None:
-        if not (_real_number(sample_time) and math.isfinite(sample_time) and 0 < sample_time <= t_final):
-            raise InputError(f"sample_time = {sample_time!r} must be a number in (0, t_final]")
+    if sample_time is not None and not (_real_number(sample_time) and math.isfinite(sample_time)
+                                        and 0 < sample_time <= t_final):
+        raise InputError(f"sample_time = {sample_time!r} must be a number in (0, t_final]")
 
 
 def _saturation_vector(saturation: Any) -> np.ndarray:

@@ -173,7 +173,7 @@ def _signals(t, z, tmid, uhold, P):
     Nonlinear EHSS states are ``[x_p, v_p, P_L, x_v]`` (mass load) or ``[P_L, x_v]`` (rigid load,
     whose clamped piston states are identically zero and are left out of the ODE).
     """
-    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    mode, npl, nk, _o_ap, _o_bu, _o_bl, o_cp, _o_ak, _o_bk, o_ck = _offsets(P)
     dk = P[H_DK]
     cont = P[H_CONT] > 0.5
     if mode == MODE_NONLINEAR:
@@ -234,10 +234,10 @@ def _rhs(t, z, tmid, uhold, P, f, aux):
     parameter vector (see :func:`pack`).  ``aux`` receives
     ``[r, F_measured, u, d, flow_clamped, input_saturated]``.
     """
-    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    mode, npl, nk, o_ap, o_bu, o_bl, _o_cp, o_ak, o_bk, _o_ck = _offsets(P)
     i3 = npl - 2
     i4 = npl - 1
-    r, f_true, f_meas, e, us, d, up, plant_fload, sat_hit, state_on = _signals(t, z, tmid, uhold, P)
+    r, _f_true, f_meas, e, us, d, up, plant_fload, sat_hit, _state_on = _signals(t, z, tmid, uhold, P)
     clamped = False
     # plant
     if mode == MODE_NONLINEAR:
@@ -276,7 +276,7 @@ def _rhs(t, z, tmid, uhold, P, f, aux):
 @njit(cache=True)
 def loop_jac(t, z, tmid, uhold, P, J):
     """Analytic Jacobian ``J`` of the closed-loop right-hand side at (t, z)."""
-    mode, npl, nk, o_ap, o_bu, o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
+    mode, npl, nk, o_ap, o_bu, _o_bl, o_cp, o_ak, o_bk, o_ck = _offsets(P)
     dk = P[H_DK]
     cont = P[H_CONT] > 0.5
     i3 = npl - 2

@@ -68,7 +68,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
     scales = state_scales(setup, k, ref.peak, dist.load_force)
     atol = atol_factor * float(rtol) * scales
     breaks = np.unique(np.concatenate([ref.breakpoints(t_final), dist.breakpoints(t_final)]))
-    stops, flags, t_rec = stop_grid(float(t_final), int(n_points), breaks, None)
+    stops, _flags, t_rec = stop_grid(float(t_final), int(n_points), breaks, None)
     p = setup.params
     nonlinear = setup.mode == MODE_NONLINEAR
     i3, i4 = npl - 2, npl - 1     # P_L and x_v in the nonlinear model's state vector

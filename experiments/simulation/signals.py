@@ -139,7 +139,7 @@ class Reference:
             pts.append(self.delay)
         if self.kind in ("sawtooth", "square"):
             step = self.period if self.kind == "sawtooth" else 0.5 * self.period
-            nmax = int(math.floor((t_final - self.delay) / step)) + 1
+            nmax = math.floor((t_final - self.delay) / step) + 1
             pts.extend(self.delay + step * np.arange(1, max(nmax, 0) + 1))
         arr = np.asarray(pts, dtype=float)
         return arr[(arr > 0.0) & (arr < t_final)]

@@ -141,7 +141,7 @@ def _nominal_columns(G: control.StateSpace, params: Any, ctx: SweepContext, conf
         out.update(nominal_stable=bool(m.stable), nominal_gm_db=float(m.gm_db),
                    nominal_pm_deg=float(m.pm_deg), nominal_peak_s=float(m.peak_S),
                    nominal_disk_margin=float(m.disk_margin), nominal_bandwidth=float(m.bandwidth))
-    except Exception as exc:  # recorded, the point goes on
+    except Exception as exc:  # noqa: BLE001 - recorded, the point goes on
         out["nominal_error"] = error_text(exc)
         return out
     if config.nonlinear:
@@ -159,7 +159,7 @@ def _step_simulation(params: Any, controller: Any, config: SweepConfig) -> Any:
 def _nonlinear_columns(params: Any, ctx: SweepContext, config: SweepConfig) -> dict:
     try:
         met = _step_simulation(params, ctx.nominal.K, config).metrics
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
         return {"nl_error": error_text(exc)}
     return {
         "nl_iae": met.iae, "nl_itae": met.itae, "nl_rms_error": met.rms_error, "nl_overshoot": met.overshoot,
@@ -200,7 +200,7 @@ def evaluate_point(point: Mapping[str, Any], config: SweepConfig) -> list[dict[s
         poles = np.linalg.eigvals(G.A) if G.nstates else np.zeros(0)
         plant = {"plant_dc_gain": float(np.real(G.dcgain())),
                  "plant_max_pole": float(np.max(np.abs(poles))) if poles.size else 0.0}
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
         for r in rows:
             r.update(status="error", error=error_text(exc), point_time_s=time.perf_counter() - t0)
         return rows
@@ -213,7 +213,7 @@ def evaluate_point(point: Mapping[str, Any], config: SweepConfig) -> list[dict[s
                      stable=bool(d.stable), controller_order=int(d.controller_order),
                      max_controller_pole=float(d.max_controller_pole),
                      synth_time_s=float(d.timings["total"]))
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
             r.update(status="error", error=error_text(exc), synth_time_s=time.perf_counter() - t1)
         r.update(plant, **nominal)
     t = time.perf_counter() - t0

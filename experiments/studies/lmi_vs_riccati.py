@@ -291,7 +291,7 @@ def design_one(problem: Problem, method: str, *, backoff: float = 1.01) -> Metho
     t0 = time.perf_counter()
     try:
         d = mixsyn(problem.G, problem.W1, problem.W2, problem.W3, method=method, backoff=backoff)
-    except Exception as exc:  # a failing problem is a result of the comparison, not its end
+    except Exception as exc:  # noqa: BLE001 - a failing problem is a result of the comparison, not its end
         return MethodResult(problem.name, method, "error", math.nan, math.nan, -1, math.nan,
                             time.perf_counter() - t0, f"{type(exc).__name__}: {exc}")
     return MethodResult(
@@ -385,8 +385,16 @@ def compare(problems: Sequence[Problem | Mapping[str, Any]], *, backoff: float =
 
     Examples
     --------
-    >>> res = compare(load_problems("../shared/reference/problems.json"))   # doctest: +SKIP
-    >>> res.summary.max_rel_gamma_opt_diff, res.summary.speed_ratio          # doctest: +SKIP
+    The paper's Eq. 11 plant with its published weights (Sec. 4.4), in the problem-file format:
+
+    >>> paper = {"name": "paper", "G": {"num": [0.0119], "den": [1, 563.33, 1.809]},
+    ...          "W1": {"num": [0.09, 1], "den": [1, 0.2]}, "W2": {"num": [0.1], "den": [1]},
+    ...          "W3": {"num": [2.522], "den": [1, 0.23]}}
+    >>> res = compare([paper])
+    >>> [(r.method, r.status, round(r.gamma_opt, 4)) for r in res.results]
+    [('lmi', 'ok', 4.9748), ('riccati', 'ok', 4.9748)]
+    >>> bool(res.summary.max_rel_gamma_opt_diff < 1e-6)
+    True
     """
     probs = [p if isinstance(p, Problem) else problem_from_dict(p, default_name=f"problem{i}")
              for i, p in enumerate(problems)]
@@ -417,8 +425,8 @@ def format_table(result: CompareResult) -> str:
         f"both ok on {s.n_both_ok}/{s.n_problems} problems; relative gamma_opt difference: "
         f"median {s.median_rel_gamma_opt_diff:.3g}, max {s.max_rel_gamma_opt_diff:.3g}"
         + (f" ({s.worst_problem})" if s.worst_problem else ""),
-        f"LMI gamma_opt lower on {s.lmi_below_riccati}; achieved gamma median relative difference "
-        f"{s.median_rel_gamma_diff:.3g}",
+        (f"LMI gamma_opt lower on {s.lmi_below_riccati}; achieved gamma median relative difference "
+        f"{s.median_rel_gamma_diff:.3g}"),
         "failures: " + "; ".join(f"{m}: {', '.join(v) if v else 'none'}" for m, v in s.failures.items()),
         "median time: " + ", ".join(f"{m} {1e3 * t:.2f} ms" for m, t in s.median_time_s.items())
         + f"; speed ratio riccati/lmi {s.speed_ratio:.2f}",
@@ -430,8 +438,8 @@ def format_markdown(result: CompareResult, *, title: str = "LMI versus Riccati")
     """Render a :class:`CompareResult` as a Markdown section (table of both methods and the findings)."""
     s = result.summary
     lines = [f"## {title}", "",
-             "| problem | LMI status | LMI γ_opt | LMI γ | Riccati status | Riccati γ_opt | Riccati γ | "
-             "fastest pole LMI / Riccati (rad/s) |",
+             ("| problem | LMI status | LMI γ_opt | LMI γ | Riccati status | Riccati γ_opt | Riccati γ | "
+             "fastest pole LMI / Riccati (rad/s) |"),
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name, per in result.by_problem().items():
         lm, rc = per.get("lmi"), per.get("riccati")
@@ -445,8 +453,8 @@ def format_markdown(result: CompareResult, *, title: str = "LMI versus Riccati")
         f"- both methods verified (\"ok\") on {s.n_both_ok} of {s.n_problems} problems",
         f"- relative γ_opt difference where both are ok: median {s.median_rel_gamma_opt_diff:.3g}, "
         f"max {s.max_rel_gamma_opt_diff:.3g}" + (f" ({s.worst_problem})" if s.worst_problem else ""),
-        f"- LMI γ_opt strictly lower on {s.lmi_below_riccati}; achieved γ median relative difference "
-        f"{s.median_rel_gamma_diff:.3g}",
+        (f"- LMI γ_opt strictly lower on {s.lmi_below_riccati}; achieved γ median relative difference "
+        f"{s.median_rel_gamma_diff:.3g}"),
         "- not verified: " + "; ".join(f"{m}: {', '.join(v) if v else 'none'}" for m, v in s.failures.items()),
         "- median synthesis time: " + ", ".join(f"{m} {1e3 * t:.2f} ms" for m, t in s.median_time_s.items())
         + f" (Riccati/LMI time ratio {s.speed_ratio:.2f})",

@@ -30,8 +30,8 @@ import control
 import numpy as np
 
 from experiments.jsonsafe import jsonable
-from experiments.models.ehss import EHSSParams, operating_point, paper_plant
-from experiments.models.paper import paper_weights, tuned_weights
+from experiments.models.ehss import EHSSParams, operating_point
+from experiments.models.paper import paper_plant, paper_weights, tuned_weights
 from experiments.models.pid import tune_pid
 from experiments.simulation.closed_loop import Disturbance, Reference, SimulationResult, section53_disturbance, simulate
 from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
@@ -80,6 +80,8 @@ CONTROLLER_LABELS = {
     "pid": "PID (tune_pid)",
 }
 #: Frequencies (rad/s) of the loop-gain scan that finds max |L(jw)| (decades around the plant poles).
+#: Marks an attribute of the PID tuning that could not be evaluated (left out of the record).
+_NOT_REPORTED = object()
 _LOOP_SCAN = np.logspace(-5, 6, 2201)
 
 
@@ -508,8 +510,8 @@ def _case_dict(c: ControllerCase) -> dict[str, Any]:
                 continue
             try:
                 v = getattr(t, k)
-            except Exception:  # a property that cannot be evaluated is simply not reported
-                continue
+            except Exception:  # noqa: BLE001 - a property that cannot be evaluated is simply not reported
+                v = _NOT_REPORTED
             if isinstance(v, (bool, int, float, str)) or v is None:
                 tun[k] = v
         out["tuning"] = tun

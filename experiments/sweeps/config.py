@@ -259,7 +259,7 @@ def _tf_coeffs(w: Any, where: str) -> Any:
     try:
         tf = control.tf(w) if not isinstance(w, control.TransferFunction) else w
         num, den = tf.num[0][0], tf.den[0][0]
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
         raise ConfigError(f"{where}: not a SISO transfer function ({exc})") from None
     return tuple(float(c) for c in np.atleast_1d(num)), tuple(float(c) for c in np.atleast_1d(den))
 

@@ -190,7 +190,7 @@ def run_dask(task, points, config, client, chunk_size, on_point):
         for fut in as_completed(futures):
             try:
                 results = fut.result()
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
                 raise SweepWorkerError(
                     f"a Dask task failed ({error_text(exc)}); the finished points are stored: run again with --resume"
                 ) from None

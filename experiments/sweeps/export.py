@@ -303,11 +303,11 @@ def write_summary(s: SweepSummary, config: SweepConfig, path: Path, *, nominal: 
         "# Sweep summary",
         "",
         f"- configuration: `{config.source or '<dict>'}` (hash `{config.hash}`)",
-        f"- grid: {nb} bulk-modulus values × {nl} leakage values = {config.n_points} points; "
+        (f"- grid: {nb} bulk-modulus values × {nl} leakage values = {config.n_points} points; "
         f"βe {min(config.bulk_modulus):.4g}–{max(config.bulk_modulus):.4g} Pa, "
-        f"Ctm {min(config.leakage):.4g}–{max(config.leakage):.4g} m³/(s·Pa); base `{config.plant_base}`",
-        f"- design: methods {', '.join(config.methods)}; weights `{config.weights_name}`; "
-        f"backoff {config.backoff}",
+        f"Ctm {min(config.leakage):.4g}–{max(config.leakage):.4g} m³/(s·Pa); base `{config.plant_base}`"),
+        (f"- design: methods {', '.join(config.methods)}; weights `{config.weights_name}`; "
+        f"backoff {config.backoff}"),
         f"- points done: {s.points_done} of {s.points_total}; points with an error: {s.points_failed}",
         "",
         "## Redesign at each point",
@@ -329,11 +329,11 @@ def write_summary(s: SweepSummary, config: SweepConfig, path: Path, *, nominal: 
             "- relative γ_opt difference |γ_LMI − γ_Riccati| / γ_Riccati: "
             f"median {c.median_rel_gamma_opt_diff:.3g}, max {c.max_rel_gamma_opt_diff:.3g}"
             + (f" (point {_where(c.worst_problem)})" if c.worst_problem else ""),
-            f"- achieved γ, median relative difference: {c.median_rel_gamma_diff:.3g}; "
-            f"LMI γ_opt lower at {c.lmi_below_riccati} points",
+            (f"- achieved γ, median relative difference: {c.median_rel_gamma_diff:.3g}; "
+            f"LMI γ_opt lower at {c.lmi_below_riccati} points"),
             "- not ok: " + "; ".join(f"{m} at {len(v)} points" for m, v in c.failures.items()),
-            f"- speed: median LMI {1e3 * c.median_time_s['lmi']:.2f} ms, Riccati "
-            f"{1e3 * c.median_time_s['riccati']:.2f} ms (ratio Riccati/LMI {c.speed_ratio:.2f})",
+            (f"- speed: median LMI {1e3 * c.median_time_s['lmi']:.2f} ms, Riccati "
+            f"{1e3 * c.median_time_s['riccati']:.2f} ms (ratio Riccati/LMI {c.speed_ratio:.2f})"),
         ]
     if config.nominal_controller:
         lines += ["", "## Nominal controller on every point", ""]
@@ -342,8 +342,8 @@ def write_summary(s: SweepSummary, config: SweepConfig, path: Path, *, nominal: 
                          f"achieved γ {nominal.gamma:.6g}, order {nominal.controller_order}")
         lines += [
             f"- closed loop stable at {s.nominal_stable} of {s.points_done} points",
-            f"- phase margin min / median / max (finite): {_fmt3(s.nominal_pm_range, '.4g')} deg; "
-            f"no gain crossover (infinite margin) at {s.nominal_no_crossover} points",
+            (f"- phase margin min / median / max (finite): {_fmt3(s.nominal_pm_range, '.4g')} deg; "
+            f"no gain crossover (infinite margin) at {s.nominal_no_crossover} points"),
         ]
         if config.nonlinear:
             lines.append(f"- nonlinear step of {config.step_amplitude:g} N over {config.t_final:g} s: RMS error "

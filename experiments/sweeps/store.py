@@ -144,7 +144,7 @@ class SweepStore:
             os.close(self._lock_fd)  # closing the descriptor releases the flock
             self._lock_fd = None
 
-    def __enter__(self) -> SweepStore:
+    def __enter__(self) -> SweepStore:  # noqa: PYI034 - typing.Self needs Python 3.11; 3.10 is supported
         return self
 
     def __exit__(self, *exc: object) -> None:

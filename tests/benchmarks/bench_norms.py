@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 
-# single-threaded BLAS for tiny matrices, as in experiments/cli.py and tests/conftest.py
+# single-threaded BLAS for tiny matrices, as in experiments/cli/__init__.py and tests/conftest.py
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 

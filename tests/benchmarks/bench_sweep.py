@@ -33,9 +33,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from experiments.studies import bulk_leakage as sweep  # noqa: E402
-from experiments.sweeps import config as sweep_config  # noqa: E402
-from experiments.sweeps import engine as sweep_engine  # noqa: E402
+from experiments.studies import bulk_leakage as sweep
+from experiments.sweeps import config as sweep_config
+from experiments.sweeps import engine as sweep_engine
 
 try:
     import tomllib

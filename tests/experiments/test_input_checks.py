@@ -5,14 +5,12 @@ that breaks its own contract)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import control
 import numpy as np
 import pytest
 
-from experiments.cli import main
-from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
+from hinf_lmi.errors import InputError
 
 
 def test_nan_transfer_functions_fail_fast():

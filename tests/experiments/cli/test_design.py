@@ -78,8 +78,8 @@ def test_bad_problem_one_line_with_both_methods(tmp_path, capsys):
     f.write_text(json.dumps([bad]))
     assert main(["design", "--problem", str(f), "--method", "both"]) == 1
     err = capsys.readouterr().err.splitlines()
-    assert err == ["hinf-lmi design: huge: G's state-space realisation overflows: its coefficients span too many "
-                   "orders of magnitude for floating point; rescale G (change the time, force or length units)"]
+    assert err == [("hinf-lmi design: huge: G's state-space realisation overflows: its coefficients span too many "
+                   "orders of magnitude for floating point; rescale G (change the time, force or length units)")]
 
 
 def test_verification_failure_exit_status(tmp_path, capsys, reference_problems):

@@ -4,15 +4,9 @@ that breaks its own contract)."""
 
 from __future__ import annotations
 
-import dataclasses
-import math
-
-import control
-import numpy as np
 import pytest
 
 from experiments.cli import main
-from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
 
 
 @pytest.mark.parametrize("argv, err", [

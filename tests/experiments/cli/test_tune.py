@@ -3,24 +3,9 @@
 from __future__ import annotations
 
 import json
-import math
 
-import control
-import numpy as np
-import pytest
-
-from experiments.models.paper import TUNED_PARAMS, paper_plant_tf, paper_weights, tuned_weights
-from hinf_lmi.errors import ConfigError, InfeasibleError, InputError
-from weights.makeweight import makeweight
 from weights.tune import (
     SearchSpace,
-    TuneInfeasibleError,
-    TuneResult,
-    TuneSpec,
-    build_weights,
-    evaluate_weights,
-    step_metrics,
-    tune,
 )
 
 #: Budget of the re-run of tune in the tests (keeps the file well under the time budget).

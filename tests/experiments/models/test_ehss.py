@@ -9,11 +9,23 @@ import control
 import numpy as np
 import pytest
 
-from experiments.simulation import kernels as _sim_kernels
-from experiments.models.ehss import (ORIFICE_TRANSITION, EHSSParams, flow_coefficients, flow_saturated, jacobian,
-                                     linearize, nonlinear_system, operating_point, orifice_root, output, reduce_model,
-                                     rhs, scaled_realization)
+from experiments.models.ehss import (
+    ORIFICE_TRANSITION,
+    EHSSParams,
+    flow_coefficients,
+    flow_saturated,
+    jacobian,
+    linearize,
+    nonlinear_system,
+    operating_point,
+    orifice_root,
+    output,
+    reduce_model,
+    rhs,
+    scaled_realization,
+)
 from experiments.models.paper import PAPER_DEN, PAPER_NUM, paper_plant, paper_poles
+from experiments.simulation import kernels as _sim_kernels
 from hinf_lmi.errors import InputError, ParameterError
 
 #: Linear algebra on 2x2/4x4 matrices: round-off only (the issue asks for 1e-9 on Eq. 11).

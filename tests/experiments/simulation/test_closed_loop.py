@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -11,8 +12,15 @@ import pytest
 from experiments.models.ehss import EHSSParams, linearize
 from experiments.models.paper import paper_plant
 from experiments.models.pid import tune_pid
-from experiments.simulation.closed_loop import (Disturbance, Reference, SimulationResult, compute_metrics,
-                                  controller_statespace, section53_disturbance, simulate)
+from experiments.simulation.closed_loop import (
+    Disturbance,
+    Reference,
+    SimulationResult,
+    compute_metrics,
+    controller_statespace,
+    section53_disturbance,
+    simulate,
+)
 from experiments.simulation.reference import simulate_reference
 from hinf_lmi.errors import InputError, SimulationError
 
@@ -178,7 +186,7 @@ def test_controller_states_are_reported_in_the_given_coordinates(paper):
 def test_result_is_frozen_with_read_only_arrays(paper, pid_paper):
     res = simulate(paper, pid_paper, "step", 0.01, n_points=11)
     assert isinstance(res, SimulationResult)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         res.t = None  # type: ignore[misc]
     with pytest.raises(ValueError):
         res.F[0] = 1.0
@@ -240,7 +248,7 @@ RECORD_RTOL = 1e-12
 
 def _numpy_metrics(t, r, F, u, t0, r_final, step, band):
     """The step metrics by their definitions, in plain numpy (the compiled pass must agree)."""
-    trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))  # noqa: E731
+    trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
     e = r - F
     after = t >= t0
     dev = F[after] - r_final

@@ -20,11 +20,10 @@ import numpy as np
 import pytest
 
 from experiments.studies import bulk_leakage as sweep
-from experiments.sweeps import config as sweep_config
-from experiments.sweeps import engine as sweep_engine
-from experiments.sweeps.store import StoreLockedError, open_store, read_rows
 from experiments.studies.bulk_leakage import evaluate_point, run_sweep
+from experiments.sweeps import engine as sweep_engine
 from experiments.sweeps.config import COLUMN_NAMES, ROW_COLUMNS, grid_points, load_config, parse_config
+from experiments.sweeps.store import StoreLockedError, open_store, read_rows
 from hinf_lmi.errors import ConfigError, ParameterError
 
 try:
@@ -183,7 +182,7 @@ def test_evaluate_point_at_base_parameters(small_config):
     assert rows[0]["nominal_stable"] is True
     assert math.isclose(rows[0]["nominal_peak_s"], control.linfnorm(S)[0], rel_tol=MARGIN_RTOL)
     assert math.isclose(rows[0]["nominal_peak_s"], hinf_norm(S)[0], rel_tol=MARGIN_RTOL)
-    gm, pm, *_ = control.stability_margins(G * K)
+    _gm, pm, *_ = control.stability_margins(G * K)
     if math.isinf(pm):
         assert math.isinf(rows[0]["nominal_pm_deg"])
     else:
@@ -287,16 +286,16 @@ def test_store_is_transactional_and_never_overwrites(tmp_path):
         open_store(path, columns=ROW_COLUMNS, config_hash="h2", config_text="{}", resume=True)
     with open_store(path, columns=ROW_COLUMNS, config_hash="h1", config_text="{}", resume=True) as st:
         assert st.count() == 2 and st.integrity_ok()
-    with sqlite3.connect(path) as conn:
-        with pytest.raises(sqlite3.IntegrityError):  # the primary key itself forbids duplicates
-            conn.execute("INSERT INTO results (point, method, method_order) VALUES (0, 'lmi', 0)")
+    # the primary key itself forbids duplicates
+    with sqlite3.connect(path) as conn, pytest.raises(sqlite3.IntegrityError):
+        conn.execute("INSERT INTO results (point, method, method_order) VALUES (0, 'lmi', 0)")
 
 
 # ---------------------------------------------------------------------------------------------------------
 # command line: full run, kill -9 and resume, Dask
 # ---------------------------------------------------------------------------------------------------------
 def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], check=False, capture_output=True, text=True,
                           cwd=REPO, timeout=300, **kw)
 
 

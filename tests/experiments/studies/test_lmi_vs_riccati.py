@@ -159,7 +159,7 @@ def test_load_problems_errors(tmp_path):
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], check=False, capture_output=True, text=True,
                           cwd=REPO, timeout=300)
 
 

@@ -14,10 +14,10 @@ import control
 import numpy as np
 import pytest
 
-from experiments.studies import reproduction as rp
 from experiments.models.ehss import EHSSParams
 from experiments.models.paper import paper_plant
 from experiments.simulation.closed_loop import simulate
+from experiments.studies import reproduction as rp
 from weights.tune import TuneSpec
 
 #: The published problem's optimal gamma (issue 5, item 6), both by LMI and by Riccati.
