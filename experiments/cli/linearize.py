@@ -28,15 +28,8 @@ def linearize_report(model: str, force: float = 0.0, order: int = 2) -> dict[str
     import control
     import numpy as np
 
-    from experiments.models.ehss import (
-        PAPER_DEN,
-        PAPER_NUM,
-        linearize,
-        operating_point,
-        paper_plant,
-        reduce_model,
-        scaled_realization,
-    )
+    from experiments.models.ehss import linearize, operating_point, reduce_model, scaled_realization
+    from experiments.models.paper import PAPER_DEN, PAPER_NUM, paper_plant
 
     p = model_params(model)
     op = operating_point(p, force)

@@ -84,8 +84,7 @@ def cold_compile_seconds() -> float:
     """First call in a fresh interpreter with an empty numba cache (compilation included)."""
     code = (
         "import time, warnings; warnings.simplefilter('ignore'); t0 = time.perf_counter();\n"
-        "import control; from experiments.models.ehss import EHSSParams
-from experiments.models.paper import paper_plant;\n"
+        "import control; from experiments.models.ehss import EHSSParams;\n"
         "from experiments.simulation.closed_loop import simulate;\n"
         "K = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]);\n"
         "t1 = time.perf_counter(); simulate(EHSSParams.paper_calibrated(), K, 'step', 0.01);\n"
@@ -204,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
 
     t_import = time.perf_counter()
     from experiments.models.ehss import EHSSParams
-from experiments.models.paper import paper_plant
+    from experiments.models.paper import paper_plant
     from experiments.models.pid import tune_pid
     from experiments.simulation.closed_loop import Reference, simulate
     t_import = time.perf_counter() - t_import
