@@ -49,7 +49,11 @@ _CROSSOVER_RTOL = 1e-6
 
 @dataclass(frozen=True)
 class PIDLoopMargins:
-    """Margins of a SISO loop L = G C measured on a dense grid with root refinement.
+    """Margins of a SISO loop L = G C measured on a dense grid with root refinement (:func:`loop_margins`).
+
+    The PID tuning's own definitions, which differ from :class:`hinf_lmi.LoopMargins` (from
+    :func:`hinf_lmi.margins`): the *highest* gain crossover, the smallest phase margin over *all* gain
+    crossovers, and the gain margin over the phase crossovers with ``|L| < 1`` only.
 
     Attributes
     ----------

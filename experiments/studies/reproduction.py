@@ -130,7 +130,7 @@ class ControllerCase:
         The H-infinity design (None for the PID).
     weights : dict or None
         ``W1``, ``W2``, ``W3`` of an H-infinity design.
-    margins : LoopMargins
+    margins : hinf_lmi.LoopMargins
         :func:`hinf_lmi.margins` of the loop on Eq. 11.
     s0 : float
         |S(0)|, the fraction of a constant reference that stays as tracking error.
