@@ -1,5 +1,5 @@
-"""Tests of experiments.studies.bulk_leakage and experiments.sweeps.store: configuration, point evaluation, the transactional store
-(kill -9 and resume), local versus Dask execution, and the exported files."""
+"""Tests of experiments.studies.bulk_leakage: point evaluation, sweeps through the store (kill -9 and resume),
+local versus Dask execution, the command line and the exported files."""
 
 from __future__ import annotations
 
@@ -21,9 +21,8 @@ import pytest
 
 from experiments.studies import bulk_leakage as sweep
 from experiments.studies.bulk_leakage import evaluate_point, run_sweep
-from experiments.sweeps import engine as sweep_engine
-from experiments.sweeps.config import COLUMN_NAMES, ROW_COLUMNS, grid_points, load_config, parse_config
-from experiments.sweeps.store import StoreLockedError, open_store, read_rows
+from experiments.sweeps.config import COLUMN_NAMES, load_config, parse_config
+from experiments.sweeps.store import read_rows
 from hinf_lmi.errors import ConfigError, ParameterError
 
 try:
@@ -34,7 +33,6 @@ except ModuleNotFoundError:  # pragma: no cover
 REPO = Path(__file__).resolve().parents[3]
 CONFIGS = REPO / "experiments" / "configs"
 SMALL = CONFIGS / "sweep_small.toml"
-FULL = CONFIGS / "bulk_leakage.toml"
 
 #: Grid construction is plain floating-point arithmetic (linspace/geomspace).
 GRID_RTOL = 1e-12
@@ -61,100 +59,37 @@ def _small_data() -> dict:
 
 
 # ---------------------------------------------------------------------------------------------------------
-# configuration
-# ---------------------------------------------------------------------------------------------------------
-def test_shipped_configs_parse():
-    small = load_config(SMALL)
-    assert small.shape == (3, 3) and small.methods == ("lmi", "riccati") and small.weights_name == "paper"
-    ratios = np.diff(np.log(small.leakage))
-    assert np.allclose(ratios, ratios[0], rtol=GRID_RTOL)
-    cfg = load_config(FULL)
-    assert cfg.shape == (50, 50) and cfg.n_points == 2500 and cfg.weights_name == "tuned"
-    assert cfg.methods == ("lmi", "riccati") and cfg.nominal_controller and not cfg.nonlinear
-    assert math.isclose(cfg.bulk_modulus[0], 0.2e9, rel_tol=GRID_RTOL)
-    assert math.isclose(cfg.bulk_modulus[-1], 2.0e9, rel_tol=GRID_RTOL)
-    assert math.isclose(cfg.leakage[0], 1e-14, rel_tol=GRID_RTOL) and cfg.leakage_log
-    assert math.isclose(cfg.leakage[-1], 1e-11, rel_tol=GRID_RTOL)
-    pts = grid_points(cfg)
-    assert len(pts) == 2500 and [p["point"] for p in pts] == list(range(2500))
-    assert pts[51]["i_bulk"] == 1 and pts[51]["i_leak"] == 1
-
-
-def test_tuned_weights_come_from_designs(monkeypatch):
-    import types
-
-    import control
-
-    data = _small_data()
-    data["design"]["weights"] = "tuned"
-    fake = types.ModuleType("experiments.models.paper")
-    fake.tuned_weights = lambda: (control.tf([0.5, 2.0], [1.0, 0.01]), control.tf([0.2], [1.0]), None)
-    monkeypatch.setitem(sys.modules, "experiments.models.paper", fake)
-    cfg = parse_config(data)
-    assert cfg.weights_name == "tuned"
-    assert cfg.weights == (((0.5, 2.0), (1.0, 0.01)), ((0.2,), (1.0,)), None)
-    monkeypatch.setitem(sys.modules, "experiments.models.paper", None)  # import fails
-    with pytest.raises(ConfigError, match="experiments.models.paper.tuned_weights"):
-        parse_config(data)
-
-
-@pytest.mark.parametrize(
-    "edit, key",
-    [
-        (lambda d: d.update(extra={}), "extra"),
-        (lambda d: d["grid"].update(pressure=1.0), "pressure"),
-        (lambda d: d["grid"]["bulk_modulus"].update(step=1), "step"),
-        (lambda d: d["grid"]["bulk_modulus"].update(num=0), "grid.bulk_modulus.num"),
-        (lambda d: d["grid"]["bulk_modulus"].update(start=-1e9), "grid.bulk_modulus"),
-        (lambda d: d["grid"]["leakage"].update(start=0.0), "grid.leakage"),
-        (lambda d: d["grid"].update(leakage=[1e-12, "x"]), "grid.leakage[1]"),
-        (lambda d: d["grid"].update(leakage=[1e-12, 1e-12]), "repeats"),
-        (lambda d: d["design"].update(methods=["lmi", "hinfsyn"]), "hinfsyn"),
-        (lambda d: d["design"].update(methods=[]), "design.methods"),
-        (lambda d: d["design"].update(weights="best"), "design.weights"),
-        (lambda d: d["design"].update(weights={"W1": {"num": [1.0]}}), "design.weights.W1.den"),
-        (lambda d: d["design"].update(weights={"W2": 0.1}), "W1 is required"),
-        (lambda d: d["design"].update(backoff=0.9), "design.backoff"),
-        (lambda d: d["evaluate"].update(nonlinear="yes"), "evaluate.nonlinear"),
-        (lambda d: d["evaluate"].update(nominal_controller=False, nonlinear=True), "nominal_controller"),
-        (lambda d: d["evaluate"].update(t_final=0.0), "evaluate.t_final"),
-        (lambda d: d.update(plant={"base": "mine"}), "plant.base"),
-    ],
-)
-def test_bad_config_names_the_key(edit, key):
-    data = _small_data()
-    edit(data)
-    with pytest.raises(ConfigError) as info:
-        parse_config(data)
-    assert key in str(info.value)
-
-
-def test_bad_toml_file(tmp_path):
-    with pytest.raises(ConfigError, match="not valid TOML"):
-        load_config(_toml("[grid\nbulk_modulus = 1", tmp_path))
-    with pytest.raises(ConfigError, match="cannot read"):
-        load_config(tmp_path / "absent.toml")
-
-
-def test_config_hash_follows_content_not_form(tmp_path):
-    a = load_config(SMALL)
-    reformatted = "\n".join(line.split("#")[0] for line in SMALL.read_text().splitlines()) + "\n# comment\n"
-    b = load_config(_toml(reformatted, tmp_path))
-    assert a.hash == b.hash and a.source != b.source
-    data = _small_data()
-    data["grid"]["bulk_modulus"]["num"] = 4
-    assert parse_config(data).hash != a.hash
-    data = _small_data()
-    data["design"]["backoff"] = 1.02
-    assert parse_config(data).hash != a.hash
-
-
-# ---------------------------------------------------------------------------------------------------------
 # point evaluation
 # ---------------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def small_config():
     return load_config(SMALL)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# command line: full run, kill -9 and resume, Dask
+# ---------------------------------------------------------------------------------------------------------
+def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], check=False, capture_output=True, text=True,
+                          cwd=REPO, timeout=300, **kw)
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    proc = _cli("sweep", "--config", str(SMALL), "--out", str(out), "--workers", "2", "--json")
+    return out, proc
+
+
+def _points_stored(store: Path) -> int:
+    try:
+        conn = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
+        try:
+            return int(conn.execute("SELECT COUNT(DISTINCT point) FROM results").fetchone()[0])
+        finally:
+            conn.close()
+    except sqlite3.OperationalError:  # not created yet, or the tables are being created
+        return 0
 
 
 def test_evaluate_point_at_base_parameters(small_config):
@@ -244,68 +179,6 @@ def test_nonlinear_step_metrics_are_recorded(tmp_path):
     assert "nonlinear step of 500 N" in (tmp_path / "nl" / "summary.md").read_text()
 
 
-def test_blas_threads_are_limited_and_restored():
-    import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS next to numpy's)
-
-    before = sweep_engine.limit_blas_threads(1)
-    if not before:
-        pytest.skip("no OpenBLAS found in /proc/self/maps (not Linux, or another BLAS)")
-    try:
-        assert set(sweep_engine.limit_blas_threads(1).values()) == {1}
-    finally:
-        sweep_engine.restore_blas_threads(before)
-    assert sweep_engine.limit_blas_threads(1) == before
-    sweep_engine.restore_blas_threads(before)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# store
-# ---------------------------------------------------------------------------------------------------------
-def _row(point: int, method: str, order: int, g: float) -> dict:
-    return {"point": point, "method": method, "method_order": order, "status": "ok", "gamma_opt": g,
-            "gamma": float("nan"), "stable": True}
-
-
-def test_store_is_transactional_and_never_overwrites(tmp_path):
-    path = tmp_path / "sweep.sqlite"
-    with open_store(path, columns=ROW_COLUMNS, config_hash="h1", config_text="{}", resume=False) as st:
-        assert st._conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-        assert st.write_point([_row(0, "lmi", 0, 1.0), _row(0, "riccati", 1, 1.5)]) == 2
-        assert st.write_point([_row(0, "lmi", 0, 9.0), _row(0, "riccati", 1, 9.5)]) == 0
-        with pytest.raises(ConfigError, match="bogus"):
-            st.write_point([_row(1, "lmi", 0, 2.0), dict(_row(1, "riccati", 1, 2.5), bogus=1)])
-        assert st.completed_points() == {0}  # the half-bad point wrote nothing
-        rows = st.rows()
-        assert [(r["method"], r["gamma_opt"], r["gamma"], r["stable"]) for r in rows] == [
-            ("lmi", 1.0, None, 1), ("riccati", 1.5, None, 1)]
-        with pytest.raises(StoreLockedError, match="another sweep"):
-            open_store(path, columns=ROW_COLUMNS, config_hash="h1", config_text="{}", resume=True)
-    with pytest.raises(ConfigError, match="--resume"):
-        open_store(path, columns=ROW_COLUMNS, config_hash="h1", config_text="{}", resume=False)
-    with pytest.raises(ConfigError, match="different configuration"):
-        open_store(path, columns=ROW_COLUMNS, config_hash="h2", config_text="{}", resume=True)
-    with open_store(path, columns=ROW_COLUMNS, config_hash="h1", config_text="{}", resume=True) as st:
-        assert st.count() == 2 and st.integrity_ok()
-    # the primary key itself forbids duplicates
-    with sqlite3.connect(path) as conn, pytest.raises(sqlite3.IntegrityError):
-        conn.execute("INSERT INTO results (point, method, method_order) VALUES (0, 'lmi', 0)")
-
-
-# ---------------------------------------------------------------------------------------------------------
-# command line: full run, kill -9 and resume, Dask
-# ---------------------------------------------------------------------------------------------------------
-def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], check=False, capture_output=True, text=True,
-                          cwd=REPO, timeout=300, **kw)
-
-
-@pytest.fixture(scope="module")
-def local_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("local")
-    proc = _cli("sweep", "--config", str(SMALL), "--out", str(out), "--workers", "2", "--json")
-    return out, proc
-
-
 def test_cli_sweep_outputs(local_run, small_config):
     out, proc = local_run
     assert proc.returncode == 0, proc.stderr
@@ -346,17 +219,6 @@ def test_cli_refuses_existing_and_different_config(local_run, tmp_path, small_co
     proc = _cli("sweep", "--config", str(other), "--out", str(out), "--resume", "--workers", "0")
     assert proc.returncode == 2 and "different configuration" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
-
-
-def _points_stored(store: Path) -> int:
-    try:
-        conn = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
-        try:
-            return int(conn.execute("SELECT COUNT(DISTINCT point) FROM results").fetchone()[0])
-        finally:
-            conn.close()
-    except sqlite3.OperationalError:  # not created yet, or the tables are being created
-        return 0
 
 
 def test_kill_9_then_resume_loses_and_duplicates_nothing(tmp_path):
