@@ -38,8 +38,8 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
+from experiments.checks import check_finite_tf
 from hinf_lmi.errors import InputError
-from hinf_lmi.plant import check_finite_tf
 
 __all__ = ["PIDLoopMargins", "PIDResult", "loop_margins", "pid_statespace", "tune_pid"]
 

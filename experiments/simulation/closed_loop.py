@@ -34,6 +34,7 @@ from typing import Any, Literal
 import control
 import numpy as np
 
+from experiments.checks import check_finite_tf
 from experiments.jsonsafe import json_number
 from experiments.models.ehss import ORIFICE_TRANSITION, EHSSParams, linearize
 from experiments.simulation import kernels
@@ -70,7 +71,6 @@ from experiments.simulation.layout import (
 )
 from experiments.simulation.signals import Disturbance, Reference, section53_disturbance
 from hinf_lmi.errors import InputError, SimulationError
-from hinf_lmi.plant import check_finite_tf
 
 __all__ = [
     "ATOL_FACTOR",

@@ -246,7 +246,7 @@ def test_load_input_enters_the_motion_equation(physical):
 
 
 def test_balanced_reduction_respects_its_error_bound(physical):
-    from hinf_lmi.norms import hinf_norm
+    from hinf_lmi import hinf_norm
 
     G = linearize(physical)
     for method in ("truncate", "matchdc"):
