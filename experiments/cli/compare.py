@@ -11,6 +11,7 @@ import json
 import sys
 
 from experiments.cli.args import backoff_arg, out_file_arg
+from experiments.jsonsafe import jsonable
 
 __all__ = ["register"]
 
@@ -27,8 +28,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.json:
         for name, per in result.by_problem().items():
             line = {"name": name, **{m: r.to_dict() for m, r in per.items()}}
-            print(json.dumps(line))
-        print(json.dumps({"summary": result.summary.to_dict()}))
+            print(json.dumps(jsonable(line)))
+        print(json.dumps(jsonable({"summary": result.summary.to_dict()})))
     else:
         print(format_table(result))
     fails = result.summary.failures

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import warnings
 from typing import Any
@@ -17,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli.args import backoff_arg, statespace_json
+from experiments.jsonsafe import json_number, jsonable
 from experiments.studies.lmi_vs_riccati import problem_from_dict, read_problem_file
 from hinf_lmi.errors import HinfLmiError, InputError, UnsupportedProblemError
 
@@ -28,8 +28,8 @@ def design_record(name: str, d: Any) -> dict:
         "name": name,
         "method": d.method,
         "status": d.status,
-        "gamma_opt": d.gamma_opt,
-        "gamma": d.gamma if math.isfinite(d.gamma) else None,
+        "gamma_opt": json_number(d.gamma_opt),
+        "gamma": json_number(d.gamma),
         "stable": bool(d.stable),
         "controller": statespace_json(K),
         "controller_order": int(d.controller_order),
@@ -80,7 +80,7 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"hinf-lmi design: {name} ({m}): controller failed verification ({d.status}): "
                       f"{d.diagnostics.get('verification', '')}", file=sys.stderr)
             if args.json:
-                print(json.dumps(design_record(name, d)))
+                print(json.dumps(jsonable(design_record(name, d))))
             else:
                 print(f"{name:12s} {m:8s} {d.status:10s} {d.gamma_opt:12.7g} {d.gamma:12.7g} "
                       f"{d.controller_order:5d} {d.max_controller_pole:10.3g} {d.timings['total'] * 1e3:8.1f}")

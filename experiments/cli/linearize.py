@@ -13,6 +13,7 @@ import json
 from typing import Any
 
 from experiments.cli.args import model_params, positive_int_arg, statespace_json
+from experiments.jsonsafe import jsonable
 
 __all__ = ["linearize_report", "register"]
 
@@ -81,7 +82,7 @@ def _fmt_matrix(name: str, m: list[list[float]]) -> str:
 def _cmd_linearize(args: argparse.Namespace) -> int:
     rep = linearize_report(args.model, args.force, args.order)
     if args.json:
-        print(json.dumps(rep, indent=2))
+        print(json.dumps(jsonable(rep), indent=2))
         return 0
     op = rep["operating_point"]
     lines = [

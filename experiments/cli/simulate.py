@@ -17,7 +17,7 @@ import time
 from typing import Any
 
 from experiments.cli.args import design_plant, model_params, out_file_arg, positive_arg, statespace_json
-from experiments.jsonsafe import json_number
+from experiments.jsonsafe import json_number, jsonable
 
 __all__ = ["design_controller", "register", "run_simulation", "write_csv"]
 
@@ -144,7 +144,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "out": args.out,
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(jsonable(summary), indent=2))
         return 0
     m = res.metrics
     print(f"{args.model} model ({'linearized' if res.linear else 'nonlinear'}), "

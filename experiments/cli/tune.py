@@ -14,7 +14,7 @@ import time
 from typing import Any
 
 from experiments.cli.args import statespace_json
-from experiments.jsonsafe import json_number
+from experiments.jsonsafe import json_number, jsonable
 
 
 def _plant(name: str) -> Any:
@@ -53,8 +53,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     except TuneInfeasibleError as exc:
         if args.json:
             best = exc.best or {}
-            print(json.dumps({"error": str(exc), "closest_requirement": exc.closest_requirement,
-                              "best_params": best.get("params"), "candidates": len(exc.candidates)}))
+            print(json.dumps(jsonable({"error": str(exc), "closest_requirement": exc.closest_requirement,
+                                       "best_params": best.get("params"), "candidates": len(exc.candidates)})))
         print(f"hinf-lmi tune: error: {exc}", file=sys.stderr)
         return 1
     elapsed = time.perf_counter() - t0
@@ -74,7 +74,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
                        for p in res.pareto],
             "timings": res.timings, "time_s": elapsed,
         }
-        print(json.dumps(out))
+        print(json.dumps(jsonable(out)))
         return 0
     p = res.params
     print(f"tune ({args.plant} plant): {res.n_feasible}/{len(res.candidates)} candidates meet the spec "
