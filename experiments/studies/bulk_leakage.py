@@ -357,7 +357,7 @@ def _execute(store: SweepStore, config: SweepConfig, ctx: SweepContext, pool, cl
              chunk_size: int | None, progress: bool, export_files: bool):
     """Compute the points missing from the store, writing each point as it arrives."""
     if ctx.nominal is not None and "nominal" not in store.meta():
-        store.set_meta("nominal", json.dumps(_design_record(ctx.nominal)))
+        store.set_meta("nominal", json.dumps(jsonable(_design_record(ctx.nominal))))
     done = store.completed_points()
     missing = [p for p in grid_points(config) if p["point"] not in done]
     failed_before = _count_failed(store)
