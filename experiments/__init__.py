@@ -101,7 +101,7 @@ _EXPORTS = {
     "jacobian": "experiments.models.ehss",
     "json_number": "experiments.jsonsafe",
     "jsonable": "experiments.jsonsafe",
-    "limit_blas_threads": "experiments.sweeps.engine",
+    "limit_blas_threads": "hinf_lmi.parallel",
     "linearize": "experiments.models.ehss",
     "load_config": "experiments.sweeps.config",
     "load_problems": "experiments.studies.lmi_vs_riccati",

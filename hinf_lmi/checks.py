@@ -67,7 +67,7 @@ def check_tf(sys: Any, name: str) -> None:
     >>> check_tf(ct.tf([1e300], [1, 1]), "G")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    hinf_lmi.errors.InputError: G's state-space realisation overflows: ... rescale the model ...
+    hinf_lmi.errors.InputError: G's state-space realisation overflows: ... rescale G ...
     """
     check_finite_tf(sys, name)
     for i, j, num, den in _entries(sys):
@@ -86,6 +86,5 @@ def check_tf(sys: Any, name: str) -> None:
         big = float(max(np.max(np.abs(num)) if num.size else 0.0, np.max(np.abs(den)))) / abs(float(den[0]))
         if big > MAX_COEFFICIENT:
             raise InputError(
-                f"{where}'s state-space realisation overflows: it has a coefficient of magnitude {big:.3g} (relative "
-                f"to the leading denominator coefficient), beyond {MAX_COEFFICIENT:.3g}: rescale the model (choose "
-                "other units for its input, output or time)")
+                f"{where}'s state-space realisation overflows: its coefficients span too many orders of magnitude "
+                f"for floating point; rescale {name} (change the time, force or length units)")

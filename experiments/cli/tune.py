@@ -1,4 +1,4 @@
-"""Sub-command ``hinf-lmi tune`` (issue 4, item 6): automatic weight search, :func:`weights.tune.tune`.
+"""Sub-command ``hinf-lmi tune``: automatic weight search, :func:`weights.tune.tune`.
 
 ``--plant paper`` is the seed paper's Eq. 11; ``--plant physical`` the 4-state linearization of the
 physical EHSS model (:meth:`experiments.models.ehss.EHSSParams.alleyne_hedrick` at zero force).  Heavy modules are

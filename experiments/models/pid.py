@@ -38,7 +38,7 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
-from experiments.checks import check_finite_tf
+from hinf_lmi import check_finite_tf
 from hinf_lmi.errors import InputError
 
 __all__ = ["PIDLoopMargins", "PIDResult", "loop_margins", "pid_statespace", "tune_pid"]

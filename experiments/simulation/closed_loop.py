@@ -2,8 +2,8 @@
 
 The loop is the paper's Fig. 3/6 with the controller acting on the tracking error,
 :math:`u = K(r - F)` (paper Eq. 13), around either the nonlinear model of
-:mod:`experiments.models.ehss` (paper Eq. 6, corrected) or its linearization.  Signals (references, the load and Sec. 5.3
-disturbances) are defined in :mod:`experiments.simulation.signals`; the loop adds
+:mod:`experiments.models.ehss` (paper Eq. 6, corrected) or its linearization.  Signals (references, the load and
+Sec. 5.3 disturbances) are defined in :mod:`experiments.simulation.signals`; the loop adds
 
 * an optional valve-input saturation (the plant input is :math:`\\mathrm{sat}(u) + d`);
 * an optional digital controller (``sample_time``): the controller is discretized (Tustin by
@@ -34,7 +34,6 @@ from typing import Any, Literal
 import control
 import numpy as np
 
-from experiments.checks import check_finite_tf
 from experiments.jsonsafe import json_number
 from experiments.models.ehss import ORIFICE_TRANSITION, EHSSParams, linearize
 from experiments.simulation import kernels
@@ -70,6 +69,7 @@ from experiments.simulation.layout import (
     saturation_vector,
 )
 from experiments.simulation.signals import Disturbance, Reference, section53_disturbance
+from hinf_lmi import check_finite_tf
 from hinf_lmi.errors import InputError, SimulationError
 
 __all__ = [

@@ -19,8 +19,8 @@ thousands of implicit steps, each with several right-hand-side and linear-solve 
 Python the interpreter overhead per call (tens of microseconds) dominates by two orders of
 magnitude.  The layouts of the packed arrays are declared in :mod:`experiments.simulation.layout`; the model
 (:func:`experiments.models.ehss.eq6_derivatives`, :func:`~experiments.models.ehss.eq6_jacobian`,
-:func:`~experiments.models.ehss.orifice_root`) and the reference (:func:`experiments.simulation.signals.reference_value`)
-are the plain-Python definitions, compiled here.
+:func:`~experiments.models.ehss.orifice_root`) and the reference
+(:func:`experiments.simulation.signals.reference_value`) are the plain-Python definitions, compiled here.
 """
 
 from __future__ import annotations
@@ -214,8 +214,8 @@ def _signals(t, z, tmid, uhold, P):
 def loop_signals(t, z, tmid, uhold, P, aux):
     """The recorded signals (``aux`` = [r, F_measured, u, d, 0, input_saturated]) without the right-hand side.
 
-    The flow-clamp flag (``aux[AUX_FLOW_CLAMPED]`` of :func:`_rhs`) is not evaluated here: the caller derives it from the
-    recorded states, vectorised (testing it per output point cost more than the rest of the recording).
+    The flow-clamp flag (``aux[AUX_FLOW_CLAMPED]`` of :func:`_rhs`) is not evaluated here: the caller derives it from
+    the recorded states, vectorised (testing it per output point cost more than the rest of the recording).
     """
     r, _, f_meas, _, us, d, _, _, sat_hit, _ = _signals(t, z, tmid, uhold, P)
     aux[AUX_R] = r

@@ -15,8 +15,8 @@ and on the nonlinear model with the Sec. 5.3 state-dependent input disturbance
 (:func:`experiments.simulation.closed_loop.section53_disturbance`, Figs. 13-14).  :func:`reproduce` returns one frozen
 :class:`ReproductionResult` holding every design, simulation and metric, plus the evidence for the
 seed's inconsistencies; :meth:`ReproductionResult.to_dict` is the JSON-ready form that
-:mod:`experiments.studies.reproduction_report` writes as ``metrics.json`` and from which every number of ``REPORT.md`` is
-taken.  No file I/O happens here.
+:mod:`experiments.studies.reproduction_report` writes as ``metrics.json`` and from which every number of
+``REPORT.md`` is taken.  No file I/O happens here.
 """
 
 from __future__ import annotations
@@ -323,7 +323,7 @@ def design_cases(G: Any = None, *, progress: Callable[[str], None] | None = None
     timings["tuned"] = time.perf_counter() - t0
     say(f"designed tuned: gamma_opt = {d.gamma_opt:.6g}, status {d.status} ({timings['tuned']:.2f} s)")
     t0 = time.perf_counter()
-    # the PID gets the same input budget as the tuned H-infinity design (issue 3, item 6)
+    # the PID gets the same input budget as the tuned H-infinity design
     step = Reference("step", FORCE_AMPLITUDE, 1.0)
     u_max = simulate(G, cases["tuned"].K, step, PID_BUDGET_HORIZON, rtol=LTI_RTOL).metrics.peak_u
     tuning = tune_pid(G, u_max=float(u_max), step_amplitude=FORCE_AMPLITUDE)
@@ -595,11 +595,8 @@ def _result_dict(r: ReproductionResult) -> dict[str, Any]:
 
 def _spec_dict() -> dict[str, float]:
     """The paper's goals as the tuning spec states them (:class:`weights.tune.TuneSpec` defaults)."""
-    try:
-        from weights.tune import TuneSpec
-    except ImportError:  # the verdict thresholds of issue 4, item 4, until weights.tune exists
-        return {"gamma_max": 1.0, "gm_min_db": 6.0, "pm_min_deg": 45.0, "s0_max": 0.01,
-                "overshoot_max": 0.05}
+    from weights.tune import TuneSpec
+
     t = TuneSpec()
     return {"gamma_max": t.gamma_max, "gm_min_db": t.gm_min_db, "pm_min_deg": t.pm_min_deg,
             "s0_max": t.s0_max, "overshoot_max": t.overshoot_max}

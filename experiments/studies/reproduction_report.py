@@ -402,7 +402,8 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
     L += ["## Inconsistencies of the seed", "",
           "### Nonphysical flow constants", "",
           (f"* The paper prints α = 4A βe/Vt = {_fmt(c['paper_alpha'])} Pa/m; the physical value "
-          f"(Alleyne & Hedrick) is {_fmt(c['physical_alpha'])} Pa/m, {_fmt(c['alpha_ratio_physical_over_paper'], '.3g')}"
+          f"(Alleyne & Hedrick) is {_fmt(c['physical_alpha'])} Pa/m, "
+          f"{_fmt(c['alpha_ratio_physical_over_paper'], '.3g')}"
           f" times larger. With the same βe and A, the paper's α implies a volume Vt = "
           f"{_fmt(c['implied_Vt_m3'], '.3g')} m³ (physical: {_fmt(c['physical_Vt_m3'], '.3g')} m³)."),
           (f"* It prints β = 4 Ctm βe/Vt = {_fmt(c['paper_beta'])} 1/s, a pressure time constant of "
@@ -415,7 +416,8 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
           "",
           "### The output matrix y = [1 0 1 0] x", "",
           (f"At a steady {_fmt(o['force_N'])} N on the physical (mass-load) model, x1 = "
-          f"{_fmt(o['x1_position_m'], '.4g')} m and x3 = {_fmt(o['x3_pressure_Pa'], '.4g')} Pa: the paper's y = x1 + x3 = "
+          f"{_fmt(o['x1_position_m'], '.4g')} m and x3 = {_fmt(o['x3_pressure_Pa'], '.4g')} Pa: the paper's "
+          "y = x1 + x3 = "
           f"{_fmt(o['paper_y_value'], '.6g')} adds metres to pascals (the pressure term is "
           f"{_fmt(o['pressure_over_position_term'], '.3g')} times the position term) and is "
           f"{_fmt(o['paper_y_over_force'], '.4g')} times the force F = A x3 = {_fmt(o['true_force_N'], '.6g')} N. "
@@ -434,7 +436,8 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
               (f"* W2 = {_fmt(w['W2'])} bounds \\|KS\\| ≤ γ/W2 = {_fmt(w['KS_bound'], '.4g')}, while the plant's DC "
               f"gain is only {_fmt(w['plant_dc_gain'], '.4g')} N per unit of u; the loop gain reaches at most "
               f"{_fmt(w['loop_gain_max'], '.3g')} (crossover found: {_fmt(w['has_gain_crossover'])})."),
-              (f"* W3 = {_tf_text(d['controllers']['published']['weights']['W3'])} is low-pass (\\|W3(0)\\| = {_fmt(w['W3_dc'], '.4g')}, \\|W3(∞)\\| = "
+              (f"* W3 = {_tf_text(d['controllers']['published']['weights']['W3'])} is low-pass "
+               f"(\\|W3(0)\\| = {_fmt(w['W3_dc'], '.4g')}, \\|W3(∞)\\| = "
               f"{_fmt(w['W3_hf_gain'])}): a weight on T must grow at high frequency to bound T there."), ""]
     # ---- figures
     if figures:

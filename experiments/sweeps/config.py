@@ -23,6 +23,7 @@ from typing import Any
 import control
 import numpy as np
 
+from hinf_lmi import method_names
 from hinf_lmi.errors import ConfigError
 
 try:  # Python >= 3.11
@@ -30,8 +31,8 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-#: Synthesis methods a sweep may request.
-METHODS = ("lmi", "riccati")
+#: Synthesis methods a sweep may request: every method of hinf_lmi's registry.
+METHODS = method_names()
 
 #: Named base parameter sets of :class:`experiments.models.ehss.EHSSParams` (classmethod names).
 PLANT_BASES = ("paper_calibrated", "alleyne_hedrick")

@@ -14,9 +14,9 @@ import multiprocessing
 import os
 import sys
 import time
-from collections.abc import Mapping
 
 from hinf_lmi.errors import ConfigError, HinfLmiError
+from hinf_lmi.parallel import limit_blas_threads, restore_blas_threads
 
 #: Default largest number of points per task handed to a worker.
 MAX_CHUNK = 16
@@ -38,69 +38,6 @@ def chunks(points: list, size: int) -> list[list]:
 def auto_chunk(n_points: int, n_workers: int) -> int:
     # about 4 tasks per worker for load balance, at most MAX_CHUNK points (progress, kill -9 loses <= a task)
     return max(1, min(MAX_CHUNK, math.ceil(n_points / (4 * max(n_workers, 1)))))
-
-
-#: Entry points (setter, getter) of the thread count of an OpenBLAS build: plain, scipy-openblas, 64-bit.
-_OPENBLAS_API = (
-    ("openblas_set_num_threads", "openblas_get_num_threads"),
-    ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
-    ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"),
-)
-
-
-def limit_blas_threads(n: int = 1) -> dict[str, int]:
-    """Set every OpenBLAS loaded in this process to ``n`` threads; return the previous count of each.
-
-    Sweep matrices are tiny (a few states), so BLAS threads never pay off, and with one worker process per
-    core OpenBLAS's spinning threads oversubscribe the machine: measured here, a 100-point sweep on 2 workers
-    took 0.8 s with single-threaded BLAS and from 2.5 to 28 s without.  numpy, scipy, slycot and scs each
-    bundle their own OpenBLAS, so every one mapped into the process is set (Linux: found in /proc/self/maps;
-    elsewhere this does nothing — set ``OPENBLAS_NUM_THREADS=1`` in the environment instead).
-
-    Parameters
-    ----------
-    n : int
-        Threads per library.  ``{path: count}`` as returned restores the previous state via
-        :func:`restore_blas_threads`.
-
-    Returns
-    -------
-    dict of str to int
-        Previous thread count of each library set, by path.
-    """
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = {line.split()[-1] for line in fh if "openblas" in line.rsplit("/", 1)[-1].lower()}
-    except OSError:
-        return {}
-    previous: dict[str, int] = {}
-    for path in sorted(paths):
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for set_name, get_name in _OPENBLAS_API:
-            setter, getter = getattr(lib, set_name, None), getattr(lib, get_name, None)
-            if setter is not None and getter is not None:
-                previous[path] = int(getter())
-                setter(ctypes.c_int(n))
-                break
-    return previous
-
-
-def restore_blas_threads(previous: Mapping[str, int]) -> None:
-    """Undo :func:`limit_blas_threads` (give it the dict it returned)."""
-    import ctypes
-
-    for path, count in previous.items():
-        lib = ctypes.CDLL(path)
-        for set_name, _ in _OPENBLAS_API:
-            setter = getattr(lib, set_name, None)
-            if setter is not None:
-                setter(ctypes.c_int(count))
-                break
 
 
 def _worker_init(parent_pid: int) -> None:

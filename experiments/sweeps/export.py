@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.studies.lmi_vs_riccati import CompareSummary, summarize
+from experiments.agreement import CompareSummary, summarize
 from experiments.sweeps.config import COLUMN_NAMES, ROW_COLUMNS, SweepConfig, point_failed
 
 #: Columns of ``results.csv`` (the store's, without the internal ordering column).

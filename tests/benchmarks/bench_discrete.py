@@ -28,13 +28,11 @@ import control as ct
 
 warnings.filterwarnings("ignore")
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from test_discrete import read_sb10dd
 
 import hinf_lmi
 from hinf_lmi.discrete import hinfsyn_discrete, mixsyn_discrete
 from hinf_lmi.export import discretize_controller, export_c, write_export
+from tests.hinf_lmi.test_discrete import read_sb10dd
 
 REPEATS = 21
 

@@ -120,7 +120,7 @@ def main() -> int:
         runs: dict[int, list[tuple[sweep.SweepResult, float]]] = {1: [], 2: []}
         for _ in range(args.repeats):  # interleaved, so that a change of machine load hits both alike
             for w in (1, 2):
-                runs[w].append(_cores_used(lambda: _run(cfg, w, tmp, export=False)))
+                runs[w].append(_cores_used(lambda w=w: _run(cfg, w, tmp, export=False)))
         rates = {}
         for w in (1, 2):
             rates[w] = statistics.median(r.points_per_s for r, _ in runs[w])

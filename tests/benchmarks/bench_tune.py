@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         nfeas.append(res.n_feasible)
     wall = statistics.median(walls)
     n = args.candidates
-    print(f"tune: {n} candidates, median wall {wall:.2f} s over {args.repeats} repeat(s) -> {n / wall:.1f} candidates/s "
+    print(f"tune: {n} candidates, median wall {wall:.2f} s over {args.repeats} repeat(s) -> "
+          f"{n / wall:.1f} candidates/s "
           f"({1e3 * wall / n:.1f} ms/candidate); feasible {nfeas}")
     parts = {k: statistics.median(s[k] for s in splits) for k in ("synthesis", "verification", "step")}
     busy = sum(parts.values())

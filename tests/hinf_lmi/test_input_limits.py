@@ -50,7 +50,7 @@ def test_degree_limit_names_the_limit_and_the_way_round_it():
 
 
 def test_huge_coefficient_asks_for_rescaling_not_a_cancellation():
-    with pytest.raises(InputError, match="rescale the model") as info:
+    with pytest.raises(InputError, match="rescale G") as info:
         mixsyn(ct.tf([1e300], [1, 1]), W1, 0.1)
     assert "cancellation" not in str(info.value)
 

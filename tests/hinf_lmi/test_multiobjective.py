@@ -186,7 +186,7 @@ def test_weighted_and_nu_bounded_objectives_with_region():
 
 
 def test_tuned_weights():
-    from experiments.designs import paper_plant_tf, tuned_weights
+    from experiments.models.paper import paper_plant_tf, tuned_weights
 
     w = tuned_weights()
     G = paper_plant_tf()

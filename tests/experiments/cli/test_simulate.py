@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 
 import numpy as np
@@ -51,8 +50,6 @@ def test_simulate_physical_linear_with_load_and_saturation(capsys):
     assert d["disturbance"]["load_force"] == 200.0 and d["disturbance"]["load_time"] == 0.05
 
 
-@pytest.mark.skipif(importlib.util.find_spec("hinf_lmi.synthesis") is None,
-                    reason="hinf_lmi.mixsyn (issue 2) is not available yet")
 def test_simulate_hinf_uses_the_paper_design(capsys):
     d = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "hinf", "--duration",
                            "1", "--json"])

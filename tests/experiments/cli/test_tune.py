@@ -1,4 +1,4 @@
-"""Tests of the automatic weight search (weights.tune), the stored designs and ``hinf-lmi tune`` (issue 4)."""
+"""Tests of the automatic weight search (weights.tune), the stored designs and ``hinf-lmi tune``."""
 
 from __future__ import annotations
 

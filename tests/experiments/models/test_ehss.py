@@ -28,7 +28,7 @@ from experiments.models.paper import PAPER_DEN, PAPER_NUM, paper_plant, paper_po
 from experiments.simulation import kernels as _sim_kernels
 from hinf_lmi.errors import InputError, ParameterError
 
-#: Linear algebra on 2x2/4x4 matrices: round-off only (the issue asks for 1e-9 on Eq. 11).
+#: Linear algebra on 2x2/4x4 matrices: round-off only (Eq. 11 is required to 1e-9).
 EQ11_RTOL = 1e-9
 #: Exact formulas evaluated in floating point (a few ulps).
 FORMULA_RTOL = 1e-12

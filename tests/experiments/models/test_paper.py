@@ -1,4 +1,4 @@
-"""Tests of the automatic weight search (weights.tune), the stored designs and ``hinf-lmi tune`` (issue 4)."""
+"""Tests of the paper's weight sets: the published ones and the stored tuned ones."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_build_weights_shapes():
 
 def test_paper_weights_are_the_published_ones():
     w = paper_weights()
-    ref = makeweight(5, 0.984, 0.09)  # the paper's W1 is makeweight(5, 0.984, 0.09) (issue 4, item 1)
+    ref = makeweight(5, 0.984, 0.09)  # the paper's W1 is makeweight(5, 0.984, 0.09)
     np.testing.assert_allclose(w["W1"].num[0][0], ref.num[0][0], atol=COEF_TOL)
     np.testing.assert_allclose(w["W1"].den[0][0], ref.den[0][0], atol=COEF_TOL)
     np.testing.assert_allclose(w["W3"].num[0][0], [2.522])
@@ -62,7 +62,7 @@ def test_stored_tuned_weights_meet_the_spec():
 
 
 def test_tune_meets_the_spec_on_the_physical_model():
-    """Issue 4 item 4, physical half: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
+    """The physical model: the 4-state linearized EHSS (Alleyne-Hedrick set) gets a verified design
     meeting every requirement, through the parallel search (a named StateSpace plant, which does not pickle)."""
     from experiments.models import ehss
 

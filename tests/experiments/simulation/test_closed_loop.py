@@ -25,7 +25,7 @@ from experiments.simulation.reference import simulate_reference
 from hinf_lmi.errors import InputError, SimulationError
 
 #: Compiled Radau (rtol 1e-8) against solve_ivp Radau (rtol 1e-10): both are ODE solutions; the
-#: issue's accuracy requirement is 1e-6 relative RMS in force.
+#: accuracy requirement is 1e-6 relative RMS in force.
 ODE_RTOL = 1e-6
 #: The linear loop against python-control's exact (matrix-exponential) step response.
 LTI_RTOL = 1e-6

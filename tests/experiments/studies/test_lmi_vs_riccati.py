@@ -1,4 +1,5 @@
-"""Tests of experiments.studies.lmi_vs_riccati: LMI and Riccati side by side, agreement statistics, ``hinf-lmi compare``."""
+"""Tests of experiments.studies.lmi_vs_riccati: LMI and Riccati side by side, agreement statistics,
+``hinf-lmi compare``."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Tests of the paper reproduction (:mod:`experiments.studies.reproduction`) and of ``hinf-lmi reproduce --quick``.
 
-The compute functions are checked against the numbers the issue states for the seed paper's published design
+The compute functions are checked against the numbers established for the seed paper's published design
 (Eq. 11 plant, Sec. 4.4 weights), against the tuned design's spec (:class:`weights.tune.TuneSpec`) and against
 the inconsistency evidence's own definitions; the smoke test checks that every output file is written.
 """
@@ -20,16 +20,16 @@ from experiments.simulation.closed_loop import simulate
 from experiments.studies import reproduction as rp
 from weights.tune import TuneSpec
 
-#: The published problem's optimal gamma (issue 5, item 6), both by LMI and by Riccati.
+#: The published problem's optimal gamma, both by LMI and by Riccati.
 GAMMA_OPT_PAPER = 4.9748
-#: Tolerance the issue states for it (4 decimals; LMI bisection and SB10AD both converge far below that).
+#: Tolerance required of it (4 decimals; LMI bisection and SB10AD both converge far below that).
 GAMMA_OPT_TOL = 1e-4
-#: |S(0)| of the published design as quoted in the issue (0.995, three significant digits): a property of the
+#: |S(0)| of the published design as established (0.995, three significant digits): a property of the
 #: (near-)optimal controller, where W1(0)·S(0) = γ_opt binds.
 S0_PAPER = 0.995
 #: Allowed distance to it for a controller at 1.0001·γ_opt (half a unit in the third digit).
 S0_TOL = 2e-3
-#: The issue's bound on the published loop gain ("never reaches 0.006"), for the near-optimal controller.
+#: The bound on the published loop gain ("never reaches 0.006"), for the near-optimal controller.
 LOOP_GAIN_PAPER_MAX = 0.006
 #: Backoff of the near-optimal controller the two numbers above are checked on.
 NEAR_OPTIMAL_BACKOFF = 1.0001
@@ -74,7 +74,7 @@ def test_published_design_barely_acts(cases):
 
 @pytest.mark.parametrize("method", ["lmi", "riccati"])
 def test_near_optimal_published_controller_matches_the_measured_numbers(method):
-    """At 1.0001·γ_opt the published design has |S(0)| ≈ 0.995 and a loop gain below 0.006 (issue 5)."""
+    """At 1.0001·γ_opt the published design has |S(0)| ≈ 0.995 and a loop gain below 0.006."""
     from hinf_lmi import mixsyn
 
     w = rp.published_weights()

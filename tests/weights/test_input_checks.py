@@ -1,4 +1,4 @@
-"""Bad input to the weights and experiments packages: typed errors naming the culprit, found before any work
+"""Bad input to the weights package: typed errors naming the culprit, found before any work
 (an audit of the user-facing behaviour; each case below used to hang, crash with a traceback, or return a result
 that breaks its own contract)."""
 
