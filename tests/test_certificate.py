@@ -1,0 +1,235 @@
+"""Tests of the rigorous Hurwitz certificate (hinf_lmi.certificate).
+
+Unstable matrices are built so that their instability is exact for the stored floating-point numbers:
+block-triangular matrices with exact diagonal blocks, Laplacian-type matrices with exactly representable row sums
+(``A·1 = λ·1`` holds exactly), and similarities by permutations and powers of two (exact in binary arithmetic).
+"""
+
+from __future__ import annotations
+
+import time
+
+import control as ct
+import numpy as np
+import pytest
+import scipy.linalg
+
+import hinf_lmi
+from hinf_lmi.certificate import StabilityCertificate, certify_hurwitz, pd_lower_bound
+from hinf_lmi.errors import InputError
+
+#: Abscissa (relative to the spectral radius) at which every test matrix must be certified (the requirement).
+CERTIFY_REL_ABSCISSA = 1e-6
+#: Largest order at which certification is required.
+N_MAX = 60
+#: Strength of the random triangular coupling of the non-normal test matrices.  At 0.5 their distance to instability
+#: min σ_min(A − jωI) is 4e-8·‖A‖ or more; at 1.0 it drops to 1e-9·‖A‖ for n ≥ 48 and the Lyapunov matrix of
+#: AᵀX + XA = −I becomes too ill-conditioned (cond > 1e14) for a double-precision proof.
+COUPLING = 0.5
+#: Time budget for one certificate at n = 60 (it takes a few ms; generous for a shared machine).
+TIME_BUDGET_N60 = 0.1
+
+
+def _exact_similarity(T: np.ndarray, rng: np.random.Generator, spread: int = 6) -> np.ndarray:
+    """``P D⁻¹ T D Pᵀ`` with P a random permutation and D random powers of two: computed exactly."""
+    n = T.shape[0]
+    d = 2.0 ** rng.integers(-spread, spread + 1, size=n)
+    A = T / d[:, None] * d[None, :]
+    p = rng.permutation(n)
+    return A[np.ix_(p, p)]
+
+
+def _random_stable(n: int, rel: float, rng: np.random.Generator, coupling: float) -> np.ndarray:
+    """Dense random matrix with spectral abscissa −rel·ρ: V (T) V⁻¹, T quasi-triangular with a random coupling."""
+    blocks = []
+    while sum(b.shape[0] for b in blocks) < n:
+        w = 10 ** rng.uniform(-1, 1)
+        if n - sum(b.shape[0] for b in blocks) >= 2 and rng.random() < 0.5:
+            z = rng.uniform(0.0, 0.5)
+            blocks.append(np.array([[-z * w, w], [-w, -z * w]]))
+        else:
+            blocks.append(np.array([[-w]]))
+    T = scipy.linalg.block_diag(*blocks)
+    T = T + coupling * np.triu(rng.standard_normal((n, n)), 2) / np.sqrt(n)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    V = Q * 10 ** rng.uniform(-1, 1, size=n)
+    A = V @ T @ np.linalg.inv(V)
+    ev = np.linalg.eigvals(A)
+    return A - (ev.real.max() + rel * np.abs(ev).max()) * np.eye(n)
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 12, 20, 33, 48, 60])
+@pytest.mark.parametrize("coupling", [0.0, COUPLING])
+def test_random_stable_matrices_certified(n, coupling):
+    rng = np.random.default_rng(1000 * n + int(10 * coupling))
+    for _ in range(3):
+        A = _random_stable(n, CERTIFY_REL_ABSCISSA, rng, coupling)
+        c = certify_hurwitz(A)
+        assert isinstance(c, StabilityCertificate)
+        assert c.certified, (n, coupling, c)
+        assert c.lyap_max_eig < 0 and c.x_min_eig > 0
+
+
+def _siso_mixsyn_loops():
+    """Closed loops of random SISO mixed-sensitivity designs (SLICOT Riccati controllers), orders 12 to 48."""
+    rng = np.random.default_rng(7)
+    loops = []
+    for k in (2, 6, 10, 14, 18, 22):
+        blocks = []
+        while sum(b.shape[0] for b in blocks) < k:
+            w = 10 ** rng.uniform(-1, 2)
+            if k - sum(b.shape[0] for b in blocks) >= 2 and rng.random() < 0.6:
+                z = rng.uniform(0.05, 0.9)
+                s = w * np.sqrt(1 - z * z)
+                blocks.append(np.array([[-z * w, s], [-s, -z * w]]))
+            else:
+                blocks.append(np.array([[-w]]))
+        G = ct.ss(scipy.linalg.block_diag(*blocks), rng.standard_normal((k, 1)), rng.standard_normal((1, k)), 0)
+        d = hinf_lmi.mixsyn(G, ct.tf([1, 10], [10, 0.1]), 0.1, ct.tf([1, 1], [0.01, 10]), method="riccati")
+        loops.append(np.asarray(d.closed_loop.A))
+    return loops
+
+
+def test_mixsyn_closed_loops_certified_at_the_margin():
+    loops = _siso_mixsyn_loops()
+    assert max(L.shape[0] for L in loops) == 48
+    for L in loops:
+        ev = np.linalg.eigvals(L)
+        assert certify_hurwitz(L).certified
+        # moved to abscissa −1e-6·ρ, keeping the closed loop's non-normality
+        Ls = L - (ev.real.max() + CERTIFY_REL_ABSCISSA * np.abs(ev).max()) * np.eye(L.shape[0])
+        c = certify_hurwitz(Ls)
+        assert c.certified, (L.shape[0], c)
+
+
+def _laplacian(n: int, lam: float, rng: np.random.Generator) -> np.ndarray:
+    """``λ I − L`` with L a directed-graph Laplacian of dyadic weights: ``A·1 = λ·1`` exactly, abscissa λ."""
+    W = rng.integers(0, 1025, size=(n, n)) * 2.0 ** -10 * (rng.random((n, n)) < 0.3)
+    W[np.arange(n), (np.arange(n) + 1) % n] += 0.5          # a cycle: strongly connected, 0 a simple root of L
+    np.fill_diagonal(W, 0.0)
+    A = W.copy()
+    A[np.diag_indices(n)] = lam - W.sum(axis=1)
+    assert np.all(A.sum(axis=1) == lam)                      # the row sums are exact
+    return A
+
+
+@pytest.mark.parametrize("n", [3, 10, 30, 60])
+@pytest.mark.parametrize("rel", [1e-9, 1e-12])
+def test_laplacian_just_unstable_never_certified(n, rel):
+    rng = np.random.default_rng(n)
+    for _ in range(3):
+        A0 = _laplacian(n, 0.0, rng)
+        rho = float(np.abs(np.linalg.eigvals(A0)).max())
+        lam = 2.0 ** np.round(np.log2(rel * rho))
+        A = _laplacian(n, lam, rng)
+        assert not certify_hurwitz(A).certified
+        assert not certify_hurwitz(_exact_similarity(A, rng)).certified
+        # the eigenvalue 0 (λ = 0) is not Hurwitz either
+        assert not certify_hurwitz(A0).certified
+
+
+@pytest.mark.parametrize("n", [10, 60])
+def test_laplacian_stable_side(n):
+    rng = np.random.default_rng(100 + n)
+    A0 = _laplacian(n, 0.0, rng)
+    rho = float(np.abs(np.linalg.eigvals(A0)).max())
+    lam = -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho)))
+    A = _laplacian(n, lam, rng)
+    assert certify_hurwitz(A).certified
+    assert certify_hurwitz(_exact_similarity(A, rng)).certified
+
+
+def _block_triangular(diag_blocks, rng, coupling=1.0):
+    T = scipy.linalg.block_diag(*diag_blocks)
+    n = T.shape[0]
+    mask = np.triu(np.ones((n, n)), 1).astype(bool)
+    mask &= ~scipy.linalg.block_diag(*[np.ones(b.shape, bool) for b in diag_blocks])
+    T[mask] = coupling * np.round(rng.standard_normal(mask.sum()) * 2 ** 10) * 2.0 ** -10
+    return T
+
+
+def _stable_filler(k, rng):
+    return [np.array([[-(1 + np.round(rng.random() * 2 ** 10) * 2.0 ** -10)]]) for _ in range(k)]
+
+
+@pytest.mark.parametrize("size", [2, 4, 8])
+@pytest.mark.parametrize("lam", [0.0, 2.0 ** -30, 2.0 ** -40])
+def test_jordan_blocks_not_certified(size, lam):
+    rng = np.random.default_rng(size)
+    J = lam * np.eye(size) + np.eye(size, k=1)
+    for filler in (0, 10, 40):
+        A = _exact_similarity(_block_triangular([J] + _stable_filler(filler, rng), rng), rng)
+        assert not certify_hurwitz(A).certified
+
+
+@pytest.mark.parametrize("a", [2.0 ** -30, 2.0 ** -40])
+def test_nearly_defective_pairs(a):
+    """``[[−a, 1], [δ, −a]]``: eigenvalues −a ± √δ, unstable iff δ > a² (decided exactly)."""
+    rng = np.random.default_rng(3)
+    for delta, unstable in ((4 * a * a, True), (a * a, True), (a * a / 4, False)):
+        pair = np.array([[-a, 1.0], [delta, -a]])
+        for filler in (0, 20, 58):
+            A = _exact_similarity(_block_triangular([pair] + _stable_filler(filler, rng), rng), rng)
+            c = certify_hurwitz(A)
+            if unstable:
+                assert not c.certified
+    # the stable pair has abscissa −a/2 ≈ 1e-9·ρ or less: not required to certify, but never "certified" wrongly
+
+
+@pytest.mark.parametrize("rel", [1e-9, 1e-12])
+def test_complex_pair_on_either_side(rel):
+    """2×2 blocks ``[[σ, ω], [−ω, σ]]`` (eigenvalues exactly σ ± jω) inside dense exact similarities."""
+    rng = np.random.default_rng(11)
+    for sign in (+1, -1):
+        sigma = sign * 2.0 ** np.round(np.log2(rel * 4.0))
+        blk = np.array([[sigma, 4.0], [-4.0, sigma]])
+        A = _exact_similarity(_block_triangular([blk] + _stable_filler(40, rng), rng), rng)
+        c = certify_hurwitz(A)
+        if sign > 0:
+            assert not c.certified
+
+
+def test_margin():
+    A = np.array([[-1.0, 3.0], [0.0, -2.0]])
+    assert certify_hurwitz(A, margin=0.5).certified
+    assert not certify_hurwitz(A, margin=1.0).certified     # A + I is singular
+    assert not certify_hurwitz(A, margin=2.0).certified
+    assert certify_hurwitz(A * 1e6, margin=0.5e6).certified   # scale invariant
+
+
+def test_timing_n60():
+    rng = np.random.default_rng(60)
+    A = _random_stable(N_MAX, CERTIFY_REL_ABSCISSA, rng, COUPLING)
+    certify_hurwitz(A)
+    t0 = time.perf_counter()
+    c = certify_hurwitz(A)
+    elapsed = time.perf_counter() - t0
+    assert c.certified
+    assert elapsed < TIME_BUDGET_N60
+
+
+def test_pd_lower_bound():
+    rng = np.random.default_rng(5)
+    Q, _ = np.linalg.qr(rng.standard_normal((30, 30)))
+    w = np.logspace(-8, 0, 30)
+    S = (Q * w) @ Q.T
+    S = np.triu(S) + np.triu(S, 1).T
+    lb = pd_lower_bound(S)
+    assert 0 < lb <= np.linalg.eigvalsh(S)[0]
+    S2 = S - 2e-8 * np.eye(30)
+    assert not pd_lower_bound(S2) > 0
+    with pytest.raises(InputError):
+        pd_lower_bound(np.array([[1.0, 0.5], [0.4, 1.0]]))
+
+
+def test_input_errors():
+    with pytest.raises(InputError, match="square"):
+        certify_hurwitz(np.ones((2, 3)))
+    with pytest.raises(InputError, match="non-finite"):
+        certify_hurwitz(np.array([[np.nan]]))
+    with pytest.raises(InputError, match="margin"):
+        certify_hurwitz(-np.eye(2), margin=-1.0)
+    with pytest.raises(InputError, match="square real matrix"):
+        certify_hurwitz("abc")
+    assert certify_hurwitz(np.zeros((0, 0))).certified
+    assert certify_hurwitz(ct.ss(ct.tf([1], [1, 2, 3]))).certified
