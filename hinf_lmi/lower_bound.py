@@ -1,0 +1,457 @@
+"""Lower bound on the optimal H∞ level γ_opt, independent of any controller: the Riccati existence conditions.
+
+Method
+------
+For a *regular* continuous-time problem — ``D12`` of full column rank, ``D21`` of full row rank, ``P12`` and
+``P21`` without invariant zeros on the imaginary axis, (A, B2) stabilizable, (C2, A) detectable — a controller
+with ``‖F_l(P, K)‖∞ < γ`` exists **iff** (Glover & Doyle, "State-space formulae for all stabilizing controllers
+that satisfy an H∞-norm bound and relations to risk sensitivity", *Systems & Control Letters* 11 (1988)
+167–172, Theorem 3; Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Theorem 17.? / §17.4 "general
+case"; Doyle, Glover, Khargonekar & Francis, *IEEE TAC* 34 (1989) 831–847 for ``D11 = 0``):
+
+(i)   ``γ > max(σ̄[D1111 D1112], σ̄[D1111ᵀ D1121ᵀ])`` (after normalising ``D12 = [0; I]``, ``D21 = [0 I]`` by
+      orthogonal rotations of z and w and invertible changes of u and y, which leave γ unchanged);
+(ii)  the Hamiltonian ``H∞ = [A 0; −C1ᵀC1 −Aᵀ] − [B; −C1ᵀD1•] R⁻¹ [D1•ᵀC1 Bᵀ]``,
+      ``R = D1•ᵀD1• − diag(γ²I, 0)``, ``D1• = [D11 D12]``, ``B = [B1 B2]``, has no imaginary-axis eigenvalue
+      and its stable invariant subspace ``range [X1; X2]`` has ``X1`` invertible and ``X∞ = X2 X1⁻¹ ⪰ 0``;
+(iii) the same for the dual Hamiltonian ``J∞`` (data transposed: ``D•1 = [D11; D21]``, ``C = [C1; C2]``), Y∞;
+(iv)  ``ρ(X∞ Y∞) < γ²``.
+
+The conditions hold on ``(γ_opt, ∞)`` and fail below, so showing that one of them *fails* at γ proves
+``γ ≤ γ_opt``.  :func:`gamma_lower_bound` tests ``γ = γ_hint (1 − ε)`` for ``ε = 1e-7, 3e-7, 1e-6, …`` and keeps
+the first γ at which a failure is decided *with margins* against rounding (otherwise it moves γ down):
+
+* (ii)/(iii) via the orthonormal basis ``[X1; X2]`` of the ordered real Schur form, without inverting X1:
+  ``X1ᵀX2`` is symmetric, and if ``X1`` is invertible ``X∞ = X1⁻ᵀ (X1ᵀX2) X1⁻¹``, so ``X∞ ⪰ 0`` iff
+  ``X1ᵀX2 ⪰ 0``; a negative eigenvalue of ``X1ᵀX2`` fails (ii) whether X1 is invertible or not (at γ_opt, X1
+  typically becomes singular and this eigenvalue crosses zero linearly in γ).  It counts as negative when it is
+  below −(error estimate) in the original and in :data:`ROTATIONS` random orthogonal state bases (the
+  eigenvalues of ``X1ᵀX2`` are basis-independent in exact arithmetic).  The error estimate is the smaller of
+  the first-order bound ``2‖δZ‖``, ``‖δZ‖ ≤ c·2n·u‖H‖_F / sep(T11, T22)`` (sep from LAPACK ``dtrsen``; often very
+  pessimistic for stiff plants, whose sep is ~1e-10‖H‖) and :data:`SPREAD_FACTOR` times the spread of the
+  recomputed eigenvalue over the rotated bases (an *empirical* estimate of the rounding errors actually made);
+  imaginary-axis eigenvalues of H are never declared from rounded numbers (the test is then undecided);
+* (iv) with first-order error bounds of X∞ and Y∞ from their Riccati residuals: ``δX ≤ ‖Res_X‖ ‖P_X‖``, ``P_X``
+  the solution of ``A_Xᵀ P + P A_X = −I`` for the stable closed-loop matrix ``A_X`` (the inverse Lyapunov
+  operator of a stable matrix is positive, so ``‖L⁻¹(E)‖ ≤ ‖E‖ ‖L⁻¹(I)‖``); (iv) fails when
+  ``ρ(X∞Y∞) − γ² > MARGIN_FACTOR · (‖X‖ δY + ‖Y‖ δX + δX δY)``.
+
+A failure is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone
+in γ, a numerical artefact is not) or those lie below the frequency-wise bound.  The result is *not* a
+machine-checked proof: the Riccati part relies on the error estimates above.
+
+Two bounds that hold for any plant, regular or singular, complete it (:func:`frequency_bound`): for every
+controller ``T_zw(jω) = P11 + P12 M P21`` for some matrix M, so ``‖T_zw‖∞ ≥ sup_ω ‖(I − Π12(jω)) P11(jω)‖``
+and ``sup_ω ‖P11(jω)(I − Π21(jω))‖`` (Π12, Π21 the orthogonal projectors onto the range of P12(jω) and the row
+space of P21(jω); the frequency-wise form of Parrott's theorem, e.g. Zhou–Doyle–Glover §2.11), whose value at
+``ω = ∞`` is condition (i).  On mixed-sensitivity problems whose optimum is set by one frequency (the optimal
+``|W1 S|`` flat at ω = 0), this bound equals γ_opt to 1e-9.  For singular problems (rank-deficient D12/D21)
+the Riccati conditions are not necessary; :func:`gamma_lower_bound` then raises
+:class:`~hinf_lmi.errors.RankConditionError` and :func:`frequency_bound` still applies.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import numpy as np
+import scipy.linalg
+
+from .errors import InputError, RankConditionError
+
+__all__ = ["LowerBound", "frequency_bound", "gamma_lower_bound", "riccati_conditions"]
+
+#: Relative tolerance of the rank decisions on D12 and D21.
+RANK_RTOL = 1e-10
+#: Unit roundoff.
+UNIT_ROUNDOFF = 2.0 ** -53
+#: Constant c of the backward error ``c·2n·u·‖H‖_F`` assumed for the real Schur decomposition (the QR algorithm's
+#: backward error is a modest multiple of ``n u ‖H‖``).
+SUBSPACE_C = 10.0
+#: Safety factor on the first-order error bound of λ_min(X1ᵀX2) (covers the second-order terms).
+W_MARGIN = 2.0
+#: Random orthogonal state bases in which λ_min(X1ᵀX2) is recomputed, and the factor on their spread used as its
+#: error estimate (an empirical estimate of the rounding errors, used when it is below the first-order bound).
+ROTATIONS = 2
+SPREAD_FACTOR = 10.0
+#: X is "PSD" when λ_min(X) ≥ −PSD_TOL·‖X‖ (only used for the "pass" verdict, a diagnostic).
+PSD_TOL = 1e-9
+#: Safety factor on the first-order error bound of ρ(X∞Y∞).
+MARGIN_FACTOR = 10.0
+#: Singular values of P12(jω), P21(jω) below this fraction of the largest count as zero (range projectors).
+RANGE_RTOL = 1e-14
+#: Relative safety subtracted from the frequency-wise bound (rounding of the frequency response).
+FREQ_SAFETY = 1e-10
+#: Relative distances below γ_hint tried, in order (the first decided failure is returned).
+EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
+#: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
+CONFIRM = (1e-3, 1e-1)
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    """A lower bound on the optimal H∞ level.
+
+    Attributes
+    ----------
+    gamma_lower : float
+        ``γ_lower ≤ γ_opt``: the largest of the Riccati bound, the frequency-wise bound and the feedthrough bound.
+    method : str
+        Which of them: ``"riccati-conditions"``, ``"frequency-wise"`` or ``"feedthrough"``.
+    details : dict
+        ``epsilon`` (``γ_lower = γ_hint (1 − ε)``), ``reason`` (which condition fails and by how much),
+        ``riccati_bound``, ``frequency_bound`` (with its ``frequency``), ``feedthrough_bound`` (condition (i)),
+        ``hint_passes`` (whether the conditions *hold* at γ_hint·(1 − 1e-7):
+        then the hint is not optimal), ``tests`` (the verdicts tried) and ``time``.
+    """
+
+    gamma_lower: float
+    method: str
+    details: dict = field(default_factory=dict)
+
+
+def _split(P: Any, nmeas: int, ncon: int):
+    if not isinstance(P, ct.StateSpace):
+        raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InputError(f"{label} must be an integer, got {k!r}")
+    if not (0 < ncon < B.shape[1] and 0 < nmeas < C.shape[0]):
+        raise InputError(f"need 0 < ncon < {B.shape[1]} and 0 < nmeas < {C.shape[0]}; got ncon={ncon}, "
+                         f"nmeas={nmeas}")
+    if not all(np.all(np.isfinite(M)) for M in (A, B, C, D)):
+        raise InputError("P has non-finite entries: give finite numbers")
+    n = A.shape[0]
+    nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
+    B, C = B.reshape(n, -1), C.reshape(-1, n)
+    return A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw]
+
+
+def _normalise(A, B1, B2, C1, C2, D11, D12, D21):
+    """Rotations of z, w and changes of u, y giving ``D12 = [0; I]``, ``D21 = [0 I]`` (γ unchanged), plus a
+    frequency scaling ``s → ω0 s`` for conditioning (γ unchanged)."""
+    nu, ny = D12.shape[1], D21.shape[0]
+    U, s, Vt = np.linalg.svd(D12)
+    if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
+        raise RankConditionError("D12 does not have full column rank: the Riccati conditions are not necessary "
+                                 "for this singular problem (no lower bound from them); use the LMI dual bound "
+                                 "or regularise (add a small penalty on u)")
+    Uo, so, Vot = np.linalg.svd(D21)
+    if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
+        raise RankConditionError("D21 does not have full row rank: the Riccati conditions are not necessary for "
+                                 "this singular problem (no lower bound from them); add measurement noise")
+    Tz = np.vstack([U[:, nu:].T, U[:, :nu].T])              # z̃ = Tz z, orthogonal
+    Su = Vt.T / s                                             # u = Su ũ
+    Tw = np.vstack([Vot[ny:], Vot[:ny]])                      # w̃ = Tw w, orthogonal
+    Sy = (Uo / so).T                                          # ỹ = Sy y
+    B1n, B2n = B1 @ Tw.T, B2 @ Su
+    C1n, C2n = Tz @ C1, Sy @ C2
+    D11n = Tz @ D11 @ Tw.T
+    D12n = Tz @ D12 @ Su
+    D21n = Sy @ D21 @ Tw.T
+    n = A.shape[0]
+    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
+    ev = ev[ev > 0]
+    w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
+    sw = np.sqrt(w0)
+    A, B1n, B2n, C1n, C2n = A / w0, B1n / sw, B2n / sw, C1n / sw, C2n / sw
+    return (A, B1n, B2n, C1n, C2n, D11n, D12n, D21n)
+
+
+def _feedthrough_bound(D11: np.ndarray, nu: int, ny: int) -> float:
+    nz, nw = D11.shape
+    r, c = nz - nu, nw - ny
+    a = np.linalg.norm(D11[:r, :], 2) if r > 0 and nw > 0 else 0.0
+    b = np.linalg.norm(D11[:, :c], 2) if c > 0 and nz > 0 else 0.0
+    return float(max(a, b))
+
+
+def _hamiltonian(A, B, C1, D1, nw: int, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """H∞ of condition (ii) and the pieces ``(A_R, Q_R, G_R)``: ``H = [A_R, −G_R; −Q_R, −A_Rᵀ]``."""
+    m = B.shape[1]
+    J = np.zeros((m, m))
+    J[:nw, :nw] = g * g * np.eye(nw)
+    R = D1.T @ D1 - J
+    Ri_D1tC1 = np.linalg.solve(R, D1.T @ C1)
+    Ri_Bt = np.linalg.solve(R, B.T)
+    AR = A - B @ Ri_D1tC1
+    GR = B @ Ri_Bt
+    QR = C1.T @ C1 - C1.T @ D1 @ Ri_D1tC1
+    GR, QR = 0.5 * (GR + GR.T), 0.5 * (QR + QR.T)
+    return AR, QR, GR
+
+
+def _riccati(AR, QR, GR) -> dict:
+    """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``)."""
+    n = AR.shape[0]
+    if n == 0:
+        return {"verdict": "pass", "X": np.zeros((0, 0)), "dX": 0.0}
+    H = np.block([[AR, -GR], [-QR, -AR.T]])
+    nH = float(np.linalg.norm(H, "fro"))
+    T, Z, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+    out: dict = {}
+    if sdim != n:
+        out["verdict"] = "undecided"
+        out["reason"] = f"the Hamiltonian has {2 * n - 2 * sdim} eigenvalues on (or numerically at) the axis"
+        return out
+    # sep(T11, T22) from LAPACK dtrsen: the first-order error of the computed invariant subspace is
+    # ‖E‖/sep for a backward error ‖E‖ ≈ c·u·‖H‖ of the Schur decomposition
+    select = np.r_[np.ones(n, dtype=np.int32), np.zeros(n, dtype=np.int32)]
+    res = scipy.linalg.lapack.dtrsen(select, T, Z, job="B", lwork=max(1, 2 * n * n), liwork=max(1, n * n))
+    sep = float(res[6]) if res[-1] == 0 else 0.0
+    basis_err = SUBSPACE_C * 2 * n * UNIT_ROUNDOFF * nH / sep if sep > 0 else np.inf
+    out["sep_rel"] = sep / max(nH, 1e-300)
+    out["basis_error"] = basis_err
+    if not basis_err < 1e-2:
+        out["verdict"] = "undecided"
+        out["reason"] = f"ill-conditioned stable invariant subspace (sep/‖H‖ = {out['sep_rel']:.2e})"
+        return out
+    X1, X2 = Z[:n, :n], Z[n:, :n]
+    W = X1.T @ X2
+    W = 0.5 * (W + W.T)
+    wmin = float(np.linalg.eigvalsh(W)[0])
+    out["x1tx2_min_eig"] = wmin
+    # the eigenvalues of X1ᵀX2 do not depend on the state basis (Q orthogonal: X1ᵀX2 → GᵀX1ᵀX2G, G orthogonal):
+    # recomputed in random orthogonal coordinates, their spread measures the rounding errors actually made
+    rng = np.random.default_rng(0)
+    wmins = [wmin]
+    for _ in range(ROTATIONS):
+        Q, _r = np.linalg.qr(rng.standard_normal((n, n)))
+        Hq = np.block([[Q.T @ AR @ Q, -(Q.T @ GR @ Q)], [-(Q.T @ QR @ Q), -(Q.T @ AR @ Q).T]])
+        _Tq, Zq, sq = scipy.linalg.schur(Hq, output="real", sort="lhp")
+        if sq != n:
+            wmins.append(np.inf)
+            continue
+        Wq = Zq[:n, :n].T @ Zq[n:, :n]
+        wmins.append(float(np.linalg.eigvalsh(0.5 * (Wq + Wq.T))[0]))
+    spread = float(np.max(wmins) - np.min(wmins))
+    w_err = max(SPREAD_FACTOR * spread, 100 * n * UNIT_ROUNDOFF)
+    out["x1tx2_min_eig_spread"] = spread
+    # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z (first-order bound), or the measured spread
+    if max(wmins) < -min(W_MARGIN * (2 * basis_err + basis_err ** 2), w_err):
+        out["verdict"] = "fail"
+        out["reason"] = (f"X not PSD: λ_min(X1ᵀX2) = {wmin:.3e} (basis error bound {basis_err:.1e}, spread over "
+                         f"rotated coordinates {spread:.1e})")
+        return out
+    cond1 = float(np.linalg.cond(X1))
+    out["cond_X1"] = cond1
+    if not np.isfinite(cond1) or cond1 > 1e10:
+        out["verdict"] = "undecided"
+        out["reason"] = f"X1 nearly singular (cond {cond1:.2e})"
+        return out
+    X = np.linalg.solve(X1.T, X2.T).T
+    X = 0.5 * (X + X.T)
+    Res = AR.T @ X + X @ AR - X @ GR @ X + QR
+    Acl = AR - GR @ X
+    try:
+        Pl = scipy.linalg.solve_continuous_lyapunov(Acl.T, -np.eye(n))
+        dX = float(np.linalg.norm(Res, 2) * np.linalg.norm(Pl, 2))
+    except (np.linalg.LinAlgError, ValueError):
+        dX = np.inf
+    out.update(X=X, dX=dX)
+    xmin = float(np.linalg.eigvalsh(X)[0])
+    if xmin < -MARGIN_FACTOR * dX and xmin < -PSD_TOL * float(np.linalg.norm(X, 2)):
+        out["verdict"] = "fail"
+        out["reason"] = f"X not PSD: λ_min(X) = {xmin:.3e}"
+        return out
+    out["verdict"] = "pass" if xmin >= -dX else "undecided"
+    return out
+
+
+def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
+    """``max(‖(I − Π12) P11(jω)‖, ‖P11(jω) (I − Π21)‖)`` with Π12 the orthogonal projector onto the range of
+    ``P12(jω)`` and Π21 the one onto the row space of ``P21(jω)``."""
+    n = A.shape[0]
+    if n:
+        M = np.linalg.solve(1j * w * np.eye(n) - A, np.hstack([B1, B2]).astype(complex))
+        nw = B1.shape[1]
+        P11 = C1 @ M[:, :nw] + D11
+        P12 = C1 @ M[:, nw:] + D12
+        P21 = C2 @ M[:, :nw] + D21
+    else:
+        P11, P12, P21 = D11.astype(complex), D12.astype(complex), D21.astype(complex)
+    vals = [0.0]
+    U, su, _ = np.linalg.svd(P12, full_matrices=True)
+    r = int(np.sum(su > RANGE_RTOL * max(su[0], 1e-300))) if su.size else 0
+    Uo = U[:, r:]
+    if Uo.shape[1]:
+        vals.append(float(np.linalg.norm(Uo.conj().T @ P11, 2)))
+    _, sv, Vh = np.linalg.svd(P21, full_matrices=True)
+    r = int(np.sum(sv > RANGE_RTOL * max(sv[0], 1e-300))) if sv.size else 0
+    Vo = Vh[r:].conj().T
+    if Vo.shape[1]:
+        vals.append(float(np.linalg.norm(P11 @ Vo, 2)))
+    return max(vals)
+
+
+def frequency_bound(P: Any, nmeas: int, ncon: int, *, points: int = 400) -> tuple[float, float]:
+    """The frequency-wise (Parrott) lower bound ``sup_ω max(‖(I − Π12)P11(jω)‖, ‖P11(jω)(I − Π21)‖) ≤ γ_opt``.
+
+    For any controller, ``T_zw(jω) = P11 + P12 M P21`` for some matrix M, and ``(I − Π12) P12 = 0``, so
+    ``‖T_zw(jω)‖ ≥ ‖(I − Π12(jω)) P11(jω)‖`` (and the same on the right): every frequency gives a valid bound,
+    regular or singular problem alike.  Evaluated on a logarithmic grid spanning the plant's poles and refined
+    around the best point; the returned value is lowered by :data:`FREQ_SAFETY` for the rounding of the
+    frequency response.
+
+    Returns
+    -------
+    (bound, frequency)
+    """
+    data = _split(P, nmeas, ncon)
+    A = data[0]
+    ev = np.abs(np.linalg.eigvals(A)) if A.shape[0] else np.ones(1)
+    ev = ev[ev > 0]
+    lo = np.log10(ev.min()) - 3 if ev.size else -3
+    hi = np.log10(ev.max()) + 3 if ev.size else 3
+    ws = np.r_[0.0, np.logspace(lo, hi, points)]
+    vals = np.array([_projected_gain(*data, w) for w in ws])
+    k = int(np.argmax(vals))
+    best, wbest = float(vals[k]), float(ws[k])
+    if 0 < k < len(ws) - 1:
+        import scipy.optimize
+
+        r = scipy.optimize.minimize_scalar(lambda lw: -_projected_gain(*data, 10.0 ** lw), bounds=(np.log10(max(ws[k - 1], 10 ** lo)), np.log10(ws[k + 1])),
+                                           method="bounded", options={"xatol": 1e-10})
+        if -r.fun > best:
+            best, wbest = float(-r.fun), float(10.0 ** r.x)
+    return best * (1 - FREQ_SAFETY), wbest
+
+
+def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
+    """Verdict of the Glover–Doyle conditions (i)–(iv) at ``gamma`` (module docstring).
+
+    Returns
+    -------
+    dict
+        ``verdict`` — ``"fail"`` (no controller achieves ``‖·‖∞ < γ``: decided with margins), ``"pass"`` (the
+        conditions hold: γ > γ_opt) or ``"undecided"`` — with ``reason`` and the margins computed.
+
+    Raises
+    ------
+    RankConditionError
+        D12 or D21 rank deficient (the conditions are then not necessary).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> import hinf_lmi
+    >>> gp = hinf_lmi.generalized_plant(ct.tf([1], [1, 1]), 0.5, 0.5)
+    >>> riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.1)["verdict"], riccati_conditions(gp.P, 1, 1, 10)["verdict"]
+    ('fail', 'pass')
+    """
+    A, B1, B2, C1, C2, D11, D12, D21 = _normalise(*_split(P, nmeas, ncon))
+    return _conditions(A, B1, B2, C1, C2, D11, D12, D21, float(gamma))
+
+
+def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> dict:
+    nu, ny = D12.shape[1], D21.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    dbound = _feedthrough_bound(D11, nu, ny)
+    out: dict = {"gamma": g, "feedthrough_bound": dbound}
+    if g <= dbound * (1 + 1e-12):
+        out.update(verdict="fail" if g < dbound * (1 - 1e-9) else "undecided",
+                   reason=f"γ ≤ feedthrough bound {dbound:.10g} (condition (i))")
+        return out
+    B = np.hstack([B1, B2])
+    rx = _riccati(*_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g))
+    out["X"] = {k: v for k, v in rx.items() if k != "X"}
+    if rx["verdict"] == "fail":
+        out.update(verdict="fail", reason="(ii) " + rx["reason"])
+        return out
+    C = np.vstack([C1, C2])
+    ry = _riccati(*_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g))
+    out["Y"] = {k: v for k, v in ry.items() if k != "X"}
+    if ry["verdict"] == "fail":
+        out.update(verdict="fail", reason="(iii) " + ry["reason"])
+        return out
+    if rx["verdict"] != "pass" or ry["verdict"] != "pass":
+        out.update(verdict="undecided", reason="; ".join(r.get("reason", "") for r in (rx, ry) if "reason" in r))
+        return out
+    X, Y, dX, dY = rx["X"], ry["X"], rx["dX"], ry["dX"]
+    rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) if X.size else 0.0
+    err = MARGIN_FACTOR * (np.linalg.norm(X, 2) * dY + np.linalg.norm(Y, 2) * dX + dX * dY) if X.size else 0.0
+    out.update(rho=rho, rho_error=float(err))
+    if rho - g * g > err:
+        out.update(verdict="fail", reason=f"(iv) ρ(X∞Y∞) = {rho:.10g} ≥ γ² = {g * g:.10g} (error bound {err:.2e})")
+    elif g * g - rho > err:
+        out.update(verdict="pass", reason="all conditions hold")
+    else:
+        out.update(verdict="undecided", reason=f"(iv) |ρ(X∞Y∞) − γ²| = {abs(rho - g * g):.2e} within error {err:.2e}")
+    return out
+
+
+def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerBound:
+    """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Regular generalized plant (``D12`` full column rank, ``D21`` full row rank), inputs ``[w; u]``,
+        outputs ``[z; y]``.
+    nmeas, ncon : int
+        Numbers of measurements and controls.
+    gamma_opt : float
+        The γ claimed optimal (e.g. ``hinf_lmi.hinfsyn(...).gamma_opt``); only used as the starting point.
+
+    Returns
+    -------
+    LowerBound
+        The largest of ``gamma_opt · (1 − ε)`` for the smallest ε of :data:`EPSILONS` at which the Riccati
+        conditions fail with margins (and still fail at the :data:`CONFIRM` points below), the frequency-wise
+        bound and the feedthrough bound.
+        ``details["hint_passes"]`` is True when the conditions *hold* just below ``gamma_opt`` (it was not optimal).
+
+    Raises
+    ------
+    RankConditionError
+        Singular problem (the conditions are not necessary there).
+    InputError
+        Bad arguments.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> import hinf_lmi
+    >>> gp = hinf_lmi.generalized_plant(ct.tf([0.0119], [1, 563.33, 1.809]), ct.tf([0.09, 1], [1, 0.2]), 0.1,
+    ...                                 ct.tf([2.522], [1, 0.23]))
+    >>> lb = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, 4.9748323)
+    >>> round(lb.gamma_lower, 5), lb.details["epsilon"] <= 1e-6
+    (4.97483, True)
+    """
+    t0 = time.perf_counter()
+    if isinstance(gamma_opt, bool) or not isinstance(gamma_opt, (int, float, np.integer, np.floating)) or not (
+            np.isfinite(gamma_opt) and gamma_opt > 0):
+        raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
+    data = _normalise(*_split(P, nmeas, ncon))
+    g0 = float(gamma_opt)
+    fb, wf = frequency_bound(P, nmeas, ncon)
+    tests = []
+    hint_passes = False
+    for k, eps in enumerate(EPSILONS):
+        g = g0 * (1 - eps)
+        r = _conditions(*data, g)
+        tests.append({"epsilon": eps, "verdict": r["verdict"], "reason": r.get("reason", "")})
+        if k == 0 and r["verdict"] == "pass":
+            hint_passes = True
+        if r["verdict"] != "fail":
+            continue
+        confirmed = all(g * (1 - c) < fb or _conditions(*data, g * (1 - c))["verdict"] == "fail" for c in CONFIRM)
+        tests[-1]["confirmed"] = confirmed
+        if confirmed:
+            break
+    else:
+        g, r = -np.inf, {"reason": "no Riccati failure decided below γ_hint"}
+    dbound = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
+    cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
+    method = max(cands, key=cands.get)
+    glow = cands[method]
+    return LowerBound(gamma_lower=float(glow), method=method,
+                      details={"epsilon": (g0 - glow) / g0, "reason": r["reason"] if method == "riccati-conditions"
+                               else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
+                               else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
+                               "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
+                               "tests": tests, "time": time.perf_counter() - t0})
