@@ -1,0 +1,531 @@
+"""H∞ synthesis by LMIs for any continuous-time generalized plant (D11 ≠ 0, D12/D21 of any shape and rank).
+
+Method
+------
+**γ_opt** — Gahinet & Apkarian, "A linear matrix inequality approach to H∞ control", *Int. J. Robust Nonlinear
+Control* 4 (1994) 421–448, Theorem 4.3 (projection lemma): a γ-suboptimal controller of order n exists iff there are
+symmetric R, S with
+
+    N_Rᵀ [A R + R Aᵀ, R C1ᵀ, B1; C1 R, −γI, D11; B1ᵀ, D11ᵀ, −γI] N_R ≺ 0,   N_R = blkdiag(ker [B2ᵀ D12ᵀ], I),
+    N_Sᵀ [Aᵀ S + S A, S B1, C1ᵀ; B1ᵀ S, −γI, D11ᵀ; C1, D11, −γI] N_S ≺ 0,   N_S = blkdiag(ker [C2 D21], I),
+    [R I; I S] ⪰ 0,
+
+no rank assumption on D12, D21 (the kernels are computed by SVD).  We minimise γ subject to these (non-strict,
+with ``R, S ⪯ ρI`` so that the SDP stays bounded when the infimum is not attained) and **certify** the γ outside
+the solver: at the returned R, S (made strictly coupled if needed by a small shift of S) the smallest γ at which
+both projected inequalities hold with eigenvalues below ``−CERT_TOL·‖M‖`` is found by bisection — affine in γ,
+nonincreasing λ_max — on eigenvalues computed with numpy, not by the solver.  ``attained`` is False when the
+bound ρ binds (R or S reaches ρ/2 in one of the solves; then γ_opt is a certified upper bound of the infimum,
+approached as ρ → ∞).  The minimisation is solved for each ρ of :data:`RHOS` (Clarabel fails or is
+inaccurate on some singular problems at one bound and not at another) and the smallest certified γ kept.  When the first solve's γ cannot be certified to within 1e-7 of the solver's, the state basis
+is recentred on its (R, S) (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished
+by maximal-margin solves at ``γ_solver·(1 + δ)``, certified the same way.
+
+**Controller** at ``γ_b = backoff·γ_opt`` — the change of variables of Scherer, Gahinet & Chilali,
+"Multiobjective output-feedback control via LMI optimization", *IEEE TAC* 42 (1997) 896–911, §IV (H∞ LMI with
+``X, Y, K̂, L̂, M̂, N̂``), solved for the largest margin with ``‖[K̂ L̂; M̂ N̂]‖`` and ``X, Y`` bounded (a
+controller of bounded size); ``N̂ = DK`` is a free variable, so ``D_K`` is chosen for ``D11 ≠ 0``.  The controller
+is recovered from ``M Nᵀ = I − X Y`` (SVD split) by the paper's formulae.  ``D22 ≠ 0`` is handled by the loop shift
+``K = K0 (I + D22 K0)⁻¹``.
+
+Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|), a diagonal state
+similarity (LAPACK ``dgebal``), unit-norm columns of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y
+(γ is unchanged by all three; the controller is mapped back).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+
+from .errors import InputError, SolverError, StabilizabilityError
+
+__all__ = ["GeneralSolution", "lmi_general_synthesis"]
+
+#: Bounds ρ on the eigenvalues of R and S (scaled coordinates) tried in the γ minimisation (Clarabel fails or is
+#: inaccurate on some singular problems at one of them but not at the others); the smallest certified γ is kept.
+RHOS = (1e5, 1e7, 1e9)
+#: An eigenvalue of a projected inequality counts as negative when below ``−CERT_TOL·‖M‖_F``.
+CERT_TOL = 1e-11
+#: A coupling matrix is "strict" when its smallest eigenvalue exceeds this fraction of its norm.
+COUPLING_TOL = 1e-12
+#: The infimum counts as not attained when, in one of the solves, the optimal R or S reaches ATTAIN_FRACTION·ρ.
+ATTAIN_FRACTION = 0.5
+#: Bounds on the controller LMI's variables (scaled coordinates): ``X, Y ⪯ RHO_CTRL I`` and ``‖[K̂ L̂; M̂ N̂]‖ ≤ NU``.
+RHO_CTRL = 1e6
+NU = 1e6
+#: Cap on the margin maximised by the controller LMI (beyond it nothing is gained).
+MARGIN_CAP = 1.0
+#: Relative steps above the solver's γ at which a maximal-margin (R, S) is sought when the solver's own R, S do not
+#: certify a γ that close (the first certified one is γ_opt).
+POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
+#: Relative bracket width at which the γ certification's bisection stops.
+BISECT_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class GeneralSolution:
+    """Result of :func:`lmi_general_synthesis` (not yet verified by :mod:`hinf_lmi`'s verification).
+
+    Attributes
+    ----------
+    K : tuple
+        ``(AK, BK, CK, DK)`` for the original plant, ``u = K y``.
+    gamma_opt : float
+        Certified upper bound on the optimal γ (the infimum when ``attained``).
+    gamma_b : float
+        The γ the controller was designed for, ``backoff · gamma_opt``.
+    attained : bool
+        False when the bound ρ on R and S binds (in one of the solves R or S reaches half of it): the infimum is
+        approached with R or S unbounded (singular problems, or a stable part of ``A − B1 D21⁻¹ C2``); γ_opt is
+        then the best certified γ.  A numerical indicator: an inaccurate solve may miss the bound.
+    timings : dict
+        ``scaling``, ``gamma_solve`` (with certification and polishing), ``controller_solve``, ``total`` seconds.
+    diagnostics : dict
+        Solver statuses, the solver's γ, the certified γ, norms of R and S, margins, kernel dimensions, the
+        scaling, and the controller LMI's margin and the condition number of ``I − XY``.
+    """
+
+    K: tuple
+    gamma_opt: float
+    gamma_b: float
+    attained: bool
+    timings: dict = field(default_factory=dict)
+    diagnostics: dict = field(default_factory=dict)
+
+
+def _sym(M):
+    return 0.5 * (M + M.T)
+
+
+def _check(P: Any, nmeas: Any, ncon: Any, backoff: Any, tol: Any):
+    if not isinstance(P, ct.StateSpace):
+        raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
+    if getattr(P, "dt", 0) not in (0, None):
+        raise InputError(f"P is discrete-time (dt={P.dt}): the LMIs here are for continuous-time plants")
+    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InputError(f"{label} must be an integer (number of measurements / controls), got {k!r}")
+    if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
+        raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
+                         f"nmeas={nmeas}")
+    for name, x, lo, hi in (("backoff", backoff, 1.0, np.inf), ("tol", tol, 0.0, 1e-3)):
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not (lo < x <= hi) \
+                or not np.isfinite(x):
+            raise InputError(f"{name} must be a number in ({lo:g}, {hi:g}], got {x!r}")
+    mats = [np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D)]
+    if not all(np.all(np.isfinite(M)) for M in mats):
+        raise InputError("P has non-finite entries: give finite numbers")
+    A, B, C, D = mats
+    n = A.shape[0]
+    if n == 0:
+        raise InputError("P is a static gain: nothing to synthesise by LMIs (use a static controller)")
+    B, C = B.reshape(n, -1), C.reshape(-1, n)
+    nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
+    return (A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw], D[nz:, nw:])
+
+
+def _pbh(A: np.ndarray, M: np.ndarray, *, left: bool) -> complex | None:
+    """An unstable (closed right half-plane) mode not controllable (left=False) / observable (left=True)."""
+    n = A.shape[0]
+    for lam in np.linalg.eigvals(A):
+        if lam.real < -1e-9 * max(1.0, abs(lam)):
+            continue
+        Z = A - lam * np.eye(n)
+        T = np.vstack([Z, M]) if left else np.hstack([Z, M])
+        s = np.linalg.svd(T, compute_uv=False)
+        if s[-1] <= 1e-9 * max(1.0, s[0]):
+            return lam
+    return None
+
+
+@dataclass(frozen=True)
+class _Scaled:
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    w0: float
+    su: np.ndarray     # u = diag(su) ũ
+    sy: np.ndarray     # ỹ = diag(sy) y
+
+
+def _scale(A, B1, B2, C1, C2, D11, D12, D21) -> _Scaled:
+    n = A.shape[0]
+    ev = np.abs(np.linalg.eigvals(A))
+    ev = ev[ev > 1e-300]
+    w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
+    if not np.isfinite(w0) or w0 <= 0:
+        w0 = 1.0
+    sw = np.sqrt(w0)
+    A, B1, B2, C1, C2 = A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw
+    _ba, _lo, _hi, d, info = scipy.linalg.lapack.dgebal(A, scale=1, permute=0)
+    d = np.asarray(d, dtype=float) if info == 0 else np.ones(n)
+    A = A / d[:, None] * d[None, :]
+    B1, B2 = B1 / d[:, None], B2 / d[:, None]
+    C1, C2 = C1 * d[None, :], C2 * d[None, :]
+    cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
+    su = 1.0 / np.where(cu > 0, cu, 1.0)
+    ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
+    sy = 1.0 / np.where(ry > 0, ry, 1.0)
+    return _Scaled(A=A, B1=B1, B2=B2 * su, C1=C1, C2=C2 * sy[:, None], D11=D11, D12=D12 * su,
+                   D21=D21 * sy[:, None], w0=w0, su=su, sy=sy)
+
+
+def _kernels(N: _Scaled) -> tuple[np.ndarray, np.ndarray]:
+    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    K12 = scipy.linalg.null_space(np.hstack([N.B2.T, N.D12.T]))
+    K21 = scipy.linalg.null_space(np.hstack([N.C2, N.D21]))
+    NR = scipy.linalg.block_diag(K12, np.eye(nw))
+    NS = scipy.linalg.block_diag(K21, np.eye(nz))
+    assert NR.shape[0] == n + nz + nw and NS.shape[0] == n + nw + nz
+    return NR, NS
+
+
+def _r_parts(N: _Scaled, NR: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``NRᵀ L(R, γ) NR = M0 − γ J`` (numbers)."""
+    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    L0 = np.block([[N.A @ R + R @ N.A.T, R @ N.C1.T, N.B1],
+                   [N.C1 @ R, np.zeros((nz, nz)), N.D11],
+                   [N.B1.T, N.D11.T, np.zeros((nw, nw))]])
+    E = scipy.linalg.block_diag(np.zeros((n, n)), np.eye(nz + nw))
+    return _sym(NR.T @ L0 @ NR), _sym(NR.T @ E @ NR)
+
+
+def _s_parts(N: _Scaled, NS: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    L0 = np.block([[N.A.T @ S + S @ N.A, S @ N.B1, N.C1.T],
+                   [N.B1.T @ S, np.zeros((nw, nw)), N.D11.T],
+                   [N.C1, N.D11, np.zeros((nz, nz))]])
+    E = scipy.linalg.block_diag(np.zeros((n, n)), np.eye(nw + nz))
+    return _sym(NS.T @ L0 @ NS), _sym(NS.T @ E @ NS)
+
+
+def _gamma_at(M0: np.ndarray, J: np.ndarray, g_lo: float, g_hi: float) -> float:
+    """Smallest γ in [g_lo, g_hi] with λ_max(M0 − γJ) < −CERT_TOL·‖M0 − γJ‖_F (bisection; inf if none)."""
+    if M0.shape[0] == 0:
+        return 0.0
+
+    def ok(g: float) -> bool:
+        M = M0 - g * J
+        return float(np.linalg.eigvalsh(M)[-1]) < -CERT_TOL * float(np.linalg.norm(M))
+
+    if not ok(g_hi):
+        return np.inf
+    if ok(g_lo):
+        return g_lo
+    lo, hi = g_lo, g_hi
+    while hi - lo > BISECT_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def _certify(N: _Scaled, NR, NS, R, S, g_solver: float) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """Certified γ at (a strictly coupled modification of) the solver's R, S: ``(γ, R, S, shift)``."""
+    n = R.shape[0]
+    R, S = _sym(R), _sym(S)
+    best = (np.inf, R, S, 0.0)
+    for shift in (0.0, 1e-10, 1e-8, 1e-6, 1e-4):
+        Sx = S + shift * max(1.0, float(np.linalg.norm(S, 2))) * np.eye(n)
+        Cp = np.block([[R, np.eye(n)], [np.eye(n), Sx]])
+        if float(np.linalg.eigvalsh(Cp)[0]) <= COUPLING_TOL * float(np.linalg.norm(Cp, 2)):
+            continue
+        MR0, JR = _r_parts(N, NR, R)
+        MS0, JS = _s_parts(N, NS, Sx)
+        lo, hi = g_solver * (1 - 1e-6), g_solver * (1 + 1e-2) + 1e-12
+        g = max(_gamma_at(MR0, JR, lo, hi), _gamma_at(MS0, JS, lo, hi))
+        if g < best[0]:
+            best = (g, R, Sx, shift)
+        if g <= g_solver * (1 + 1e-9):
+            break
+    return best
+
+
+def _solve(prob: cp.Problem, tol: float) -> str:
+    opts = {"tol_gap_abs": tol, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 500}
+    with warnings.catch_warnings():
+        # an inaccurate solution is reported in the status and certified (or rejected) outside the solver
+        warnings.simplefilter("ignore", UserWarning)
+        try:
+            prob.solve(solver=cp.CLARABEL, **opts)
+        except cp.error.SolverError:
+            try:
+                prob.solve(solver=cp.CLARABEL,
+                           **{k: (max(v, 1e-7) if k != "max_iter" else v) for k, v in opts.items()})
+            except cp.error.SolverError as exc:
+                return f"error: {exc}"
+    return str(prob.status)
+
+
+def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
+    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
+    LR = cp.bmat([[N.A @ R + R @ N.A.T, R @ N.C1.T, N.B1],
+                  [N.C1 @ R, -g * np.eye(nz), N.D11],
+                  [N.B1.T, N.D11.T, -g * np.eye(nw)]])
+    LS = cp.bmat([[N.A.T @ S + S @ N.A, S @ N.B1, N.C1.T],
+                  [N.B1.T @ S, -g * np.eye(nw), N.D11.T],
+                  [N.C1, N.D11, -g * np.eye(nz)]])
+    MR = NR.T @ LR @ NR
+    MS = NS.T @ LS @ NS
+    Cp = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
+    cons = [_sym(MR) << 0, _sym(MS) << 0, _sym(Cp) >> 0, R << rho * np.eye(n), S << rho * np.eye(n)]
+    prob = cp.Problem(cp.Minimize(g), cons)
+    status = _solve(prob, tol)
+    if R.value is None or g.value is None:
+        return {}, status
+    return {"R": np.asarray(R.value), "S": np.asarray(S.value), "g": float(g.value)}, status
+
+
+def _margin_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, g: float, tol: float, rho: float) -> tuple[dict, str]:
+    """At fixed γ: R, S with the largest common margin ``t`` (``M_R, M_S ⪯ −tI``, ``[R I; I S] ⪰ tI``)."""
+    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    LR = cp.bmat([[N.A @ R + R @ N.A.T, R @ N.C1.T, N.B1],
+                  [N.C1 @ R, -g * np.eye(nz), N.D11],
+                  [N.B1.T, N.D11.T, -g * np.eye(nw)]])
+    LS = cp.bmat([[N.A.T @ S + S @ N.A, S @ N.B1, N.C1.T],
+                  [N.B1.T @ S, -g * np.eye(nw), N.D11.T],
+                  [N.C1, N.D11, -g * np.eye(nz)]])
+    MR = _sym(NR.T @ LR @ NR)
+    MS = _sym(NS.T @ LS @ NS)
+    Cp = _sym(cp.bmat([[R, np.eye(n)], [np.eye(n), S]]))
+    cons = [MR << -t * np.eye(MR.shape[0]), MS << -t * np.eye(MS.shape[0]), Cp >> t * np.eye(2 * n),
+            R << rho * np.eye(n), S << rho * np.eye(n), t <= MARGIN_CAP]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    status = _solve(prob, tol)
+    if R.value is None or t.value is None:
+        return {}, status
+    return {"R": np.asarray(R.value), "S": np.asarray(S.value), "t": float(t.value)}, status
+
+
+def _holds(N: _Scaled, NR, NS, R, S, g: float) -> bool:
+    """The projected inequalities hold strictly at γ = g (eigenvalues below −CERT_TOL·‖M‖_F) and the coupling
+    matrix is positive definite (smallest eigenvalue above COUPLING_TOL·‖·‖)."""
+    n = R.shape[0]
+    R, S = _sym(R), _sym(S)
+    Cp = np.block([[R, np.eye(n)], [np.eye(n), S]])
+    if not float(np.linalg.eigvalsh(Cp)[0]) > COUPLING_TOL * float(np.linalg.norm(Cp, 2)):
+        return False
+    for M0, J in (_r_parts(N, NR, R), _s_parts(N, NS, S)):
+        M = M0 - g * J
+        if M.shape[0] and not float(np.linalg.eigvalsh(M)[-1]) < -CERT_TOL * float(np.linalg.norm(M)):
+            return False
+    return True
+
+
+def _controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict, str]:
+    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
+    A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
+    n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((n, n), symmetric=True)
+    Kh = cp.Variable((n, n))
+    Lh = cp.Variable((n, ny))
+    Mh = cp.Variable((nu, n))
+    Nh = cp.Variable((nu, ny))
+    t = cp.Variable()
+    a11 = A @ Y + B2 @ Mh
+    a22 = X @ A + Lh @ C2
+    big = cp.bmat([
+        [a11 + a11.T, (Kh + (A + B2 @ Nh @ C2).T).T, B1 + B2 @ Nh @ D21, (C1 @ Y + D12 @ Mh).T],
+        [Kh + (A + B2 @ Nh @ C2).T, a22 + a22.T, X @ B1 + Lh @ D21, (C1 + D12 @ Nh @ C2).T],
+        [(B1 + B2 @ Nh @ D21).T, (X @ B1 + Lh @ D21).T, -gb * np.eye(nw), (D11 + D12 @ Nh @ D21).T],
+        [C1 @ Y + D12 @ Mh, C1 + D12 @ Nh @ C2, D11 + D12 @ Nh @ D21, -gb * np.eye(nz)]])
+    m = big.shape[0]
+    Cp = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
+    Th = cp.bmat([[Kh, Lh], [Mh, Nh]])
+    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << RHO_CTRL * np.eye(n),
+            Y << RHO_CTRL * np.eye(n), cp.sigma_max(Th) <= NU, t <= MARGIN_CAP]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    status = _solve(prob, tol)
+    if X.value is None or t.value is None:
+        return {}, status
+    return {k: np.asarray(v.value, dtype=float) for k, v in
+            {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}.items()} | {"t": float(t.value)}, status
+
+
+def _recover(N: _Scaled, sol: dict) -> tuple[tuple, float]:
+    """Controller (scaled coordinates) from the change of variables; returns it and cond(I − XY)."""
+    A, B2, C2 = N.A, N.B2, N.C2
+    n = A.shape[0]
+    X, Y = _sym(sol["X"]), _sym(sol["Y"])
+    Kh, Lh, Mh, Nh = sol["Kh"], sol["Lh"], sol["Mh"], sol["Nh"]
+    U, s, Vt = np.linalg.svd(np.eye(n) - X @ Y)
+    Nm = U * np.sqrt(s)            # N Mᵀ = I − X Y
+    Mm = Vt.T * np.sqrt(s)
+    DK = Nh
+    CK = np.linalg.solve(Mm, (Mh - DK @ C2 @ Y).T).T                       # (M̂ − DK C2 Y) M⁻ᵀ
+    BK = np.linalg.solve(Nm, Lh - X @ B2 @ DK)                              # N⁻¹ (L̂ − X B2 DK)
+    inner = Kh - Nm @ BK @ C2 @ Y - X @ B2 @ CK @ Mm.T - X @ (A + B2 @ DK @ C2) @ Y
+    AK = np.linalg.solve(Nm, np.linalg.solve(Mm, inner.T).T)
+    return (AK, BK, CK, DK), float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+
+
+def _unscale(N: _Scaled, K: tuple) -> tuple:
+    """``K(s) = diag(su) K̃(s/ω0) diag(sy)`` in original units."""
+    AK, BK, CK, DK = K
+    sw = np.sqrt(N.w0)
+    return (AK * N.w0, BK * N.sy[None, :] * sw, N.su[:, None] * CK * sw, N.su[:, None] * DK * N.sy[None, :])
+
+
+def _transform(N: _Scaled, T: np.ndarray) -> _Scaled:
+    """The scaled plant in the state basis ``x = T x'`` (the controller is unchanged)."""
+    Ti = np.linalg.inv(T)
+    return _Scaled(A=Ti @ N.A @ T, B1=Ti @ N.B1, B2=Ti @ N.B2, C1=N.C1 @ T, C2=N.C2 @ T, D11=N.D11, D12=N.D12,
+                   D21=N.D21, w0=N.w0, su=N.su, sy=N.sy)
+
+
+def _balancing(R: np.ndarray, S: np.ndarray) -> np.ndarray | None:
+    """T with ``T⁻¹ R T⁻ᵀ = TᵀS T = Σ`` diagonal (R = LLᵀ, LᵀSL = UΣ²Uᵀ, T = L U Σ^{-1/2}); None if R ⊁ 0."""
+    try:
+        L = np.linalg.cholesky(_sym(R))
+    except np.linalg.LinAlgError:
+        return None
+    w, U = np.linalg.eigh(_sym(L.T @ _sym(S) @ L))
+    if not w[0] > 0:
+        return None
+    return L @ U / np.sqrt(np.sqrt(w))[None, :]
+
+
+def _gamma_stage(N: _Scaled, tol: float, rho: float) -> dict:
+    """γ minimisation in the basis of N with the bound ρ, certification, and polishing (see the module docstring)."""
+    NR, NS = _kernels(N)
+    kd = (NR.shape[1] - N.B1.shape[1], NS.shape[1] - N.C1.shape[0])
+    sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho)
+    if not sol:
+        return {"R": None, "S": None, "N": N, "g": np.nan, "g_cert": np.inf, "status": status, "kernel_dims": kd,
+                "rho": rho}
+    g_cert, _r, _s, shift = _certify(N, NR, NS, sol["R"], sol["S"], sol["g"])
+    # documented remedy for an inaccurate optimum (the solver's R, S violate an inequality slightly, which raising
+    # γ repairs only slowly): at γ = γ_solver·(1 + δ) find the R, S of largest margin and certify them
+    polish = []
+    for delta in POLISH_STEPS:
+        gt = sol["g"] * (1 + delta)
+        if gt >= g_cert:
+            break
+        msol, mstatus = _margin_sdp(N, NR, NS, gt, tol, rho)
+        gm = _certify(N, NR, NS, msol["R"], msol["S"], gt)[0] if msol else np.inf
+        polish.append({"delta": delta, "status": mstatus, "margin": msol.get("t", float("nan")), "certified": gm})
+        if gm < g_cert:
+            g_cert, shift = gm, float("nan")
+        if gm <= gt * (1 + 1e-7):
+            break
+    rs = max(float(np.linalg.eigvalsh(_sym(sol["R"]))[-1]), float(np.linalg.eigvalsh(_sym(sol["S"]))[-1]))
+    return {"R": sol["R"], "S": sol["S"], "N": N, "g": sol["g"], "g_cert": g_cert, "status": status,
+            "shift": shift, "polish": polish, "kernel_dims": kd, "rho": rho, "rs_max_eig": rs,
+            "bound_active": rs >= ATTAIN_FRACTION * rho}
+
+
+def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
+                          tol: float = 1e-9) -> GeneralSolution:
+    """Optimal γ and a controller at ``backoff·γ_opt`` for any continuous-time generalized plant (module docstring).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs ``[w; u]``, outputs ``[z; y]``; D11, D12, D21, D22 arbitrary.  (A, B2) must be
+        stabilizable and (C2, A) detectable.
+    nmeas, ncon : int
+        Numbers of measurements (last outputs) and controls (last inputs).
+    backoff : float
+        The controller is designed at ``backoff × γ_opt`` (> 1).
+    tol : float
+        Clarabel's gap and feasibility tolerances (at most 1e-3).
+
+    Returns
+    -------
+    GeneralSolution
+
+    Raises
+    ------
+    InputError
+        Bad arguments or a static plant.
+    StabilizabilityError
+        (A, B2) not stabilizable or (C2, A) not detectable.
+    SolverError
+        Clarabel fails on the γ minimisation or on the controller LMI, or no γ could be certified.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> A = np.array([[0., 10, 2], [-1, 1, 0], [0, 2, -5]])
+    >>> P = ct.ss(A, [[1., 0], [0, 1], [1, 0]], [[1., 0, 0], [0, 0, 0], [0, 1, 0]], [[0., 0], [0, 1], [2, 0]])
+    >>> sol = lmi_general_synthesis(P, 1, 1)
+    >>> round(sol.gamma_opt, 4), sol.attained
+    (9.5081, True)
+    """
+    t0 = time.perf_counter()
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = _check(P, nmeas, ncon, backoff, tol)
+    lam = _pbh(A, B2, left=False)
+    if lam is not None:
+        raise StabilizabilityError(f"(A, B2) is not stabilizable: the mode at {lam:.4g} cannot be moved by u; no "
+                                   "controller stabilises the plant (remove the mode or add an actuator)")
+    lam = _pbh(A, C2, left=True)
+    if lam is not None:
+        raise StabilizabilityError(f"(C2, A) is not detectable: the mode at {lam:.4g} is not seen by y; no "
+                                   "controller stabilises the plant (remove the mode or add a sensor)")
+    N = _scale(A, B1, B2, C1, C2, D11, D12, D21)
+    t1 = time.perf_counter()
+    stages = [_gamma_stage(N, tol, rho) for rho in RHOS]
+    best = min(stages, key=lambda st: st["g_cert"])
+    if best["R"] is not None and not best["g_cert"] <= best["g"] * (1 + 1e-7):
+        # documented remedy: recentre the state basis on the solution (R and S equal and diagonal) and re-solve
+        T = _balancing(best["R"], best["S"])
+        if T is not None:
+            again = _gamma_stage(_transform(N, T), tol, best["rho"])
+            stages.append(again)
+            if again["g_cert"] < best["g_cert"]:
+                best = again
+    if best["R"] is None:
+        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
+                          "the plant is stabilizable/detectable, or loosen tol")
+    g_cert = best["g_cert"]
+    if not np.isfinite(g_cert):
+        raise SolverError(f"the γ-minimisation LMI's solution (status {best['status']}, γ = {best['g']:.6g}) could "
+                          "not be certified within 1 % of the solver's γ; loosen tol or rescale the plant")
+    t2 = time.perf_counter()
+    rmax = float(np.linalg.eigvalsh(_sym(best["R"]))[-1])
+    smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
+    # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
+    attained = not any(st.get("bound_active", False) for st in stages)
+    gb = float(backoff) * g_cert
+    Nb = best["N"]                      # the state basis of the best γ solve (the controller does not depend on it)
+    csol, cstatus = _controller_sdp(Nb, gb, tol)
+    if not csol or not csol["t"] > 0:
+        raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} (status {cstatus}, "
+                          f"margin {csol.get('t', float('nan')):.3g}); try a larger backoff")
+    Ks, cond_ixy = _recover(Nb, csol)
+    K0 = _unscale(Nb, Ks)
+    if np.any(D22 != 0):
+        AK, BK, CK, DK = K0
+        E = np.linalg.inv(np.eye(ncon) + DK @ D22)
+        F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
+        K0 = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
+    t3 = time.perf_counter()
+    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N")} for st in stages], "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
+            "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
+            "recentred": best["N"] is not N, "controller_status": cstatus, "controller_margin": csol["t"],
+            "cond_I_minus_XY": cond_ixy, "gamma_b": gb}
+    timings = {"scaling": t1 - t0, "gamma_solve": t2 - t1, "controller_solve": t3 - t2, "total": t3 - t0}
+    return GeneralSolution(K=tuple(np.asarray(M, dtype=float) for M in K0), gamma_opt=float(g_cert),
+                           gamma_b=gb, attained=bool(attained), timings=timings, diagnostics=diag)
