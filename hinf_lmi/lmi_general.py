@@ -63,6 +63,8 @@ RHO_CTRL = 1e6
 NU = 1e6
 #: Cap on the margin maximised by the controller LMI (beyond it nothing is gained).
 MARGIN_CAP = 1.0
+#: Regularisation (relative to 1, scaled coordinates) of the H2 Riccati equation that defines the second basis.
+LQR_REG = 1e-8
 #: Relative steps above the solver's γ at which a maximal-margin (R, S) is sought when the solver's own R, S do not
 #: certify a γ that close (the first certified one is γ_opt).
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
@@ -162,7 +164,6 @@ class _Scaled:
 
 
 def _scale(A, B1, B2, C1, C2, D11, D12, D21) -> _Scaled:
-    n = A.shape[0]
     ev = np.abs(np.linalg.eigvals(A))
     ev = ev[ev > 1e-300]
     w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
@@ -170,11 +171,6 @@ def _scale(A, B1, B2, C1, C2, D11, D12, D21) -> _Scaled:
         w0 = 1.0
     sw = np.sqrt(w0)
     A, B1, B2, C1, C2 = A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw
-    _ba, _lo, _hi, d, info = scipy.linalg.lapack.dgebal(A, scale=1, permute=0)
-    d = np.asarray(d, dtype=float) if info == 0 else np.ones(n)
-    A = A / d[:, None] * d[None, :]
-    B1, B2 = B1 / d[:, None], B2 / d[:, None]
-    C1, C2 = C1 * d[None, :], C2 * d[None, :]
     cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
     su = 1.0 / np.where(cu > 0, cu, 1.0)
     ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
@@ -257,19 +253,25 @@ def _certify(N: _Scaled, NR, NS, R, S, g_solver: float) -> tuple[float, np.ndarr
 
 
 def _solve(prob: cp.Problem, tol: float) -> str:
-    opts = {"tol_gap_abs": tol, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 500}
+    base = {"tol_gap_abs": tol, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 500}
+    # documented remedy: Clarabel's equilibration fails on some badly scaled LMIs that it solves without it
+    attempts = (base, dict(base, equilibrate_enable=False),
+                dict(base, equilibrate_enable=False, **{k: max(tol, 1e-7) for k in ("tol_gap_abs", "tol_gap_rel",
+                                                                                      "tol_feas")}))
+    status = "not solved"
     with warnings.catch_warnings():
         # an inaccurate solution is reported in the status and certified (or rejected) outside the solver
         warnings.simplefilter("ignore", UserWarning)
-        try:
-            prob.solve(solver=cp.CLARABEL, **opts)
-        except cp.error.SolverError:
+        for opts in attempts:
             try:
-                prob.solve(solver=cp.CLARABEL,
-                           **{k: (max(v, 1e-7) if k != "max_iter" else v) for k, v in opts.items()})
+                prob.solve(solver=cp.CLARABEL, **opts)
             except cp.error.SolverError as exc:
-                return f"error: {exc}"
-    return str(prob.status)
+                status = f"error: {exc}"
+                continue
+            status = str(prob.status)
+            if status in ("optimal", "optimal_inaccurate"):
+                break
+    return status
 
 
 def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
@@ -407,33 +409,52 @@ def _balancing(R: np.ndarray, S: np.ndarray) -> np.ndarray | None:
     return L @ U / np.sqrt(np.sqrt(w))[None, :]
 
 
-def _gamma_stage(N: _Scaled, tol: float, rho: float) -> dict:
-    """γ minimisation in the basis of N with the bound ρ, certification, and polishing (see the module docstring)."""
+def _lqr_basis(N: _Scaled) -> np.ndarray | None:
+    """State basis in which the (regularised) H2 control cost-to-go ``X2`` is the identity (R = O(1) there)."""
+    n = N.A.shape[0]
+    try:
+        X = scipy.linalg.solve_continuous_are(N.A, N.B2, _sym(N.C1.T @ N.C1) + LQR_REG * np.eye(n),
+                                              N.D12.T @ N.D12 + LQR_REG * np.eye(N.B2.shape[1]), s=N.C1.T @ N.D12)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    w, U = np.linalg.eigh(_sym(X))
+    if not (np.all(np.isfinite(w)) and w[0] > 0):
+        return None
+    return U / np.sqrt(w)[None, :]
+
+
+def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str) -> dict:
+    """γ minimisation in the basis of N with the bound ρ, and the certified γ of its solution."""
     NR, NS = _kernels(N)
     kd = (NR.shape[1] - N.B1.shape[1], NS.shape[1] - N.C1.shape[0])
     sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho)
     if not sol:
         return {"R": None, "S": None, "N": N, "g": np.nan, "g_cert": np.inf, "status": status, "kernel_dims": kd,
-                "rho": rho}
+                "rho": rho, "basis": basis}
     g_cert, _r, _s, shift = _certify(N, NR, NS, sol["R"], sol["S"], sol["g"])
-    # documented remedy for an inaccurate optimum (the solver's R, S violate an inequality slightly, which raising
-    # γ repairs only slowly): at γ = γ_solver·(1 + δ) find the R, S of largest margin and certify them
-    polish = []
+    rs = max(float(np.linalg.eigvalsh(_sym(sol["R"]))[-1]), float(np.linalg.eigvalsh(_sym(sol["S"]))[-1]))
+    return {"R": sol["R"], "S": sol["S"], "N": N, "g": sol["g"], "g_cert": g_cert, "status": status,
+            "shift": shift, "kernel_dims": kd, "rho": rho, "basis": basis, "rs_max_eig": rs,
+            "bound_active": rs >= ATTAIN_FRACTION * rho}
+
+
+def _polish(st: dict, tol: float) -> dict:
+    """Documented remedy for an inaccurate optimum (the solver's R, S violate an inequality slightly, which raising
+    γ repairs only slowly): at γ = γ_solver·(1 + δ) find the R, S of largest margin and certify them."""
+    N, rho = st["N"], st["rho"]
+    NR, NS = _kernels(N)
+    g_cert, polish = st["g_cert"], []
     for delta in POLISH_STEPS:
-        gt = sol["g"] * (1 + delta)
+        gt = st["g"] * (1 + delta)
         if gt >= g_cert:
             break
         msol, mstatus = _margin_sdp(N, NR, NS, gt, tol, rho)
         gm = _certify(N, NR, NS, msol["R"], msol["S"], gt)[0] if msol else np.inf
         polish.append({"delta": delta, "status": mstatus, "margin": msol.get("t", float("nan")), "certified": gm})
-        if gm < g_cert:
-            g_cert, shift = gm, float("nan")
+        g_cert = min(g_cert, gm)
         if gm <= gt * (1 + 1e-7):
             break
-    rs = max(float(np.linalg.eigvalsh(_sym(sol["R"]))[-1]), float(np.linalg.eigvalsh(_sym(sol["S"]))[-1]))
-    return {"R": sol["R"], "S": sol["S"], "N": N, "g": sol["g"], "g_cert": g_cert, "status": status,
-            "shift": shift, "polish": polish, "kernel_dims": kd, "rho": rho, "rs_max_eig": rs,
-            "bound_active": rs >= ATTAIN_FRACTION * rho}
+    return dict(st, g_cert=g_cert, polish=polish)
 
 
 def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
@@ -486,13 +507,24 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
                                    "controller stabilises the plant (remove the mode or add a sensor)")
     N = _scale(A, B1, B2, C1, C2, D11, D12, D21)
     t1 = time.perf_counter()
-    stages = [_gamma_stage(N, tol, rho) for rho in RHOS]
+    bases = [("scaled", N)]
+    T = _lqr_basis(N)
+    if T is not None:
+        bases.append(("lqr", _transform(N, T)))
+    # documented remedy for Clarabel failing or stalling on a badly scaled instance: several state bases and
+    # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
+    # recentred on its solution
+    stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
     best = min(stages, key=lambda st: st["g_cert"])
     if best["R"] is not None and not best["g_cert"] <= best["g"] * (1 + 1e-7):
-        # documented remedy: recentre the state basis on the solution (R and S equal and diagonal) and re-solve
+        best = _polish(best, tol)
+        stages.append(best)
+    if best["R"] is not None and not best["g_cert"] <= best["g"] * (1 + 1e-7):
         T = _balancing(best["R"], best["S"])
         if T is not None:
-            again = _gamma_stage(_transform(N, T), tol, best["rho"])
+            again = _gamma_stage(_transform(best["N"], T), tol, best["rho"], best["basis"] + "+recentred")
+            if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
+                again = _polish(again, tol)
             stages.append(again)
             if again["g_cert"] < best["g_cert"]:
                 best = again
@@ -509,11 +541,17 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
     attained = not any(st.get("bound_active", False) for st in stages)
     gb = float(backoff) * g_cert
-    Nb = best["N"]                      # the state basis of the best γ solve (the controller does not depend on it)
-    csol, cstatus = _controller_sdp(Nb, gb, tol)
+    # the controller LMI in the basis of the best γ solve, then in the other bases (the controller does not depend
+    # on the state basis); the first with a positive margin is kept
+    ctrl_tries = []
+    for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
+        csol, cstatus = _controller_sdp(Nb, gb, tol)
+        ctrl_tries.append({"status": cstatus, "margin": csol.get("t", float("nan"))})
+        if csol and csol["t"] > 0:
+            break
     if not csol or not csol["t"] > 0:
-        raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} (status {cstatus}, "
-                          f"margin {csol.get('t', float('nan')):.3g}); try a larger backoff")
+        raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} in any state basis "
+                          f"({ctrl_tries}); try a larger backoff")
     Ks, cond_ixy = _recover(Nb, csol)
     K0 = _unscale(Nb, Ks)
     if np.any(D22 != 0):
@@ -524,7 +562,7 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     t3 = time.perf_counter()
     diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N")} for st in stages], "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
-            "recentred": best["N"] is not N, "controller_status": cstatus, "controller_margin": csol["t"],
+            "basis": best["basis"], "controller_tries": ctrl_tries, "controller_margin": csol["t"],
             "cond_I_minus_XY": cond_ixy, "gamma_b": gb}
     timings = {"scaling": t1 - t0, "gamma_solve": t2 - t1, "controller_solve": t3 - t2, "total": t3 - t0}
     return GeneralSolution(K=tuple(np.asarray(M, dtype=float) for M in K0), gamma_opt=float(g_cert),
