@@ -28,9 +28,12 @@ controller of bounded size); ``N̂ = DK`` is a free variable, so ``D_K`` is chos
 is recovered from ``M Nᵀ = I − X Y`` (SVD split) by the paper's formulae.  ``D22 ≠ 0`` is handled by the loop shift
 ``K = K0 (I + D22 K0)⁻¹``.
 
-Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|), a diagonal state
-similarity (LAPACK ``dgebal``), unit-norm columns of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y
-(γ is unchanged by all three; the controller is mapped back).
+Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|) and unit-norm columns
+of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y (γ is unchanged by both; the controller is mapped
+back).  Clarabel fails or stalls on some badly scaled instances in one state basis and not in another, so the γ
+minimisation is solved in three bases — the scaled plant's, the one in which the regularised H2 cost-to-go is the
+identity, and LAPACK ``dgebal``'s diagonal scaling — for each bound ρ of :data:`RHOS`; the two best certified
+solves are polished and re-solved in the basis recentred on their solution; the best certified γ is γ_opt.
 """
 
 from __future__ import annotations
@@ -56,13 +59,16 @@ RHOS = (1e5, 1e7, 1e9)
 CERT_TOL = 1e-11
 #: A coupling matrix is "strict" when its smallest eigenvalue exceeds this fraction of its norm.
 COUPLING_TOL = 1e-12
-#: The infimum counts as not attained when, in one of the solves, the optimal R or S reaches ATTAIN_FRACTION·ρ.
+#: The infimum counts as not attained when, in one of the solves in the scaled plant's basis, the optimal R or S
+#: reaches ATTAIN_FRACTION·ρ.
 ATTAIN_FRACTION = 0.5
-#: Bounds on the controller LMI's variables (scaled coordinates): ``X, Y ⪯ RHO_CTRL I`` and ``‖[K̂ L̂; M̂ N̂]‖ ≤ NU``.
-RHO_CTRL = 1e6
-NU = 1e6
+#: Bounds b on the controller LMI's variables (scaled coordinates), tried in order: ``X, Y ⪯ b I`` and
+#: ``‖[K̂ L̂; M̂ N̂]‖ ≤ b`` (a controller of bounded size; a larger bound when the optimal X or Y is unbounded).
+CTRL_BOUNDS = (1e6, 1e9)
 #: Cap on the margin maximised by the controller LMI (beyond it nothing is gained).
 MARGIN_CAP = 1.0
+#: Number of the best γ solves that are polished and re-solved in a recentred basis.
+REFINE_BEST = 2
 #: Regularisation (relative to 1, scaled coordinates) of the H2 Riccati equation that defines the second basis.
 LQR_REG = 1e-8
 #: Relative steps above the solver's γ at which a maximal-margin (R, S) is sought when the solver's own R, S do not
@@ -85,7 +91,8 @@ class GeneralSolution:
     gamma_b : float
         The γ the controller was designed for, ``backoff · gamma_opt``.
     attained : bool
-        False when the bound ρ on R and S binds (in one of the solves R or S reaches half of it): the infimum is
+        False when the bound ρ on R and S binds (in one of the solves in the scaled plant's state basis, R or S
+        reaches half of it): the infimum is
         approached with R or S unbounded (singular problems, or a stable part of ``A − B1 D21⁻¹ C2``); γ_opt is
         then the best certified γ.  A numerical indicator: an inaccurate solve may miss the bound.
     timings : dict
@@ -335,7 +342,7 @@ def _holds(N: _Scaled, NR, NS, R, S, g: float) -> bool:
     return True
 
 
-def _controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict, str]:
+def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[dict, str]:
     """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
     A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
     n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
@@ -356,14 +363,74 @@ def _controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict, str]:
     m = big.shape[0]
     Cp = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
     Th = cp.bmat([[Kh, Lh], [Mh, Nh]])
-    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << RHO_CTRL * np.eye(n),
-            Y << RHO_CTRL * np.eye(n), cp.sigma_max(Th) <= NU, t <= MARGIN_CAP]
+    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << bound * np.eye(n),
+            Y << bound * np.eye(n), cp.sigma_max(Th) <= bound, t <= MARGIN_CAP]
     prob = cp.Problem(cp.Maximize(t), cons)
     status = _solve(prob, tol)
     if X.value is None or t.value is None:
         return {}, status
     return {k: np.asarray(v.value, dtype=float) for k, v in
             {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}.items()} | {"t": float(t.value)}, status
+
+
+def _ga_controller(N: _Scaled, gb: float, tol: float, rho: float, bound: float,
+                   RS: tuple | None = None) -> tuple[tuple | None, dict]:
+    """Gahinet–Apkarian reconstruction at γ_b: the maximal-margin (R, S) of the projected LMIs (or the given
+    ``RS``, e.g. the pair that certified γ_opt, which satisfies them strictly at γ_b > γ_opt), the closed-loop
+    Lyapunov matrix ``X_cl = Π2 Π1⁻¹`` (``Π1 = [R I; Mᵀ 0]``, ``Π2 = [I S; 0 Nᵀ]``, ``N Mᵀ = I − S R``), and Θ from
+    the closed-loop bounded-real LMI, affine in Θ once X_cl is fixed (largest margin, ``‖Θ‖ ≤ bound``)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
+    n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
+    if RS is None:
+        NR, NS = _kernels(N)
+        msol, mstatus = _margin_sdp(N, NR, NS, gb, tol, rho)
+        info: dict = {"analysis_status": mstatus, "analysis_margin": msol.get("t", float("nan"))}
+        if not msol or not msol["t"] > 0:
+            return None, info
+        R, S = _sym(msol["R"]), _sym(msol["S"])
+    else:
+        R, S = _sym(RS[0]), _sym(RS[1])
+        info = {"analysis": "the certifying (R, S) of γ_opt"}
+    U, sv, Vt = np.linalg.svd(np.eye(n) - S @ R)
+    Nm, Mm = U * np.sqrt(sv), Vt.T * np.sqrt(sv)
+    P1 = np.block([[R, np.eye(n)], [Mm.T, np.zeros((n, n))]])
+    P2 = np.block([[np.eye(n), S], [np.zeros((n, n)), Nm.T]])
+    Xcl = _sym(np.linalg.solve(P1.T, P2.T).T)
+    info["cond_Xcl"] = float(np.linalg.cond(Xcl))
+    Z = np.zeros
+    A0 = np.block([[A, Z((n, n))], [Z((n, n)), Z((n, n))]])
+    Bb = np.block([[Z((n, n)), B2], [np.eye(n), Z((n, nu))]])
+    Cb = np.block([[Z((n, n)), np.eye(n)], [C2, Z((ny, n))]])
+    B0 = np.vstack([B1, Z((n, nw))])
+    D21b = np.vstack([Z((n, nw)), D21])
+    C0 = np.hstack([C1, Z((nz, n))])
+    D12b = np.hstack([Z((nz, n)), D12])
+    # closed-loop basis in which X_cl = I (T = L⁻ᵀ, X_cl = LLᵀ): the LMI stays affine in Θ and is better conditioned
+    try:
+        L = np.linalg.cholesky(Xcl)
+    except np.linalg.LinAlgError:
+        return None, dict(info, theta_status="X_cl not positive definite")
+    Ti = L.T                                   # T⁻¹ with T = L⁻ᵀ
+    Tm = np.linalg.inv(L.T)
+    A0, Bb, B0 = Ti @ A0 @ Tm, Ti @ Bb, Ti @ B0
+    Cb, C0 = Cb @ Tm, C0 @ Tm
+    Th = cp.Variable((n + nu, n + ny))
+    t = cp.Variable()
+    Acl = A0 + Bb @ Th @ Cb
+    Bcl = B0 + Bb @ Th @ D21b
+    Ccl = C0 + D12b @ Th @ Cb
+    Dcl = D11 + D12b @ Th @ D21b
+    M = cp.bmat([[Acl + Acl.T, Bcl, Ccl.T], [Bcl.T, -gb * np.eye(nw), Dcl.T],
+                 [Ccl, Dcl, -gb * np.eye(nz)]])
+    prob = cp.Problem(cp.Maximize(t), [_sym(M) << -t * np.eye(M.shape[0]), cp.sigma_max(Th) <= bound,
+                                      t <= MARGIN_CAP])
+    info["theta_status"] = _solve(prob, tol)
+    if Th.value is None or t.value is None or not t.value > 0:
+        info["theta_margin"] = float("nan") if t.value is None else float(t.value)
+        return None, info
+    info["theta_margin"] = float(t.value)
+    Tv = np.asarray(Th.value, dtype=float)
+    return (Tv[:n, :n], Tv[:n, n:], Tv[n:, :n], Tv[n:, n:]), info
 
 
 def _recover(N: _Scaled, sol: dict) -> tuple[tuple, float]:
@@ -431,10 +498,10 @@ def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str) -> dict:
     if not sol:
         return {"R": None, "S": None, "N": N, "g": np.nan, "g_cert": np.inf, "status": status, "kernel_dims": kd,
                 "rho": rho, "basis": basis}
-    g_cert, _r, _s, shift = _certify(N, NR, NS, sol["R"], sol["S"], sol["g"])
+    g_cert, Rc, Sc, shift = _certify(N, NR, NS, sol["R"], sol["S"], sol["g"])
     rs = max(float(np.linalg.eigvalsh(_sym(sol["R"]))[-1]), float(np.linalg.eigvalsh(_sym(sol["S"]))[-1]))
-    return {"R": sol["R"], "S": sol["S"], "N": N, "g": sol["g"], "g_cert": g_cert, "status": status,
-            "shift": shift, "kernel_dims": kd, "rho": rho, "basis": basis, "rs_max_eig": rs,
+    return {"R": sol["R"], "S": sol["S"], "Rc": Rc, "Sc": Sc, "N": N, "g": sol["g"], "g_cert": g_cert,
+            "status": status, "shift": shift, "kernel_dims": kd, "rho": rho, "basis": basis, "rs_max_eig": rs,
             "bound_active": rs >= ATTAIN_FRACTION * rho}
 
 
@@ -443,18 +510,19 @@ def _polish(st: dict, tol: float) -> dict:
     γ repairs only slowly): at γ = γ_solver·(1 + δ) find the R, S of largest margin and certify them."""
     N, rho = st["N"], st["rho"]
     NR, NS = _kernels(N)
-    g_cert, polish = st["g_cert"], []
+    g_cert, polish, Rc, Sc = st["g_cert"], [], st["Rc"], st["Sc"]
     for delta in POLISH_STEPS:
         gt = st["g"] * (1 + delta)
         if gt >= g_cert:
             break
         msol, mstatus = _margin_sdp(N, NR, NS, gt, tol, rho)
-        gm = _certify(N, NR, NS, msol["R"], msol["S"], gt)[0] if msol else np.inf
+        gm, Rm, Sm, _shift = _certify(N, NR, NS, msol["R"], msol["S"], gt) if msol else (np.inf, None, None, 0)
         polish.append({"delta": delta, "status": mstatus, "margin": msol.get("t", float("nan")), "certified": gm})
-        g_cert = min(g_cert, gm)
+        if gm < g_cert:
+            g_cert, Rc, Sc = gm, Rm, Sm
         if gm <= gt * (1 + 1e-7):
             break
-    return dict(st, g_cert=g_cert, polish=polish)
+    return dict(st, g_cert=g_cert, polish=polish, Rc=Rc, Sc=Sc)
 
 
 def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
@@ -511,23 +579,32 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     T = _lqr_basis(N)
     if T is not None:
         bases.append(("lqr", _transform(N, T)))
+    _ba, _lo, _hi, dg, info = scipy.linalg.lapack.dgebal(N.A, scale=1, permute=0)
+    if info == 0 and not np.all(np.asarray(dg) == 1.0):
+        bases.append(("dgebal", _transform(N, np.diag(np.asarray(dg, dtype=float)))))
     # documented remedy for Clarabel failing or stalling on a badly scaled instance: several state bases and
     # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
     # recentred on its solution
     stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
     best = min(stages, key=lambda st: st["g_cert"])
-    if best["R"] is not None and not best["g_cert"] <= best["g"] * (1 + 1e-7):
-        best = _polish(best, tol)
-        stages.append(best)
-    if best["R"] is not None and not best["g_cert"] <= best["g"] * (1 + 1e-7):
-        T = _balancing(best["R"], best["S"])
-        if T is not None:
-            again = _gamma_stage(_transform(best["N"], T), tol, best["rho"], best["basis"] + "+recentred")
-            if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
-                again = _polish(again, tol)
-            stages.append(again)
-            if again["g_cert"] < best["g_cert"]:
-                best = again
+    for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        cand = _polish(cand, tol)
+        stages.append(cand)
+        if cand["g_cert"] < best["g_cert"]:
+            best = cand
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        T = _balancing(cand["R"], cand["S"])
+        if T is None:
+            continue
+        again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
+        if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
+            again = _polish(again, tol)
+        stages.append(again)
+        if again["g_cert"] < best["g_cert"]:
+            best = again
     if best["R"] is None:
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
                           "the plant is stabilizable/detectable, or loosen tol")
@@ -539,20 +616,38 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     rmax = float(np.linalg.eigvalsh(_sym(best["R"]))[-1])
     smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
-    attained = not any(st.get("bound_active", False) for st in stages)
+    attained = not any(st.get("bound_active", False) for st in stages if st["basis"] == "scaled")
     gb = float(backoff) * g_cert
     # the controller LMI in the basis of the best γ solve, then in the other bases (the controller does not depend
     # on the state basis); the first with a positive margin is kept
     ctrl_tries = []
-    for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
-        csol, cstatus = _controller_sdp(Nb, gb, tol)
-        ctrl_tries.append({"status": cstatus, "margin": csol.get("t", float("nan"))})
+    for bound in CTRL_BOUNDS:
+        for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
+            csol, cstatus = _controller_sdp(Nb, gb, tol, bound)
+            ctrl_tries.append({"bound": bound, "status": cstatus, "margin": csol.get("t", float("nan"))})
+            if csol and csol["t"] > 0:
+                break
         if csol and csol["t"] > 0:
             break
-    if not csol or not csol["t"] > 0:
-        raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} in any state basis "
-                          f"({ctrl_tries}); try a larger backoff")
-    Ks, cond_ixy = _recover(Nb, csol)
+    ga_info: dict = {}
+    if csol and csol["t"] > 0:
+        Ks, cond_ixy = _recover(Nb, csol)
+        form = "Scherer-Gahinet-Chilali change of variables"
+    else:
+        # documented remedy: Gahinet–Apkarian reconstruction (analysis LMI at γ_b, then Θ with X_cl fixed)
+        Nb = best["N"]
+        Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1], RS=(best["Rc"], best["Sc"]))
+        cond_ixy = float("nan")
+        if Ks is None:
+            for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
+                Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1])
+                if Ks is not None:
+                    break
+        form = "Gahinet-Apkarian reconstruction"
+        if Ks is None:
+            raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} in any state basis "
+                              f"({ctrl_tries}), nor the Gahinet-Apkarian reconstruction ({ga_info}); try a larger "
+                              "backoff")
     K0 = _unscale(Nb, Ks)
     if np.any(D22 != 0):
         AK, BK, CK, DK = K0
@@ -560,9 +655,11 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
         F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
         K0 = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
     t3 = time.perf_counter()
-    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N")} for st in stages], "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
+    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
+                             for st in stages],
+            "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
-            "basis": best["basis"], "controller_tries": ctrl_tries, "controller_margin": csol["t"],
+            "basis": best["basis"], "controller_tries": ctrl_tries, "controller_form": form, "reconstruction": ga_info,
             "cond_I_minus_XY": cond_ixy, "gamma_b": gb}
     timings = {"scaling": t1 - t0, "gamma_solve": t2 - t1, "controller_solve": t3 - t2, "total": t3 - t0}
     return GeneralSolution(K=tuple(np.asarray(M, dtype=float) for M in K0), gamma_opt=float(g_cert),
