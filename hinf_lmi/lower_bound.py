@@ -53,6 +53,7 @@ the Riccati conditions are not necessary; :func:`gamma_lower_bound` then raises
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -248,7 +249,9 @@ def _riccati(AR, QR, GR) -> dict:
     Res = AR.T @ X + X @ AR - X @ GR @ X + QR
     Acl = AR - GR @ X
     try:
-        Pl = scipy.linalg.solve_continuous_lyapunov(Acl.T, -np.eye(n))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)     # near-singular equation: dX is then huge anyway
+            Pl = scipy.linalg.solve_continuous_lyapunov(Acl.T, -np.eye(n))
         dX = float(np.linalg.norm(Res, 2) * np.linalg.norm(Pl, 2))
     except (np.linalg.LinAlgError, ValueError):
         dX = np.inf
