@@ -270,7 +270,12 @@ def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
     ``P12(jω)`` and Π21 the one onto the row space of ``P21(jω)``."""
     n = A.shape[0]
     if n:
-        M = np.linalg.solve(1j * w * np.eye(n) - A, np.hstack([B1, B2]).astype(complex))
+        try:
+            M = np.linalg.solve(1j * w * np.eye(n) - A, np.hstack([B1, B2]).astype(complex))
+        except np.linalg.LinAlgError:
+            return 0.0          # jω is a pole of P: no bound from this frequency
+        if not np.all(np.isfinite(M)):
+            return 0.0
         nw = B1.shape[1]
         P11 = C1 @ M[:, :nw] + D11
         P12 = C1 @ M[:, nw:] + D12

@@ -81,6 +81,15 @@ def test_singular_problem_raises_and_frequency_bound_applies():
     assert np.isfinite(fb) and fb >= 0.0
 
 
+def test_frequency_bound_with_a_pole_at_the_origin():
+    """A plant with an integrator: ω = 0 is skipped (P(0) is infinite), the bound stays finite."""
+    P = _singular_plant()
+    A = np.array(P.A)
+    A[1, 0] = 0.0                       # eigenvalues 0 and −1
+    fb, w = frequency_bound(ct.ss(A, P.B, P.C, P.D), 1, 1)
+    assert np.isfinite(fb) and w > 0
+
+
 def test_input_errors(paper_problem):
     gp = hinf_lmi.generalized_plant(*paper_problem)
     with pytest.raises(InputError, match="gamma_opt"):

@@ -6,9 +6,10 @@ is a MATLAB file, ``COMPleib.m`` (version 1.1), not shipped here: pass its path.
 uses only literal matrices and elementary functions are read by a small evaluator of that MATLAB subset (those that
 ``load`` a .mat file or use other constructs are skipped and listed).
 
-For each plant with ``n ≤ --max-n`` it prints γ_opt of the general LMI route, the lower bound (regular plants
-only), the achieved γ of its controller (closed loop certified stable by ``certify_hurwitz``), the status and the
-time, beside ``control.hinfsyn`` (SLICOT SB10AD; only on regular plants: it rejects singular ones, or hangs).
+For each plant with ``n ≤ --max-n`` it prints γ_opt of the general LMI route, the lower bound (Riccati conditions on
+regular plants, the frequency-wise bound on singular ones), the achieved γ of its controller (closed loop certified stable by ``certify_hurwitz``), the status and the
+time, beside ``control.hinfsyn`` (SLICOT SB10AD; only on regular plants, in a child process killed after 20 s —
+SB10AD hangs on some plants —, ``inf`` then).
 
 Run:  python tests/benchmarks/bench_general.py /path/to/COMPleib.m [--max-n 12] [NAME ...]
 """
@@ -21,6 +22,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
+import multiprocessing
 import re
 import sys
 import time
@@ -34,7 +36,7 @@ import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import HinfLmiError
 from hinf_lmi.lmi_general import lmi_general_synthesis
-from hinf_lmi.lower_bound import gamma_lower_bound
+from hinf_lmi.lower_bound import frequency_bound, gamma_lower_bound
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<id>[A-Za-z_]\w*)|"
                     r"(?P<op>\.\*|\./|\.\^|\.'|[-+*/^'(),;:=\[\]]))")
@@ -320,6 +322,25 @@ def read_compleib(path: str) -> tuple[dict, dict]:
     return plants, skipped
 
 
+def _hinfsyn_gamma(P, ny, nu) -> float:
+    try:
+        return float(ct.hinfsyn(P, ny, nu)[2])
+    except Exception:  # noqa: BLE001 - any failure of the reference is reported as nan
+        return float("nan")
+
+
+def _slycot_gamma(P, ny, nu, timeout: float = 20.0) -> float:
+    """``control.hinfsyn``'s γ in a child process (SLICOT SB10AD hangs on some plants, e.g. unstabilizable ones)."""
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        res = pool.apply_async(_hinfsyn_gamma, (P, ny, nu))
+        try:
+            return res.get(timeout=timeout)
+        except multiprocessing.TimeoutError:
+            pool.terminate()
+            return float("inf")
+
+
 def _regular(m) -> bool:
     """D12 of full column rank and D21 of full row rank."""
     D12, D21 = m[6], m[7]
@@ -364,16 +385,14 @@ def main(argv=None) -> None:
             g, ga, status = np.nan, np.nan, type(exc).__name__[:10]
         t1 = time.perf_counter()
         try:
-            gl = gamma_lower_bound(P, ny, nu, g).gamma_lower if np.isfinite(g) else np.nan
+            if _regular(m):
+                gl = gamma_lower_bound(P, ny, nu, g).gamma_lower if np.isfinite(g) else np.nan
+            else:        # singular: only the frequency-wise bound applies
+                gl = frequency_bound(P, ny, nu)[0]
         except HinfLmiError:
             gl = np.nan
         t2 = time.perf_counter()
-        gs = np.nan
-        if _regular(m):       # SLICOT SB10AD hangs on some singular plants: only regular ones are compared
-            try:
-                gs = ct.hinfsyn(P, ny, nu)[2]
-            except Exception:  # noqa: BLE001 - any failure of the reference is reported as nan
-                gs = np.nan
+        gs = _slycot_gamma(P, ny, nu) if _regular(m) else np.nan
         t3 = time.perf_counter()
         print(f"{name:8s} {m[0].shape[0]:3d} {m[1].shape[1]:3d} {m[3].shape[0]:3d} {g:12.6g} {gl:12.6g} {ga:12.6g} "
               f"{status:>10s} {t1 - t0:6.2f} {float(gs):12.6g} {t3 - t2:6.2f}")
