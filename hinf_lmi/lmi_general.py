@@ -556,12 +556,14 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
 
     Examples
     --------
-    >>> import numpy as np, control as ct
-    >>> A = np.array([[0., 10, 2], [-1, 1, 0], [0, 2, -5]])
-    >>> P = ct.ss(A, [[1., 0], [0, 1], [1, 0]], [[1., 0, 0], [0, 0, 0], [0, 1, 0]], [[0., 0], [0, 1], [2, 0]])
-    >>> sol = lmi_general_synthesis(P, 1, 1)   # Scherer et al. 1997, Example 7: S grows without bound
-    >>> round(sol.gamma_opt, 4), sol.attained
-    (9.5081, False)
+    An unstable first-order plant ``x' = x + w1 + u``, ``z = [x; u]``, ``y = x + w2`` (γ_opt = 1 + √3):
+
+    >>> import control as ct
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> sol = lmi_general_synthesis(P, 1, 1)
+    >>> round(sol.gamma_opt, 5), sol.attained
+    (2.73205, True)
     """
     t0 = time.perf_counter()
     A, B1, B2, C1, C2, D11, D12, D21, D22 = _check(P, nmeas, ncon, backoff, tol)
