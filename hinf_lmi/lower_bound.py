@@ -86,6 +86,10 @@ MARGIN_FACTOR = 10.0
 RANGE_RTOL = 1e-14
 #: Relative safety subtracted from the frequency-wise bound (rounding of the frequency response).
 FREQ_SAFETY = 1e-10
+#: Frequencies with cond(jωI − A) above this are skipped by the frequency-wise bound.
+FREQ_MAX_COND = 1e8
+#: The frequency-wise value is lowered by this factor times the difference of its values in two state bases.
+FREQ_SPREAD = 10.0
 #: Relative distances below γ_hint tried, in order (the first decided failure is returned).
 EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
 #: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
@@ -296,14 +300,30 @@ def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
     return max(vals)
 
 
+def _robust_gain(data, Q: np.ndarray, w: float) -> float:
+    """:func:`_projected_gain` in the original state basis and in the basis ``x = Q x'`` (Q orthogonal; the value is
+    basis-independent in exact arithmetic), lowered by FREQ_SPREAD times their difference; 0 where ``jωI − A`` is
+    ill-conditioned (near a lightly damped pole the projection cancels huge terms and is not trustworthy)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = data
+    n = A.shape[0]
+    if n and np.linalg.cond(1j * w * np.eye(n) - A) > FREQ_MAX_COND:
+        return 0.0
+    v1 = _projected_gain(*data, w)
+    if not n:
+        return v1
+    v2 = _projected_gain(Q.T @ A @ Q, Q.T @ B1, Q.T @ B2, C1 @ Q, C2 @ Q, D11, D12, D21, w)
+    return max(0.0, min(v1, v2) - FREQ_SPREAD * abs(v1 - v2))
+
+
 def frequency_bound(P: Any, nmeas: int, ncon: int, *, points: int = 400) -> tuple[float, float]:
     """The frequency-wise (Parrott) lower bound ``sup_ω max(‖(I − Π12)P11(jω)‖, ‖P11(jω)(I − Π21)‖) ≤ γ_opt``.
 
     For any controller, ``T_zw(jω) = P11 + P12 M P21`` for some matrix M, and ``(I − Π12) P12 = 0``, so
     ``‖T_zw(jω)‖ ≥ ‖(I − Π12(jω)) P11(jω)‖`` (and the same on the right): every frequency gives a valid bound,
     regular or singular problem alike.  Evaluated on a logarithmic grid spanning the plant's poles and refined
-    around the best point; the returned value is lowered by :data:`FREQ_SAFETY` for the rounding of the
-    frequency response.
+    around the best point.  Each value is computed in two state bases and lowered by :data:`FREQ_SPREAD` times
+    their difference; frequencies where ``cond(jωI − A) > FREQ_MAX_COND`` are skipped; the result is lowered by
+    :data:`FREQ_SAFETY` for the remaining rounding.
 
     Returns
     -------
@@ -311,18 +331,21 @@ def frequency_bound(P: Any, nmeas: int, ncon: int, *, points: int = 400) -> tupl
     """
     data = _split(P, nmeas, ncon)
     A = data[0]
-    ev = np.abs(np.linalg.eigvals(A)) if A.shape[0] else np.ones(1)
+    n = A.shape[0]
+    Q = np.linalg.qr(np.random.default_rng(1).standard_normal((n, n)))[0] if n else np.zeros((0, 0))
+    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
     ev = ev[ev > 0]
     lo = np.log10(ev.min()) - 3 if ev.size else -3
     hi = np.log10(ev.max()) + 3 if ev.size else 3
     ws = np.r_[0.0, np.logspace(lo, hi, points)]
-    vals = np.array([_projected_gain(*data, w) for w in ws])
+    vals = np.array([_robust_gain(data, Q, w) for w in ws])
     k = int(np.argmax(vals))
     best, wbest = float(vals[k]), float(ws[k])
     if 0 < k < len(ws) - 1:
         import scipy.optimize
 
-        r = scipy.optimize.minimize_scalar(lambda lw: -_projected_gain(*data, 10.0 ** lw), bounds=(np.log10(max(ws[k - 1], 10 ** lo)), np.log10(ws[k + 1])),
+        r = scipy.optimize.minimize_scalar(lambda lw: -_robust_gain(data, Q, 10.0 ** lw),
+                                           bounds=(np.log10(max(ws[k - 1], 10 ** lo)), np.log10(ws[k + 1])),
                                            method="bounded", options={"xatol": 1e-10})
         if -r.fun > best:
             best, wbest = float(-r.fun), float(10.0 ** r.x)

@@ -322,9 +322,9 @@ def read_compleib(path: str) -> tuple[dict, dict]:
     return plants, skipped
 
 
-def _hinfsyn_gamma(P, ny, nu) -> float:
+def _hinfsyn_gamma(abcd, ny, nu) -> float:
     try:
-        return float(ct.hinfsyn(P, ny, nu)[2])
+        return float(ct.hinfsyn(ct.ss(*abcd), ny, nu)[2])
     except Exception:  # noqa: BLE001 - any failure of the reference is reported as nan
         return float("nan")
 
@@ -333,7 +333,8 @@ def _slycot_gamma(P, ny, nu, timeout: float = 20.0) -> float:
     """``control.hinfsyn``'s γ in a child process (SLICOT SB10AD hangs on some plants, e.g. unstabilizable ones)."""
     ctx = multiprocessing.get_context("fork")
     with ctx.Pool(1) as pool:
-        res = pool.apply_async(_hinfsyn_gamma, (P, ny, nu))
+        abcd = tuple(np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))   # StateSpace does not pickle
+        res = pool.apply_async(_hinfsyn_gamma, (abcd, ny, nu))
         try:
             return res.get(timeout=timeout)
         except multiprocessing.TimeoutError:
