@@ -378,7 +378,10 @@ def main(argv=None) -> None:
             cl = hinf_lmi.closed_loop(P, K, ny, nu)
             stable = certify_hurwitz(cl.A).certified
             ach = hinf_lmi.hinf_norm(cl)[0] if stable else np.inf
-            status = "ok" if stable and ach <= sol.gamma_b * (1 + 1e-6) else ("unstable" if not stable else "norm")
+            if stable:
+                status = "ok" if ach <= sol.gamma_b * (1 + 1e-6) else "norm"
+            else:
+                status = "uncert" if np.max(np.linalg.eigvals(cl.A).real) < 0 else "unstable"
             g, ga = sol.gamma_opt, ach
             if not sol.attained:
                 status += "*"
@@ -398,7 +401,9 @@ def main(argv=None) -> None:
         print(f"{name:8s} {m[0].shape[0]:3d} {m[1].shape[1]:3d} {m[3].shape[0]:3d} {g:12.6g} {gl:12.6g} {ga:12.6g} "
               f"{status:>10s} {t1 - t0:6.2f} {float(gs):12.6g} {t3 - t2:6.2f}")
         sys.stdout.flush()
-    print("status: ok = closed loop certified stable and achieved γ ≤ γ_b(1 + 1e-6); * = infimum not attained")
+    print("status: ok = closed loop certified stable and achieved γ ≤ γ_b(1 + 1e-6); norm = achieved γ above that; "
+          "uncert = computed poles stable but stability not certified; * = infimum not attained; an error class "
+          "name when the route raised it")
 
 
 if __name__ == "__main__":
