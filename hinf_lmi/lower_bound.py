@@ -6,7 +6,7 @@ For a *regular* continuous-time problem — ``D12`` of full column rank, ``D21``
 ``P21`` without invariant zeros on the imaginary axis, (A, B2) stabilizable, (C2, A) detectable — a controller
 with ``‖F_l(P, K)‖∞ < γ`` exists **iff** (Glover & Doyle, "State-space formulae for all stabilizing controllers
 that satisfy an H∞-norm bound and relations to risk sensitivity", *Systems & Control Letters* 11 (1988)
-167–172, Theorem 3; Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Theorem 17.? / §17.4 "general
+167–172, Theorem 3; Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Ch. 17, "general
 case"; Doyle, Glover, Khargonekar & Francis, *IEEE TAC* 34 (1989) 831–847 for ``D11 = 0``):
 
 (i)   ``γ > max(σ̄[D1111 D1112], σ̄[D1111ᵀ D1121ᵀ])`` (after normalising ``D12 = [0; I]``, ``D21 = [0 I]`` by
