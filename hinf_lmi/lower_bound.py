@@ -63,7 +63,7 @@ import scipy.linalg
 
 from .errors import InputError, RankConditionError
 
-__all__ = ["LowerBound", "frequency_bound", "gamma_lower_bound", "riccati_conditions"]
+__all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions"]
 
 #: Relative tolerance of the rank decisions on D12 and D21.
 RANK_RTOL = 1e-10
@@ -94,6 +94,9 @@ FREQ_SPREAD = 10.0
 EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
 #: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
 CONFIRM = (1e-3, 1e-1)
+#: With ``frequency=None`` the frequency-wise bound (a few hundred frequency responses) is only computed when the
+#: Riccati conditions alone leave a relative gap above this.
+FAST_GAP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -352,6 +355,24 @@ def frequency_bound(P: Any, nmeas: int, ncon: int, *, points: int = 400) -> tupl
     return best * (1 - FREQ_SAFETY), wbest
 
 
+def frequency_bound_at(P: Any, nmeas: int, ncon: int, frequencies: Any) -> tuple[float, float]:
+    """The frequency-wise bound of :func:`frequency_bound` evaluated only at the given frequencies (rad/s) and at
+    ω = 0: still a valid lower bound on γ_opt (a supremum is at least each of its values), and cheap when the
+    frequency that sets the optimum is known (e.g. the peak frequency of a near-optimal closed loop).
+
+    Returns
+    -------
+    (bound, frequency)
+    """
+    data = _split(P, nmeas, ncon)
+    n = data[0].shape[0]
+    Q = np.linalg.qr(np.random.default_rng(1).standard_normal((n, n)))[0] if n else np.zeros((0, 0))
+    ws = [0.0] + [float(w) for w in np.atleast_1d(frequencies) if np.isfinite(w) and w > 0]
+    vals = [_robust_gain(data, Q, w) for w in ws]
+    k = int(np.argmax(vals))
+    return float(vals[k]) * (1 - FREQ_SAFETY), ws[k]
+
+
 def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
     """Verdict of the Glover–Doyle conditions (i)–(iv) at ``gamma`` (module docstring).
 
@@ -415,7 +436,8 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> dict:
     return out
 
 
-def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerBound:
+def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
+                      frequency: bool | None = None, frequencies: Any = None) -> LowerBound:
     """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
 
     Parameters
@@ -427,6 +449,13 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerB
         Numbers of measurements and controls.
     gamma_opt : float
         The γ claimed optimal (e.g. ``hinf_lmi.hinfsyn(...).gamma_opt``); only used as the starting point.
+    frequency : bool or None
+        True: always compute the full frequency-wise bound; False: never; None (default): only when the cheaper
+        bounds leave a relative gap above :data:`FAST_GAP`.
+    frequencies : array_like, optional
+        Frequencies (rad/s) at which to try the frequency-wise bound first (:func:`frequency_bound_at`), e.g. the
+        peak frequency of a near-optimal closed loop: when it is within :data:`FAST_GAP` of ``gamma_opt`` nothing
+        else is computed.
 
     Returns
     -------
@@ -438,10 +467,13 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerB
 
     Raises
     ------
-    RankConditionError
-        Singular problem (the conditions are not necessary there).
     InputError
         Bad arguments.
+
+    Notes
+    -----
+    For a singular problem (rank-deficient ``D12`` or ``D21``) the Riccati conditions are not necessary and only the
+    frequency-wise bound is used.
 
     Examples
     --------
@@ -457,9 +489,47 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerB
     if isinstance(gamma_opt, bool) or not isinstance(gamma_opt, (int, float, np.integer, np.floating)) or not (
             np.isfinite(gamma_opt) and gamma_opt > 0):
         raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
-    data = _normalise(*_split(P, nmeas, ncon))
     g0 = float(gamma_opt)
-    fb, wf = frequency_bound(P, nmeas, ncon)
+    try:
+        data = _normalise(*_split(P, nmeas, ncon))
+    except RankConditionError:   # singular problem: only the bounds that hold for any plant
+        data = None
+    fb, wf = (-np.inf, float("nan"))
+    if frequencies is not None and not frequency:
+        fb, wf = frequency_bound_at(P, nmeas, ncon, frequencies)
+    if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
+        fb, wf = frequency_bound(P, nmeas, ncon)
+    if fb >= g0 * (1 - FAST_GAP) and not frequency:
+        g, r, tests, hint_passes = -np.inf, {"reason": "not needed: the frequency-wise bound is within FAST_GAP"}, \
+            [], False
+    elif data is not None:
+        g, r, tests, hint_passes = _riccati_bound(data, g0, fb)
+    else:
+        g, r, tests, hint_passes = -np.inf, {"reason": "singular problem (D12 or D21 rank deficient): Riccati "
+                                                      "conditions not necessary"}, [], False
+    if frequency is None and data is not None and not max(g, fb) >= g0 * (1 - FAST_GAP):
+        # neither the given frequencies nor the Riccati conditions bound γ_opt closely: the full frequency-wise
+        # bound, and the Riccati conditions confirmed against it
+        fb, wf = frequency_bound(P, nmeas, ncon)
+        g2, r2, tests2, hint2 = _riccati_bound(data, g0, fb)
+        if g2 > g:
+            g, r, tests, hint_passes = g2, r2, tests2, hint2
+    # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
+    dbound = _feedthrough_bound(data[5], ncon, nmeas) if data is not None else -np.inf
+    cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
+    method = max(cands, key=cands.get)
+    glow = cands[method]
+    return LowerBound(gamma_lower=float(glow), method=method,
+                      details={"epsilon": (g0 - glow) / g0, "reason": r["reason"] if method == "riccati-conditions"
+                               else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
+                               else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
+                               "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
+                               "tests": tests, "time": time.perf_counter() - t0})
+
+
+def _riccati_bound(data: tuple, g0: float, fb: float) -> tuple[float, dict, list, bool]:
+    """The largest ``γ_opt·(1 − ε)``, ε in :data:`EPSILONS`, at which the Riccati conditions are decided to fail
+    and the failure is confirmed at the :data:`CONFIRM` points below it (or those lie below ``fb``)."""
     tests = []
     hint_passes = False
     for k, eps in enumerate(EPSILONS):
@@ -473,16 +543,5 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float) -> LowerB
         confirmed = all(g * (1 - c) < fb or _conditions(*data, g * (1 - c))["verdict"] == "fail" for c in CONFIRM)
         tests[-1]["confirmed"] = confirmed
         if confirmed:
-            break
-    else:
-        g, r = -np.inf, {"reason": "no Riccati failure decided below γ_hint"}
-    dbound = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
-    cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
-    method = max(cands, key=cands.get)
-    glow = cands[method]
-    return LowerBound(gamma_lower=float(glow), method=method,
-                      details={"epsilon": (g0 - glow) / g0, "reason": r["reason"] if method == "riccati-conditions"
-                               else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
-                               else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
-                               "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
-                               "tests": tests, "time": time.perf_counter() - t0})
+            return g, r, tests, hint_passes
+    return -np.inf, {"reason": "no Riccati failure decided below γ_hint"}, tests, hint_passes

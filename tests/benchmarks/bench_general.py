@@ -1,4 +1,4 @@
-"""Benchmark of the general LMI route (``hinf_lmi.lmi_general``) and the lower bound on COMPleib plants.
+"""Benchmark of the general LMI route (``hinf_lmi.methods.lmi.general``) and the lower bound on COMPleib plants.
 
 COMPleib (F. Leibfritz, "COMPleib: COnstrained Matrix-optimization Problem library — a collection of test examples
 for nonlinear semidefinite programs, control system design and related problems", Tech. report, Univ. Trier, 2004)
@@ -7,9 +7,9 @@ uses only literal matrices and elementary functions are read by a small evaluato
 ``load`` a .mat file or use other constructs are skipped and listed).
 
 For each plant with ``n ≤ --max-n`` it prints γ_opt of the general LMI route, the lower bound (Riccati conditions on
-regular plants, the frequency-wise bound on singular ones), the achieved γ of its controller (closed loop certified stable by ``certify_hurwitz``), the status and the
-time, beside ``control.hinfsyn`` (SLICOT SB10AD; only on regular plants, in a child process killed after 20 s —
-SB10AD hangs on some plants —, ``inf`` then).
+regular plants, the frequency-wise bound on singular ones), the achieved γ of its controller (closed loop certified
+stable by ``certify_hurwitz``), the status and the time, beside ``control.hinfsyn`` (SLICOT SB10AD; only on
+regular plants, in a child process killed after 20 s — SB10AD hangs on some plants —, ``inf`` then).
 
 Run:  python tests/benchmarks/bench_general.py /path/to/COMPleib.m [--max-n 12] [NAME ...]
 """
@@ -35,8 +35,8 @@ import numpy as np
 import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import HinfLmiError
-from hinf_lmi.lmi_general import lmi_general_synthesis
 from hinf_lmi.lower_bound import frequency_bound, gamma_lower_bound
+from hinf_lmi.methods.lmi.general import lmi_general_synthesis
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<id>[A-Za-z_]\w*)|"
                     r"(?P<op>\.\*|\./|\.\^|\.'|[-+*/^'(),;:=\[\]]))")

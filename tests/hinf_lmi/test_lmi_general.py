@@ -1,4 +1,4 @@
-"""Tests of the general LMI route (hinf_lmi.lmi_general) on SLICOT's SB10FD example, Scherer et al.'s Example 7,
+"""Tests of the general LMI route (hinf_lmi.methods.lmi.general) on SLICOT's SB10FD example, Scherer et al.'s Example 7,
 the seed paper's problem and singular plants (checked against the limit of regularised Riccati problems)."""
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from slycot import sb10ad
 import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import InputError, StabilizabilityError
-from hinf_lmi.lmi_general import GeneralSolution, lmi_general_synthesis
+from hinf_lmi.methods.lmi.general import GeneralSolution, lmi_general_synthesis
 
-DATA = json.loads((Path(__file__).resolve().parent / "data" / "general_plants.json").read_text())
+DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "general_plants.json").read_text())
 #: Required agreement of γ_opt with the published optimum (the acceptance bound).
 GAMMA_RTOL = 1e-4
 #: Slack allowed between the achieved norm and γ_b (as in hinf_lmi's verification).

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hinf_lmi
-from hinf_lmi.errors import InputError, RankConditionError
+from hinf_lmi.errors import InputError
 from hinf_lmi.lower_bound import LowerBound, frequency_bound, gamma_lower_bound, riccati_conditions
 
 #: Required relative gap (γ_opt − γ_lower)/γ_opt on every reference problem (the acceptance bound).
@@ -73,12 +73,14 @@ def _singular_plant():
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
 
 
-def test_singular_problem_raises_and_frequency_bound_applies():
+def test_singular_problem_gets_the_frequency_wise_bound():
+    """Rank-deficient D12: the Riccati conditions are not necessary, so the bound is the frequency-wise one."""
     P = _singular_plant()
-    with pytest.raises(RankConditionError, match="D12"):
-        gamma_lower_bound(P, 1, 1, 1.0)
+    lb = gamma_lower_bound(P, 1, 1, 1.0)
     fb, _w = frequency_bound(P, 1, 1)
     assert np.isfinite(fb) and fb >= 0.0
+    assert lb.method in ("frequency-wise", "feedthrough") and lb.gamma_lower == pytest.approx(max(fb, 0.0))
+    assert "singular" in lb.details["reason"] or lb.method == "frequency-wise"
 
 
 def test_frequency_bound_with_a_pole_at_the_origin():

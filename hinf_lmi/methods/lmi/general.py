@@ -17,9 +17,10 @@ both projected inequalities hold with eigenvalues below ``−CERT_TOL·‖M‖``
 nonincreasing λ_max — on eigenvalues computed with numpy, not by the solver.  ``attained`` is False when the
 bound ρ binds (R or S reaches ρ/2 in one of the solves; then γ_opt is a certified upper bound of the infimum,
 approached as ρ → ∞).  The minimisation is solved for each ρ of :data:`RHOS` (Clarabel fails or is
-inaccurate on some singular problems at one bound and not at another) and the smallest certified γ kept.  When the first solve's γ cannot be certified to within 1e-7 of the solver's, the state basis
-is recentred on its (R, S) (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished
-by maximal-margin solves at ``γ_solver·(1 + δ)``, certified the same way.
+inaccurate on some singular problems at one bound and not at another) and the smallest certified γ kept.  When the
+first solve's γ cannot be certified to within 1e-7 of the solver's, the state basis is recentred on its (R, S)
+(``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished by maximal-margin solves at
+``γ_solver·(1 + δ)``, certified the same way.
 
 **Controller** at ``γ_b = backoff·γ_opt`` — the change of variables of Scherer, Gahinet & Chilali,
 "Multiobjective output-feedback control via LMI optimization", *IEEE TAC* 42 (1997) 896–911, §IV (H∞ LMI with
@@ -48,7 +49,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from .errors import InputError, SolverError, StabilizabilityError
+from ...errors import InputError, SolverError, StabilizabilityError
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -565,6 +566,37 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     >>> round(sol.gamma_opt, 5), sol.attained
     (2.73205, True)
     """
+    sol_state, gdiag, gtimings = general_gamma_step(P, nmeas, ncon, tol=tol, backoff=backoff)
+    gb = float(backoff) * sol_state.gamma_opt
+    K0, cdiag, ctimings = general_controller_step(sol_state, gb, tol=tol)
+    return GeneralSolution(K=K0, gamma_opt=sol_state.gamma_opt, gamma_b=gb, attained=sol_state.attained,
+                           timings={**gtimings, **ctimings, "total": gtimings["scaling"] + gtimings["gamma_solve"]
+                                    + ctimings["controller_solve"]},
+                           diagnostics={**gdiag, **cdiag})
+
+
+@dataclass(frozen=True)
+class GeneralState:
+    """What :func:`general_gamma_step` hands to :func:`general_controller_step`."""
+
+    gamma_opt: float
+    attained: bool
+    best: dict
+    bases: list
+    D22: np.ndarray
+    nmeas: int
+    ncon: int
+
+
+def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
+                       backoff: float = 1.01) -> tuple[GeneralState, dict, dict]:
+    """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
+
+    Raises
+    ------
+    InputError, StabilizabilityError, SolverError
+        As :func:`lmi_general_synthesis`.
+    """
     t0 = time.perf_counter()
     A, B1, B2, C1, C2, D11, D12, D21, D22 = _check(P, nmeas, ncon, backoff, tol)
     lam = _pbh(A, B2, left=False)
@@ -619,7 +651,27 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
     attained = not any(st.get("bound_active", False) for st in stages if st["basis"] == "scaled")
-    gb = float(backoff) * g_cert
+    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
+                             for st in stages],
+            "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
+            "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
+            "basis": best["basis"], "attained": bool(attained), "path": "general projected LMIs"}
+    state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
+                         nmeas=nmeas, ncon=ncon)
+    return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
+
+
+def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9) -> tuple[tuple, dict, dict]:
+    """A controller at ``gb``: the Scherer–Gahinet–Chilali change of variables, else the Gahinet–Apkarian
+    reconstruction, in each state basis of the γ step in turn.
+
+    Raises
+    ------
+    SolverError
+        No basis gave a controller (the message lists what was tried).
+    """
+    t2 = time.perf_counter()
+    best, bases, D22, nmeas, ncon = state.best, state.bases, state.D22, state.nmeas, state.ncon
     # the controller LMI in the basis of the best γ solve, then in the other bases (the controller does not depend
     # on the state basis); the first with a positive margin is kept
     ctrl_tries = []
@@ -657,12 +709,6 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
         F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
         K0 = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
     t3 = time.perf_counter()
-    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
-                             for st in stages],
-            "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
-            "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
-            "basis": best["basis"], "controller_tries": ctrl_tries, "controller_form": form, "reconstruction": ga_info,
+    diag = {"controller_tries": ctrl_tries, "controller_form": form, "reconstruction": ga_info,
             "cond_I_minus_XY": cond_ixy, "gamma_b": gb}
-    timings = {"scaling": t1 - t0, "gamma_solve": t2 - t1, "controller_solve": t3 - t2, "total": t3 - t0}
-    return GeneralSolution(K=tuple(np.asarray(M, dtype=float) for M in K0), gamma_opt=float(g_cert),
-                           gamma_b=gb, attained=bool(attained), timings=timings, diagnostics=diag)
+    return tuple(np.asarray(M, dtype=float) for M in K0), diag, {"controller_solve": t3 - t2}
