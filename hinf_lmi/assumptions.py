@@ -85,7 +85,7 @@ def _closest_to_axis(z: np.ndarray) -> float | None:
     return float(np.min(np.abs(z.real) / np.maximum(1.0, np.abs(z))))
 
 
-def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
+def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) -> dict:
     """Check the standard H∞ assumptions on a generalized plant; raise a typed error naming the remedy.
 
     Parameters
@@ -94,6 +94,9 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
         Generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
     nmeas, ncon : int
         Numbers of measurements and controls.
+    regular : bool
+        Require (A2), the rank conditions of a regular problem (the Riccati method needs them; the LMI method
+        does not, and for it a rank-deficient D12 or D21 is only recorded).
 
     Returns
     -------
@@ -118,20 +121,22 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
     >>> from hinf_lmi import generalized_plant
     >>> gp = generalized_plant(ct.tf([1], [1, 1]), ct.tf([1], [1, 0.1]), 0.1)
     >>> d = check_assumptions(gp.P, gp.nmeas, gp.ncon)
-    >>> d["rank_D12"], d["rank_D21"], d["n_unstable_modes"]
-    (1, 1, 0)
+    >>> d["rank_D12"], d["rank_D21"], d["n_unstable_modes"], d["singular"]
+    (1, 1, 0, False)
     """
     b = split_plant(P, nmeas, ncon)
     A, B1, B2, C1, C2, D12, D21 = b.A, b.B1, b.B2, b.C1, b.C2, b.D12, b.D21
     r12, r21 = rank(D12), rank(D21)
-    if r12 < D12.shape[1]:
+    if regular and r12 < D12.shape[1]:
         raise RankConditionError(
             "D12 does not have full column rank: there is no penalty on u at high frequency: give W2 "
-            "(a constant or biproper weight on the control signal)")
-    if r21 < D21.shape[0]:
+            "(a constant or biproper weight on the control signal), or design this singular problem with "
+            "method='lmi', which needs no rank condition")
+    if regular and r21 < D21.shape[0]:
         raise RankConditionError(
             "D21 does not have full row rank: the measurement is not corrupted by every disturbance at high "
-            "frequency: add measurement noise to w (a small identity feedthrough)")
+            "frequency: add measurement noise to w (a small identity feedthrough), or design this singular problem "
+            "with method='lmi', which needs no rank condition")
     lam = uncontrollable_mode(A, B2, left=False)
     if lam is not None:
         raise StabilizabilityError(
@@ -151,9 +156,13 @@ def check_assumptions(P: Any, nmeas: int, ncon: int) -> dict:
             f"(A, C2) is not detectable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j is not seen by the "
             f"measurement; {cause}")
     ev = np.linalg.eigvals(A) if b.n else np.zeros(0)
-    diag: dict = {"rank_D12": r12, "rank_D21": r21,
+    diag: dict = {"rank_D12": r12, "rank_D21": r21, "singular": bool(r12 < D12.shape[1] or r21 < D21.shape[0]),
                   "n_unstable_modes": int(np.sum(ev.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ev))))}
+    full = {"P12": r12 == D12.shape[1], "P21": r21 == D21.shape[0]}
     for name, (Bx, Cx, Dx) in {"P12": (B2, C1, D12), "P21": (B1, C2, D21)}.items():
+        if not full[name]:   # the zero test below needs D of full rank; a singular block is recorded above
+            diag[f"{name}_axis_distance"] = None
+            continue
         z = axis_zeros(A, Bx, Cx, Dx)
         diag[f"{name}_axis_distance"] = _closest_to_axis(z)
         on = z[np.abs(z.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(z))] if z.size else z

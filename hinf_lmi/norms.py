@@ -74,6 +74,7 @@ __all__ = [
     "is_stable",
     "stability",
     "stability_and_norm",
+    "stability_and_norm_result",
     "spectral_abscissa",
     "STABILITY_REL_TOL",
     "STABILITY_ABS_TOL",
@@ -705,11 +706,16 @@ def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, f
     -------
     (StabilityResult, float)
     """
+    stab, res = stability_and_norm_result(sys, tol)
+    return stab, float(res.norm)
+
+
+def stability_and_norm_result(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, HinfNormResult]:
+    """:func:`stability_and_norm` with the norm's :class:`HinfNormResult` (peak frequency included)."""
     (a, b, c, d), tol = _norm_input(sys, tol)
     prep = PreparedRealization(a)
     stab = _certify(prep.a, prep.poles, 0.0)
-    norm = hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False).norm
-    return stab, float(norm)
+    return stab, hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False)
 
 
 def is_stable(sys_or_a: Any, *, margin: float = 0.0) -> bool:

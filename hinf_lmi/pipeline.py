@@ -24,7 +24,8 @@ from .methods.base import Problem, Solution
 from .multiobjective import hinfsyn_region
 from .plant import GeneralizedPlant, split_plant
 from .regions import PoleRegion
-from .tolerances import GAMMA_BELOW_OPT_RTOL
+from .lower_bound import gamma_lower_bound
+from .tolerances import GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
 from .verify import HinfDesign, Verification, verify_controller
 
 __all__ = ["continuous_hinfsyn", "check_arguments", "design_gamma", "region_design", "METHODS",
@@ -130,7 +131,8 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
                          f"nmeas={nmeas}")
     t0 = time.perf_counter()
-    diag: dict = check_assumptions(P, nmeas, ncon) if check else {}
+    m = get_method(method)
+    diag: dict = check_assumptions(P, nmeas, ncon, regular=m.needs_regular) if check else {}
     # loop shift: design for P with D22 = 0, then K = K0 (I + D22 K0)^-1
     D22 = split_plant(P, nmeas, ncon).D22
     P0 = P
@@ -142,7 +144,6 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     om = _omega_max_of(P) if omega_max is None else float(omega_max)
     problem = Problem(P=P0, nmeas=nmeas, ncon=ncon, blocks=split_plant(P0, nmeas, ncon), omega_max=om,
                       tol=None if tol is None else float(tol))
-    m = get_method(method)
     m.accepts(problem)
     t_checks = time.perf_counter() - t0
     step = m.optimal_gamma(problem)
@@ -163,20 +164,31 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
                                         "max_controller_pole": ver.max_controller_pole}
             sol = retry
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
+    t_lb = time.perf_counter()
+    lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,))
+    gap = (step.gamma_opt - lower.gamma_lower) / step.gamma_opt
+    status = ver.status
     diag.update(step.diagnostics)
     diag.update(sol.diagnostics)
     diag.update(ver.diagnostics())
     diag.update(extra)
+    diag["gamma_lower_method"] = lower.method
+    if status == "ok" and not gap <= GAMMA_GAP_MAX:
+        status = "gamma_gap"
+        diag["verification"] = (f"γ_opt = {step.gamma_opt:.10g} is not proved near the optimum: the lower bound "
+                                f"{lower.gamma_lower:.10g} ({lower.method}) leaves a relative gap {gap:.3g} > "
+                                f"{GAMMA_GAP_MAX:g}")
     timings = {"setup": extra_setup + t_checks + step.timings.get("setup", 0.0) + sol.timings.get("setup", 0.0),
                "solve": step.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
     timings.update({k: v for k, v in step.timings.items() if k != "setup"})
     timings.update({k: v for k, v in sol.timings.items() if k != "setup"})
     timings["verify"] = t_verify
+    timings["lower_bound"] = time.perf_counter() - t_lb
     timings["total"] = extra_setup + time.perf_counter() - t0
     return HinfDesign(K=ver.K, gamma_opt=float(step.gamma_opt), gamma=float(ver.gamma), closed_loop=ver.closed_loop,
-                      method=method, status=ver.status, timings=timings, diagnostics=diag, gamma_b=float(gb),
+                      method=method, status=status, timings=timings, diagnostics=diag, gamma_b=float(gb),
                       stable=ver.stable, controller_order=ver.K.nstates, max_controller_pole=ver.max_controller_pole,
-                      omega_max=float(om))
+                      omega_max=float(om), gamma_lower=float(lower.gamma_lower), gamma_gap=float(gap))
 
 
 def region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_aug: float) -> HinfDesign:

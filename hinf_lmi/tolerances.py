@@ -29,6 +29,10 @@ PBH_RTOL = 1e-9
 #: norm routine's own accuracy (1e-10) plus rounding in forming the closed loop.
 GAMMA_VERIFY_RTOL = 1e-6
 
+#: Largest relative gap ``(γ_opt − γ_lower)/γ_opt`` between γ_opt and its independent lower bound for which a design
+#: counts as "ok": γ_opt is then proved within 1e-4 of the optimum.
+GAMMA_GAP_MAX = 1e-4
+
 #: A requested γ more than this (relative) below γ_opt is infeasible; within it, it is the optimum itself up to
 #: the accuracy of γ_opt.
 GAMMA_BELOW_OPT_RTOL = 1e-9
@@ -52,6 +56,7 @@ __all__ = [
     "PBH_RTOL",
     "GAMMA_VERIFY_RTOL",
     "GAMMA_BELOW_OPT_RTOL",
+    "GAMMA_GAP_MAX",
     "FAST_POLE_FACTOR",
     "ILL_POSED_COND",
     "HAMILTONIAN_IMAG_RTOL",

@@ -20,7 +20,8 @@ import numpy as np
 
 from ._linalg import block
 from .errors import InputError
-from .norms import stability_and_norm
+from .certificate import certify_hurwitz
+from .norms import stability_and_norm_result
 from .plant import split_plant
 from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND
 
@@ -44,8 +45,9 @@ class HinfDesign:
     method : str
         The synthesis method's registry name (``"lmi"`` or ``"riccati"``).
     status : str
-        ``"ok"`` only for a verified design; otherwise ``"unstable"``, ``"unverified"`` (stability not
-        certified, or norm above the bound) or ``"fast_poles"``.
+        ``"ok"`` only for a verified design whose γ_opt is proved near the optimum; otherwise ``"unstable"``,
+        ``"unverified"`` (stability not certified, or norm above the bound), ``"fast_poles"`` or ``"gamma_gap"``
+        (verified, but the independent lower bound leaves a relative gap above ``GAMMA_GAP_MAX``).
     timings : dict
         ``setup``, ``solve``, ``verify`` and ``total`` seconds (plus method-specific parts).
     diagnostics : dict
@@ -66,6 +68,12 @@ class HinfDesign:
         Modulus of the fastest controller pole (rad/s).
     omega_max : float
         The bandwidth scale of the fast-pole test (rad/s).
+    gamma_lower : float
+        A lower bound on the optimal γ obtained independently of the returned controller
+        (:func:`hinf_lmi.lower_bound.gamma_lower_bound`: the frequency-wise Parrott bound or the failure of the
+        Riccati existence conditions just below γ_opt).
+    gamma_gap : float
+        ``(gamma_opt − gamma_lower) / gamma_opt``.
     """
 
     K: ct.StateSpace
@@ -81,6 +89,8 @@ class HinfDesign:
     controller_order: int = 0
     max_controller_pole: float = 0.0
     omega_max: float = 1.0
+    gamma_lower: float = float("nan")
+    gamma_gap: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -172,6 +182,8 @@ class Verification:
     max_controller_pole: float
     spectral_abscissa: float
     reason: str | None
+    peak_frequency: float = float("nan")
+    certificate: str = "eigenvalues"
 
     @property
     def ok(self) -> bool:
@@ -182,7 +194,7 @@ class Verification:
         """The verification's entries of a design's diagnostics."""
         out = {"max_controller_pole": self.max_controller_pole,
                "closed_loop_spectral_abscissa": self.spectral_abscissa,
-               "stability_certified": self.certified}
+               "stability_certified": self.certified, "stability_certificate": self.certificate}
         if self.reason is not None:
             out["verification"] = self.reason
         return out
@@ -221,16 +233,22 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
     K = Kt if isinstance(Kt, ct.StateSpace) else controller_statespace(Kt, nmeas, ncon)
     nk = K.nstates
     cl = closed_loop(P, K, nmeas, ncon)
-    stab, gamma = stability_and_norm(cl)
+    stab, res = stability_and_norm_result(cl)
     stable = bool(stab.stable)
-    gamma = float(gamma) if stable else float("inf")
+    gamma = float(res.norm) if stable else float("inf")
+    certified, how = bool(stab.certified), "eigenvalues"
+    if stable and not certified:
+        # the eigenvalue certificate's error bound grows with the order: a Lyapunov matrix checked with rigorous
+        # floating-point error bounds scales (hinf_lmi.certificate)
+        lyap = certify_hurwitz(np.asarray(cl.A, dtype=float))
+        certified, how = bool(lyap.certified), "lyapunov" if lyap.certified else "none"
     poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)
     reason = None
     if not stable:
         status = "unstable"
-    elif not stab.certified:
+    elif not certified:
         status = "unverified"
         reason = ("closed-loop stability cannot be certified in floating point (poles too close to the imaginary "
                   "axis for the conditioning of the closed-loop A matrix)")
@@ -243,6 +261,7 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
                   f"{FAST_POLE_FACTOR * omega_max:.3g} rad/s")
     else:
         status = "ok"
-    return Verification(K=K, closed_loop=cl, status=status, stable=stable, certified=bool(stab.certified),
+    return Verification(K=K, closed_loop=cl, status=status, stable=stable, certified=certified,
                         gamma=gamma, bound=bound, max_controller_pole=fastest,
-                        spectral_abscissa=float(stab.spectral_abscissa) if cl.nstates else 0.0, reason=reason)
+                        spectral_abscissa=float(stab.spectral_abscissa) if cl.nstates else 0.0, reason=reason,
+                        peak_frequency=float(res.peak_frequency), certificate=how)

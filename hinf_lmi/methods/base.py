@@ -92,6 +92,8 @@ class SynthesisMethod(ABC):
     name: str = ""
     #: The software that does the numerical work (named in messages).
     backend: str = ""
+    #: Whether the method needs a regular problem (D12 full column rank, D21 full row rank).
+    needs_regular: bool = True
     #: Whether ``solver_opts`` (a ``tol``) apply to this method.
     takes_solver_opts: bool = False
 

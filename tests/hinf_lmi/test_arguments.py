@@ -15,7 +15,6 @@ from hinf_lmi.errors import (
     InfeasibleError,
     InputError,
     StabilizabilityError,
-    UnsupportedProblemError,
 )
 
 #: A looser Clarabel tolerance moves the certified γ_opt by about that much (interior-point accuracy).
@@ -72,17 +71,23 @@ def test_discrete_generalized_plant_is_designed_in_discrete_time(paper_gp):
     assert d.status == "ok" and d.K.dt == pytest.approx(1e-3)
 
 
-def test_lmi_scope_d21_not_square():
-    """A standard plant with D21 = [0 1] (1 × 2, full row rank): outside the LMI route's scope, solved by
-    Riccati."""
+#: Two methods' γ_opt on a small regular plant: SB10AD's bisection (1e-9) against the certified LMI optimum.
+GENERAL_AGREEMENT_RTOL = 1e-6
+
+
+def test_lmi_takes_a_non_square_d21():
+    """A standard plant with D21 = [0 1] (1 × 2, full row rank): the LMI method's general projected LMIs design it,
+    verified, with the Riccati method's γ_opt (γ_opt = √3 − 1 for this plant)."""
     A = np.array([[-1.0]])
     B = np.array([[1.0, 0.0, 1.0]])                   # w1 drives the state, w2 is measurement noise, u
     C = np.array([[1.0], [0.0], [1.0]])               # z1 = x, z2 = u, y = x + w2
     D = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
     P = ct.ss(A, B, C, D)
-    with pytest.raises(UnsupportedProblemError, match="D21 of shape \\(1, 2\\): use method='riccati'"):
-        hinfsyn(P, 1, 1, method="lmi")
-    assert hinfsyn(P, 1, 1, method="riccati").status == "ok"
+    d = hinfsyn(P, 1, 1, method="lmi")
+    r = hinfsyn(P, 1, 1, method="riccati")
+    assert d.status == "ok" and r.status == "ok" and d.diagnostics["path"] == "general projected LMIs"
+    assert d.gamma_opt == pytest.approx(r.gamma_opt, rel=GENERAL_AGREEMENT_RTOL)
+    assert d.gamma_opt == pytest.approx(np.sqrt(3) - 1, rel=GENERAL_AGREEMENT_RTOL)
 
 
 def test_unstable_pole_zero_cancellation_named():

@@ -21,7 +21,7 @@ from hinf_lmi.discrete import (
     sb10dd_feasible,
 )
 from hinf_lmi.discrete_norm import bilinear_to_continuous, hinf_norm_discrete, hinf_norm_discrete_result
-from hinf_lmi.errors import DiscreteTimeError, InfeasibleError, InputError, SolverError, UnsupportedProblemError
+from hinf_lmi.errors import DiscreteTimeError, InfeasibleError, InputError, SolverError
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -293,12 +293,19 @@ def test_discrete_plant_through_the_public_entry_points(paper_1khz):
         continuous_hinfsyn(gp.P, gp.nmeas, gp.ncon)
 
 
+#: The z form's γ_opt on the SB10DD example is not certified (Clarabel stops at AlmostSolved, 3.5e-5 from SB10DD);
+#: the bilinear form's is: they agree to the z form's accuracy.
+FORMS_AGREEMENT_RTOL = 1e-4
+
+
 def test_lmi_forms(sb10dd_example, paper_1khz):
-    """The bilinear form needs square D21 (refused for the SB10DD example); "auto" falls back to the z form."""
+    """The bilinear form maps the plant to continuous time, where the LMI method's general projected LMIs take the
+    SB10DD example's non-square D21; it agrees with the z form's γ_opt; "auto" uses the z form there."""
     P, (*_, ncon, nmeas), _, _ = sb10dd_example
-    with pytest.raises(UnsupportedProblemError, match="D21"):
-        hinfsyn_discrete(P, nmeas, ncon, method="lmi", lmi_form="bilinear")
+    bil = hinfsyn_discrete(P, nmeas, ncon, method="lmi", lmi_form="bilinear")
+    assert bil.status == "ok" and bil.diagnostics["lmi_form"] == "bilinear"
     d = hinfsyn_discrete(P, nmeas, ncon, method="lmi")
+    assert abs(bil.gamma_opt - d.gamma_opt) <= FORMS_AGREEMENT_RTOL * d.gamma_opt
     assert d.diagnostics["lmi_form"] == "z" and d.status == "ok"
     # on the sampled paper problem (poles at z = 1 − 3e-6) "auto" uses the bilinear form; the z form is badly
     # conditioned there: Clarabel either fails or stops early, and whatever it returns is still verified

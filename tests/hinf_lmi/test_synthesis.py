@@ -106,8 +106,8 @@ def test_explicit_gamma_and_infeasible(paper_problem):
 
 def test_bad_arguments(paper_problem):
     G, W1, W2, W3 = paper_problem
-    with pytest.raises(RankConditionError, match="give W2"):
-        mixsyn(G, W1, None, W3)
+    with pytest.raises(RankConditionError, match="give W2.*method='lmi'"):
+        mixsyn(G, W1, None, W3, method="riccati")
     with pytest.raises(InputError, match="method"):
         mixsyn(G, W1, W2, W3, method="newton")
     with pytest.raises(InputError, match="SCS"):
@@ -214,8 +214,8 @@ def test_imaginary_axis_zero_and_d21_rank():
     # a measurement without noise from w: D21 = 0
     P = ct.ss(np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0], [0.0], [1.0]]),
               np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))
-    with pytest.raises(RankConditionError, match="D21"):
-        hinfsyn(P, 1, 1)
+    with pytest.raises(RankConditionError, match="D21.*method='lmi'"):
+        hinfsyn(P, 1, 1, method="riccati")
 
 
 def test_certification_regression_near_double_pole():

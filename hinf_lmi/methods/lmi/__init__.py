@@ -49,13 +49,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...tolerances import IMAG_AXIS_RTOL
+from ...tolerances import IMAG_AXIS_RTOL, RANK_RTOL
 from ..base import GammaStep, Problem, Solution, SynthesisMethod
-from . import full_information, unstable
+from . import full_information, general, unstable
 from .compiled import SOLVER_TOL
-from .scaling import require_invertible_d21, tilde_a_eigenvalues
+from .scaling import tilde_a_eigenvalues
 
 __all__ = ["LmiMethod"]
+
+
+def _fast_routes_apply(problem: Problem) -> bool:
+    """Whether the mixed-sensitivity fast routes apply: ``D21`` square and invertible and ``D12`` of full column
+    rank (otherwise the general projected LMIs, :mod:`hinf_lmi.methods.lmi.general`)."""
+    b = problem.blocks
+    if b.D21.shape[0] != b.D21.shape[1]:
+        return False
+    s21 = np.linalg.svd(b.D21, compute_uv=False)
+    s12 = np.linalg.svd(b.D12, compute_uv=False)
+    return bool(s21.size and s21[-1] > RANK_RTOL * max(1.0, s21[0]) and s12.size == b.nu
+                and s12[-1] > RANK_RTOL * max(1.0, s12[0]))
 
 
 def _unstable_route(problem: Problem) -> bool:
@@ -65,19 +77,27 @@ def _unstable_route(problem: Problem) -> bool:
 
 
 class LmiMethod(SynthesisMethod):
-    """Gahinet–Apkarian LMIs for plants with ``D21`` square and invertible (every mixed-sensitivity plant)."""
+    """Gahinet–Apkarian LMIs for any continuous-time plant with (A, B2) stabilizable and (C2, A) detectable:
+    the fast full-information and unstable-plant routes when ``D21`` is square and invertible and ``D12`` of full
+    column rank (every mixed-sensitivity plant with W2), the general projected LMIs otherwise (non-square or
+    singular D12/D21)."""
 
     name = "lmi"
     backend = "cvxpy + Clarabel"
     takes_solver_opts = True
+    needs_regular = False
 
     def accepts(self, problem: Problem) -> None:
-        """Raise ``UnsupportedProblemError`` unless ``D21`` is square and invertible."""
-        require_invertible_d21(problem.blocks.D21)
+        """Every plant (stabilizability and detectability are checked by the pipeline's assumption checks)."""
 
     def optimal_gamma(self, problem: Problem) -> GammaStep:
-        """Certified γ_opt: the full-information R-inequality (Ã Hurwitz) or the reduced problem (Ã unstable)."""
+        """Certified γ_opt: the full-information R-inequality (Ã Hurwitz), the reduced problem (Ã unstable) or
+        the general projected LMIs."""
         tol = SOLVER_TOL if problem.tol is None else problem.tol
+        if not _fast_routes_apply(problem):
+            state, diag, timings = general.general_gamma_step(problem.P, problem.nmeas, problem.ncon, tol=tol)
+            return GammaStep(gamma_opt=state.gamma_opt, diagnostics=diag, state=state,
+                             timings={"setup": timings["scaling"], "gamma_solve": timings["gamma_solve"]})
         route = unstable if _unstable_route(problem) else full_information
         g, state, diag, timings = route.gamma_step(problem.blocks, tol=tol)
         return GammaStep(gamma_opt=g, diagnostics=diag, timings=timings, state=state)
@@ -91,6 +111,11 @@ class LmiMethod(SynthesisMethod):
         the order-n_u controller from a fixed closed-loop Lyapunov matrix (no variants).
         """
         diag = dict(step.diagnostics)
+        if isinstance(step.state, general.GeneralState):
+            tol = SOLVER_TOL if problem.tol is None else problem.tol
+            K, cdiag, timings = general.general_controller_step(step.state, gamma_b, tol=tol)
+            diag.update(cdiag)
+            return Solution(K=K, gamma_b=gamma_b, diagnostics=diag, timings=timings)
         if isinstance(step.state, unstable.UnstableState):
             K, cdiag, timings = unstable.controller_step(problem.P, problem.nmeas, problem.ncon, step.state,
                                                          gamma_b, omega_max=problem.omega_max)
