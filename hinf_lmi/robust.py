@@ -1,0 +1,1103 @@
+"""Robust H∞ analysis and synthesis for plants that depend affinely on parameters ranging over a polytope.
+
+The family is :math:`P(\\theta) = P_0 + \\sum_i \\theta_i P_i` (state-space data ``A, B, C, D`` affine in
+:math:`\\theta`), :math:`\\theta` in the convex hull of given vertices.  For a fixed controller ``K`` the closed
+loop ``F_l(P(θ), K)`` is affine in θ as long as no product of two θ-dependent plant blocks appears in it (checked:
+see :func:`certify`), so two guaranteed bounds on :math:`\\sup_\\theta \\|F_l(P(\\theta), K)\\|_\\infty` follow
+from the bounded-real lemma (BRL)
+
+.. math::
+
+    \\mathcal L(X, \\gamma) = \\begin{bmatrix} A^T X + X A & X B & C^T \\\\ B^T X & -\\gamma I & D^T \\\\
+    C & D & -\\gamma I\\end{bmatrix} \\prec 0,\\quad X \\succ 0
+    \\;\\Rightarrow\\; A \\text{ Hurwitz},\\ \\|C (sI - A)^{-1} B + D\\|_\\infty < \\gamma .
+
+* ``method="quadratic"`` (quadratic H∞ performance; Boyd, El Ghaoui, Feron & Balakrishnan, *Linear Matrix
+  Inequalities in System and Control Theory*, SIAM 1994, §6.3.2): one X for all θ.  For fixed X and γ the BRL
+  matrix is affine in the closed-loop data, hence in θ, so the vertex LMIs imply it on the convex hull of the
+  vertices.  **Certified set: the polytope itself.**
+* ``method="pdlf"`` (affine parameter-dependent Lyapunov function, P. Gahinet, P. Apkarian & M. Chilali, "Affine
+  parameter-dependent Lyapunov functions and real parametric uncertainty", *IEEE TAC* 41(3):436-442, 1996):
+  :math:`X(\\theta) = X_0 + \\sum_i \\delta_i X_i` in the normalised coordinates :math:`\\delta \\in [-1, 1]^k` of the
+  axis-aligned *bounding box* of the polytope.  The BRL matrix is then quadratic in δ; its coefficient of
+  :math:`\\delta_i^2` is :math:`Q_i = \\begin{bmatrix} A_i^T X_i + X_i A_i & X_i B_i & 0 \\\\ B_i^T X_i & 0 & 0 \\\\
+  0 & 0 & 0\\end{bmatrix}`.  With :math:`M_i \\succeq 0`, :math:`Q_i + M_i \\succeq 0` (multi-convexity) the map
+  :math:`g(\\delta) = \\mathcal L(\\delta) + \\sum_i \\delta_i^2 M_i` is convex along every coordinate, so
+  :math:`g \\prec 0` at the :math:`2^k` box corners gives :math:`g \\prec 0` on the box and
+  :math:`\\mathcal L(\\delta) = g(\\delta) - \\sum_i \\delta_i^2 M_i \\preceq g(\\delta) \\prec 0` (their Theorem 3.4 with
+  the relaxation of their Sec. 3.3, applied to the BRL as in their Sec. 4).  Multi-convexity arguments need a
+  box, so **the certified set is the bounding box of the polytope**, which contains it (an over-bound: the affine
+  family is evaluated outside the polytope too, which is conservative but sound); when the polytope is a box the
+  two coincide.
+
+Rigour with respect to solver inaccuracy: the SDP is solved with a strictness margin, then the returned
+Lyapunov matrices are fixed and every LMI is re-checked by symmetric eigenvalues in floating point: negative
+definiteness is accepted only below ``-τ`` and positive (semi)definiteness only above ``+τ``, with
+``τ = EIG_TOL_FACTOR · N · eps · (norm bound of the matrix)`` covering the rounding of forming the matrix and of the
+eigensolver.  With X fixed, γ_wc is the smallest γ that passes this re-check (bisection upward-rounded), and the
+``M_i`` of the PDLF are replaced by PSD matrices that pass it.  All LMIs are solved in coordinates scaled by a
+power-of-two diagonal similarity common to all vertices (LAPACK ``gebal`` of :math:`\\sum_v |A_v|`); powers of two
+make the scaling exact in floating point.
+
+Beside the bound, :func:`certify` evaluates the closed loop on a grid of the polytope with
+:func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.
+
+Robust synthesis (:func:`synthesize`) is not convex for output feedback with an uncertain A; it uses the
+alternating ("D-K-like", coordinate-descent) scheme for fixed-order robust H∞ design: with the controller fixed,
+the quadratic-performance LMI in X (analysis); with X fixed, the same LMI is affine in the controller data
+``Θ = [[AK, BK], [CK, DK]]`` because ``A_cl = Ā + B̄ Θ C̄`` (El Ghaoui & Balakrishnan, "Synthesis of fixed-structure
+controllers via numerical optimization", *Proc. 33rd IEEE CDC* 1994; Iwasaki, "The dual iteration for fixed-order
+control", *IEEE TAC* 44(4), 1999, for the alternation and its monotonicity).  Each iterate is re-certified as
+above and the certified γ_wc never increases (an iterate that does not improve is rejected).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .errors import InputError, SolverError, UnsupportedProblemError
+from .norms import hinf_norm, is_stable
+from .synthesis import closed_loop, hinfsyn
+
+__all__ = [
+    "AffinePlantFamily",
+    "RobustCertificate",
+    "RobustDesign",
+    "box_vertices",
+    "certify",
+    "grid_worst_case",
+    "synthesize",
+    "lattice_points",
+]
+
+#: Factor of the eigenvalue re-check tolerance τ = factor · N · eps · ‖·‖ (Weyl bound for the rounding of forming an
+#: N×N LMI matrix and of a backward-stable symmetric eigensolver, with a safety factor).
+EIG_TOL_FACTOR = 64.0
+#: Strictness margin imposed in the SDPs, relative to the γ scale (keeps the solution interior so that the
+#: floating-point re-check, which is far stricter than the solver's tolerance, can pass).
+SDP_MARGIN = 1e-7
+#: Relative accuracy of the bisection on γ with the Lyapunov matrices fixed.
+GAMMA_BISECT_RTOL = 1e-9
+#: Relative size of the quadratic-in-θ part of the closed loop accepted as zero (rounding of the products).
+AFFINE_RTOL = 1e-12
+#: Relative tolerance for a grid point to count as inside the polytope (rounding of the hull equations).
+HULL_RTOL = 1e-9
+#: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
+DEFAULT_GRID_LEVEL = 8
+
+_EPS = np.finfo(float).eps
+
+
+# ======================================================================================================================
+# the family
+# ======================================================================================================================
+def _matrices(sys: Any, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    if not isinstance(sys, ct.StateSpace):
+        raise InputError(f"{name} must be a control.StateSpace, got {type(sys).__name__}")
+    if not sys.isctime():
+        raise InputError(f"{name} must be continuous-time (dt = {sys.dt}); robust.py treats continuous time only")
+    mats = tuple(np.array(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    for M in mats:
+        if not np.all(np.isfinite(M)):
+            raise InputError(f"{name} has non-finite state-space entries; give finite numbers")
+    n = mats[0].shape[0]
+    return (mats[0].reshape(n, n), mats[1].reshape(n, sys.ninputs), mats[2].reshape(sys.noutputs, n),
+            mats[3].reshape(sys.noutputs, sys.ninputs))
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def box_vertices(lower: Sequence[float], upper: Sequence[float]) -> np.ndarray:
+    """The distinct corners of the box ``lower <= θ <= upper`` (a coordinate with ``lower == upper`` is fixed).
+
+    Parameters
+    ----------
+    lower, upper : sequence of float
+        Bounds, same length ``k >= 1``, finite, ``lower[i] <= upper[i]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2**m, k)
+        ``m`` = number of coordinates with ``lower < upper``; rows in lexicographic order (lower bound first).
+
+    Raises
+    ------
+    InputError
+        Different lengths, empty, non-finite, or an inverted (empty) box ``lower[i] > upper[i]``.
+
+    Examples
+    --------
+    >>> box_vertices([0, 1], [1, 1]).tolist()
+    [[0.0, 1.0], [1.0, 1.0]]
+    """
+    try:
+        lo = np.asarray(lower, dtype=float).reshape(-1)
+        hi = np.asarray(upper, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"box bounds must be sequences of numbers, got {lower!r} and {upper!r}") from None
+    if lo.size == 0 or lo.shape != hi.shape:
+        raise InputError(f"box bounds need the same nonzero length, got {lo.size} and {hi.size}")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise InputError(f"box bounds must be finite, got lower={lo.tolist()}, upper={hi.tolist()}")
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"the box is empty: lower[{i}] = {lo[i]!r} > upper[{i}] = {hi[i]!r}; swap the bounds")
+    axes = [(lo[i],) if lo[i] == hi[i] else (lo[i], hi[i]) for i in range(lo.size)]
+    return np.array(list(itertools.product(*axes)), dtype=float)
+
+
+def lattice_points(vertices: np.ndarray, level: int) -> np.ndarray:
+    """Barycentric lattice of the polytope: every ``Σ (n_v / level) · vertex_v`` with integers ``n_v >= 0``.
+
+    Deterministic; contains the vertices and is dense as ``level`` grows.  Duplicates (repeated points) removed.
+
+    Examples
+    --------
+    >>> lattice_points(np.array([[0.0], [1.0]]), 4).ravel().tolist()
+    [1.0, 0.75, 0.5, 0.25, 0.0]
+    """
+    v = np.asarray(vertices, dtype=float)
+    if int(level) != level or level < 1:
+        raise InputError(f"the grid level must be a positive integer, got {level!r}")
+    level = int(level)
+    nv = v.shape[0]
+    pts = []
+    for comp in itertools.product(range(level + 1), repeat=nv - 1):
+        s = sum(comp)
+        if s <= level:
+            w = np.array((*comp, level - s), dtype=float) / level
+            pts.append(w @ v)
+    pts = np.array(pts)
+    _, idx = np.unique(np.round(pts / np.maximum(np.abs(pts).max(axis=0), 1e-300), 12), axis=0, return_index=True)
+    return pts[np.sort(idx)]
+
+
+@dataclass(frozen=True)
+class AffinePlantFamily:
+    """A plant family ``P(θ) = P0 + Σ θ_i P_i`` over the polytope ``conv(vertices)`` in θ.
+
+    Parameters
+    ----------
+    nominal : control.StateSpace
+        ``P0``, the data at ``θ = 0`` (``θ = 0`` need not lie in the polytope).
+    coefficients : sequence of control.StateSpace
+        ``P_i``, one per parameter, same dimensions as ``P0`` (their ``A, B, C, D`` multiply θ_i).
+    vertices : array_like, shape (nv, k)
+        The polytope's vertices in θ (``k = len(coefficients)``); a single vertex is a one-point family.
+    names : sequence of str, optional
+        Parameter names for reports (default ``θ1, θ2, ...``).
+
+    Raises
+    ------
+    InputError
+        Non-StateSpace data, mismatched dimensions, no vertex, a vertex count/shape that does not match the
+        parameters, non-finite or repeated vertices (a degenerate description).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> fam = AffinePlantFamily(ct.ss(-1, 1, 1, 0), [ct.ss(-1, 0, 0, 0)], [[0.0], [1.0]])
+    >>> fam.at([0.5]).A.item()
+    -1.5
+    """
+
+    nominal: ct.StateSpace
+    coefficients: tuple
+    vertices: np.ndarray
+    names: tuple = ()
+
+    def __post_init__(self) -> None:
+        base = _matrices(self.nominal, "nominal")
+        try:
+            coefs = tuple(self.coefficients)
+        except TypeError:
+            raise InputError("coefficients must be a sequence of control.StateSpace (one per parameter)") from None
+        if not coefs:
+            raise InputError("coefficients is empty: give one StateSpace per parameter θ_i")
+        cmats = []
+        for i, c in enumerate(coefs):
+            m = _matrices(c, f"coefficients[{i}]")
+            for M, M0, lab in zip(m, base, "ABCD"):
+                if M.shape != M0.shape:
+                    raise InputError(f"coefficients[{i}].{lab} has shape {M.shape}, nominal.{lab} has {M0.shape}; "
+                                     "every coefficient must have the nominal plant's dimensions")
+            cmats.append(m)
+        try:
+            v = np.array(self.vertices, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"vertices must be a 2-D array of numbers, got {self.vertices!r}") from None
+        k = len(coefs)
+        if v.ndim == 1 and k == 1:
+            v = v.reshape(-1, 1)
+        if v.ndim != 2 or v.shape[0] == 0:
+            raise InputError(f"vertices must be a non-empty array of shape (nv, {k}), got shape {v.shape}: "
+                             "an empty polytope cannot be certified")
+        if v.shape[1] != k:
+            raise InputError(f"vertices have {v.shape[1]} coordinates but there are {k} coefficients; "
+                             "give one coordinate per parameter")
+        if not np.all(np.isfinite(v)):
+            raise InputError("vertices must be finite")
+        scale = np.maximum(np.abs(v).max(axis=0), 1e-300)
+        for i, j in itertools.combinations(range(v.shape[0]), 2):
+            if np.all(np.abs(v[i] - v[j]) <= 1e-14 * scale):
+                raise InputError(f"the polytope is degenerate: vertex {j} repeats vertex {i} ({v[i].tolist()}); "
+                                 "list each vertex once (box_vertices does)")
+        names = tuple(self.names) if self.names else tuple(f"θ{i + 1}" for i in range(k))
+        if len(names) != k:
+            raise InputError(f"names has {len(names)} entries for {k} parameters")
+        object.__setattr__(self, "coefficients", coefs)
+        object.__setattr__(self, "vertices", _frozen(v))
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "_data", (base, tuple(cmats)))
+
+    # ------------------------------------------------------------------------------------------------------ access
+    @property
+    def nparams(self) -> int:
+        """Number of parameters k."""
+        return len(self.coefficients)
+
+    @property
+    def nstates(self) -> int:
+        """Number of plant states."""
+        return self._data[0][0].shape[0]
+
+    def matrices(self, theta: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C, D)`` of ``P(θ)`` (any θ, inside the polytope or not)."""
+        th = self._theta(theta)
+        base, coefs = self._data
+        return tuple(M0 + sum(t * c[j] for t, c in zip(th, coefs)) for j, M0 in enumerate(base))
+
+    def at(self, theta: Any) -> ct.StateSpace:
+        """``P(θ)`` as a ``control.StateSpace`` (inputs/outputs labelled as the nominal)."""
+        return ct.ss(*self.matrices(theta), inputs=self.nominal.input_labels, outputs=self.nominal.output_labels)
+
+    def vertices_plants(self) -> list[ct.StateSpace]:
+        """The plants at the vertices, in the order of :attr:`vertices`."""
+        return [self.at(v) for v in self.vertices]
+
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)``: the smallest axis-aligned box containing the polytope."""
+        return self.vertices.min(axis=0), self.vertices.max(axis=0)
+
+    def contains(self, points: Any) -> np.ndarray:
+        """Boolean mask: which rows of ``points`` (shape (N, k)) lie in the polytope (tolerance :data:`HULL_RTOL`)."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if pts.shape[1] != self.nparams:
+            raise InputError(f"points need {self.nparams} coordinates, got shape {pts.shape}")
+        lo, hi = self.bounding_box()
+        span = np.where(hi > lo, hi - lo, np.maximum(np.abs(hi), 1.0))
+        vn = (self.vertices - lo) / span
+        pn = (pts - lo) / span
+        nv = vn.shape[0]
+        # membership by the LP  Σ λ_v v = p, λ >= 0, Σ λ = 1 (any dimension, degenerate polytopes included)
+        aeq = np.vstack([vn.T, np.ones((1, nv))])
+        out = np.zeros(pts.shape[0], dtype=bool)
+        for i, p in enumerate(pn):
+            res = scipy.optimize.linprog(np.zeros(nv), A_eq=aeq, b_eq=np.append(p, 1.0), bounds=(0, None),
+                                         method="highs")
+            if res.status == 0:
+                out[i] = np.max(np.abs(aeq @ res.x - np.append(p, 1.0))) <= HULL_RTOL * 10
+            else:
+                out[i] = False
+        return out
+
+    def _theta(self, theta: Any) -> np.ndarray:
+        try:
+            th = np.asarray(theta, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError(f"θ must be a vector of {self.nparams} numbers, got {theta!r}") from None
+        if th.size != self.nparams or not np.all(np.isfinite(th)):
+            raise InputError(f"θ must be {self.nparams} finite numbers ({', '.join(self.names)}), got {theta!r}")
+        return th
+
+    # -------------------------------------------------------------------------------------------------- building
+    @classmethod
+    def fit(cls, plant_of: Callable[[np.ndarray], ct.StateSpace], vertices: Any, *, names: Sequence[str] = (),
+            check_points: Any = None, rtol: float = 1e-10) -> "AffinePlantFamily":
+        """Identify ``P0, P_i`` of a plant known to be affine in θ from evaluations, and check the claim.
+
+        ``plant_of(θ)`` is evaluated at the centre of the bounding box and one step (half the box width, or 1 for
+        a fixed coordinate) along each axis; the affine model is then compared with ``plant_of`` at every vertex
+        and at ``check_points``.
+
+        Raises
+        ------
+        InputError
+            If ``plant_of`` disagrees with the affine model by more than ``rtol`` (relative to the largest entry of
+            each matrix): the plant is not affine in θ, or its realisation changes with θ.
+        """
+        v = np.atleast_2d(np.asarray(vertices, dtype=float))
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        c = (lo + hi) / 2.0
+        h = np.where(hi > lo, (hi - lo) / 2.0, 1.0)
+        m0 = _matrices(plant_of(c), "plant_of(centre)")
+        coefs = []
+        for i in range(v.shape[1]):
+            ti = c.copy()
+            ti[i] += h[i]
+            mi = _matrices(plant_of(ti), f"plant_of(centre + step {i})")
+            coefs.append(tuple((a - b) / h[i] for a, b in zip(mi, m0)))
+        nominal = tuple(m0[j] - sum(c[i] * coefs[i][j] for i in range(len(coefs))) for j in range(4))
+        ref = plant_of(c)
+        fam = cls(ct.ss(*nominal, inputs=ref.input_labels, outputs=ref.output_labels),
+                  tuple(ct.ss(*m) for m in coefs), v, names=tuple(names))
+        pts = v if check_points is None else np.vstack([v, np.atleast_2d(np.asarray(check_points, dtype=float))])
+        for p in pts:
+            err = _relative_mismatch(fam.matrices(p), _matrices(plant_of(p), "plant_of(point)"))
+            if err > rtol:
+                raise InputError(f"the plant is not affine in θ: at θ = {p.tolist()} the affine model differs by "
+                                 f"{err:.3g} (relative) > {rtol:g}; use parameters in which the state-space data is "
+                                 "affine, and a realisation that does not change with θ")
+        return fam
+
+
+def _relative_mismatch(m1: Sequence[np.ndarray], m2: Sequence[np.ndarray]) -> float:
+    worst = 0.0
+    for a, b in zip(m1, m2):
+        if a.shape != b.shape:
+            return math.inf
+        if a.size:
+            worst = max(worst, float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)))
+    return worst
+
+
+# ======================================================================================================================
+# closed loop, normalised coordinates, scaling
+# ======================================================================================================================
+def _check_controller(K: Any, P0: tuple, nmeas: int, ncon: int) -> tuple:
+    if isinstance(K, ct.TransferFunction):
+        K = ct.ss(K)
+    mats = _matrices(K, "K")
+    for name, val in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(val, bool) or int(val) != val or val < 1:
+            raise InputError(f"{name} must be a positive integer, got {val!r}")
+    nin, nout = P0[1].shape[1], P0[2].shape[0]
+    if nmeas >= nout or ncon >= nin:
+        raise InputError(f"nmeas = {nmeas}, ncon = {ncon} leave no performance channel in a plant with {nin} "
+                         f"inputs and {nout} outputs")
+    if mats[1].shape[1] != nmeas or mats[2].shape[0] != ncon:
+        raise InputError(f"K has {mats[1].shape[1]} inputs and {mats[2].shape[0]} outputs; it must map the "
+                         f"{nmeas} measurements to the {ncon} controls")
+    return mats
+
+
+class _Normalized:
+    """Closed-loop data in the normalised parameters δ = (θ − c) / r and in power-of-two scaled coordinates."""
+
+    def __init__(self, family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int):
+        lo, hi = family.bounding_box()
+        self.c = (lo + hi) / 2.0
+        self.r = (hi - lo) / 2.0
+        self.active = np.flatnonzero(self.r > 0)
+        base, coefs = family._data
+        n = base[0].shape[0]
+        nw, nz = base[1].shape[1] - ncon, base[2].shape[0] - nmeas
+        self.dims = (n, K[0].shape[0], nw, nz)
+        # D22 must not depend on θ (then the loop's (I - D22 DK)^-1 is constant)
+        for i, cm in enumerate(coefs):
+            if np.any(cm[3][nz:, nw:] != 0.0):
+                raise UnsupportedProblemError(
+                    f"D22 depends on parameter {family.names[i]}: the closed loop is then rational in θ; remove the "
+                    "dependence (a loop shift with a constant D22) before robust analysis")
+        Pc = ct.ss(*family.matrices(self.c))
+        # the quadratic-in-θ part of F_l(P(θ), K): products of the θ-parts of [B2; D12] and [C2, D21]
+        D22 = base[3][nz:, nw:]
+        DK = K[3]
+        Ei = np.linalg.inv(np.eye(nmeas) - D22 @ DK) if DK.size else np.eye(nmeas)
+        U = [np.vstack([cm[1][:, nw:], cm[3][:nz, nw:]]) * self.r[i] for i, cm in enumerate(coefs)]
+        V = [np.hstack([cm[2][nz:, :], cm[3][nz:, :nw]]) * self.r[i] for i, cm in enumerate(coefs)]
+        Uc = np.vstack([Pc.B[:, nw:], Pc.D[:nz, nw:]])
+        Vc = np.hstack([Pc.C[nz:, :], Pc.D[nz:, :nw]])
+        ref = np.linalg.norm(Uc) * np.linalg.norm(DK @ Ei) * np.linalg.norm(Vc)
+        ref += sum(np.linalg.norm(u) for u in U) * np.linalg.norm(DK @ Ei) * sum(np.linalg.norm(w) for w in V)
+        for i in range(len(U)):
+            for j in range(i, len(U)):
+                q = U[i] @ DK @ Ei @ V[j] + (U[j] @ DK @ Ei @ V[i] if j != i else 0.0)
+                if np.linalg.norm(q) > AFFINE_RTOL * max(ref, 1e-300):
+                    raise UnsupportedProblemError(
+                        f"the closed loop is not affine in θ: the control channel [B2; D12] and the measurement "
+                        f"channel [C2, D21] both depend on {family.names[i]}"
+                        f"{'' if i == j else ' / ' + family.names[j]} and K has feedthrough; make one of them "
+                        "parameter-independent (e.g. filter the measurement) or use a strictly proper K")
+        Kss = _as_ss(K)
+        cl0 = _cl_mats(Pc, Kss, nmeas, ncon)
+        dl = []
+        for i in self.active:
+            th = self.c.copy()
+            th[i] += self.r[i]
+            cli = _cl_mats(ct.ss(*family.matrices(th)), Kss, nmeas, ncon)
+            dl.append(tuple(a - b for a, b in zip(cli, cl0)))
+        self.cl0 = cl0
+        self.dcl = dl
+        # common power-of-two diagonal scaling of the closed-loop states
+        acc = np.abs(cl0[0]) + sum(np.abs(d[0]) for d in dl)
+        if acc.shape[0]:
+            _, (sc, _) = scipy.linalg.matrix_balance(acc, permute=False, separate=True)
+        else:
+            sc = np.ones(0)
+        self.scale = sc
+        self.cl0s = _scale_mats(cl0, sc)
+        self.dcls = [_scale_mats(d, sc) for d in dl]
+
+    def theta(self, delta: np.ndarray) -> np.ndarray:
+        th = self.c.copy()
+        th[self.active] += self.r[self.active] * delta
+        return th
+
+    def delta(self, theta: np.ndarray) -> np.ndarray:
+        return (np.asarray(theta, dtype=float)[self.active] - self.c[self.active]) / self.r[self.active]
+
+    def scaled_at(self, delta: np.ndarray) -> tuple:
+        return tuple(m0 + sum(d * dm[j] for d, dm in zip(delta, self.dcls)) for j, m0 in enumerate(self.cl0s))
+
+
+def _cl_mats(P: ct.StateSpace, K: ct.StateSpace, nmeas: int, ncon: int) -> tuple:
+    cl = closed_loop(P, K, nmeas, ncon)
+    n = cl.nstates
+    return (np.asarray(cl.A, dtype=float).reshape(n, n), np.asarray(cl.B, dtype=float).reshape(n, cl.ninputs),
+            np.asarray(cl.C, dtype=float).reshape(cl.noutputs, n),
+            np.asarray(cl.D, dtype=float).reshape(cl.noutputs, cl.ninputs))
+
+
+def _scale_mats(m: tuple, sc: np.ndarray) -> tuple:
+    A, B, C, D = m
+    return (A / sc[:, None] * sc[None, :], B / sc[:, None], C * sc[None, :], D)
+
+
+# ======================================================================================================================
+# LMI matrices and the floating-point re-check
+# ======================================================================================================================
+def _brl(A, B, C, D, X, g) -> np.ndarray:
+    XA = X @ A
+    XB = X @ B
+    nw, nz = B.shape[1], C.shape[0]
+    return np.block([[XA + XA.T, XB, C.T], [XB.T, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+
+
+def _brl_tol(A, B, C, D, X, g) -> float:
+    """Rounding bound τ for the eigenvalues of the floating-point BRL matrix (see the module docstring)."""
+    N = A.shape[0] + B.shape[1] + C.shape[0]
+    nrm = (2.0 * np.linalg.norm(X, 2) * (np.linalg.norm(A, 2) + np.linalg.norm(B, 2)) + np.linalg.norm(C, 2)
+           + np.linalg.norm(D, 2) + g)
+    return EIG_TOL_FACTOR * N * _EPS * nrm
+
+
+def _sym_max_eig(M: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
+
+
+def _sym_min_eig(M: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
+
+
+def _pos_tol(M: np.ndarray) -> float:
+    return EIG_TOL_FACTOR * M.shape[0] * _EPS * float(np.linalg.norm(M, 2)) if M.size else 0.0
+
+
+def _bisect_gamma(passes: Callable[[float], bool], g_hint: float) -> float:
+    """Smallest γ (to :data:`GAMMA_BISECT_RTOL`, rounded up) with ``passes(γ)``; ``inf`` if none up to 1e3·hint."""
+    hi = max(g_hint, 1e-12) * (1.0 + 1e-6)
+    k = 0
+    while not passes(hi):
+        hi *= 2.0 if k > 3 else 1.0 + 10.0 ** (k - 5)
+        k += 1
+        if hi > 1e3 * max(g_hint, 1e-12):
+            return math.inf
+    lo = 0.0
+    while hi - lo > GAMMA_BISECT_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        if passes(mid):
+            hi = mid
+        else:
+            lo = mid
+    return float(np.nextafter(hi, math.inf))
+
+
+# ======================================================================================================================
+# results
+# ======================================================================================================================
+@dataclass(frozen=True)
+class RobustCertificate:
+    """Result of :func:`certify`.
+
+    Attributes
+    ----------
+    certified : bool
+        True iff the LMIs passed the floating-point re-check: every plant of :attr:`certified_set` gives a stable
+        closed loop with H∞ norm ``< gamma_wc``.
+    status : str
+        ``"ok"`` (certified, consistent with the grid), ``"not_robustly_stable"`` (the closed loop is unstable at a
+        vertex or grid point: see :attr:`unstable_points`), ``"infeasible"`` (every evaluated point is stable but
+        the LMIs found no certificate), ``"unverified"`` (the solver's answer failed the re-check) or
+        ``"solver_failed"``.
+    method : str
+        ``"quadratic"`` or ``"pdlf"``.
+    gamma_wc : float
+        The certified bound (``inf`` unless certified).
+    certified_set : str
+        What was certified: ``"polytope"`` (quadratic) or ``"bounding box [lo, hi]"`` (pdlf).
+    grid_worst : float
+        ``max`` over the grid (vertices included) of the closed-loop H∞ norm: a lower bound on the true worst case
+        (``inf`` if some grid point is unstable).
+    grid_worst_theta : numpy.ndarray
+        The θ where it is attained.
+    conservatism : float
+        ``gamma_wc / grid_worst`` (≥ 1 for a sound certificate; ``nan`` when not certified).
+    n_grid : int
+        Number of grid points evaluated.
+    unstable_points : numpy.ndarray
+        θ of the vertices/grid points where the closed loop is unstable (shape (m, k)).
+    lyapunov : tuple of numpy.ndarray
+        ``(X0,)`` or ``(X0, X1, ..., Xk)`` (PDLF, in the normalised coordinates δ of the bounding box), in the
+        scaled closed-loop coordinates ``x_s = diag(1/scale) x``.
+    scale : numpy.ndarray
+        The power-of-two state scaling.
+    margins : dict
+        Re-check margins: the largest ``λ_max + τ`` over the negative-definite LMIs (< 0) and the smallest
+        ``λ_min − τ`` over the positive ones (> 0).
+    timings : dict
+        Seconds: ``setup``, ``solve``, ``check``, ``grid``, ``total``.
+    message : str
+        A sentence on the outcome.
+    """
+
+    certified: bool
+    status: str
+    method: str
+    gamma_wc: float
+    certified_set: str
+    grid_worst: float
+    grid_worst_theta: np.ndarray
+    conservatism: float
+    n_grid: int
+    unstable_points: np.ndarray
+    lyapunov: tuple
+    scale: np.ndarray
+    margins: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """True when certified."""
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class GridEvaluation:
+    """Closed-loop H∞ norms over a set of θ points (:func:`grid_worst_case`)."""
+
+    points: np.ndarray
+    norms: np.ndarray
+    worst: float
+    worst_theta: np.ndarray
+    unstable: np.ndarray
+
+
+def grid_worst_case(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, points: Any = None) -> GridEvaluation:
+    """H∞ norm of ``F_l(P(θ), K)`` (by :func:`hinf_lmi.hinf_norm`, ``inf`` if unstable) at each θ in ``points``.
+
+    ``points`` default: the polytope's barycentric lattice of level :data:`DEFAULT_GRID_LEVEL` (vertices
+    included).  The worst value is a lower bound on the true worst case over the polytope.
+    """
+    if not isinstance(family, AffinePlantFamily):
+        raise InputError(f"family must be an AffinePlantFamily, got {type(family).__name__}")
+    Km = _check_controller(K, family._data[0], nmeas, ncon)
+    return _evaluate(_as_ss(Km), family, nmeas, ncon, _grid_points(family, points))
+
+
+def _as_ss(Km: tuple) -> ct.StateSpace:
+    return ct.ss(*Km) if Km[0].size else ct.ss(np.zeros((0, 0)), np.zeros((0, Km[3].shape[1])),
+                                               np.zeros((Km[3].shape[0], 0)), Km[3])
+
+
+def _evaluate(Kss: ct.StateSpace, family: AffinePlantFamily, nmeas: int, ncon: int, pts: np.ndarray
+              ) -> GridEvaluation:
+    norms = np.empty(pts.shape[0])
+    for i, th in enumerate(pts):
+        norms[i] = hinf_norm(closed_loop(family.at(th), Kss, nmeas, ncon))[0]
+    j = int(np.argmax(norms))
+    return GridEvaluation(points=_frozen(pts), norms=_frozen(norms), worst=float(norms[j]),
+                          worst_theta=_frozen(pts[j]), unstable=_frozen(pts[~np.isfinite(norms)]))
+
+
+def _grid_points(family: AffinePlantFamily, points: Any) -> np.ndarray:
+    if points is None:
+        return lattice_points(family.vertices, DEFAULT_GRID_LEVEL)
+    if isinstance(points, (int, np.integer)) and not isinstance(points, bool):
+        return lattice_points(family.vertices, int(points))
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    if pts.ndim != 2 or pts.shape[1] != family.nparams or not np.all(np.isfinite(pts)):
+        raise InputError(f"grid must be a level (int) or finite points of shape (N, {family.nparams}), got shape "
+                         f"{pts.shape}")
+    return np.vstack([family.vertices, pts])
+
+
+# ======================================================================================================================
+# analysis
+# ======================================================================================================================
+def _solve(prob: cp.Problem) -> None:
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Clarabel failed on the robust LMI ({exc})") from None
+
+
+def _quadratic_sdp(verts: list, g_scale: float) -> tuple[np.ndarray | None, float, str]:
+    n = verts[0][0].shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
+    eps = SDP_MARGIN * g_scale
+    cons = [X >> eps * np.eye(n)]
+    for A, B, C, D in verts:
+        nw, nz = B.shape[1], C.shape[0]
+        XA = X @ A
+        L = cp.bmat([[XA + XA.T, X @ B, C.T], [B.T @ X, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+        cons.append(0.5 * (L + L.T) << -eps * np.eye(n + nw + nz))
+    prob = cp.Problem(cp.Minimize(g), cons)
+    _solve(prob)
+    if X.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
+        return None, math.inf, prob.status
+    return 0.5 * (X.value + X.value.T), float(g.value), prob.status
+
+
+def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, dict]:
+    px = _sym_min_eig(X) - _pos_tol(X)
+    if px <= 0:
+        return math.inf, {"min_pos": px}
+
+    def passes(gm: float) -> bool:
+        return all(_sym_max_eig(_brl(*v, X, gm)) < -_brl_tol(*v, X, gm) for v in verts)
+
+    gwc = _bisect_gamma(passes, g_hint)
+    neg = max(_sym_max_eig(_brl(*v, X, gwc)) + _brl_tol(*v, X, gwc) for v in verts) if np.isfinite(gwc) else math.nan
+    return gwc, {"max_neg": neg, "min_pos": px}
+
+
+def _pdlf_blocks(dm: tuple, Xi: Any, cvx: bool):
+    """The δ_i² coefficient Q_i of the BRL with X(δ) (see the module docstring)."""
+    Ai, Bi = dm[0], dm[1]
+    n, nw, nz = Ai.shape[0], Bi.shape[1], dm[2].shape[0]
+    XA = Xi @ Ai
+    XB = Xi @ Bi
+    if cvx:
+        return cp.bmat([[XA + XA.T, XB, np.zeros((n, nz))], [XB.T, np.zeros((nw, nw)), np.zeros((nw, nz))],
+                        [np.zeros((nz, n)), np.zeros((nz, nw)), np.zeros((nz, nz))]])
+    Q = np.zeros((n + nw + nz, n + nw + nz))
+    Q[:n, :n] = XA + XA.T
+    Q[:n, n:n + nw] = XB
+    Q[n:n + nw, :n] = XB.T
+    return Q
+
+
+def _pdlf_sdp(N: _Normalized, corners: np.ndarray, g_scale: float):
+    n = N.cl0s[0].shape[0]
+    nw, nz = N.cl0s[1].shape[1], N.cl0s[2].shape[0]
+    nl = n + nw + nz
+    k = len(N.dcls)
+    Xs = [cp.Variable((n, n), symmetric=True) for _ in range(k + 1)]
+    Ms = [cp.Variable((nl, nl), symmetric=True) for _ in range(k)]
+    g = cp.Variable()
+    eps = SDP_MARGIN * g_scale
+    cons = []
+    for i in range(k):
+        Q = _pdlf_blocks(N.dcls[i], Xs[i + 1], True)
+        cons += [Ms[i] >> eps * np.eye(nl), 0.5 * (Q + Q.T) + Ms[i] >> eps * np.eye(nl)]
+    for d in corners:
+        A, B, C, D = N.scaled_at(d)
+        X = Xs[0] + sum(di * Xi for di, Xi in zip(d, Xs[1:]))
+        XA = X @ A
+        L = cp.bmat([[XA + XA.T, X @ B, C.T], [B.T @ X, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+        L = L + sum(di * di * Mi for di, Mi in zip(d, Ms))
+        cons += [X >> eps * np.eye(n), 0.5 * (L + L.T) << -eps * np.eye(nl)]
+    prob = cp.Problem(cp.Minimize(g), cons)
+    _solve(prob)
+    if g.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
+        return None, None, math.inf, prob.status
+    Xv = [0.5 * (x.value + x.value.T) for x in Xs]
+    Mv = [0.5 * (m.value + m.value.T) for m in Ms]
+    return Xv, Mv, float(g.value), prob.status
+
+
+def _check_pdlf(N: _Normalized, corners: np.ndarray, Xv: list, Mv: list, g_hint: float) -> tuple[float, list, dict]:
+    """Re-check the PDLF certificate in floating point; returns (γ_wc, the M_i actually used, margins)."""
+    k = len(N.dcls)
+    M_used = []
+    min_pos = math.inf
+    for i in range(k):
+        Q = _pdlf_blocks(N.dcls[i], Xv[i + 1], False)
+        w, V = np.linalg.eigh(Mv[i])
+        Mp = (V * np.clip(w, 0.0, None)) @ V.T
+        Mp = 0.5 * (Mp + Mp.T)
+        tol = 2.0 * (_pos_tol(Q) + _pos_tol(Mp) + EIG_TOL_FACTOR * Q.shape[0] * _EPS * 1e-300)
+        tol = max(tol, EIG_TOL_FACTOR * Q.shape[0] * _EPS * (np.linalg.norm(Q, 2) + np.linalg.norm(Mp, 2)))
+        shift = max(0.0, -_sym_min_eig(Q + Mp)) + 4.0 * tol
+        Mi = Mp + shift * np.eye(Q.shape[0])
+        pm = min(_sym_min_eig(Mi) - _pos_tol(Mi), _sym_min_eig(Q + Mi) - _pos_tol(Q + Mi))
+        min_pos = min(min_pos, pm)
+        M_used.append(Mi)
+    if min_pos <= 0:
+        return math.inf, M_used, {"min_pos": min_pos}
+    data = []
+    for d in corners:
+        A, B, C, D = N.scaled_at(d)
+        X = Xv[0] + sum(di * Xi for di, Xi in zip(d, Xv[1:]))
+        X = 0.5 * (X + X.T)
+        px = _sym_min_eig(X) - _pos_tol(X)
+        min_pos = min(min_pos, px)
+        Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else 0.0
+        data.append((A, B, C, D, X, Msum))
+    if min_pos <= 0:
+        return math.inf, M_used, {"min_pos": min_pos}
+
+    def lmat(item, gm):
+        A, B, C, D, X, Msum = item
+        return _brl(A, B, C, D, X, gm) + Msum
+
+    def tol_of(item, gm):
+        A, B, C, D, X, Msum = item
+        extra = EIG_TOL_FACTOR * A.shape[0] * _EPS * (np.linalg.norm(Msum, 2) if k else 0.0)
+        return _brl_tol(A, B, C, D, X, gm) + extra
+
+    def passes(gm: float) -> bool:
+        return all(_sym_max_eig(lmat(it, gm)) < -tol_of(it, gm) for it in data)
+
+    gwc = _bisect_gamma(passes, g_hint)
+    neg = max(_sym_max_eig(lmat(it, gwc)) + tol_of(it, gwc) for it in data) if np.isfinite(gwc) else math.nan
+    return gwc, M_used, {"max_neg": neg, "min_pos": min_pos}
+
+
+def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method: str = "quadratic",
+            grid: Any = None) -> RobustCertificate:
+    """Guaranteed bound on the closed-loop H∞ norm of ``F_l(P(θ), K)`` over the family, and robust stability.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        The controller, ``u = K y`` (fixed).
+    family : AffinePlantFamily
+        The plant family (generalized plant, inputs ``[w; u]``, outputs ``[z; y]``).
+    nmeas, ncon : int
+        Numbers of measurements (last outputs) and controls (last inputs).
+    method : {"quadratic", "pdlf"}
+        Quadratic performance (one X; certifies the polytope) or the affine parameter-dependent Lyapunov function
+        of Gahinet, Apkarian & Chilali (1996) (certifies the polytope's bounding box); see the module docstring.
+    grid : int or array_like, optional
+        Grid for the lower bound: a lattice level (int) or θ points of shape (N, k) (the vertices are always
+        added).  Default: lattice level :data:`DEFAULT_GRID_LEVEL`.
+
+    Returns
+    -------
+    RobustCertificate
+        Unstable loops are a result (``certified=False``, ``status="not_robustly_stable"``), not an exception.
+
+    Raises
+    ------
+    InputError
+        Bad arguments; :class:`~hinf_lmi.errors.UnsupportedProblemError` when the closed loop is not affine in θ
+        (D22 depends on θ, or both the control and the measurement channels do while K has feedthrough).
+    SolverError
+        Clarabel failed.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P0 = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> Pa = ct.ss([[-1.0]], [[0.0, 0.0]], [[0.0], [0.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> fam = AffinePlantFamily(P0, [Pa], [[0.0], [1.0]])
+    >>> cert = certify(ct.ss([], [], [], [[-1.0]]), fam, 1, 1, grid=4)
+    >>> cert.status, round(cert.gamma_wc, 4), round(cert.grid_worst, 4)
+    ('ok', 0.5, 0.5)
+    """
+    t0 = time.perf_counter()
+    if not isinstance(family, AffinePlantFamily):
+        raise InputError(f"family must be an AffinePlantFamily, got {type(family).__name__}")
+    if method not in ("quadratic", "pdlf"):
+        raise InputError(f"method = {method!r}; use 'quadratic' or 'pdlf'")
+    Km = _check_controller(K, family._data[0], nmeas, ncon)
+    Kss = _as_ss(Km)
+    N = _Normalized(family, Km, nmeas, ncon)
+    pts = _grid_points(family, grid)
+    t_setup = time.perf_counter() - t0
+    # 1. grid (vertices first): stability and norms
+    t1 = time.perf_counter()
+    ev = _evaluate(Kss, family, nmeas, ncon, pts)
+    t_grid = time.perf_counter() - t1
+    lo, hi = family.bounding_box()
+    cset = "polytope" if method == "quadratic" else f"bounding box {lo.tolist()} .. {hi.tolist()}"
+    common = dict(method=method, certified_set=cset, grid_worst=ev.worst, grid_worst_theta=ev.worst_theta,
+                  n_grid=int(ev.points.shape[0]), unstable_points=ev.unstable, scale=_frozen(N.scale))
+    if ev.unstable.shape[0]:
+        return RobustCertificate(
+            certified=False, status="not_robustly_stable", gamma_wc=math.inf, conservatism=math.nan, lyapunov=(),
+            timings={"setup": t_setup, "solve": 0.0, "check": 0.0, "grid": t_grid,
+                     "total": time.perf_counter() - t0},
+            message=f"the closed loop is unstable at {ev.unstable.shape[0]} of {ev.points.shape[0]} grid points "
+                    f"(first θ = {ev.unstable[0].tolist()}): not robustly stable", **common)
+    g_scale = max(ev.worst, 1e-6)
+    t2 = time.perf_counter()
+    if method == "quadratic":
+        verts = [N.scaled_at(N.delta(v)) for v in family.vertices]
+        X, g_sdp, sstat = _quadratic_sdp(verts, g_scale)
+        t_solve = time.perf_counter() - t2
+        t3 = time.perf_counter()
+        if X is None:
+            gwc, marg, lyap = math.inf, {}, ()
+        else:
+            gwc, marg = _check_quadratic(verts, X, g_sdp)
+            lyap = (_frozen(X),)
+    else:
+        k = len(N.dcls)
+        corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k))) if k else np.zeros((1, 0))
+        Xv, Mv, g_sdp, sstat = _pdlf_sdp(N, corners, g_scale)
+        t_solve = time.perf_counter() - t2
+        t3 = time.perf_counter()
+        if Xv is None:
+            gwc, marg, lyap = math.inf, {}, ()
+        else:
+            gwc, _, marg = _check_pdlf(N, corners, Xv, Mv, g_sdp)
+            lyap = tuple(_frozen(x) for x in Xv)
+    t_check = time.perf_counter() - t3
+    timings = {"setup": t_setup, "solve": t_solve, "check": t_check, "grid": t_grid,
+               "total": time.perf_counter() - t0}
+    marg = dict(marg, sdp_status=sstat, sdp_gamma=g_sdp)
+    if not lyap:
+        status = "infeasible" if sstat in ("infeasible", "infeasible_inaccurate") else "solver_failed"
+        msg = f"the {method} LMIs have no solution (Clarabel: {sstat}); the grid is stable (worst {ev.worst:.6g})"
+    elif not np.isfinite(gwc):
+        status, msg = "unverified", (f"the {method} certificate from the solver (γ = {g_sdp:.6g}) failed the "
+                                     f"floating-point re-check ({marg})")
+    elif gwc < ev.worst * (1.0 - 1e-6):
+        # a sound certificate can never be below an attained value: refuse it loudly
+        status, msg = "unverified", (f"inconsistent: certified {gwc:.9g} < grid worst {ev.worst:.9g}; the certificate "
+                                     "is rejected")
+    else:
+        status, msg = "ok", f"certified γ_wc = {gwc:.6g} on the {cset} (grid worst {ev.worst:.6g})"
+    certified = status == "ok"
+    return RobustCertificate(certified=certified, status=status, gamma_wc=gwc if certified else math.inf,
+                             conservatism=gwc / ev.worst if certified else math.nan, lyapunov=lyap, margins=marg,
+                             timings=timings, message=msg, **common)
+
+
+# ======================================================================================================================
+# synthesis
+# ======================================================================================================================
+@dataclass(frozen=True)
+class RobustDesign:
+    """Result of :func:`synthesize`.
+
+    Attributes
+    ----------
+    K : control.StateSpace
+        The best certified controller (the start controller if no iterate improved it).
+    gamma_wc : float
+        Its certified worst-case bound (the smaller of the quadratic and PDLF certificates of the final K).
+    certificate : RobustCertificate
+        Quadratic certificate of ``K`` (grid included).
+    certificate_pdlf : RobustCertificate
+        PDLF certificate of ``K``.
+    history : tuple of float
+        Certified (quadratic) γ_wc after each accepted iteration, starting with K0's; non-increasing.
+    lower_bound : float
+        ``max`` over the LB grid of the per-point optimal γ (no single controller can beat it at that point).
+    lower_bound_theta : numpy.ndarray
+        Where it is attained.
+    ratio : float
+        ``gamma_wc / lower_bound``.
+    status : str
+        ``"ok"`` if the final K is certified, otherwise the certificate's status.
+    iterations : int
+        Iterations run.
+    timings : dict
+        Seconds: ``iterations``, ``lower_bound``, ``total``.
+    diagnostics : dict
+        Per-iteration records (γ of the controller step, certified γ, accepted).
+    """
+
+    K: ct.StateSpace
+    gamma_wc: float
+    certificate: RobustCertificate
+    certificate_pdlf: RobustCertificate
+    history: tuple
+    lower_bound: float
+    lower_bound_theta: np.ndarray
+    ratio: float
+    status: str
+    iterations: int
+    timings: dict = field(default_factory=dict)
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True when the final controller is certified."""
+        return self.status == "ok"
+
+
+def _controller_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, X: np.ndarray, sc: np.ndarray,
+                     g_scale: float, trust: float) -> tuple[tuple | None, float, str]:
+    """With the (scaled) Lyapunov matrix X fixed, minimise γ over Θ = [[AK, BK], [CK, DK]]: an LMI."""
+    base, _ = family._data
+    n = base[0].shape[0]
+    nk = K[0].shape[0]
+    nw, nz = base[1].shape[1] - ncon, base[2].shape[0] - nmeas
+    sp, sk = sc[:n], sc[n:]
+    # scaled controller data
+    AKs = K[0] / sk[:, None] * sk[None, :]
+    BKs = K[1] / sk[:, None]
+    CKs = K[2] * sk[None, :]
+    Th0 = np.block([[AKs, BKs], [CKs, K[3]]])
+    Th = cp.Variable(Th0.shape)
+    g = cp.Variable()
+    eps = SDP_MARGIN * g_scale
+    cons = []
+    for v in family.vertices:
+        A, B, C, D = family.matrices(v)
+        A = A / sp[:, None] * sp[None, :]
+        B = B / sp[:, None]
+        C = C * sp[None, :]
+        B1, B2 = B[:, :nw], B[:, nw:]
+        C1, C2 = C[:nz], C[nz:]
+        D11, D12, D21 = D[:nz, :nw], D[:nz, nw:], D[nz:, :nw]
+        Ab = np.block([[A, np.zeros((n, nk))], [np.zeros((nk, n)), np.zeros((nk, nk))]])
+        Bb = np.block([[np.zeros((n, nk)), B2], [np.eye(nk), np.zeros((nk, ncon))]])
+        Cb = np.block([[np.zeros((nk, n)), np.eye(nk)], [C2, np.zeros((nmeas, nk))]])
+        B1b = np.vstack([B1, np.zeros((nk, nw))])
+        D21b = np.vstack([np.zeros((nk, nw)), D21])
+        C1b = np.hstack([C1, np.zeros((nz, nk))])
+        D12b = np.hstack([np.zeros((nz, nk)), D12])
+        Acl = Ab + Bb @ Th @ Cb
+        Bcl = B1b + Bb @ Th @ D21b
+        Ccl = C1b + D12b @ Th @ Cb
+        Dcl = D11 + D12b @ Th @ D21b
+        XA = X @ Acl
+        L = cp.bmat([[XA + XA.T, X @ Bcl, Ccl.T], [Bcl.T @ X, -g * np.eye(nw), Dcl.T], [Ccl, Dcl, -g * np.eye(nz)]])
+        cons.append(0.5 * (L + L.T) << -eps * np.eye(n + nk + nw + nz))
+    cons.append(cp.norm(Th - Th0, "fro") <= trust * max(np.linalg.norm(Th0), 1.0))
+    prob = cp.Problem(cp.Minimize(g), cons)
+    _solve(prob)
+    if Th.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
+        return None, math.inf, prob.status
+    T = Th.value
+    AK = T[:nk, :nk] * sk[:, None] / sk[None, :]
+    BK = T[:nk, nk:] * sk[:, None]
+    CK = T[nk:, :nk] / sk[None, :]
+    DK = T[nk:, nk:]
+    return (AK, BK, CK, DK), float(g.value), prob.status
+
+
+def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, iterations: int = 20,
+               grid: Any = None, lb_grid: Any = None, trust: float = 0.5, rtol: float = 1e-3) -> RobustDesign:
+    """One controller for the whole polytope, minimising the certified γ_wc (alternating LMI steps).
+
+    Scheme (see the module docstring): certify ``K`` (quadratic LMI in X); with that X, re-solve the same vertex
+    LMIs for the controller data (affine in Θ, with a trust region ``‖Θ − Θ_k‖_F <= trust·max(‖Θ_k‖_F, 1)``);
+    certify the new controller; accept it only if its certified γ_wc is lower.  Stops after ``iterations`` or
+    when the relative improvement falls below ``rtol``.  The controller order is K0's.
+
+    Parameters
+    ----------
+    family : AffinePlantFamily
+        Generalized plant family (D22 = 0 and parameter-independent ``[B2; D12]`` or ``[C2, D21]``).
+    nmeas, ncon : int
+    K0 : control.StateSpace
+        Start controller; it must be certified (quadratic) on the polytope, e.g. a nominal design that
+        stabilises the whole family (a worst-corner design usually does).
+    iterations : int
+        At most this many alternations (<= 200).
+    grid : int or array_like, optional
+        Grid of the final certificates' lower bounds (see :func:`certify`).
+    lb_grid : int or array_like, optional
+        θ points of the lower bound LB = max of the per-point optimal γ (``hinfsyn(..., method="riccati")``);
+        default: the vertices.
+    trust, rtol : float
+
+    Returns
+    -------
+    RobustDesign
+
+    Raises
+    ------
+    InputError
+        Bad arguments, or K0 is not certified on the polytope (the message gives its certificate status).
+    """
+    t0 = time.perf_counter()
+    if not isinstance(family, AffinePlantFamily):
+        raise InputError(f"family must be an AffinePlantFamily, got {type(family).__name__}")
+    if isinstance(iterations, bool) or int(iterations) != iterations or not 0 <= iterations <= 200:
+        raise InputError(f"iterations must be an integer in [0, 200], got {iterations!r}")
+    if not (np.isfinite(trust) and trust > 0) or not (np.isfinite(rtol) and rtol >= 0):
+        raise InputError(f"trust must be > 0 and rtol >= 0, got {trust!r}, {rtol!r}")
+    base, coefs = family._data
+    nw, nz = base[1].shape[1] - ncon, base[2].shape[0] - nmeas
+    K = _check_controller(K0, base, nmeas, ncon)
+    if np.any(base[3][nz:, nw:] != 0.0) or any(np.any(c[3][nz:, nw:] != 0.0) for c in coefs):
+        raise UnsupportedProblemError("synthesize needs D22 = 0; apply a loop shift first")
+    u_dep = any(np.any(c[1][:, nw:] != 0) or np.any(c[3][:nz, nw:] != 0) for c in coefs)
+    y_dep = any(np.any(c[2][nz:, :] != 0) or np.any(c[3][nz:, :nw] != 0) for c in coefs)
+    if u_dep and y_dep:
+        raise UnsupportedProblemError("synthesize needs [B2; D12] or [C2, D21] independent of θ (otherwise the "
+                                      "closed loop is not affine in θ for a free controller feedthrough)")
+    cert = certify(ct.ss(*K), family, nmeas, ncon, method="quadratic", grid=family.vertices[:0] if grid is None
+                   else grid)
+    if not cert.certified:
+        raise InputError(f"K0 is not certified on the polytope (status {cert.status!r}: {cert.message}); start from "
+                         "a controller that robustly stabilises the family, e.g. a design at the worst vertex")
+    history = [cert.gamma_wc]
+    records = []
+    best_K, best_cert = K, cert
+    t_it = time.perf_counter()
+    it = 0
+    for it in range(1, int(iterations) + 1):
+        X = best_cert.lyapunov[0]
+        newK, g_step, sstat = _controller_step(family, best_K, nmeas, ncon, X, best_cert.scale, best_cert.gamma_wc,
+                                               trust)
+        rec = {"iteration": it, "controller_step_gamma": g_step, "controller_step_status": sstat, "accepted": False}
+        if newK is not None:
+            c_new = certify(ct.ss(*newK), family, nmeas, ncon, method="quadratic", grid=family.vertices[:0])
+            rec["certified_gamma"] = c_new.gamma_wc
+            if c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
+                improvement = (best_cert.gamma_wc - c_new.gamma_wc) / best_cert.gamma_wc
+                best_K, best_cert = newK, c_new
+                history.append(c_new.gamma_wc)
+                rec["accepted"] = True
+                records.append(rec)
+                if improvement < rtol:
+                    break
+                continue
+        records.append(rec)
+        break
+    t_iter = time.perf_counter() - t_it
+    Kf = ct.ss(*best_K)
+    final_q = certify(Kf, family, nmeas, ncon, method="quadratic", grid=grid)
+    final_p = certify(Kf, family, nmeas, ncon, method="pdlf", grid=grid)
+    gwc = min(final_q.gamma_wc, final_p.gamma_wc)
+    t_lb = time.perf_counter()
+    lb_pts = family.vertices if lb_grid is None else _grid_points(family, lb_grid)
+    lbs = []
+    for th in lb_pts:
+        d = hinfsyn(family.at(th), nmeas, ncon, method="riccati")
+        lbs.append(d.gamma_opt)
+    j = int(np.argmax(lbs))
+    lb = float(lbs[j])
+    t_lb = time.perf_counter() - t_lb
+    status = "ok" if (final_q.certified or final_p.certified) else final_q.status
+    return RobustDesign(K=Kf, gamma_wc=gwc, certificate=final_q, certificate_pdlf=final_p, history=tuple(history),
+                        lower_bound=lb, lower_bound_theta=_frozen(lb_pts[j]), ratio=gwc / lb, status=status,
+                        iterations=it, timings={"iterations": t_iter, "lower_bound": t_lb,
+                                                "total": time.perf_counter() - t0},
+                        diagnostics={"records": tuple(records), "lb_values": _frozen(np.array(lbs))})
