@@ -86,6 +86,12 @@ EIG_TOL_FACTOR = 64.0
 #: Strictness margin imposed in the SDPs, relative to the γ scale (keeps the solution interior so that the
 #: floating-point re-check, which is far stricter than the solver's tolerance, can pass).
 SDP_MARGIN = 1e-7
+#: Strictness margin on the state block of the SDPs, relative to the largest ‖A_cl‖ in LMI coordinates (must exceed
+#: the rounding bound of the similarity, about 1e-11·‖A‖·‖X‖ with COORD_FLOOR below).
+STATE_MARGIN = 1e-7
+#: Eigenvalue floor (relative) of the Riccati matrix defining the LMI coordinates (bounds their condition number by
+#: 1/sqrt(COORD_FLOOR)).
+COORD_FLOOR = 1e-6
 #: Relative accuracy of the bisection on γ with the Lyapunov matrices fixed.
 GAMMA_BISECT_RTOL = 1e-9
 #: Relative size of the quadratic-in-θ part of the closed loop accepted as zero (rounding of the products).
@@ -445,11 +451,7 @@ class _Normalized:
         self.cl0 = cl0
         self.dcl = dl
         # common power-of-two diagonal scaling of the closed-loop states
-        acc = np.abs(cl0[0]) + sum(np.abs(d[0]) for d in dl)
-        if acc.shape[0]:
-            _, (sc, _) = scipy.linalg.matrix_balance(acc, permute=False, separate=True)
-        else:
-            sc = np.ones(0)
+        sc = _common_scaling([cl0] + [tuple(a + b for a, b in zip(cl0, d)) for d in dl])
         self.scale = sc
         self.cl0s = _scale_mats(cl0, sc)
         self.dcls = [_scale_mats(d, sc) for d in dl]
@@ -472,6 +474,21 @@ def _cl_mats(P: ct.StateSpace, K: ct.StateSpace, nmeas: int, ncon: int) -> tuple
     return (np.asarray(cl.A, dtype=float).reshape(n, n), np.asarray(cl.B, dtype=float).reshape(n, cl.ninputs),
             np.asarray(cl.C, dtype=float).reshape(cl.noutputs, n),
             np.asarray(cl.D, dtype=float).reshape(cl.noutputs, cl.ninputs))
+
+
+def _common_scaling(systems: Sequence[tuple]) -> np.ndarray:
+    """Power-of-two state scaling balancing Σ|A| against the aggregated |B| column and |C| row (LAPACK gebal on
+    ``[[Σ|A|, Σ|B|1], [1ᵀΣ|C|, 0]]``, the input/output scale then normalised to 1)."""
+    n = systems[0][0].shape[0]
+    if n == 0:
+        return np.ones(0)
+    M = np.zeros((n + 1, n + 1))
+    for A, B, C, _ in systems:
+        M[:n, :n] += np.abs(A)
+        M[:n, n] += np.abs(B).sum(axis=1)
+        M[n, :n] += np.abs(C).sum(axis=0)
+    _, (sc, _) = scipy.linalg.matrix_balance(M, permute=False, separate=True)
+    return sc[:n] / sc[n]
 
 
 def _scale_mats(m: tuple, sc: np.ndarray) -> tuple:
@@ -651,41 +668,120 @@ def _grid_points(family: AffinePlantFamily, points: Any) -> np.ndarray:
 # ======================================================================================================================
 # analysis
 # ======================================================================================================================
-def _solve(prob: cp.Problem) -> None:
+def _solve(prob: cp.Problem) -> str:
+    """Solve with Clarabel; a numerical failure is reported as the status ``"solver_error"`` (the caller then tries
+    other coordinates or reports ``solver_failed``), never raised."""
     try:
         prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise SolverError(f"Clarabel failed on the robust LMI ({exc})") from None
+    except cp.error.SolverError:
+        return "solver_error"
+    return str(prob.status)
 
 
-def _quadratic_sdp(verts: list, g_scale: float) -> tuple[np.ndarray | None, float, str]:
+def _norm2(M: np.ndarray) -> float:
+    return float(np.linalg.norm(M, 2)) if M.size else 0.0
+
+
+class _Coordinates:
+    """Well-conditioned LMI coordinates ``x̃ = D Vᵀ x`` (V from an eigendecomposition, nearly orthogonal; D a
+    power-of-two diagonal, exact), with a rigorous bound on the rounding of the similarity.
+
+    The exact transformed data are ``Z⁻¹ A Z, Z⁻¹ B, C Z`` with ``Z = V D⁻¹``; the computed ones are
+    ``D fl(Vᵀ A V) D⁻¹, D fl(Vᵀ B), fl(C V) D⁻¹``.  With ``g = ‖I − VᵀV‖`` (plus its rounding),
+    ``‖V⁻¹ − Vᵀ‖ ≤ ‖V‖ g / (1 − g)``; the D scalings are exact and amplify the errors at most by ``cond(D)``
+    (:meth:`apply`).  ``V = None`` is the identity (exact).
+    """
+
+    def __init__(self, V: np.ndarray | None, d: np.ndarray | None = None):
+        self.V = V
+        if V is None:
+            return
+        n = V.shape[0]
+        self.d = d
+        self.nV = _norm2(V)
+        g = _norm2(np.eye(n) - V.T @ V) + 2.0 * n * _EPS * self.nV ** 2
+        if g >= 0.5:
+            self.V = None
+            return
+        self.F = self.nV * g / (1.0 - g)
+        self.cond = float(d.max() / d.min())
+
+    def apply(self, m: tuple) -> tuple[tuple, tuple[float, float, float]]:
+        """Transformed ``(A, B, C, D)`` and bounds ``(dA, dB, dC)`` on their deviation from the exact similarity."""
+        A, B, C, D = m
+        if self.V is None:
+            return m, (0.0, 0.0, 0.0)
+        V, d = self.V, self.d
+        n = A.shape[0]
+        rnd = 2.0 * n * _EPS
+        nA, nB, nC = _norm2(A), _norm2(B), _norm2(C)
+        At = (V.T @ A @ V) * d[:, None] / d[None, :]
+        Bt = (V.T @ B) * d[:, None]
+        Ct = (C @ V) / d[None, :]
+        dA = self.cond * (self.F * nA * self.nV + 2.0 * rnd * self.nV ** 2 * nA)
+        dB = float(d.max()) * (self.F * nB + rnd * self.nV * nB)
+        dC = rnd * nC * self.nV / float(d.min())
+        return (At, Bt, Ct, D), (dA, dB, dC)
+
+
+def _riccati_coordinates(m: tuple, g: float) -> _Coordinates | None:
+    """Coordinates in which X_c, the stabilising solution of the BRL Riccati equation of the closed loop ``m`` at
+    level ``g``, becomes O(1) (eigenvalues floored at :data:`COORD_FLOOR` × max, rounded to powers of two)."""
+    A, B, C, D = m
+    nw = B.shape[1]
+    try:
+        Rm = -(g * g * np.eye(nw) - D.T @ D)
+        Y = scipy.linalg.solve_continuous_are(A, B, C.T @ C, Rm, s=C.T @ D)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    Xc = 0.5 * (Y + Y.T) / g
+    w, V = np.linalg.eigh(Xc)
+    if not np.all(np.isfinite(w)) or w[-1] <= 0:
+        return None
+    w = np.maximum(w, COORD_FLOOR * w[-1])
+    d = 2.0 ** np.round(np.log2(np.sqrt(w)))
+    return _Coordinates(V, d)
+
+
+def _perturbation(pert: tuple[float, float, float], X: np.ndarray) -> float:
+    """Bound on ‖L(exact data) − L(computed data)‖ for the BRL matrix at X."""
+    dA, dB, dC = pert
+    nX = _norm2(X)
+    return 2.0 * nX * dA + nX * dB + dC
+
+
+def _quadratic_sdp(verts: list, margin_x: float) -> tuple[np.ndarray | None, float, str]:
     n = verts[0][0].shape[0]
     X = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
-    eps = SDP_MARGIN * g_scale
-    cons = [X >> eps * np.eye(n)]
+    cons = [X >> SDP_MARGIN * np.eye(n)]
     for A, B, C, D in verts:
         nw, nz = B.shape[1], C.shape[0]
         XA = X @ A
         L = cp.bmat([[XA + XA.T, X @ B, C.T], [B.T @ X, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
-        cons.append(0.5 * (L + L.T) << -eps * np.eye(n + nw + nz))
+        marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
+        cons.append(0.5 * (L + L.T) << -marg)
     prob = cp.Problem(cp.Minimize(g), cons)
-    _solve(prob)
-    if X.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
-        return None, math.inf, prob.status
-    return 0.5 * (X.value + X.value.T), float(g.value), prob.status
+    status = _solve(prob)
+    if X.value is None or status not in ("optimal", "optimal_inaccurate"):
+        return None, math.inf, status
+    return 0.5 * (X.value + X.value.T), float(g.value), status
 
 
-def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, dict]:
+def _check_quadratic(verts: list, perts: list, X: np.ndarray, g_hint: float) -> tuple[float, dict]:
     px = _sym_min_eig(X) - _pos_tol(X)
     if px <= 0:
         return math.inf, {"min_pos": px}
+    extra = [_perturbation(pt, X) for pt in perts]
+
+    def margin(v, e, gm):
+        return _sym_max_eig(_brl(*v, X, gm)) + _brl_tol(*v, X, gm) + e
 
     def passes(gm: float) -> bool:
-        return all(_sym_max_eig(_brl(*v, X, gm)) < -_brl_tol(*v, X, gm) for v in verts)
+        return all(margin(v, e, gm) < 0 for v, e in zip(verts, extra))
 
     gwc = _bisect_gamma(passes, g_hint)
-    neg = max(_sym_max_eig(_brl(*v, X, gwc)) + _brl_tol(*v, X, gwc) for v in verts) if np.isfinite(gwc) else math.nan
+    neg = max(margin(v, e, gwc) for v, e in zip(verts, extra)) if np.isfinite(gwc) else math.nan
     return gwc, {"max_neg": neg, "min_pos": px}
 
 
@@ -705,81 +801,108 @@ def _pdlf_blocks(dm: tuple, Xi: Any, cvx: bool):
     return Q
 
 
-def _pdlf_sdp(N: _Normalized, corners: np.ndarray, g_scale: float):
-    n = N.cl0s[0].shape[0]
-    nw, nz = N.cl0s[1].shape[1], N.cl0s[2].shape[0]
+def _pdlf_sdp(coef: list, corners: np.ndarray, margin_x: float):
+    """coef = [M0, M1, ..., Mk] (affine closed-loop data in δ, LMI coordinates)."""
+    M0 = coef[0]
+    n = M0[0].shape[0]
+    nw, nz = M0[1].shape[1], M0[2].shape[0]
     nl = n + nw + nz
-    k = len(N.dcls)
+    k = len(coef) - 1
     Xs = [cp.Variable((n, n), symmetric=True) for _ in range(k + 1)]
     Ms = [cp.Variable((nl, nl), symmetric=True) for _ in range(k)]
     g = cp.Variable()
-    eps = SDP_MARGIN * g_scale
     cons = []
     for i in range(k):
-        Q = _pdlf_blocks(N.dcls[i], Xs[i + 1], True)
-        cons += [Ms[i] >> eps * np.eye(nl), 0.5 * (Q + Q.T) + Ms[i] >> eps * np.eye(nl)]
+        Q = _pdlf_blocks(coef[i + 1], Xs[i + 1], True)
+        cons += [Ms[i] >> SDP_MARGIN * np.eye(nl), 0.5 * (Q + Q.T) + Ms[i] >> SDP_MARGIN * np.eye(nl)]
+    marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
     for d in corners:
-        A, B, C, D = N.scaled_at(d)
+        A, B, C, D = (coef[0][j] + sum(di * cm[j] for di, cm in zip(d, coef[1:])) for j in range(4))
         X = Xs[0] + sum(di * Xi for di, Xi in zip(d, Xs[1:]))
         XA = X @ A
         L = cp.bmat([[XA + XA.T, X @ B, C.T], [B.T @ X, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
         L = L + sum(di * di * Mi for di, Mi in zip(d, Ms))
-        cons += [X >> eps * np.eye(n), 0.5 * (L + L.T) << -eps * np.eye(nl)]
+        cons += [X >> SDP_MARGIN * np.eye(n), 0.5 * (L + L.T) << -marg]
     prob = cp.Problem(cp.Minimize(g), cons)
-    _solve(prob)
-    if g.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
-        return None, None, math.inf, prob.status
+    status = _solve(prob)
+    if g.value is None or status not in ("optimal", "optimal_inaccurate"):
+        return None, None, math.inf, status
     Xv = [0.5 * (x.value + x.value.T) for x in Xs]
     Mv = [0.5 * (m.value + m.value.T) for m in Ms]
-    return Xv, Mv, float(g.value), prob.status
+    return Xv, Mv, float(g.value), status
 
 
-def _check_pdlf(N: _Normalized, corners: np.ndarray, Xv: list, Mv: list, g_hint: float) -> tuple[float, list, dict]:
-    """Re-check the PDLF certificate in floating point; returns (γ_wc, the M_i actually used, margins)."""
-    k = len(N.dcls)
+def _check_pdlf(coef: list, perts: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: float
+                ) -> tuple[float, dict]:
+    """Re-check the PDLF certificate in floating point (the M_i are replaced by verified PSD matrices)."""
+    k = len(coef) - 1
     M_used = []
     min_pos = math.inf
     for i in range(k):
-        Q = _pdlf_blocks(N.dcls[i], Xv[i + 1], False)
+        Q = _pdlf_blocks(coef[i + 1], Xv[i + 1], False)
+        dA, dB, _ = perts[i + 1]
+        dq = 2.0 * _norm2(Xv[i + 1]) * dA + _norm2(Xv[i + 1]) * dB
         w, V = np.linalg.eigh(Mv[i])
         Mp = (V * np.clip(w, 0.0, None)) @ V.T
         Mp = 0.5 * (Mp + Mp.T)
-        tol = 2.0 * (_pos_tol(Q) + _pos_tol(Mp) + EIG_TOL_FACTOR * Q.shape[0] * _EPS * 1e-300)
-        tol = max(tol, EIG_TOL_FACTOR * Q.shape[0] * _EPS * (np.linalg.norm(Q, 2) + np.linalg.norm(Mp, 2)))
+        tol = EIG_TOL_FACTOR * Q.shape[0] * _EPS * (_norm2(Q) + _norm2(Mp)) + dq
         shift = max(0.0, -_sym_min_eig(Q + Mp)) + 4.0 * tol
         Mi = Mp + shift * np.eye(Q.shape[0])
-        pm = min(_sym_min_eig(Mi) - _pos_tol(Mi), _sym_min_eig(Q + Mi) - _pos_tol(Q + Mi))
+        pm = min(_sym_min_eig(Mi) - _pos_tol(Mi), _sym_min_eig(Q + Mi) - _pos_tol(Q + Mi) - dq)
         min_pos = min(min_pos, pm)
         M_used.append(Mi)
     if min_pos <= 0:
-        return math.inf, M_used, {"min_pos": min_pos}
+        return math.inf, {"min_pos": min_pos}
     data = []
     for d in corners:
-        A, B, C, D = N.scaled_at(d)
+        m = tuple(coef[0][j] + sum(di * cm[j] for di, cm in zip(d, coef[1:])) for j in range(4))
+        pert = tuple(perts[0][j] + sum(abs(di) * pc[j] for di, pc in zip(d, perts[1:])) for j in range(3))
         X = Xv[0] + sum(di * Xi for di, Xi in zip(d, Xv[1:]))
         X = 0.5 * (X + X.T)
-        px = _sym_min_eig(X) - _pos_tol(X)
-        min_pos = min(min_pos, px)
-        Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else 0.0
-        data.append((A, B, C, D, X, Msum))
+        min_pos = min(min_pos, _sym_min_eig(X) - _pos_tol(X))
+        Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((1, 1))
+        extra = _perturbation(pert, X) + EIG_TOL_FACTOR * Msum.shape[0] * _EPS * _norm2(Msum)
+        data.append((m, X, Msum if k else 0.0, extra))
     if min_pos <= 0:
-        return math.inf, M_used, {"min_pos": min_pos}
+        return math.inf, {"min_pos": min_pos}
 
-    def lmat(item, gm):
-        A, B, C, D, X, Msum = item
-        return _brl(A, B, C, D, X, gm) + Msum
-
-    def tol_of(item, gm):
-        A, B, C, D, X, Msum = item
-        extra = EIG_TOL_FACTOR * A.shape[0] * _EPS * (np.linalg.norm(Msum, 2) if k else 0.0)
-        return _brl_tol(A, B, C, D, X, gm) + extra
+    def margin(item, gm):
+        m, X, Msum, extra = item
+        return _sym_max_eig(_brl(*m, X, gm) + Msum) + _brl_tol(*m, X, gm) + extra
 
     def passes(gm: float) -> bool:
-        return all(_sym_max_eig(lmat(it, gm)) < -tol_of(it, gm) for it in data)
+        return all(margin(it, gm) < 0 for it in data)
 
     gwc = _bisect_gamma(passes, g_hint)
-    neg = max(_sym_max_eig(lmat(it, gwc)) + tol_of(it, gwc) for it in data) if np.isfinite(gwc) else math.nan
-    return gwc, M_used, {"max_neg": neg, "min_pos": min_pos}
+    neg = max(margin(it, gwc) for it in data) if np.isfinite(gwc) else math.nan
+    return gwc, {"max_neg": neg, "min_pos": min_pos}
+
+
+def _io_normalisation(g: float) -> tuple[float, float]:
+    """``(q, r)`` with q = 4^k ≈ g and r = 2^k = √q: B/r, C/r, D/q divide the H∞ norm by q exactly."""
+    k = int(round(math.log(max(g, 1e-300)) / math.log(4.0)))
+    return 4.0 ** k, 2.0 ** k
+
+
+def _lmi_attempts(N: _Normalized, vert_mats: list, g_worst: float):
+    """Yield (coordinates name, _Coordinates) in the order tried: Riccati coordinates of the worst vertex, of the
+    centre, then the plain scaled coordinates."""
+    q, r = _io_normalisation(g_worst)
+    norm = [(A, B / r, C / r, D / q) for A, B, C, D in vert_mats]
+    cands = []
+    gi = [hinf_norm(ct.ss(*m))[0] for m in norm]
+    j = int(np.argmax(gi))
+    c0 = N.cl0s
+    cands.append(("riccati_worst_vertex", _riccati_coordinates(norm[j], 1.05 * gi[j])))
+    c0n = (c0[0], c0[1] / r, c0[2] / r, c0[3] / q)
+    g0 = hinf_norm(ct.ss(*c0n))[0]
+    if np.isfinite(g0):
+        cands.append(("riccati_centre", _riccati_coordinates(c0n, 1.05 * g0)))
+    cands.append(("scaled", None))
+    for name, S in cands:
+        if S is None and name != "scaled":
+            continue
+        yield name, (S if S is not None else _Coordinates(None)), q, r
 
 
 def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method: str = "quadratic",
@@ -849,33 +972,56 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                      "total": time.perf_counter() - t0},
             message=f"the closed loop is unstable at {ev.unstable.shape[0]} of {ev.points.shape[0]} grid points "
                     f"(first θ = {ev.unstable[0].tolist()}): not robustly stable", **common)
-    g_scale = max(ev.worst, 1e-6)
     t2 = time.perf_counter()
-    if method == "quadratic":
-        verts = [N.scaled_at(N.delta(v)) for v in family.vertices]
-        X, g_sdp, sstat = _quadratic_sdp(verts, g_scale)
-        t_solve = time.perf_counter() - t2
-        t3 = time.perf_counter()
-        if X is None:
-            gwc, marg, lyap = math.inf, {}, ()
+    vert_mats = [_scale_mats(_cl_mats(family.at(v), Kss, nmeas, ncon), N.scale) for v in family.vertices]
+    k = len(N.dcls)
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k))) if k else np.zeros((1, 0))
+    best = None
+    attempts = []
+    t_solve = 0.0
+    t_check = 0.0
+    for cname, coords, q, r in _lmi_attempts(N, vert_mats, max(ev.worst, 1e-12)):
+        ts = time.perf_counter()
+        if method == "quadratic":
+            tv = [coords.apply((A, B / r, C / r, D / q)) for A, B, C, D in vert_mats]
+            verts, perts = [m for m, _ in tv], [e for _, e in tv]
+            margin_x = STATE_MARGIN * max(_norm2(m[0]) for m in verts)
+            X, g_sdp, sstat = _quadratic_sdp(verts, margin_x)
+            t_solve += time.perf_counter() - ts
+            tc = time.perf_counter()
+            if X is None:
+                gq, marg, lyap = math.inf, {}, ()
+            else:
+                gq, marg = _check_quadratic(verts, perts, X, g_sdp)
+                lyap = (X,)
         else:
-            gwc, marg = _check_quadratic(verts, X, g_sdp)
-            lyap = (_frozen(X),)
-    else:
-        k = len(N.dcls)
-        corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k))) if k else np.zeros((1, 0))
-        Xv, Mv, g_sdp, sstat = _pdlf_sdp(N, corners, g_scale)
-        t_solve = time.perf_counter() - t2
-        t3 = time.perf_counter()
-        if Xv is None:
-            gwc, marg, lyap = math.inf, {}, ()
-        else:
-            gwc, _, marg = _check_pdlf(N, corners, Xv, Mv, g_sdp)
-            lyap = tuple(_frozen(x) for x in Xv)
-    t_check = time.perf_counter() - t3
+            raw = [N.cl0s] + list(N.dcls)
+            tv = [coords.apply((A, B / r, C / r, D / (q if j == 0 else q))) for j, (A, B, C, D) in enumerate(raw)]
+            coef, perts = [m for m, _ in tv], [e for _, e in tv]
+            margin_x = STATE_MARGIN * _norm2(coef[0][0])
+            Xv, Mv, g_sdp, sstat = _pdlf_sdp(coef, corners, margin_x)
+            t_solve += time.perf_counter() - ts
+            tc = time.perf_counter()
+            if Xv is None:
+                gq, marg, lyap = math.inf, {}, ()
+            else:
+                gq, marg = _check_pdlf(coef, perts, corners, Xv, Mv, g_sdp)
+                lyap = tuple(Xv)
+        t_check += time.perf_counter() - tc
+        gwc_try = gq * q if np.isfinite(gq) else math.inf
+        attempts.append({"coordinates": cname, "sdp_status": sstat, "sdp_gamma": g_sdp * q if np.isfinite(g_sdp)
+                         else math.inf, "gamma_wc": gwc_try, **marg})
+        if best is None or gwc_try < best[0] or (not best[2] and lyap):
+            best = (gwc_try, cname, lyap, sstat, g_sdp * q if np.isfinite(g_sdp) else math.inf, marg, coords)
+        if np.isfinite(gwc_try):
+            break
+    gwc, cname, lyap, sstat, g_sdp, marg, coords = best
+    lyap = tuple(_frozen(x) for x in lyap)
+    t3 = time.perf_counter()
+    del t3
     timings = {"setup": t_setup, "solve": t_solve, "check": t_check, "grid": t_grid,
                "total": time.perf_counter() - t0}
-    marg = dict(marg, sdp_status=sstat, sdp_gamma=g_sdp)
+    marg = dict(marg, sdp_status=sstat, sdp_gamma=g_sdp, coordinates=cname, attempts=tuple(attempts))
     if not lyap:
         status = "infeasible" if sstat in ("infeasible", "infeasible_inaccurate") else "solver_failed"
         msg = f"the {method} LMIs have no solution (Clarabel: {sstat}); the grid is stable (worst {ev.worst:.6g})"
