@@ -45,19 +45,19 @@ import numpy as np
 import scipy.linalg
 
 import hinf_lmi
-from hinf_lmi.errors import InputError
-from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, grid_worst_case, synthesize
-
 from experiments.designs import tuned_weights
 from experiments.ehss import EHSSParams, linearize, operating_point
+from hinf_lmi.errors import InputError
+from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, certify_union, grid_worst_case, synthesize
 
 __all__ = [
     "BULK_MODULUS_RANGE",
     "LEAKAGE_RANGE",
     "EHSSFamily",
-    "ehss_family",
-    "box_grid",
     "RobustStudy",
+    "box_grid",
+    "box_pieces",
+    "ehss_family",
     "run_robust_study",
     "write_robust_report",
 ]
@@ -265,6 +265,28 @@ def box_grid(ef: EHSSFamily, n: int = 50) -> tuple[np.ndarray, np.ndarray, np.nd
     return bv, cv, EHSSFamily.theta(B.ravel(), C.ravel())
 
 
+def box_pieces(ef: EHSSFamily, n: int = 2) -> list[AffinePlantFamily]:
+    """Families of the n×n log-spaced sub-boxes of the (βe, Ctm) box.
+
+    Their θ-images are the convex quadrilaterals with the sub-box corner images as vertices (the argument of the
+    module docstring applies to each sub-box), and they cover the image of the box because the map
+    (βe, Ctm) → (βe, βe·Ctm) is onto: a valid partition for :func:`hinf_lmi.robust.certify_union`.
+    """
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise InputError(f"the number of pieces per axis must be a positive integer, got {n!r}")
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    bs = np.geomspace(b0, b1, int(n) + 1) if b1 > b0 else np.array([b0, b0])
+    cs = (np.geomspace(c0, c1, int(n) + 1) if c0 > 0 else np.linspace(c0, c1, int(n) + 1)) if c1 > c0 \
+        else np.array([c0, c0])
+    out = []
+    for i in range(len(bs) - 1):
+        for j in range(len(cs) - 1):
+            corners = [(bs[i], cs[j]), (bs[i], cs[j + 1]), (bs[i + 1], cs[j]), (bs[i + 1], cs[j + 1])]
+            v = np.unique(np.array([EHSSFamily.theta(b, c) for b, c in corners]), axis=0)
+            out.append(AffinePlantFamily(ef.family.nominal, ef.family.coefficients, v, names=ef.family.names))
+    return out
+
+
 # ======================================================================================================================
 # the study
 # ======================================================================================================================
@@ -277,8 +299,9 @@ class RobustStudy:
     ehss : EHSSFamily
     nominal : hinf_lmi.HinfDesign
         ``mixsyn(G0, W1, W2, W3)`` at the base parameters.
-    nominal_quadratic, nominal_pdlf : hinf_lmi.robust.RobustCertificate
-        The nominal controller's certificates over the box (grid worst included).
+    nominal_certificates : dict
+        The nominal controller's certificates over the box: ``quadratic``, ``pdlf``, ``polytopic`` (grid_n × grid_n
+        grid worst included) and ``polytopic_union`` (pieces).
     corner_gamma_opt : dict
         Riccati optimal γ at each corner ``(βe, Ctm)``.
     worst_corner : tuple
@@ -288,6 +311,8 @@ class RobustStudy:
         Grid worst case of the worst-corner design over the box.
     robust : hinf_lmi.robust.RobustDesign
         The robust synthesis result (``robust.lower_bound`` is LB, ``robust.ratio`` is γ_wc / LB).
+    robust_grid_worst : float
+        The robust controller's worst case over the grid_n × grid_n grid.
     grid : dict
         ``beta``, ``ctm`` axes and per-controller maps ``gamma``, ``pm_deg``, ``S0`` (arrays of shape (nβ, nC)).
     timings : dict
@@ -296,13 +321,13 @@ class RobustStudy:
 
     ehss: EHSSFamily
     nominal: Any
-    nominal_quadratic: Any
-    nominal_pdlf: Any
+    nominal_certificates: dict
     corner_gamma_opt: dict
     worst_corner: tuple
     worst_corner_design: Any
     worst_corner_grid_worst: float
     robust: Any
+    robust_grid_worst: float
     grid: dict
     timings: dict
 
@@ -323,8 +348,8 @@ def _loop_maps(ef: EHSSFamily, K: control.StateSpace, bv: np.ndarray, cv: np.nda
 
 
 def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *, grid_n: int = 50,
-                     map_n: int = 15, lb_n: int = 6, iterations: int = 20, params: EHSSParams | None = None
-                     ) -> RobustStudy:
+                     map_n: int = 15, lb_n: int = 5, pieces_n: int = 2, iterations: int = 4, maxfev: int = 1000,
+                     params: EHSSParams | None = None) -> RobustStudy:
     """Certify the nominal tuned design over the box, compare with per-corner designs, synthesise a robust one.
 
     Parameters
@@ -332,13 +357,16 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     beta_range, ctm_range : pair of float
         The box (default βe ∈ [0.2, 2] GPa, Ctm ∈ [1e-14, 1e-12] m³/(s·Pa)).
     grid_n : int
-        The certificates' lower-bound grid is grid_n × grid_n (log-spaced, corners included).
+        The lower-bound grid of the certificates of the nominal and robust controllers is grid_n × grid_n
+        (log-spaced, corners included).
     map_n : int
         Resolution of the γ / PM / |S(0)| maps (map_n × map_n).
     lb_n : int
         LB = max of the per-point Riccati optimum over an lb_n × lb_n grid (corners included).
-    iterations : int
-        Robust-synthesis alternations.
+    pieces_n : int
+        The robust synthesis certifies on pieces_n × pieces_n sub-boxes (:func:`box_pieces`).
+    iterations, maxfev : int
+        Robust-synthesis rounds and evaluations per round (:func:`hinf_lmi.robust.synthesize`).
     params : EHSSParams, optional
         Base parameters (default paper-calibrated).
 
@@ -356,12 +384,15 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     nominal = hinf_lmi.mixsyn(G0, w["W1"], w.get("W2"), w.get("W3"))
     timings["setup"] = time.perf_counter() - t0
     _, _, gpts = box_grid(ef, grid_n)
+    pcs = box_pieces(ef, pieces_n)
+    certs = {}
+    for m in ("quadratic", "pdlf", "polytopic"):
+        t = time.perf_counter()
+        certs[m] = certify(nominal.K, fam, 1, 1, method=m, grid=gpts)
+        timings[f"nominal_{m}"] = time.perf_counter() - t
     t = time.perf_counter()
-    nq = certify(nominal.K, fam, 1, 1, method="quadratic", grid=gpts)
-    timings["nominal_quadratic"] = time.perf_counter() - t
-    t = time.perf_counter()
-    npd = certify(nominal.K, fam, 1, 1, method="pdlf", grid=gpts)
-    timings["nominal_pdlf"] = time.perf_counter() - t
+    certs["polytopic_union"] = certify_union(nominal.K, pcs, 1, 1, method="polytopic", grid=3)
+    timings["nominal_polytopic_union"] = time.perf_counter() - t
     # per-corner Riccati designs
     t = time.perf_counter()
     (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
@@ -372,21 +403,24 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     wd = designs[worst]
     wgrid = grid_worst_case(wd.K, fam, 1, 1, gpts)
     timings["corner_designs"] = time.perf_counter() - t
-    # robust synthesis from the best certified start
+    # robust synthesis from the worst-corner design
     t = time.perf_counter()
     _, _, lbpts = box_grid(ef, lb_n)
-    start = wd.K
-    rd = synthesize(fam, 1, 1, K0=start, iterations=iterations, grid=gpts, lb_grid=lbpts)
+    rd = synthesize(fam, 1, 1, K0=wd.K, iterations=iterations, pieces=pcs, maxfev=maxfev, grid=3,
+                    lb_grid=lbpts, final_methods=("quadratic", "polytopic"))
     timings["robust_synthesis"] = time.perf_counter() - t
+    t = time.perf_counter()
+    rgrid = grid_worst_case(rd.K, fam, 1, 1, gpts)
+    timings["robust_grid"] = time.perf_counter() - t
     t = time.perf_counter()
     bv, cv, _ = box_grid(ef, map_n)
     maps = {"beta": bv, "ctm": cv, "nominal": _loop_maps(ef, nominal.K, bv, cv),
             "robust": _loop_maps(ef, rd.K, bv, cv)}
     timings["maps"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
-    return RobustStudy(ehss=ef, nominal=nominal, nominal_quadratic=nq, nominal_pdlf=npd, corner_gamma_opt=copt,
+    return RobustStudy(ehss=ef, nominal=nominal, nominal_certificates=certs, corner_gamma_opt=copt,
                        worst_corner=worst, worst_corner_design=wd, worst_corner_grid_worst=float(wgrid.worst),
-                       robust=rd, grid=maps, timings=timings)
+                       robust=rd, robust_grid_worst=float(rgrid.worst), grid=maps, timings=timings)
 
 
 def _summary(r: RobustStudy) -> dict[str, Any]:
@@ -395,22 +429,23 @@ def _summary(r: RobustStudy) -> dict[str, Any]:
     def f(x: float) -> float | str:
         return float(x) if np.isfinite(x) else str(x)
 
+    def cert(c: Any) -> dict[str, Any]:
+        return {"status": c.status, "gamma_wc": f(c.gamma_wc), "grid_worst": f(c.grid_worst), "n_grid": c.n_grid,
+                "conservatism": f(c.conservatism), "certified_set": c.certified_set,
+                "time_s": float(c.timings.get("total", math.nan))}
+
     return {
         "box": {"beta_e_Pa": list(r.ehss.beta_range), "Ctm_m3_per_s_Pa": list(r.ehss.ctm_range),
                 "params": r.ehss.params.name, "force_N": r.ehss.force},
-        "nominal": {"gamma_nominal": f(r.nominal.gamma), "gamma_wc_quadratic": f(r.nominal_quadratic.gamma_wc),
-                    "gamma_wc_pdlf": f(r.nominal_pdlf.gamma_wc), "grid_worst": f(r.nominal_quadratic.grid_worst),
-                    "n_grid": r.nominal_quadratic.n_grid, "status_quadratic": r.nominal_quadratic.status,
-                    "status_pdlf": r.nominal_pdlf.status,
-                    "conservatism_quadratic": f(r.nominal_quadratic.conservatism),
-                    "conservatism_pdlf": f(r.nominal_pdlf.conservatism)},
-        "corners": {f"{b:.4g},{c:.4g}": g for (b, c), g in r.corner_gamma_opt.items()},
+        "nominal": {"gamma_nominal_plant": f(r.nominal.gamma),
+                    "certificates": {m: cert(c) for m, c in r.nominal_certificates.items()}},
+        "corner_gamma_opt": {f"{b:.4g},{c:.4g}": g for (b, c), g in r.corner_gamma_opt.items()},
         "worst_corner": list(r.worst_corner), "worst_corner_grid_worst": f(r.worst_corner_grid_worst),
-        "robust": {"gamma_wc": f(rd.gamma_wc), "gamma_wc_quadratic": f(rd.certificate.gamma_wc),
-                   "gamma_wc_pdlf": f(rd.certificate_pdlf.gamma_wc), "grid_worst": f(rd.certificate.grid_worst),
-                   "lower_bound": f(rd.lower_bound), "ratio_to_lb": f(rd.ratio), "status": rd.status,
-                   "iterations": rd.iterations, "history": [float(x) for x in rd.history],
-                   "controller_order": int(rd.K.nstates)},
+        "robust": {"gamma_wc": f(rd.gamma_wc), "certificates": {m: cert(c) for m, c in rd.certificates.items()},
+                   "grid_worst": f(r.robust_grid_worst), "lower_bound": f(rd.lower_bound),
+                   "ratio_to_lb": f(rd.ratio), "status": rd.status, "iterations": rd.iterations,
+                   "history": [float(x) for x in rd.history], "controller_order": int(rd.K.nstates),
+                   "timings_s": {k: float(v) for k, v in rd.timings.items()}},
         "timings_s": {k: float(v) for k, v in r.timings.items()},
     }
 

@@ -56,8 +56,9 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import control as ct
 import cvxpy as cp
@@ -65,8 +66,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .errors import InputError, SolverError, UnsupportedProblemError
-from .norms import hinf_norm, is_stable
+from .errors import InputError, UnsupportedProblemError
+from .norms import hinf_norm
 from .synthesis import closed_loop, hinfsyn
 
 __all__ = [
@@ -75,9 +76,10 @@ __all__ = [
     "RobustDesign",
     "box_vertices",
     "certify",
+    "certify_union",
     "grid_worst_case",
-    "synthesize",
     "lattice_points",
+    "synthesize",
 ]
 
 #: Factor of the eigenvalue re-check tolerance τ = factor · N · eps · ‖·‖ (Weyl bound for the rounding of forming an
@@ -98,6 +100,13 @@ GAMMA_BISECT_RTOL = 1e-9
 AFFINE_RTOL = 1e-12
 #: Relative tolerance for a grid point to count as inside the polytope (rounding of the hull equations).
 HULL_RTOL = 1e-9
+#: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case (else
+#: the best certificate over all coordinates tried is kept).
+ACCEPT_CONSERVATISM = 1.05
+#: Clarabel settings of the retry after a numerical failure.
+LOOSE_SETTINGS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "max_iter": 400}
+#: Certificate methods of :func:`certify`.
+METHODS = ("quadratic", "polytopic", "pdlf")
 #: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
 DEFAULT_GRID_LEVEL = 8
 
@@ -334,7 +343,7 @@ class AffinePlantFamily:
     # -------------------------------------------------------------------------------------------------- building
     @classmethod
     def fit(cls, plant_of: Callable[[np.ndarray], ct.StateSpace], vertices: Any, *, names: Sequence[str] = (),
-            check_points: Any = None, rtol: float = 1e-10) -> "AffinePlantFamily":
+            check_points: Any = None, rtol: float = 1e-10) -> AffinePlantFamily:
         """Identify ``P0, P_i`` of a plant known to be affine in θ from evaluations, and check the claim.
 
         ``plant_of(θ)`` is evaluated at the centre of the bounding box and one step (half the box width, or 1 for
@@ -526,6 +535,64 @@ def _pos_tol(M: np.ndarray) -> float:
     return EIG_TOL_FACTOR * M.shape[0] * _EPS * float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
+def _brl_bound(m: tuple, X: np.ndarray, Em: tuple | None = None, EX: np.ndarray | None = None) -> np.ndarray:
+    """Elementwise bound on |L(exact) − fl(L)| for the BRL matrix :func:`_brl` formed in floating point.
+
+    ``Em`` bounds the error of the data ``(A, B, C, D)`` (elementwise), ``EX`` that of X; the products carry the
+    standard bound ``γ_n |X||A|`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., §3.5).
+    """
+    A, B, C, D = m
+    n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
+    cn = 1.01 * (n + 2) * _EPS
+    aX, aA, aB = np.abs(X), np.abs(A), np.abs(B)
+    XA = X @ A
+    E11 = cn * (aX @ aA + aA.T @ aX) + _EPS * np.abs(XA + XA.T)
+    E12 = cn * (aX @ aB)
+    E13 = np.zeros((n, nz))
+    E23 = np.zeros((nw, nz))
+    if EX is not None:
+        E11 = E11 + EX @ aA + aA.T @ EX
+        E12 = E12 + EX @ aB
+    if Em is not None:
+        EA, EB, EC, ED = Em
+        aXe = aX + (EX if EX is not None else 0.0)
+        E11 = E11 + aXe @ EA + EA.T @ aXe
+        E12 = E12 + aXe @ EB
+        E13 = EC.T
+        E23 = ED.T
+    return np.block([[E11, E12, E13], [E12.T, np.zeros((nw, nw)), E23], [E13.T, E23.T, np.zeros((nz, nz))]])
+
+
+def _equilibrator(M: np.ndarray) -> np.ndarray:
+    """Power-of-two diagonal p with p_i ≈ |M_ii|^(-1/2) (an exact congruence that equilibrates M)."""
+    dg = np.abs(np.diag(M))
+    dg = np.where(dg > 0, dg, 1.0)
+    return 2.0 ** np.round(-0.5 * np.log2(dg))
+
+
+def _negdef_margin(L: np.ndarray, E: np.ndarray) -> float:
+    """A number that is < 0 only if every symmetric matrix within the elementwise bound E of L is negative definite.
+
+    The test runs on the exactly equilibrated ``P L P`` (P a power-of-two diagonal): Weyl's inequality with
+    ``‖P E P‖₂`` and the backward error ``EIG_TOL_FACTOR·N·eps·‖P L P‖₂`` of the symmetric eigensolver."""
+    p = _equilibrator(L)
+    M = L * p[:, None] * p[None, :]
+    M = 0.5 * (M + M.T)
+    Eb = E * p[:, None] * p[None, :]
+    return float(np.linalg.eigvalsh(M)[-1]) + 1.01 * _norm2(Eb) + EIG_TOL_FACTOR * M.shape[0] * _EPS * _norm2(M)
+
+
+def _posdef_margin(S: np.ndarray, E: np.ndarray | None = None) -> float:
+    """A number that is > 0 only if every symmetric matrix within the elementwise bound E of S is positive definite."""
+    p = _equilibrator(S)
+    M = S * p[:, None] * p[None, :]
+    M = 0.5 * (M + M.T)
+    bound = EIG_TOL_FACTOR * M.shape[0] * _EPS * _norm2(M)
+    if E is not None:
+        bound += 1.01 * _norm2(E * p[:, None] * p[None, :])
+    return float(np.linalg.eigvalsh(M)[0]) - bound
+
+
 def _bisect_gamma(passes: Callable[[float], bool], g_hint: float) -> float:
     """Smallest γ (to :data:`GAMMA_BISECT_RTOL`, rounded up) with ``passes(γ)``; ``inf`` if none up to 1e3·hint."""
     hi = max(g_hint, 1e-12) * (1.0 + 1e-6)
@@ -605,6 +672,7 @@ class RobustCertificate:
     unstable_points: np.ndarray
     lyapunov: tuple
     scale: np.ndarray
+    coordinates: dict = field(default_factory=dict)
     margins: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     message: str = ""
@@ -669,13 +737,16 @@ def _grid_points(family: AffinePlantFamily, points: Any) -> np.ndarray:
 # analysis
 # ======================================================================================================================
 def _solve(prob: cp.Problem) -> str:
-    """Solve with Clarabel; a numerical failure is reported as the status ``"solver_error"`` (the caller then tries
-    other coordinates or reports ``solver_failed``), never raised."""
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError:
-        return "solver_error"
-    return str(prob.status)
+    """Solve with Clarabel; after a numerical failure retry with the looser :data:`LOOSE_SETTINGS` (every answer is
+    re-checked outside the solver, so a less accurate one is still useful).  A failure of both is reported as the
+    status ``"solver_error"``, never raised."""
+    for opts in ({}, LOOSE_SETTINGS):
+        try:
+            prob.solve(solver=cp.CLARABEL, **opts)
+        except cp.error.SolverError:
+            continue
+        return str(prob.status)
+    return "solver_error"
 
 
 def _norm2(M: np.ndarray) -> float:
@@ -705,6 +776,18 @@ class _Coordinates:
             return
         self.F = self.nV * g / (1.0 - g)
         self.cond = float(d.max() / d.min())
+
+    def to_scaled(self, X: np.ndarray, extra: int = 0) -> np.ndarray:
+        """Map a matrix of the LMI coordinates back by the congruence with ``blkdiag(S, I_extra)``, ``S = D Vᵀ``
+        (the result is simply a floating-point matrix; the re-check treats it as exact)."""
+        if self.V is None:
+            return 0.5 * (X + X.T)
+        n = self.V.shape[0]
+        S = self.d[:, None] * self.V.T
+        T = scipy.linalg.block_diag(S, np.eye(extra)) if extra else S
+        Y = T.T @ X @ T
+        del n
+        return 0.5 * (Y + Y.T)
 
     def apply(self, m: tuple) -> tuple[tuple, tuple[float, float, float]]:
         """Transformed ``(A, B, C, D)`` and bounds ``(dA, dB, dC)`` on their deviation from the exact similarity."""
@@ -768,21 +851,18 @@ def _quadratic_sdp(verts: list, margin_x: float) -> tuple[np.ndarray | None, flo
     return 0.5 * (X.value + X.value.T), float(g.value), status
 
 
-def _check_quadratic(verts: list, perts: list, X: np.ndarray, g_hint: float) -> tuple[float, dict]:
-    px = _sym_min_eig(X) - _pos_tol(X)
+def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, dict]:
+    """Re-check in the scaled coordinates (exact data): smallest γ passing every vertex BRL, and the margins."""
+    px = _posdef_margin(X)
     if px <= 0:
         return math.inf, {"min_pos": px}
-    extra = [_perturbation(pt, X) for pt in perts]
+    bounds = [_brl_bound(v, X) for v in verts]
 
-    def margin(v, e, gm):
-        return _sym_max_eig(_brl(*v, X, gm)) + _brl_tol(*v, X, gm) + e
+    def margin(gm: float) -> float:
+        return max(_negdef_margin(_brl(*v, X, gm), E) for v, E in zip(verts, bounds))
 
-    def passes(gm: float) -> bool:
-        return all(margin(v, e, gm) < 0 for v, e in zip(verts, extra))
-
-    gwc = _bisect_gamma(passes, g_hint)
-    neg = max(margin(v, e, gwc) for v, e in zip(verts, extra)) if np.isfinite(gwc) else math.nan
-    return gwc, {"max_neg": neg, "min_pos": px}
+    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
 def _pdlf_blocks(dm: tuple, Xi: Any, cvx: bool):
@@ -832,23 +912,26 @@ def _pdlf_sdp(coef: list, corners: np.ndarray, margin_x: float):
     return Xv, Mv, float(g.value), status
 
 
-def _check_pdlf(coef: list, perts: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: float
-                ) -> tuple[float, dict]:
-    """Re-check the PDLF certificate in floating point (the M_i are replaced by verified PSD matrices)."""
+def _check_pdlf(coef: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: float) -> tuple[float, dict]:
+    """Re-check the PDLF certificate in the scaled coordinates (the M_i replaced by verified PSD matrices)."""
     k = len(coef) - 1
     M_used = []
     min_pos = math.inf
     for i in range(k):
         Q = _pdlf_blocks(coef[i + 1], Xv[i + 1], False)
-        dA, dB, _ = perts[i + 1]
-        dq = 2.0 * _norm2(Xv[i + 1]) * dA + _norm2(Xv[i + 1]) * dB
+        EQ = _brl_bound(coef[i + 1], Xv[i + 1])
+        nx = coef[0][0].shape[0]
+        EQ[nx:, :] = 0.0
+        EQ[:, nx + coef[0][1].shape[1]:] = 0.0   # Q_i has only the XA and XB blocks
         w, V = np.linalg.eigh(Mv[i])
         Mp = (V * np.clip(w, 0.0, None)) @ V.T
         Mp = 0.5 * (Mp + Mp.T)
-        tol = EIG_TOL_FACTOR * Q.shape[0] * _EPS * (_norm2(Q) + _norm2(Mp)) + dq
-        shift = max(0.0, -_sym_min_eig(Q + Mp)) + 4.0 * tol
-        Mi = Mp + shift * np.eye(Q.shape[0])
-        pm = min(_sym_min_eig(Mi) - _pos_tol(Mi), _sym_min_eig(Q + Mi) - _pos_tol(Q + Mi) - dq)
+        Mi = Mp
+        for _ in range(30):
+            pm = min(_posdef_margin(Mi), _posdef_margin(Q + Mi, EQ + _EPS * np.abs(Q + Mi)))
+            if pm > 0:
+                break
+            Mi = Mi + (abs(pm) * 2.0 + EIG_TOL_FACTOR * Q.shape[0] * _EPS * _norm2(Q + Mi)) * np.eye(Q.shape[0])
         min_pos = min(min_pos, pm)
         M_used.append(Mi)
     if min_pos <= 0:
@@ -856,26 +939,89 @@ def _check_pdlf(coef: list, perts: list, corners: np.ndarray, Xv: list, Mv: list
     data = []
     for d in corners:
         m = tuple(coef[0][j] + sum(di * cm[j] for di, cm in zip(d, coef[1:])) for j in range(4))
-        pert = tuple(perts[0][j] + sum(abs(di) * pc[j] for di, pc in zip(d, perts[1:])) for j in range(3))
+        Em = tuple((k + 1) * _EPS * (np.abs(coef[0][j]) + sum(np.abs(cm[j]) for cm in coef[1:])) for j in range(4))
         X = Xv[0] + sum(di * Xi for di, Xi in zip(d, Xv[1:]))
-        X = 0.5 * (X + X.T)
-        min_pos = min(min_pos, _sym_min_eig(X) - _pos_tol(X))
-        Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((1, 1))
-        extra = _perturbation(pert, X) + EIG_TOL_FACTOR * Msum.shape[0] * _EPS * _norm2(Msum)
-        data.append((m, X, Msum if k else 0.0, extra))
+        EX = (k + 1) * _EPS * (np.abs(Xv[0]) + sum(np.abs(Xi) for Xi in Xv[1:]))
+        min_pos = min(min_pos, _posdef_margin(X, EX))
+        nl = X.shape[0] + m[1].shape[1] + m[2].shape[0]
+        Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((nl, nl))
+        EM = (k + 1) * _EPS * sum(np.abs(Mi) for Mi in M_used) if k else np.zeros((nl, nl))
+        data.append((m, X, Msum, _brl_bound(m, X, Em, EX) + EM))
     if min_pos <= 0:
         return math.inf, {"min_pos": min_pos}
 
-    def margin(item, gm):
-        m, X, Msum, extra = item
-        return _sym_max_eig(_brl(*m, X, gm) + Msum) + _brl_tol(*m, X, gm) + extra
+    def margin(gm: float) -> float:
+        worst = -math.inf
+        for m, X, Msum, E in data:
+            L = _brl(*m, X, gm) + Msum
+            worst = max(worst, _negdef_margin(L, E + _EPS * np.abs(L)))
+        return worst
 
-    def passes(gm: float) -> bool:
-        return all(margin(it, gm) < 0 for it in data)
+    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": min_pos}
 
-    gwc = _bisect_gamma(passes, g_hint)
-    neg = max(margin(it, gwc) for it in data) if np.isfinite(gwc) else math.nan
-    return gwc, {"max_neg": neg, "min_pos": min_pos}
+
+def _pair_brl(mi: tuple, mj: tuple, Xi: Any, Xj: Any, g: Any, cvx: bool):
+    """``L_ij + L_ji`` (or ``L_ii`` when ``mj is None``) of the homogenised polytopic BRL, with
+    ``L_ij = [[A_iᵀX_j + X_jA_i, X_jB_i, C_iᵀ], [B_iᵀX_j, −γI, D_iᵀ], [C_i, D_i, −γI]]``."""
+    Ai, Bi, Ci, Di = mi
+    nw, nz = Bi.shape[1], Ci.shape[0]
+    if cvx:
+        def term(A, B, C, D, X):
+            XA = X @ A
+            return cp.bmat([[XA + XA.T, X @ B, C.T], [B.T @ X, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+    else:
+        def term(A, B, C, D, X):
+            return _brl(A, B, C, D, X, g)
+    if mj is None:
+        return term(Ai, Bi, Ci, Di, Xi)
+    return term(Ai, Bi, Ci, Di, Xj) + term(*mj, Xi)
+
+
+def _polytopic_sdp(verts: list, margin_x: float):
+    n = verts[0][0].shape[0]
+    nw, nz = verts[0][1].shape[1], verts[0][2].shape[0]
+    nv = len(verts)
+    Xs = [cp.Variable((n, n), symmetric=True) for _ in range(nv)]
+    g = cp.Variable()
+    marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
+    cons = [X >> SDP_MARGIN * np.eye(n) for X in Xs]
+    for i in range(nv):
+        L = _pair_brl(verts[i], None, Xs[i], None, g, True)
+        cons.append(0.5 * (L + L.T) << -marg)
+        for j in range(i + 1, nv):
+            L = _pair_brl(verts[i], verts[j], Xs[i], Xs[j], g, True)
+            cons.append(0.5 * (L + L.T) << -2.0 * marg)
+    prob = cp.Problem(cp.Minimize(g), cons)
+    status = _solve(prob)
+    if g.value is None or status not in ("optimal", "optimal_inaccurate"):
+        return None, math.inf, status
+    return [0.5 * (x.value + x.value.T) for x in Xs], float(g.value), status
+
+
+def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]:
+    """Re-check the polytopic certificate in the scaled coordinates: ``L_ii ≺ 0``, ``L_ij + L_ji ≺ 0``."""
+    px = min(_posdef_margin(X) for X in Xs)
+    if px <= 0:
+        return math.inf, {"min_pos": px}
+    nv = len(verts)
+    items = [(i, None) for i in range(nv)] + [(i, j) for i in range(nv) for j in range(i + 1, nv)]
+    bounds = {}
+    for i, j in items:
+        if j is None:
+            bounds[(i, j)] = _brl_bound(verts[i], Xs[i])
+        else:
+            bounds[(i, j)] = _brl_bound(verts[i], Xs[j]) + _brl_bound(verts[j], Xs[i])
+
+    def margin(gm: float) -> float:
+        worst = -math.inf
+        for i, j in items:
+            L = _pair_brl(verts[i], None if j is None else verts[j], Xs[i], None if j is None else Xs[j], gm, False)
+            worst = max(worst, _negdef_margin(L, bounds[(i, j)] + (0.0 if j is None else _EPS * np.abs(L))))
+        return worst
+
+    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
 def _io_normalisation(g: float) -> tuple[float, float]:
@@ -884,25 +1030,32 @@ def _io_normalisation(g: float) -> tuple[float, float]:
     return 4.0 ** k, 2.0 ** k
 
 
-def _lmi_attempts(N: _Normalized, vert_mats: list, g_worst: float):
-    """Yield (coordinates name, _Coordinates) in the order tried: Riccati coordinates of the worst vertex, of the
-    centre, then the plain scaled coordinates."""
-    q, r = _io_normalisation(g_worst)
+def _coordinates_of(X: np.ndarray) -> _Coordinates:
+    """Coordinates in which the (scaled-coordinate) Lyapunov matrix X becomes O(1) (as :func:`_riccati_coordinates`)."""
+    w, V = np.linalg.eigh(0.5 * (X + X.T))
+    w = np.maximum(w, COORD_FLOOR * max(w[-1], 1e-300))
+    return _Coordinates(V, 2.0 ** np.round(np.log2(np.sqrt(w))))
+
+
+def _initial_coordinates(N: _Normalized, vert_mats: list, q: float, r: float) -> list:
+    """Coordinates to try, lazily: Riccati coordinates of the worst vertex at two levels, of the centre, of the other
+    vertices, then the plain scaled ones (the first that certifies close to the grid worst case ends the search)."""
     norm = [(A, B / r, C / r, D / q) for A, B, C, D in vert_mats]
-    cands = []
     gi = [hinf_norm(ct.ss(*m))[0] for m in norm]
-    j = int(np.argmax(gi))
+    order = list(np.argsort(gi)[::-1])
     c0 = N.cl0s
-    cands.append(("riccati_worst_vertex", _riccati_coordinates(norm[j], 1.05 * gi[j])))
     c0n = (c0[0], c0[1] / r, c0[2] / r, c0[3] / q)
     g0 = hinf_norm(ct.ss(*c0n))[0]
+    cands = [("riccati_worst_vertex", norm[order[0]], 1.05 * gi[order[0]]),
+             ("riccati_worst_vertex_1.5", norm[order[0]], 1.5 * gi[order[0]])]
     if np.isfinite(g0):
-        cands.append(("riccati_centre", _riccati_coordinates(c0n, 1.05 * g0)))
-    cands.append(("scaled", None))
-    for name, S in cands:
-        if S is None and name != "scaled":
-            continue
-        yield name, (S if S is not None else _Coordinates(None)), q, r
+        cands.append(("riccati_centre", c0n, 1.05 * g0))
+    cands += [(f"riccati_vertex_{int(j)}", norm[j], 1.05 * gi[j]) for j in order[1:]]
+    for name, m, g in cands:
+        c = _riccati_coordinates(m, g)
+        if c is not None:
+            yield name, c
+    yield "scaled", _Coordinates(None)
 
 
 def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method: str = "quadratic",
@@ -950,8 +1103,8 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     t0 = time.perf_counter()
     if not isinstance(family, AffinePlantFamily):
         raise InputError(f"family must be an AffinePlantFamily, got {type(family).__name__}")
-    if method not in ("quadratic", "pdlf"):
-        raise InputError(f"method = {method!r}; use 'quadratic' or 'pdlf'")
+    if method not in METHODS:
+        raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
     Km = _check_controller(K, family._data[0], nmeas, ncon)
     Kss = _as_ss(Km)
     N = _Normalized(family, Km, nmeas, ncon)
@@ -962,7 +1115,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     ev = _evaluate(Kss, family, nmeas, ncon, pts)
     t_grid = time.perf_counter() - t1
     lo, hi = family.bounding_box()
-    cset = "polytope" if method == "quadratic" else f"bounding box {lo.tolist()} .. {hi.tolist()}"
+    cset = "polytope" if method != "pdlf" else f"bounding box {lo.tolist()} .. {hi.tolist()}"
     common = dict(method=method, certified_set=cset, grid_worst=ev.worst, grid_worst_theta=ev.worst_theta,
                   n_grid=int(ev.points.shape[0]), unstable_points=ev.unstable, scale=_frozen(N.scale))
     if ev.unstable.shape[0]:
@@ -980,24 +1133,34 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     attempts = []
     t_solve = 0.0
     t_check = 0.0
-    for cname, coords, q, r in _lmi_attempts(N, vert_mats, max(ev.worst, 1e-12)):
+    q, r = _io_normalisation(max(ev.worst, 1e-12))
+    nvert = [(A, B / r, C / r, D / q) for A, B, C, D in vert_mats]      # exact (powers of two)
+    ncoef = [(A, B / r, C / r, D / q) for A, B, C, D in [N.cl0s] + list(N.dcls)]
+    nw_, nz_ = nvert[0][1].shape[1], nvert[0][2].shape[0]
+    for cname, coords in _initial_coordinates(N, vert_mats, q, r):
         ts = time.perf_counter()
-        if method == "quadratic":
-            tv = [coords.apply((A, B / r, C / r, D / q)) for A, B, C, D in vert_mats]
-            verts, perts = [m for m, _ in tv], [e for _, e in tv]
+        lyap_lmi: tuple = ()
+        if method in ("polytopic", "quadratic"):
+            verts = [coords.apply(m)[0] for m in nvert]
             margin_x = STATE_MARGIN * max(_norm2(m[0]) for m in verts)
-            X, g_sdp, sstat = _quadratic_sdp(verts, margin_x)
+            if method == "polytopic":
+                Xs, g_sdp, sstat = _polytopic_sdp(verts, margin_x)
+            else:
+                X1, g_sdp, sstat = _quadratic_sdp(verts, margin_x)
+                Xs = None if X1 is None else [X1]
             t_solve += time.perf_counter() - ts
             tc = time.perf_counter()
-            if X is None:
+            if Xs is None:
                 gq, marg, lyap = math.inf, {}, ()
             else:
-                gq, marg = _check_quadratic(verts, perts, X, g_sdp)
-                lyap = (X,)
+                lyap_lmi = tuple(Xs)
+                lyap = tuple(coords.to_scaled(X) for X in Xs)
+                if method == "polytopic":
+                    gq, marg = _check_polytopic(nvert, list(lyap), g_sdp)
+                else:
+                    gq, marg = _check_quadratic(nvert, lyap[0], g_sdp)
         else:
-            raw = [N.cl0s] + list(N.dcls)
-            tv = [coords.apply((A, B / r, C / r, D / (q if j == 0 else q))) for j, (A, B, C, D) in enumerate(raw)]
-            coef, perts = [m for m, _ in tv], [e for _, e in tv]
+            coef = [coords.apply(m)[0] for m in ncoef]
             margin_x = STATE_MARGIN * _norm2(coef[0][0])
             Xv, Mv, g_sdp, sstat = _pdlf_sdp(coef, corners, margin_x)
             t_solve += time.perf_counter() - ts
@@ -1005,17 +1168,22 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
             if Xv is None:
                 gq, marg, lyap = math.inf, {}, ()
             else:
-                gq, marg = _check_pdlf(coef, perts, corners, Xv, Mv, g_sdp)
-                lyap = tuple(Xv)
+                lyap_lmi = tuple(Xv)
+                lyap = tuple(coords.to_scaled(X) for X in Xv)
+                Ms = [coords.to_scaled(M, extra=nw_ + nz_) for M in Mv]
+                gq, marg = _check_pdlf(ncoef, corners, list(lyap), Ms, g_sdp)
         t_check += time.perf_counter() - tc
         gwc_try = gq * q if np.isfinite(gq) else math.inf
         attempts.append({"coordinates": cname, "sdp_status": sstat, "sdp_gamma": g_sdp * q if np.isfinite(g_sdp)
                          else math.inf, "gamma_wc": gwc_try, **marg})
         if best is None or gwc_try < best[0] or (not best[2] and lyap):
-            best = (gwc_try, cname, lyap, sstat, g_sdp * q if np.isfinite(g_sdp) else math.inf, marg, coords)
-        if np.isfinite(gwc_try):
+            best = (gwc_try, cname, lyap, sstat, g_sdp * q if np.isfinite(g_sdp) else math.inf, marg,
+                    {"name": cname, "V": None if coords.V is None else _frozen(coords.V),
+                     "d": None if coords.V is None else _frozen(coords.d), "io_scale": q,
+                     "lyapunov_lmi": tuple(_frozen(x) for x in lyap_lmi)})
+        if gwc_try <= ACCEPT_CONSERVATISM * ev.worst:
             break
-    gwc, cname, lyap, sstat, g_sdp, marg, coords = best
+    gwc, cname, lyap, sstat, g_sdp, marg, coord_info = best
     lyap = tuple(_frozen(x) for x in lyap)
     t3 = time.perf_counter()
     del t3
@@ -1037,6 +1205,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     certified = status == "ok"
     return RobustCertificate(certified=certified, status=status, gamma_wc=gwc if certified else math.inf,
                              conservatism=gwc / ev.worst if certified else math.nan, lyapunov=lyap, margins=marg,
+                             coordinates=coord_info,
                              timings=timings, message=msg, **common)
 
 
@@ -1052,13 +1221,13 @@ class RobustDesign:
     K : control.StateSpace
         The best certified controller (the start controller if no iterate improved it).
     gamma_wc : float
-        Its certified worst-case bound (the smaller of the quadratic and PDLF certificates of the final K).
+        Its certified worst-case bound: the smallest of its certificates (all methods of :data:`METHODS`).
     certificate : RobustCertificate
-        Quadratic certificate of ``K`` (grid included).
-    certificate_pdlf : RobustCertificate
-        PDLF certificate of ``K``.
+        The certificate attaining :attr:`gamma_wc` (grid worst case included).
+    certificates : dict
+        ``{method: RobustCertificate}`` of the final ``K``.
     history : tuple of float
-        Certified (quadratic) γ_wc after each accepted iteration, starting with K0's; non-increasing.
+        Certified γ_wc (synthesis method) after each accepted iteration, starting with K0's; non-increasing.
     lower_bound : float
         ``max`` over the LB grid of the per-point optimal γ (no single controller can beat it at that point).
     lower_bound_theta : numpy.ndarray
@@ -1078,7 +1247,7 @@ class RobustDesign:
     K: ct.StateSpace
     gamma_wc: float
     certificate: RobustCertificate
-    certificate_pdlf: RobustCertificate
+    certificates: dict
     history: tuple
     lower_bound: float
     lower_bound_theta: np.ndarray
@@ -1094,83 +1263,176 @@ class RobustDesign:
         return self.status == "ok"
 
 
-def _controller_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, X: np.ndarray, sc: np.ndarray,
-                     g_scale: float, trust: float) -> tuple[tuple | None, float, str]:
-    """With the (scaled) Lyapunov matrix X fixed, minimise γ over Θ = [[AK, BK], [CK, DK]]: an LMI."""
-    base, _ = family._data
-    n = base[0].shape[0]
+def certify_union(K: Any, pieces: Sequence[AffinePlantFamily], nmeas: int, ncon: int, *,
+                  method: str = "polytopic", grid: Any = None) -> RobustCertificate:
+    """Certify ``K`` on each piece of a partition and combine: a piecewise Lyapunov certificate.
+
+    The parameters are constant (time-invariant), so a Lyapunov certificate per piece is enough: every θ of the
+    union is covered by the certificate of a piece containing it.  **The caller guarantees that the pieces cover the
+    set of interest** (for a box, e.g., the images of a grid of sub-boxes).  ``gamma_wc`` is the largest piece bound,
+    ``certified`` holds iff every piece is certified; the grid worst case is the largest over the pieces' grids.
+
+    Returns
+    -------
+    RobustCertificate
+        ``method = "<method>_union"``, ``certified_set = "union of N pieces"``; ``lyapunov`` is empty and
+        ``margins["pieces"]`` holds the per-piece certificates.
+    """
+    t0 = time.perf_counter()
+    try:
+        pcs = list(pieces)
+    except TypeError:
+        raise InputError("pieces must be a sequence of AffinePlantFamily") from None
+    if not pcs or not all(isinstance(pc, AffinePlantFamily) for pc in pcs):
+        raise InputError("pieces must be a non-empty sequence of AffinePlantFamily")
+    certs = [certify(K, pc, nmeas, ncon, method=method, grid=grid) for pc in pcs]
+    bad = [c for c in certs if not c.certified]
+    worst_grid = max(certs, key=lambda c: c.grid_worst)
+    unstable = np.vstack([c.unstable_points for c in certs]) if certs else np.zeros((0, pcs[0].nparams))
+    if bad:
+        first = bad[0]
+        status, gwc, msg = first.status, math.inf, f"{len(bad)} of {len(pcs)} pieces not certified: {first.message}"
+    else:
+        status, gwc = "ok", max(c.gamma_wc for c in certs)
+        msg = f"certified γ_wc = {gwc:.6g} on the union of {len(pcs)} pieces (grid worst {worst_grid.grid_worst:.6g})"
+    return RobustCertificate(
+        certified=not bad, status=status, method=f"{method}_union", gamma_wc=gwc,
+        certified_set=f"union of {len(pcs)} pieces", grid_worst=worst_grid.grid_worst,
+        grid_worst_theta=worst_grid.grid_worst_theta, conservatism=gwc / worst_grid.grid_worst if not bad else math.nan,
+        n_grid=sum(c.n_grid for c in certs), unstable_points=_frozen(unstable), lyapunov=(), scale=_frozen(np.ones(0)),
+        margins={"pieces": tuple(certs)}, timings={"total": time.perf_counter() - t0}, message=msg)
+
+
+def _modal_form(K: tuple, plant_poles: np.ndarray) -> tuple[list, np.ndarray, np.ndarray, np.ndarray, list]:
+    """Real modal form of K: blocks (real poles, and complex pairs as [[σ, ω], [−ω, σ]]), B, C, D, and which blocks
+    are frozen: controller poles equal (to 1e-6 relative) to poles of the plant family (the cancellations the
+    central H∞ controller makes with weight modes; perturbing them would leave near-cancelled, badly conditioned
+    modes)."""
+    AK, BK, CK, DK = K
+    w, V = np.linalg.eig(AK)
+    blocks, cols = [], []
+    used = np.zeros(w.size, dtype=bool)
+    for i in np.argsort(w.real):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(w[i].imag) <= 1e-12 * max(abs(w[i]), 1.0):
+            blocks.append(("real", float(w[i].real)))
+            cols.append(np.real(V[:, i:i + 1]))
+        else:
+            j = int(np.argmin(np.abs(w - np.conj(w[i])) + used * 1e300))
+            used[j] = True
+            blocks.append(("pair", float(w[i].real), float(abs(w[i].imag))))
+            cols.append(np.hstack([np.real(V[:, i:i + 1]), np.imag(V[:, i:i + 1])]))
+    T = np.hstack(cols) if cols else np.zeros((0, 0))
+    Ti = np.linalg.inv(T) if T.size else T
+    Bm, Cm = Ti @ BK, CK @ T
+    frozen = []
+    for b in blocks:
+        pole = complex(b[1], 0.0 if b[0] == "real" else b[2])
+        frozen.append(bool(plant_poles.size and np.min(np.abs(plant_poles - pole)) <= 1e-6 * max(abs(pole), 1e-300)))
+    return blocks, Bm, Cm, DK.copy(), frozen
+
+
+def _minimax_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, points: np.ndarray, maxfev: int
+                  ) -> tuple[tuple, float, int]:
+    """Minimise ``max_{θ ∈ points} ‖F_l(P(θ), K)‖∞`` over the controller's real modal parameters (poles by relative
+    perturbation, B, C, D entries by relative perturbation; frozen modes keep their pole), derivative-free
+    (Nelder-Mead with adaptive parameters)."""
+    plants = [family.at(p) for p in points]
+    plant_poles = np.linalg.eigvals(family.at(family.vertices.mean(axis=0)).A)
+    blocks, Bm, Cm, Dm, frozen = _modal_form(K, plant_poles)
     nk = K[0].shape[0]
-    nw, nz = base[1].shape[1] - ncon, base[2].shape[0] - nmeas
-    sp, sk = sc[:n], sc[n:]
-    # scaled controller data
-    AKs = K[0] / sk[:, None] * sk[None, :]
-    BKs = K[1] / sk[:, None]
-    CKs = K[2] * sk[None, :]
-    Th0 = np.block([[AKs, BKs], [CKs, K[3]]])
-    Th = cp.Variable(Th0.shape)
-    g = cp.Variable()
-    eps = SDP_MARGIN * g_scale
-    cons = []
-    for v in family.vertices:
-        A, B, C, D = family.matrices(v)
-        A = A / sp[:, None] * sp[None, :]
-        B = B / sp[:, None]
-        C = C * sp[None, :]
-        B1, B2 = B[:, :nw], B[:, nw:]
-        C1, C2 = C[:nz], C[nz:]
-        D11, D12, D21 = D[:nz, :nw], D[:nz, nw:], D[nz:, :nw]
-        Ab = np.block([[A, np.zeros((n, nk))], [np.zeros((nk, n)), np.zeros((nk, nk))]])
-        Bb = np.block([[np.zeros((n, nk)), B2], [np.eye(nk), np.zeros((nk, ncon))]])
-        Cb = np.block([[np.zeros((nk, n)), np.eye(nk)], [C2, np.zeros((nmeas, nk))]])
-        B1b = np.vstack([B1, np.zeros((nk, nw))])
-        D21b = np.vstack([np.zeros((nk, nw)), D21])
-        C1b = np.hstack([C1, np.zeros((nz, nk))])
-        D12b = np.hstack([np.zeros((nz, nk)), D12])
-        Acl = Ab + Bb @ Th @ Cb
-        Bcl = B1b + Bb @ Th @ D21b
-        Ccl = C1b + D12b @ Th @ Cb
-        Dcl = D11 + D12b @ Th @ D21b
-        XA = X @ Acl
-        L = cp.bmat([[XA + XA.T, X @ Bcl, Ccl.T], [Bcl.T @ X, -g * np.eye(nw), Dcl.T], [Ccl, Dcl, -g * np.eye(nz)]])
-        cons.append(0.5 * (L + L.T) << -eps * np.eye(n + nk + nw + nz))
-    cons.append(cp.norm(Th - Th0, "fro") <= trust * max(np.linalg.norm(Th0), 1.0))
-    prob = cp.Problem(cp.Minimize(g), cons)
-    _solve(prob)
-    if Th.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
-        return None, math.inf, prob.status
-    T = Th.value
-    AK = T[:nk, :nk] * sk[:, None] / sk[None, :]
-    BK = T[:nk, nk:] * sk[:, None]
-    CK = T[nk:, :nk] / sk[None, :]
-    DK = T[nk:, nk:]
-    return (AK, BK, CK, DK), float(g.value), prob.status
+    free_poles = [i for i, fz in enumerate(frozen) if not fz]
+    npole = sum(1 if blocks[i][0] == "real" else 2 for i in free_poles)
+    maskB, maskC, maskD = Bm != 0, Cm != 0, Dm != 0
+    sizes = (npole, int(maskB.sum()), int(maskC.sum()), int(maskD.sum()))
+
+    def kof(x: np.ndarray) -> tuple:
+        xp, xb, xc, xd = np.split(x, np.cumsum(sizes)[:-1])
+        A = np.zeros((nk, nk))
+        k = 0
+        pos = 0
+        for i, b in enumerate(blocks):
+            if b[0] == "real":
+                p = b[1] * (1.0 + xp[k]) if i in free_poles else b[1]
+                k += i in free_poles
+                A[pos, pos] = p
+                pos += 1
+            else:
+                sg, om = b[1], b[2]
+                if i in free_poles:
+                    sg, om = sg * (1.0 + xp[k]), om * (1.0 + xp[k + 1])
+                    k += 2
+                A[pos:pos + 2, pos:pos + 2] = [[sg, om], [-om, sg]]
+                pos += 2
+        B, C, D = Bm.copy(), Cm.copy(), Dm.copy()
+        B[maskB] *= 1.0 + xb
+        C[maskC] *= 1.0 + xc
+        D[maskD] *= 1.0 + xd
+        return A, B, C, D
+
+    def f(x: np.ndarray) -> float:
+        Kx = _as_ss(kof(x))
+        worst = 0.0
+        for P in plants:
+            worst = max(worst, hinf_norm(closed_loop(P, Kx, nmeas, ncon))[0])
+            if not np.isfinite(worst):
+                return 1e300
+        return worst
+
+    x0 = np.zeros(sum(sizes))
+    f0 = f(x0)
+    res = scipy.optimize.minimize(f, x0, method="Nelder-Mead",
+                                  options={"maxfev": int(maxfev), "xatol": 1e-7, "fatol": 1e-7, "adaptive": True})
+    x = res.x if res.fun <= f0 else x0
+    return kof(x), float(min(res.fun, f0)), int(res.nfev)
 
 
-def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, iterations: int = 20,
-               grid: Any = None, lb_grid: Any = None, trust: float = 0.5, rtol: float = 1e-3) -> RobustDesign:
-    """One controller for the whole polytope, minimising the certified γ_wc (alternating LMI steps).
+def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, iterations: int = 4,
+               pieces: Sequence[AffinePlantFamily] | None = None, method: str = "polytopic", grid: Any = None,
+               design_points: Any = None, lb_grid: Any = None, maxfev: int = 1500, rtol: float = 1e-4,
+               final_methods: Sequence[str] = METHODS) -> RobustDesign:
+    """One controller for the whole polytope, minimising the certified γ_wc (multi-model minimax + certification).
 
-    Scheme (see the module docstring): certify ``K`` (quadratic LMI in X); with that X, re-solve the same vertex
-    LMIs for the controller data (affine in Θ, with a trust region ``‖Θ − Θ_k‖_F <= trust·max(‖Θ_k‖_F, 1)``);
-    certify the new controller; accept it only if its certified γ_wc is lower.  Stops after ``iterations`` or
-    when the relative improvement falls below ``rtol``.  The controller order is K0's.
+    Scheme.  Output feedback with an uncertain A is not convex in the controller.  Each round (i) minimises the
+    worst closed-loop H∞ norm over a finite *design set* of plants — the multi-model H∞ problem of P. Apkarian &
+    D. Noll, "Nonsmooth H∞ synthesis", *IEEE TAC* 51(1):71-86, 2006 — here derivative-free (Nelder-Mead with
+    adaptive parameters, Gao & Han, *Comput. Optim. Appl.* 51, 2012) over the controller's real modal form
+    (relative perturbations of its poles and of the entries of B, C, D; controller poles that cancel poles of the
+    plant family — weight modes, as in central H∞ controllers — are kept; the order is K0's); (ii) certifies
+    the result over the whole set (:func:`certify` with ``method``, or :func:`certify_union` over ``pieces``);
+    (iii) accepts it only if the certified γ_wc decreased, and adds the worst point of the certificate's grid to the
+    design set (an outer-approximation / cutting-plane loop).  γ_wc never increases; every accepted iterate is
+    certified.  (An alternating LMI scheme — Lyapunov step / controller step — was tried first and stalled here: the
+    controller step cannot move off the boundary of the Lyapunov step's optimum.)
 
     Parameters
     ----------
     family : AffinePlantFamily
-        Generalized plant family (D22 = 0 and parameter-independent ``[B2; D12]`` or ``[C2, D21]``).
+        Generalized plant family.
     nmeas, ncon : int
     K0 : control.StateSpace
-        Start controller; it must be certified (quadratic) on the polytope, e.g. a nominal design that
-        stabilises the whole family (a worst-corner design usually does).
+        Start controller; it must be certified on the set (e.g. a design at the worst vertex).
     iterations : int
-        At most this many alternations (<= 200).
+        Rounds (<= 50).
+    pieces : sequence of AffinePlantFamily, optional
+        A partition covering the polytope (the caller's guarantee); certificates are then piecewise
+        (:func:`certify_union`), much less conservative on wide parameter ranges.
+    method : {"polytopic", "quadratic", "pdlf"}
+        Certificate of the rounds.
     grid : int or array_like, optional
-        Grid of the final certificates' lower bounds (see :func:`certify`).
+        Grid of the certificates (see :func:`certify`).
+    design_points : array_like, optional
+        Initial design set (default: the vertices and the centroid).
     lb_grid : int or array_like, optional
-        θ points of the lower bound LB = max of the per-point optimal γ (``hinfsyn(..., method="riccati")``);
-        default: the vertices.
-    trust, rtol : float
+        θ points of LB = max of the per-point optimal γ (``hinfsyn(..., method="riccati")``); default: the vertices.
+    maxfev : int
+        Function evaluations of each minimax round.
+    rtol : float
+        Stop when a round improves γ_wc by less than this (relative).
+    final_methods : sequence of str
+        Certificates of the final controller on the whole polytope (besides the union one).
 
     Returns
     -------
@@ -1179,71 +1441,75 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     Raises
     ------
     InputError
-        Bad arguments, or K0 is not certified on the polytope (the message gives its certificate status).
+        Bad arguments, or K0 not certified (the message gives its certificate status).
     """
     t0 = time.perf_counter()
     if not isinstance(family, AffinePlantFamily):
         raise InputError(f"family must be an AffinePlantFamily, got {type(family).__name__}")
-    if isinstance(iterations, bool) or int(iterations) != iterations or not 0 <= iterations <= 200:
-        raise InputError(f"iterations must be an integer in [0, 200], got {iterations!r}")
-    if not (np.isfinite(trust) and trust > 0) or not (np.isfinite(rtol) and rtol >= 0):
-        raise InputError(f"trust must be > 0 and rtol >= 0, got {trust!r}, {rtol!r}")
-    base, coefs = family._data
-    nw, nz = base[1].shape[1] - ncon, base[2].shape[0] - nmeas
+    if isinstance(iterations, bool) or int(iterations) != iterations or not 0 <= iterations <= 50:
+        raise InputError(f"iterations must be an integer in [0, 50], got {iterations!r}")
+    if isinstance(maxfev, bool) or int(maxfev) != maxfev or maxfev < 1:
+        raise InputError(f"maxfev must be a positive integer, got {maxfev!r}")
+    if not (np.isfinite(rtol) and rtol >= 0):
+        raise InputError(f"rtol must be >= 0, got {rtol!r}")
+    if method not in METHODS:
+        raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
+    base, _ = family._data
     K = _check_controller(K0, base, nmeas, ncon)
-    if np.any(base[3][nz:, nw:] != 0.0) or any(np.any(c[3][nz:, nw:] != 0.0) for c in coefs):
-        raise UnsupportedProblemError("synthesize needs D22 = 0; apply a loop shift first")
-    u_dep = any(np.any(c[1][:, nw:] != 0) or np.any(c[3][:nz, nw:] != 0) for c in coefs)
-    y_dep = any(np.any(c[2][nz:, :] != 0) or np.any(c[3][nz:, :nw] != 0) for c in coefs)
-    if u_dep and y_dep:
-        raise UnsupportedProblemError("synthesize needs [B2; D12] or [C2, D21] independent of θ (otherwise the "
-                                      "closed loop is not affine in θ for a free controller feedthrough)")
-    cert = certify(ct.ss(*K), family, nmeas, ncon, method="quadratic", grid=family.vertices[:0] if grid is None
-                   else grid)
+
+    def cert_of(Km: tuple) -> RobustCertificate:
+        if pieces is None:
+            return certify(_as_ss(Km), family, nmeas, ncon, method=method, grid=grid)
+        return certify_union(_as_ss(Km), pieces, nmeas, ncon, method=method, grid=grid)
+
+    cert = cert_of(K)
     if not cert.certified:
-        raise InputError(f"K0 is not certified on the polytope (status {cert.status!r}: {cert.message}); start from "
-                         "a controller that robustly stabilises the family, e.g. a design at the worst vertex")
+        raise InputError(f"K0 is not certified on the set (status {cert.status!r}: {cert.message}); start from a "
+                         "controller that robustly stabilises the family, e.g. a design at the worst vertex")
+    pts = (np.vstack([family.vertices, family.vertices.mean(axis=0)]) if design_points is None
+           else _grid_points(family, design_points))
     history = [cert.gamma_wc]
     records = []
     best_K, best_cert = K, cert
     t_it = time.perf_counter()
     it = 0
     for it in range(1, int(iterations) + 1):
-        X = best_cert.lyapunov[0]
-        newK, g_step, sstat = _controller_step(family, best_K, nmeas, ncon, X, best_cert.scale, best_cert.gamma_wc,
-                                               trust)
-        rec = {"iteration": it, "controller_step_gamma": g_step, "controller_step_status": sstat, "accepted": False}
-        if newK is not None:
-            c_new = certify(ct.ss(*newK), family, nmeas, ncon, method="quadratic", grid=family.vertices[:0])
-            rec["certified_gamma"] = c_new.gamma_wc
-            if c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
-                improvement = (best_cert.gamma_wc - c_new.gamma_wc) / best_cert.gamma_wc
-                best_K, best_cert = newK, c_new
-                history.append(c_new.gamma_wc)
-                rec["accepted"] = True
-                records.append(rec)
-                if improvement < rtol:
-                    break
-                continue
+        newK, g_design, nfev = _minimax_step(family, best_K, nmeas, ncon, pts, maxfev)
+        c_new = cert_of(newK)
+        rec = {"iteration": it, "design_points": int(pts.shape[0]), "design_gamma": g_design, "nfev": nfev,
+               "certified_gamma": c_new.gamma_wc, "grid_worst": c_new.grid_worst, "accepted": False}
+        pts = np.vstack([pts, c_new.grid_worst_theta]) if np.isfinite(c_new.grid_worst) else pts
+        if c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
+            improvement = (best_cert.gamma_wc - c_new.gamma_wc) / best_cert.gamma_wc
+            best_K, best_cert = newK, c_new
+            history.append(c_new.gamma_wc)
+            rec["accepted"] = True
+            records.append(rec)
+            if improvement < rtol:
+                break
+            continue
         records.append(rec)
-        break
     t_iter = time.perf_counter() - t_it
-    Kf = ct.ss(*best_K)
-    final_q = certify(Kf, family, nmeas, ncon, method="quadratic", grid=grid)
-    final_p = certify(Kf, family, nmeas, ncon, method="pdlf", grid=grid)
-    gwc = min(final_q.gamma_wc, final_p.gamma_wc)
+    Kf = _as_ss(best_K)
+    t_c = time.perf_counter()
+    if any(m not in METHODS for m in final_methods):
+        raise InputError(f"final_methods = {final_methods!r}; choose among {', '.join(METHODS)}")
+    finals = {m: certify(Kf, family, nmeas, ncon, method=m, grid=grid) for m in final_methods}
+    if pieces is not None:
+        finals[f"{method}_union"] = best_cert
+    best_m = min(finals, key=lambda m: finals[m].gamma_wc)
+    gwc = finals[best_m].gamma_wc
+    t_c = time.perf_counter() - t_c
     t_lb = time.perf_counter()
     lb_pts = family.vertices if lb_grid is None else _grid_points(family, lb_grid)
-    lbs = []
-    for th in lb_pts:
-        d = hinfsyn(family.at(th), nmeas, ncon, method="riccati")
-        lbs.append(d.gamma_opt)
+    lbs = [hinfsyn(family.at(th), nmeas, ncon, method="riccati").gamma_opt for th in lb_pts]
     j = int(np.argmax(lbs))
     lb = float(lbs[j])
     t_lb = time.perf_counter() - t_lb
-    status = "ok" if (final_q.certified or final_p.certified) else final_q.status
-    return RobustDesign(K=Kf, gamma_wc=gwc, certificate=final_q, certificate_pdlf=final_p, history=tuple(history),
+    status = "ok" if finals[best_m].certified else finals[best_m].status
+    return RobustDesign(K=Kf, gamma_wc=gwc, certificate=finals[best_m], certificates=finals, history=tuple(history),
                         lower_bound=lb, lower_bound_theta=_frozen(lb_pts[j]), ratio=gwc / lb, status=status,
-                        iterations=it, timings={"iterations": t_iter, "lower_bound": t_lb,
+                        iterations=it, timings={"iterations": t_iter, "final_certificates": t_c, "lower_bound": t_lb,
                                                 "total": time.perf_counter() - t0},
-                        diagnostics={"records": tuple(records), "lb_values": _frozen(np.array(lbs))})
+                        diagnostics={"records": tuple(records), "lb_values": _frozen(np.array(lbs)),
+                                     "design_points": _frozen(pts)})
