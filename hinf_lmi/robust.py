@@ -90,7 +90,7 @@ EIG_TOL_FACTOR = 64.0
 SDP_MARGIN = 1e-7
 #: Strictness margin on the state block of the SDPs, relative to the largest ‖A_cl‖ in LMI coordinates (must exceed
 #: the rounding bound of the similarity, about 1e-11·‖A‖·‖X‖ with COORD_FLOOR below).
-STATE_MARGIN = 1e-7
+STATE_MARGIN = 1e-11
 #: Eigenvalue floor (relative) of the Riccati matrix defining the LMI coordinates (bounds their condition number by
 #: 1/sqrt(COORD_FLOOR)).
 COORD_FLOOR = 1e-6
@@ -100,9 +100,9 @@ GAMMA_BISECT_RTOL = 1e-9
 AFFINE_RTOL = 1e-12
 #: Relative tolerance for a grid point to count as inside the polytope (rounding of the hull equations).
 HULL_RTOL = 1e-9
-#: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case (else
-#: the best certificate over all coordinates tried is kept).
-ACCEPT_CONSERVATISM = 1.05
+#: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case, or of
+#: the solver's own optimum when Clarabel reports it accurate; otherwise the best over all coordinates is kept.
+ACCEPT_CONSERVATISM = 1.0001
 #: Clarabel settings of the retry after a numerical failure.
 LOOSE_SETTINGS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "max_iter": 400}
 #: Certificate methods of :func:`certify`.
@@ -807,17 +807,27 @@ class _Coordinates:
         return (At, Bt, Ct, D), (dA, dB, dC)
 
 
+def _brl_riccati(m: tuple, g: float) -> np.ndarray | None:
+    """The stabilising solution X of the BRL Riccati equation of ``m`` at level g (the X of the BRL at γ = g), or
+    None when it does not exist (g below the norm) or the solver fails."""
+    A, B, C, D = m
+    nw = B.shape[1]
+    Q = C.T @ C
+    try:
+        Rm = -(g * g * np.eye(nw) - D.T @ D)
+        Y = scipy.linalg.solve_continuous_are(A, B, Q, Rm, s=C.T @ D)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    X = 0.5 * (Y + Y.T) / g
+    return X if np.all(np.isfinite(X)) else None
+
+
 def _riccati_coordinates(m: tuple, g: float) -> _Coordinates | None:
     """Coordinates in which X_c, the stabilising solution of the BRL Riccati equation of the closed loop ``m`` at
     level ``g``, becomes O(1) (eigenvalues floored at :data:`COORD_FLOOR` × max, rounded to powers of two)."""
-    A, B, C, D = m
-    nw = B.shape[1]
-    try:
-        Rm = -(g * g * np.eye(nw) - D.T @ D)
-        Y = scipy.linalg.solve_continuous_are(A, B, C.T @ C, Rm, s=C.T @ D)
-    except (np.linalg.LinAlgError, ValueError):
+    Xc = _brl_riccati(m, g)
+    if Xc is None:
         return None
-    Xc = 0.5 * (Y + Y.T) / g
     w, V = np.linalg.eigh(Xc)
     if not np.all(np.isfinite(w)) or w[-1] <= 0:
         return None
@@ -1181,7 +1191,8 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                     {"name": cname, "V": None if coords.V is None else _frozen(coords.V),
                      "d": None if coords.V is None else _frozen(coords.d), "io_scale": q,
                      "lyapunov_lmi": tuple(_frozen(x) for x in lyap_lmi)})
-        if gwc_try <= ACCEPT_CONSERVATISM * ev.worst:
+        sdp_q = g_sdp * q if np.isfinite(g_sdp) else math.inf
+        if gwc_try <= ACCEPT_CONSERVATISM * ev.worst or (sstat == "optimal" and gwc_try <= sdp_q * ACCEPT_CONSERVATISM):
             break
     gwc, cname, lyap, sstat, g_sdp, marg, coord_info = best
     lyap = tuple(_frozen(x) for x in lyap)
