@@ -65,6 +65,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 import scipy.optimize
+import scipy.spatial
 
 from .errors import InputError, UnsupportedProblemError
 from .norms import hinf_norm
@@ -103,6 +104,8 @@ HULL_RTOL = 1e-9
 #: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case, or of
 #: the solver's own optimum when Clarabel reports it accurate; otherwise the best over all coordinates is kept.
 ACCEPT_CONSERVATISM = 1.0001
+#: Once a certificate is found, at most this many coordinate systems are tried in all.
+MAX_ATTEMPTS = 3
 #: Clarabel settings of the retry after a numerical failure.
 LOOSE_SETTINGS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "max_iter": 400}
 #: Certificate methods of :func:`certify`.
@@ -319,16 +322,18 @@ class AffinePlantFamily:
         vn = (self.vertices - lo) / span
         pn = (pts - lo) / span
         nv = vn.shape[0]
-        # membership by the LP  Σ λ_v v = p, λ >= 0, Σ λ = 1 (any dimension, degenerate polytopes included)
+        k = self.nparams
+        if nv > k and np.linalg.matrix_rank(vn[1:] - vn[0]) == k:
+            # full-dimensional: the facet inequalities of the hull (Qhull)
+            eq = scipy.spatial.ConvexHull(vn).equations
+            return np.all(pn @ eq[:, :-1].T + eq[:, -1] <= HULL_RTOL, axis=1)
+        # lower-dimensional polytope: membership by the LP  Σ λ_v v = p, λ >= 0, Σ λ = 1
         aeq = np.vstack([vn.T, np.ones((1, nv))])
         out = np.zeros(pts.shape[0], dtype=bool)
         for i, p in enumerate(pn):
             res = scipy.optimize.linprog(np.zeros(nv), A_eq=aeq, b_eq=np.append(p, 1.0), bounds=(0, None),
                                          method="highs")
-            if res.status == 0:
-                out[i] = np.max(np.abs(aeq @ res.x - np.append(p, 1.0))) <= HULL_RTOL * 10
-            else:
-                out[i] = False
+            out[i] = res.status == 0 and np.max(np.abs(aeq @ res.x - np.append(p, 1.0))) <= HULL_RTOL
         return out
 
     def _theta(self, theta: Any) -> np.ndarray:
@@ -726,11 +731,15 @@ def _grid_points(family: AffinePlantFamily, points: Any) -> np.ndarray:
         return lattice_points(family.vertices, DEFAULT_GRID_LEVEL)
     if isinstance(points, (int, np.integer)) and not isinstance(points, bool):
         return lattice_points(family.vertices, int(points))
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    pts = np.asarray(points, dtype=float)
+    if pts.size == 0:
+        return family.vertices.copy()
+    pts = np.atleast_2d(pts)
     if pts.ndim != 2 or pts.shape[1] != family.nparams or not np.all(np.isfinite(pts)):
         raise InputError(f"grid must be a level (int) or finite points of shape (N, {family.nparams}), got shape "
                          f"{pts.shape}")
-    return np.vstack([family.vertices, pts])
+    # points outside the polytope say nothing about it: keep those inside (a global grid serves every piece)
+    return np.vstack([family.vertices, pts[family.contains(pts)]])
 
 
 # ======================================================================================================================
@@ -1085,7 +1094,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
         of Gahinet, Apkarian & Chilali (1996) (certifies the polytope's bounding box); see the module docstring.
     grid : int or array_like, optional
         Grid for the lower bound: a lattice level (int) or θ points of shape (N, k) (the vertices are always
-        added).  Default: lattice level :data:`DEFAULT_GRID_LEVEL`.
+        added; points outside the polytope are dropped).  Default: lattice level :data:`DEFAULT_GRID_LEVEL`.
 
     Returns
     -------
@@ -1193,6 +1202,8 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                      "lyapunov_lmi": tuple(_frozen(x) for x in lyap_lmi)})
         sdp_q = g_sdp * q if np.isfinite(g_sdp) else math.inf
         if gwc_try <= ACCEPT_CONSERVATISM * ev.worst or (sstat == "optimal" and gwc_try <= sdp_q * ACCEPT_CONSERVATISM):
+            break
+        if np.isfinite(best[0]) and len(attempts) >= MAX_ATTEMPTS:
             break
     gwc, cname, lyap, sstat, g_sdp, marg, coord_info = best
     lyap = tuple(_frozen(x) for x in lyap)
