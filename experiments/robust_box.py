@@ -313,6 +313,8 @@ class RobustStudy:
         The robust synthesis result (``robust.lower_bound`` is LB, ``robust.ratio`` is γ_wc / LB).
     robust_grid_worst : float
         The robust controller's worst case over the grid_n × grid_n grid.
+    robust_refined : hinf_lmi.robust.RobustCertificate
+        Its piecewise certificate on (pieces_n + 1)² sub-boxes (finer than the synthesis used).
     grid : dict
         ``beta``, ``ctm`` axes and per-controller maps ``gamma``, ``pm_deg``, ``S0`` (arrays of shape (nβ, nC)).
     timings : dict
@@ -328,6 +330,7 @@ class RobustStudy:
     worst_corner_grid_worst: float
     robust: Any
     robust_grid_worst: float
+    robust_refined: Any
     grid: dict
     timings: dict
 
@@ -413,6 +416,9 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     rgrid = grid_worst_case(rd.K, fam, 1, 1, gpts)
     timings["robust_grid"] = time.perf_counter() - t
     t = time.perf_counter()
+    refined = certify_union(rd.K, box_pieces(ef, pieces_n + 1), 1, 1, method="polytopic", grid=3)
+    timings["robust_refined_certificate"] = time.perf_counter() - t
+    t = time.perf_counter()
     bv, cv, _ = box_grid(ef, map_n)
     maps = {"beta": bv, "ctm": cv, "nominal": _loop_maps(ef, nominal.K, bv, cv),
             "robust": _loop_maps(ef, rd.K, bv, cv)}
@@ -420,7 +426,8 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     timings["total"] = time.perf_counter() - t0
     return RobustStudy(ehss=ef, nominal=nominal, nominal_certificates=certs, corner_gamma_opt=copt,
                        worst_corner=worst, worst_corner_design=wd, worst_corner_grid_worst=float(wgrid.worst),
-                       robust=rd, robust_grid_worst=float(rgrid.worst), grid=maps, timings=timings)
+                       robust=rd, robust_grid_worst=float(rgrid.worst), robust_refined=refined, grid=maps,
+                       timings=timings)
 
 
 def _summary(r: RobustStudy) -> dict[str, Any]:
@@ -441,7 +448,10 @@ def _summary(r: RobustStudy) -> dict[str, Any]:
                     "certificates": {m: cert(c) for m, c in r.nominal_certificates.items()}},
         "corner_gamma_opt": {f"{b:.4g},{c:.4g}": g for (b, c), g in r.corner_gamma_opt.items()},
         "worst_corner": list(r.worst_corner), "worst_corner_grid_worst": f(r.worst_corner_grid_worst),
-        "robust": {"gamma_wc": f(rd.gamma_wc), "certificates": {m: cert(c) for m, c in rd.certificates.items()},
+        "robust": {"gamma_wc": f(min(rd.gamma_wc, r.robust_refined.gamma_wc)),
+                   "certificates": dict({m: cert(c) for m, c in rd.certificates.items()},
+                                        refined_union=cert(r.robust_refined)),
+                   "ratio_refined_to_lb": f(min(rd.gamma_wc, r.robust_refined.gamma_wc) / rd.lower_bound),
                    "grid_worst": f(r.robust_grid_worst), "lower_bound": f(rd.lower_bound),
                    "ratio_to_lb": f(rd.ratio), "status": rd.status, "iterations": rd.iterations,
                    "history": [float(x) for x in rd.history], "controller_order": int(rd.K.nstates),

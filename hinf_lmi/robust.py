@@ -30,25 +30,38 @@ from the bounded-real lemma (BRL)
   family is evaluated outside the polytope too, which is conservative but sound); when the polytope is a box the
   two coincide.
 
-Rigour with respect to solver inaccuracy: the SDP is solved with a strictness margin, then the returned
-Lyapunov matrices are fixed and every LMI is re-checked by symmetric eigenvalues in floating point: negative
-definiteness is accepted only below ``-τ`` and positive (semi)definiteness only above ``+τ``, with
-``τ = EIG_TOL_FACTOR · N · eps · (norm bound of the matrix)`` covering the rounding of forming the matrix and of the
-eigensolver.  With X fixed, γ_wc is the smallest γ that passes this re-check (bisection upward-rounded), and the
-``M_i`` of the PDLF are replaced by PSD matrices that pass it.  All LMIs are solved in coordinates scaled by a
-power-of-two diagonal similarity common to all vertices (LAPACK ``gebal`` of :math:`\\sum_v |A_v|`); powers of two
-make the scaling exact in floating point.
+* ``method="polytopic"`` (vertex Lyapunov matrices, R. C. L. F. Oliveira & P. L. D. Peres, "Parameter-dependent
+  LMIs in robust analysis: characterization of homogeneous polynomially parameter-dependent solutions via LMI
+  relaxations", *IEEE TAC* 52(7):1334-1340, 2007, degree 1, i.e. Ramos & Peres, *IEEE TAC* 47(4), 2002, extended to
+  the BRL): :math:`X(\\alpha) = \\sum_v \\alpha_v X_v` over the barycentric coordinates α of the polytope.  With the
+  closed-loop data also :math:`\\sum_v \\alpha_v (A_v, B_v, C_v, D_v)`, the homogenised BRL is
+  :math:`\\sum_{v,w} \\alpha_v\\alpha_w L_{vw}`, :math:`L_{vw}` the BRL matrix of the data of v with :math:`X_w`;
+  :math:`L_{vv} \\prec 0` and :math:`L_{vw} + L_{wv} \\prec 0` (v < w) make it negative for every α ≥ 0.  Every θ of
+  the polytope is some Σ α_v θ_v, the parameters are constant, so **certified set: the polytope**, with a
+  parameter-dependent Lyapunov function (exact on the polytope, no over-bound).
+* :func:`certify_union` — piecewise certificates over a partition supplied by the caller (the EHSS study uses
+  sub-boxes): valid for constant parameters, and nearly tight on the EHSS box already with 2×2 pieces.
+
+Rigour with respect to solver inaccuracy.  The SDPs are solved (Clarabel) in well-conditioned coordinates —
+``x̃ = D Vᵀ x`` with ``V D² Vᵀ`` the BRL Riccati solution of the worst vertex (or of the centre, or another vertex),
+eigenvalues floored and rounded to powers of two — after an exact power-of-two I/O normalisation of the closed loop
+(B, C by 2^k, D by 4^k) and an exact power-of-two diagonal state scaling.  The returned Lyapunov matrices are then
+mapped back to the exactly scaled coordinates, where the data are the floating-point closed loops themselves, and
+every LMI is re-checked there: a matrix counts as negative (positive) definite only if its exactly equilibrated
+copy ``P L P`` (P a power-of-two diagonal) has ``λ_max < −(‖P E P‖₂ + EIG_TOL_FACTOR·N·eps·‖P L P‖₂)`` (resp.
+``λ_min >`` that), E an elementwise bound on the rounding of forming L (γ_n bounds of the matrix products, plus
+the rounding of the PDLF corner data).  With the Lyapunov matrices fixed, γ_wc is the smallest γ passing the
+re-check (bisection, rounded up); the PDLF's ``M_i`` are replaced by PSD matrices that pass it.  What remains
+unproven: the affine closed-loop model of ``pdlf`` is built from floating-point closed loops (rounding ~1e-16
+relative), and the eigensolver's backward error is taken as the standard LAPACK bound with a safety factor.
 
 Beside the bound, :func:`certify` evaluates the closed loop on a grid of the polytope with
-:func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.
+:func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.  A
+closed loop unstable at a vertex or grid point is a result (``status="not_robustly_stable"``), not an exception;
+an SDP that Clarabel cannot solve in any of the coordinates tried is ``status="solver_failed"``.
 
-Robust synthesis (:func:`synthesize`) is not convex for output feedback with an uncertain A; it uses the
-alternating ("D-K-like", coordinate-descent) scheme for fixed-order robust H∞ design: with the controller fixed,
-the quadratic-performance LMI in X (analysis); with X fixed, the same LMI is affine in the controller data
-``Θ = [[AK, BK], [CK, DK]]`` because ``A_cl = Ā + B̄ Θ C̄`` (El Ghaoui & Balakrishnan, "Synthesis of fixed-structure
-controllers via numerical optimization", *Proc. 33rd IEEE CDC* 1994; Iwasaki, "The dual iteration for fixed-order
-control", *IEEE TAC* 44(4), 1999, for the alternation and its monotonicity).  Each iterate is re-certified as
-above and the certified γ_wc never increases (an iterate that does not improve is rejected).
+Robust synthesis (:func:`synthesize`): see its docstring (multi-model minimax over a growing set of design points,
+each iterate certified; γ_wc never increases).
 """
 
 from __future__ import annotations
@@ -67,9 +80,8 @@ import scipy.linalg
 import scipy.optimize
 import scipy.spatial
 
+from . import closed_loop, hinf_norm, hinfsyn  # the package's public names (robust.py is not imported by it)
 from .errors import InputError, UnsupportedProblemError
-from .norms import hinf_norm
-from .synthesis import closed_loop, hinfsyn
 
 __all__ = [
     "AffinePlantFamily",
@@ -546,7 +558,7 @@ def _brl_bound(m: tuple, X: np.ndarray, Em: tuple | None = None, EX: np.ndarray 
     ``Em`` bounds the error of the data ``(A, B, C, D)`` (elementwise), ``EX`` that of X; the products carry the
     standard bound ``γ_n |X||A|`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., §3.5).
     """
-    A, B, C, D = m
+    A, B, C = m[0], m[1], m[2]
     n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
     cn = 1.01 * (n + 2) * _EPS
     aX, aA, aB = np.abs(X), np.abs(A), np.abs(B)
@@ -1045,7 +1057,7 @@ def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]
 
 def _io_normalisation(g: float) -> tuple[float, float]:
     """``(q, r)`` with q = 4^k ≈ g and r = 2^k = √q: B/r, C/r, D/q divide the H∞ norm by q exactly."""
-    k = int(round(math.log(max(g, 1e-300)) / math.log(4.0)))
+    k = round(math.log(max(g, 1e-300)) / math.log(4.0))
     return 4.0 ** k, 2.0 ** k
 
 
@@ -1135,8 +1147,8 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     t_grid = time.perf_counter() - t1
     lo, hi = family.bounding_box()
     cset = "polytope" if method != "pdlf" else f"bounding box {lo.tolist()} .. {hi.tolist()}"
-    common = dict(method=method, certified_set=cset, grid_worst=ev.worst, grid_worst_theta=ev.worst_theta,
-                  n_grid=int(ev.points.shape[0]), unstable_points=ev.unstable, scale=_frozen(N.scale))
+    common = {"method": method, "certified_set": cset, "grid_worst": ev.worst, "grid_worst_theta": ev.worst_theta,
+              "n_grid": int(ev.points.shape[0]), "unstable_points": ev.unstable, "scale": _frozen(N.scale)}
     if ev.unstable.shape[0]:
         return RobustCertificate(
             certified=False, status="not_robustly_stable", gamma_wc=math.inf, conservatism=math.nan, lyapunov=(),
@@ -1144,7 +1156,6 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                      "total": time.perf_counter() - t0},
             message=f"the closed loop is unstable at {ev.unstable.shape[0]} of {ev.points.shape[0]} grid points "
                     f"(first θ = {ev.unstable[0].tolist()}): not robustly stable", **common)
-    t2 = time.perf_counter()
     vert_mats = [_scale_mats(_cl_mats(family.at(v), Kss, nmeas, ncon), N.scale) for v in family.vertices]
     k = len(N.dcls)
     corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k))) if k else np.zeros((1, 0))
@@ -1207,8 +1218,6 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
             break
     gwc, cname, lyap, sstat, g_sdp, marg, coord_info = best
     lyap = tuple(_frozen(x) for x in lyap)
-    t3 = time.perf_counter()
-    del t3
     timings = {"setup": t_setup, "solve": t_solve, "check": t_check, "grid": t_grid,
                "total": time.perf_counter() - t0}
     marg = dict(marg, sdp_status=sstat, sdp_gamma=g_sdp, coordinates=cname, attempts=tuple(attempts))
