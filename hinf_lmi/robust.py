@@ -85,6 +85,7 @@ from .errors import InputError, UnsupportedProblemError
 
 __all__ = [
     "AffinePlantFamily",
+    "GridEvaluation",
     "RobustCertificate",
     "RobustDesign",
     "box_vertices",
