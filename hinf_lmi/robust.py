@@ -1091,7 +1091,7 @@ def _initial_coordinates(N: _Normalized, vert_mats: list, q: float, r: float) ->
 
 
 def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method: str = "quadratic",
-            grid: Any = None) -> RobustCertificate:
+            grid: Any = None, max_attempts: int | None = MAX_ATTEMPTS) -> RobustCertificate:
     """Guaranteed bound on the closed-loop H∞ norm of ``F_l(P(θ), K)`` over the family, and robust stability.
 
     Parameters
@@ -1108,6 +1108,9 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     grid : int or array_like, optional
         Grid for the lower bound: a lattice level (int) or θ points of shape (N, k) (the vertices are always
         added; points outside the polytope are dropped).  Default: lattice level :data:`DEFAULT_GRID_LEVEL`.
+    max_attempts : int or None
+        Once a certificate is found, at most this many LMI coordinate systems are tried (None: all of them, as long
+        as the bound is not within :data:`ACCEPT_CONSERVATISM` of the grid worst case).
 
     Returns
     -------
@@ -1215,7 +1218,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
         sdp_q = g_sdp * q if np.isfinite(g_sdp) else math.inf
         if gwc_try <= ACCEPT_CONSERVATISM * ev.worst or (sstat == "optimal" and gwc_try <= sdp_q * ACCEPT_CONSERVATISM):
             break
-        if np.isfinite(best[0]) and len(attempts) >= MAX_ATTEMPTS:
+        if max_attempts is not None and np.isfinite(best[0]) and len(attempts) >= max_attempts:
             break
     gwc, cname, lyap, sstat, g_sdp, marg, coord_info = best
     lyap = tuple(_frozen(x) for x in lyap)
@@ -1317,7 +1320,7 @@ def certify_union(K: Any, pieces: Sequence[AffinePlantFamily], nmeas: int, ncon:
         raise InputError("pieces must be a sequence of AffinePlantFamily") from None
     if not pcs or not all(isinstance(pc, AffinePlantFamily) for pc in pcs):
         raise InputError("pieces must be a non-empty sequence of AffinePlantFamily")
-    certs = [certify(K, pc, nmeas, ncon, method=method, grid=grid) for pc in pcs]
+    certs = [certify(K, pc, nmeas, ncon, method=method, grid=grid, max_attempts=None) for pc in pcs]
     bad = [c for c in certs if not c.certified]
     worst_grid = max(certs, key=lambda c: c.grid_worst)
     unstable = np.vstack([c.unstable_points for c in certs]) if certs else np.zeros((0, pcs[0].nparams))

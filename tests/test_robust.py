@@ -84,6 +84,17 @@ def test_linearization_is_affine_in_theta(params: EHSSParams, force: float) -> N
         assert np.all(np.asarray(coef.B) == 0) and np.all(np.asarray(coef.C) == 0)
 
 
+def test_generalized_plant_is_affine_in_theta(ehss: EHSSFamily) -> None:
+    """With fixed weights the mixed-sensitivity generalized plant of linearize() is affine in θ as well."""
+    (b0, b1), (c0, c1) = BOX
+    rng = np.random.default_rng(2)
+    for _ in range(25):
+        b, c = rng.uniform(b0, b1), rng.uniform(c0, c1)
+        P = ehss.generalized(b, c)
+        for M, ref in zip(ehss.family.matrices(EHSSFamily.theta(b, c)), (P.A, P.B, P.C, P.D)):
+            assert _rel(M, np.asarray(ref)) <= AFFINE_RTOL
+
+
 def test_box_image_is_the_corner_quadrilateral(ehss: EHSSFamily) -> None:
     """Box points map into the convex hull of the 4 corner images, and points of that hull have preimages in the box."""
     (b0, b1), (c0, c1) = BOX
