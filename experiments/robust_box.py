@@ -314,7 +314,7 @@ class RobustStudy:
     robust_grid_worst : float
         The robust controller's worst case over the grid_n × grid_n grid.
     robust_refined : hinf_lmi.robust.RobustCertificate
-        Its piecewise certificate on (pieces_n + 1)² sub-boxes (finer than the synthesis used).
+        Its piecewise certificate on refine_n × refine_n sub-boxes (finer than the synthesis used).
     grid : dict
         ``beta``, ``ctm`` axes and per-controller maps ``gamma``, ``pm_deg``, ``S0`` (arrays of shape (nβ, nC)).
     timings : dict
@@ -351,8 +351,8 @@ def _loop_maps(ef: EHSSFamily, K: control.StateSpace, bv: np.ndarray, cv: np.nda
 
 
 def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *, grid_n: int = 50,
-                     map_n: int = 15, lb_n: int = 5, pieces_n: int = 2, iterations: int = 4, maxfev: int = 1000,
-                     params: EHSSParams | None = None) -> RobustStudy:
+                     map_n: int = 15, lb_n: int = 5, pieces_n: int = 2, refine_n: int = 4, iterations: int = 2,
+                     maxfev: int = 1500, params: EHSSParams | None = None) -> RobustStudy:
     """Certify the nominal tuned design over the box, compare with per-corner designs, synthesise a robust one.
 
     Parameters
@@ -368,6 +368,8 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
         LB = max of the per-point Riccati optimum over an lb_n × lb_n grid (corners included).
     pieces_n : int
         The robust synthesis certifies on pieces_n × pieces_n sub-boxes (:func:`box_pieces`).
+    refine_n : int
+        The final robust controller is also certified on refine_n × refine_n sub-boxes (tighter, slower).
     iterations, maxfev : int
         Robust-synthesis rounds and evaluations per round (:func:`hinf_lmi.robust.synthesize`).
     params : EHSSParams, optional
@@ -410,13 +412,13 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     t = time.perf_counter()
     _, _, lbpts = box_grid(ef, lb_n)
     rd = synthesize(fam, 1, 1, K0=wd.K, iterations=iterations, pieces=pcs, maxfev=maxfev, grid=3,
-                    lb_grid=lbpts, final_methods=("quadratic", "polytopic"))
+                    lb_grid=lbpts, final_methods=("quadratic", "pdlf", "polytopic"))
     timings["robust_synthesis"] = time.perf_counter() - t
     t = time.perf_counter()
     rgrid = grid_worst_case(rd.K, fam, 1, 1, gpts)
     timings["robust_grid"] = time.perf_counter() - t
     t = time.perf_counter()
-    refined = certify_union(rd.K, box_pieces(ef, pieces_n + 1), 1, 1, method="polytopic", grid=3)
+    refined = certify_union(rd.K, box_pieces(ef, refine_n), 1, 1, method="polytopic", grid=3)
     timings["robust_refined_certificate"] = time.perf_counter() - t
     t = time.perf_counter()
     bv, cv, _ = box_grid(ef, map_n)

@@ -1489,6 +1489,10 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
         raise InputError(f"rtol must be >= 0, got {rtol!r}")
     if method not in METHODS:
         raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
+    if any(m not in METHODS for m in final_methods):
+        raise InputError(f"final_methods = {final_methods!r}; choose among {', '.join(METHODS)}")
+    if pieces is None and not final_methods:
+        raise InputError("final_methods is empty and no pieces are given: the final controller would not be certified")
     base, _ = family._data
     K = _check_controller(K0, base, nmeas, ncon)
 
@@ -1527,8 +1531,6 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     t_iter = time.perf_counter() - t_it
     Kf = _as_ss(best_K)
     t_c = time.perf_counter()
-    if any(m not in METHODS for m in final_methods):
-        raise InputError(f"final_methods = {final_methods!r}; choose among {', '.join(METHODS)}")
     finals = {m: certify(Kf, family, nmeas, ncon, method=m, grid=grid) for m in final_methods}
     if pieces is not None:
         finals[f"{method}_union"] = best_cert

@@ -53,8 +53,9 @@ def _median(fn, repeats: int):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--iterations", type=int, default=3)
-    ap.add_argument("--maxfev", type=int, default=800)
+    ap.add_argument("--iterations", type=int, default=2)
+    ap.add_argument("--maxfev", type=int, default=1500)
+    ap.add_argument("--refine", type=int, default=4, help="n of the n x n sub-boxes of the final certificate")
     ap.add_argument("--grid", type=int, default=50)
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
@@ -93,10 +94,12 @@ def main() -> int:
     flag = "ok" if t_syn <= TARGETS["synthesis"] else "OVER TARGET"
     print(f"\nsynthesize {t_syn:7.2f} s (target {TARGETS['synthesis']:.0f} s, {flag}); history {rd.history}")
     rgrid = grid_worst_case(rd.K, fam, 1, 1, pts)
-    u3 = certify_union(rd.K, box_pieces(ef, 3), 1, 1, method="polytopic", grid=3)
+    t0 = time.perf_counter()
+    u3 = certify_union(rd.K, box_pieces(ef, args.refine), 1, 1, method="polytopic", grid=3)
+    t_ref = time.perf_counter() - t0
     gwc = min(rd.gamma_wc, u3.gamma_wc)
-    print(f"robust: γ_wc (2x2 pieces) = {rd.gamma_wc:.6g}, (3x3 pieces) = {u3.gamma_wc:.6g}, "
-          f"grid worst = {rgrid.worst:.6g}, LB = {rd.lower_bound:.6g}")
+    print(f"robust: γ_wc (2x2 pieces) = {rd.gamma_wc:.6g}, ({args.refine}x{args.refine} pieces, {t_ref:.1f} s) = "
+          f"{u3.gamma_wc:.6g}, grid worst = {rgrid.worst:.6g}, LB = {rd.lower_bound:.6g}")
     print(f"  γ_wc / LB = {gwc / rd.lower_bound:.4f} (requirement <= 1.25, aim 1.1); "
           f"γ_wc / grid worst = {gwc / rgrid.worst:.4f}")
     nq = certify(nominal.K, fam, 1, 1, method="polytopic", grid=verts_only)
