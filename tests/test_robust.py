@@ -303,3 +303,18 @@ def test_lattice_contains_vertices() -> None:
     assert len(pts) == 15
     for vert in v:
         assert np.any(np.all(np.isclose(pts, vert), axis=1))
+
+
+def test_write_robust_report_rejects_other_objects(tmp_path) -> None:
+    from experiments.robust_box import write_robust_report
+
+    with pytest.raises(InputError, match="RobustStudy"):
+        write_robust_report({"gamma": 1.0}, tmp_path)
+
+
+def test_synthesis_argument_checks(ehss: EHSSFamily) -> None:
+    K0 = control.ss([], [], [], [[0.0]])
+    for kwargs in ({"iterations": -1}, {"maxfev": 0}, {"method": "sos"}, {"final_methods": ()},
+                   {"final_methods": ("sos",)}):
+        with pytest.raises(InputError):
+            synthesize(ehss.family, 1, 1, K0=K0, **kwargs)
