@@ -81,12 +81,12 @@ from .errors import (
     UnsupportedProblemError,
 )
 from .loops import margins
+from .lower_bound import gamma_lower_bound
 from .pipeline import continuous_hinfsyn
 from .plant import GeneralizedPlant
+from .tolerances import GAMMA_GAP_MAX, GAMMA_VERIFY_RTOL
 from .verify import HinfDesign, closed_loop
 
-#: Relative slack between the achieved norm and γ_b (the same acceptance bound as the continuous routes).
-GAMMA_VERIFY_RTOL = 1e-6
 #: Relative width at which the γ bisection on SB10DD feasibility stops (γ_opt is its verified upper end).
 BISECTION_RTOL = 1e-7
 #: The bisection starts from [est·(1 − w), est·(1 + w)] around the Cayley/SB10AD estimate, w = BRACKET_RTOL,
@@ -813,6 +813,22 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         diag["verification"] = f"achieved γ = {g:.10g} exceeds the design bound {bound:.10g}"
     else:
         status = "ok"
+    # the lower bound on γ_opt of the bilinear-mapped continuous plant (the H∞ norm, hence γ_opt, is invariant
+    # under z = (1 + s)/(1 − s) and under the frequency scaling s → s·dt/2 that makes the map Tustin's: the mapped
+    # plant is then close to the continuous plant the discrete one samples, and as well scaled)
+    t_lb = time.perf_counter()
+    Pc = bilinear_to_continuous(P)
+    a = 2.0 / dt
+    Pc = ct.ss(np.asarray(Pc.A) * a, np.asarray(Pc.B) * np.sqrt(a), np.asarray(Pc.C) * np.sqrt(a), Pc.D)
+    lower = gamma_lower_bound(Pc, nmeas, ncon, float(gamma_opt))
+    gap = (float(gamma_opt) - lower.gamma_lower) / float(gamma_opt)
+    diag["gamma_lower_method"] = lower.method
+    if status == "ok" and not gap <= GAMMA_GAP_MAX:
+        status = "gamma_gap"
+        diag["verification"] = (f"γ_opt = {gamma_opt:.10g} is not proved near the optimum: the lower bound "
+                                f"{lower.gamma_lower:.10g} ({lower.method}) leaves a relative gap {gap:.3g} > "
+                                f"{GAMMA_GAP_MAX:g}")
+    timings["lower_bound"] = time.perf_counter() - t_lb
     poles = np.linalg.eigvals(K.A) if K.nstates else np.zeros(0)
     fastest = float(np.max(np.abs(np.log(poles + 0j)))) / dt if poles.size and np.all(poles != 0) else 0.0
     diag["closed_loop_spectral_radius"] = spectral_radius(cl.A)
@@ -821,7 +837,8 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     timings["total"] = time.perf_counter() - t0
     return HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=float(g), closed_loop=cl, method=method,
                                status=status, timings=timings, diagnostics=diag, gamma_b=float(gb), stable=stable,
-                               controller_order=K.nstates, max_controller_pole=fastest, omega_max=np.pi / dt)
+                               controller_order=K.nstates, max_controller_pole=fastest, omega_max=np.pi / dt,
+                               gamma_lower=float(lower.gamma_lower), gamma_gap=float(gap))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -994,4 +1011,5 @@ def mixsyn_discrete(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: 
     return HinfDesign(K=d.K, gamma_opt=d.gamma_opt, gamma=d.gamma, closed_loop=d.closed_loop,
                                method=d.method, status=d.status, timings=timings, diagnostics=d.diagnostics,
                                gamma_b=d.gamma_b, stable=d.stable, controller_order=d.controller_order,
-                               max_controller_pole=d.max_controller_pole, omega_max=d.omega_max)
+                               max_controller_pole=d.max_controller_pole, omega_max=d.omega_max,
+                               gamma_lower=d.gamma_lower, gamma_gap=d.gamma_gap)

@@ -19,12 +19,12 @@ import numpy as np
 
 from .assumptions import check_assumptions
 from .errors import DiscreteTimeError, InfeasibleError, InputError, SolverError
+from .lower_bound import gamma_lower_bound
 from .methods import get_method, method_names
 from .methods.base import Problem, Solution
 from .multiobjective import hinfsyn_region
 from .plant import GeneralizedPlant, split_plant
 from .regions import PoleRegion
-from .lower_bound import gamma_lower_bound
 from .tolerances import GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
 from .verify import HinfDesign, Verification, verify_controller
 
@@ -199,14 +199,20 @@ def region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_au
     md = hinfsyn_region(gp.P, gp.nmeas, gp.ncon, region, backoff=backoff)
     ver = verify_controller(gp.P, gp.nmeas, gp.ncon, md.K, md.gamma_bound, gp.omega_max)
     status = md.status if md.status != "ok" else ver.status
+    # a lower bound of the unconstrained optimum bounds the region-constrained one too; the gap then also measures
+    # what the region costs, so it does not decide the status
+    lower = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, float(md.gamma_opt), frequencies=(ver.peak_frequency,))
     diag = {**check, **md.diagnostics, **ver.diagnostics(), "region": region.describe(),
-            "poles_in_region": bool(md.poles_in_region), "path": f"pole region ({md.diagnostics.get('form')})"}
+            "poles_in_region": bool(md.poles_in_region), "path": f"pole region ({md.diagnostics.get('form')})",
+            "gamma_lower_method": lower.method}
     timings = {**md.timings, "setup": t_aug + md.timings.get("setup", 0.0),
                "total": t_aug + time.perf_counter() - t0}
     return HinfDesign(K=md.K, gamma_opt=float(md.gamma_opt), gamma=float(md.gamma), closed_loop=md.closed_loop,
                       method="lmi", status=status, timings=timings, diagnostics=diag, gamma_b=float(md.gamma_bound),
                       stable=bool(md.stable), controller_order=md.K.nstates,
-                      max_controller_pole=ver.max_controller_pole, omega_max=float(gp.omega_max))
+                      max_controller_pole=ver.max_controller_pole, omega_max=float(gp.omega_max),
+                      gamma_lower=float(lower.gamma_lower),
+                      gamma_gap=float((md.gamma_opt - lower.gamma_lower) / md.gamma_opt))
 
 
 def _verify(P: Any, nmeas: int, ncon: int, sol: Solution, omega_max: float,

@@ -19,8 +19,8 @@ import control as ct
 import numpy as np
 
 from ._linalg import block
-from .errors import InputError
 from .certificate import certify_hurwitz
+from .errors import InputError
 from .norms import stability_and_norm_result
 from .plant import split_plant
 from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND

@@ -11,9 +11,9 @@ import dataclasses
 import control
 import numpy as np
 import pytest
+from experiments.ehss import EHSSParams, linearize, operating_point
 
 import hinf_lmi
-from experiments.ehss import EHSSParams, linearize, operating_point
 from experiments.robust_box import EHSSFamily, box_grid, box_pieces, ehss_family
 from hinf_lmi.errors import InputError, UnsupportedProblemError
 from hinf_lmi.robust import (

@@ -33,8 +33,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-import hinf_lmi
 from experiments.ehss import linearize, operating_point
+
+import hinf_lmi
 from experiments.robust_box import box_grid, box_pieces, ehss_family
 from hinf_lmi.robust import certify, certify_union, grid_worst_case, synthesize
 

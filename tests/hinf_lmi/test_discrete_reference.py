@@ -38,6 +38,11 @@ def grid_gamma(cl) -> float:
     return float(max(np.linalg.svd(fr[:, :, k], compute_uv=False)[0] for k in range(th.size)))
 
 
+#: Verified designs: stable, achieved norm within the bound; "gamma_gap" adds that the lower bound on the
+#: bilinear-mapped plant did not prove γ_opt within 1e-4 (the two routes' agreement is then the evidence).
+VERIFIED = ("ok", "gamma_gap")
+
+
 def test_reference_problems_at_1khz(reference_problems):
     agreeing, rows = 0, []
     for p in reference_problems:
@@ -49,13 +54,13 @@ def test_reference_problems_at_1khz(reference_problems):
                 res[method] = (None, type(exc).__name__)
                 continue
             res[method] = (d, d.status)
-            if d.status == "ok":
+            if d.status in VERIFIED:
                 assert np.all(np.abs(np.linalg.eigvals(d.closed_loop.A)) < 1)
                 assert grid_gamma(d.closed_loop) <= d.gamma_b * (1 + 1e-6)
             else:
                 assert d.diagnostics.get("verification")
         (r, rs), (m, ms) = res["riccati"], res["lmi"]
-        if rs == ms == "ok" and abs(r.gamma_opt - m.gamma_opt) <= AGREE_RTOL * m.gamma_opt:
+        if rs in VERIFIED and ms in VERIFIED and abs(r.gamma_opt - m.gamma_opt) <= AGREE_RTOL * m.gamma_opt:
             agreeing += 1
         rows.append(f"{p['name']}: riccati {rs} {r.gamma_opt if r else float('nan'):.6g}, "
                     f"lmi {ms} {m.gamma_opt if m else float('nan'):.6g}")
