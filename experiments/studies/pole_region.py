@@ -106,7 +106,7 @@ class PoleRegionConfig:
     radius_fraction: float = 1.0
     damping: float = 0.7
     damping_series: tuple[float, ...] = (0.5, 0.7, 0.8, 0.9, 0.95)
-    w3_pole_fraction: float = 0.8
+    w3_pole_fraction: float = 0.6
     backoff: float = 1.01
     points: int = 12
     gamma_factor_min: float = 2.0
@@ -566,12 +566,20 @@ def _region_dict(r: PoleRegion | None) -> dict | None:
             "damping": json_number(r.damping), "description": r.describe()}
 
 
-def _design_dict(d: DesignCase) -> dict[str, Any]:
+def _tustin(s: complex, fs: float) -> complex:
+    """The bilinear (Tustin) image ``z = (1 + s T/2)/(1 − s T/2)`` of a pole ``s`` at the sample rate ``fs``."""
+    h = s / (2.0 * fs)
+    return complex((1 + h) / (1 - h))
+
+
+def _design_dict(d: DesignCase, fs: float) -> dict[str, Any]:
     p = d.fastest_controller_pole
+    z = _tustin(p, fs)
     out = {"label": CASE_LABELS.get(d.name, d.name), "region": _region_dict(d.region), "status": d.status,
            "gamma_opt": d.gamma_opt, "gamma_bound": d.gamma_bound, "gamma": d.gamma,
            "poles_in_region": d.poles_in_region,
            "fastest_controller_pole": {"re": p.real, "im": p.imag, "abs": abs(p)},
+           "fastest_controller_pole_tustin_z": {"re": z.real, "im": z.imag},
            "controller_order": None if d.K is None else int(d.K.nstates), "error": d.error}
     if d.K is not None:
         out["closed_loop_poles"] = [[float(z.real), float(z.imag)] for z in np.sort_complex(d.closed_loop_poles)]
@@ -596,8 +604,8 @@ def _study_dict(r: PoleRegionStudy) -> dict[str, Any]:
         "radius_rad_s": cfg.radius,
         "w3_pole_tuned_rad_s": r.tuned_w3_pole,
         "w3_pole_retuned_rad_s": r.retuned_w3_pole,
-        "designs": {k: _design_dict(v) for k, v in r.designs.items()},
-        "tightening": [dict(_design_dict(d), damping=d.region.damping) for d in r.tightening],
+        "designs": {k: _design_dict(v, cfg.sample_rate_hz) for k, v in r.designs.items()},
+        "tightening": [dict(_design_dict(d, cfg.sample_rate_hz), damping=d.region.damping) for d in r.tightening],
         "pareto": {
             "gamma_min_mixed": r.gamma_min_mixed,
             "noise_intensity_N2s": cfg.noise_intensity,
@@ -634,20 +642,24 @@ def render_summary(result: PoleRegionStudy) -> str:
              f"({d['designs']['tuned_region']['error'] or 'designed'}).  The re-tuned W3 keeps the DC gain and "
              f"crossover of the tuned W3 and has its pole at −{d['w3_pole_retuned_rad_s']:.0f} rad/s "
              f"({cfg.w3_pole_fraction:g} × radius).")
-    L += ["", "| design | status | γ_opt | γ achieved | poles in region | fastest controller pole [rad/s] |",
-          "|---|---|---|---|---|---|"]
+    L += ["", f"| design | status | γ_opt | γ achieved | poles in region | fastest controller pole [rad/s] | "
+          f"its Tustin image at {cfg.sample_rate_hz:g} Hz |", "|---|---|---|---|---|---|---|"]
     for v in d["designs"].values():
-        p = v["fastest_controller_pole"]
-        pole = "–" if p["abs"] is None else f"{p['re']:.5g}{p['im']:+.4g}j (|s| = {p['abs']:.5g})"
+        p, z = v["fastest_controller_pole"], v["fastest_controller_pole_tustin_z"]
+        pole = "–" if p["abs"] is None else f"{p['re']:.5g}{p['im']:+.4g}j"
+        zz = "–" if z["re"] is None else f"z = {z['re']:.3g}{z['im']:+.3g}j"
         inr = {None: "–", True: "yes", False: "no"}[v["poles_in_region"]]
         L.append(f"| {v['label']} | {v['status']} | {_fmt(v['gamma_opt'], '.6g')} | {_fmt(v['gamma'], '.6g')} | "
-                 f"{inr} | {pole} |")
+                 f"{inr} | {pole} | {zz} |")
     dr, dn = d["designs"]["retuned_region"], d["designs"]["retuned"]
     L += ["", f"With the re-tuned W3 the region costs {100 * (dr['gamma_opt'] / dn['gamma_opt'] - 1):.4f} % in "
-          f"γ_opt ({dn['gamma_opt']:.6g} → {dr['gamma_opt']:.6g}) and moves the controller's fastest pole from "
-          f"|s| = {dn['fastest_controller_pole']['abs']:.5g} to {dr['fastest_controller_pole']['abs']:.5g} rad/s.",
+          f"γ_opt ({dn['gamma_opt']:.6g} → {dr['gamma_opt']:.6g}); the controller's fastest pole has modulus "
+          f"{dn['fastest_controller_pole']['abs']:.5g} rad/s without and {dr['fastest_controller_pole']['abs']:.5g} "
+          f"rad/s with the region (tuned weights: {d['designs']['tuned']['fastest_controller_pole']['abs']:.5g} "
+          "rad/s, beyond the Nyquist frequency).",
           "", "Tightening the damping bound at the same radius (re-tuned W3):", "",
-          "| min damping | status | γ_opt | γ achieved | fastest controller pole |s| |", "|---|---|---|---|---|"]
+          "| min damping | status | γ_opt | γ achieved | fastest controller pole, modulus [rad/s] |",
+          "|---|---|---|---|---|"]
     for t in d["tightening"]:
         L.append(f"| {t['damping']:g} | {t['status']} | {_fmt(t['gamma_opt'], '.6g')} | {_fmt(t['gamma'], '.6g')} | "
                  f"{_fmt(t['fastest_controller_pole']['abs'], '.5g')} |")
@@ -655,7 +667,7 @@ def render_summary(result: PoleRegionStudy) -> str:
         L += ["", "Nonlinear model (paper-calibrated), 1000 N references as in the reproduction (Fig. 10 step, "
               "Fig. 12 sine); `step_sampled`: the Fig. 10 step with the controller run at "
               f"{cfg.sample_rate_hz:g} Hz (Tustin, zero-order hold):", "",
-              "| scenario | design | RMS error [N] | IAE [N·s] | overshoot [%] | settling [s] | peak |u| |",
+              "| scenario | design | RMS error [N] | IAE [N·s] | overshoot [%] | settling [s] | peak abs(u) |",
               "|---|---|---|---|---|---|---|"]
         for key, row in d["simulations"].items():
             for c, m in row.items():

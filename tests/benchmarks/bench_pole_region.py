@@ -20,7 +20,7 @@ import time
 
 import hinf_lmi
 from experiments.models.paper import paper_plant_tf, paper_weights, tuned_weights
-from experiments.studies.pole_region import retuned_w3
+from experiments.studies.pole_region import PoleRegionConfig, retuned_w3
 from hinf_lmi import PoleRegion
 
 REPEATS = 15
@@ -43,8 +43,9 @@ def median_ms(f, repeats: int = REPEATS) -> float:
 def main() -> None:
     G = paper_plant_tf()
     pw, tw = paper_weights(), tuned_weights()
+    w3 = retuned_w3(PoleRegionConfig().w3_pole_fraction * REGION.radius)
     problems = {"paper (published weights)": (pw["W1"], pw["W2"], pw["W3"]),
-                "study (re-tuned W3)": (tw["W1"], tw["W2"], retuned_w3(0.8 * REGION.radius))}
+                "study (re-tuned W3)": (tw["W1"], tw["W2"], w3)}
     for name, (W1, W2, W3) in problems.items():
         plain = hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
         reg = hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi", region=REGION)

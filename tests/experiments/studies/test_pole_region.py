@@ -99,13 +99,18 @@ def test_region_costs_gamma(study):
 
 def test_tuned_w3_incompatible_with_the_region(study):
     """The tuned W3 pole lies outside |s| < π·1000: infeasible, with the pole named; the re-tuned W3's pole sits
-    at 0.8·radius and its controller's fastest pole is inside the disk (the tuned one's is not)."""
+    at w3_pole_fraction·radius and its controller's fastest pole is inside the disk (the tuned one's is not)."""
     tr = study.designs["tuned_region"]
     assert tr.status == "infeasible" and "W3's pole -6418.9" in tr.error
     assert study.tuned_w3_pole > study.region.radius
-    assert math.isclose(study.retuned_w3_pole, 0.8 * math.pi * 1000, rel_tol=1e-9)
+    assert math.isclose(study.retuned_w3_pole, study.config.w3_pole_fraction * math.pi * 1000, rel_tol=1e-9)
     assert abs(study.designs["tuned"].fastest_controller_pole) > study.region.radius
     assert abs(study.designs["retuned_region"].fastest_controller_pole) < study.region.radius
+    # below 2·fs, the Tustin image of the fastest controller pole stays on the positive real z-axis
+    z = study.to_dict()["designs"]["retuned_region"]["fastest_controller_pole_tustin_z"]
+    assert 0.0 < z["re"] < 1.0 and z["im"] == 0.0
+    s = study.designs["retuned_region"].fastest_controller_pole
+    assert math.isclose(z["re"], ((1 + s / 2000) / (1 - s / 2000)).real, rel_tol=1e-12)
 
 
 def test_retuned_w3_keeps_dc_and_crossover():
