@@ -88,7 +88,8 @@ def main() -> None:
             for m, r in rows.items():
                 per_order[n][m].append(r)
                 g = r.get("gamma_opt", float("nan"))
-                print(f"{n:>3} {seed:>4} {m:>8} {r['status']:>22} {g:>12.6g} {r.get('gamma_lower', float('nan')):>12.6g} "
+                lo = r.get("gamma_lower", float("nan"))
+                print(f"{n:>3} {seed:>4} {m:>8} {r['status']:>22} {g:>12.6g} {lo:>12.6g} "
                       f"{r.get('gap', float('nan')):>9.2e} {r.get('gamma', float('nan')):>12.6g} "
                       f"{str(r.get('certificate')):>12} {r['time']:>8.2f}", flush=True)
             if all("gamma_opt" in r for r in rows.values()):
