@@ -62,6 +62,7 @@ import numpy as np
 import scipy.linalg
 
 from .errors import InputError, RankConditionError
+from .methods.lmi.scaling import lqr_coordinates
 
 __all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions"]
 
@@ -194,6 +195,15 @@ def _hamiltonian(A, B, C1, D1, nw: int, g: float) -> tuple[np.ndarray, np.ndarra
 
 
 def _riccati(AR, QR, GR) -> dict:
+    """:func:`_riccati_decided`, with LAPACK's refusal to order a Schur form (eigenvalues too close to the axis to
+    be separated in floating point) taken as an undecided test."""
+    try:
+        return _riccati_decided(AR, QR, GR)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        return {"verdict": "undecided", "reason": f"Schur ordering failed ({exc})"}
+
+
+def _riccati_decided(AR, QR, GR) -> dict:
     """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``)."""
     n = AR.shape[0]
     if n == 0:
@@ -490,6 +500,19 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
             np.isfinite(gamma_opt) and gamma_opt > 0):
         raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
     g0 = float(gamma_opt)
+    Pq = _preconditioned(P, nmeas, ncon)
+    if Pq is not P:
+        first = _lower_bound(Pq, nmeas, ncon, g0, frequency, frequencies, t0)
+        if first.gamma_lower >= g0 * (1 - FAST_GAP):
+            return first
+        second = _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+        return first if first.gamma_lower >= second.gamma_lower else second
+    return _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+
+
+def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
+                 t0: float) -> LowerBound:
+    """:func:`gamma_lower_bound` in the coordinates of ``P``."""
     try:
         data = _normalise(*_split(P, nmeas, ncon))
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
@@ -525,6 +548,20 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
                                else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
                                "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
                                "tests": tests, "time": time.perf_counter() - t0})
+
+
+def _preconditioned(P: Any, nmeas: int, ncon: int) -> Any:
+    """``P`` in state coordinates where the H2 (LQR) cost-to-go matrix is the identity (γ_opt is invariant under a
+    state similarity): on stiff plants (poles over six decades) the Hamiltonians' stable invariant subspaces are
+    then well conditioned enough for the Riccati conditions to be decided.  ``P`` itself when the coordinates do
+    not exist (singular D12, no stabilising LQR solution)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = _split(P, nmeas, ncon)
+    s = np.linalg.svd(D12, compute_uv=False)
+    if not A.shape[0] or not s.size or s[-1] <= RANK_RTOL * max(1.0, s[0]):
+        return P
+    T = lqr_coordinates(A, B2, C1, D12)
+    Ti = np.linalg.inv(T)
+    return ct.ss(Ti @ np.asarray(P.A) @ T, Ti @ np.asarray(P.B), np.asarray(P.C) @ T, np.asarray(P.D))
 
 
 def _riccati_bound(data: tuple, g0: float, fb: float) -> tuple[float, dict, list, bool]:

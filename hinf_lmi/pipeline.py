@@ -11,6 +11,7 @@ controller at γ_b; undo the loop shift; verify the controller on the original p
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -193,8 +194,21 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
 
 def region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_aug: float) -> HinfDesign:
     """A mixed-sensitivity design with a pole region, as a :class:`HinfDesign` (the region design's own
-    verification — stability, achieved norm ≤ bound, poles in the region — plus the fast-pole rule)."""
+    verification — stability, achieved norm ≤ bound, poles in the region — plus the fast-pole rule).
+
+    The unconstrained LMI design comes first: when it is "ok" and its closed-loop poles pass the region's
+    membership test, it is also optimal for the region-constrained problem (whose optimum is never below the
+    unconstrained one) and is returned as is, with ``diagnostics["path"]`` saying that the region is inactive.
+    Otherwise the region-constrained LMIs are solved (:func:`hinf_lmi.multiobjective.hinfsyn_region`).
+    """
     t0 = time.perf_counter()
+    plain = continuous_hinfsyn(gp.P, gp.nmeas, gp.ncon, method="lmi", backoff=backoff, omega_max=gp.omega_max,
+                               extra_setup=t_aug)
+    if plain.status == "ok" and region.contains(np.linalg.eigvals(np.asarray(plain.closed_loop.A))):
+        diag = {**plain.diagnostics, "region": region.describe(), "poles_in_region": True,
+                "path": f"pole region inactive (the unconstrained design's poles are inside); "
+                        f"{plain.diagnostics.get('path')}"}
+        return dataclasses.replace(plain, diagnostics=diag)
     check = check_assumptions(gp.P, gp.nmeas, gp.ncon)
     md = hinfsyn_region(gp.P, gp.nmeas, gp.ncon, region, backoff=backoff)
     ver = verify_controller(gp.P, gp.nmeas, gp.ncon, md.K, md.gamma_bound, gp.omega_max)
