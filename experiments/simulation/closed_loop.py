@@ -8,7 +8,10 @@ Sec. 5.3 disturbances) are defined in :mod:`experiments.simulation.signals`; the
 * an optional valve-input saturation (the plant input is :math:`\\mathrm{sat}(u) + d`);
 * an optional digital controller (``sample_time``): the controller is discretized (Tustin by
   default, or ZOH; :func:`control.sample_system`), samples :math:`e = r - F` at :math:`kT_s` and
-  holds :math:`u` (zero-order hold) in between, as a real implementation would.
+  holds :math:`u` (zero-order hold) in between, as a real implementation would; optionally the force
+  sample passes an ADC of ``adc_bits`` bits on ``adc_range`` (mid-tread quantiser, clamped to the range) and
+  the command is applied ``delay_samples`` whole samples after it was computed (computation delay); the
+  saturation then acts as the DAC / valve-driver range on the held command.
 
 Integration: a compiled Radau IIA (order 5) integrator (:mod:`experiments.simulation.kernels`) with the
 analytic Jacobian of the closed loop, restarting exactly at every discontinuity and controller
@@ -43,6 +46,8 @@ from experiments.simulation.layout import (
     AUX_LEN,
     AUX_R,
     AUX_U,
+    DIO_ADC_HIGH,
+    DIO_ADC_LOW,
     FST_LEN,
     MODE_LINEAR,
     MODE_NONLINEAR,
@@ -51,6 +56,7 @@ from experiments.simulation.layout import (
     SAT_HIGH,
     SAT_LOW,
     SAT_ON,
+    SMP_LEN,
     ST_FLOW_CLAMPED,
     ST_INPUT_SATURATED,
     ST_JAC,
@@ -65,6 +71,7 @@ from experiments.simulation.layout import (
     STATUS_PRESSURE,
     STATUS_STEP_TOO_SMALL,
     STATUS_TOO_MANY_STEPS,
+    digital_io_vector,
     disturbance_vector,
     saturation_vector,
 )
@@ -239,6 +246,10 @@ class SimulationResult:
         Wall time of the integration alone (setup excluded) [s].
     method : str
         Integrator used.
+    samples : numpy.ndarray or None
+        Digital controller: one row ``[t_k, e_k, u_k computed, u_k applied]`` per sample
+        (:data:`experiments.simulation.layout.SMP_T` ...; ``e_k`` is the controller input after the ADC,
+        the applied command is before the saturation); ``None`` for a continuous controller.
     """
 
     t: np.ndarray
@@ -266,6 +277,7 @@ class SimulationResult:
     sim_time_s: float
     method: str = "radau5-numba"
     settings: dict = field(default_factory=dict, compare=False)
+    samples: np.ndarray | None = field(default=None, compare=False)
 
     @property
     def any_flow_saturation(self) -> bool:
@@ -593,6 +605,44 @@ def _saturation_vector(saturation: Any) -> np.ndarray:
     return saturation_vector(lo, hi)
 
 
+#: Largest ADC resolution accepted (bits); beyond it double precision no longer resolves the LSB.
+MAX_ADC_BITS = 32
+#: Largest computation delay accepted, in samples.
+MAX_DELAY_SAMPLES = 1000
+
+
+def _digital_io(sample_time: float | None, adc_bits: Any, adc_range: Any, delay_samples: Any) -> np.ndarray:
+    """The checked ``DIO_*`` vector of :func:`simulate`'s ADC and computation-delay arguments."""
+    if not (_real_number(delay_samples) and int(delay_samples) == delay_samples
+            and 0 <= delay_samples <= MAX_DELAY_SAMPLES):
+        raise InputError(f"delay_samples = {delay_samples!r} must be a whole number of samples in "
+                         f"0..{MAX_DELAY_SAMPLES}")
+    if adc_bits is None:
+        if adc_range is not None:
+            raise InputError("adc_range is given without adc_bits: give the ADC's resolution too")
+        lo = hi = 0.0
+    else:
+        if isinstance(adc_bits, (bool, np.bool_)) or not isinstance(adc_bits, (int, np.integer)) or not (
+                1 <= adc_bits <= MAX_ADC_BITS):
+            raise InputError(f"adc_bits = {adc_bits!r} must be an integer in 1..{MAX_ADC_BITS} (the ADC's "
+                             "resolution in bits)")
+        if adc_range is None:
+            raise InputError("adc_bits needs adc_range: the force sensor's range [N], R for ±R or (low, high)")
+        if _real_number(adc_range):
+            lo, hi = -float(adc_range), float(adc_range)
+        else:
+            try:
+                lo, hi = (float(v) for v in adc_range)
+            except (TypeError, ValueError):
+                raise InputError(f"adc_range must be a positive number R (±R) or a (low, high) pair, got "
+                                 f"{adc_range!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"adc_range = {adc_range!r} needs finite low < high (a positive R for ±R)")
+    if sample_time is None and (adc_bits is not None or delay_samples):
+        raise InputError("adc_bits and delay_samples need a digital controller: give sample_time")
+    return digital_io_vector(None if adc_bits is None else int(adc_bits), lo, hi, int(delay_samples))
+
+
 def as_reference(reference: Any) -> Reference:
     if isinstance(reference, Reference):
         return reference
@@ -650,7 +700,9 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
              sample_time: float | None = None, saturation: float | tuple[float, float] | None = None,
              rtol: float = DEFAULT_RTOL, n_points: int = DEFAULT_POINTS,
              discretization: Literal["tustin", "zoh"] = "tustin",
-             max_step: float | None = None) -> SimulationResult:
+             max_step: float | None = None, adc_bits: int | None = None,
+             adc_range: float | tuple[float, float] | None = None,
+             delay_samples: int = 0) -> SimulationResult:
     """Simulate the force loop u = K (r - F) around the EHSS, starting at rest (zero force).
 
     Parameters
@@ -678,6 +730,14 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     discretization : {"tustin", "zoh"}
     max_step : float, optional
         Largest integrator step [s] (the output spacing bounds it anyway).
+    adc_bits : int, optional
+        Digital controller only: quantise the force sample with a ``2**adc_bits``-level ADC on
+        ``adc_range`` (LSB = range / 2**adc_bits, mid-tread, clamped to the range).
+    adc_range : float or (float, float), optional
+        The force sensor's range [N]: R for ±R, or (low, high).
+    delay_samples : int
+        Digital controller only: computation delay, the command computed at sample k is applied from
+        sample k + delay_samples (zero before).
 
     Returns
     -------
@@ -699,6 +759,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     t_final, rtol = float(t_final), float(rtol)
     if discretization not in ("tustin", "zoh"):
         raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
+    diop = _digital_io(sample_time, adc_bits, adc_range, delay_samples)
     k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = loop_prologue(params, controller, linear, saturation)
     cont = sample_time is None
     if cont:
@@ -724,8 +785,9 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     P = kernels.pack(setup.mode, setup.pp, setup.Ap, setup.Bu, setup.Bl, setup.Cp,
                 ak if cont else np.zeros((0, 0)), bk if cont else np.zeros(0),
                 ck if cont else np.zeros(0), dk if cont else 0.0, cont, ref.kernel_vector(), distp,
-                satp)
+                satp, diop)
     out_z = np.zeros((n_out, npl + nk))
+    out_samples = np.zeros((0 if cont else int(np.count_nonzero(flags[:-1] & 2)), SMP_LEN))
     out_aux = np.zeros((AUX_LEN, n_out))     # rows: AUX_*
     stats = np.zeros(ST_LEN, dtype=np.int64)
     fstats = np.zeros(FST_LEN)
@@ -736,7 +798,8 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         raise InputError(f"max_step = {max_step!r} must be > 0")
     t0 = time.perf_counter()
     kernels.integrate(P, ad, bd, cd, dd, sc, z0, xk0, stops, flags, t_rec, atol, float(rtol),
-                 mstep, MAX_STEPS + 2 * stops.size, pmax, zmax, out_z, out_aux, stats, fstats, fail_z)
+                 mstep, MAX_STEPS + 2 * stops.size, pmax, zmax, out_z, out_aux, stats, fstats, fail_z,
+                 out_samples)
     wall = time.perf_counter() - t0
     status = int(stats[ST_STATUS])
     names = setup.state_names
@@ -755,10 +818,13 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         min_step=float(fstats[ST_REJECTED]), max_step=float(fstats[ST_RHS]), sim_time_s=wall,
         settings={"rtol": float(rtol), "n_points": int(n_points), "discretization": discretization,
                   "saturation": None if satp[SAT_ON] == 0 else (float(satp[SAT_LOW]), float(satp[SAT_HIGH])),
-                  "reference": ref, "disturbance": dist},
+                  "reference": ref, "disturbance": dist, "adc_bits": adc_bits,
+                  "adc_range": None if adc_bits is None else (float(diop[DIO_ADC_LOW]), float(diop[DIO_ADC_HIGH])),
+                  "delay_samples": int(delay_samples)},
+        samples=None if cont else out_samples,
     )
     for arr in (result.t, result.r, result.F, result.u, result.d, result.x, result.xk,
-                result.flow_saturated):
+                result.flow_saturated, *(() if cont else (out_samples,))):
         arr.setflags(write=False)
     return result
 

@@ -42,6 +42,12 @@ from experiments.simulation.layout import (
     AUX_LEN,
     AUX_R,
     AUX_U,
+    DIO_ADC_HIGH,
+    DIO_ADC_LOW,
+    DIO_ADC_LSB,
+    DIO_ADC_ON,
+    DIO_DELAY,
+    DIO_LEN,
     DIST_LEN,
     DIST_LOAD_FORCE,
     DIST_LOAD_TIME,
@@ -55,6 +61,7 @@ from experiments.simulation.layout import (
     H_NPL,
     MODE_LINEAR,
     MODE_NONLINEAR,
+    OFF_DIO,
     OFF_DIST,
     OFF_MAT,
     OFF_PLANT,
@@ -71,6 +78,10 @@ from experiments.simulation.layout import (
     SAT_LEN,
     SAT_LOW,
     SAT_ON,
+    SMP_APPLIED,
+    SMP_E,
+    SMP_T,
+    SMP_U,
     ST_FLOW_CLAMPED,
     ST_INPUT_SATURATED,
     ST_JAC,
@@ -112,7 +123,7 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
 
-def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
+def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp, diop):
     """Build the packed parameter vector P (plain Python, called once per simulation)."""
     npl = (2 if plant[C_RIGID] > 0.5 else 4) if mode == MODE_NONLINEAR else ap.shape[0]
     nk = ak.shape[0]
@@ -126,6 +137,7 @@ def pack(mode, plant, ap, bu, bl, cp, ak, bk, ck, dk, cont, refp, distp, satp):
     head[OFF_REF:OFF_REF + REF_LEN] = refp
     head[OFF_DIST:OFF_DIST + DIST_LEN] = distp
     head[OFF_SAT:OFF_SAT + SAT_LEN] = satp
+    head[OFF_DIO:OFF_DIO + DIO_LEN] = diop
     parts = [head]
     if mode == MODE_LINEAR:
         parts += [np.ravel(ap), bu, bl, cp]
@@ -561,13 +573,13 @@ def _record(sc, j, t, tmid, y, npl, nk, cont, xkd, uhold, P, fbuf, Jd, aux, out_
         out_z[j, i] = y[i] * sc[i]
     for i in range(nk):
         out_z[j, npl + i] = y[npl + i] * sc[npl + i] if cont else xkd[i]
-    for i in range(6):
+    for i in range(AUX_LEN):
         out_aux[i, j] = aux[i]
 
 
 @njit(cache=True)
 def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rtol,
-              max_step, max_steps, pmax, zmax, out_z, out_aux, stats, fstats, fail_z):
+              max_step, max_steps, pmax, zmax, out_z, out_aux, stats, fstats, fail_z, out_samples):
     """Integrate the closed loop over the stop grid, recording at the times ``t_out``.
 
     Stops are the discontinuities (and 0, t_final); outputs between them are read from the
@@ -585,6 +597,11 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     input-saturated steps, status]; ``fstats`` = [first flow-clamp time, min step, max step,
     failure time].  ``out_z`` (n_out, n) receives the states and ``out_aux`` (6, n_out) the signals r, F, u, d,
     an unused row and the input-saturated flag at the output times.
+
+    Digital mode: at each sample the measured force passes the ADC (``DIO_*``: a mid-tread quantiser, clamped
+    to its range) and the command computed there is applied ``DIO_DELAY`` samples later (zero before);
+    ``out_samples`` (n_samples, ``SMP_LEN``) receives ``[t_k, e_k, u_k, u applied]`` per sample (rows beyond
+    its length are not recorded).
     """
     mode = int(P[H_MODE])
     npl = int(P[H_NPL])
@@ -606,6 +623,13 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
     h_lu = -1.0
     xkd = xk0.copy()
     uhold = 0.0
+    adc_on = P[OFF_DIO + DIO_ADC_ON] > 0.5
+    adc_lo = P[OFF_DIO + DIO_ADC_LOW]
+    adc_lsb = P[OFF_DIO + DIO_ADC_LSB]
+    adc_top = P[OFF_DIO + DIO_ADC_HIGH] - adc_lsb
+    n_delay = int(P[OFF_DIO + DIO_DELAY])
+    ubuf = np.zeros(n_delay + 1)
+    k_sample = 0
     f = np.empty(n)
     fbuf = np.empty(n)
     J = np.zeros((n, n))
@@ -650,7 +674,11 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
         if (flag & 2) != 0 and not cont:
             # controller sample at ta: e from the measured force with the post-jump reference
             _eval(sc, ta, y, tmid, uhold, P, fbuf, Jd, False, aux)
-            e = aux[AUX_R] - aux[AUX_F]
+            f_adc = aux[AUX_F]
+            if adc_on:
+                f_adc = adc_lo + adc_lsb * math.floor((f_adc - adc_lo) / adc_lsb + 0.5)
+                f_adc = min(max(f_adc, adc_lo), adc_top)
+            e = aux[AUX_R] - f_adc
             u_new = Dd * e
             for i in range(nk_ctrl):
                 u_new += Cd[i] * xkd[i]
@@ -662,7 +690,14 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                 xn[i] = acc
             for i in range(nk_ctrl):
                 xkd[i] = xn[i]
-            uhold = u_new
+            ubuf[k_sample % (n_delay + 1)] = u_new
+            uhold = ubuf[(k_sample + 1) % (n_delay + 1)] if n_delay > 0 else u_new
+            if k_sample < out_samples.shape[0]:
+                out_samples[k_sample, SMP_T] = ta
+                out_samples[k_sample, SMP_E] = e
+                out_samples[k_sample, SMP_U] = u_new
+                out_samples[k_sample, SMP_APPLIED] = uhold
+            k_sample += 1
         while j_out < n_out and t_out[j_out] <= ta:
             _record(sc, j_out, ta, tmid, y, npl, nk_ctrl, cont, xkd, uhold, P, fbuf,
                     Jd, aux, out_z, out_aux)
@@ -817,7 +852,7 @@ def integrate(P, Ad, Bd, Cd, Dd, sc, z0, xk0, stops, stop_flag, t_out, atol, rto
                     out_z[j_out, i] = yint[i]
                 for i in range(nk_ctrl):
                     out_z[j_out, npl + i] = yint[npl + i] if cont else xkd[i]
-                for i in range(6):
+                for i in range(AUX_LEN):
                     out_aux[i, j_out] = aux[i]
                 j_out += 1
             for j in range(n):

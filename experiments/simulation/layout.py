@@ -12,12 +12,16 @@ The kernels take one packed float vector ``P`` (one argument keeps calls cheap):
                       :data:`experiments.models.ehss.EQ6_COEFFICIENTS`
 ``P[OFF_REF:]``       the reference, ``REF_*`` entries (:meth:`Reference.kernel_vector`)
 ``P[OFF_DIST:]``      the disturbance, ``DIST_*`` entries
-``P[OFF_SAT:]``       the valve-command saturation, ``SAT_*`` entries
+``P[OFF_SAT:]``       the valve-command saturation, ``SAT_*`` entries (for a digital controller this is also
+                      the DAC / valve-driver range: the held command is clamped)
+``P[OFF_DIO:]``       the digital controller's I/O, ``DIO_*`` entries: ADC quantisation of the force sample
+                      and the computation delay in whole samples
 ``P[OFF_MAT:]``       then Ap (npl x npl, row major), Bu, Bl, Cp (npl each; linear plant only), Ak
                       (nk x nk), Bk, Ck (nk each)
 ====================  ==================================================================================
 
-The recorded signals (``aux``, and the rows of ``out_aux``) are indexed by ``AUX_*``, the integer counters
+The recorded signals (``aux``, and the rows of ``out_aux``) are indexed by ``AUX_*``, the columns of the
+per-sample record of a digital controller (``out_samples``) by ``SMP_*``, the integer counters
 ``stats`` by ``ST_*`` and the float statistics ``fstats`` by ``FST_*``; ``stats[ST_STATUS]`` holds a
 ``STATUS_*`` code.
 """
@@ -77,8 +81,17 @@ SAT_LOW = 1
 SAT_HIGH = 2
 SAT_LEN = 3
 
+# --- digital I/O: [ADC on, ADC low, ADC high, ADC LSB, delay in samples] ------------------------------------
+OFF_DIO = OFF_SAT + SAT_LEN
+DIO_ADC_ON = 0
+DIO_ADC_LOW = 1
+DIO_ADC_HIGH = 2
+DIO_ADC_LSB = 3
+DIO_DELAY = 4
+DIO_LEN = 5
+
 # --- matrices --------------------------------------------------------------------------------------------
-OFF_MAT = OFF_SAT + SAT_LEN
+OFF_MAT = OFF_DIO + DIO_LEN
 
 # --- recorded signals ------------------------------------------------------------------------------------
 AUX_R = 0
@@ -88,6 +101,13 @@ AUX_D = 3
 AUX_FLOW_CLAMPED = 4
 AUX_INPUT_SATURATED = 5
 AUX_LEN = 6
+
+# --- per-sample record of a digital controller: [t_k, e_k, u_k computed, u applied (before saturation)] ------
+SMP_T = 0
+SMP_E = 1
+SMP_U = 2
+SMP_APPLIED = 3
+SMP_LEN = 4
 
 # --- integer counters ------------------------------------------------------------------------------------
 ST_STEPS = 0
@@ -125,6 +145,19 @@ def disturbance_vector(load_force: float, load_time: float, state_gain: float, s
     v[DIST_STATE_GAIN] = state_gain
     v[DIST_STATE_TIME] = state_time
     v[DIST_ON_OUTPUT] = 1.0 if on_output else 0.0
+    return v
+
+
+def digital_io_vector(adc_bits: int | None = None, adc_low: float = 0.0, adc_high: float = 0.0,
+                      delay_samples: int = 0) -> np.ndarray:
+    """The ``DIO_*`` entries of ``P``: an ideal ADC without ``adc_bits``, else a ``2**adc_bits``-level mid-tread
+    quantiser on ``[adc_low, adc_high]`` (LSB ``(adc_high − adc_low) / 2**adc_bits``); the command computed at
+    sample k is applied from sample ``k + delay_samples``."""
+    v = np.zeros(DIO_LEN)
+    if adc_bits is not None:
+        v[DIO_ADC_ON], v[DIO_ADC_LOW], v[DIO_ADC_HIGH] = 1.0, adc_low, adc_high
+        v[DIO_ADC_LSB] = (adc_high - adc_low) / 2.0 ** adc_bits
+    v[DIO_DELAY] = delay_samples
     return v
 
 
