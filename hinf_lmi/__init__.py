@@ -15,7 +15,13 @@ synthesis and norms (:mod:`~hinf_lmi.discrete`, :mod:`~hinf_lmi.discrete_norm`),
 
 from . import errors
 from .assumptions import check_assumptions
-from .discrete import hinfsyn_discrete, mixsyn_discrete
+from .discrete import (
+    closed_loop_discrete,
+    discrete_generalized_plant,
+    hinfsyn_discrete,
+    margins_discrete,
+    mixsyn_discrete,
+)
 from .discrete_norm import hinf_norm_discrete
 from .export import discretize_controller, export_c, write_export
 from .gramian import h2norm
@@ -62,6 +68,9 @@ __all__ = [
     "MultiObjectiveDesign",
     "hinfsyn_discrete",
     "mixsyn_discrete",
+    "margins_discrete",
+    "closed_loop_discrete",
+    "discrete_generalized_plant",
     "hinf_norm_discrete",
     "discretize_controller",
     "export_c",
