@@ -1,11 +1,11 @@
 """The ``hinf-lmi`` command line: the parser of every sub-command and the dispatch.
 
 Each sub-command lives in its own module of :mod:`experiments.cli` (``design``, ``linearize``, ``simulate``,
-``tune``, ``reproduce``, ``sweep``, ``compare``), which adds its parser through ``register(subparsers)`` and
-sets ``func`` (a callable taking the parsed arguments and returning an exit status); they share only
-:mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other ``ValueError``/``OSError``
-caused by user input) becomes one line on stderr and a non-zero exit.  The single-threaded BLAS set-up is in
-the package ``__init__`` (it must precede the first numpy import).
+``tune``, ``reproduce``, ``sweep``, ``compare``, ``sampling``, ``export``), which adds its parser through
+``register(subparsers)`` and sets ``func`` (a callable taking the parsed arguments and returning an exit
+status); they share only :mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other
+``ValueError``/``OSError`` caused by user input) becomes one line on stderr and a non-zero exit.  The
+single-threaded BLAS set-up is in the package ``__init__`` (it must precede the first numpy import).
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from experiments.cli import compare, design, linearize, reproduce, simulate, sweep, tune
+from experiments.cli import compare, design, export, linearize, reproduce, sampling, simulate, sweep, tune
 
 __all__ = ["build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
-COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare)
+COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, sampling, export)
 
 
 def build_parser() -> argparse.ArgumentParser:
