@@ -266,6 +266,15 @@ def check_sample_rate(rate_hz: float, crossover: float, what: str) -> None:
     ------
     InputError
         One line naming the rate, the crossover and the least acceptable rate.
+
+    Examples
+    --------
+    >>> check_sample_rate(1000.0, 17.2, "the paper design")
+    >>> try:
+    ...     check_sample_rate(5.0, 17.2, "the paper design")
+    ... except InputError as exc:
+    ...     print(str(exc).split(": ")[-1])
+    sample at ≥ 5.475 Hz
     """
     need = MIN_RATE_CROSSOVER_FACTOR * crossover / (2.0 * math.pi)
     if not (isinstance(rate_hz, (int, float, np.floating)) and math.isfinite(rate_hz) and rate_hz >= need):
@@ -328,7 +337,14 @@ def _static_gain(W: Any) -> float | None:
 
 
 def sampled_problem(G: Any, weights: dict, rate_hz: float) -> tuple[control.StateSpace, dict, Any]:
-    """The ZOH-sampled plant, the Tustin-sampled weights and their discrete generalized plant at ``rate_hz``."""
+    """The ZOH-sampled plant, the Tustin-sampled weights and their discrete generalized plant at ``rate_hz``.
+
+    Examples
+    --------
+    >>> Gd, Wd, gp = sampled_problem(paper_plant_tf(), tuned_weights(), 1000.0)
+    >>> Gd.dt, gp.P.nstates, round(Wd["W2"], 10)
+    (0.001, 4, 6.523e-07)
+    """
     Ts = 1.0 / float(rate_hz)
     Gd = control.c2d(control.ss(G), Ts, "zoh")
     Wd = {}
@@ -463,6 +479,7 @@ def evaluate_sampled(design: str, route: str, rate_hz: float, Gd: Any, gp: Any, 
         try:
             m = margins_discrete(_balanced(Gd), _balanced(Kd))
             gm, pm, mmethod = float(m.gm_db), float(m.pm_deg), "bilinear"
+            diag["gain_crossovers"] = [float(w) for w in m.gain_crossovers]
         except HinfLmiError as exc:
             diag["margins_error"] = str(exc)
             gm, pm = _grid_margins(Gd, Kd)
@@ -715,6 +732,16 @@ def _summary_md(s: SamplingStudy) -> str:
                 tag = "" if p.status == "ok" else f" ({p.status})"
                 cells.append(f"{_fmt(p.gamma, '.4f')} / {_fmt(p.pm_deg, '.1f')}{tag}")
             L.append(f"| {rate:.4g} | " + " | ".join(cells) + " |")
+    multi: dict[tuple[str, str], list[float]] = {}
+    for p in s.points:
+        if len(p.diagnostics.get("gain_crossovers", ())) > 1:
+            multi.setdefault((p.design, p.route), []).append(p.rate_hz)
+    if multi:
+        L.append("")
+        L.append("Loops with more than one gain crossover (the PM is the smallest over them, "
+                 "`margins_discrete`): " + "; ".join(
+                     f"{d} {ROUTE_LABELS[r]} at {min(v):.4g}–{max(v):.4g} Hz ({len(v)} rates)"
+                     for (d, r), v in multi.items()) + ".")
     grid = sorted({p.design for p in s.points if p.margins_method == "grid"})
     if grid:
         L.append("")
@@ -806,6 +833,8 @@ def _figures(s: SamplingStudy, out: Path) -> list[Path]:
                     ax.plot(r.t, r.r, "k:", lw=0.8, label="reference")
                     first = False
                 ax.plot(r.t, r.F, lw=1.0, label=r.variant)
+            if any(r.scenario == key and "step" in key for r in s.runs):
+                ax.set_xlim(0.0, min(1.0, float(s.runs[0].t[-1]) if s.runs[0].t.size else 1.0))
             ax.set_title(f"{next(r.figure for r in s.runs if r.scenario == key)}: {key}")
             ax.set_xlabel("t [s]")
             ax.set_ylabel("F [N]")
