@@ -98,7 +98,8 @@ MIN_RATE_CROSSOVER_FACTOR = 2.0
 GAMMA_VERIFY_RTOL = 1e-6
 #: Frequencies per decade of the grid fallback for margins the bilinear map cannot give.
 GRID_POINTS_PER_DECADE = 400
-SIM_VARIANTS = ("continuous", "sampled_ideal", "sampled")
+#: The nonlinear-loop variants: continuous; sampled with ideal I/O; each I/O effect alone; all of them.
+SIM_VARIANTS = ("continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "sampled_saturation", "sampled")
 
 
 # ------------------------------------------------------------------------------------------------ config
@@ -539,8 +540,8 @@ def _lowest_rates(points: tuple[SampledPoint, ...], designs: tuple[str, ...]) ->
 
 @dataclass(frozen=True)
 class SampledRun:
-    """One simulation of the nonlinear loop: ``variant`` ``continuous``, ``sampled_ideal`` (ZOH + Tustin only)
-    or ``sampled`` (plus ADC, delay and DAC saturation)."""
+    """One simulation of the nonlinear loop: ``variant`` one of :data:`SIM_VARIANTS` — ``continuous``,
+    ``sampled_ideal`` (ZOH + Tustin only), one I/O effect alone, or ``sampled`` (ADC, delay and DAC saturation)."""
 
     scenario: str
     figure: str
@@ -564,10 +565,14 @@ def _simulate_runs(case: DesignSummary, cfg: SamplingConfig) -> tuple[SampledRun
         if s.key not in cfg.scenarios:
             continue
         tf = s.t_final if cfg.t_final is None else cfg.t_final
+        adc = {"adc_bits": cfg.adc_bits, "adc_range": cfg.adc_range_n}
         kws = {"continuous": {},
                "sampled_ideal": {"sample_time": Ts},
-               "sampled": {"sample_time": Ts, "adc_bits": cfg.adc_bits, "adc_range": cfg.adc_range_n,
-                           "delay_samples": cfg.delay_samples, "saturation": cfg.valve_limit}}
+               "sampled_adc": {"sample_time": Ts, **adc},
+               "sampled_delay": {"sample_time": Ts, "delay_samples": cfg.delay_samples},
+               "sampled_saturation": {"sample_time": Ts, "saturation": cfg.valve_limit},
+               "sampled": {"sample_time": Ts, **adc, "delay_samples": cfg.delay_samples,
+                           "saturation": cfg.valve_limit}}
         for variant in SIM_VARIANTS:
             try:
                 res = simulate(params, case.design.K, s.reference, tf, disturbance=s.disturbance,
@@ -764,7 +769,8 @@ def _summary_md(s: SamplingStudy) -> str:
         L.append(f"Sampled nonlinear loop (paper design, paper-calibrated model): {cfg.sim_rate_hz:g} Hz, Tustin, "
                  f"{cfg.adc_bits}-bit ADC on ±{cfg.adc_range_n:g} N (LSB {cfg.adc_lsb:.4g} N), "
                  f"{cfg.delay_samples} sample(s) computation delay, DAC/valve-driver range ±{cfg.valve_limit:.3g} "
-                 "(units of u). `sampled_ideal` is the same rate without ADC, delay and saturation.")
+                 "(units of u). `sampled_ideal` is the same rate without ADC, delay and saturation; `sampled_adc`, "
+                 "`sampled_delay`, `sampled_saturation` add one of them; `sampled` all three.")
         L.append("")
         L.append("| scenario | variant | IAE [N s] | RMS e [N] | overshoot [%] | settling [s] | steady e [N] | "
                  "peak u | saturated steps |")
@@ -832,7 +838,8 @@ def _figures(s: SamplingStudy, out: Path) -> list[Path]:
                 if first:
                     ax.plot(r.t, r.r, "k:", lw=0.8, label="reference")
                     first = False
-                ax.plot(r.t, r.F, lw=1.0, label=r.variant)
+                if r.variant in ("continuous", "sampled_ideal", "sampled"):
+                    ax.plot(r.t, r.F, lw=1.0, label=r.variant)
             if any(r.scenario == key and "step" in key for r in s.runs):
                 ax.set_xlim(0.0, min(1.0, float(s.runs[0].t[-1]) if s.runs[0].t.size else 1.0))
             ax.set_title(f"{next(r.figure for r in s.runs if r.scenario == key)}: {key}")

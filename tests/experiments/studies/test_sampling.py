@@ -124,7 +124,8 @@ def test_every_reduced_controller_is_verified(study):
 
 def test_sampled_loop_runs_continuous_and_sampled(study):
     variants = {r.variant: r for r in study.runs}
-    assert set(variants) == {"continuous", "sampled_ideal", "sampled"}
+    assert set(variants) == {"continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "sampled_saturation",
+                             "sampled"}
     assert all(r.error is None for r in study.runs)
     assert variants["sampled"].metrics.peak_u <= SMALL.valve_limit * (1 + 1e-12)
 
