@@ -86,3 +86,46 @@ def test_bad_digital_io_is_one_line(K, kw, word):
     with pytest.raises(InputError, match=word) as exc:
         simulate(paper_plant(), K, STEP, 0.01, **kw)
     assert "\n" not in str(exc.value)
+
+
+#: The compiled loop against an exact sampled-data recursion of the LTI plant.  The controller only sees the
+#: quantised force, so its input and output are exact up to the round-off of two realisations of the same
+#: controller (measured: Δe = 0, Δu / max|u| = 9e-16); the integrator's error (rtol 1e-8) would have to move a
+#: force sample across a quantiser threshold to show.
+RECURSION_RTOL = 1e-9
+
+
+def test_sampled_lti_loop_matches_the_exact_recursion(K):
+    """On a linear plant the sampled loop is exactly ZOH(G) with the Tustin controller, the quantiser, the delay
+    line and the clamp: an independent recursion must give the same samples."""
+    import control as ct
+
+    bits, rng, delay, n = 10, 2000.0, 2, 300
+    free = simulate(paper_plant(), K, STEP, n * TS, sample_time=TS, n_points=n + 1)
+    lim = 0.5 * free.metrics.peak_u
+    res = simulate(paper_plant(), K, STEP, n * TS, sample_time=TS, adc_bits=bits, adc_range=rng,
+                   delay_samples=delay, saturation=lim, n_points=n + 1)
+    Gd = ct.c2d(ct.ss(paper_plant()), TS, "zoh")
+    Kd = ct.c2d(ct.ss(K), TS, "tustin")
+    Ag, Bg, Cg = (np.asarray(M, dtype=float) for M in (Gd.A, Gd.B, Gd.C))
+    Ak, Bk, Ck, Dk = (np.asarray(M, dtype=float) for M in (Kd.A, Kd.B, Kd.C, Kd.D))
+    lsb = 2 * rng / 2 ** bits
+    x, xk, line = np.zeros(Ag.shape[0]), np.zeros(Ak.shape[0]), [0.0] * delay
+    e_py, u_py = [], []
+    for _ in range(res.samples.shape[0]):
+        f = float((Cg @ x)[0])
+        fq = min(max(-rng + lsb * np.floor((f + rng) / lsb + 0.5), -rng), rng - lsb)
+        e = 1000.0 - fq
+        u = float((Ck @ xk)[0] + Dk[0, 0] * e)
+        xk = Ak @ xk + Bk[:, 0] * e
+        line.append(u)
+        applied = line.pop(0)
+        e_py.append(e)
+        u_py.append(applied)
+        x = Ag @ x + Bg[:, 0] * min(max(applied, -lim), lim)
+    e_py, u_py = np.array(e_py), np.array(u_py)
+    print("max |Δe| =", np.max(np.abs(res.samples[:, SMP_E] - e_py)), "max |Δu|/max|u| =",
+          np.max(np.abs(res.samples[:, SMP_APPLIED] - u_py)) / np.max(np.abs(u_py)))
+    assert np.max(np.abs(res.samples[:, SMP_E] - e_py)) <= RECURSION_RTOL * 1000.0
+    assert np.max(np.abs(res.samples[:, SMP_APPLIED] - u_py)) <= RECURSION_RTOL * np.max(np.abs(u_py))
+    assert np.max(np.abs(u_py)) > lim    # the clamp was active
