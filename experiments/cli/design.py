@@ -1,8 +1,11 @@
 """``hinf-lmi design``: mixed-sensitivity designs of problems read from a JSON file.
 
-The file holds one problem or a list of them in the format of ``../shared/reference/problems.json``
-(``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}``; ``W2``/``W3`` may be null; other fields are
-ignored).  Each problem is designed by the LMI route, the Riccati route or both (seed paper §4.4).
+The file holds one problem or a list of them: mixed-sensitivity entries in the format of
+``tests/data/reference_problems.json`` (``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}``;
+``W2``/``W3`` may be null; other fields are ignored; seed paper §4.4), and general plants
+``{"name", "A", "B", "C", "D", "nmeas", "ncon"}`` (matrices as lists of rows, :mod:`experiments.problems`).  Each
+problem is designed by the LMI route, the Riccati route or both; every record carries ``gamma_lower`` (the
+independent lower bound on the optimum) and ``gamma_gap`` (its relative gap to ``gamma_opt``).
 
 ``--region "alpha=…,damping=…,radius=…,center=…"`` (:meth:`hinf_lmi.PoleRegion.parse`) keeps every closed-loop
 pole in that LMI region (Chilali & Gahinet 1996).  A pole region is an LMI constraint: it is refused with
@@ -24,6 +27,7 @@ import numpy as np
 
 from experiments.cli.args import backoff_arg, statespace_json
 from experiments.jsonsafe import json_number, jsonable
+from experiments.problems import general_problem_from_dict, is_general_entry
 from experiments.studies.lmi_vs_riccati import problem_from_dict, read_problem_file
 from hinf_lmi.errors import HinfLmiError, InputError, UnsupportedProblemError
 
@@ -64,6 +68,8 @@ def design_record(name: str, d: Any, region: Any = None) -> dict:
         "method": d.method,
         "status": d.status,
         "gamma_opt": json_number(d.gamma_opt),
+        "gamma_lower": json_number(d.gamma_lower),
+        "gamma_gap": json_number(d.gamma_gap),
         "gamma": json_number(d.gamma),
         "stable": bool(d.stable),
         "controller": statespace_json(K),
@@ -77,7 +83,7 @@ def design_record(name: str, d: Any, region: Any = None) -> dict:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hinf_lmi import mixsyn
+    from hinf_lmi import hinfsyn, mixsyn
 
     region = region_arg(args.region)
     if region is not None and args.method != "lmi":
@@ -91,19 +97,29 @@ def _run(args: argparse.Namespace) -> int:
               f"{'order':>5s} {'max pole':>10s} {'time ms':>8s} {'in region':>9s}  region")
     for i, raw in enumerate(items):
         name = str(raw.get("name", f"problem{i}")) if isinstance(raw, dict) else f"problem{i}"
+        general = is_general_entry(raw)
+        if general and region is not None:
+            print(f"hinf-lmi design: {name}: --region applies to mixed-sensitivity entries (G, W1, W2, W3), not "
+                  "to a general plant", file=sys.stderr)
+            failed += 1
+            continue
         try:
-            prob = problem_from_dict(raw, default_name=name)
+            prob = general_problem_from_dict(raw, default_name=name) if general else \
+                problem_from_dict(raw, default_name=name)
         except HinfLmiError as exc:
             print(f"hinf-lmi design: {name}: {exc}", file=sys.stderr)
             failed += 1
             continue
-        G, W1, W2, W3 = prob.G, prob.W1, prob.W2, prob.W3
         for m in methods:
             try:
                 with warnings.catch_warnings(), np.errstate(all="ignore"):
                     # numerical warnings of a bad problem would add stderr lines; its error says it all
                     warnings.simplefilter("ignore", RuntimeWarning)
-                    d = mixsyn(G, W1, W2, W3, method=m, backoff=args.backoff, region=region)
+                    if general:
+                        d = hinfsyn(prob.P, prob.nmeas, prob.ncon, method=m, backoff=args.backoff)
+                    else:
+                        d = mixsyn(prob.G, prob.W1, prob.W2, prob.W3, method=m, backoff=args.backoff,
+                                   region=region)
             except UnsupportedProblemError as exc:  # outside this method's scope: the other may handle it
                 print(f"hinf-lmi design: {name} ({m}): {exc}", file=sys.stderr)
                 failed += 1
