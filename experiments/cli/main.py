@@ -1,8 +1,8 @@
 """The ``hinf-lmi`` command line: the parser of every sub-command and the dispatch.
 
 Each sub-command lives in its own module of :mod:`experiments.cli` (``design``, ``linearize``, ``simulate``,
-``tune``, ``reproduce``, ``sweep``, ``compare``), which adds its parser through ``register(subparsers)`` and
-sets ``func`` (a callable taking the parsed arguments and returning an exit status); they share only
+``tune``, ``reproduce``, ``sweep``, ``compare``, ``pid_vs_hinf``), which adds its parser through
+``register(subparsers)`` and sets ``func`` (a callable taking the parsed arguments and returning an exit status); they share only
 :mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other ``ValueError``/``OSError``
 caused by user input) becomes one line on stderr and a non-zero exit.  The single-threaded BLAS set-up is in
 the package ``__init__`` (it must precede the first numpy import).
@@ -15,12 +15,12 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from experiments.cli import compare, design, linearize, reproduce, simulate, sweep, tune
+from experiments.cli import compare, design, linearize, pid_vs_hinf, reproduce, simulate, sweep, tune
 
 __all__ = ["build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
-COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare)
+COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, pid_vs_hinf)
 
 
 def build_parser() -> argparse.ArgumentParser:
