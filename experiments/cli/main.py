@@ -1,10 +1,10 @@
 """The ``hinf-lmi`` command line: the parser of every sub-command and the dispatch.
 
 Each sub-command lives in its own module of :mod:`experiments.cli` (``design``, ``linearize``, ``simulate``,
-``tune``, ``reproduce``, ``sweep``, ``compare``, ``pid_vs_hinf``), which adds its parser through
-``register(subparsers)`` and sets ``func`` (a callable taking the parsed arguments and returning an exit
-status); they share only :mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other
-``ValueError``/``OSError`` caused by user input) becomes one line on stderr and a non-zero exit.  The single-threaded BLAS set-up is in
+``tune``, ``reproduce``, ``sweep``, ``compare``), which adds its parser through ``register(subparsers)`` and
+sets ``func`` (a callable taking the parsed arguments and returning an exit status); they share only
+:mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other ``ValueError``/``OSError``
+caused by user input) becomes one line on stderr and a non-zero exit.  The single-threaded BLAS set-up is in
 the package ``__init__`` (it must precede the first numpy import).
 """
 
