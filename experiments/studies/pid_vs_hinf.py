@@ -932,6 +932,10 @@ def verdict_text(rows: Mapping[str, Mapping], hinf: SearchResult, pid: SearchRes
                      f"({', '.join(worse)}).")
     if ties:
         parts.append(f"Equal on {', '.join(ties)}.")
+    iae_better = [k for k in keys if rows[k]["hinf"]["iae"] < rows[k]["pid"]["iae"]]
+    parts.append(f"By IAE (not the objective) H∞ is lower on {len(iae_better)} of {n}"
+                 + (f" (PID lower on {', '.join(k for k in keys if k not in iae_better)})." if len(iae_better) < n
+                    else "."))
     for res, name in ((hinf, "H∞"), (pid, "PID")):
         act = res.active_limits
         s = res.slacks
@@ -1079,7 +1083,8 @@ def summary_markdown(r: PidVsHinfResult) -> str:
     rel = {s.family: s.best_violating_only() for s in (r.hinf, r.pid)}
     for k in LIMIT_NAMES:
         hv, pv = r.hinf.best["metrics"][val_key[k]], r.pid.best["metrics"][val_key[k]]
-        lines.append(f"| {LIMIT_TEXT[k]} | {_g(hv)} | {_g(r.hinf.slacks[k])} | {_g(rel['hinf'][k])} | {_g(pv)} | "
+        name = LIMIT_TEXT[k].replace("|", "\\|")
+        lines.append(f"| {name} | {_g(hv)} | {_g(r.hinf.slacks[k])} | {_g(rel['hinf'][k])} | {_g(pv)} | "
                      f"{_g(r.pid.slacks[k])} | {_g(rel['pid'][k])} |")
     lines.append("")
     vc = {s.family: s.violation_counts() for s in (r.hinf, r.pid)}
