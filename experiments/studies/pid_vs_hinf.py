@@ -1134,7 +1134,8 @@ def write_pid_vs_hinf(result: PidVsHinfResult, out_dir: str | Path) -> dict[str,
         ax.bar(x + (j - 0.5) * 0.4, [result.rows[k][f]["rms_error"] for k in keys], width=0.4, color=colors[f],
                label=FAMILY_LABELS[f])
     ax.set_xticks(x)
-    ax.set_xticklabels([k.split("_")[0] for k in keys], fontsize=7)
+    ax.set_xticklabels([k.split("_")[0] if k.startswith("fig") else "no-dist " + k.split("_")[1] for k in keys],
+                       fontsize=7, rotation=20)
     ax.set_ylabel("RMS error (N)", fontsize=8)
     ax.set_title("RMS tracking error per scenario", fontsize=9)
     ax.legend(fontsize=7)
