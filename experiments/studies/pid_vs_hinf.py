@@ -678,6 +678,8 @@ class SearchResult:
     time_s : float
         Wall time of the search.
     workers : int
+    ranges : dict
+        The searched ranges (:attr:`SearchConfig.ranges`).
     """
 
     family: str
@@ -695,6 +697,7 @@ class SearchResult:
     candidates: tuple = field(repr=False)
     time_s: float = 0.0
     workers: int = 1
+    ranges: dict = field(default_factory=dict)
 
     @property
     def objective(self) -> float:
@@ -710,6 +713,20 @@ class SearchResult:
     def active_limits(self) -> tuple[str, ...]:
         """Limits with slack below :data:`ACTIVE_SLACK` at the best candidate (those that bind)."""
         return tuple(k for k in LIMIT_NAMES if self.slacks[k] < ACTIVE_SLACK)
+
+    def at_bounds(self) -> dict[str, str]:
+        """Parameters of the best candidate on a bound of their range (``"low"``/``"high"``): the search might
+        gain by widening the range there (a PI's Td = 0 is a choice, not a bound)."""
+        out = {}
+        for k, (lo, hi) in self.ranges.items():
+            v = float(self.best["params"].get(k, math.nan))
+            if v == 0.0 and k == "td":
+                continue
+            if v <= lo * (1 + 1e-9):
+                out[k] = "low"
+            elif v >= hi * (1 - 1e-9):
+                out[k] = "high"
+        return out
 
     def violation_counts(self) -> dict[str, int]:
         """How many verified candidates violated each limit."""
@@ -842,7 +859,7 @@ def run_search(config: PidVsHinfConfig, family: str, *, workers: int = 1,
         n_tried=len(recs), n_verified=sum(1 for r in recs if r["verified"]), n_feasible=len(feas),
         n_sampled=len(sample), n_refined=len(recs) - len(sample), best=best,
         best_sampled_objective=float(best_sampled), controller=K, candidates=tuple(recs), time_s=elapsed,
-        workers=workers)
+        workers=workers, ranges=dict(cfg.ranges))
 
 
 # -------------------------------------------------------------------------------------------- comparison
@@ -1008,7 +1025,7 @@ def _search_dict(r: SearchResult) -> dict[str, Any]:
         "gm_db": m["gm_db"], "pm_deg": m["pm_deg"], "damping": m["damping"], "ks_hf": m["ks_hf"],
         "peak_u": m["peak_u"], "crossover": m.get("wc"), "slacks": m["slacks"], "active_limits": list(r.active_limits),
         "violation_counts": r.violation_counts(), "best_violating_only": r.best_violating_only(),
-        "controller_order": int(K.nstates),
+        "controller_order": int(K.nstates), "at_bounds": r.at_bounds(), "ranges": r.ranges,
         "K": {k: np.atleast_2d(np.asarray(getattr(K, k), dtype=float)).tolist() for k in ("A", "B", "C", "D")},
     }
 
@@ -1059,9 +1076,15 @@ def summary_markdown(r: PidVsHinfResult) -> str:
     hp, pp = r.hinf.best["params"], r.pid.best["params"]
     lines.append("H∞ weights: W1 = makeweight(" + ", ".join(_g(hp[k]) for k in ("w1_dc", "w1_crossover", "w1_hf"))
                  + f"), W2 = {_g(hp['w2'])}, W3 = makeweight({_g(hp['w3_dc'])}, "
-                 f"{_g(hp['w3_ratio'] * hp['w1_crossover'])}, {_g(hp['w3_hf'])}); controller order "
-                 f"{r.hinf.controller.nstates}.")
-    lines.append(f"PID: Kp = {_g(pp['kp'])}, Ti = {_g(pp['ti'])} s, Td = {_g(pp['td'])} s, N = {_g(pp['n'])}.")
+                 f"{_g(hp['w3_ratio'] * hp['w1_crossover'])}, {_g(hp['w3_hf'])}), makeweight order "
+                 f"{hp.get('order', 1)}; controller order {r.hinf.controller.nstates}.")
+    lines.append(f"PID: Kp = {_g(pp['kp'])}, Ti = {_g(pp['ti'])} s, Td = {_g(pp['td'])} s, N = {_g(pp['n'])}"
+                 + (" (N unused: a PI)." if pp["td"] == 0 else "."))
+    for s in (r.hinf, r.pid):
+        b = s.at_bounds()
+        lines.append(f"{FAMILY_LABELS[s.family]} parameters on a bound of their search range: "
+                     + (", ".join(f"{k} ({v}, {_g(s.ranges[k][0 if v == 'low' else 1])})" for k, v in b.items())
+                        if b else "none") + ".")
     lines.append("")
     lines.append("| Scenario | RMS H∞ (N) | RMS PID (N) | H∞/PID | IAE H∞ | IAE PID | overshoot H∞ (%) | "
                  "overshoot PID (%) | peak \\|u\\| H∞ | peak \\|u\\| PID |")

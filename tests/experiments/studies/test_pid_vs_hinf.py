@@ -265,3 +265,40 @@ def test_cli_bad_config_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc != 0
     assert err.count("\n") == 1 and "error" in err
+
+
+def _toml(d: dict) -> str:
+    def val(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    out = []
+    for table, body in d.items():
+        out.append(f"[{table}]")
+        out.extend(f"{k} = {val(v)}" for k, v in body.items())
+    return "\n".join(out) + "\n"
+
+
+def test_cli_small_run_json(tmp_path, capsys):
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(_toml(SMALL))
+    rc = cli_main(["pid-vs-hinf", "--config", str(cfg), "--out", str(tmp_path / "o"), "--workers", "1", "--json"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    data = json.loads(out)
+    assert data["verdict"].startswith("Objective (geomean")
+    assert set(data["searches"]) == {"hinf", "pid"}
+    assert (tmp_path / "o" / "summary.md").is_file() and (tmp_path / "o" / "pid_vs_hinf.png").is_file()
+
+
+def test_at_bounds_reports_parameters_on_their_range_limits(small_result):
+    r, _ = small_result
+    p = r.hinf.best["params"]
+    ranges = {k: (p[k], p[k] * 10.0) if k == "w2" else (p[k] / 10.0, p[k] * 10.0) for k in pv.HINF_PARAMS}
+    assert dataclasses.replace(r.hinf, ranges=ranges).at_bounds() == {"w2": "low"}
+    ranges["w1_dc"] = (p["w1_dc"] / 2.0, p["w1_dc"])
+    assert dataclasses.replace(r.hinf, ranges=ranges).at_bounds() == {"w2": "low", "w1_dc": "high"}
