@@ -20,6 +20,7 @@ from experiments.cli import (
     design,
     export,
     linearize,
+    pid_vs_hinf,
     pole_region,
     reproduce,
     sampling,
@@ -31,7 +32,8 @@ from experiments.cli import (
 __all__ = ["build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
-COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, pole_region, sampling, export)
+COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, pole_region, sampling, export,
+                   pid_vs_hinf)
 
 
 def build_parser() -> argparse.ArgumentParser:
