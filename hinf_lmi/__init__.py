@@ -10,10 +10,11 @@ each), :mod:`~hinf_lmi.verify` (closed loop and verification), :mod:`~hinf_lmi.n
 (:mod:`~hinf_lmi.regions`), the H2 norm (:mod:`~hinf_lmi.gramian`), H2 synthesis (:mod:`~hinf_lmi.h2`) and
 multi-objective H2/H∞/region synthesis (:mod:`~hinf_lmi.multiobjective`); toward a real-time target: discrete-time
 synthesis and norms (:mod:`~hinf_lmi.discrete`, :mod:`~hinf_lmi.discrete_norm`), controller order reduction
-(:mod:`~hinf_lmi.reduce`) and C code export (:mod:`~hinf_lmi.export`).
+(:mod:`~hinf_lmi.reduce`) and C code export (:mod:`~hinf_lmi.export`); robust certificates and synthesis over a
+polytope of plants (:mod:`~hinf_lmi.robust`).
 """
 
-from . import errors
+from . import errors, robust
 from .assumptions import check_assumptions
 from .discrete import hinfsyn_discrete, mixsyn_discrete
 from .discrete_norm import hinf_norm_discrete
@@ -32,6 +33,7 @@ from .verify import HinfDesign, closed_loop
 
 __all__ = [
     "errors",
+    "robust",
     "GeneralizedPlant",
     "PlantBlocks",
     "generalized_plant",

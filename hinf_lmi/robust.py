@@ -24,11 +24,11 @@ from the bounded-real lemma (BRL)
   0 & 0 & 0\\end{bmatrix}`.  With :math:`M_i \\succeq 0`, :math:`Q_i + M_i \\succeq 0` (multi-convexity) the map
   :math:`g(\\delta) = \\mathcal L(\\delta) + \\sum_i \\delta_i^2 M_i` is convex along every coordinate, so
   :math:`g \\prec 0` at the :math:`2^k` box corners gives :math:`g \\prec 0` on the box and
-  :math:`\\mathcal L(\\delta) = g(\\delta) - \\sum_i \\delta_i^2 M_i \\preceq g(\\delta) \\prec 0` (their Theorem 3.4 with
-  the relaxation of their Sec. 3.3, applied to the BRL as in their Sec. 4).  Multi-convexity arguments need a
-  box, so **the certified set is the bounding box of the polytope**, which contains it (an over-bound: the affine
-  family is evaluated outside the polytope too, which is conservative but sound); when the polytope is a box the
-  two coincide.
+  :math:`\\mathcal L(\\delta) = g(\\delta) - \\sum_i \\delta_i^2 M_i \\preceq g(\\delta) \\prec 0`
+  (their Theorem 3.4 with the relaxation of their Sec. 3.3, applied to the BRL as in their Sec. 4).  Multi-convexity
+  arguments need a box, so **the certified set is the bounding box of the polytope**, which contains it
+  (an over-bound: the affine family is evaluated outside the polytope too, which is conservative but sound);
+  when the polytope is a box the two coincide.
 
 * ``method="polytopic"`` (vertex Lyapunov matrices, R. C. L. F. Oliveira & P. L. D. Peres, "Parameter-dependent
   LMIs in robust analysis: characterization of homogeneous polynomially parameter-dependent solutions via LMI
@@ -80,8 +80,10 @@ import scipy.linalg
 import scipy.optimize
 import scipy.spatial
 
-from . import closed_loop, hinf_norm, hinfsyn  # the package's public names (robust.py is not imported by it)
 from .errors import InputError, UnsupportedProblemError
+from .norms import hinf_norm
+from .synthesis import hinfsyn
+from .verify import closed_loop
 
 __all__ = [
     "AffinePlantFamily",

@@ -15,12 +15,12 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from experiments.cli import compare, design, linearize, reproduce, simulate, sweep, tune
+from experiments.cli import compare, design, linearize, reproduce, robust, simulate, sweep, tune
 
 __all__ = ["build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
-COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare)
+COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, robust)
 
 
 def build_parser() -> argparse.ArgumentParser:

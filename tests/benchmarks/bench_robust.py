@@ -1,8 +1,8 @@
-"""Benchmark of hinf_lmi.robust on the EHSS box (experiments.robust_box): certificate times, synthesis, study numbers.
+"""Benchmark of hinf_lmi.robust on the EHSS box (experiments.studies.robust_box): certificates, synthesis, study.
 
 Plain script (not collected by pytest)::
 
-    PYTHONPATH=. /work/main/.venv/bin/python tests/benchmarks/bench_robust.py [--repeats 3] [--iterations 3]
+    PYTHONPATH=. /work/main/.venv/bin/python tests/benchmarks/bench_robust.py [--repeats 3] [--study] [--dense]
 
 Prints medians over ``repeats`` of
 
@@ -13,7 +13,12 @@ Prints medians over ``repeats`` of
 
 and the default study's numbers: the nominal tuned controller's certified γ_wc (quadratic, PDLF, polytopic) and
 grid worst, the worst-corner design's grid worst, the robust γ_wc (piecewise certificate), its grid worst, LB and
-γ_wc / LB (requirement <= 1.25, aim 1.1).
+γ_wc / LB (requirement <= 1.25, aim 1.1), with the checks robust γ_wc < the nominal controller's certified γ_wc,
+< the worst-corner design's grid worst, γ_wc / LB <= 1.25.  ``--study`` also times the whole default study
+(experiments/configs/robust_box.toml, ``run`` of ``hinf-lmi robust`` without the files); ``--dense`` runs the
+soundness check of ten controllers against the 50 × 50 (+ corners) grid (every certificate issued must be >= the
+grid worst; about 1-3 minutes), which the test suite runs on a 12 × 12 grid with three controllers.
+Exit status 1 if a check fails.
 """
 
 from __future__ import annotations
@@ -33,9 +38,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+import numpy as np
+
 import hinf_lmi
-from experiments.ehss import linearize, operating_point
-from experiments.robust_box import box_grid, box_pieces, ehss_family
+from experiments.models.ehss import linearize, operating_point
+from experiments.studies.robust_box import box_grid, box_pieces, ehss_family, load_robust_config, study_from_config
 from hinf_lmi.robust import certify, certify_union, grid_worst_case, synthesize
 
 TARGETS = {"quadratic": 1.0, "pdlf": 5.0, "polytopic": 5.0, "synthesis": 60.0}
@@ -57,7 +64,10 @@ def main() -> int:
     ap.add_argument("--maxfev", type=int, default=1500)
     ap.add_argument("--refine", type=int, default=4, help="n of the n x n sub-boxes of the final certificate")
     ap.add_argument("--grid", type=int, default=50)
+    ap.add_argument("--study", action="store_true", help="also time the default study (about 2-3 min)")
+    ap.add_argument("--dense", action="store_true", help="soundness of 10 controllers on the 50 x 50 grid")
     args = ap.parse_args()
+    failures = []
     warnings.filterwarnings("ignore")
     ef = ehss_family()
     fam = ef.family
@@ -103,9 +113,53 @@ def main() -> int:
     print(f"  γ_wc / LB = {gwc / rd.lower_bound:.4f} (requirement <= 1.25, aim 1.1); "
           f"γ_wc / grid worst = {gwc / rgrid.worst:.4f}")
     nq = certify(nominal.K, fam, 1, 1, method="polytopic", grid=verts_only)
-    print(f"  robust γ_wc < nominal certified γ_wc ({nq.gamma_wc:.6g}): {gwc < nq.gamma_wc}; "
-          f"< worst-corner design's grid worst ({wgrid.worst:.6g}): {gwc < wgrid.worst}")
-    return 0
+    checks = {f"robust γ_wc < nominal certified γ_wc ({nq.gamma_wc:.6g})": gwc < nq.gamma_wc,
+              f"robust γ_wc < worst-corner design's grid worst ({wgrid.worst:.6g})": gwc < wgrid.worst,
+              f"γ_wc / LB = {gwc / rd.lower_bound:.4f} <= 1.25": gwc / rd.lower_bound <= 1.25}
+    for text, ok in checks.items():
+        print(f"  check {text}: {'ok' if ok else 'FAILED'}")
+        if not ok:
+            failures.append(text)
+    if args.dense:
+        failures += _dense(ef, pts)
+    if args.study:
+        cfg = load_robust_config(ROOT / "experiments" / "configs" / "robust_box.toml")
+        t0 = time.perf_counter()
+        r = study_from_config(cfg)
+        t_study = time.perf_counter() - t0
+        print(f"\ndefault study {t_study:.1f} s (target 180 s): γ_wc = {r.gamma_wc:.6g}, grid worst "
+              f"{r.robust_grid_worst:.6g}, LB = {r.robust.lower_bound:.6g}, γ_wc / LB = "
+              f"{r.gamma_wc / r.robust.lower_bound:.4f}")
+        print("  stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in r.timings.items()))
+    print("\nall checks passed" if not failures else f"\nFAILED: {failures}")
+    return 1 if failures else 0
+
+
+def _dense(ef, pts) -> list[str]:
+    """Every certificate issued for ten box-stabilising controllers is >= their worst case on the dense grid."""
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    certified = {"quadratic": 0, "polytopic": 0}
+    bad = []
+    t0 = time.perf_counter()
+    for (b, c), backoff in [((b0, c1), 1.01), ((b0, c1), 1.2), ((b0, c1), 2.0), ((b0, c0), 1.01),
+                            ((b1, c1), 1.01), ((b1, c1), 1.5), ((5e8, 1e-13), 1.01), ((5e8, 3e-13), 1.3),
+                            ((1e9, 5e-13), 1.01), ((0.3e9, 6e-13), 1.1)]:
+        K = hinf_lmi.hinfsyn(ef.generalized(b, c), 1, 1, method="riccati", backoff=backoff).K
+        ev = grid_worst_case(K, ef.family, 1, 1, pts)
+        if not np.isfinite(ev.worst):
+            continue
+        for m in certified:
+            cert = certify(K, ef.family, 1, 1, method=m, grid=ef.family.vertices[:0])
+            if cert.certified:
+                certified[m] += 1
+                if cert.gamma_wc < ev.worst * (1 - 1e-9):
+                    bad.append(f"{m} certificate {cert.gamma_wc:.9g} below the grid worst {ev.worst:.9g}")
+    # measured 7 of 10 polytopic and 2 of 10 quadratic certificates
+    if certified["polytopic"] < 6 or certified["quadratic"] < 1:
+        bad.append(f"dense soundness check nearly vacuous: {certified}")
+    print(f"\ndense soundness ({len(pts)} points, 10 controllers, {time.perf_counter() - t0:.0f} s): certified "
+          f"{certified}, {'every certificate >= the grid worst' if not bad else bad}")
+    return bad
 
 
 if __name__ == "__main__":

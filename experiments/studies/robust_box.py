@@ -1,0 +1,954 @@
+"""Certified robustness of the EHSS force loop over a box of bulk modulus and leakage.
+
+The seed paper (``/work/shared/seed/paper.md``, Sec. 4-5) calls its mixed-sensitivity design (its Eq. 11 plant,
+``‖[W1 S; W2 K S; W3 T]‖∞ ≤ γ``) robust; the sweeps of :mod:`experiments.studies.bulk_leakage` test that on a
+grid.  Here the claim is certified over the whole box ``βe ∈ [βe_min, βe_max]``, ``Ctm ∈ [Ctm_min, Ctm_max]`` with
+:mod:`hinf_lmi.robust`.
+
+Parametrisation.  In :func:`experiments.models.ehss.linearize` (the Jacobian of the corrected Eq. 6) the bulk
+modulus and the leakage enter only through :math:`\\alpha = 4\\beta_e A/V_t`,
+:math:`\\gamma = 4 C_d \\beta_e w/(V_t\\sqrt\\rho)`
+(both proportional to βe) and :math:`\\partial \\dot x_3/\\partial x_3 = -(4\\beta_e/V_t)(C_{tm} + K_c)`; at an
+equilibrium holding the force F the spool opening is :math:`x_4 = \\beta x_3/(\\gamma r)` so that
+:math:`K_c = C_{tm}\\,|x_3|\\,r'/r` is proportional to :math:`C_{tm}` (r the orifice root at :math:`x_3 = F/A`,
+independent of βe and Ctm).  Hence the A matrix of the rigid-load (paper-calibrated) and of the mass-load
+(:meth:`~experiments.models.ehss.EHSSParams.alleyne_hedrick`) models is affine in
+
+.. math::
+
+    \\theta_1 = \\beta_e, \\qquad \\theta_2 = \\beta_e C_{tm},
+
+with ``B, C, D`` constant (the valve and the force output do not involve βe or Ctm).  The image of the box is
+the convex trapezoid with the four corner images as vertices: for fixed :math:`\\theta_1 = \\beta_e`,
+:math:`\\theta_2` runs over the segment :math:`[\\beta_e C_{min}, \\beta_e C_{max}]` between the two rays
+:math:`\\theta_2 = C_{min}\\theta_1` and :math:`\\theta_2 = C_{max}\\theta_1`.
+``tests/experiments/studies/test_robust_box.py`` checks both statements against
+:func:`~experiments.models.ehss.linearize` at random points.
+
+The generalized plant is assembled here (``augw`` convention of :func:`hinf_lmi.generalized_plant`, the weights'
+realisations taken from it) rather than by :func:`hinf_lmi.generalized_plant`, which balances a stable plant's
+realisation: balancing depends on θ and would destroy the affine dependence.  The plant states are scaled by one
+fixed power-of-two diagonal matrix (pascals vs. 1e-14 m of spool travel) common to all θ.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import control
+import numpy as np
+import scipy.linalg
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+import hinf_lmi
+from experiments.jsonsafe import jsonable
+from experiments.models.ehss import EHSSParams, linearize, operating_point
+from experiments.models.paper import paper_weights, tuned_weights
+from experiments.simulation.closed_loop import Reference, simulate
+from hinf_lmi.errors import ConfigError, HinfLmiError, InputError
+from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, certify_union, grid_worst_case, synthesize
+
+__all__ = [
+    "BULK_MODULUS_RANGE",
+    "LEAKAGE_RANGE",
+    "EHSSFamily",
+    "RobustBoxConfig",
+    "RobustStudy",
+    "box_grid",
+    "box_pieces",
+    "ehss_family",
+    "load_robust_config",
+    "parse_robust_config",
+    "run_robust_study",
+    "study_from_config",
+    "summary_markdown",
+    "summary_record",
+    "write_robust_report",
+]
+
+#: Default bulk-modulus range [Pa].
+BULK_MODULUS_RANGE = (0.2e9, 2.0e9)
+#: Default leakage range [m^3/(s Pa)].
+LEAKAGE_RANGE = (1e-14, 1e-12)
+
+
+# ======================================================================================================================
+# configuration (experiments/configs/robust_box.toml)
+# ======================================================================================================================
+#: Named base parameter sets of :class:`experiments.models.ehss.EHSSParams` (classmethod names).
+PLANT_BASES = ("paper_calibrated", "alleyne_hedrick")
+#: Named weight sets of :mod:`experiments.models.paper` (``<name>_weights()``).
+WEIGHT_SETS = ("tuned", "paper")
+#: Keys of each section of the configuration file and their defaults.
+CONFIG_DEFAULTS: dict[str, dict[str, Any]] = {
+    "box": {"beta_e": list(BULK_MODULUS_RANGE), "ctm": list(LEAKAGE_RANGE)},
+    "plant": {"base": "paper_calibrated", "force": 0.0},
+    "design": {"weights": "tuned"},
+    "grid": {"grid_n": 50, "map_n": 15, "lb_n": 5},
+    "certificate": {"pieces_n": 2, "refine_n": 4},
+    "synthesis": {"iterations": 2, "maxfev": 1500},
+    "simulation": {"step_amplitude": 1000.0, "t_final": 1.0},
+    "widened": {"ctm_max": 1e-11},
+}
+#: Upper limits of the integer settings (a typo such as grid_n = 5000 must not start hours of work).
+_INT_LIMITS = {"grid_n": 200, "map_n": 60, "lb_n": 20, "pieces_n": 8, "refine_n": 8, "iterations": 50,
+               "maxfev": 100_000}
+
+
+@dataclass(frozen=True)
+class RobustBoxConfig:
+    """A validated configuration of the study (build it with :func:`load_robust_config` or
+    :func:`parse_robust_config`); the fields are the keys of ``experiments/configs/robust_box.toml``.
+
+    ``weights`` holds the resolved ``(num, den)`` coefficients of W1, W2, W3 (None for an absent one);
+    ``widened_ctm_max`` is 0 when the widened box is skipped.
+    """
+
+    beta_range: tuple = BULK_MODULUS_RANGE
+    ctm_range: tuple = LEAKAGE_RANGE
+    plant_base: str = "paper_calibrated"
+    force: float = 0.0
+    weights_name: str = "tuned"
+    weights: tuple = ()
+    grid_n: int = 50
+    map_n: int = 15
+    lb_n: int = 5
+    pieces_n: int = 2
+    refine_n: int = 4
+    iterations: int = 2
+    maxfev: int = 1500
+    step_amplitude: float = 1000.0
+    t_final: float = 1.0
+    widened_ctm_max: float = 1e-11
+    source: str = field(default="", compare=False)
+
+    def params(self) -> EHSSParams:
+        """The base parameter set (βe and Ctm are replaced by the box values)."""
+        return getattr(EHSSParams, self.plant_base)()
+
+    def weight_tfs(self) -> dict[str, control.TransferFunction]:
+        """``{"W1", "W2", "W3"}`` as transfer functions (absent weights left out)."""
+        return {f"W{i + 1}": control.tf(list(w[0]), list(w[1])) for i, w in enumerate(self.weights)
+                if w is not None}
+
+
+def _cfg_number(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _cfg_int(value: Any, key: str) -> int:
+    hi = _INT_LIMITS[key.split(".")[-1]]
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
+        raise ConfigError(f"{key} must be an integer in [1, {hi}], got {value!r}")
+    return int(value)
+
+
+def _cfg_range(value: Any, key: str, *, positive: bool) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        what = "empty" if isinstance(value, list) and not value else repr(value)
+        raise ConfigError(f"{key} must be a range [low, high] of two numbers, got {what}")
+    lo, hi = (_cfg_number(v, f"{key}[{i}]") for i, v in enumerate(value))
+    if lo > hi:
+        raise ConfigError(f"{key} = [{lo:g}, {hi:g}] is inverted (an empty box): give [low, high] with low <= high")
+    if (lo <= 0) if positive else (lo < 0):
+        raise ConfigError(f"{key} starts at {lo:g}: it must be {'> 0' if positive else '>= 0'}")
+    return lo, hi
+
+
+def _cfg_weights(spec: Any) -> tuple[str, tuple]:
+    if isinstance(spec, str):
+        if spec not in WEIGHT_SETS:
+            raise ConfigError(f"design.weights = {spec!r}; use one of {', '.join(WEIGHT_SETS)} or a table of W1/W2/W3")
+        w = tuned_weights() if spec == "tuned" else paper_weights()
+        coeffs = []
+        for name in ("W1", "W2", "W3"):
+            tf = control.tf(w[name]) if name in w else None
+            coeffs.append(None if tf is None else (tuple(float(c) for c in np.atleast_1d(tf.num[0][0])),
+                                                   tuple(float(c) for c in np.atleast_1d(tf.den[0][0]))))
+        return spec, tuple(coeffs)
+    if not isinstance(spec, dict):
+        raise ConfigError(f"design.weights must be {' or '.join(map(repr, WEIGHT_SETS))} or a table, got {spec!r}")
+    unknown = sorted(set(spec) - {"W1", "W2", "W3"})
+    if unknown:
+        raise ConfigError(f"design.weights: unknown key {unknown[0]!r}; allowed: W1, W2, W3")
+    if "W1" not in spec:
+        raise ConfigError("design.weights: W1 is required")
+    coeffs = []
+    for name in ("W1", "W2", "W3"):
+        s = spec.get(name)
+        where = f"design.weights.{name}"
+        if s is None:
+            coeffs.append(None)
+            continue
+        if isinstance(s, (int, float)) and not isinstance(s, bool):
+            s = {"num": [s], "den": [1.0]}
+        if not isinstance(s, dict) or set(s) != {"num", "den"}:
+            raise ConfigError(f"{where} must be a number or a table {{num = [...], den = [...]}}")
+        parts = []
+        for part in ("num", "den"):
+            v = s[part]
+            if not isinstance(v, list) or not v:
+                raise ConfigError(f"{where}.{part} must be a non-empty list of numbers")
+            parts.append(tuple(_cfg_number(c, f"{where}.{part}[{i}]") for i, c in enumerate(v)))
+        if parts[1][0] == 0:
+            raise ConfigError(f"{where}.den: the leading coefficient is zero")
+        coeffs.append(tuple(parts))
+    return "table", tuple(coeffs)
+
+
+def parse_robust_config(data: Any, source: str = "<dict>") -> RobustBoxConfig:
+    """Validate the parsed TOML of the study and build a :class:`RobustBoxConfig`.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key: an unknown section or key, a bad value, an empty or inverted box.
+
+    Examples
+    --------
+    >>> cfg = parse_robust_config({"box": {"ctm": [1e-14, 1e-13]}, "grid": {"grid_n": 10}})
+    >>> cfg.ctm_range, cfg.grid_n, cfg.beta_range
+    ((1e-14, 1e-13), 10, (200000000.0, 2000000000.0))
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: the configuration must be a table of sections")
+    unknown = sorted(set(data) - set(CONFIG_DEFAULTS))
+    if unknown:
+        raise ConfigError(f"{source}: unknown section [{unknown[0]}]; allowed: {', '.join(CONFIG_DEFAULTS)}")
+    v: dict[str, Any] = {}
+    for sec, defaults in CONFIG_DEFAULTS.items():
+        table = data.get(sec, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"{source}: [{sec}] must be a table")
+        bad = sorted(set(table) - set(defaults))
+        if bad:
+            raise ConfigError(f"{source}: [{sec}] unknown key {bad[0]!r}; allowed: {', '.join(defaults)}")
+        for key, default in defaults.items():
+            v[f"{sec}.{key}"] = table.get(key, default)
+    base = v["plant.base"]
+    if base not in PLANT_BASES:
+        raise ConfigError(f"plant.base must be one of {', '.join(PLANT_BASES)}, got {base!r}")
+    wname, weights = _cfg_weights(v["design.weights"])
+    amp = _cfg_number(v["simulation.step_amplitude"], "simulation.step_amplitude")
+    if amp == 0:
+        raise ConfigError("simulation.step_amplitude must be nonzero (N)")
+    t_final = _cfg_number(v["simulation.t_final"], "simulation.t_final")
+    if t_final <= 0:
+        raise ConfigError(f"simulation.t_final must be > 0 (s), got {t_final:g}")
+    ctm = _cfg_range(v["box.ctm"], "box.ctm", positive=False)
+    wide = _cfg_number(v["widened.ctm_max"], "widened.ctm_max")
+    if wide < 0 or (0 < wide <= ctm[1]):
+        raise ConfigError(f"widened.ctm_max = {wide:g} must exceed box.ctm's upper end {ctm[1]:g} (or be 0: skip)")
+    return RobustBoxConfig(
+        beta_range=_cfg_range(v["box.beta_e"], "box.beta_e", positive=True), ctm_range=ctm, plant_base=base,
+        force=_cfg_number(v["plant.force"], "plant.force"), weights_name=wname, weights=weights,
+        **{k.split(".")[1]: _cfg_int(v[k], k) for k in ("grid.grid_n", "grid.map_n", "grid.lb_n",
+                                                         "certificate.pieces_n", "certificate.refine_n",
+                                                         "synthesis.iterations", "synthesis.maxfev")},
+        step_amplitude=amp, t_final=t_final, widened_ctm_max=wide, source=source)
+
+
+def load_robust_config(path: str | os.PathLike) -> RobustBoxConfig:
+    """Read and validate the study's TOML file (see ``experiments/configs/robust_box.toml``).
+
+    Raises
+    ------
+    ConfigError
+        The file cannot be read, is not TOML, or has an unknown key or a bad value (named).
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"cannot read the robust-study configuration {path}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(raw.decode())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    return parse_robust_config(data, source=str(path))
+
+
+def _box(beta_range: Any, ctm_range: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+    try:
+        b0, b1 = (float(x) for x in beta_range)
+        c0, c1 = (float(x) for x in ctm_range)
+    except (TypeError, ValueError):
+        raise InputError(f"beta_range and ctm_range must be pairs of numbers, got {beta_range!r}, {ctm_range!r}") \
+            from None
+    box_vertices([b0, c0], [b1, c1])  # raises on an inverted or non-finite box
+    if b0 <= 0:
+        raise InputError(f"beta_range starts at {b0!r} Pa; the bulk modulus must be > 0")
+    if c0 < 0:
+        raise InputError(f"ctm_range starts at {c0!r}; the leakage must be >= 0")
+    return (b0, b1), (c0, c1)
+
+
+def _augw(G: control.StateSpace, W1: control.StateSpace, W2: control.StateSpace | None,
+          W3: control.StateSpace | None) -> control.StateSpace:
+    """Mixed-sensitivity generalized plant of a SISO G, inputs [r; u], outputs [z1; z2; z3; e], states [G, W1, W2,
+    W3] (the ``augw`` convention of :func:`hinf_lmi.generalized_plant`, without re-realising G)."""
+    blocks = [G, W1] + [W for W in (W2, W3) if W is not None]
+    n = [b.nstates for b in blocks]
+    off = np.concatenate([[0], np.cumsum(n)])
+    N = int(off[-1])
+    Ag, Bg, Cg, Dg = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
+    Bg, Cg, Dg = Bg.reshape(-1, 1), Cg.reshape(1, -1), Dg.reshape(1, 1)
+    nz = 1 + (W2 is not None) + (W3 is not None)
+    A = np.zeros((N, N))
+    B = np.zeros((N, 2))
+    C = np.zeros((nz + 1, N))
+    D = np.zeros((nz + 1, 2))
+    g = slice(off[0], off[1])
+    A[g, g] = Ag
+    B[g, 1:] = Bg
+    C[nz, g] = -Cg
+    D[nz, 0] = 1.0
+    D[nz, 1:] = -Dg
+
+    def mats(W):
+        return [np.asarray(M, dtype=float).reshape(s) for M, s in
+                ((W.A, (W.nstates, W.nstates)), (W.B, (W.nstates, 1)), (W.C, (1, W.nstates)), (W.D, (1, 1)))]
+
+    A1, B1, C1, D1 = mats(W1)
+    s1 = slice(off[1], off[2])
+    A[s1, s1] = A1
+    A[s1, g] = -B1 @ Cg
+    B[s1, 0:1] = B1
+    B[s1, 1:] = -B1 @ Dg
+    C[0, s1] = C1
+    C[0:1, g] = -D1 @ Cg
+    D[0, 0] = D1.item()
+    D[0:1, 1:] = -D1 @ Dg
+    row, k = 1, 2
+    if W2 is not None:
+        A2, B2, C2, D2 = mats(W2)
+        s2 = slice(off[k], off[k + 1])
+        A[s2, s2] = A2
+        B[s2, 1:] = B2
+        C[row, s2] = C2
+        D[row, 1:] = D2
+        row, k = row + 1, k + 1
+    if W3 is not None:
+        A3, B3, C3, D3 = mats(W3)
+        s3 = slice(off[k], off[k + 1])
+        A[s3, s3] = A3
+        A[s3, g] = B3 @ Cg
+        B[s3, 1:] = B3 @ Dg
+        C[row, s3] = C3
+        C[row:row + 1, g] = D3 @ Cg
+        D[row:row + 1, 1:] = D3 @ Dg
+    return control.ss(A, B, C, D)
+
+
+@dataclass(frozen=True)
+class EHSSFamily:
+    """The EHSS mixed-sensitivity generalized plant over a (βe, Ctm) box, as an affine family in θ = (βe, βe·Ctm).
+
+    Attributes
+    ----------
+    family : hinf_lmi.robust.AffinePlantFamily
+        Vertices: the images of the box corners (βe_min, Ctm_min), (βe_min, Ctm_max), (βe_max, Ctm_min),
+        (βe_max, Ctm_max).
+    nmeas, ncon : int
+        1 and 1.
+    params : EHSSParams
+        The base parameters (βe and Ctm replaced by the box values).
+    force : float
+        Operating-point force [N].
+    beta_range, ctm_range : tuple of float
+        The box.
+    weights : dict
+        W1, W2, W3 (transfer functions).
+    state_scale : numpy.ndarray
+        The fixed diagonal scaling of the plant states (x_scaled = x / state_scale).
+    """
+
+    family: AffinePlantFamily
+    nmeas: int
+    ncon: int
+    params: EHSSParams
+    force: float
+    beta_range: tuple
+    ctm_range: tuple
+    weights: dict
+    state_scale: np.ndarray
+    _wss: tuple = field(repr=False, default=())
+
+    def __post_init__(self) -> None:
+        if self.family is None:   # the prototype ehss_family builds before fitting
+            return
+        (b0, b1), (c0, c1) = self.beta_range, self.ctm_range
+        expected = box_vertices([b0, c0], [b1, c1]).shape[0]
+        fam = self.family
+        if not isinstance(fam, AffinePlantFamily) or fam.nparams != 2 or fam.vertices.shape[0] != expected:
+            got = (f"{fam.vertices.shape[0]} vertices for {fam.nparams} parameters"
+                   if isinstance(fam, AffinePlantFamily) else type(fam).__name__)
+            raise InputError(f"the EHSS family has {got}; the box βe {list(self.beta_range)} × Ctm "
+                             f"{list(self.ctm_range)} needs {expected} vertices in θ = (βe, βe·Ctm): build it with "
+                             "ehss_family")
+
+    def plant(self, beta_e: float, ctm: float) -> control.StateSpace:
+        """The EHSS linearization at (βe, Ctm) in the family's scaled state coordinates (from linearize)."""
+        p = dataclasses.replace(self.params, beta_e=float(beta_e), Ctm=float(ctm))
+        G = linearize(p, *operating_point(p, self.force))
+        sc = self.state_scale
+        return control.ss(np.asarray(G.A) / sc[:, None] * sc[None, :], np.asarray(G.B) / sc[:, None],
+                          np.asarray(G.C) * sc[None, :], G.D)
+
+    def generalized(self, beta_e: float, ctm: float) -> control.StateSpace:
+        """The generalized plant at (βe, Ctm) assembled from :meth:`plant` (not from the affine model)."""
+        return _augw(self.plant(beta_e, ctm), *self._wss)
+
+    @staticmethod
+    def theta(beta_e: Any, ctm: Any) -> np.ndarray:
+        """θ = (βe, βe·Ctm) (broadcasts; last axis holds the two coordinates)."""
+        b = np.asarray(beta_e, dtype=float)
+        return np.stack([b, b * np.asarray(ctm, dtype=float)], axis=-1)
+
+
+def ehss_family(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *,
+                params: EHSSParams | None = None, weights: dict | None = None, force: float = 0.0) -> EHSSFamily:
+    """Build the affine family of the EHSS generalized plant over the (βe, Ctm) box.
+
+    Parameters
+    ----------
+    beta_range, ctm_range : pair of float
+        The box; default :data:`BULK_MODULUS_RANGE`, :data:`LEAKAGE_RANGE`.
+    params : EHSSParams, optional
+        Base parameters (default :meth:`EHSSParams.paper_calibrated`, rigid load).  A mass load gives the 4-state
+        physical model.
+    weights : dict, optional
+        ``{"W1", "W2", "W3"}`` (default :func:`experiments.models.paper.tuned_weights`).
+    force : float
+        Operating-point force [N] (default 0, the paper's linearization point).
+
+    Returns
+    -------
+    EHSSFamily
+
+    Raises
+    ------
+    InputError
+        Inverted/empty or nonphysical box; :meth:`AffinePlantFamily.fit` raises if the generalized plant turned out
+        not to be affine in θ.
+    """
+    (b0, b1), (c0, c1) = _box(beta_range, ctm_range)
+    p = EHSSParams.paper_calibrated() if params is None else params
+    if not isinstance(p, EHSSParams):
+        raise InputError(f"params must be an EHSSParams, got {type(p).__name__}")
+    w = tuned_weights() if weights is None else dict(weights)
+    missing = {"W1"} - set(w)
+    if missing:
+        raise InputError("weights must contain W1 (and optionally W2, W3)")
+    bc, cc = math.sqrt(b0 * b1), math.sqrt(max(c0, 1e-300) * c1) if c0 > 0 else 0.5 * (c0 + c1)
+    pc = dataclasses.replace(p, beta_e=bc, Ctm=cc)
+    Gc = linearize(pc, *operating_point(pc, force))
+    n = Gc.nstates
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = np.abs(np.asarray(Gc.A))
+    M[:n, n] = np.abs(np.asarray(Gc.B)).sum(axis=1)
+    M[n, :n] = np.abs(np.asarray(Gc.C)).sum(axis=0)
+    _, (sc, _) = scipy.linalg.matrix_balance(M, permute=False, separate=True)
+    sc = sc[:n] / sc[n]   # powers of two: balances A against B and C with unit input/output scale
+    gp = hinf_lmi.generalized_plant(Gc, w["W1"], w.get("W2"), w.get("W3"))
+    wss = (gp.W1, gp.W2, gp.W3)
+    proto = EHSSFamily(family=None, nmeas=1, ncon=1, params=p, force=float(force), beta_range=(b0, b1),  # type: ignore
+                       ctm_range=(c0, c1), weights=w, state_scale=sc, _wss=wss)
+
+    def plant_of(theta: np.ndarray) -> control.StateSpace:
+        return proto.generalized(theta[0], theta[1] / theta[0])
+
+    corners = [(b0, c0), (b0, c1), (b1, c0), (b1, c1)]
+    verts = np.unique(np.array([EHSSFamily.theta(b, c) for b, c in corners]), axis=0)
+    fam = AffinePlantFamily.fit(plant_of, verts, names=("beta_e", "beta_e*Ctm"),
+                                check_points=EHSSFamily.theta(math.sqrt(b0 * b1), 0.5 * (c0 + c1))[None, :])
+    return dataclasses.replace(proto, family=fam)
+
+
+def box_grid(ef: EHSSFamily, n: int = 50) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(beta_values, ctm_values, theta_points)``: an n×n log-spaced grid of the box (corners included) and its θ
+    points in row-major order (βe index first)."""
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise InputError(f"the grid size must be a positive integer, got {n!r}")
+    n = int(n)
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    bv = np.geomspace(b0, b1, n) if b1 > b0 else np.array([b0])
+    cv = (np.geomspace(c0, c1, n) if c0 > 0 else np.linspace(c0, c1, n)) if c1 > c0 else np.array([c0])
+    B, C = np.meshgrid(bv, cv, indexing="ij")
+    return bv, cv, EHSSFamily.theta(B.ravel(), C.ravel())
+
+
+def box_pieces(ef: EHSSFamily, n: int = 2) -> list[AffinePlantFamily]:
+    """Families of the n×n log-spaced sub-boxes of the (βe, Ctm) box.
+
+    Their θ-images are the convex quadrilaterals with the sub-box corner images as vertices (the argument of the
+    module docstring applies to each sub-box), and they cover the image of the box because the map
+    (βe, Ctm) → (βe, βe·Ctm) is onto: a valid partition for :func:`hinf_lmi.robust.certify_union`.
+    """
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise InputError(f"the number of pieces per axis must be a positive integer, got {n!r}")
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    bs = np.geomspace(b0, b1, int(n) + 1) if b1 > b0 else np.array([b0, b0])
+    cs = (np.geomspace(c0, c1, int(n) + 1) if c0 > 0 else np.linspace(c0, c1, int(n) + 1)) if c1 > c0 \
+        else np.array([c0, c0])
+    out = []
+    for i in range(len(bs) - 1):
+        for j in range(len(cs) - 1):
+            corners = [(bs[i], cs[j]), (bs[i], cs[j + 1]), (bs[i + 1], cs[j]), (bs[i + 1], cs[j + 1])]
+            v = np.unique(np.array([EHSSFamily.theta(b, c) for b, c in corners]), axis=0)
+            out.append(AffinePlantFamily(ef.family.nominal, ef.family.coefficients, v, names=ef.family.names))
+    return out
+
+
+# ======================================================================================================================
+# the study
+# ======================================================================================================================
+@dataclass(frozen=True)
+class RobustStudy:
+    """Result of :func:`run_robust_study` (computation only; :func:`write_robust_report` writes it).
+
+    Attributes
+    ----------
+    ehss : EHSSFamily
+    nominal : hinf_lmi.HinfDesign
+        ``mixsyn(G0, W1, W2, W3)`` at the base parameters.
+    nominal_certificates : dict
+        The nominal controller's certificates over the box: ``quadratic``, ``pdlf``, ``polytopic`` (grid_n × grid_n
+        grid worst included) and ``polytopic_union`` (pieces).
+    corner_gamma_opt : dict
+        Riccati optimal γ at each corner ``(βe, Ctm)``.
+    worst_corner : tuple
+        The corner with the largest optimal γ.
+    worst_corner_design : hinf_lmi.HinfDesign
+    worst_corner_grid_worst : float
+        Grid worst case of the worst-corner design over the box.
+    robust : hinf_lmi.robust.RobustDesign
+        The robust synthesis result (``robust.lower_bound`` is LB, ``robust.ratio`` is γ_wc / LB).
+    robust_grid_worst : float
+        The robust controller's worst case over the grid_n × grid_n grid.
+    robust_refined : hinf_lmi.robust.RobustCertificate
+        Its piecewise certificate on refine_n × refine_n sub-boxes (finer than the synthesis used).
+    grid : dict
+        ``beta``, ``ctm`` axes and per-controller maps ``gamma``, ``pm_deg``, ``S0`` (arrays of shape (nβ, nC)).
+    steps : dict
+        ``{(controller, (βe, Ctm)): SimulationResult or error string}``: nonlinear step responses at the corners.
+    widened : dict
+        The widened box (Ctm up to ``widened_ctm_max``): ``ctm_range``, ``lower_bound`` (max of the per-point
+        optimum over lb_n × lb_n), ``nominal_grid_worst``, ``robust_grid_worst`` (map_n × map_n); empty if skipped.
+    settings : dict
+        The study's settings (grid sizes, pieces, synthesis options, step).
+    timings : dict
+        Seconds per stage.
+    """
+
+    ehss: EHSSFamily
+    nominal: Any
+    nominal_certificates: dict
+    corner_gamma_opt: dict
+    worst_corner: tuple
+    worst_corner_design: Any
+    worst_corner_grid_worst: float
+    robust: Any
+    robust_grid_worst: float
+    robust_refined: Any
+    grid: dict
+    steps: dict = field(default_factory=dict)
+    widened: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def gamma_wc(self) -> float:
+        """The robust controller's best certified γ_wc (synthesis certificates and the refined piecewise one)."""
+        return float(min(self.robust.gamma_wc, self.robust_refined.gamma_wc))
+
+
+def _loop_maps(ef: EHSSFamily, K: control.StateSpace, bv: np.ndarray, cv: np.ndarray) -> dict[str, np.ndarray]:
+    gam = np.empty((bv.size, cv.size))
+    pm = np.empty_like(gam)
+    s0 = np.empty_like(gam)
+    for i, b in enumerate(bv):
+        for j, c in enumerate(cv):
+            G = ef.plant(b, c)
+            gam[i, j] = hinf_lmi.hinf_norm(hinf_lmi.closed_loop(ef.generalized(b, c), K, 1, 1))[0]
+            m = hinf_lmi.margins(G, K, disk=False)
+            pm[i, j] = m.pm_deg
+            S = hinf_lmi.loop_functions(G, K).S
+            s0[i, j] = abs(complex(np.squeeze(S(0.0)))) if m.stable else math.inf
+    return {"gamma": gam, "pm_deg": pm, "S0": s0}
+
+
+def _corner_steps(ef: EHSSFamily, controllers: dict, amplitude: float, t_final: float) -> dict:
+    """Nonlinear step responses (paper-calibrated Eq. 6 model with βe, Ctm of each corner) of each controller."""
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    out: dict = {}
+    for name, K in controllers.items():
+        for bc in sorted({(b0, c0), (b0, c1), (b1, c0), (b1, c1)}):
+            p = dataclasses.replace(ef.params, beta_e=float(bc[0]), Ctm=float(bc[1]))
+            try:
+                out[(name, bc)] = simulate(p, K, Reference("step", float(amplitude), 1.0), float(t_final))
+            except HinfLmiError as exc:
+                out[(name, bc)] = f"{type(exc).__name__}: {exc}"
+    return out
+
+
+def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *, grid_n: int = 50,
+                     map_n: int = 15, lb_n: int = 5, pieces_n: int = 2, refine_n: int = 4, iterations: int = 2,
+                     maxfev: int = 1500, params: EHSSParams | None = None, weights: dict | None = None,
+                     force: float = 0.0, step_amplitude: float | None = 1000.0, t_final: float = 1.0,
+                     widened_ctm_max: float = 0.0, progress: Any = None) -> RobustStudy:
+    """Certify the nominal tuned design over the box, compare with per-corner designs, synthesise a robust one.
+
+    Parameters
+    ----------
+    beta_range, ctm_range : pair of float
+        The box (default βe ∈ [0.2, 2] GPa, Ctm ∈ [1e-14, 1e-12] m³/(s·Pa)).
+    grid_n : int
+        The lower-bound grid of the certificates of the nominal and robust controllers is grid_n × grid_n
+        (log-spaced, corners included).
+    map_n : int
+        Resolution of the γ / PM / |S(0)| maps (map_n × map_n).
+    lb_n : int
+        LB = max of the per-point Riccati optimum over an lb_n × lb_n grid (corners included).
+    pieces_n : int
+        The robust synthesis certifies on pieces_n × pieces_n sub-boxes (:func:`box_pieces`).
+    refine_n : int
+        The final robust controller is also certified on refine_n × refine_n sub-boxes (tighter, slower).
+    iterations, maxfev : int
+        Robust-synthesis rounds and evaluations per round (:func:`hinf_lmi.robust.synthesize`).
+    params : EHSSParams, optional
+        Base parameters (default paper-calibrated).
+    weights : dict, optional
+        W1, W2, W3 (default :func:`experiments.models.paper.tuned_weights`).
+    force : float
+        Operating-point force [N].
+    step_amplitude, t_final : float
+        Nonlinear step responses at the corners (amplitude in N, horizon in s); ``step_amplitude=None`` skips them.
+    widened_ctm_max : float
+        If > 0, also evaluate the box with Ctm up to this value: LB and both controllers' grid worst.
+    progress : callable, optional
+        Receives one line per stage.
+
+    Returns
+    -------
+    RobustStudy
+
+    Raises
+    ------
+    InputError
+        An empty, inverted or nonphysical box (one line naming the bound), bad grid sizes.
+    """
+    say = progress or (lambda _m: None)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    ef = ehss_family(beta_range, ctm_range, params=params, weights=weights, force=force)
+    if widened_ctm_max and widened_ctm_max <= ef.ctm_range[1]:
+        raise InputError(f"widened_ctm_max = {widened_ctm_max:g} must exceed the box's Ctm upper end "
+                         f"{ef.ctm_range[1]:g} (or be 0 to skip the widened box)")
+    fam = ef.family
+    w = ef.weights
+    base = ef.params
+    G0 = linearize(base, *operating_point(base, ef.force))
+    nominal = hinf_lmi.mixsyn(G0, w["W1"], w.get("W2"), w.get("W3"))
+    timings["setup"] = time.perf_counter() - t0
+    _, _, gpts = box_grid(ef, grid_n)
+    pcs = box_pieces(ef, pieces_n)
+    certs = {}
+    for m in ("quadratic", "pdlf", "polytopic"):
+        t = time.perf_counter()
+        certs[m] = certify(nominal.K, fam, 1, 1, method=m, grid=gpts)
+        timings[f"nominal_{m}"] = time.perf_counter() - t
+    t = time.perf_counter()
+    certs["polytopic_union"] = certify_union(nominal.K, pcs, 1, 1, method="polytopic", grid=3)
+    timings["nominal_polytopic_union"] = time.perf_counter() - t
+    say(f"nominal controller certified over the box ({sum(v for k, v in timings.items() if k != 'setup'):.1f} s)")
+    # per-corner Riccati designs
+    t = time.perf_counter()
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    corners = sorted({(b0, c0), (b0, c1), (b1, c0), (b1, c1)})
+    designs = {bc: hinf_lmi.hinfsyn(ef.generalized(*bc), 1, 1, method="riccati") for bc in corners}
+    copt = {bc: float(d.gamma_opt) for bc, d in designs.items()}
+    worst = max(copt, key=copt.get)
+    wd = designs[worst]
+    wgrid = grid_worst_case(wd.K, fam, 1, 1, gpts)
+    timings["corner_designs"] = time.perf_counter() - t
+    # robust synthesis from the worst-corner design
+    t = time.perf_counter()
+    _, _, lbpts = box_grid(ef, lb_n)
+    rd = synthesize(fam, 1, 1, K0=wd.K, iterations=iterations, pieces=pcs, maxfev=maxfev, grid=3,
+                    lb_grid=lbpts, final_methods=("quadratic", "pdlf", "polytopic"))
+    timings["robust_synthesis"] = time.perf_counter() - t
+    say(f"robust synthesis: certified γ_wc = {rd.gamma_wc:.4g} ({timings['robust_synthesis']:.1f} s)")
+    t = time.perf_counter()
+    rgrid = grid_worst_case(rd.K, fam, 1, 1, gpts)
+    timings["robust_grid"] = time.perf_counter() - t
+    t = time.perf_counter()
+    refined = certify_union(rd.K, box_pieces(ef, refine_n), 1, 1, method="polytopic", grid=3)
+    timings["robust_refined_certificate"] = time.perf_counter() - t
+    t = time.perf_counter()
+    bv, cv, _ = box_grid(ef, map_n)
+    maps = {"beta": bv, "ctm": cv, "nominal": _loop_maps(ef, nominal.K, bv, cv),
+            "robust": _loop_maps(ef, rd.K, bv, cv)}
+    timings["maps"] = time.perf_counter() - t
+    steps: dict = {}
+    if step_amplitude is not None:
+        t = time.perf_counter()
+        steps = _corner_steps(ef, {"nominal": nominal.K, "robust": rd.K}, step_amplitude, t_final)
+        timings["steps"] = time.perf_counter() - t
+        say(f"nonlinear step responses at the corners ({timings['steps']:.1f} s)")
+    widened: dict = {}
+    if widened_ctm_max:
+        t = time.perf_counter()
+        wf = ehss_family(ef.beta_range, (ef.ctm_range[0], float(widened_ctm_max)), params=params, weights=weights,
+                         force=force)
+        _, _, wl = box_grid(wf, lb_n)
+        wlbs = [hinf_lmi.hinfsyn(wf.family.at(th), 1, 1, method="riccati").gamma_opt for th in wl]
+        j = int(np.argmax(wlbs))
+        _, _, wg = box_grid(wf, map_n)
+        widened = {"ctm_range": wf.ctm_range, "lower_bound": float(wlbs[j]),
+                   "lower_bound_at": (float(wl[j][0]), float(wl[j][1] / wl[j][0])),
+                   "nominal_grid_worst": float(grid_worst_case(nominal.K, wf.family, 1, 1, wg).worst),
+                   "robust_grid_worst": float(grid_worst_case(rd.K, wf.family, 1, 1, wg).worst),
+                   "lb_n": int(lb_n), "grid_n": int(map_n)}
+        timings["widened"] = time.perf_counter() - t
+        say(f"widened box Ctm ≤ {widened_ctm_max:g}: LB = {widened['lower_bound']:.4g} ({timings['widened']:.1f} s)")
+    timings["total"] = time.perf_counter() - t0
+    settings = {"grid_n": int(grid_n), "map_n": int(map_n), "lb_n": int(lb_n), "pieces_n": int(pieces_n),
+                "refine_n": int(refine_n), "iterations": int(iterations), "maxfev": int(maxfev),
+                "step_amplitude": step_amplitude, "t_final": float(t_final),
+                "widened_ctm_max": float(widened_ctm_max or 0.0)}
+    return RobustStudy(ehss=ef, nominal=nominal, nominal_certificates=certs, corner_gamma_opt=copt,
+                       worst_corner=worst, worst_corner_design=wd, worst_corner_grid_worst=float(wgrid.worst),
+                       robust=rd, robust_grid_worst=float(rgrid.worst), robust_refined=refined, grid=maps,
+                       steps=steps, widened=widened, settings=settings, timings=timings)
+
+
+def study_from_config(config: RobustBoxConfig, progress: Any = None) -> RobustStudy:
+    """Run :func:`run_robust_study` with the settings of a :class:`RobustBoxConfig`."""
+    if not isinstance(config, RobustBoxConfig):
+        raise InputError(f"config must be a RobustBoxConfig (load_robust_config), got {type(config).__name__}")
+    return run_robust_study(config.beta_range, config.ctm_range, grid_n=config.grid_n, map_n=config.map_n,
+                            lb_n=config.lb_n, pieces_n=config.pieces_n, refine_n=config.refine_n,
+                            iterations=config.iterations, maxfev=config.maxfev, params=config.params(),
+                            weights=config.weight_tfs(), force=config.force, step_amplitude=config.step_amplitude,
+                            t_final=config.t_final, widened_ctm_max=config.widened_ctm_max, progress=progress)
+
+
+# ======================================================================================================================
+# the report
+# ======================================================================================================================
+def _cert_record(c: Any) -> dict[str, Any]:
+    return {"status": c.status, "certified": bool(c.certified), "gamma_wc": c.gamma_wc, "grid_worst": c.grid_worst,
+            "n_grid": c.n_grid, "conservatism": c.conservatism, "certified_set": c.certified_set,
+            "lyapunov": _LYAPUNOV_FORM.get(c.method.removesuffix("_union"), ""), "method": c.method,
+            "time_s": float(c.timings.get("total", math.nan))}
+
+
+#: Lyapunov form of each certificate (see :mod:`hinf_lmi.robust`).
+_LYAPUNOV_FORM = {"quadratic": "common (quadratic) X", "pdlf": "affine parameter-dependent X(θ)",
+                  "polytopic": "vertex (polytopic) X(α)"}
+
+
+def _step_record(res: Any) -> dict[str, Any]:
+    if isinstance(res, str):
+        return {"error": res}
+    return {"metrics": res.metrics.as_dict(), "flow_saturated": bool(res.any_flow_saturation)}
+
+
+def summary_record(r: RobustStudy) -> dict[str, Any]:
+    """Every number of the study as a JSON-able dict (through :func:`experiments.jsonsafe.jsonable`)."""
+    if not isinstance(r, RobustStudy):
+        raise InputError(f"result must be a RobustStudy (from run_robust_study), got {type(r).__name__}")
+    rd = r.robust
+    maps = {ctrl: {k: {"min": float(np.nanmin(np.where(np.isfinite(v), v, np.nan))) if np.isfinite(v).any()
+                       else math.inf, "max": float(np.max(v))} for k, v in r.grid[ctrl].items()}
+            for ctrl in ("nominal", "robust")}
+    return jsonable({
+        "box": {"beta_e_Pa": list(r.ehss.beta_range), "Ctm_m3_per_s_Pa": list(r.ehss.ctm_range),
+                "params": r.ehss.params.name, "force_N": r.ehss.force},
+        "settings": r.settings,
+        "nominal": {"gamma_nominal_plant": r.nominal.gamma, "order": int(r.nominal.K.nstates),
+                    "grid_worst": r.nominal_certificates["polytopic"].grid_worst,
+                    "certificates": {m: _cert_record(c) for m, c in r.nominal_certificates.items()}},
+        "corner_gamma_opt": [{"beta_e": b, "Ctm": c, "gamma_opt": g} for (b, c), g in r.corner_gamma_opt.items()],
+        "worst_corner": {"beta_e": r.worst_corner[0], "Ctm": r.worst_corner[1],
+                         "grid_worst": r.worst_corner_grid_worst},
+        "robust": {"gamma_wc": r.gamma_wc, "status": rd.status, "order": int(rd.K.nstates),
+                   "certificates": dict({m: _cert_record(c) for m, c in rd.certificates.items()},
+                                        refined_union=_cert_record(r.robust_refined)),
+                   "grid_worst": r.robust_grid_worst, "lower_bound": rd.lower_bound,
+                   "lower_bound_at": {"beta_e": float(rd.lower_bound_theta[0]),
+                                      "Ctm": float(rd.lower_bound_theta[1] / rd.lower_bound_theta[0])},
+                   "ratio_to_lb": r.gamma_wc / rd.lower_bound, "iterations": rd.iterations,
+                   "history": list(rd.history), "timings_s": dict(rd.timings)},
+        "maps": maps,
+        "steps": [{"controller": name, "beta_e": bc[0], "Ctm": bc[1], **_step_record(res)}
+                  for (name, bc), res in r.steps.items()],
+        "widened": r.widened,
+        "timings_s": r.timings,
+    })
+
+
+def _controller_record(K: control.StateSpace) -> dict[str, Any]:
+    n = int(K.nstates)
+    return {k: np.asarray(getattr(K, k), dtype=float).reshape(s).tolist()
+            for k, s in (("A", (n, n)), ("B", (n, 1)), ("C", (1, n)), ("D", (1, 1)))}
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    return f"{x:.{digits}g}" if np.isfinite(x) else str(x)
+
+
+def summary_markdown(r: RobustStudy) -> str:
+    """``summary.md``: the study's findings, every number taken from ``r``."""
+    rd = r.robust
+    nc = r.nominal_certificates
+    (b0, b1), (c0, c1) = r.ehss.beta_range, r.ehss.ctm_range
+    ok_nom = {m: c for m, c in nc.items() if c.certified}
+    best_nom = min(ok_nom.values(), key=lambda c: c.gamma_wc) if ok_nom else None
+    rob = dict(rd.certificates, refined_union=r.robust_refined)
+    lines = [
+        "# Certified robustness of the EHSS force loop over a (βe, Ctm) box", "",
+        f"Box: βe ∈ [{b0 / 1e9:g}, {b1 / 1e9:g}] GPa, Ctm ∈ [{c0:g}, {c1:g}] m³/(s·Pa); plant "
+        f"`{r.ehss.params.name}` linearized at {r.ehss.force:g} N; weights W1, W2, W3 of the configuration. "
+        f"Generated by `hinf-lmi robust` (experiments/studies/robust_box.py) in {r.timings['total']:.0f} s.", "",
+        "## Is it robust?", "",
+        f"The paper calls its mixed-sensitivity design robust; its design condition is ‖[W1 S; W2 KS; W3 T]‖∞ ≤ 1. "
+        f"The nominal controller (order {r.nominal.K.nstates}, γ = {_fmt(r.nominal.gamma)} on the nominal plant) "]
+    if best_nom is not None:
+        lines[-1] += (f"is **robustly stable** on the whole box — certified by the {best_nom.method} certificate "
+                      f"({_LYAPUNOV_FORM.get(best_nom.method.removesuffix('_union'), '')}) — but its certified "
+                      f"worst-case γ_wc = {_fmt(best_nom.gamma_wc)} and its grid worst "
+                      f"{_fmt(nc['polytopic'].grid_worst)} ({r.settings['grid_n']}×{r.settings['grid_n']} grid) are "
+                      f"far above 1: **the performance claim does not hold over the box**.")
+    else:
+        lines[-1] += (f"has **no certificate** on the box (statuses: "
+                      f"{', '.join(f'{m} {c.status}' for m, c in nc.items())}); its grid worst is "
+                      f"{_fmt(nc['polytopic'].grid_worst)}.")
+    lines += ["",
+              f"No controller can do better than LB = {_fmt(rd.lower_bound)} (the largest per-point optimal γ over a "
+              f"{r.settings['lb_n']}×{r.settings['lb_n']} grid, attained at βe = "
+              f"{rd.lower_bound_theta[0] / 1e9:.3g} GPa, Ctm = {rd.lower_bound_theta[1] / rd.lower_bound_theta[0]:.3g})"
+              f"{', so γ ≤ 1 over the box is impossible with these weights' if rd.lower_bound > 1 else ''}. "
+              f"The robust controller (order {rd.K.nstates}, {rd.iterations} synthesis rounds from the worst-corner "
+              f"Riccati design) is certified with γ_wc = **{_fmt(r.gamma_wc)}** "
+              f"(status `{r.robust_refined.status if r.robust_refined.gamma_wc <= rd.gamma_wc else rd.status}`), "
+              f"grid worst {_fmt(r.robust_grid_worst)}, γ_wc / LB = **{r.gamma_wc / rd.lower_bound:.3f}**; the "
+              f"worst-corner design alone has grid worst {_fmt(r.worst_corner_grid_worst)}.", ""]
+    w = r.widened
+    if w:
+        lines += [f"Widened box (Ctm up to {w['ctm_range'][1]:g}, the sweep's range): LB = "
+                  f"**{_fmt(w['lower_bound'])}** ({w['lb_n']}×{w['lb_n']} grid, at βe = "
+                  f"{w['lower_bound_at'][0] / 1e9:.3g} GPa, Ctm = {w['lower_bound_at'][1]:.3g}); grid worst "
+                  f"({w['grid_n']}×{w['grid_n']}) of the nominal controller {_fmt(w['nominal_grid_worst'])}, of the "
+                  f"robust one {_fmt(w['robust_grid_worst'])}. No certificate was computed on the widened box.", ""]
+    else:
+        lines += ["The widened box (Ctm up to 1e-11, the sweep's range) was not computed (widened.ctm_max = 0).", ""]
+    lines += ["## Certificates", "", "| controller | certificate | Lyapunov form | status | γ_wc | grid worst | "
+              "conservatism | time [s] |", "|---|---|---|---|---|---|---|---|"]
+    for ctrl, cs in (("nominal", nc), ("robust", rob)):
+        for m, c in cs.items():
+            cset = "bounding box" if c.certified_set.startswith("bounding box") else c.certified_set
+            lines.append(f"| {ctrl} | {m} ({cset}) | "
+                         f"{_LYAPUNOV_FORM.get(c.method.removesuffix('_union'), '')} | {c.status} | "
+                         f"{_fmt(c.gamma_wc)} | {_fmt(c.grid_worst)} | {_fmt(c.conservatism)} | "
+                         f"{c.timings.get('total', math.nan):.1f} |")
+    lines += ["", "## Over the box (heatmaps.png)", "", "| controller | γ min .. max | PM min [deg] | max abs S(0) |",
+              "|---|---|---|---|"]
+    for ctrl in ("nominal", "robust"):
+        g = r.grid[ctrl]
+        lines.append(f"| {ctrl} | {_fmt(float(np.min(g['gamma'])))} .. {_fmt(float(np.max(g['gamma'])))} | "
+                     f"{_fmt(float(np.min(g['pm_deg'])))} | {_fmt(float(np.max(g['S0'])))} |")
+    if r.steps:
+        lines += ["", f"## Nonlinear step responses at the corners (steps.png, {r.settings['step_amplitude']:g} N)",
+                  "", "| controller | βe [GPa] | Ctm | overshoot [%] | settling [s] | steady-state error [N] | "
+                  "peak abs(u) |", "|---|---|---|---|---|---|---|"]
+        for (name, bc), res in r.steps.items():
+            if isinstance(res, str):
+                lines.append(f"| {name} | {bc[0] / 1e9:g} | {bc[1]:g} | {res} | | | |")
+                continue
+            m = res.metrics
+            lines.append(f"| {name} | {bc[0] / 1e9:g} | {bc[1]:g} | {_fmt(m.overshoot, 3)} | "
+                         f"{_fmt(m.settling_time, 3)} | {_fmt(m.steady_state_error, 3)} | {_fmt(m.peak_u, 3)} |")
+    lines += ["", "## Timings [s]", "", ", ".join(f"{k} {v:.1f}" for k, v in r.timings.items()), ""]
+    return "\n".join(lines)
+
+
+def write_robust_report(result: RobustStudy, out_dir: str | os.PathLike) -> dict[str, Path]:
+    """Write ``certificate.json`` (every number), ``controller.json`` (robust and nominal K), ``heatmaps.png``
+    (γ, PM, |S(0)| over the box, nominal vs robust), ``steps.png`` (nonlinear corner steps) and ``summary.md``
+    into ``out_dir`` (created if needed).  Returns the paths."""
+    if not isinstance(result, RobustStudy):
+        raise InputError(f"result must be a RobustStudy (from run_robust_study), got {type(result).__name__}")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"out_dir {str(out)!r} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"json": out / "certificate.json", "controller": out / "controller.json", "maps": out / "heatmaps.png",
+             "summary": out / "summary.md"}
+    paths["json"].write_text(json.dumps(summary_record(result), indent=2) + "\n")
+    paths["controller"].write_text(json.dumps(jsonable(
+        {"robust": _controller_record(result.robust.K), "nominal": _controller_record(result.nominal.K),
+         "convention": "u = K e, e = r - F (force error in N)"}), indent=1) + "\n")
+    paths["summary"].write_text(summary_markdown(result))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = result.grid
+    fig, axes = plt.subplots(2, 3, figsize=(12, 7), constrained_layout=True)
+    panels = (("gamma", "closed-loop γ (log10)", True), ("pm_deg", "phase margin [deg]", False),
+              ("S0", "|S(0)| (log10)", True))
+    for row, ctrl in enumerate(("nominal", "robust")):
+        for col, (key, label, log) in enumerate(panels):
+            Z = np.asarray(g[ctrl][key], dtype=float)
+            Z = np.where(np.isfinite(Z), Z, np.nan)
+            if log:
+                Z = np.log10(Z)
+            ax = axes[row, col]
+            im = ax.pcolormesh(g["ctm"], g["beta"] / 1e9, Z, shading="nearest", cmap="viridis")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("Ctm [m³/(s·Pa)]")
+            ax.set_ylabel("βe [GPa]")
+            ax.set_title(f"{ctrl}: {label}")
+            fig.colorbar(im, ax=ax)
+    fig.savefig(paths["maps"], dpi=80)
+    plt.close(fig)
+    if result.steps:
+        paths["steps"] = out / "steps.png"
+        corners = sorted({bc for _, bc in result.steps})
+        fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True, constrained_layout=True)
+        for ax, bc in zip(axes.ravel(), corners):
+            for name, style in (("nominal", "-"), ("robust", "--")):
+                res = result.steps.get((name, bc))
+                if res is None or isinstance(res, str):
+                    continue
+                ax.plot(res.t, res.F, style, label=f"{name} K")
+            res = next((v for (n, c), v in result.steps.items() if c == bc and not isinstance(v, str)), None)
+            if res is not None:
+                ax.plot(res.t, res.r, ":", color="k", label="reference")
+            ax.set_title(f"βe = {bc[0] / 1e9:g} GPa, Ctm = {bc[1]:g}")
+            ax.set_ylabel("F [N]")
+            ax.grid(True, alpha=0.3)
+        axes[1, 0].set_xlabel("t [s]")
+        axes[1, 1].set_xlabel("t [s]")
+        axes[0, 0].legend(loc="lower right")
+        fig.suptitle("nonlinear step responses at the corners of the box")
+        fig.savefig(paths["steps"], dpi=80)
+        plt.close(fig)
+    return paths

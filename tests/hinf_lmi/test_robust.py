@@ -1,0 +1,121 @@
+"""Tests of hinf_lmi.robust on small hand-made families: validation of families and arguments, certificates that
+must refuse (an interior point destabilised, an unstable vertex), unsupported closed loops, the lattice grid.
+
+The EHSS box (certificates and synthesis on the case study, soundness against a dense grid) is tested in
+tests/experiments/studies/test_robust_box.py.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+import hinf_lmi
+from hinf_lmi.errors import InputError, UnsupportedProblemError
+from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, lattice_points, synthesize
+
+
+def _saddle_family() -> AffinePlantFamily:
+    """A(θ) = [[-1, 10(1-θ)], [10θ, -1]]: stable at θ = 0 and 1 (triangular), unstable at θ = 1/2
+    (eigenvalues -1 ± 5)."""
+    B = np.array([[1.0, 0.0], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0], [0.0, 1.0]])
+    P0 = control.ss([[-1.0, 10.0], [0.0, -1.0]], B, C, np.zeros((2, 2)))
+    P1 = control.ss([[0.0, -10.0], [10.0, 0.0]], np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+    return AffinePlantFamily(P0, [P1], [[0.0], [1.0]])
+
+
+def test_destabilised_interior_point_is_never_certified() -> None:
+    fam = _saddle_family()
+    K = control.ss([], [], [], [[0.0]])   # u = 0: the closed loop is A(θ)
+    for v in fam.vertices:
+        assert hinf_lmi.is_stable(fam.at(v).A)
+    assert not hinf_lmi.is_stable(fam.at([0.5]).A)
+    for method in ("quadratic", "polytopic", "pdlf"):
+        # with the vertices only, the grid sees no instability: the LMIs alone must refuse
+        cert = certify(K, fam, 1, 1, method=method, grid=fam.vertices[:0])
+        assert not cert.certified and not np.isfinite(cert.gamma_wc)
+        assert cert.status in ("infeasible", "solver_failed", "unverified")
+        # a grid through the interior reports the instability as a result, not an exception
+        cert = certify(K, fam, 1, 1, method=method, grid=4)
+        assert cert.status == "not_robustly_stable" and not cert.certified
+        assert np.any(np.isclose(cert.unstable_points[:, 0], 0.5))
+
+
+def test_unstable_at_a_vertex_is_a_result() -> None:
+    fam = _saddle_family()
+    fam2 = AffinePlantFamily(fam.nominal, fam.coefficients, [[0.0], [0.5]])
+    cert = certify(control.ss([], [], [], [[0.0]]), fam2, 1, 1)
+    assert cert.status == "not_robustly_stable" and cert.gamma_wc == np.inf
+
+
+def test_synthesis_rejects_an_uncertified_start() -> None:
+    with pytest.raises(InputError, match="K0 is not certified"):
+        synthesize(_saddle_family(), 1, 1, K0=control.ss([], [], [], [[0.0]]), iterations=1)
+
+
+@pytest.mark.parametrize("lower, upper", [((1.0, 2.0), (0.5, 3.0)), ((0.0,), (1.0, 2.0)), ((), ()),
+                                          ((np.nan, 0.0), (1.0, 1.0))])
+def test_box_vertices_rejects_bad_boxes(lower, upper) -> None:
+    with pytest.raises(InputError):
+        box_vertices(lower, upper)
+
+
+def test_box_vertices_collapses_fixed_coordinates() -> None:
+    assert box_vertices([1.0, 2.0], [1.0, 2.0]).shape == (1, 2)
+    assert box_vertices([0.0, 2.0], [1.0, 2.0]).shape == (2, 2)
+
+
+def test_family_validation() -> None:
+    P0 = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], np.zeros((2, 2)))
+    P1 = control.ss([[-1.0]], [[0.0, 0.0]], [[0.0], [0.0]], np.zeros((2, 2)))
+    with pytest.raises(InputError, match="empty polytope"):
+        AffinePlantFamily(P0, [P1], np.zeros((0, 1)))
+    with pytest.raises(InputError, match="coordinates"):
+        AffinePlantFamily(P0, [P1], [[0.0, 1.0], [1.0, 0.0]])            # 2 coordinates, 1 parameter
+    with pytest.raises(InputError, match="degenerate"):
+        AffinePlantFamily(P0, [P1], [[0.0], [1.0], [0.0]])
+    with pytest.raises(InputError, match="coefficients"):
+        AffinePlantFamily(P0, [], [[0.0]])
+    with pytest.raises(InputError, match="shape"):
+        AffinePlantFamily(P0, [control.ss([[-1.0, 0], [0, 1]], np.zeros((2, 2)), np.zeros((2, 2)),
+                                          np.zeros((2, 2)))], [[0.0]])
+    with pytest.raises(InputError, match="finite"):
+        AffinePlantFamily(P0, [P1], [[np.inf]])
+    fam = AffinePlantFamily(P0, [P1], [[0.0], [1.0]])
+    with pytest.raises(InputError):
+        fam.at([0.0, 1.0])
+    K = control.ss([], [], [], [[-1.0]])
+    with pytest.raises(InputError, match="method"):
+        certify(K, fam, 1, 1, method="sos")
+    with pytest.raises(InputError, match="AffinePlantFamily"):
+        certify(K, P0, 1, 1)
+    with pytest.raises(InputError, match="inputs"):
+        certify(control.ss([], [], [], [[1.0, 1.0]]), fam, 1, 1)
+    with pytest.raises(InputError):
+        certify(K, fam, 1, 1, grid=np.ones((3, 2)))
+
+
+def test_parameter_dependent_d22_is_unsupported() -> None:
+    P0 = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], np.zeros((2, 2)))
+    P1 = control.ss([[0.0]], [[0.0, 0.0]], [[0.0], [0.0]], [[0.0, 0.0], [0.0, 1.0]])
+    fam = AffinePlantFamily(P0, [P1], [[0.0], [0.1]])
+    with pytest.raises(UnsupportedProblemError, match="D22"):
+        certify(control.ss([], [], [], [[-0.5]]), fam, 1, 1)
+
+
+def test_lattice_contains_vertices() -> None:
+    v = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    pts = lattice_points(v, 4)
+    assert len(pts) == 15
+    for vert in v:
+        assert np.any(np.all(np.isclose(pts, vert), axis=1))
+
+
+def test_synthesis_argument_checks() -> None:
+    K0 = control.ss([], [], [], [[0.0]])
+    for kwargs in ({"iterations": -1}, {"maxfev": 0}, {"method": "sos"}, {"final_methods": ()},
+                   {"final_methods": ("sos",)}):
+        with pytest.raises(InputError):
+            synthesize(_saddle_family(), 1, 1, K0=K0, **kwargs)
