@@ -849,12 +849,18 @@ def summary_markdown(r: RobustStudy) -> str:
               f"grid worst {_fmt(r.robust_grid_worst)}, γ_wc / LB = **{r.gamma_wc / rd.lower_bound:.3f}**; the "
               f"worst-corner design alone has grid worst {_fmt(r.worst_corner_grid_worst)}.", ""]
     w = r.widened
+    lo, hi = r.ehss.family.bounding_box()
+    reach = float(hi[1] / lo[0])   # largest Ctm = θ2/θ1 in the bounding box, at the smallest βe
     if w:
         lines += [f"Widened box (Ctm up to {w['ctm_range'][1]:g}, the sweep's range): LB = "
                   f"**{_fmt(w['lower_bound'])}** ({w['lb_n']}×{w['lb_n']} grid, at βe = "
                   f"{w['lower_bound_at'][0] / 1e9:.3g} GPa, Ctm = {w['lower_bound_at'][1]:.3g}); grid worst "
                   f"({w['grid_n']}×{w['grid_n']}) of the nominal controller {_fmt(w['nominal_grid_worst'])}, of the "
-                  f"robust one {_fmt(w['robust_grid_worst'])}. No certificate was computed on the widened box.", ""]
+                  f"robust one {_fmt(w['robust_grid_worst'])}. No certificate was computed on the widened box; "
+                  f"the PDLF certificates above hold on the bounding box of the θ-image, which reaches Ctm = "
+                  f"{reach:.3g} at βe = {b0 / 1e9:g} GPa (robust controller: γ_wc = "
+                  f"{_fmt(rob['pdlf'].gamma_wc) if 'pdlf' in rob else 'not computed'} there too), but not the "
+                  f"widened box at larger βe.", ""]
     else:
         lines += ["The widened box (Ctm up to 1e-11, the sweep's range) was not computed (widened.ctm_max = 0).", ""]
     lines += ["## Certificates", "", "| controller | certificate | Lyapunov form | status | γ_wc | grid worst | "

@@ -1,5 +1,6 @@
 """Tests of hinf_lmi.robust on small hand-made families: validation of families and arguments, certificates that
-must refuse (an interior point destabilised, an unstable vertex), unsupported closed loops, the lattice grid.
+must refuse (an interior point destabilised, an unstable vertex), unsupported closed loops, the lattice grid, and
+the synthesis on a first-order family.
 
 The EHSS box (certificates and synthesis on the case study, soundness against a dense grid) is tested in
 tests/experiments/studies/test_robust_box.py.
@@ -15,6 +16,12 @@ import hinf_lmi
 from hinf_lmi.errors import InputError, UnsupportedProblemError
 from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, lattice_points, synthesize
 
+#: hinf_norm's returned value is attained and within 1 + 2·1e-10 below the norm: a certified bound may not be below
+#: a grid value by more than this.
+NORM_RTOL = 1e-9
+#: The Riccati γ_opt behind the lower bound is a bisection result, above the optimum by up to its accuracy (the
+#: EHSS tests use the same slack): here a static gain attains the optimum at θ = 1 to about 2e-9.
+LB_RTOL = 1e-6
 
 def _saddle_family() -> AffinePlantFamily:
     """A(θ) = [[-1, 10(1-θ)], [10θ, -1]]: stable at θ = 0 and 1 (triangular), unstable at θ = 1/2
@@ -119,3 +126,31 @@ def test_synthesis_argument_checks() -> None:
                    {"final_methods": ("sos",)}):
         with pytest.raises(InputError):
             synthesize(_saddle_family(), 1, 1, K0=K0, **kwargs)
+
+
+def _first_order_family() -> AffinePlantFamily:
+    """ẋ = -θ x + w1 + u, z = [x; 0.1 u], y = x + 0.1 w2, θ ∈ [1, 3] (slowest, hardest plant at θ = 1)."""
+    B = np.array([[1.0, 0.0, 1.0]])
+    C = np.array([[1.0], [0.0], [1.0]])
+    D = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.1], [0.0, 0.1, 0.0]])
+    P0 = control.ss([[0.0]], B, C, D)
+    P1 = control.ss([[-1.0]], np.zeros((1, 3)), np.zeros((3, 1)), np.zeros((3, 3)))
+    return AffinePlantFamily(P0, [P1], [[1.0], [3.0]])
+
+
+def test_synthesis_improves_a_poor_start_and_stays_certified() -> None:
+    """From the weak static gain u = -y the minimax rounds lower the certified γ_wc to the lower bound."""
+    fam = _first_order_family()
+    K0 = control.ss([], [], [], [[-1.0]])
+    rd = synthesize(fam, 1, 1, K0=K0, iterations=2, maxfev=200, final_methods=("polytopic", "quadratic"))
+    assert rd.ok and rd.certificate.certified
+    assert all(a >= b for a, b in zip(rd.history, rd.history[1:]))
+    assert rd.gamma_wc < rd.history[0] * (1 - 0.1)    # the start is far from the best static gain
+    pts = lattice_points(fam.vertices, 16)
+    worst = max(hinf_lmi.hinf_norm(hinf_lmi.closed_loop(fam.at(p), rd.K, 1, 1))[0] for p in pts)
+    assert rd.gamma_wc >= worst * (1 - NORM_RTOL)
+    assert rd.lower_bound <= worst * (1 + LB_RTOL)     # no controller beats the per-vertex optimum
+    # here the optimum at the hardest vertex is attained by a static gain, and the synthesis finds it: measured
+    # γ_wc / LB = 1 - 8e-10 (u = -13.18 y, from γ_wc = 0.505 at u = -y)
+    assert abs(rd.ratio - 1.0) <= LB_RTOL
+    assert rd.ratio == pytest.approx(rd.gamma_wc / rd.lower_bound)
