@@ -64,6 +64,7 @@ def main() -> int:
     ap.add_argument("--maxfev", type=int, default=1500)
     ap.add_argument("--refine", type=int, default=4, help="n of the n x n sub-boxes of the final certificate")
     ap.add_argument("--grid", type=int, default=50)
+    ap.add_argument("--heavy-repeats", type=int, default=1, help="repeats of the synthesis and of the study")
     ap.add_argument("--study", action="store_true", help="also time the default study (about 2-3 min)")
     ap.add_argument("--dense", action="store_true", help="soundness of 10 controllers on the 50 x 50 grid")
     args = ap.parse_args()
@@ -97,12 +98,12 @@ def main() -> int:
 
     # robust synthesis
     pcs = box_pieces(ef, 2)
-    t0 = time.perf_counter()
-    rd = synthesize(fam, 1, 1, K0=K4, iterations=args.iterations, maxfev=args.maxfev, pieces=pcs, grid=3,
-                    lb_grid=box_grid(ef, 5)[2], final_methods=("polytopic",))
-    t_syn = time.perf_counter() - t0
+    t_syn, rd = _median(lambda: synthesize(fam, 1, 1, K0=K4, iterations=args.iterations, maxfev=args.maxfev,
+                                           pieces=pcs, grid=3, lb_grid=box_grid(ef, 5)[2],
+                                           final_methods=("polytopic",)), args.heavy_repeats)
     flag = "ok" if t_syn <= TARGETS["synthesis"] else "OVER TARGET"
-    print(f"\nsynthesize {t_syn:7.2f} s (target {TARGETS['synthesis']:.0f} s, {flag}); history {rd.history}")
+    print(f"\nsynthesize median of {args.heavy_repeats} {t_syn:7.2f} s (target {TARGETS['synthesis']:.0f} s, "
+          f"{flag}); history {rd.history}")
     rgrid = grid_worst_case(rd.K, fam, 1, 1, pts)
     t0 = time.perf_counter()
     u3 = certify_union(rd.K, box_pieces(ef, args.refine), 1, 1, method="polytopic", grid=3)
@@ -124,10 +125,9 @@ def main() -> int:
         failures += _dense(ef, pts)
     if args.study:
         cfg = load_robust_config(ROOT / "experiments" / "configs" / "robust_box.toml")
-        t0 = time.perf_counter()
-        r = study_from_config(cfg)
-        t_study = time.perf_counter() - t0
-        print(f"\ndefault study {t_study:.1f} s (target 180 s): γ_wc = {r.gamma_wc:.6g}, grid worst "
+        t_study, r = _median(lambda: study_from_config(cfg), args.heavy_repeats)
+        print(f"\ndefault study median of {args.heavy_repeats} {t_study:.1f} s (target 180 s): "
+              f"γ_wc = {r.gamma_wc:.6g}, grid worst "
               f"{r.robust_grid_worst:.6g}, LB = {r.robust.lower_bound:.6g}, γ_wc / LB = "
               f"{r.gamma_wc / r.robust.lower_bound:.4f}")
         print("  stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in r.timings.items()))
