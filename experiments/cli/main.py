@@ -23,6 +23,7 @@ from experiments.cli import (
     pid_vs_hinf,
     pole_region,
     reproduce,
+    robust,
     sampling,
     simulate,
     sweep,
@@ -33,7 +34,7 @@ __all__ = ["build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare, pole_region, sampling, export,
-                   pid_vs_hinf)
+                   pid_vs_hinf, robust)
 
 
 def build_parser() -> argparse.ArgumentParser:
