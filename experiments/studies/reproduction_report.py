@@ -472,6 +472,48 @@ def write_report(result: ReproductionResult, out_dir: str | os.PathLike, *, figu
     (out / "metrics.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
     say("wrote metrics.json")
     path = out / "REPORT.md"
-    path.write_text(render_report(result, stems))
+    path.write_text(render_report(result, stems) + further_studies(out))
     say("wrote REPORT.md")
     return path
+
+
+#: The studies whose summaries ``REPORT.md`` includes when their output is present beside it: (directory under
+#: the report's folder, the command that writes it).
+FURTHER_STUDIES = (
+    ("pid_vs_hinf", "pid-vs-hinf"),
+    ("robust_box", "robust"),
+    ("pole_region", "pole-region"),
+    ("sampling", "sampling"),
+)
+
+
+def _included(text: str, folder: str) -> str:
+    """A study's ``summary.md`` as a section of ``REPORT.md``: its headings shifted so that the first level is
+    ``##``, and its relative links pointed into its folder."""
+    import re
+
+    lines = text.strip().splitlines()
+    levels = [len(m.group(1)) for m in (re.match(r"^(#+) ", ln) for ln in lines) if m]
+    shift = 2 - min(levels) if levels else 0
+    out = []
+    for ln in lines:
+        m = re.match(r"^(#+) ", ln)
+        if m:
+            ln = "#" * max(1, len(m.group(1)) + shift) + ln[len(m.group(1)):]
+        out.append(re.sub(r"\]\((?!https?:|/|#)([^)]+)\)", lambda mm: f"]({folder}/{mm.group(1)})", ln))
+    return "\n".join(out)
+
+
+def further_studies(out_dir: str | os.PathLike) -> str:
+    """The sections of ``REPORT.md`` taken from the studies' own summaries (each written, from its results, by its
+    command into ``out_dir/<study>/summary.md``); empty when none is present."""
+    parts = []
+    for folder, command in FURTHER_STUDIES:
+        summary = Path(out_dir) / folder / "summary.md"
+        if summary.is_file():
+            parts.append(f"*From `hinf-lmi {command} --config experiments/configs/{folder}.toml --out "
+                         f"paper_figures/{folder}`; its files are in [{folder}/]({folder}/).*\n\n"
+                         + _included(summary.read_text(), folder))
+    if not parts:
+        return ""
+    return "\n\n# Further studies\n\n" + "\n\n".join(parts) + "\n"
