@@ -77,6 +77,10 @@ class ConfigError(InputError):
     """A configuration file (TOML/JSON) has an unknown key or a bad value."""
 
 
+class OutputError(HinfLmiError, RuntimeError):
+    """A result could not be written (a full disk, no permission); what was already written is kept."""
+
+
 __all__ = [
     "HinfLmiError",
     "InputError",
@@ -94,4 +98,5 @@ __all__ = [
     "ParameterError",
     "SimulationError",
     "ConfigError",
+    "OutputError",
 ]

@@ -20,6 +20,13 @@ from experiments.jsonsafe import json_number, jsonable
 from experiments.studies.lmi_vs_riccati import problem_from_dict, read_problem_file
 from hinf_lmi.errors import HinfLmiError, InputError, UnsupportedProblemError
 
+#: ``design --help`` text (the module docstring without its reStructuredText markup).
+DESCRIPTION = (
+    "Design mixed-sensitivity problems read from a JSON file: one problem or a list, each with G, W1, W2, W3 as "
+    '{"num": [...], "den": [...]} (W2/W3 may be null; other fields are ignored), by the LMI route, the Riccati '
+    "route or both (seed paper Sec. 4.4). Exit status 1 when any design fails or is not verified."
+)
+
 
 def design_record(name: str, d: Any) -> dict:
     """The JSON record of one design (keys documented in the README)."""
@@ -90,9 +97,12 @@ def _run(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     """Add the ``design`` sub-command."""
     p = subparsers.add_parser("design", help="design mixed-sensitivity problems from a JSON file",
-                              description=__doc__)
-    p.add_argument("--problem", required=True, help="JSON file: one problem or a list (problems.json format)")
-    p.add_argument("--method", choices=["lmi", "riccati", "both"], default="lmi")
+                              description=DESCRIPTION)
+    p.add_argument("--problem", required=True, help="JSON file: one problem or a list (problems.json format, "
+                   "e.g. tests/data/reference_problems.json)")
+    p.add_argument("--method", choices=["lmi", "riccati", "both"], default="lmi",
+                   help="synthesis route: lmi (cvxpy + Clarabel), riccati (SLICOT), or both "
+                   "(choices: %(choices)s; default: %(default)s)")
     p.add_argument("--backoff", type=backoff_arg, default=1.01, help="design at backoff × γ_opt (> 1; default 1.01)")
     p.add_argument("--json", action="store_true", help="one JSON object per problem and method")
     p.set_defaults(func=_run)

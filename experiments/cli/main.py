@@ -4,7 +4,9 @@ Each sub-command lives in its own module of :mod:`experiments.cli` (``design``, 
 ``tune``, ``reproduce``, ``sweep``, ``compare``), which adds its parser through ``register(subparsers)`` and
 sets ``func`` (a callable taking the parsed arguments and returning an exit status); they share only
 :mod:`experiments.cli.args`.  Any :class:`hinf_lmi.errors.HinfLmiError` (or other ``ValueError``/``OSError``
-caused by user input) becomes one line on stderr and a non-zero exit.  The single-threaded BLAS set-up is in
+caused by user input) becomes one line on stderr and a non-zero exit.  A closed standard output (``hinf-lmi
+design --json | head -1``) ends the command quietly with exit status 0, as ``yes | head -1`` does for the
+reader: the output was delivered to whoever still wanted it.  The single-threaded BLAS set-up is in
 the package ``__init__`` (it must precede the first numpy import).
 """
 
@@ -23,6 +25,32 @@ __all__ = ["build_parser", "main"]
 COMMAND_MODULES = (design, linearize, simulate, tune, reproduce, sweep, compare)
 
 
+def _version() -> str:
+    """The installed package's version (its metadata), else the source tree's ``hinf_lmi.__version__``."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("hinf-lmi")
+    except PackageNotFoundError:
+        import hinf_lmi
+
+        return hinf_lmi.__version__
+
+
+def _quiet_broken_pipe() -> int:
+    """Standard output was closed by its reader: point it at /dev/null (so that the interpreter's final flush
+    does not raise again) and report success."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every sub-command."""
     parser = argparse.ArgumentParser(
@@ -30,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Mixed-sensitivity H-infinity design by LMI, verified against Riccati, "
         "with the electro-hydraulic force-control case study.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(sub)
@@ -47,7 +76,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
     except (HinfLmiError, ValueError, OSError) as exc:
         print(f"hinf-lmi {args.command}: error: {exc}", file=sys.stderr)
         return 2

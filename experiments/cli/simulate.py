@@ -16,7 +16,14 @@ import math
 import time
 from typing import Any
 
-from experiments.cli.args import design_plant, model_params, out_file_arg, positive_arg, statespace_json
+from experiments.cli.args import (
+    design_plant,
+    model_params,
+    out_file_arg,
+    positive_arg,
+    positive_int_arg,
+    statespace_json,
+)
 from experiments.jsonsafe import json_number, jsonable
 
 __all__ = ["design_controller", "register", "run_simulation", "write_csv"]
@@ -26,6 +33,15 @@ __all__ = ["design_controller", "register", "run_simulation", "write_csv"]
 DEFAULT_AMPLITUDE = {"paper": 1.0, "physical": 1000.0}
 #: Default fraction kappa of the Sec. 5.3 disturbance selected by ``--disturbance paper``.
 PAPER_DISTURBANCE_FRACTION = 0.2
+#: Default limit of ``--points`` (output samples per simulation; ``--max-points`` raises it): every sample holds
+#: the states, r, F, u and d (about 150 bytes), and 1e8 samples took 17.6 GB and a minute before any output.
+MAX_POINTS = 1_000_000
+#: Longest ``--duration`` [s]: the loop's time constants are milliseconds and the integrator stops after
+#: ``experiments.simulation.closed_loop.MAX_STEPS`` steps, so a longer horizon cannot finish.
+MAX_DURATION = 1e4
+#: Most reference switching instants or controller samples over the horizon (``--duration`` over
+#: ``--period`` or ``--sample-time``): each one is an integration stop held in memory.
+MAX_STOPS = 2_000_000
 
 
 def _parse_disturbance(specs: list[str] | None, plant_for_dc: Any, duration: float):
@@ -88,11 +104,33 @@ def design_controller(kind: str, G: Any) -> tuple[Any, dict[str, Any]]:
                  "gamma_opt": float(d.gamma_opt), "status": d.status}
 
 
+def check_limits(args: argparse.Namespace) -> None:
+    """Refuse a simulation that cannot finish or means nothing, before any design (one line each)."""
+    from hinf_lmi.errors import InputError
+
+    if args.points > args.max_points:
+        raise InputError(f"--points {args.points} exceeds the limit of {args.max_points} output samples per "
+                         "simulation; raise it with --max-points N (about 150 bytes of memory a sample)")
+    if args.duration > MAX_DURATION:
+        raise InputError(f"--duration {args.duration:g} s exceeds the limit of {MAX_DURATION:g} s of simulated "
+                         "time (the integrator takes at most 2e6 steps); simulate a shorter horizon")
+    if args.delay < 0 or args.delay >= args.duration:
+        raise InputError(f"--delay {args.delay:g} s must lie in [0, --duration = {args.duration:g} s): a reference "
+                         "that starts after the horizon leaves nothing to track")
+    stops = [args.duration / args.sample_time] if args.sample_time else []
+    if args.reference in ("sawtooth", "square"):
+        stops.append(2 * args.duration / args.period)
+    if stops and max(stops) > MAX_STOPS:
+        raise InputError(f"--duration {args.duration:g} s holds more than {MAX_STOPS} reference switches or "
+                         "controller samples; lengthen --period/--sample-time or shorten --duration")
+
+
 def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float, float]:
     """Design and simulate as the ``simulate`` sub-command does; returns
     ``(result, controller info, wall time of simulate(), one-time kernel load time)``."""
     from experiments.simulation import closed_loop as sim
 
+    check_limits(args)
     params = model_params(args.model)
     G = design_plant(args.model, params)
     K, info = design_controller(args.controller, G)
@@ -124,7 +162,16 @@ def write_csv(result: Any, path: str) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from hinf_lmi.errors import SimulationError
+
     res, info, wall, jit = run_simulation(args)
+    m = res.metrics
+    for name, value in m.as_dict().items():
+        # NaN (null) marks a metric undefined for the reference kind, and an infinite settling time a
+        # response that does not settle; any other non-finite metric is a broken simulation
+        if isinstance(value, str) and name != "settling_time":
+            raise SimulationError(f"metric {name} is {value}: the simulation did not produce finite signals; "
+                                  "shorten --duration or change the reference")
     if args.out:
         write_csv(res, args.out)
     summary = {
@@ -134,7 +181,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "disturbance": {k: float(getattr(res.settings["disturbance"], k)) for k in
                         ("load_force", "load_time", "state_gain", "state_time")},
         "sample_time": res.sample_time, "saturation": res.settings["saturation"],
-        "metrics": res.metrics.as_dict(),
+        "metrics": m.as_dict(),
+        "metric_notes": ({"settling_time": "inf: the response does not settle within the horizon"}
+                         if math.isinf(m.settling_time) else {}),
         "sim_time_s": wall, "integration_time_s": res.sim_time_s, "jit_load_s": jit,
         "n_steps": res.n_steps, "n_rejected": res.n_rejected,
         "flow_saturation": {"steps": res.n_flow_saturated_steps,
@@ -146,7 +195,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(jsonable(summary), indent=2))
         return 0
-    m = res.metrics
     print(f"{args.model} model ({'linearized' if res.linear else 'nonlinear'}), "
           f"{info['type']} controller, {args.reference} reference, {args.duration:g} s")
     print(f"  IAE {m.iae:.6g}  ITAE {m.itae:.6g}  RMS error {m.rms_error:.6g}  overshoot "
@@ -164,17 +212,22 @@ def register(subparsers: Any) -> None:
         "simulate", help="simulate the force loop (H-infinity or PID) on the EHSS model",
         description="Closed-loop force tracking u = K (r - F) on the nonlinear EHSS model (or its "
         "linearization with --linear), with the paper's H-infinity design or a tuned PID.")
-    s.add_argument("--model", choices=("paper", "physical"), default="paper")
+    s.add_argument("--model", choices=("paper", "physical"), default="paper",
+                   help="paper: paper-calibrated parameters (Eq. 11); physical: Alleyne & Hedrick's servo "
+                   "(choices: %(choices)s; default: %(default)s)")
     s.add_argument("--controller", choices=("hinf", "pid"), default="hinf",
-                   help="hinf: hinf_lmi.mixsyn with the paper's weights; pid: experiments.models.pid.tune_pid")
-    s.add_argument("--reference", choices=("step", "sawtooth", "sine", "square"), default="step")
+                   help="hinf: hinf_lmi.mixsyn with the paper's weights; pid: experiments.models.pid.tune_pid "
+                   "(default: %(default)s)")
+    s.add_argument("--reference", choices=("step", "sawtooth", "sine", "square"), default="step",
+                   help="reference signal r(t) (choices: %(choices)s; default: %(default)s)")
     s.add_argument("--amplitude", type=float, default=None,
                    help="reference amplitude [N] (default 1 for paper, 1000 for physical)")
     s.add_argument("--period", type=positive_arg("--period"), default=1.0, help="period [s] (default 1)")
     s.add_argument("--offset", type=float, default=0.0, help="reference offset [N]")
-    s.add_argument("--delay", type=float, default=0.0, help="reference start time [s]")
+    s.add_argument("--delay", type=float, default=0.0,
+                   help="reference start time [s], in [0, --duration) (default: %(default)s)")
     s.add_argument("--duration", type=positive_arg("--duration"), default=10.0,
-                   help="horizon [s] (default 10)")
+                   help=f"horizon [s] (default 10; at most {MAX_DURATION:g})")
     s.add_argument("--linear", action="store_true", help="simulate the zero-force linearization")
     s.add_argument("--disturbance", action="append", metavar="SPEC",
                    help="load=F[@T]: step load force F [N] at T; state=KAPPA[@T]: Sec. 5.3 "
@@ -182,11 +235,17 @@ def register(subparsers: Any) -> None:
                    f"state={PAPER_DISTURBANCE_FRACTION} from T (default duration/2). Repeatable.")
     s.add_argument("--sample-time", type=positive_arg("--sample-time"), default=None,
                    help="run the controller digitally with this period [s]")
-    s.add_argument("--discretization", choices=("tustin", "zoh"), default="tustin")
+    s.add_argument("--discretization", choices=("tustin", "zoh"), default="tustin",
+                   help="controller discretization with --sample-time (default: %(default)s)")
     s.add_argument("--saturation", type=positive_arg("--saturation"), default=None,
                    help="valve command limit |u| <= U")
-    s.add_argument("--rtol", type=float, default=None, help="integrator relative tolerance")
-    s.add_argument("--points", type=int, default=2001, help="output samples (default 2001)")
+    s.add_argument("--rtol", type=float, default=None,
+                   help="integrator relative tolerance, in [1e-14, 0.1) (default: 1e-8, "
+                   "experiments.simulation.closed_loop.DEFAULT_RTOL)")
+    s.add_argument("--points", type=positive_int_arg("--points"), default=2001,
+                   help="output samples (default: %(default)s; at most --max-points)")
+    s.add_argument("--max-points", type=positive_int_arg("--max-points"), default=MAX_POINTS,
+                   help="limit of --points (default: %(default)s)")
     s.add_argument("--out", metavar="FILE.csv", type=out_file_arg, default=None, help="write t, r, F, u as CSV")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=_run_simulate_cmd)

@@ -77,18 +77,57 @@ class CompareResult:
 
 
 # -- problem files ---------------------------------------------------------------------------------------
+#: Largest problem file read: the reference set is a few kB; a larger file is a mistake, not a problem set.
+MAX_PROBLEM_FILE_BYTES = 10_000_000
+#: Deepest nesting of JSON arrays/objects accepted (a problem file nests 4 deep; Python's parser recurses).
+MAX_JSON_DEPTH = 64
+
+
+def _json_depth_ok(text: str) -> bool:
+    """Whether the bracket nesting of a JSON text stays within :data:`MAX_JSON_DEPTH` (strings skipped)."""
+    depth, in_str, esc = 0, False, False
+    for ch in text:
+        if in_str:
+            if esc:
+                esc = False
+            elif ch == "\\":
+                esc = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
+
+
+def _coefficients(value: Any, where: str) -> np.ndarray:
+    """A flat, non-empty list of finite numbers (JSON ``true``/``false`` refused) as a float array."""
+    if not isinstance(value, list) or not value:
+        raise InputError(f"{where} must be a non-empty flat list of numbers, got {value!r:.80}")
+    out = []
+    for i, c in enumerate(value):
+        if isinstance(c, bool) or not isinstance(c, (int, float)):
+            raise InputError(f"{where}[{i}] must be a number, got {c!r:.40}: give a number (not true/false/text)")
+        try:
+            c = float(c)
+        except OverflowError:
+            c = math.inf
+        if not math.isfinite(c):
+            raise InputError(f"{where}[{i}]: coefficients must be finite")
+        out.append(c)
+    return np.array(out)
+
+
 def _tf(spec: Any, where: str) -> control.TransferFunction:
     if not isinstance(spec, Mapping) or set(spec) - {"num", "den"} or not {"num", "den"} <= set(spec):
         raise InputError(f"{where}: expected {{\"num\": [...], \"den\": [...]}}, got {spec!r:.80}")
-    try:
-        num = np.asarray(spec["num"], dtype=float)
-        den = np.asarray(spec["den"], dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: num and den must be lists of numbers") from None
-    if num.ndim != 1 or den.ndim != 1 or num.size == 0 or den.size == 0:
-        raise InputError(f"{where}: num and den must be non-empty flat lists of numbers")
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-        raise InputError(f"{where}: coefficients must be finite")
+    num = _coefficients(spec["num"], f"{where}.num")
+    den = _coefficients(spec["den"], f"{where}.den")
     if den[0] == 0:
         raise InputError(f"{where}: the leading denominator coefficient is zero; drop leading zeros")
     return control.tf(num, den)
@@ -140,13 +179,25 @@ def read_problem_file(path: str | os.PathLike) -> list:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        size = path.stat().st_size
+        if size > MAX_PROBLEM_FILE_BYTES:
+            raise InputError(f"problem file {path} has {size} bytes, above the limit of {MAX_PROBLEM_FILE_BYTES}: "
+                             "split it into smaller files")
+        raw = path.read_bytes()
     except OSError as exc:
         raise InputError(f"cannot read problem file {path}: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"problem file {path} is not UTF-8 text (byte {exc.start}): save it as UTF-8 JSON") from None
+    if not _json_depth_ok(text):
+        raise InputError(f"{path}: JSON nested deeper than {MAX_JSON_DEPTH} levels; a problem file nests 4 deep")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise InputError(f"{path}: JSON nested too deeply; a problem file nests 4 deep") from None
     items = data if isinstance(data, list) else [data]
     if not items:
         raise InputError(f"{path}: the problem list is empty")

@@ -33,7 +33,14 @@ from experiments.jsonsafe import jsonable
 from experiments.models.ehss import EHSSParams, operating_point
 from experiments.models.paper import paper_plant, paper_weights, tuned_weights
 from experiments.models.pid import tune_pid
-from experiments.simulation.closed_loop import Disturbance, Reference, SimulationResult, section53_disturbance, simulate
+from experiments.simulation.closed_loop import (
+    Disturbance,
+    Reference,
+    SimulationResult,
+    section53_disturbance,
+    simulate,
+    warm_up,
+)
 from hinf_lmi import hinf_norm, loop_functions, margins, mixsyn
 from hinf_lmi.errors import ConfigError, HinfLmiError, InputError
 
@@ -174,7 +181,8 @@ class ReproductionResult:
         Evidence numbers for the seed's inconsistencies (see :func:`inconsistency_evidence`).
     quick : bool
     timings : dict
-        Wall time [s] of the designs, the simulations and the whole run.
+        Wall time [s] of the kernel's numba compilation (``numba_compile``, apart from what follows it), of
+        the designs, the simulations and the whole run.
     """
 
     plant: control.TransferFunction
@@ -195,8 +203,18 @@ class ReproductionResult:
         raise InputError(f"no scenario {key!r}; have {[s.key for s in self.scenarios]}")
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every number of the run (NaN -> None, inf -> "inf")."""
+        """JSON-ready dict of every computed number of the run (NaN -> None, inf -> "inf"); wall times, which
+        change from run to run, are in :meth:`timings_dict` instead."""
         return jsonable(_result_dict(self))
+
+    def timings_dict(self) -> dict[str, Any]:
+        """JSON-ready wall times [s]: the run's phases, each design's synthesis and each simulation."""
+        return jsonable({
+            "run": dict(self.timings),
+            "synthesis": {k: float(c.design.timings.get("total", float("nan")))
+                          for k, c in self.cases.items() if c.design is not None},
+            "simulation": {f"{key}/{c}": res.sim_time_s for (key, c), res in self.runs.items()},
+        })
 
 
 # ---------------------------------------------------------------------------------- inputs
@@ -447,9 +465,13 @@ def reproduce(*, quick: bool = False, progress: Callable[[str], None] | None = N
     """
     say = progress or (lambda _m: None)
     t_start = time.perf_counter()
+    # the kernel's one-time numba compilation is timed apart, not charged to the first design that simulates
+    compile_s = warm_up()
+    say(f"simulation kernel loaded ({compile_s:.1f} s, numba compilation on first use)")
     G = paper_plant()
     params = EHSSParams.paper_calibrated()
     cases, timings = design_cases(G, progress=say)
+    timings = {"numba_compile": compile_s, **timings}
     scen = scenarios(quick=quick)
     n_points = 801 if quick else 2001
     runs: dict[tuple[str, str], SimulationResult] = {}
@@ -500,7 +522,6 @@ def _case_dict(c: ControllerCase) -> dict[str, Any]:
         d = c.design
         out.update(method=d.method, gamma_opt=d.gamma_opt, gamma=d.gamma, status=d.status,
                    max_controller_pole=d.max_controller_pole,
-                   synthesis_time_s=float(d.timings.get("total", float("nan"))),
                    weights={k: _tf_dict(v) for k, v in (c.weights or {}).items()})
     if c.tuning is not None and not isinstance(c.tuning, control.LTI):
         t = c.tuning
@@ -543,7 +564,7 @@ def _result_dict(r: ReproductionResult) -> dict[str, Any]:
                     "overshoot": met.overshoot, "settling_time": met.settling_time,
                     "steady_state_error": met.steady_state_error, "peak_u": met.peak_u,
                     "relative_rms_error": met.rms_error / s.reference.amplitude,
-                    "flow_saturated": bool(res.any_flow_saturation), "sim_time_s": res.sim_time_s,
+                    "flow_saturated": bool(res.any_flow_saturation),
                 }
             elif (s.key, c) in r.errors:
                 entry["controllers"][c] = {"error": r.errors[(s.key, c)]}
@@ -589,7 +610,6 @@ def _result_dict(r: ReproductionResult) -> dict[str, Any]:
         "disturbance_rejection": rej,
         "hinf_over_pid_rms": vs,
         "inconsistencies": r.inconsistencies,
-        "timings_s": dict(r.timings),
     }
 
 

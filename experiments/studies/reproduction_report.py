@@ -8,9 +8,11 @@ is dumped to ``metrics.json``); none is typed in.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -19,7 +21,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from experiments.studies.reproduction import CONTROLLER_LABELS, CONTROLLERS, ReproductionResult
-from hinf_lmi.errors import InputError
+from hinf_lmi.errors import InputError, OutputError
 from weights.plots import plot_sigma, plot_weights
 
 __all__ = [
@@ -167,7 +169,8 @@ def write_figures(result: ReproductionResult, out_dir: str | os.PathLike, *,
             p = out / f"{stem}.{ext}"
             # no creation date in the files: regenerating unchanged figures leaves them byte-identical
             meta = {"CreationDate": None} if ext == "pdf" else {"Software": None}
-            fig.savefig(p, dpi=_DPI, metadata=meta)
+            with _writing(p):
+                fig.savefig(p, dpi=_DPI, metadata=meta)
             paths.append(p)
         say(f"wrote {stem}.png/.pdf")
     return paths
@@ -447,31 +450,48 @@ def render_report(result: ReproductionResult, figures: list[str] | tuple[str, ..
         L.append("")
         L.append("![Step response on the nonlinear model](fig10_step_nonlinear.png)")
         L.append("")
-    t = d["timings_s"]
     L += ["## Run", "",
-          "Wall time: " + ", ".join(f"{k} {_fmt(v, '.3g')} s" for k, v in t.items()) + ".", ""]
+          "Wall times of the run (which change from run to run and machine to machine) are written to "
+          "`timings.json` beside this report, not into it.", ""]
     return "\n".join(L)
 
 
 def write_report(result: ReproductionResult, out_dir: str | os.PathLike, *, figures: bool = True,
                  progress: Callable[[str], None] | None = None) -> Path:
-    """Write the figures, ``metrics.json`` and ``REPORT.md`` into ``out_dir``; return the report path.
+    """Write the figures, ``metrics.json``, ``REPORT.md`` and ``timings.json`` into ``out_dir``; return the
+    report path.
+
+    ``metrics.json`` and ``REPORT.md`` hold computed numbers only, so that a second run writes them
+    byte-identical; the run's wall times go to ``timings.json`` (not committed).
 
     Raises
     ------
-    OSError
-        If ``out_dir`` cannot be created or written.
+    OutputError
+        If ``out_dir`` cannot be created or a file cannot be written (a full disk, no permission), naming the
+        file.
     """
     say = progress or (lambda _m: None)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with _writing(out):
+        out.mkdir(parents=True, exist_ok=True)
     stems: tuple[str, ...] = ()
     if figures:
         write_figures(result, out, progress=say)
         stems = figure_names(result)
-    (out / "metrics.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
-    say("wrote metrics.json")
-    path = out / "REPORT.md"
-    path.write_text(render_report(result, stems))
-    say("wrote REPORT.md")
-    return path
+    for name, text in (("metrics.json", json.dumps(result.to_dict(), indent=2) + "\n"),
+                       ("REPORT.md", render_report(result, stems)),
+                       ("timings.json", json.dumps(result.timings_dict(), indent=2) + "\n")):
+        with _writing(out / name):
+            (out / name).write_text(text)
+        say(f"wrote {name}")
+    return out / "REPORT.md"
+
+
+@contextlib.contextmanager
+def _writing(path: Path):
+    """Turn a failed write of ``path`` (OSError, or zlib.error from the PNG encoder) into one OutputError."""
+    try:
+        yield
+    except (OSError, zlib.error) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise OutputError(f"cannot write {path}: {reason}; free disk space or choose another --out") from None

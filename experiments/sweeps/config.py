@@ -75,6 +75,11 @@ ROW_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 COLUMN_NAMES = tuple(name for name, _ in ROW_COLUMNS)
 
+#: Default largest number of grid points of one sweep (``[grid] max_points`` raises it).  The engine holds
+#: every point and its rows in memory (about 300 bytes a point before the first is computed: 3e7 points took
+#: 8.3 GB), and at about 0.1 s a point 1e5 points are already hours of computation.
+MAX_SWEEP_POINTS = 100_000
+
 
 # ======================================================================================================
 # Configuration
@@ -163,7 +168,7 @@ class SweepConfig:
 
 
 _SECTIONS = {
-    "grid": {"bulk_modulus", "leakage"},
+    "grid": {"bulk_modulus", "leakage", "max_points"},
     "plant": {"base", "force"},
     "design": {"methods", "weights", "backoff", "nominal_method"},
     "evaluate": {"nominal_controller", "nonlinear", "step_amplitude", "t_final"},
@@ -191,8 +196,8 @@ def _flag(value: Any, key: str) -> bool:
     return value
 
 
-def _axis(spec: Any, key: str, *, allow_zero: bool) -> tuple[tuple[float, ...], bool]:
-    """Parse a grid axis: a number, a list of numbers, or {start, stop, num, log}."""
+def _axis(spec: Any, key: str, *, allow_zero: bool, max_points: int) -> tuple[tuple[float, ...], bool]:
+    """Parse a grid axis: a number, a list of numbers, or {start, stop, num, log} (num <= max_points)."""
     log = False
     if isinstance(spec, Mapping):
         _check_keys(spec, {"start", "stop", "num", "log"}, key)
@@ -203,6 +208,9 @@ def _axis(spec: Any, key: str, *, allow_zero: bool) -> tuple[tuple[float, ...], 
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise ConfigError(f"{key}.num must be a positive integer, got {num!r}")
+        if num > max_points:
+            raise ConfigError(f"{key}.num = {num} exceeds the limit of {max_points} points per sweep; "
+                              "raise it with [grid] max_points = N in the configuration")
         log = _flag(spec.get("log", False), f"{key}.log")
         if log and (start <= 0 or stop <= 0):
             raise ConfigError(f"{key}: a log-spaced range needs start > 0 and stop > 0")
@@ -212,6 +220,9 @@ def _axis(spec: Any, key: str, *, allow_zero: bool) -> tuple[tuple[float, ...], 
     elif isinstance(spec, list):
         if not spec:
             raise ConfigError(f"{key}: the list of values is empty")
+        if len(spec) > max_points:
+            raise ConfigError(f"{key}: {len(spec)} values exceed the limit of {max_points} points per sweep; "
+                              "raise it with [grid] max_points = N in the configuration")
         values = np.array([_number(v, f"{key}[{i}]") for i, v in enumerate(spec)])
     else:
         values = np.array([_number(spec, key)])
@@ -315,28 +326,35 @@ def parse_config(data: Mapping[str, Any], source: str = "<dict>") -> SweepConfig
     plant, design, ev = data.get("plant", {}), data.get("design", {}), data.get("evaluate", {})
 
     base = plant.get("base", "paper_calibrated")
-    if base not in PLANT_BASES:
+    if not isinstance(base, str) or base not in PLANT_BASES:
         raise ConfigError(f"plant.base must be one of {', '.join(PLANT_BASES)}, got {base!r}")
+    max_points = grid.get("max_points", MAX_SWEEP_POINTS)
+    if isinstance(max_points, bool) or not isinstance(max_points, int) or max_points < 1:
+        raise ConfigError(f"grid.max_points must be a positive integer, got {max_points!r}")
     if "bulk_modulus" in grid:
-        bulk, bulk_log = _axis(grid["bulk_modulus"], "grid.bulk_modulus", allow_zero=False)
+        bulk, bulk_log = _axis(grid["bulk_modulus"], "grid.bulk_modulus", allow_zero=False,
+                               max_points=max_points)
     else:  # the axis stays at the base value
         bulk, bulk_log = (float(base_params(base).beta_e),), False
     if "leakage" in grid:
-        leak, leak_log = _axis(grid["leakage"], "grid.leakage", allow_zero=True)
+        leak, leak_log = _axis(grid["leakage"], "grid.leakage", allow_zero=True, max_points=max_points)
     else:
         leak, leak_log = (float(base_params(base).Ctm),), False
+    if len(bulk) * len(leak) > max_points:
+        raise ConfigError(f"[grid]: {len(bulk)} x {len(leak)} = {len(bulk) * len(leak)} points exceed the limit of "
+                          f"{max_points} points per sweep; raise it with [grid] max_points = N in the configuration")
     force = _number(plant["force"], "plant.force") if "force" in plant else None
 
     methods = design.get("methods", list(METHODS))
     if not isinstance(methods, list) or not methods:
         raise ConfigError(f"design.methods must be a non-empty list drawn from {list(METHODS)}")
     for m in methods:
-        if m not in METHODS:
+        if not isinstance(m, str) or m not in METHODS:
             raise ConfigError(f"design.methods: unknown method {m!r}; choose from {list(METHODS)}")
     if len(set(methods)) != len(methods):
         raise ConfigError("design.methods lists a method twice")
     nominal_method = design.get("nominal_method", methods[0])
-    if nominal_method not in METHODS:
+    if not isinstance(nominal_method, str) or nominal_method not in METHODS:
         raise ConfigError(f"design.nominal_method must be one of {list(METHODS)}, got {nominal_method!r}")
     backoff = _number(design.get("backoff", 1.01), "design.backoff")
     if not 1.0 < backoff <= 2.0:
@@ -344,7 +362,7 @@ def parse_config(data: Mapping[str, Any], source: str = "<dict>") -> SweepConfig
                           f"is not attained), got {backoff}")
 
     wspec = design.get("weights", "paper")
-    if wspec in ("paper", "tuned"):
+    if isinstance(wspec, str) and wspec in ("paper", "tuned"):
         wname, weights = wspec, _named_weights(wspec)
     elif isinstance(wspec, Mapping):
         wname, weights = "table", _weights_from_table(wspec, "design.weights")
