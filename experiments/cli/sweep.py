@@ -9,7 +9,12 @@ import argparse
 import json
 import sys
 
-from experiments.cli.args import out_dir_arg
+from experiments.cli.args import out_dir_arg, positive_arg
+
+#: Defaults of the Dask time limits (experiments.sweeps.engine.TASK_TIMEOUT / NO_WORKER_TIMEOUT; repeated here
+#: so that ``hinf-lmi --help`` imports no numerical module).
+TASK_TIMEOUT = 300.0
+NO_WORKER_TIMEOUT = 20.0
 
 __all__ = ["register"]
 
@@ -25,7 +30,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
         problems = load_problems(args.compare)
     res = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-                    chunk_size=args.chunk_size, progress=not args.no_progress)
+                    chunk_size=args.chunk_size, progress=not args.no_progress, task_timeout=args.task_timeout)
     if problems is not None:
         from pathlib import Path
 
@@ -40,6 +45,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
           file=sys.stderr)
     if args.json:
         print(json.dumps(res.to_json()))
+    if res.all_failed:
+        print(f"hinf-lmi sweep: error: every one of the {res.points_total} points failed (first: "
+              f"{res.first_error}); the errors are stored in {res.out_dir}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -49,7 +58,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "sweep",
         help="sweep bulk modulus and leakage: redesign and evaluate the nominal controller at every point",
         description="Run a parameter sweep described by a TOML file (see experiments/configs/bulk_leakage.toml). "
-        "Every finished point is stored at once in DIR/sweep.sqlite; --resume continues an interrupted sweep.",
+        "Every finished point is stored at once in DIR/sweep.sqlite; --resume continues an interrupted sweep. "
+        "Exit status 1 when every point failed (each point's error is stored).",
     )
     p.add_argument("--config", required=True, metavar="FILE.toml", help="sweep configuration")
     p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg,
@@ -59,6 +69,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "0: in this process)")
     p.add_argument("--resume", action="store_true", help="continue the sweep stored in DIR (same config)")
     p.add_argument("--chunk-size", type=int, metavar="N", help="points per task (default: automatic)")
+    p.add_argument("--task-timeout", type=positive_arg("--task-timeout"), metavar="S", default=TASK_TIMEOUT,
+                   help="with --scheduler: fail when no task finishes for S seconds (default: %(default)g); "
+                   f"the sweep also fails after {NO_WORKER_TIMEOUT:g} s without any worker. The finished points "
+                   "stay stored for --resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print a final JSON line with the run's figures")
     p.add_argument("--compare", metavar="PROBLEMS.json", help="also compare LMI and Riccati on this problem file "

@@ -37,6 +37,7 @@ import numpy as np
 from experiments.jsonsafe import jsonable
 from experiments.sweeps.config import ROW_COLUMNS, SweepConfig, base_params, grid_points, point_failed
 from experiments.sweeps.engine import (
+    TASK_TIMEOUT,
     connect_dask,
     default_workers,
     error_text,
@@ -46,8 +47,13 @@ from experiments.sweeps.engine import (
     start_pool,
 )
 from experiments.sweeps.export import export
-from experiments.sweeps.store import SweepStore, open_store
-from hinf_lmi.errors import ConfigError, HinfLmiError, VerificationError
+from experiments.sweeps.store import SweepStore, check_store, open_store
+from hinf_lmi.errors import ConfigError, HinfLmiError, ParameterError, VerificationError
+
+#: Largest magnitude of an entry of a point's linearized state matrix: beyond it products of two entries
+#: overflow double precision and every design fails with a misleading message (the paper-calibrated plant
+#: has entries up to 1e13 at βe = 2 GPa; βe = 1e300 Pa gives 5e303).
+MAX_PLANT_ENTRY = 1e150
 
 
 @dataclass(frozen=True)
@@ -197,6 +203,12 @@ def evaluate_point(point: Mapping[str, Any], config: SweepConfig) -> list[dict[s
         params = dataclasses.replace(ctx.base_params, beta_e=float(point["bulk_modulus"]),
                                      Ctm=float(point["leakage"]))
         G = _linearize(params, config.force)
+        entry = float(np.max(np.abs(G.A))) if G.nstates else 0.0
+        if not entry <= MAX_PLANT_ENTRY:
+            raise ParameterError(
+                f"the linearization at bulk_modulus = {point['bulk_modulus']:g} Pa, leakage = "
+                f"{point['leakage']:g} m^3/(s Pa) has state-matrix entries of {entry:.3g}, beyond floating-point "
+                f"range (limit {MAX_PLANT_ENTRY:g}): the point is nonphysical, restrict the grid")
         poles = np.linalg.eigvals(G.A) if G.nstates else np.zeros(0)
         plant = {"plant_dc_gain": float(np.real(G.dcgain())),
                  "plant_max_pole": float(np.max(np.abs(poles))) if poles.size else 0.0}
@@ -223,9 +235,14 @@ def evaluate_point(point: Mapping[str, Any], config: SweepConfig) -> list[dict[s
 
 
 def evaluate_chunk(points: Sequence[Mapping[str, Any]], config: SweepConfig) -> list[list[dict[str, Any]]]:
-    """Evaluate several points in one task (amortizes task overhead); see :func:`evaluate_point`."""
-    with warnings.catch_warnings():
+    """Evaluate several points in one task (amortizes task overhead); see :func:`evaluate_point`.
+
+    Numerical warnings are silenced: every failure of a point is recorded in its rows, and a warning per
+    failing point would bury the progress bar and the summary.
+    """
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.filterwarnings("ignore", category=FutureWarning, module="control")
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
         return [evaluate_point(p, config) for p in points]
 
 
@@ -253,6 +270,8 @@ class SweepResult:
     out_dir : str
     files : dict of str to str
         Exported files by kind (``store``, ``csv``, ``parquet``, ``summary``, ``heatmap_*``).
+    first_error : str
+        The first stored failure (point, method and message), "" when none.
     """
 
     points_total: int
@@ -263,6 +282,12 @@ class SweepResult:
     points_per_s: float
     out_dir: str
     files: dict[str, str] = field(default_factory=dict)
+    first_error: str = ""
+
+    @property
+    def all_failed(self) -> bool:
+        """Whether every grid point is stored and every one of them failed."""
+        return self.points_total > 0 and self.points_failed == self.points_done == self.points_total
 
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` line."""
@@ -280,6 +305,7 @@ def run_sweep(
     chunk_size: int | None = None,
     progress: bool = True,
     export_files: bool = True,
+    task_timeout: float | None = None,
 ) -> SweepResult:
     """Run (or resume) a sweep, storing each point as it finishes, then export the results.
 
@@ -300,6 +326,10 @@ def run_sweep(
         Show a progress bar on stderr.
     export_files : bool
         Export CSV/Parquet, heatmaps and ``summary.md`` at the end.
+    task_timeout : float, optional
+        Dask only: fail when no task finishes for this many seconds (default
+        :data:`experiments.sweeps.engine.TASK_TIMEOUT`); the sweep also fails when the cluster has had no
+        worker for :data:`experiments.sweeps.engine.NO_WORKER_TIMEOUT` seconds.
 
     Returns
     -------
@@ -319,12 +349,16 @@ def run_sweep(
         raise ConfigError(f"--workers must be >= 0, got {workers}")
     if chunk_size is not None and chunk_size < 1:
         raise ConfigError(f"--chunk-size must be >= 1, got {chunk_size}")
+    if task_timeout is not None and not task_timeout > 0:
+        raise ConfigError(f"--task-timeout must be > 0 s, got {task_timeout}")
     n_workers = default_workers() if workers is None else workers
     # more processes than points only costs start-up time (100000 workers never started a 4-point grid)
     n_workers = min(n_workers, config.n_points)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     store_path = out / "sweep.sqlite"
+    # an existing, damaged or locked store is refused before the nominal design and the worker pool
+    check_store(store_path, config_hash=config.hash, resume=resume)
     # validates weights and plant, and designs the nominal controller, before anything is stored
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", category=FutureWarning, module="control")
@@ -335,7 +369,7 @@ def run_sweep(
         with open_store(store_path, columns=ROW_COLUMNS, config_hash=config.hash, config_text=config.text,
                         resume=resume) as store:
             state, points_done, rows = _execute(store, config, ctx, pool, client, n_workers, chunk_size,
-                                                progress, export_files)
+                                                progress, export_files, task_timeout or TASK_TIMEOUT)
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -349,18 +383,19 @@ def run_sweep(
         points_total=config.n_points, points_done=points_done, points_failed=state["failed"],
         points_computed=state["computed"], wall_time_s=wall,
         points_per_s=state["computed"] / wall if wall > 0 else 0.0, out_dir=str(out), files=files,
+        first_error=state["first_error"],
     )
 
 
 
 def _execute(store: SweepStore, config: SweepConfig, ctx: SweepContext, pool, client, n_workers: int,
-             chunk_size: int | None, progress: bool, export_files: bool):
+             chunk_size: int | None, progress: bool, export_files: bool, task_timeout: float):
     """Compute the points missing from the store, writing each point as it arrives."""
     if ctx.nominal is not None and "nominal" not in store.meta():
         store.set_meta("nominal", json.dumps(jsonable(_design_record(ctx.nominal))))
-    done = store.completed_points()
+    done = store.completed_points(config.methods)
     missing = [p for p in grid_points(config) if p["point"] not in done]
-    failed_before = _count_failed(store)
+    failed_before = _count_failed(store, done)
     state = {"computed": 0, "failed": failed_before}
     bar = progress_bar(config.n_points, len(done), failed_before, progress)
 
@@ -375,20 +410,23 @@ def _execute(store: SweepStore, config: SweepConfig, ctx: SweepContext, pool, cl
     try:
         if missing:
             if client is not None:
-                run_dask(evaluate_chunk, missing, config, client, chunk_size, on_point)
+                run_dask(evaluate_chunk, missing, config, client, chunk_size, on_point, task_timeout=task_timeout)
             else:
                 run_local(evaluate_chunk, missing, config, pool, n_workers, chunk_size, on_point)
     finally:
         if bar is not None:
             bar.close()
-    points_done = len(store.completed_points())
-    rows = store.rows() if export_files else []
-    return state, points_done, rows
+    points_done = len(store.completed_points(config.methods))
+    rows = store.rows()
+    state["first_error"] = next((f"point {r['point']} ({r['method']}): "
+                                 f"{r['error'] or r['nominal_error'] or r['nl_error']}"
+                                 for r in rows if point_failed([r])), "")
+    return state, points_done, rows if export_files else []
 
 
-def _count_failed(store: SweepStore) -> int:
+def _count_failed(store: SweepStore, done: set[int]) -> int:
     by_point: dict[int, list[dict]] = {}
-    for r in store.rows():
+    for r in (r for r in store.rows() if r["point"] in done):
         by_point.setdefault(r["point"], []).append(r)
     return sum(point_failed(rs) for rs in by_point.values())
 

@@ -16,10 +16,18 @@ import sys
 import time
 
 from hinf_lmi.errors import ConfigError, HinfLmiError
-from hinf_lmi.parallel import limit_blas_threads, restore_blas_threads
+from hinf_lmi.parallel import limit_blas_threads, restore_blas_threads, worker_initializer
 
 #: Default largest number of points per task handed to a worker.
 MAX_CHUNK = 16
+#: Default longest wait [s] for the next task of a Dask sweep to finish (``--task-timeout``): a task holds at
+#: most :data:`MAX_CHUNK` points of well under 10 s each, so a longer silence means a lost or hung worker.
+TASK_TIMEOUT = 300.0
+#: Longest time [s] a Dask sweep waits while the cluster has no worker at all (all died or left) before it
+#: gives up; a worker that is restarted or added within it takes the tasks over.
+NO_WORKER_TIMEOUT = 20.0
+#: How often [s] a Dask sweep checks on its tasks and on the cluster's workers.
+POLL_INTERVAL = 0.5
 
 
 class SweepWorkerError(HinfLmiError, RuntimeError):
@@ -49,7 +57,7 @@ def _worker_init(parent_pid: int) -> None:
     """
     import threading
 
-    limit_blas_threads(1)
+    worker_initializer()
 
     def watch() -> None:
         while os.getppid() == parent_pid:
@@ -116,23 +124,58 @@ def connect_dask(address: str):
         raise ConfigError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
 
 
-def run_dask(task, points, config, client, chunk_size, on_point):
+def run_dask(task, points, config, client, chunk_size, on_point, *, task_timeout: float | None = None,
+             no_worker_timeout: float | None = None):
     """Run ``task(chunk, config)`` over ``points`` on a ``dask.distributed`` client, handing each point's rows
-    to ``on_point`` as they arrive."""
-    from distributed import as_completed
+    to ``on_point`` as they arrive.
 
-    size = chunk_size or auto_chunk(len(points), sum(client.nthreads().values()))
-    futures = [client.submit(task, c, config, pure=False) for c in chunks(points, size)]
+    Bounded: the sweep fails with :class:`SweepWorkerError` when no task has finished for ``task_timeout``
+    seconds (default :data:`TASK_TIMEOUT`), or when the cluster has had no worker for ``no_worker_timeout``
+    seconds (default :data:`NO_WORKER_TIMEOUT`) (a worker that died with
+    its nanny is not replaced, and the scheduler would wait for one for ever).  A task whose worker died is
+    retried by the scheduler on another worker (its ``allowed-failures`` setting) and fails after that.
+    """
+    from distributed import wait
+
+    task_timeout = TASK_TIMEOUT if task_timeout is None else task_timeout
+    no_worker_timeout = NO_WORKER_TIMEOUT if no_worker_timeout is None else no_worker_timeout
     try:
-        for fut in as_completed(futures):
+        client.run(worker_initializer)  # single-threaded BLAS in the workers present now
+    except Exception:  # noqa: BLE001 - an optimisation only: a worker that refuses it still computes
+        pass
+    size = chunk_size or auto_chunk(len(points), max(sum(client.nthreads().values()), 1))
+    futures = [client.submit(task, c, config, pure=False) for c in chunks(points, size)]
+    pending = set(futures)
+    last_progress = no_worker_since = time.monotonic()
+    hint = "the finished points are stored: run again with --resume"
+    try:
+        while pending:
             try:
-                results = fut.result()
-            except Exception as exc:  # noqa: BLE001 - any failure is recorded as the result
+                done, pending = wait(pending, timeout=POLL_INTERVAL, return_when="FIRST_COMPLETED")
+                done, pending = set(done), set(pending)
+            except TimeoutError:  # nothing finished in this interval
+                done = set()
+            now = time.monotonic()
+            for fut in done:
+                try:
+                    results = fut.result()
+                except Exception as exc:  # noqa: BLE001 - any failure of the task ends the sweep
+                    raise SweepWorkerError(f"a Dask task failed ({error_text(exc)}); {hint}") from None
+                for rows in results:
+                    on_point(rows)
+                last_progress = now
+            if not pending:
+                break
+            if client.nthreads():
+                no_worker_since = now
+            elif now - no_worker_since > no_worker_timeout:
                 raise SweepWorkerError(
-                    f"a Dask task failed ({error_text(exc)}); the finished points are stored: run again with --resume"
-                ) from None
-            for rows in results:
-                on_point(rows)
+                    f"the Dask cluster has had no worker for {no_worker_timeout:g} s (they died or left) with "
+                    f"{len(pending)} task(s) left; start workers, then {hint}")
+            if now - last_progress > task_timeout:
+                raise SweepWorkerError(
+                    f"no Dask task finished in {task_timeout:g} s (a worker died or hangs; raise --task-timeout "
+                    f"if a task takes longer); {hint}")
     finally:
         client.cancel(futures)
 

@@ -24,7 +24,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from hinf_lmi.errors import ConfigError
+from hinf_lmi.errors import ConfigError, OutputError
 
 #: Version of the table layout; a store written by another layout is refused.
 SCHEMA_VERSION = "1"
@@ -34,6 +34,10 @@ _SQL_TYPES = {"INTEGER", "REAL", "TEXT"}
 
 class StoreLockedError(ConfigError):
     """Another sweep is writing into the same output directory."""
+
+
+def _damaged(path: Path, exc: BaseException) -> ConfigError:
+    return ConfigError(f"{path} is not a sweep store or is damaged ({exc}): move it away or start in a new --out")
 
 
 def _sql_value(value: Any) -> Any:
@@ -64,10 +68,14 @@ class SweepStore:
         The column names of the ``results`` table, in order.
     lock_fd : int or None
         File descriptor of the held lock file, released by :meth:`close`.
+    path : path-like
+        The SQLite file (for messages).
     """
 
-    def __init__(self, conn: sqlite3.Connection, columns: Sequence[str], lock_fd: int | None) -> None:
+    def __init__(self, conn: sqlite3.Connection, columns: Sequence[str], lock_fd: int | None,
+                 path: str | os.PathLike = "sweep.sqlite") -> None:
         self._conn = conn
+        self.path = Path(path)
         self.columns = tuple(columns)
         self._lock_fd = lock_fd
         placeholders = ", ".join("?" for _ in self.columns)
@@ -86,9 +94,23 @@ class SweepStore:
             self._conn.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", (key, value))
 
     # -- results ---------------------------------------------------------------------------------------
-    def completed_points(self) -> set[int]:
-        """Return the indices of the points already stored (a stored point always has all its rows)."""
-        return {int(r[0]) for r in self._conn.execute("SELECT DISTINCT point FROM results")}
+    def completed_points(self, methods: Sequence[str] | None = None) -> set[int]:
+        """Return the indices of the points already stored.
+
+        Parameters
+        ----------
+        methods : sequence of str, optional
+            The methods every point must have a row of; a point missing any of them is not complete (and a
+            resume computes it again: its existing rows are kept, the missing ones added).  None: any row.
+        """
+        if methods is None:
+            return {int(r[0]) for r in self._conn.execute("SELECT DISTINCT point FROM results")}
+        methods = list(dict.fromkeys(methods))
+        marks = ", ".join("?" for _ in methods)
+        cur = self._conn.execute(
+            f"SELECT point FROM results WHERE method IN ({marks}) GROUP BY point HAVING COUNT(*) = ?",
+            (*methods, len(methods)))
+        return {int(r[0]) for r in cur}
 
     def write_point(self, rows: Sequence[Mapping[str, Any]]) -> int:
         """Store all rows of one finished point in a single transaction.
@@ -107,6 +129,9 @@ class SweepStore:
         ------
         ConfigError
             If a row has a key the store has no column for.
+        OutputError
+            If SQLite cannot write (a full disk, a read-only file): the point is rolled back whole, every
+            point stored before it is kept.
         """
         for row in rows:
             extra = set(row) - set(self.columns)
@@ -117,8 +142,14 @@ class SweepStore:
                 )
         values = [tuple(_sql_value(row.get(c)) for c in self.columns) for row in rows]
         before = self._conn.total_changes
-        with self._conn:  # BEGIN ... COMMIT, or ROLLBACK on an exception
-            self._conn.executemany(self._insert, values)
+        try:
+            with self._conn:  # BEGIN ... COMMIT, or ROLLBACK on an exception
+                self._conn.executemany(self._insert, values)
+        except sqlite3.OperationalError as exc:
+            raise OutputError(
+                f"cannot store a point in {self.path} ({exc}); the points stored so far are kept: free disk "
+                "space, then continue with --resume"
+            ) from None
         return self._conn.total_changes - before
 
     def rows(self) -> list[dict[str, Any]]:
@@ -164,7 +195,8 @@ def _acquire_lock(directory: Path) -> int:
     return fd
 
 
-def _connect(path: Path) -> sqlite3.Connection:
+def connect(path: Path) -> sqlite3.Connection:
+    """Open the SQLite file of a store in WAL mode (the one place a store's connection is made)."""
     conn = sqlite3.connect(path, isolation_level="DEFERRED")
     conn.execute("PRAGMA journal_mode=WAL")
     conn.execute("PRAGMA synchronous=NORMAL")
@@ -220,12 +252,11 @@ def open_store(
     lock_fd = _acquire_lock(path.parent)
     try:
         exists = path.exists() and path.stat().st_size > 0
-        if exists and not resume:
-            raise ConfigError(
-                f"{path.parent} already holds a sweep ({path.name}); pass --resume to continue it, "
-                "or choose a new --out"
-            )
-        conn = _connect(path)
+        _inspect(path, config_hash=config_hash, resume=resume)
+        try:
+            conn = connect(path)
+        except sqlite3.DatabaseError as exc:
+            raise _damaged(path, exc) from None
         try:
             if exists:
                 _check_existing(conn, path, names, config_hash)
@@ -244,21 +275,76 @@ def open_store(
                             ("config", config_text),
                         ],
                     )
+        except sqlite3.OperationalError as exc:
+            conn.close()
+            raise OutputError(f"cannot create the sweep store {path} ({exc}): free disk space or choose "
+                              "another --out") from None
         except BaseException:
             conn.close()
             raise
     except BaseException:
         os.close(lock_fd)
         raise
-    return SweepStore(conn, names, lock_fd)
+    return SweepStore(conn, names, lock_fd, path)
+
+
+def check_store(path: str | os.PathLike, *, config_hash: str, resume: bool) -> None:
+    """Refuse, before any work is started, a sweep that :func:`open_store` would refuse.
+
+    Checks, without writing or keeping anything open: the directory's lock is free; an existing store is
+    resumed (not overwritten), is a sweep store, is undamaged and has the same configuration hash.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`open_store` (damaged store, existing store without ``resume``, other configuration).
+    StoreLockedError
+        If another sweep holds the directory's lock.
+    """
+    path = Path(path)
+    if path.parent.is_dir():
+        os.close(_acquire_lock(path.parent))  # taken and released: only its availability is checked
+    _inspect(path, config_hash=config_hash, resume=resume)
+
+
+def _inspect(path: Path, *, config_hash: str, resume: bool) -> None:
+    """Read-only checks of an existing store file (nothing to check when there is none)."""
+    if not (path.exists() and path.stat().st_size > 0):
+        return
+    try:
+        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    except sqlite3.DatabaseError as exc:
+        raise _damaged(path, exc) from None
+    try:
+        try:
+            meta = dict(conn.execute("SELECT key, value FROM meta"))
+            conn.execute("SELECT COUNT(*) FROM results").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise _damaged(path, exc) from None
+        if not resume:
+            raise ConfigError(
+                f"{path.parent} already holds a sweep ({path.name}); pass --resume to continue it, "
+                "or choose a new --out"
+            )
+        if meta.get("config_hash") != config_hash:
+            raise ConfigError(
+                f"--resume refused: the sweep in {path.parent} was started with a different configuration "
+                f"(stored hash {meta.get('config_hash')}, this configuration {config_hash}); resume it with "
+                "the same configuration file, or choose a new --out for the new one"
+            )
+    finally:
+        conn.close()
 
 
 def _check_existing(conn: sqlite3.Connection, path: Path, names: list[str], config_hash: str) -> None:
     try:
         meta = dict(conn.execute("SELECT key, value FROM meta"))
         stored_cols = [r[1] for r in conn.execute("PRAGMA table_info(results)")]
+        check = conn.execute("PRAGMA quick_check").fetchone()[0]
     except sqlite3.DatabaseError as exc:
-        raise ConfigError(f"{path} is not a sweep store ({exc}); choose a new --out") from None
+        raise _damaged(path, exc) from None
+    if check != "ok":
+        raise _damaged(path, check)
     if meta.get("schema_version") != SCHEMA_VERSION or stored_cols != names:
         raise ConfigError(
             f"{path} was written by another version of the sweep (schema {meta.get('schema_version')!r}); "
