@@ -150,3 +150,15 @@ def test_store_write_error_is_typed(tmp_path, monkeypatch):
         with pytest.raises(OutputError, match="free disk space, then continue with --resume"):
             st.write_point([_row(0, "lmi", 0)])
         assert st.count() == 0
+
+
+def test_huge_grid_is_refused_at_config_time_with_the_key_to_raise_it():
+    data = {"grid": {"bulk_modulus": {"start": 1e9, "stop": 2e9, "num": 10_000_000}, "leakage": [1e-13, 1e-12, 2e-12]}}
+    with pytest.raises(ConfigError, match=r"grid.bulk_modulus.num = 10000000 exceeds the limit of 100000 points per "
+                                          r"sweep; raise it with \[grid\] max_points = N"):
+        parse_config(data)
+    data["grid"]["bulk_modulus"]["num"] = 50_000
+    with pytest.raises(ConfigError, match=r"50000 x 3 = 150000 points exceed the limit of 100000"):
+        parse_config(data)
+    data["grid"]["max_points"] = 150_000
+    assert parse_config(data).n_points == 150_000
