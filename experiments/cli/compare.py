@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c = subparsers.add_parser(
         "compare",
         help="design problems with both LMI and Riccati and compare them",
-        description="For each problem of FILE (JSON: one problem or a list, as ../shared/reference/problems.json) "
+        description="For each problem of FILE (JSON: one problem or a list, as tests/data/reference_problems.json) "
         "design with both methods and report gamma_opt, achieved gamma, status, controller order, fastest "
         "pole and time side by side, with agreement statistics.",
     )

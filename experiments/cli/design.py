@@ -1,6 +1,6 @@
 """``hinf-lmi design``: mixed-sensitivity designs of problems read from a JSON file.
 
-The file holds one problem or a list of them in the format of ``../shared/reference/problems.json``
+The file holds one problem or a list of them in the format of ``tests/data/reference_problems.json``
 (``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}``; ``W2``/``W3`` may be null; other fields are
 ignored).  Each problem is designed by the LMI route, the Riccati route or both (seed paper §4.4).
 """

@@ -76,5 +76,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print a final JSON line with the run's figures")
     p.add_argument("--compare", metavar="PROBLEMS.json", help="also compare LMI and Riccati on this problem file "
-                   "(e.g. ../shared/reference/problems.json) and add the findings to DIR/summary.md")
+                   "(e.g. tests/data/reference_problems.json) and add the findings to DIR/summary.md")
     p.set_defaults(func=_cmd_sweep)
