@@ -22,7 +22,7 @@ def test_examples_call_the_script_in_the_venv_with_files_in_the_repo():
     lines = _command_block()
     assert lines and all(line.startswith(".venv/bin/hinf-lmi ") for line in lines)
     for line in lines:
-        for path in re.findall(r"(?:--problem|--config|--compare) (\S+)", line):
+        for path in re.findall(r"(?:--problem|--config|--compare) ([^\s\]]+)", line):
             if path != "DIR":
                 assert (REPO / path).is_file(), path
 
