@@ -41,7 +41,7 @@ FIGURES = (
 )
 _STYLE = {"published": {"color": "tab:red", "ls": "-"}, "tuned": {"color": "tab:blue", "ls": "-"},
           "pid": {"color": "tab:green", "ls": "--"}}
-_DPI = 120
+_DPI = 100  # the standards cap committed PNGs at 100 dpi
 
 
 def figure_names(result: ReproductionResult) -> tuple[str, ...]:
@@ -52,10 +52,20 @@ def figure_names(result: ReproductionResult) -> tuple[str, ...]:
 # ---------------------------------------------------------------------------------- figures
 
 
+#: Unit of the valve command u of the paper's plant (Eq. 11; see experiments.models.ehss.EHSSParams.paper_calibrated:
+#: one unit moves the spool 1.27e-14 m, about 0.13 nV on a 0.1 mm/V valve driver).
+U_UNIT = "Eq. 11 units, ≈0.13 nV"
+
+
 def _time_figure(result: ReproductionResult, key: str) -> Figure:
     s = result.scenario(key)
-    fig = Figure(figsize=(7.0, 5.2))
-    ax, axe = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.4]})
+    step = s.reference.kind == "step"
+    # a step figure also shows the valve command u(t): what the controller asks of the valve
+    fig = Figure(figsize=(8.4, 6.6 if step else 5.2))
+    ratios = [3, 1.4, 1.6] if step else [3, 1.4]
+    axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
+    ax, axe = axes[0], axes[1]
+    axu = axes[2] if step else None
     ref_drawn = False
     for c in CONTROLLERS:
         res = result.runs.get((key, c))
@@ -66,20 +76,27 @@ def _time_figure(result: ReproductionResult, key: str) -> Figure:
             ref_drawn = True
         ax.plot(res.t, res.F, lw=1.4, label=CONTROLLER_LABELS[c], **_STYLE[c])
         axe.plot(res.t, res.r - res.F, lw=1.2, **_STYLE[c])
+        if axu is not None:  # |u| on a log axis: the published and tuned commands differ by 1e6
+            axu.semilogy(res.t, np.maximum(np.abs(res.u), 1e-12), lw=1.2, **_STYLE[c])
     for c in CONTROLLERS:
         if (key, c) in result.errors:
             ax.plot([], [], " ", label=f"{CONTROLLER_LABELS[c]}: failed")
     if s.disturbance is not None:
-        for a in (ax, axe):
+        for a in axes:
             a.axvline(s.disturbance.state_time, color="0.5", lw=0.8, ls="-.")
         ax.plot([], [], color="0.5", lw=0.8, ls="-.", label="disturbance on")
     ax.set_ylabel("Force F (N)")
     axe.set_ylabel("Error r − F (N)")
-    axe.set_xlabel("Time (s)")
+    if axu is not None:
+        axu.set_ylabel(f"Valve command |u|\n({U_UNIT})", fontsize=8)
+        umax = max((float(np.max(np.abs(r.u))) for (k, _c), r in result.runs.items() if k == key), default=1.0)
+        axu.set_ylim(bottom=max(umax * 1e-9, 1e-12))  # u(0) = 0 would stretch the log axis to the floor
+    axes[-1].set_xlabel("Time (s)")
     ax.set_title(f"Reproduction of paper {s.figure}: {s.title}", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    axe.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    # outside the axes, right: inside, it covered the curves of the sawtooth and square-wave figures
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     return fig
 
@@ -91,6 +108,8 @@ def _sigma_figure(result: ReproductionResult, name: str) -> Figure:
     fig = plot_sigma(result.plant, c.K, w["W1"], w["W2"], w["W3"], gamma=float(c.design.gamma),
                      title=f"{title}: σ(S), σ(KS), σ(T) against γ/|W|, γ = {c.design.gamma:.4g}")
     fig.set_size_inches(11.0, 4.0)
+    ks = fig.axes[1]
+    ks.set_ylabel(f"|K S| (dB of u per N; u in {U_UNIT})", fontsize=8)
     return fig
 
 

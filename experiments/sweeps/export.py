@@ -111,18 +111,24 @@ def _edges(c: np.ndarray, log: bool) -> np.ndarray:
 
 
 def _plot_panel(fig, ax, config: SweepConfig, Z: np.ndarray, title: str, label: str, *, cmap="viridis",
-                symmetric=False, log_color=False, marks: np.ndarray | None = None) -> None:
+                symmetric=False, log_color=False, marks: np.ndarray | None = None,
+                scale_of: np.ndarray | None = None) -> None:
+    """One heatmap panel; ``scale_of`` (default ``Z``) gives the values the colour scale spans, so that panels
+    drawn with the same ``scale_of`` share one scale."""
     x = np.asarray(config.bulk_modulus) / 1e9
     y = np.asarray(config.leakage)
-    finite = np.isfinite(Z)
+    S = Z if scale_of is None else scale_of
+    finite = np.isfinite(S)
     kw: dict[str, Any] = {"cmap": cmap, "shading": "flat"}
     if symmetric and finite.any():
-        vmax = float(np.max(np.abs(Z[finite]))) or 1.0
+        vmax = float(np.max(np.abs(S[finite]))) or 1.0
         kw.update(vmin=-vmax, vmax=vmax)
-    elif log_color and finite.any() and np.min(Z[finite]) > 0 and np.max(Z[finite]) > 10 * np.min(Z[finite]):
+    elif log_color and finite.any() and np.min(S[finite]) > 0 and np.max(S[finite]) > 10 * np.min(S[finite]):
         from matplotlib.colors import LogNorm
 
-        kw["norm"] = LogNorm(vmin=float(np.min(Z[finite])), vmax=float(np.max(Z[finite])))
+        kw["norm"] = LogNorm(vmin=float(np.min(S[finite])), vmax=float(np.max(S[finite])))
+    elif finite.any():
+        kw.update(vmin=float(np.min(S[finite])), vmax=float(np.max(S[finite])))
     mesh = ax.pcolormesh(_edges(x, config.bulk_log), _edges(y, config.leakage_log), np.ma.masked_invalid(Z),
                          **kw)
     ax.set_facecolor("0.85")  # missing / not ok points show grey
@@ -157,15 +163,17 @@ def write_heatmaps(rows: Sequence[Mapping[str, Any]], config: SweepConfig, out_d
     def save(fig, kind: str) -> None:
         path = out_dir / f"heatmap_{kind}.png"
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=100)
         plt.close(fig)
         out[kind] = path
 
     methods = list(config.methods)
     fig, axes = plt.subplots(1, len(methods), figsize=(5.2 * len(methods), 4.2), squeeze=False)
-    for ax, m in zip(axes[0], methods):
-        _plot_panel(fig, ax, config, _grid_array(rows, config, _ok_value("gamma_opt"), m),
-                    f"γ_opt, {m} redesign at each point", "γ_opt", log_color=True)
+    gammas = [_grid_array(rows, config, _ok_value("gamma_opt"), m) for m in methods]
+    every = np.concatenate([g.ravel() for g in gammas])  # one colour scale for every method's panel
+    for ax, m, g in zip(axes[0], methods, gammas):
+        _plot_panel(fig, ax, config, g, f"γ_opt, {m} redesign at each point", "γ_opt", log_color=True,
+                    scale_of=every)
     save(fig, "gamma_opt")
 
     if {"lmi", "riccati"} <= set(methods):
