@@ -112,7 +112,7 @@ def _coefficients(value: Any, where: str) -> np.ndarray:
     out = []
     for i, c in enumerate(value):
         if isinstance(c, bool) or not isinstance(c, (int, float)):
-            raise InputError(f"{where}[{i}] must be a number, got {c!r:.40}: give a number (not true/false/text)")
+            raise InputError(f"{where}[{i}] is {c!r:.40}: coefficients must be numbers (not true/false/text)")
         try:
             c = float(c)
         except OverflowError:

@@ -59,7 +59,7 @@ def test_problem_file_with_a_boolean_coefficient_is_refused(tmp_path, capsys):
     f = _problem_file(tmp_path, json.dumps(doc).encode())
     assert main(["design", "--problem", str(f)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["hinf-lmi design: b: problem 'b', field 'G'.num[0] must be a number, got True: give a number "
+    assert err == ["hinf-lmi design: b: problem 'b', field 'G'.num[0] is True: coefficients must be numbers "
                    "(not true/false/text)"]
 
 
