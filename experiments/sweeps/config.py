@@ -79,6 +79,9 @@ COLUMN_NAMES = tuple(name for name, _ in ROW_COLUMNS)
 #: every point and its rows in memory (about 300 bytes a point before the first is computed: 3e7 points took
 #: 8.3 GB), and at about 0.1 s a point 1e5 points are already hours of computation.
 MAX_SWEEP_POINTS = 100_000
+#: Longest nonlinear step simulation of a point [s] (``evaluate.t_final``): the loop's time constants are
+#: milliseconds and the integrator stops after 2e6 steps, so a longer horizon cannot finish.
+MAX_T_FINAL = 1e4
 
 
 # ======================================================================================================
@@ -381,8 +384,8 @@ def parse_config(data: Mapping[str, Any], source: str = "<dict>") -> SweepConfig
     t_final = _number(ev.get("t_final", 1.0), "evaluate.t_final")
     if step == 0:
         raise ConfigError("evaluate.step_amplitude must be nonzero (N)")
-    if t_final <= 0:
-        raise ConfigError(f"evaluate.t_final must be > 0 (s), got {t_final}")
+    if not 0 < t_final <= MAX_T_FINAL:
+        raise ConfigError(f"evaluate.t_final must lie in (0, {MAX_T_FINAL:g}] s, got {t_final:g}")
 
     return SweepConfig(
         bulk_modulus=bulk, leakage=leak, bulk_log=bulk_log, leakage_log=leak_log,

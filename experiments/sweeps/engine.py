@@ -49,8 +49,8 @@ def auto_chunk(n_points: int, n_workers: int) -> int:
 
 
 def _worker_init(parent_pid: int) -> None:
-    """Worker start-up: single-threaded BLAS (:func:`limit_blas_threads`), and exit as soon as the parent
-    dies (a killed sweep must not leave orphans computing).
+    """Worker start-up: single-threaded BLAS (:func:`hinf_lmi.parallel.worker_initializer`), and exit as soon as
+    the parent dies (a killed sweep must not leave orphans computing).
 
     A forked worker holds both ends of its task pipe, so it would never see the parent's end close; a daemon
     thread watches the parent's pid instead.

@@ -162,3 +162,9 @@ def test_huge_grid_is_refused_at_config_time_with_the_key_to_raise_it():
         parse_config(data)
     data["grid"]["max_points"] = 150_000
     assert parse_config(data).n_points == 150_000
+
+
+def test_endless_step_simulation_is_refused_at_config_time():
+    data = {"grid": {"bulk_modulus": [1e9], "leakage": [1e-13]}, "evaluate": {"nonlinear": True, "t_final": 1e300}}
+    with pytest.raises(ConfigError, match=r"evaluate.t_final must lie in \(0, 10000\] s, got 1e\+300"):
+        parse_config(data)
