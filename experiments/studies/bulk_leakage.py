@@ -26,6 +26,7 @@ import json
 import os
 import time
 import warnings
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,7 +49,7 @@ from experiments.sweeps.engine import (
 )
 from experiments.sweeps.export import export
 from experiments.sweeps.store import SweepStore, check_store, open_store
-from hinf_lmi.errors import ConfigError, HinfLmiError, ParameterError, VerificationError
+from hinf_lmi.errors import ConfigError, HinfLmiError, OutputError, ParameterError, VerificationError
 
 #: Largest magnitude of an entry of a point's linearized state matrix: beyond it products of two entries
 #: overflow double precision and every design fails with a misleading message (the paper-calibrated plant
@@ -377,7 +378,13 @@ def run_sweep(
             client.close()
     files = {"store": str(store_path)}
     if export_files:
-        files.update(export(rows, config, out, nominal=ctx.nominal))
+        try:
+            files.update(export(rows, config, out, nominal=ctx.nominal))
+        except (OSError, zlib.error) as exc:
+            name = getattr(exc, "filename", None) or out
+            raise OutputError(f"cannot write the sweep's exports to {name} ({getattr(exc, 'strerror', None) or exc}); "
+                              f"every point is stored in {store_path}: free disk space, then run again with "
+                              "--resume to export") from None
     wall = time.perf_counter() - t_start
     return SweepResult(
         points_total=config.n_points, points_done=points_done, points_failed=state["failed"],

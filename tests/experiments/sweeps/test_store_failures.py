@@ -168,3 +168,22 @@ def test_endless_step_simulation_is_refused_at_config_time():
     data = {"grid": {"bulk_modulus": [1e9], "leakage": [1e-13]}, "evaluate": {"nonlinear": True, "t_final": 1e300}}
     with pytest.raises(ConfigError, match=r"evaluate.t_final must lie in \(0, 10000\] s, got 1e\+300"):
         parse_config(data)
+
+
+def test_full_disk_while_exporting_is_one_line_and_resume_exports(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from experiments.sweeps import export as export_module
+
+    def full(*_a, **_k):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "out" / "results.csv"))
+
+    monkeypatch.setattr(bulk_leakage, "export", full)
+    out = tmp_path / "out"
+    argv = ["sweep", "--config", str(SMALL), "--out", str(out), "--workers", "0", "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"cannot write the sweep's exports to {out / 'results.csv'}" in err[0], err
+    assert len(read_rows(out / "sweep.sqlite")) == 18
+    monkeypatch.setattr(bulk_leakage, "export", export_module.export)
+    assert main(argv + ["--resume"]) == 0 and (out / "results.csv").is_file()
