@@ -27,6 +27,11 @@ REPO = Path(__file__).resolve().parents[3]
 SMALL = REPO / "experiments" / "configs" / "sweep_small.toml"
 #: Seconds without any worker before the sweep gives up, in this test (the default is 20 s).
 TEST_NO_WORKER_TIMEOUT = 3.0
+#: Seconds without a finished task before the sweep gives up, in this test (the default is 300 s): the bound
+#: that holds when the scheduler still lists the dead worker (it drops a silent one after its worker-ttl).
+TEST_TASK_TIMEOUT = 8.0
+#: Longest the failing sweep may take in this test: both bounds above plus the cluster's own delays.
+MAX_FAILING_SWEEP_S = 25.0
 
 
 def test_cli_defaults_match_the_engine():
@@ -75,18 +80,32 @@ def test_dead_worker_fails_in_bounded_time_then_resume_completes(tmp_path, monke
                 client.wait_for_workers(1, timeout=30)
             watcher = threading.Thread(target=kill_after_two_points, daemon=True)
             watcher.start()
+            outcome: dict = {}
+
+            def sweep() -> None:
+                try:
+                    run_sweep(config, out, scheduler=cluster.scheduler_address, chunk_size=1, progress=False,
+                              export_files=False, task_timeout=TEST_TASK_TIMEOUT)
+                except BaseException as exc:  # noqa: BLE001 - handed to the test's thread
+                    outcome["error"] = exc
+
             t0 = time.monotonic()
-            with pytest.raises(SweepWorkerError, match="no worker for 3 s") as exc:
-                run_sweep(config, out, scheduler=cluster.scheduler_address, chunk_size=1, progress=False,
-                          export_files=False)
+            runner = threading.Thread(target=sweep, daemon=True)  # a hang must fail the test, not stall the suite
+            runner.start()
+            runner.join(timeout=MAX_FAILING_SWEEP_S + 30)
+            assert not runner.is_alive(), "the sweep did not end after its worker died"
             waited = time.monotonic() - t0
         finally:
             if nanny.poll() is None:
                 os.killpg(nanny.pid, signal.SIGKILL)
             nanny.wait(timeout=30)
     assert killed.is_set(), "the worker was not killed in the middle of the sweep"
-    assert "--resume" in str(exc.value) and "\n" not in str(exc.value)
-    assert waited < 25.0
+    exc = outcome.get("error")
+    assert isinstance(exc, SweepWorkerError), repr(exc)
+    message = str(exc)
+    assert ("no worker for 3 s" in message or "no Dask task finished in 8 s" in message), message
+    assert "--resume" in message and "\n" not in message
+    assert waited < MAX_FAILING_SWEEP_S
     stored = {r[0] for r in read_rows(store)}
     assert 2 <= len(stored) < config.n_points
     # in this process: forking workers from a process that ran a Dask client risks a child stuck on a lock
