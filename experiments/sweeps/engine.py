@@ -146,8 +146,33 @@ def run_dask(task, points, config, client, chunk_size, on_point, *, task_timeout
     size = chunk_size or auto_chunk(len(points), max(sum(client.nthreads().values()), 1))
     futures = [client.submit(task, c, config, pure=False) for c in chunks(points, size)]
     pending = set(futures)
-    last_progress = no_worker_since = time.monotonic()
+    clock = {"progress": time.monotonic(), "workers": time.monotonic()}
     hint = "the finished points are stored: run again with --resume"
+
+    def check_cluster(n_left: int) -> None:
+        now = time.monotonic()
+        if client.nthreads():
+            clock["workers"] = now
+        elif now - clock["workers"] > no_worker_timeout:
+            raise SweepWorkerError(
+                f"the Dask cluster has had no worker for {no_worker_timeout:g} s (they died or left) with "
+                f"{n_left} task(s) left; start workers, then {hint}")
+        if now - clock["progress"] > task_timeout:
+            raise SweepWorkerError(
+                f"no Dask task finished in {task_timeout:g} s (a worker died or hangs; raise --task-timeout "
+                f"if a task takes longer); {hint}")
+
+    def result_of(fut):
+        # a finished task's result can be lost with its worker: gathering it then waits for a recomputation,
+        # so it is fetched in bounded steps too
+        while True:
+            try:
+                return fut.result(timeout=POLL_INTERVAL)
+            except TimeoutError:
+                check_cluster(len(pending) + 1)
+            except Exception as exc:  # noqa: BLE001 - any failure of the task ends the sweep
+                raise SweepWorkerError(f"a Dask task failed ({error_text(exc)}); {hint}") from None
+
     try:
         while pending:
             try:
@@ -155,27 +180,12 @@ def run_dask(task, points, config, client, chunk_size, on_point, *, task_timeout
                 done, pending = set(done), set(pending)
             except TimeoutError:  # nothing finished in this interval
                 done = set()
-            now = time.monotonic()
             for fut in done:
-                try:
-                    results = fut.result()
-                except Exception as exc:  # noqa: BLE001 - any failure of the task ends the sweep
-                    raise SweepWorkerError(f"a Dask task failed ({error_text(exc)}); {hint}") from None
-                for rows in results:
+                for rows in result_of(fut):
                     on_point(rows)
-                last_progress = now
-            if not pending:
-                break
-            if client.nthreads():
-                no_worker_since = now
-            elif now - no_worker_since > no_worker_timeout:
-                raise SweepWorkerError(
-                    f"the Dask cluster has had no worker for {no_worker_timeout:g} s (they died or left) with "
-                    f"{len(pending)} task(s) left; start workers, then {hint}")
-            if now - last_progress > task_timeout:
-                raise SweepWorkerError(
-                    f"no Dask task finished in {task_timeout:g} s (a worker died or hangs; raise --task-timeout "
-                    f"if a task takes longer); {hint}")
+                clock["progress"] = time.monotonic()
+            if pending:
+                check_cluster(len(pending))
     finally:
         client.cancel(futures)
 
