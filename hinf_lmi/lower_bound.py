@@ -95,9 +95,10 @@ FREQ_SPREAD = 10.0
 EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
 #: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
 CONFIRM = (1e-3, 1e-1)
-#: With ``frequency=None`` the frequency-wise bound (a few hundred frequency responses) is only computed when the
-#: Riccati conditions alone leave a relative gap above this.
-FAST_GAP = 1e-6
+#: With ``frequency=None`` the more expensive bounds (the full frequency-wise bound, a few hundred frequency
+#: responses; the original coordinates after the LQR ones) are only computed while the cheaper ones leave a relative
+#: gap above this: the acceptance bound of an "ok" design (the cheap bounds usually reach 1e-7).
+FAST_GAP = 1e-4
 
 
 @dataclass(frozen=True)
