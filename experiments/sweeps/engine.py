@@ -8,6 +8,7 @@ point`` of picklable arguments, so that both back ends run the same code; see
 
 from __future__ import annotations
 
+import asyncio
 import concurrent.futures as cf
 import math
 import multiprocessing
@@ -110,6 +111,11 @@ def run_local(task, points, config, pool, n_workers, chunk_size, on_point):
             f.cancel()
 
 
+#: The time-out exceptions dask.distributed raises: the builtin one, and on Python 3.10 (where they are not yet
+#: aliases of it) those of asyncio and concurrent.futures.
+TIMEOUTS = tuple({TimeoutError, asyncio.TimeoutError, cf.TimeoutError})
+
+
 def connect_dask(address: str):
     """Connect to a ``dask.distributed`` scheduler (before the store is opened: a bad address leaves no trace)."""
     try:
@@ -120,7 +126,7 @@ def connect_dask(address: str):
         ) from None
     try:
         return Client(address, timeout="20s")
-    except (OSError, TimeoutError, ValueError) as exc:
+    except (OSError, *TIMEOUTS, ValueError) as exc:
         raise ConfigError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
 
 
@@ -168,7 +174,7 @@ def run_dask(task, points, config, client, chunk_size, on_point, *, task_timeout
         while True:
             try:
                 return fut.result(timeout=POLL_INTERVAL)
-            except TimeoutError:
+            except TIMEOUTS:
                 check_cluster(len(pending) + 1)
             except Exception as exc:  # noqa: BLE001 - any failure of the task ends the sweep
                 raise SweepWorkerError(f"a Dask task failed ({error_text(exc)}); {hint}") from None
@@ -178,7 +184,7 @@ def run_dask(task, points, config, client, chunk_size, on_point, *, task_timeout
             try:
                 done, pending = wait(pending, timeout=POLL_INTERVAL, return_when="FIRST_COMPLETED")
                 done, pending = set(done), set(pending)
-            except TimeoutError:  # nothing finished in this interval
+            except TIMEOUTS:  # nothing finished in this interval
                 done = set()
             for fut in done:
                 for rows in result_of(fut):
