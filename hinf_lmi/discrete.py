@@ -83,7 +83,7 @@ from .errors import (
 from .loops import margins
 from .lower_bound import gamma_lower_bound
 from .pipeline import continuous_hinfsyn
-from .plant import GeneralizedPlant
+from .plant import GeneralizedPlant, check_plant_arguments
 from .tolerances import GAMMA_GAP_MAX, GAMMA_VERIFY_RTOL
 from .verify import HinfDesign, closed_loop
 
@@ -149,15 +149,7 @@ def _check_plant(P: Any, nmeas: Any, ncon: Any) -> float:
                                 "discretise it (control.c2d(P, Ts, 'zoh')) or use hinf_lmi.hinfsyn")
     if not np.isfinite(float(P.dt)):
         raise InputError(f"P.dt must be a finite sample time, got {P.dt!r}")
-    for M in (P.A, P.B, P.C, P.D):
-        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
-            raise InputError("P has non-finite entries: give finite numbers")
-    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-            raise InputError(f"{label} must be an integer (the number of measurements / controls), got {k!r}")
-    if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
-        raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
-                         f"nmeas={nmeas}")
+    check_plant_arguments(P, nmeas, ncon)
     return float(P.dt)
 
 

@@ -24,7 +24,7 @@ from .lower_bound import gamma_lower_bound
 from .methods import get_method, method_names
 from .methods.base import Problem, Solution
 from .multiobjective import hinfsyn_region
-from .plant import GeneralizedPlant, split_plant
+from .plant import GeneralizedPlant, check_plant_arguments, split_plant
 from .regions import PoleRegion
 from .tolerances import GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
 from .verify import HinfDesign, Verification, verify_controller
@@ -122,15 +122,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         raise DiscreteTimeError(f"P is discrete-time (dt={P.dt}): "
                                 "this pipeline is continuous-time: hinf_lmi.hinfsyn designs discrete-time plants by "
                                 "the discrete route")
-    for M in (P.A, P.B, P.C, P.D):
-        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
-            raise InputError("P has non-finite entries: give finite numbers")
-    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-            raise InputError(f"{label} must be an integer (the number of measurements / controls), got {k!r}")
-    if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
-        raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
-                         f"nmeas={nmeas}")
+    check_plant_arguments(P, nmeas, ncon)
     t0 = time.perf_counter()
     m = get_method(method)
     diag: dict = check_assumptions(P, nmeas, ncon, regular=m.needs_regular) if check else {}

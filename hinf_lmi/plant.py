@@ -36,8 +36,8 @@ from .errors import (
 )
 from .tolerances import IMAG_AXIS_RTOL
 
-__all__ = ["GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "generalized_plant",
-           "split_plant"]
+__all__ = ["GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "check_plant_arguments",
+           "generalized_plant", "split_plant"]
 
 SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
 
@@ -124,6 +124,25 @@ class PlantBlocks:
     def dims(self) -> tuple[int, int, int, int, int]:
         """``(n, nw, nu, nz, ny)``."""
         return (self.n, self.nw, self.nu, self.nz, self.ny)
+
+
+def check_plant_arguments(P: Any, nmeas: Any, ncon: Any) -> None:
+    """The checks every synthesis entry point makes on a generalized plant and its channel counts.
+
+    Raises
+    ------
+    InputError
+        Non-finite entries, non-integer counts, or counts that leave no exogenous input or performance output.
+    """
+    for M in (P.A, P.B, P.C, P.D):
+        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+            raise InputError("P has non-finite entries: give finite numbers")
+    for label, k in (("nmeas", nmeas), ("ncon", ncon)):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InputError(f"{label} must be an integer (the number of measurements / controls), got {k!r}")
+    if not (0 < ncon < P.ninputs and 0 < nmeas < P.noutputs):
+        raise InputError(f"need 0 < ncon < {P.ninputs} and 0 < nmeas < {P.noutputs}; got ncon={ncon}, "
+                         f"nmeas={nmeas}")
 
 
 def split_plant(P: Any, nmeas: int, ncon: int) -> PlantBlocks:
