@@ -1,7 +1,7 @@
 """H∞ synthesis by the Riccati (Glover–Doyle 1988 / DGKF 1989) route, through SLICOT via slycot.
 
 γ_opt comes from SB10AD's γ-iteration, started from a *finite* upper bound rather than python-control's
-1e100 (python-control issue 152: the huge start costs dozens of wasted bisection steps).  The delivered
+1e100 (that huge start costs dozens of wasted bisection steps).  The delivered
 controller is the central suboptimal controller of SB10FD at ``γ_b = backoff × γ_opt``, so that both routes of
 hinf-lmi deliver comparable controllers; SB10AD's own controller at the optimum (poles at 1e6–1e10 rad/s, see
 ``tests/data/README.md``) is never returned.  The caller verifies every controller independently.

@@ -67,9 +67,11 @@ def test_h2norm_matches_frequency_integral(seed):
     rng = np.random.default_rng(seed)
     n, m, p = rng.integers(1, 6), rng.integers(1, 3), rng.integers(1, 3)
     sys = ct.rss(int(n), int(p), int(m))
-    sys = ct.ss(sys.A, sys.B, sys.C, np.zeros((p, m)))
-    if not hinf_lmi.is_stable(sys):
-        pytest.skip("rss returned a marginal system")
+    A = np.asarray(sys.A, dtype=float)
+    # rss can return a pole on the axis: shift the spectrum left so that every draw is a stable test system
+    A = A - max(0.0, float(np.max(np.linalg.eigvals(A).real)) + 0.5) * np.eye(A.shape[0])
+    sys = ct.ss(A, sys.B, sys.C, np.zeros((p, m)))
+    assert hinf_lmi.is_stable(sys)
     assert h2norm(sys) == pytest.approx(_freq_h2(sys), rel=FREQ_INTEGRAL_RTOL)
 
 
