@@ -33,14 +33,18 @@ def rank(M: np.ndarray) -> int:
     return int(np.sum(s > RANK_RTOL * max(1.0, s[0])))
 
 
-def uncontrollable_mode(A: np.ndarray, M: np.ndarray, *, left: bool) -> complex | None:
+def uncontrollable_mode(A: np.ndarray, M: np.ndarray, *, left: bool,
+                        eigenvalues: np.ndarray | None = None) -> complex | None:
     """A closed-right-half-plane mode that fails the PBH test, or None.
 
     ``left=False``: rank ``[A − λI, M] < n`` (λ uncontrollable from M); ``left=True``: rank ``[A − λI; M] < n``
-    (λ unobservable by M).  Only eigenvalues with ``Re λ ≥ −IMAG_AXIS_RTOL · max(1, |λ|)`` are tested.
+    (λ unobservable by M).  Only eigenvalues with ``Re λ ≥ −IMAG_AXIS_RTOL · max(1, |λ|)`` are tested;
+    ``eigenvalues`` are those of A when the caller has them.
     """
     n = A.shape[0]
-    for lam in np.linalg.eigvals(A) if n else []:
+    if eigenvalues is None:
+        eigenvalues = np.linalg.eigvals(A) if n else np.zeros(0)
+    for lam in eigenvalues:
         if lam.real < -IMAG_AXIS_RTOL * max(1.0, abs(lam)):
             continue
         Z = A - lam * np.eye(n)
@@ -137,14 +141,15 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
             "D21 does not have full row rank: the measurement is not corrupted by every disturbance at high "
             "frequency: add measurement noise to w (a small identity feedthrough), or design this singular problem "
             "with method='lmi', which needs no rank condition")
-    lam = uncontrollable_mode(A, B2, left=False)
+    ev = np.linalg.eigvals(A) if b.n else np.zeros(0)
+    lam = uncontrollable_mode(A, B2, left=False, eigenvalues=ev)
     if lam is not None:
         raise StabilizabilityError(
             f"(A, B2) is not stabilizable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j cannot be moved by u, so "
             "no controller can stabilise it.  An unstable pole-zero cancellation in G does this (its realisation "
             "is then not minimal): remove the cancelled factor from G (control.minreal) if it is exact in the "
             "physical system; otherwise remove the mode from the model")
-    lam = uncontrollable_mode(A, C2, left=True)
+    lam = uncontrollable_mode(A, C2, left=True, eigenvalues=ev)
     if lam is not None:
         on_axis = abs(lam.real) <= IMAG_AXIS_RTOL * max(1.0, abs(lam))
         cause = ("a weight pole on the imaginary axis (e.g. an integrator in W1) does this: use "
@@ -155,7 +160,6 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
         raise StabilizabilityError(
             f"(A, C2) is not detectable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j is not seen by the "
             f"measurement; {cause}")
-    ev = np.linalg.eigvals(A) if b.n else np.zeros(0)
     diag: dict = {"rank_D12": r12, "rank_D21": r21, "singular": bool(r12 < D12.shape[1] or r21 < D21.shape[0]),
                   "n_unstable_modes": int(np.sum(ev.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ev))))}
     full = {"P12": r12 == D12.shape[1], "P21": r21 == D21.shape[0]}

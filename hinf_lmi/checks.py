@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ._linalg import trim_leading_zeros
 from .errors import InputError
 
 __all__ = ["MAX_TF_DEGREE", "MAX_COEFFICIENT", "check_tf", "check_finite_tf"]
@@ -74,8 +75,8 @@ def check_tf(sys: Any, name: str) -> None:
         where = f"{name}" if sys.noutputs == sys.ninputs == 1 else f"{name}[{i}][{j}]"
         if num.dtype == bool or den.dtype == bool:
             raise InputError(f"{where} has boolean coefficients: give numbers")
-        num = np.trim_zeros(num.astype(float), "f")
-        den = np.trim_zeros(den.astype(float), "f")
+        num = trim_leading_zeros(num.astype(float))
+        den = trim_leading_zeros(den.astype(float))
         if den.size == 0:
             raise InputError(f"{where} has a zero denominator: give a valid transfer function")
         degree = max(num.size, den.size) - 1

@@ -36,8 +36,9 @@ the first γ at which a failure is decided *with margins* against rounding (othe
   operator of a stable matrix is positive, so ``‖L⁻¹(E)‖ ≤ ‖E‖ ‖L⁻¹(I)‖``); (iv) fails when
   ``ρ(X∞Y∞) − γ² > MARGIN_FACTOR · (‖X‖ δY + ‖Y‖ δX + δX δY)``.
 
-A failure is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone
-in γ, a numerical artefact is not) or those lie below the frequency-wise bound.  The result is *not* a
+A failure decided by the first-order bound with a wide margin (:data:`CLEAR_FACTOR`) is accepted as it is; any
+other is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone in γ,
+a numerical artefact is not) or those lie below the frequency-wise bound.  The result is *not* a
 machine-checked proof: the Riccati part relies on the error estimates above.
 
 Two bounds that hold for any plant, regular or singular, complete it (:func:`frequency_bound`): for every
@@ -52,6 +53,7 @@ the Riccati conditions are not necessary; :func:`gamma_lower_bound` then raises
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -61,6 +63,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
+from ._linalg import block
 from .errors import InputError, RankConditionError
 from .methods.lmi.scaling import lqr_coordinates
 
@@ -93,8 +96,18 @@ FREQ_MAX_COND = 1e8
 FREQ_SPREAD = 10.0
 #: Relative distances below γ_hint tried, in order (the first decided failure is returned).
 EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
-#: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
+#: The first pass tries only the first few EPSILONS (before any frequency response is computed): on a regular
+#: problem whose γ_hint is optimal to ~1e-6 the Riccati conditions fail there and nothing else is needed.
+QUICK_EPSILONS = 3
+#: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check) unless it is *clear*: λ_min(X1ᵀX2)
+#: below −CLEAR_FACTOR times its first-order error bound (a margin that no rounding error of the computation
+#: reaches: the bound already carries the safety factors SUBSPACE_C and W_MARGIN).
 CONFIRM = (1e-3, 1e-1)
+CLEAR_FACTOR = 10.0
+#: Confirmation points at least this far below γ are compared with the frequency-wise bound before the Riccati
+#: test is run there: that far below the optimum the Hamiltonian usually has eigenvalues on the axis, which rounded
+#: numbers cannot decide, while the bound at ω = 0 alone is often above the point.
+CONFIRM_BY_FREQUENCY = 1e-2
 #: With ``frequency=None`` the more expensive bounds (the full frequency-wise bound, a few hundred frequency
 #: responses; the original coordinates after the LQR ones) are only computed while the cheaper ones leave a relative
 #: gap above this: the acceptance bound of an "ok" design (the cheap bounds usually reach 1e-7).
@@ -186,13 +199,48 @@ def _hamiltonian(A, B, C1, D1, nw: int, g: float) -> tuple[np.ndarray, np.ndarra
     J = np.zeros((m, m))
     J[:nw, :nw] = g * g * np.eye(nw)
     R = D1.T @ D1 - J
-    Ri_D1tC1 = np.linalg.solve(R, D1.T @ C1)
-    Ri_Bt = np.linalg.solve(R, B.T)
+    n = A.shape[0]
+    Ri = np.linalg.solve(R, np.hstack([D1.T @ C1, B.T]))
+    Ri_D1tC1, Ri_Bt = Ri[:, :n], Ri[:, n:]
     AR = A - B @ Ri_D1tC1
     GR = B @ Ri_Bt
     QR = C1.T @ C1 - C1.T @ D1 @ Ri_D1tC1
     GR, QR = 0.5 * (GR + GR.T), 0.5 * (QR + QR.T)
     return AR, QR, GR
+
+
+@functools.lru_cache(maxsize=128)
+def _rotations(n: int, seed: int, count: int) -> tuple[np.ndarray, ...]:
+    """``count`` random orthogonal n×n matrices drawn from ``seed`` (the same for every call: the tests they
+    serve are then deterministic), read-only."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        Q = np.linalg.qr(rng.standard_normal((n, n)))[0] if n else np.zeros((0, 0))
+        Q.setflags(write=False)
+        out.append(Q)
+    return tuple(out)
+
+
+def _open_left(re: float, im: float) -> bool:
+    return re < 0.0
+
+
+def _ordered_schur(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Real Schur form ``H = Z T Zᵀ`` with the open-left-half-plane eigenvalues first (LAPACK ``dgees``, as
+    ``scipy.linalg.schur(H, "real", sort="lhp")`` without its argument checks, which cost as much as the
+    decomposition of these small matrices).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        LAPACK could not compute or order the form (eigenvalues too close to the axis to be separated).
+    """
+    T, sdim, _wr, _wi, Z, _work, info = scipy.linalg.lapack.dgees(_open_left, H, compute_v=1, sort_t=1,
+                                                                   overwrite_a=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"LAPACK dgees failed to compute or order the Schur form (info = {info})")
+    return T, Z, int(sdim)
 
 
 def _riccati(AR, QR, GR) -> dict:
@@ -209,9 +257,9 @@ def _riccati_decided(AR, QR, GR) -> dict:
     n = AR.shape[0]
     if n == 0:
         return {"verdict": "pass", "X": np.zeros((0, 0)), "dX": 0.0}
-    H = np.block([[AR, -GR], [-QR, -AR.T]])
+    H = block([[AR, -GR], [-QR, -AR.T]])
     nH = float(np.linalg.norm(H, "fro"))
-    T, Z, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+    T, Z, sdim = _ordered_schur(H)
     out: dict = {}
     if sdim != n:
         out["verdict"] = "undecided"
@@ -234,14 +282,20 @@ def _riccati_decided(AR, QR, GR) -> dict:
     W = 0.5 * (W + W.T)
     wmin = float(np.linalg.eigvalsh(W)[0])
     out["x1tx2_min_eig"] = wmin
+    first_order = W_MARGIN * (2 * basis_err + basis_err ** 2)
+    if wmin < -first_order:
+        # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z: the first-order bound decides on its own
+        out["verdict"] = "fail"
+        out["clear"] = bool(wmin < -CLEAR_FACTOR * first_order)
+        out["reason"] = f"X not PSD: λ_min(X1ᵀX2) = {wmin:.3e} (basis error bound {basis_err:.1e})"
+        return out
     # the eigenvalues of X1ᵀX2 do not depend on the state basis (Q orthogonal: X1ᵀX2 → GᵀX1ᵀX2G, G orthogonal):
-    # recomputed in random orthogonal coordinates, their spread measures the rounding errors actually made
-    rng = np.random.default_rng(0)
+    # recomputed in random orthogonal coordinates, their spread measures the rounding errors actually made (only
+    # needed when λ_min is negative but within the first-order bound, which is often pessimistic for stiff plants)
     wmins = [wmin]
-    for _ in range(ROTATIONS):
-        Q, _r = np.linalg.qr(rng.standard_normal((n, n)))
+    for Q in _rotations(n, 0, ROTATIONS) if wmin < 0 else ():
         Hq = np.block([[Q.T @ AR @ Q, -(Q.T @ GR @ Q)], [-(Q.T @ QR @ Q), -(Q.T @ AR @ Q).T]])
-        _Tq, Zq, sq = scipy.linalg.schur(Hq, output="real", sort="lhp")
+        _Tq, Zq, sq = _ordered_schur(Hq)
         if sq != n:
             wmins.append(np.inf)
             continue
@@ -250,8 +304,7 @@ def _riccati_decided(AR, QR, GR) -> dict:
     spread = float(np.max(wmins) - np.min(wmins))
     w_err = max(SPREAD_FACTOR * spread, 100 * n * UNIT_ROUNDOFF)
     out["x1tx2_min_eig_spread"] = spread
-    # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z (first-order bound), or the measured spread
-    if max(wmins) < -min(W_MARGIN * (2 * basis_err + basis_err ** 2), w_err):
+    if max(wmins) < -min(first_order, w_err):
         out["verdict"] = "fail"
         out["reason"] = (f"X not PSD: λ_min(X1ᵀX2) = {wmin:.3e} (basis error bound {basis_err:.1e}, spread over "
                          f"rotated coordinates {spread:.1e})")
@@ -301,17 +354,38 @@ def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
     else:
         P11, P12, P21 = D11.astype(complex), D12.astype(complex), D21.astype(complex)
     vals = [0.0]
-    U, su, _ = np.linalg.svd(P12, full_matrices=True)
-    r = int(np.sum(su > RANGE_RTOL * max(su[0], 1e-300))) if su.size else 0
-    Uo = U[:, r:]
-    if Uo.shape[1]:
-        vals.append(float(np.linalg.norm(Uo.conj().T @ P11, 2)))
-    _, sv, Vh = np.linalg.svd(P21, full_matrices=True)
-    r = int(np.sum(sv > RANGE_RTOL * max(sv[0], 1e-300))) if sv.size else 0
-    Vo = Vh[r:].conj().T
-    if Vo.shape[1]:
-        vals.append(float(np.linalg.norm(P11 @ Vo, 2)))
+    if P12.shape[1] == 1 and P12.shape[0] > 1:
+        # one control: Π12 = p pᴴ / ‖p‖², so ‖(I − Π12) P11‖ needs no decomposition
+        p = P12[:, 0]
+        pp = float(np.vdot(p, p).real)
+        vals.append(_norm2(P11 - np.outer(p, p.conj() @ P11) / pp if pp > 0 else P11))
+    elif P12.shape[0] > P12.shape[1] or P12.shape[1] > 1:
+        U, su, _ = np.linalg.svd(P12, full_matrices=True)
+        r = int(np.sum(su > RANGE_RTOL * max(su[0], 1e-300))) if su.size else 0
+        Uo = U[:, r:]
+        if Uo.shape[1]:
+            vals.append(_norm2(Uo.conj().T @ P11))
+    if P21.shape[0] == 1 and P21.shape[1] > 1:
+        # one measurement: Π21 = qᴴ q / ‖q‖²
+        q = P21[0]
+        qq = float(np.vdot(q, q).real)
+        vals.append(_norm2(P11 - np.outer(P11 @ q.conj(), q) / qq if qq > 0 else P11))
+    elif P21.shape[1] > P21.shape[0] or P21.shape[0] > 1:
+        _, sv, Vh = np.linalg.svd(P21, full_matrices=True)
+        r = int(np.sum(sv > RANGE_RTOL * max(sv[0], 1e-300))) if sv.size else 0
+        Vo = Vh[r:].conj().T
+        if Vo.shape[1]:
+            vals.append(_norm2(P11 @ Vo))
     return max(vals)
+
+
+def _norm2(M: np.ndarray) -> float:
+    """Spectral norm, without an SVD for a vector."""
+    if M.size == 0:
+        return 0.0
+    if min(M.shape) == 1:
+        return float(np.sqrt(np.sum(np.abs(M) ** 2)))
+    return float(np.linalg.norm(M, 2))
 
 
 def _robust_gain(data, Q: np.ndarray, w: float) -> float:
@@ -343,10 +417,14 @@ def frequency_bound(P: Any, nmeas: int, ncon: int, *, points: int = 400) -> tupl
     -------
     (bound, frequency)
     """
-    data = _split(P, nmeas, ncon)
+    return _frequency_bound(_split(P, nmeas, ncon), points)
+
+
+def _frequency_bound(data: tuple, points: int = 400) -> tuple[float, float]:
+    """:func:`frequency_bound` of the blocks ``(A, B1, B2, C1, C2, D11, D12, D21)``."""
     A = data[0]
     n = A.shape[0]
-    Q = np.linalg.qr(np.random.default_rng(1).standard_normal((n, n)))[0] if n else np.zeros((0, 0))
+    Q = _rotations(n, 1, 1)[0]
     ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
     ev = ev[ev > 0]
     lo = np.log10(ev.min()) - 3 if ev.size else -3
@@ -375,13 +453,36 @@ def frequency_bound_at(P: Any, nmeas: int, ncon: int, frequencies: Any) -> tuple
     -------
     (bound, frequency)
     """
-    data = _split(P, nmeas, ncon)
-    n = data[0].shape[0]
-    Q = np.linalg.qr(np.random.default_rng(1).standard_normal((n, n)))[0] if n else np.zeros((0, 0))
-    ws = [0.0] + [float(w) for w in np.atleast_1d(frequencies) if np.isfinite(w) and w > 0]
-    vals = [_robust_gain(data, Q, w) for w in ws]
-    k = int(np.argmax(vals))
-    return float(vals[k]) * (1 - FREQ_SAFETY), ws[k]
+    return _FrequencyPoints(_split(P, nmeas, ncon), frequencies).evaluate_all()
+
+
+class _FrequencyPoints:
+    """The frequency-wise bound at ω = 0 and at given frequencies, evaluated one frequency at a time and only as
+    far as a question needs: :meth:`exceeds` stops at the first frequency whose value is above its argument.
+    :attr:`value` (at :attr:`frequency`) is the largest value computed so far, a valid lower bound on γ_opt at
+    every stage (−∞ before any)."""
+
+    def __init__(self, data: tuple, frequencies: Any) -> None:
+        self._data = data
+        n = data[0].shape[0]
+        self._Q = _rotations(n, 1, 1)[0]
+        given = [] if frequencies is None else np.atleast_1d(frequencies)
+        self._pending = [0.0] + [float(w) for w in given if np.isfinite(w) and w > 0]
+        self.value, self.frequency = -np.inf, float("nan")
+
+    def exceeds(self, x: float) -> bool:
+        """Whether the bound is above ``x``, computing further frequencies only while it is not."""
+        while self.value <= x and self._pending:
+            w = self._pending.pop(0)
+            v = _robust_gain(self._data, self._Q, w) * (1 - FREQ_SAFETY)
+            if v > self.value:
+                self.value, self.frequency = float(v), w
+        return self.value > x
+
+    def evaluate_all(self) -> tuple[float, float]:
+        """The bound over all the frequencies: ``(value, frequency)``."""
+        self.exceeds(np.inf)
+        return self.value, self.frequency
 
 
 def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
@@ -410,10 +511,13 @@ def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
     return _conditions(A, B1, B2, C1, C2, D11, D12, D21, float(gamma))
 
 
-def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> dict:
+def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None = None) -> dict:
+    """The verdict of conditions (i)–(iv) at ``g`` for the normalised blocks; ``dbound`` is condition (i)'s bound
+    when the caller has it."""
     nu, ny = D12.shape[1], D21.shape[0]
     nw, nz = B1.shape[1], C1.shape[0]
-    dbound = _feedthrough_bound(D11, nu, ny)
+    if dbound is None:
+        dbound = _feedthrough_bound(D11, nu, ny)
     out: dict = {"gamma": g, "feedthrough_bound": dbound}
     if g <= dbound * (1 + 1e-12):
         out.update(verdict="fail" if g < dbound * (1 - 1e-9) else "undecided",
@@ -423,13 +527,13 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> dict:
     rx = _riccati(*_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g))
     out["X"] = {k: v for k, v in rx.items() if k != "X"}
     if rx["verdict"] == "fail":
-        out.update(verdict="fail", reason="(ii) " + rx["reason"])
+        out.update(verdict="fail", reason="(ii) " + rx["reason"], clear=rx.get("clear", False))
         return out
     C = np.vstack([C1, C2])
     ry = _riccati(*_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g))
     out["Y"] = {k: v for k, v in ry.items() if k != "X"}
     if ry["verdict"] == "fail":
-        out.update(verdict="fail", reason="(iii) " + ry["reason"])
+        out.update(verdict="fail", reason="(iii) " + ry["reason"], clear=ry.get("clear", False))
         return out
     if rx["verdict"] != "pass" or ry["verdict"] != "pass":
         out.update(verdict="undecided", reason="; ".join(r.get("reason", "") for r in (rx, ry) if "reason" in r))
@@ -501,43 +605,57 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
             np.isfinite(gamma_opt) and gamma_opt > 0):
         raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
     g0 = float(gamma_opt)
-    Pq = _preconditioned(P, nmeas, ncon)
-    if Pq is not P:
-        first = _lower_bound(Pq, nmeas, ncon, g0, frequency, frequencies, t0)
+    raw = _split(P, nmeas, ncon)
+    pre = _preconditioned(raw)
+    if pre is not None:
+        first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0)
         if first.gamma_lower >= g0 * (1 - FAST_GAP):
             return first
-        second = _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+        second = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0)
         return first if first.gamma_lower >= second.gamma_lower else second
-    return _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+    return _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0)
 
 
-def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
+def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
                  t0: float) -> LowerBound:
-    """:func:`gamma_lower_bound` in the coordinates of ``P``."""
+    """:func:`gamma_lower_bound` of the plant blocks ``raw = (A, B1, B2, C1, C2, D11, D12, D21)``."""
     try:
-        data = _normalise(*_split(P, nmeas, ncon))
+        data = _normalise(*raw)
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
         data = None
     fb, wf = (-np.inf, float("nan"))
-    if frequencies is not None and not frequency:
-        fb, wf = frequency_bound_at(P, nmeas, ncon, frequencies)
+    g, r, tests, hint_passes = -np.inf, {"reason": "singular problem (D12 or D21 rank deficient): Riccati "
+                                                  "conditions not necessary"}, [], False
+    cache: dict = {}
+    points = None if frequency else _FrequencyPoints(raw, frequencies)
+    if data is not None and not frequency:
+        # the cheapest decisive test first: a Riccati failure just below γ_hint, confirmed below it by the Riccati
+        # test or by the frequency-wise bound at ω = 0 (and the given frequencies, only as far as needed)
+        g, r, tests, hint_passes = _riccati_bound(data, g0, points.exceeds, cache, EPSILONS[:QUICK_EPSILONS])
+        if g >= g0 * (1 - FAST_GAP):
+            return _result(g, r, tests, hint_passes, points.value, points.frequency, data, ncon, nmeas, g0, t0)
+    if points is not None:
+        fb, wf = points.evaluate_all() if frequencies is not None else (points.value, points.frequency)
     if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
-        fb, wf = frequency_bound(P, nmeas, ncon)
-    if fb >= g0 * (1 - FAST_GAP) and not frequency:
-        g, r, tests, hint_passes = -np.inf, {"reason": "not needed: the frequency-wise bound is within FAST_GAP"}, \
-            [], False
-    elif data is not None:
-        g, r, tests, hint_passes = _riccati_bound(data, g0, fb)
-    else:
-        g, r, tests, hint_passes = -np.inf, {"reason": "singular problem (D12 or D21 rank deficient): Riccati "
-                                                      "conditions not necessary"}, [], False
+        fb, wf = _frequency_bound(raw)
+    if data is not None and (frequency or not fb >= g0 * (1 - FAST_GAP)):
+        # all of EPSILONS (the first ones from the cache), with the frequency-wise bound sparing the confirmations
+        # below it
+        g, r, tests, hint_passes = _riccati_bound(data, g0, _below(fb), cache)
     if frequency is None and data is not None and not max(g, fb) >= g0 * (1 - FAST_GAP):
         # neither the given frequencies nor the Riccati conditions bound γ_opt closely: the full frequency-wise
         # bound, and the Riccati conditions confirmed against it
-        fb, wf = frequency_bound(P, nmeas, ncon)
-        g2, r2, tests2, hint2 = _riccati_bound(data, g0, fb)
+        fb, wf = _frequency_bound(raw)
+        g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache)
         if g2 > g:
             g, r, tests, hint_passes = g2, r2, tests2, hint2
+    return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0)
+
+
+def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: float, data: tuple | None,
+            ncon: int, nmeas: int, g0: float, t0: float) -> LowerBound:
+    """The :class:`LowerBound` from the Riccati bound ``g``, the frequency-wise bound ``fb`` (at ``wf``) and the
+    feedthrough bound."""
     # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
     dbound = _feedthrough_bound(data[5], ncon, nmeas) if data is not None else -np.inf
     cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
@@ -551,34 +669,59 @@ def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | Non
                                "tests": tests, "time": time.perf_counter() - t0})
 
 
-def _preconditioned(P: Any, nmeas: int, ncon: int) -> Any:
-    """``P`` in state coordinates where the H2 (LQR) cost-to-go matrix is the identity (γ_opt is invariant under a
-    state similarity): on stiff plants (poles over six decades) the Hamiltonians' stable invariant subspaces are
-    then well conditioned enough for the Riccati conditions to be decided.  ``P`` itself when the coordinates do
-    not exist (singular D12, no stabilising LQR solution)."""
-    A, B1, B2, C1, C2, D11, D12, D21 = _split(P, nmeas, ncon)
+def _preconditioned(raw: tuple) -> tuple | None:
+    """The plant blocks in state coordinates where the H2 (LQR) cost-to-go matrix is the identity (γ_opt is
+    invariant under a state similarity): on stiff plants (poles over six decades) the Hamiltonians' stable
+    invariant subspaces are then well conditioned enough for the Riccati conditions to be decided.  None when the
+    coordinates do not exist (singular D12, no stabilising LQR solution)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = raw
     s = np.linalg.svd(D12, compute_uv=False)
     if not A.shape[0] or not s.size or s[-1] <= RANK_RTOL * max(1.0, s[0]):
-        return P
+        return None
     T = lqr_coordinates(A, B2, C1, D12)
     Ti = np.linalg.inv(T)
-    return ct.ss(Ti @ np.asarray(P.A) @ T, Ti @ np.asarray(P.B), np.asarray(P.C) @ T, np.asarray(P.D))
+    return (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
 
 
-def _riccati_bound(data: tuple, g0: float, fb: float) -> tuple[float, dict, list, bool]:
-    """The largest ``γ_opt·(1 − ε)``, ε in :data:`EPSILONS`, at which the Riccati conditions are decided to fail
-    and the failure is confirmed at the :data:`CONFIRM` points below it (or those lie below ``fb``)."""
+def _below(fb: float) -> Any:
+    """The test "x is below the frequency-wise bound ``fb``" used by :func:`_riccati_bound`."""
+    return lambda x: fb > x
+
+
+def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
+                   epsilons: tuple = EPSILONS) -> tuple[float, dict, list, bool]:
+    """The largest ``γ_opt·(1 − ε)``, ε in ``epsilons``, at which the Riccati conditions are decided to fail
+    and the failure is confirmed at each :data:`CONFIRM` point below it, by a decided failure there or by
+    ``below(γ)`` (γ below a frequency-wise bound), whichever is cheaper first (:data:`CONFIRM_BY_FREQUENCY`).
+    ``cache`` keeps the verdicts by γ (they are deterministic) for a second pass with another ``below``."""
+
+    if "feedthrough" not in cache:
+        cache["feedthrough"] = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
+
+    def conditions(g: float) -> dict:
+        if g not in cache:
+            cache[g] = _conditions(*data, g, cache["feedthrough"])
+        return cache[g]
+
+    def confirmed_at(g: float, c: float) -> bool:
+        x = g * (1 - c)
+        if c >= CONFIRM_BY_FREQUENCY:
+            return below(x) or conditions(x)["verdict"] == "fail"
+        return conditions(x)["verdict"] == "fail" or below(x)
+
     tests = []
     hint_passes = False
-    for k, eps in enumerate(EPSILONS):
+    for k, eps in enumerate(epsilons):
         g = g0 * (1 - eps)
-        r = _conditions(*data, g)
+        r = conditions(g)
         tests.append({"epsilon": eps, "verdict": r["verdict"], "reason": r.get("reason", "")})
         if k == 0 and r["verdict"] == "pass":
             hint_passes = True
         if r["verdict"] != "fail":
             continue
-        confirmed = all(g * (1 - c) < fb or _conditions(*data, g * (1 - c))["verdict"] == "fail" for c in CONFIRM)
+        # a failure decided by the first-order error bound with a wide margin needs no more evidence; the others
+        # (decided by the empirical spread, or by a narrow margin) must persist below
+        confirmed = bool(r.get("clear")) or all(confirmed_at(g, c) for c in CONFIRM)
         tests[-1]["confirmed"] = confirmed
         if confirmed:
             return g, r, tests, hint_passes

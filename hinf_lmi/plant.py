@@ -25,6 +25,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
+from ._linalg import trim_leading_zeros
 from .checks import check_finite_tf, check_tf
 from .errors import (
     DimensionError,
@@ -226,8 +227,8 @@ def _shift_tf_poles(tf: ct.TransferFunction, eps: float, name: str) -> ct.Transf
 def _check_proper_tf(tf: ct.TransferFunction, name: str) -> None:
     for i in range(tf.noutputs):
         for j in range(tf.ninputs):
-            num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)), "f")
-            den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[i][j], dtype=float)), "f")
+            num = trim_leading_zeros(np.atleast_1d(np.asarray(tf.num[i][j], dtype=float)))
+            den = trim_leading_zeros(np.atleast_1d(np.asarray(tf.den[i][j], dtype=float)))
             if den.size == 0:
                 raise InputError(f"{name} has a zero denominator: give a valid transfer function")
             if num.size > den.size:
@@ -239,8 +240,8 @@ def _check_proper_tf(tf: ct.TransferFunction, name: str) -> None:
 
 def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
     """Controllable-canonical realization (A, B, C, D) of a proper SISO transfer function, diagonally balanced."""
-    num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)), "f")
-    den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
+    num = trim_leading_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)))
+    den = trim_leading_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)))
     if num.size == 0:
         num = np.zeros(1)
     with np.errstate(all="ignore"):  # overflow shows as non-finite entries, reported by the caller by name
@@ -487,7 +488,7 @@ def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | No
 
 
 def _entry_roots(num: np.ndarray) -> np.ndarray:
-    num = np.trim_zeros(np.atleast_1d(np.asarray(num, dtype=float)), "f")
+    num = trim_leading_zeros(np.atleast_1d(np.asarray(num, dtype=float)))
     if num.size > 1:  # drop numerically-zero leading coefficients (they create spurious huge zeros)
         big = np.max(np.abs(num))
         k = 0
