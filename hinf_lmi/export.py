@@ -35,6 +35,10 @@ MIN_RATE_FACTOR = 2.0
 DISCRETIZE_METHODS = ("tustin", "prewarp", "zoh")
 PRECISIONS = ("double", "single")
 FORMS = ("ss", "sos")
+#: Single precision: each second-order section's DC factor ``1 + a1 + a2 = (1 − p1)(1 − p2)`` must keep this
+#: relative accuracy once its coefficients are rounded to ``float``.  With a pole pair near z = 1 the factor is
+#: far below the rounding of a1 and a2 (≈ 6e-8): the rounded section has another DC gain, or an integrator.
+SINGLE_DC_RTOL = 1e-2
 
 __all__ = ["ControllerBandwidth", "controller_bandwidth", "discretize_controller", "export_c", "simulate_discrete",
            "sos_coefficients", "write_export"]
@@ -320,6 +324,8 @@ void {name}_reset({name}_state_t *s);
 
 
 def _source_ss(name: str, real: str, K: ct.StateSpace, precision: str, siso: bool) -> str:
+    if precision == "single":
+        check_single_precision(K, "ss")
     A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     n, ny, nu = A.shape[0], B.shape[1], C.shape[0]
     N = name.upper()
@@ -363,7 +369,50 @@ def _source_ss(name: str, real: str, K: ct.StateSpace, precision: str, siso: boo
     return _source_common(name, real) + arrays + "\n" + _init_reset(name) + step
 
 
+def check_single_precision(K: ct.StateSpace, form: str) -> None:
+    """Refuse a single-precision realisation that rounding to ``float`` breaks.
+
+    ``form="sos"``: every section's poles must stay inside the unit circle and its DC factor ``1 + a1 + a2``
+    within :data:`SINGLE_DC_RTOL` once a1 and a2 are rounded; ``form="ss"``: the rounded A must stay Schur stable.
+
+    Raises
+    ------
+    InputError
+        Naming the section (or A), its poles and what to export instead.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> check_single_precision(ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.01), "sos")   # passes
+    >>> K = ct.ss([[0.99999, 0.0], [0.0, 0.9998]], [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]], 0.001)
+    >>> check_single_precision(K, "sos")
+    Traceback (most recent call last):
+        ...
+    hinf_lmi.errors.InputError: second-order section 1 (poles 0.9998, 0.99999) cannot run in single precision: ...
+    """
+    if form == "ss":
+        A = np.asarray(K.A, dtype=float)
+        if A.size and not np.max(np.abs(np.linalg.eigvals(A.astype(np.float32).astype(float)))) < 1.0:
+            raise InputError("the controller's A matrix rounded to single precision is not Schur stable (a pole "
+                             "near z = 1 moved onto or outside the unit circle): export precision='double'")
+        return
+    sos, _gain = sos_coefficients(K)
+    for i, row in enumerate(sos, start=1):
+        a = row[3:]
+        a32 = a.astype(np.float32).astype(float)
+        dc, dc32 = a[0] + a[1] + a[2], a32[0] + a32[1] + a32[2]
+        poles32 = np.roots(a32) if a32[2] != 0 or a32[1] != 0 else np.zeros(0)
+        if abs(dc32 - dc) > SINGLE_DC_RTOL * abs(dc) or (poles32.size and np.max(np.abs(poles32)) >= 1.0):
+            r = np.sort_complex(np.roots(a))
+            poles = ", ".join(f"{p:.5g}" for p in (r.real if np.all(r.imag == 0) else r))
+            raise InputError(f"second-order section {i} (poles {poles}) cannot run in single precision: its DC "
+                             f"factor 1 + a1 + a2 = {dc:.3g} becomes {dc32:.3g} when a1, a2 are rounded to float; "
+                             "export form='ss' or precision='double'")
+
+
 def _source_sos(name: str, real: str, K: ct.StateSpace, precision: str) -> tuple[str, int]:
+    if precision == "single":
+        check_single_precision(K, "sos")
     sos, gain = sos_coefficients(K)
     ns = sos.shape[0]
     if ns == 0:
@@ -478,7 +527,8 @@ def export_c(K_discrete: ct.StateSpace, name: str = "hinf_ctrl", precision: str 
         ``K_discrete`` is continuous-time (use :func:`discretize_controller` first).
     InputError
         Bad name, precision or form; ``form="sos"`` for a MIMO controller; sample rate below twice the
-        controller's bandwidth.
+        controller's bandwidth; a single-precision realisation that rounding breaks
+        (:func:`check_single_precision`).
 
     Examples
     --------

@@ -32,10 +32,11 @@ N_SAMPLES = 3000
 DOUBLE_RTOL = 1e-9
 #: Single precision (float, eps 6e-8): the paper controller's pole at z = 1 − 9e-6 (W1's pole at 0.009 rad/s)
 #: amplifies rounding of the coefficients by ~1/(1 − |p|) ~ 1e5 in the slow mode.  State-space form: measured
-#: 3.5e-5 of the output range over 3 s; second-order sections (the near-unit pole pair's a1, a2 rounded):
-#: measured 2.2e-3.
+#: 3.5e-5 of the output range over 3 s.  Second-order sections cannot hold that pole pair in float (the section's
+#: DC factor (1 − p1)(1 − p2) ≈ 2e-9 is below the rounding of a1, a2), so export refuses them; on a controller
+#: whose sections fit (poles no closer to z = 1 than 0.995) the measured error is 4.6e-5 of the range.
 SINGLE_SS_RTOL = 1e-4
-SINGLE_SOS_RTOL = 5e-3
+SINGLE_SOS_RTOL = 5e-4
 #: Export + compile + run of a 4th-order controller (the brief's target).
 EXPORT_SECONDS = 1.0
 
@@ -66,6 +67,26 @@ def paper_controller(paper_problem):
     return d.K
 
 
+def moderate_controller() -> ct.StateSpace:
+    """A 4th-order controller with poles from 4.6 to 141 rad/s (z ≥ 0.87 and ≤ 0.9955 at 1 kHz)."""
+    return ct.ss(ct.tf([2.0e3, 1.0e5, 4.0e6], [1.0, 260.0, 2.5e4, 1.2e6, 5.0e6]))
+
+
+@needs_cc
+def test_single_precision_sections_refused_near_unit_pole_pair(paper_controller, tmp_path):
+    """The paper controller's pole pair at z ≈ 1 − 9e-6, 1 − 2e-4 cannot be held by a float section (its rounded
+    denominator has another DC gain, or a pole at z = 1): export says so instead of generating drifting code; the
+    state-space form in single precision is still exported and accurate."""
+    Kd = discretize_controller(paper_controller, RATE_HZ)
+    with pytest.raises(InputError, match=r"cannot run in single precision.*form='ss' or precision='double'"):
+        export_c(Kd, name="ctrl", precision="single", form="sos")
+    files = export_c(Kd, name="ctrl", precision="single", form="ss")
+    y = signals()["step"]
+    u_c, _ = build_and_run(files, "ctrl", tmp_path, y)
+    u_py = simulate_discrete(Kd, y)
+    assert np.max(np.abs(u_c - u_py)) <= SINGLE_SS_RTOL * np.max(np.abs(u_py))
+
+
 def signals():
     t = np.arange(N_SAMPLES) / RATE_HZ
     return {"step": np.ones_like(t), "sine": np.sin(2 * np.pi * 5.0 * t)}
@@ -87,7 +108,9 @@ def build_and_run(files, name, tmp_path, y):
 @pytest.mark.parametrize("form", ["ss", "sos"])
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_generated_code_matches_python(paper_controller, tmp_path, precision, form):
-    Kd = discretize_controller(paper_controller, RATE_HZ)
+    # single-precision sections of the paper controller are refused (test below): a controller whose sections fit
+    K = moderate_controller() if (precision, form) == ("single", "sos") else paper_controller
+    Kd = discretize_controller(K, RATE_HZ)
     name = f"ctrl_{form}_{precision}"
     files = export_c(Kd, name=name, precision=precision, form=form, input_unit="N (force error)",
                      output_unit="A (servo-valve current)")
