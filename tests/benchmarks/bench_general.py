@@ -1,4 +1,4 @@
-"""Benchmark of the general LMI route (``hinf_lmi.methods.lmi.general``) and the lower bound on COMPleib plants.
+"""Benchmark of both synthesis routes (``hinf_lmi.hinfsyn``, method "lmi" and "riccati") on COMPleib plants.
 
 COMPleib (F. Leibfritz, "COMPleib: COnstrained Matrix-optimization Problem library — a collection of test examples
 for nonlinear semidefinite programs, control system design and related problems", Tech. report, Univ. Trier, 2004)
@@ -6,10 +6,10 @@ is a MATLAB file, ``COMPleib.m`` (version 1.1), not shipped here: pass its path.
 uses only literal matrices and elementary functions are read by a small evaluator of that MATLAB subset (those that
 ``load`` a .mat file or use other constructs are skipped and listed).
 
-For each plant with ``n ≤ --max-n`` it prints γ_opt of the general LMI route, the lower bound (Riccati conditions on
-regular plants, the frequency-wise bound on singular ones), the achieved γ of its controller (closed loop certified
-stable by ``certify_hurwitz``), the status and the time, beside ``control.hinfsyn`` (SLICOT SB10AD; only on
-regular plants, in a child process killed after 20 s — SB10AD hangs on some plants —, ``inf`` then).
+For each plant with ``n ≤ --max-n`` and each route it prints γ_opt, the lower bound γ_lower, the achieved γ of the
+verified controller, the design's status and the time — each design in a child process killed after ``--timeout``
+seconds — beside ``control.hinfsyn`` (SLICOT SB10AD; only on regular plants, in a child process killed after
+20 s — SB10AD hangs on some plants —, ``inf`` then), and a tally of "ok" per route on regular and singular plants.
 
 Run:  python tests/benchmarks/bench_general.py /path/to/COMPleib.m [--max-n 12] [NAME ...]
 """
@@ -33,10 +33,7 @@ import control as ct
 import numpy as np
 
 import hinf_lmi
-from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import HinfLmiError
-from hinf_lmi.lower_bound import frequency_bound, gamma_lower_bound
-from hinf_lmi.methods.lmi.general import lmi_general_synthesis
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<id>[A-Za-z_]\w*)|"
                     r"(?P<op>\.\*|\./|\.\^|\.'|[-+*/^'(),;:=\[\]]))")
@@ -355,55 +352,67 @@ def _plant(m):
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((ny, nu))]]))
 
 
+def _design(abcd, ny, nu, method) -> tuple:
+    """``hinf_lmi.hinfsyn`` by one route: (γ_opt, γ_lower, achieved γ, status, attained) or the error class."""
+    try:
+        d = hinf_lmi.hinfsyn(ct.ss(*abcd), ny, nu, method=method)
+    except HinfLmiError as exc:
+        return (np.nan, np.nan, np.nan, type(exc).__name__, True)
+    return (d.gamma_opt, d.gamma_lower, d.gamma, d.status, bool(d.diagnostics.get("attained", True)))
+
+
+def _bounded(fn, args, timeout: float):
+    """``fn(*args)`` in a child process, ``None`` after ``timeout`` seconds (the child is killed)."""
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        res = pool.apply_async(fn, args)
+        try:
+            return res.get(timeout=timeout)
+        except multiprocessing.TimeoutError:
+            pool.terminate()
+            return None
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("compleib", help="path to COMPleib.m (version 1.1)")
     ap.add_argument("names", nargs="*", help="plants to run (default: all readable with n <= --max-n)")
     ap.add_argument("--max-n", type=int, default=12)
+    ap.add_argument("--timeout", type=float, default=120.0, help="seconds per design and route (default 120)")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
     plants, skipped = read_compleib(args.compleib)
     names = args.names or [k for k, m in plants.items() if m[0].shape[0] <= args.max_n]
     print(f"read {len(plants)} plants, skipped {len(skipped)}: {sorted(skipped)}")
-    print(f"{'plant':8s} {'n':>3s} {'nw':>3s} {'nz':>3s} {'gamma_opt':>12s} {'gamma_low':>12s} {'achieved':>12s} "
-          f"{'status':>10s} {'t[s]':>6s} {'slycot':>12s} {'t[s]':>6s}")
+    print(f"{'plant':8s} {'n':>3s} {'reg':>3s} {'route':>7s} {'gamma_opt':>12s} {'gamma_low':>12s} {'achieved':>12s} "
+          f"{'status':>22s} {'t[s]':>7s}")
+    tally: dict = {}
     for name in names:
         m = plants[name]
         P = _plant(m)
         ny, nu = m[4].shape[0], m[2].shape[1]
+        abcd = tuple(np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))   # StateSpace does not pickle
+        reg = _regular(m)
+        for method in ("lmi", "riccati"):
+            t0 = time.perf_counter()
+            r = _bounded(_design, (abcd, ny, nu, method), args.timeout)
+            dt = time.perf_counter() - t0
+            g, gl, ga, status, attained = r if r is not None else (np.nan, np.nan, np.nan, "timeout", True)
+            label = status + ("*" if not attained else "")
+            tally.setdefault((method, reg), []).append(status)
+            print(f"{name:8s} {m[0].shape[0]:3d} {'y' if reg else 'n':>3s} {method:>7s} {g:12.6g} {gl:12.6g} "
+                  f"{ga:12.6g} {label:>22s} {dt:7.2f}")
+            sys.stdout.flush()
         t0 = time.perf_counter()
-        try:
-            sol = lmi_general_synthesis(P, ny, nu)
-            K = ct.ss(*sol.K)
-            cl = hinf_lmi.closed_loop(P, K, ny, nu)
-            stable = certify_hurwitz(cl.A).certified
-            ach = hinf_lmi.hinf_norm(cl)[0] if stable else np.inf
-            if stable:
-                status = "ok" if ach <= sol.gamma_b * (1 + 1e-6) else "norm"
-            else:
-                status = "uncert" if np.max(np.linalg.eigvals(cl.A).real) < 0 else "unstable"
-            g, ga = sol.gamma_opt, ach
-            if not sol.attained:
-                status += "*"
-        except HinfLmiError as exc:
-            g, ga, status = np.nan, np.nan, type(exc).__name__[:10]
-        t1 = time.perf_counter()
-        try:
-            if _regular(m):
-                gl = gamma_lower_bound(P, ny, nu, g).gamma_lower if np.isfinite(g) else np.nan
-            else:        # singular: only the frequency-wise bound applies
-                gl = frequency_bound(P, ny, nu)[0]
-        except HinfLmiError:
-            gl = np.nan
-        t2 = time.perf_counter()
-        gs = _slycot_gamma(P, ny, nu) if _regular(m) else np.nan
-        t3 = time.perf_counter()
-        print(f"{name:8s} {m[0].shape[0]:3d} {m[1].shape[1]:3d} {m[3].shape[0]:3d} {g:12.6g} {gl:12.6g} {ga:12.6g} "
-              f"{status:>10s} {t1 - t0:6.2f} {float(gs):12.6g} {t3 - t2:6.2f}")
-        sys.stdout.flush()
-    print("status: ok = closed loop certified stable and achieved γ ≤ γ_b(1 + 1e-6); norm = achieved γ above that; "
-          "uncert = computed poles stable but stability not certified; * = infimum not attained; an error class "
-          "name when the route raised it")
+        gs = _slycot_gamma(P, ny, nu) if reg else np.nan
+        print(f"{name:8s} {'':3s} {'':3s} {'slycot':>7s} {float(gs):12.6g} {'':12s} {'':12s} {'':22s} "
+              f"{time.perf_counter() - t0:7.2f}")
+    print("status: the HinfDesign status (ok = certified stable, achieved γ within γ_b, γ_opt within 1e-4 of the "
+          "lower bound; gamma_gap = not proved near the optimum; unverified / unstable / fast_poles), an error class "
+          "name when the route raised it, or timeout; * = infimum not attained (singular problem)")
+    for (method, reg), st in sorted(tally.items()):
+        print(f"{method:8s} {'regular' if reg else 'singular':9s}: {st.count('ok')} ok of {len(st)}  "
+              f"({', '.join(f'{k} {st.count(k)}' for k in sorted(set(st)) if k != 'ok')})")
 
 
 if __name__ == "__main__":

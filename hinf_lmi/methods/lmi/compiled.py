@@ -280,9 +280,6 @@ def _settings(tol: float, max_iter: int) -> Any:
     settings.tol_gap_rel = tol
     settings.tol_feas = tol
     settings.max_iter = max_iter
-    # the PSD cones of these LMIs are dense blocks: a chordal decomposition finds nothing to split, and its
-    # analysis took a quarter of a small problem's solve time
-    settings.chordal_decomposition_enable = False
     return settings
 
 
