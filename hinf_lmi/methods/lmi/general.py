@@ -282,21 +282,26 @@ def _solve(prob: cp.Problem, tol: float) -> str:
     return status
 
 
-def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
+def _projected_lmis(N: _Scaled, NR: np.ndarray, NS: np.ndarray, R: Any, S: Any, g: Any) -> tuple[Any, Any, Any]:
+    """The projected inequalities ``M_R(R, γ)``, ``M_S(S, γ)`` and the coupling ``[R I; I S]`` (cvxpy, symmetric)."""
     n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
-    R = cp.Variable((n, n), symmetric=True)
-    S = cp.Variable((n, n), symmetric=True)
-    g = cp.Variable()
     LR = cp.bmat([[N.A @ R + R @ N.A.T, R @ N.C1.T, N.B1],
                   [N.C1 @ R, -g * np.eye(nz), N.D11],
                   [N.B1.T, N.D11.T, -g * np.eye(nw)]])
     LS = cp.bmat([[N.A.T @ S + S @ N.A, S @ N.B1, N.C1.T],
                   [N.B1.T @ S, -g * np.eye(nw), N.D11.T],
                   [N.C1, N.D11, -g * np.eye(nz)]])
-    MR = NR.T @ LR @ NR
-    MS = NS.T @ LS @ NS
     Cp = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
-    cons = [_sym(MR) << 0, _sym(MS) << 0, _sym(Cp) >> 0, R << rho * np.eye(n), S << rho * np.eye(n)]
+    return _sym(NR.T @ LR @ NR), _sym(NS.T @ LS @ NS), _sym(Cp)
+
+
+def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
+    n = N.A.shape[0]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
+    MR, MS, Cp = _projected_lmis(N, NR, NS, R, S, g)
+    cons = [MR << 0, MS << 0, Cp >> 0, R << rho * np.eye(n), S << rho * np.eye(n)]
     prob = cp.Problem(cp.Minimize(g), cons)
     status = _solve(prob, tol)
     if R.value is None or g.value is None:
@@ -306,19 +311,11 @@ def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: floa
 
 def _margin_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, g: float, tol: float, rho: float) -> tuple[dict, str]:
     """At fixed γ: R, S with the largest common margin ``t`` (``M_R, M_S ⪯ −tI``, ``[R I; I S] ⪰ tI``)."""
-    n, nz, nw = N.A.shape[0], N.C1.shape[0], N.B1.shape[1]
+    n = N.A.shape[0]
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     t = cp.Variable()
-    LR = cp.bmat([[N.A @ R + R @ N.A.T, R @ N.C1.T, N.B1],
-                  [N.C1 @ R, -g * np.eye(nz), N.D11],
-                  [N.B1.T, N.D11.T, -g * np.eye(nw)]])
-    LS = cp.bmat([[N.A.T @ S + S @ N.A, S @ N.B1, N.C1.T],
-                  [N.B1.T @ S, -g * np.eye(nw), N.D11.T],
-                  [N.C1, N.D11, -g * np.eye(nz)]])
-    MR = _sym(NR.T @ LR @ NR)
-    MS = _sym(NS.T @ LS @ NS)
-    Cp = _sym(cp.bmat([[R, np.eye(n)], [np.eye(n), S]]))
+    MR, MS, Cp = _projected_lmis(N, NR, NS, R, S, g)
     cons = [MR << -t * np.eye(MR.shape[0]), MS << -t * np.eye(MS.shape[0]), Cp >> t * np.eye(2 * n),
             R << rho * np.eye(n), S << rho * np.eye(n), t <= MARGIN_CAP]
     prob = cp.Problem(cp.Maximize(t), cons)
