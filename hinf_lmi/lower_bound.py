@@ -38,7 +38,11 @@ the first γ at which a failure is decided *with margins* against rounding (othe
 
 A failure decided by the first-order bound with a wide margin (:data:`CLEAR_FACTOR`) is accepted as it is; any
 other is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone in γ,
-a numerical artefact is not) or those lie below the frequency-wise bound.  The result is *not* a
+a numerical artefact is not) or those lie below the frequency-wise bound.  Given the norm a verified
+controller achieves (``achieved``), the conditions must also not fail at the :data:`ACHIEVED_FACTORS` multiples of
+it, all provably feasible; where they do, their verdicts on that plant are refuted and the Riccati bound is not used
+(on plants with poles near the imaginary axis the error estimates can miss the rounding errors: a sampled physical
+EHSS design gave "fail" verdicts at scattered γ up to 1 % above the optimum).  The result is *not* a
 machine-checked proof: the Riccati part relies on the error estimates above.
 
 Two bounds that hold for any plant, regular or singular, complete it (:func:`frequency_bound`): for every
@@ -108,6 +112,9 @@ CLEAR_FACTOR = 10.0
 #: test is run there: that far below the optimum the Hamiltonian usually has eigenvalues on the axis, which rounded
 #: numbers cannot decide, while the bound at ω = 0 alone is often above the point.
 CONFIRM_BY_FREQUENCY = 1e-2
+#: ``achieved`` check: the Riccati conditions must not fail at these multiples of a verified achieved norm (all of
+#: them proved feasible); on ill-conditioned plants their wrong verdicts above the optimum come at scattered γ.
+ACHIEVED_FACTORS = (1 + 1e-6, 1.01, 1.05)
 #: With ``frequency=None`` the more expensive bounds (the full frequency-wise bound, a few hundred frequency
 #: responses; the original coordinates after the LQR ones) are only computed while the cheaper ones leave a relative
 #: gap above this: the acceptance bound of an "ok" design (the cheap bounds usually reach 1e-7).
@@ -243,17 +250,18 @@ def _ordered_schur(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return T, Z, int(sdim)
 
 
-def _riccati(AR, QR, GR) -> dict:
+def _riccati(AR, QR, GR, subspace_only: bool = False) -> dict:
     """:func:`_riccati_decided`, with LAPACK's refusal to order a Schur form (eigenvalues too close to the axis to
     be separated in floating point) taken as an undecided test."""
     try:
-        return _riccati_decided(AR, QR, GR)
+        return _riccati_decided(AR, QR, GR, subspace_only)
     except (np.linalg.LinAlgError, ValueError) as exc:
         return {"verdict": "undecided", "reason": f"Schur ordering failed ({exc})"}
 
 
-def _riccati_decided(AR, QR, GR) -> dict:
-    """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``)."""
+def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
+    """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``);
+    ``subspace_only`` stops after the ``X1ᵀX2`` test (verdict ``"fail"`` or ``"undecided"``)."""
     n = AR.shape[0]
     if n == 0:
         return {"verdict": "pass", "X": np.zeros((0, 0)), "dX": 0.0}
@@ -308,6 +316,9 @@ def _riccati_decided(AR, QR, GR) -> dict:
         out["verdict"] = "fail"
         out["reason"] = (f"X not PSD: λ_min(X1ᵀX2) = {wmin:.3e} (basis error bound {basis_err:.1e}, spread over "
                          f"rotated coordinates {spread:.1e})")
+        return out
+    if subspace_only:
+        out["verdict"] = "undecided"
         return out
     cond1 = float(np.linalg.cond(X1))
     out["cond_X1"] = cond1
@@ -552,7 +563,8 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None
 
 
 def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
-                      frequency: bool | None = None, frequencies: Any = None) -> LowerBound:
+                      frequency: bool | None = None, frequencies: Any = None,
+                      achieved: float | None = None) -> LowerBound:
     """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
 
     Parameters
@@ -571,6 +583,11 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         Frequencies (rad/s) at which to try the frequency-wise bound first (:func:`frequency_bound_at`), e.g. the
         peak frequency of a near-optimal closed loop: when it is within :data:`FAST_GAP` of ``gamma_opt`` nothing
         else is computed.
+    achieved : float, optional
+        The closed-loop norm a verified controller achieves (so ``γ_opt ≤ achieved``).  The Riccati conditions
+        must then not fail at :data:`ACHIEVED_FACTORS` × ``achieved``; where they are decided to fail there, their
+        verdicts on this plant are refuted (the error estimates do not cover its rounding errors, e.g. near-axis
+        poles that make X∞ huge) and the Riccati bound is not used (``details["riccati_refuted"]``).
 
     Returns
     -------
@@ -604,28 +621,64 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     if isinstance(gamma_opt, bool) or not isinstance(gamma_opt, (int, float, np.integer, np.floating)) or not (
             np.isfinite(gamma_opt) and gamma_opt > 0):
         raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
+    if achieved is not None and not (isinstance(achieved, (int, float, np.integer, np.floating))
+                                     and not isinstance(achieved, bool) and achieved > 0):
+        raise InputError(f"achieved must be a positive number (a verified closed-loop norm), got {achieved!r}")
     g0 = float(gamma_opt)
+    ach = None if achieved is None or not np.isfinite(achieved) else float(achieved)
     raw = _split(P, nmeas, ncon)
     pre = _preconditioned(raw)
     if pre is not None:
-        first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0)
+        first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         if first.gamma_lower >= g0 * (1 - FAST_GAP):
             return first
-        second = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0)
+        second = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         return first if first.gamma_lower >= second.gamma_lower else second
-    return _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0)
+    return _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+
+
+def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
+    """Whether condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to fail at ``g`` (the verdicts of
+    :func:`_conditions` that come before the Riccati solutions are formed)."""
+    nu, ny = D12.shape[1], D21.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    if g < _feedthrough_bound(D11, nu, ny) * (1 - 1e-9):
+        return True
+    if _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g),
+                subspace_only=True)["verdict"] == "fail":
+        return True
+    return _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
+                    subspace_only=True)["verdict"] == "fail"
+
+
+def _refuted(data: tuple, achieved: float | None) -> float | None:
+    """The first γ of :data:`ACHIEVED_FACTORS` × ``achieved`` (γ > a norm a verified controller achieves, hence
+    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail, else None."""
+    if achieved is None:
+        return None
+    for f in ACHIEVED_FACTORS:
+        if _subspace_fails(*data, achieved * f):
+            return achieved * f
+    return None
 
 
 def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
-                 t0: float) -> LowerBound:
+                 t0: float, achieved: float | None = None) -> LowerBound:
     """:func:`gamma_lower_bound` of the plant blocks ``raw = (A, B1, B2, C1, C2, D11, D12, D21)``."""
     try:
         data = _normalise(*raw)
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
         data = None
+    g_bad = _refuted(data, achieved) if data is not None else None
+    if g_bad is not None:
+        # the Riccati verdicts on this plant are not trusted: only the bounds that hold for any plant
+        data = None
     fb, wf = (-np.inf, float("nan"))
     g, r, tests, hint_passes = -np.inf, {"reason": "singular problem (D12 or D21 rank deficient): Riccati "
                                                   "conditions not necessary"}, [], False
+    if g_bad is not None:
+        r = {"reason": f"Riccati conditions refuted on this plant: decided to fail at γ = {g_bad:.10g}, above the "
+                       f"norm {achieved:.10g} a verified controller achieves"}
     cache: dict = {}
     points = None if frequency else _FrequencyPoints(raw, frequencies)
     if data is not None and not frequency:
@@ -633,7 +686,8 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
         # test or by the frequency-wise bound at ω = 0 (and the given frequencies, only as far as needed)
         g, r, tests, hint_passes = _riccati_bound(data, g0, points.exceeds, cache, EPSILONS[:QUICK_EPSILONS])
         if g >= g0 * (1 - FAST_GAP):
-            return _result(g, r, tests, hint_passes, points.value, points.frequency, data, ncon, nmeas, g0, t0)
+            return _result(g, r, tests, hint_passes, points.value, points.frequency, data, ncon, nmeas, g0, t0,
+                           g_bad is not None)
     if points is not None:
         fb, wf = points.evaluate_all() if frequencies is not None else (points.value, points.frequency)
     if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
@@ -649,11 +703,11 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
         g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache)
         if g2 > g:
             g, r, tests, hint_passes = g2, r2, tests2, hint2
-    return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0)
+    return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0, g_bad is not None)
 
 
 def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: float, data: tuple | None,
-            ncon: int, nmeas: int, g0: float, t0: float) -> LowerBound:
+            ncon: int, nmeas: int, g0: float, t0: float, refuted: bool = False) -> LowerBound:
     """The :class:`LowerBound` from the Riccati bound ``g``, the frequency-wise bound ``fb`` (at ``wf``) and the
     feedthrough bound."""
     # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
@@ -666,7 +720,7 @@ def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: fl
                                else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
                                else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
                                "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
-                               "tests": tests, "time": time.perf_counter() - t0})
+                               "tests": tests, "riccati_refuted": refuted, "time": time.perf_counter() - t0})
 
 
 def _preconditioned(raw: tuple) -> tuple | None:
