@@ -100,3 +100,54 @@ def test_input_errors(paper_problem):
         gamma_lower_bound("P", 1, 1, 1.0)
     with pytest.raises(InputError, match="ncon"):
         gamma_lower_bound(gp.P, gp.nmeas, 5, 1.0)
+
+
+def test_quick_path_agrees_with_the_full_search(paper_problem, reference_problems):
+    """The cheap first pass (a few Riccati tests, frequency points only as a confirmation needs) never claims more
+    than the full search, which computes every frequency-wise bound and all EPSILONS: on the paper problem and the
+    reference set its bound is within GAP_REQUIRED of the full one and below every achieved norm."""
+    cases = [paper_problem] + [tuple(_tf(p.get(k)) for k in ("G", "W1", "W2", "W3")) for p in reference_problems[:8]]
+    for G, W1, W2, W3 in cases:
+        gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
+        d = hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
+        quick = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, d.gamma_opt, frequencies=(1.0,))
+        full = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, d.gamma_opt, frequency=True)
+        assert quick.gamma_lower <= d.gamma and full.gamma_lower <= d.gamma
+        assert abs(quick.gamma_lower - full.gamma_lower) <= GAP_REQUIRED * d.gamma_opt
+
+
+def test_confirmation_only_for_narrow_failures(paper_problem):
+    """A failure decided with a wide margin over the first-order error bound is accepted as it is; one within
+    CLEAR_FACTOR of it must persist at the CONFIRM points (monotonicity)."""
+    from hinf_lmi import lower_bound as lbm
+
+    gp = hinf_lmi.generalized_plant(*paper_problem)
+    raw = lbm._split(gp.P, gp.nmeas, gp.ncon)
+    data = lbm._normalise(*lbm._preconditioned(raw))
+    r = lbm._conditions(*data, GAMMA_PAPER * (1 - 1e-7))
+    assert r["verdict"] == "fail" and r["clear"]
+    calls = []
+
+    def below(x):
+        calls.append(x)
+        return False
+
+    g, _r, tests, _h = lbm._riccati_bound(data, GAMMA_PAPER, below, {}, lbm.EPSILONS[:1])
+    assert g == pytest.approx(GAMMA_PAPER * (1 - 1e-7)) and tests[0]["confirmed"] and not calls
+    # the same verdict marked narrow: the confirmation points are now tested (and the one at 10 % below, where the
+    # Riccati test is undecided, needs the frequency-wise bound, which this `below` refuses)
+    cache = {g0: dict(v, clear=False) for g0, v in [(GAMMA_PAPER * (1 - 1e-7), r)]}
+    g2, _r2, tests2, _h2 = lbm._riccati_bound(data, GAMMA_PAPER, below, cache, lbm.EPSILONS[:1])
+    assert calls and not tests2[0]["confirmed"] and g2 == -np.inf
+
+
+def test_frequency_points_stop_when_a_question_is_answered(paper_problem):
+    from hinf_lmi import lower_bound as lbm
+
+    gp = hinf_lmi.generalized_plant(*paper_problem)
+    pts = lbm._FrequencyPoints(lbm._split(gp.P, gp.nmeas, gp.ncon), (3.0, 30.0))
+    assert pts.exceeds(0.5 * GAMMA_PAPER)          # ω = 0 alone answers it
+    assert pts._pending == [3.0, 30.0]
+    value, _w = pts.evaluate_all()
+    full, _ = frequency_bound(gp.P, gp.nmeas, gp.ncon)
+    assert not pts._pending and 0.5 * GAMMA_PAPER < value <= full * (1 + 1e-12)
