@@ -17,6 +17,7 @@ __all__ = [
     "positive_arg",
     "positive_int_arg",
     "statespace_json",
+    "study_arguments",
 ]
 
 
@@ -50,6 +51,18 @@ def out_dir_arg(text: str) -> str:
     if Path(text).exists() and not Path(text).is_dir():
         raise argparse.ArgumentTypeError(f"{text} exists and is not a directory: choose another directory")
     return text
+
+
+def study_arguments(p: argparse.ArgumentParser, *, config: str | None, config_help: str, out_help: str,
+                    json_help: str) -> None:
+    """The options every study command takes: ``--config FILE.toml`` (required when ``config`` is None, else its
+    default), ``--out DIR`` (required) and ``--json``."""
+    if config is None:
+        p.add_argument("--config", required=True, metavar="FILE.toml", help=config_help)
+    else:
+        p.add_argument("--config", default=config, metavar="FILE.toml", help=f"{config_help} (default: {config})")
+    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg, help=out_help)
+    p.add_argument("--json", action="store_true", help=json_help)
 
 
 def statespace_json(sys_: Any) -> dict:

@@ -11,7 +11,7 @@ import json
 import sys
 import time
 
-from experiments.cli.args import out_dir_arg, positive_int_arg
+from experiments.cli.args import positive_int_arg, study_arguments
 
 __all__ = ["register"]
 
@@ -47,10 +47,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Search H-infinity weights (verified LMI designs) and PID gains for the lowest RMS tracking "
         "error over the paper's nonlinear-EHSS scenarios, under the same limits on peak valve command, margins, "
         "high-frequency |KS| and damping; write summary.md, results.json and a figure.")
-    p.add_argument("--config", default=DEFAULT_CONFIG, metavar="FILE.toml",
-                   help=f"study configuration (default: {DEFAULT_CONFIG})")
-    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg, help="output folder")
+    study_arguments(p, config=DEFAULT_CONFIG, config_help="study configuration", out_help="output folder",
+                    json_help="print the results as one JSON object")
     p.add_argument("--workers", default=2, type=positive_int_arg("--workers"),
                    help="worker processes (default 2; 1: in this process)")
-    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
     p.set_defaults(func=_cmd)

@@ -12,7 +12,7 @@ import json
 import sys
 import time
 
-from experiments.cli.args import out_dir_arg
+from experiments.cli.args import study_arguments
 
 __all__ = ["register"]
 
@@ -52,8 +52,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Design the tuned EHSS problem with a closed-loop pole region tied to the sample rate, "
         "simulate Figs. 10 and 12 on the nonlinear model, trace the H2/H-infinity Pareto curve, and write "
         "summary.md, results.json and PNG figures.")
-    p.add_argument("--config", default=DEFAULT_CONFIG, metavar="FILE",
-                   help=f"TOML configuration (default: {DEFAULT_CONFIG})")
-    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg, help="output folder")
-    p.add_argument("--json", action="store_true", help="print the results (results.json) on stdout")
+    study_arguments(p, config=DEFAULT_CONFIG, config_help="TOML configuration", out_help="output folder",
+                    json_help="print the results (results.json) on stdout")
     p.set_defaults(func=_cmd_pole_region)

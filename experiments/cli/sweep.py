@@ -9,7 +9,7 @@ import argparse
 import json
 import sys
 
-from experiments.cli.args import out_dir_arg, positive_arg
+from experiments.cli.args import positive_arg, study_arguments
 
 #: Defaults of the Dask time limits (experiments.sweeps.engine.TASK_TIMEOUT / NO_WORKER_TIMEOUT; repeated here
 #: so that ``hinf-lmi --help`` imports no numerical module).
@@ -61,9 +61,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Every finished point is stored at once in DIR/sweep.sqlite; --resume continues an interrupted sweep. "
         "Exit status 1 when every point failed (each point's error is stored).",
     )
-    p.add_argument("--config", required=True, metavar="FILE.toml", help="sweep configuration")
-    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg,
-                   help="output directory (store, CSV, heatmaps, summary)")
+    study_arguments(p, config=None, config_help="sweep configuration",
+                    out_help="output directory (store, CSV, heatmaps, summary)",
+                    json_help="print a final JSON line with the run's figures")
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler, e.g. tcp://host:8786")
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores; "
                    "0: in this process)")
@@ -74,7 +74,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    f"the sweep also fails after {NO_WORKER_TIMEOUT:g} s without any worker. The finished points "
                    "stay stored for --resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print a final JSON line with the run's figures")
     p.add_argument("--compare", metavar="PROBLEMS.json", help="also compare LMI and Riccati on this problem file "
                    "(e.g. tests/data/reference_problems.json) and add the findings to DIR/summary.md")
     p.set_defaults(func=_cmd_sweep)
