@@ -50,9 +50,15 @@ controller ``T_zw(jω) = P11 + P12 M P21`` for some matrix M, so ``‖T_zw‖∞
 and ``sup_ω ‖P11(jω)(I − Π21(jω))‖`` (Π12, Π21 the orthogonal projectors onto the range of P12(jω) and the row
 space of P21(jω); the frequency-wise form of Parrott's theorem, e.g. Zhou–Doyle–Glover §2.11), whose value at
 ``ω = ∞`` is condition (i).  On mixed-sensitivity problems whose optimum is set by one frequency (the optimal
-``|W1 S|`` flat at ω = 0), this bound equals γ_opt to 1e-9.  For singular problems (rank-deficient D12/D21)
-the Riccati conditions are not necessary; :func:`gamma_lower_bound` then raises
-:class:`~hinf_lmi.errors.RankConditionError` and :func:`frequency_bound` still applies.
+``|W1 S|`` flat at ω = 0), this bound equals γ_opt to 1e-9.
+
+For singular problems (rank-deficient D12 or D21) the Riccati conditions (ii)–(iv) together are not necessary,
+but one side still is: every output-feedback controller is a full-information controller (``y`` is a function of
+``x`` and ``w``) and a full-control one, so when D12 has full column rank the failure of (ii) alone (with the part
+of (i) it involves) proves ``γ ≤ γ_opt``, and when D21 has full row rank so does the failure of (iii) (Doyle,
+Glover, Khargonekar & Francis 1989, the full-information and full-control problems).  :func:`gamma_lower_bound`
+finds the largest such γ by bisection between the frequency-wise bound and γ_hint.  Noise-level eigenvalues
+never count as negative (:data:`W_FLOOR`, :data:`X_FLOOR`).
 """
 
 from __future__ import annotations
@@ -82,12 +88,21 @@ UNIT_ROUNDOFF = 2.0 ** -53
 SUBSPACE_C = 10.0
 #: Safety factor on the first-order error bound of λ_min(X1ᵀX2) (covers the second-order terms).
 W_MARGIN = 2.0
+#: λ_min(X1ᵀX2) counts as negative only below −W_FLOOR, whatever the error estimates say: X1ᵀX2 of an orthonormal
+#: basis has norm ≤ 1, and above the optimum (where it is PSD) the computed λ_min of the Y side of reference
+#: plants reached −4e-12 with error estimates below that (sep-based or the rotation spread).
+W_FLOOR = 1e-10
 #: Random orthogonal state bases in which λ_min(X1ᵀX2) is recomputed, and the factor on their spread used as its
 #: error estimate (an empirical estimate of the rounding errors, used when it is below the first-order bound).
 ROTATIONS = 2
 SPREAD_FACTOR = 10.0
 #: X is "PSD" when λ_min(X) ≥ −PSD_TOL·‖X‖ (only used for the "pass" verdict, a diagnostic).
 PSD_TOL = 1e-9
+#: λ_min(X∞) counts as negative only below −X_FLOOR (normalised, frequency-scaled coordinates): where the true
+#: solution is 0 (a reference plant's filter Riccati equation above the optimum) the computed one is ±7e-13 noise,
+#: with a residual-based error bound and ‖X‖ of that same size.  A genuine failure just below γ_opt comes from an
+#: eigenvalue of X∞ passing through infinity, and is large.
+X_FLOOR = 1e-10
 #: Safety factor on the first-order error bound of ρ(X∞Y∞).
 MARGIN_FACTOR = 10.0
 #: Singular values of P12(jω), P21(jω) below this fraction of the largest count as zero (range projectors).
@@ -108,6 +123,10 @@ QUICK_EPSILONS = 3
 #: reaches: the bound already carries the safety factors SUBSPACE_C and W_MARGIN).
 CONFIRM = (1e-3, 1e-1)
 CLEAR_FACTOR = 10.0
+#: Bisection of the full-information / full-control bound of a singular problem: at most this many steps, and
+#: stop when the bracket is this narrow (relative).
+ONE_SIDED_STEPS = 40
+ONE_SIDED_RTOL = 1e-7
 #: Confirmation points at least this far below γ are compared with the frequency-wise bound before the Riccati
 #: test is run there: that far below the optimum the Hamiltonian usually has eigenvalues on the axis, which rounded
 #: numbers cannot decide, while the bound at ω = 0 alone is often above the point.
@@ -168,12 +187,15 @@ def _normalise(A, B1, B2, C1, C2, D11, D12, D21):
     U, s, Vt = np.linalg.svd(D12)
     if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
         raise RankConditionError("D12 does not have full column rank: the Riccati conditions are not necessary "
-                                 "for this singular problem (no lower bound from them); use the LMI dual bound "
-                                 "or regularise (add a small penalty on u)")
+                                 "for this singular problem (no lower bound from them); the frequency-wise and "
+                                 "full-control bounds still apply (gamma_lower_bound), or regularise (add a "
+                                 "small penalty on u)")
     Uo, so, Vot = np.linalg.svd(D21)
     if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
         raise RankConditionError("D21 does not have full row rank: the Riccati conditions are not necessary for "
-                                 "this singular problem (no lower bound from them); add measurement noise")
+                                 "this singular problem (no lower bound from them); the frequency-wise and "
+                                 "full-information bounds still apply (gamma_lower_bound), or add measurement "
+                                 "noise")
     Tz = np.vstack([U[:, nu:].T, U[:, :nu].T])              # z̃ = Tz z, orthogonal
     Su = Vt.T / s                                             # u = Su ũ
     Tw = np.vstack([Vot[ny:], Vot[:ny]])                      # w̃ = Tw w, orthogonal
@@ -190,6 +212,108 @@ def _normalise(A, B1, B2, C1, C2, D11, D12, D21):
     sw = np.sqrt(w0)
     A, B1n, B2n, C1n, C2n = A / w0, B1n / sw, B2n / sw, C1n / sw, C2n / sw
     return (A, B1n, B2n, C1n, C2n, D11n, D12n, D21n)
+
+
+def _normalise_side(A, B1, B2, C1, C2, D11, D12, D21, side: str) -> tuple | None:
+    """The blocks normalised on one side: ``"x"`` — ``D12 = [0; I]`` (rotation of z, change of u), needs D12 of full
+    column rank; ``"y"`` — ``D21 = [0 I]`` (rotation of w, change of y), needs D21 of full row rank; frequency-scaled
+    as in :func:`_normalise`.  None when that side's matrix is rank deficient."""
+    if side == "x":
+        nu = D12.shape[1]
+        U, s, Vt = np.linalg.svd(D12)
+        if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
+            return None
+        Tz, Su = np.vstack([U[:, nu:].T, U[:, :nu].T]), Vt.T / s
+        B2, C1, D11, D12 = B2 @ Su, Tz @ C1, Tz @ D11, Tz @ D12 @ Su
+    else:
+        ny = D21.shape[0]
+        Uo, so, Vot = np.linalg.svd(D21)
+        if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
+            return None
+        Tw, Sy = np.vstack([Vot[ny:], Vot[:ny]]), (Uo / so).T
+        B1, C2, D11, D21 = B1 @ Tw.T, Sy @ C2, D11 @ Tw.T, Sy @ D21 @ Tw.T
+    n = A.shape[0]
+    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
+    ev = ev[ev > 0]
+    w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
+    sw = np.sqrt(w0)
+    return (A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw, D11, D12, D21)
+
+
+def _one_side(data: tuple, g: float, side: str) -> dict:
+    """Verdict at ``g`` of the full-information condition (side ``"x"``: the feedthrough part of (i) and (ii)) or
+    of the full-control one (side ``"y"``: (i) and (iii)).  Any output-feedback controller is also a
+    full-information controller (``y`` is a function of ``x`` and ``w``) and a full-control one, so a failure
+    proves ``γ ≤ γ_opt`` whatever the rank of the other side's matrix (Doyle, Glover, Khargonekar & Francis 1989,
+    §III–IV)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = data
+    nw, nz = B1.shape[1], C1.shape[0]
+    if side == "x":
+        r = nz - D12.shape[1]
+        d = np.linalg.norm(D11[:r, :], 2) if r > 0 and nw > 0 else 0.0
+    else:
+        c = nw - D21.shape[0]
+        d = np.linalg.norm(D11[:, :c], 2) if c > 0 and nz > 0 else 0.0
+    if g <= d * (1 + 1e-12):
+        return {"verdict": "fail" if g < d * (1 - 1e-9) else "undecided", "clear": g < d * (1 - 1e-6),
+                "reason": f"γ ≤ feedthrough bound {d:.10g}"}
+    if side == "x":
+        out = _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g))
+    else:
+        out = _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g))
+    return {k: v for k, v in out.items() if k != "X"}
+
+
+def _one_sided_bound(raw: tuple, g0: float, fb: float) -> tuple[float, dict]:
+    """The largest γ below ``g0`` at which the full-information or the full-control condition of a singular
+    problem is decided to fail (for the sides whose D12 / D21 has full rank): :func:`_one_sided_search` on each.
+    ``(-inf, reason)`` when neither side decides."""
+    best, why = -np.inf, {"reason": "no full-information / full-control failure decided below γ_hint"}
+    for side, label in (("x", "full-information"), ("y", "full-control")):
+        data = _normalise_side(*raw, side)
+        if data is None:
+            continue
+        g, reason = _one_sided_search(data, side, g0, fb)
+        if g > best:
+            best, why = g, {"reason": f"{label} condition fails at γ = {g:.10g}: {reason}",
+                            "method": f"riccati-{label}"}
+    return best, why
+
+
+def _one_sided_search(data: tuple, side: str, g0: float, fb: float) -> tuple[float, str]:
+    """The failure of :func:`_one_side` just below ``g0``, else the largest one found by bisection between the
+    frequency-wise bound ``fb`` and ``g0`` (:data:`ONE_SIDED_STEPS` steps at most: a decided "pass" moves the upper
+    end down, anything else the lower end up); a failure that is not clear is only accepted when confirmed at the
+    :data:`CONFIRM` points (or those lie below ``fb``)."""
+    cache: dict = {}
+
+    def verdict(g: float) -> dict:
+        if g not in cache:
+            cache[g] = _one_side(data, g, side)
+        return cache[g]
+
+    def accepted(g: float) -> bool:
+        v = verdict(g)
+        if v["verdict"] != "fail":
+            return False
+        return bool(v.get("clear")) or all(g * (1 - c) < fb or verdict(g * (1 - c))["verdict"] == "fail"
+                                           for c in CONFIRM)
+
+    top = g0 * (1 - EPSILONS[0])
+    if accepted(top):
+        return top, verdict(top).get("reason", "")
+    lo, hi, g = max(fb, 0.0), top, -np.inf
+    for _ in range(ONE_SIDED_STEPS):
+        if hi - lo <= ONE_SIDED_RTOL * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        if verdict(mid)["verdict"] == "pass":     # the condition holds: γ_FI (or γ_FC) is below
+            hi = mid
+        else:                                      # fails, or undecided (eigenvalues on the axis: below it)
+            lo = mid
+            if accepted(mid):
+                g = mid
+    return g, verdict(g).get("reason", "") if np.isfinite(g) else ""
 
 
 def _feedthrough_bound(D11: np.ndarray, nu: int, ny: int) -> float:
@@ -290,7 +414,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
     W = 0.5 * (W + W.T)
     wmin = float(np.linalg.eigvalsh(W)[0])
     out["x1tx2_min_eig"] = wmin
-    first_order = W_MARGIN * (2 * basis_err + basis_err ** 2)
+    first_order = max(W_MARGIN * (2 * basis_err + basis_err ** 2), W_FLOOR)
     if wmin < -first_order:
         # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z: the first-order bound decides on its own
         out["verdict"] = "fail"
@@ -310,7 +434,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
         Wq = Zq[:n, :n].T @ Zq[n:, :n]
         wmins.append(float(np.linalg.eigvalsh(0.5 * (Wq + Wq.T))[0]))
     spread = float(np.max(wmins) - np.min(wmins))
-    w_err = max(SPREAD_FACTOR * spread, 100 * n * UNIT_ROUNDOFF)
+    w_err = max(SPREAD_FACTOR * spread, W_FLOOR)
     out["x1tx2_min_eig_spread"] = spread
     if max(wmins) < -min(first_order, w_err):
         out["verdict"] = "fail"
@@ -339,7 +463,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
         dX = np.inf
     out.update(X=X, dX=dX)
     xmin = float(np.linalg.eigvalsh(X)[0])
-    if xmin < -MARGIN_FACTOR * dX and xmin < -PSD_TOL * float(np.linalg.norm(X, 2)):
+    if xmin < -max(MARGIN_FACTOR * dX, PSD_TOL * float(np.linalg.norm(X, 2)), X_FLOOR):
         out["verdict"] = "fail"
         out["reason"] = f"X not PSD: λ_min(X) = {xmin:.3e}"
         return out
@@ -604,8 +728,10 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
 
     Notes
     -----
-    For a singular problem (rank-deficient ``D12`` or ``D21``) the Riccati conditions are not necessary and only the
-    frequency-wise bound is used.
+    For a singular problem (rank-deficient ``D12`` or ``D21``) the Riccati conditions together are not necessary:
+    the frequency-wise bound is used, and the full-information (``D12`` of full rank) or full-control (``D21`` of
+    full rank) condition, whose failures still bound γ_opt (``method`` ``"riccati-full-information"`` /
+    ``"riccati-full-control"``).
 
     Examples
     --------
@@ -692,6 +818,9 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
         fb, wf = points.evaluate_all() if frequencies is not None else (points.value, points.frequency)
     if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
         fb, wf = _frequency_bound(raw)
+    if data is None and g_bad is None and not fb >= g0 * (1 - FAST_GAP):
+        # singular problem: the Riccati condition of the side whose D12 / D21 has full rank still applies
+        g, r = _one_sided_bound(raw, g0, fb)
     if data is not None and (frequency or not fb >= g0 * (1 - FAST_GAP)):
         # all of EPSILONS (the first ones from the cache), with the frequency-wise bound sparing the confirmations
         # below it
@@ -712,11 +841,12 @@ def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: fl
     feedthrough bound."""
     # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
     dbound = _feedthrough_bound(data[5], ncon, nmeas) if data is not None else -np.inf
-    cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
+    riccati = r.get("method", "riccati-conditions")
+    cands = {riccati: g, "frequency-wise": fb, "feedthrough": dbound}
     method = max(cands, key=cands.get)
     glow = cands[method]
     return LowerBound(gamma_lower=float(glow), method=method,
-                      details={"epsilon": (g0 - glow) / g0, "reason": r["reason"] if method == "riccati-conditions"
+                      details={"epsilon": (g0 - glow) / g0, "reason": r["reason"] if method == riccati
                                else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
                                else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
                                "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,

@@ -74,13 +74,16 @@ def _singular_plant():
 
 
 def test_singular_problem_gets_the_frequency_wise_bound():
-    """Rank-deficient D12: the Riccati conditions are not necessary, so the bound is the frequency-wise one."""
+    """Rank-deficient D12: the Riccati conditions are not necessary; the bound is the frequency-wise one or, where
+    larger, the full-control condition's (D21 has full rank)."""
     P = _singular_plant()
     lb = gamma_lower_bound(P, 1, 1, 1.0)
     fb, _w = frequency_bound(P, 1, 1)
     assert np.isfinite(fb) and fb >= 0.0
-    assert lb.method in ("frequency-wise", "feedthrough") and lb.gamma_lower == pytest.approx(max(fb, 0.0))
-    assert "singular" in lb.details["reason"] or lb.method == "frequency-wise"
+    assert lb.method in ("frequency-wise", "feedthrough", "riccati-full-control")
+    assert lb.gamma_lower >= max(fb, 0.0) * (1 - 1e-12)
+    if lb.method == "frequency-wise":
+        assert lb.gamma_lower == pytest.approx(max(fb, 0.0))
 
 
 def test_frequency_bound_with_a_pole_at_the_origin():
@@ -151,3 +154,48 @@ def test_frequency_points_stop_when_a_question_is_answered(paper_problem):
     value, _w = pts.evaluate_all()
     full, _ = frequency_bound(gp.P, gp.nmeas, gp.ncon)
     assert not pts._pending and 0.5 * GAMMA_PAPER < value <= full * (1 + 1e-12)
+
+
+def _random_singular_plant(kind: str, seed: int) -> ct.StateSpace:
+    """Random 4-state unstable plant without measurement noise (D21 = 0) or without control penalty (D12 = 0)."""
+    rng = np.random.default_rng(seed)
+    n = 4
+    A = rng.standard_normal((n, n))
+    A -= (np.linalg.eigvals(A).real.max() - 0.5) * np.eye(n)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1, C2 = rng.standard_normal((2, n)), rng.standard_normal((1, n))
+    D12 = np.zeros((2, 1)) if kind == "noD12" else np.array([[0.0], [1.0]])
+    D21 = np.zeros((1, 2)) if kind == "noD21" else np.array([[0.0, 1.0]])
+    D = np.block([[np.zeros((2, 2)), D12], [D21, np.zeros((1, 1))]])
+    return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), D)
+
+
+@pytest.mark.parametrize("kind, side", [("noD21", "full-information"), ("noD12", "full-control")])
+def test_singular_problem_one_sided_riccati_bound(kind, side):
+    """D21 = 0 (or D12 = 0): the Riccati conditions as a whole are not necessary, but the full-information (or
+    full-control) condition of the regular side is: its bound is below every achieved norm and above the
+    frequency-wise bound."""
+    for seed in (1, 2, 3):
+        P = _random_singular_plant(kind, seed)
+        d = hinf_lmi.hinfsyn(P, 1, 1, method="lmi")
+        lb = gamma_lower_bound(P, 1, 1, d.gamma_opt)
+        assert lb.gamma_lower <= d.gamma, (seed, lb.gamma_lower, d.gamma)
+        if lb.method == f"riccati-{side}":
+            assert lb.gamma_lower >= lb.details["frequency_bound"]
+        assert lb.method in (f"riccati-{side}", "frequency-wise", "feedthrough")
+    assert d.gamma_lower == pytest.approx(lb.gamma_lower, rel=1e-12)
+
+
+def test_riccati_verdicts_not_refuted_on_the_reference_set(reference_problems):
+    """Above a norm a verified controller achieves the conditions hold, so no verdict there may say "fail": on every
+    reference problem and both routes, the check of ``achieved`` finds none (λ_min of X1ᵀX2 and of X∞ at noise level
+    no longer counts as negative: W_FLOOR, X_FLOOR)."""
+    for p in reference_problems:
+        G, W1, W2, W3 = (_tf(p.get(k)) for k in ("G", "W1", "W2", "W3"))
+        gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
+        for method in ("lmi", "riccati"):
+            d = hinf_lmi.mixsyn(G, W1, W2, W3, method=method)
+            if not d.stable:
+                continue
+            lb = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, d.gamma_opt, achieved=d.gamma)
+            assert not lb.details["riccati_refuted"], (p["name"], method, lb.details["reason"])
