@@ -149,7 +149,8 @@ class LowerBound:
     gamma_lower : float
         ``γ_lower ≤ γ_opt``: the largest of the Riccati bound, the frequency-wise bound and the feedthrough bound.
     method : str
-        Which of them: ``"riccati-conditions"``, ``"frequency-wise"`` or ``"feedthrough"``.
+        Which of them: ``"riccati-conditions"``, ``"riccati-full-information"`` or ``"riccati-full-control"``
+        (singular problems), ``"frequency-wise"`` or ``"feedthrough"``.
     details : dict
         ``epsilon`` (``γ_lower = γ_hint (1 − ε)``), ``reason`` (which condition fails and by how much),
         ``riccati_bound``, ``frequency_bound`` (with its ``frequency``), ``feedthrough_bound`` (condition (i)),
