@@ -2,19 +2,33 @@
 
 Riccati route
     SB10DD (Green & Limebeer, *Linear Robust Control*, 1995, ch. 8; Petkov, Gu & Konstantinov, Leicester
-    report 99-8, 1999) computes the suboptimal controller for a given γ.  SB10DD has no γ-iteration, so γ_opt
-    is found by bisection on a *verified* feasibility test: SB10DD succeeds, the controller it returns gives a
-    Schur-stable closed loop, and either its Riccati solutions X, Z are positive semidefinite or the closed-loop
-    norm is ≤ γ.  SB10DD on its own is not a monotone test: on its documentation example it returns controllers
-    for γ ∈ [24, 85] although Z is indefinite there and the loop is unstable (γ_opt ≈ 111.29); on ill-conditioned
-    plants it fails with "Riccati equation not solved" (INFO 6/7) at scattered γ on both sides of the optimum.
-    Such undecided points never move the lower end of the bisection (other points of the bracket are tried);
-    the bracket starts around γ_opt of the Cayley-mapped continuous problem from SB10AD (equal in exact
-    arithmetic), and a disagreement with it, or a bisection that had to stop, is reported in
+    report 99-8, 1999) computes the suboptimal controller for a given γ; it has no γ-iteration.  The bilinear
+    map ``z = (1 + s)/(1 − s)`` turns the discrete problem into a continuous one with the same closed-loop norms
+    and stability for every controller (:mod:`.discrete_norm`), hence the same γ_opt, which SLICOT SB10AD's
+    γ-iteration gives in one call (the *estimate*).  γ_opt is then, in this order:
+
+    1. ``est·(1 + w)`` for the first ``w`` of :data:`CONFIRM_RTOLS` (5e-8 … 1e-4) at which SB10DD is feasible
+       (it succeeds, its controller gives a Schur-stable loop, and X, Z ⪰ 0 or the loop's norm is ≤ γ), unless
+       SB10DD verifies ``est·(1 − w)`` too (controller norm checked ≤ γ): 2–5 SB10DD calls;
+    2. ``est`` itself when SB10DD cannot decide anywhere in ``(est, est·(1 + 1e-4)]`` — on plants with poles
+       within 1e-6 of ``z = 1`` or badly scaled units (the physical EHSS design sampled at 1931 Hz,
+       ``tests/hinf_lmi/test_discrete_scaling.py``) SB10DD returns "Riccati equation not solved" (INFO 6/7),
+       indefinite solutions or controllers that miss γ there, although its γ_opt is the LMI route's to 2e-8;
+    3. otherwise — the estimate missing, not optimal (SB10DD verified below it), or rejected because no controller
+       verifies at its ``γ_b`` — a bisection on verified SB10DD feasibility (norm checked: near the optimum
+       SB10DD returns PSD solutions whose controllers miss γ), in which undecided points (INFO 6/7/9) never move
+       the lower end, and a stabilising controller that misses γ still lowers the upper end to its own norm.
+
+    ``diagnostics["gamma_opt_source"]`` says which (``"sb10dd"``, ``"sb10ad-bilinear"``, ``"sb10dd-bisection"``);
+    a bisection that ends away from the estimate, or had to stop, is reported in
     ``diagnostics["gamma_opt_warning"]``.  The delivered controller is SB10DD's at ``γ_b``, or — where that
-    fails or does not verify — at γ between γ_opt and γ_b.  On the 25 reference problems sampled at 1 kHz
-    (``tests/test_discrete_reference.py``) 21 agree with the LMI route to 1 %; SB10DD fails on one and is
-    suboptimal (flagged) on two; on the fourth the LMI controller does not verify ("unverified").
+    fails or does not verify — at γ between γ_opt and γ_b, or else the central controller of the continuous
+    problem (SB10FD on the Tustin image) at γ_b mapped back (``diagnostics["controller_source"]``); whichever,
+    it is verified on the discrete plant, and ``gamma_lower`` (the Riccati conditions of the Tustin image,
+    :mod:`.lower_bound`) proves how close γ_opt is to the optimum.  On the 25 reference problems sampled at
+    1 kHz (``tests/hinf_lmi/test_discrete_reference.py``) 21 agree with the LMI route to 1 % and 19 Riccati
+    designs are "ok"; SB10DD fails on one and is suboptimal (flagged) on one; on two the LMI controller does not
+    verify ("unverified").
 
 LMI route
     The discrete bounded-real lemma: ``A_cl`` is Schur-stable and ``‖T_zw‖∞ < γ`` iff some ``𝒫 > 0`` gives
@@ -74,6 +88,7 @@ from .discrete_norm import bilinear_to_continuous, hinf_norm_discrete, spectral_
 from .errors import (
     DimensionError,
     DiscreteTimeError,
+    HinfLmiError,
     InfeasibleError,
     InputError,
     RankConditionError,
@@ -89,10 +104,9 @@ from .verify import HinfDesign, closed_loop
 
 #: Relative width at which the γ bisection on SB10DD feasibility stops (γ_opt is its verified upper end).
 BISECTION_RTOL = 1e-7
-#: The bisection starts from [est·(1 − w), est·(1 + w)] around the Cayley/SB10AD estimate, w = BRACKET_RTOL,
-#: widened ×100 up to BRACKET_MAX_RTOL until SB10DD confirms the upper end (SB10AD stops at SB10AD_GTOL).
-BRACKET_RTOL = 5e-8
-BRACKET_MAX_RTOL = 1e-3
+#: SB10DD is asked to confirm the Tustin/SB10AD estimate at est·(1 + w) for these w in turn (SB10AD stops at
+#: SB10AD_GTOL; the largest w is the agreement promised between the routes).
+CONFIRM_RTOLS = (5e-8, 1e-6, 1e-5, 1e-4)
 SB10AD_GTOL = 1e-9
 #: SB10DD INFO codes that do not decide feasibility (Riccati equation not solved, SVD failure).
 AMBIGUOUS_INFO = (6, 7, 9)
@@ -224,6 +238,41 @@ def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace]:
     return bool(np.isfinite(g)), float(g), cl
 
 
+def tustin_to_continuous(P: ct.StateSpace) -> ct.StateSpace:
+    """The continuous image of a discrete system under Tustin's map ``z = (1 + sT/2)/(1 − sT/2)``, ``T = P.dt``.
+
+    :func:`hinf_lmi.discrete_norm.bilinear_to_continuous` followed by the frequency scaling ``s → s·T/2``: the H∞
+    norm, stability and γ_opt of a generalized plant are those of ``P``, and the image of a plant sampled at
+    ``T`` is close to the continuous plant it samples (poles ``(2/T)(λ − 1)/(λ + 1)``), hence as well scaled.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> Pc = tustin_to_continuous(ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1))
+    >>> round(float(Pc.A[0, 0]), 6), Pc.dt
+    (-6.666667, 0)
+    """
+    Pc = bilinear_to_continuous(P)
+    a = 2.0 / float(P.dt)
+    return ct.ss(np.asarray(Pc.A) * a, np.asarray(Pc.B) * np.sqrt(a), np.asarray(Pc.C) * np.sqrt(a),
+                 np.asarray(Pc.D))
+
+
+def continuous_to_tustin(K: ct.StateSpace, dt: float) -> ct.StateSpace:
+    """Inverse of :func:`tustin_to_continuous`: ``K_d(z) = K_c((2/dt)(z − 1)/(z + 1))``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> Kd = continuous_to_tustin(ct.ss([[-20.0 / 3.0]], [[1.0]], [[1.0]], [[0.0]]), 0.1)
+    >>> round(float(Kd.A[0, 0]), 6), Kd.dt
+    (0.5, 0.1)
+    """
+    a = 2.0 / float(dt)
+    K1 = ct.ss(np.asarray(K.A) / a, np.asarray(K.B) / np.sqrt(a), np.asarray(K.C) / np.sqrt(a), np.asarray(K.D))
+    return bilinear_to_discrete(K1, dt)
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Riccati route (SB10DD)
 # ----------------------------------------------------------------------------------------------------------
@@ -340,8 +389,69 @@ def _cayley_estimate(P: ct.StateSpace, nmeas: int, ncon: int, start: float | Non
     return g if np.isfinite(g) and g > 0 else None
 
 
-def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
-    """Bisection on verified SB10DD feasibility; bracketed around the Cayley estimate when it is confirmed."""
+def _tustin_riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float) -> tuple[tuple | None, str]:
+    """The continuous Riccati route's controller (SB10FD) at ``gamma`` for the Tustin image of ``P``
+    (:func:`tustin_to_continuous`), mapped back to discrete time; ``(None, reason)`` when it cannot be built."""
+    try:
+        d = continuous_hinfsyn(tustin_to_continuous(P), nmeas, ncon, method="riccati", gamma=float(gamma))
+        K = continuous_to_tustin(d.K, float(P.dt))
+    except (HinfLmiError, np.linalg.LinAlgError) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    return (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C), np.asarray(K.D)), ""
+
+
+def _riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma_opt: float, gb: float) -> dict:
+    """The Riccati route's controller for the design bound ``gb``: SB10DD at ``gb``; where it fails ("numerical
+    difficulties" is not monotone in γ) or its controller does not verify, at γ closer to the optimum (still
+    ≤ ``gb``, so the design bound is unchanged), last at ``gamma_opt``; then the central controller of the
+    equivalent continuous problem (SLICOT SB10FD on the Tustin image of P, through the continuous Riccati route)
+    at ``gb``, mapped back.  The first controller that verifies (Schur-stable, discrete norm ≤ ``gb``) is kept,
+    else the first one SB10DD gave (``verified`` False).
+
+    Raises
+    ------
+    SolverError
+        Neither SB10DD nor the continuous route gave any controller.
+    """
+    dt = float(P.dt)
+    first, chosen, rejected, calls, source = None, None, [], 0, "sb10dd"
+    for g in (gb, *(gamma_opt + f * (gb - gamma_opt) for f in (0.5, 0.25, 0.1)), gamma_opt):
+        calls += 1
+        out, why = _sb10dd(P, nmeas, ncon, g)
+        if out is None:
+            rejected.append((float(g), why))
+            continue
+        if first is None:
+            first = (g, out)
+        stable_g, norm_g, _ = _norm_of_loop(P, _ss(*out[1:5], dt, nmeas, ncon), nmeas, ncon)
+        if stable_g and norm_g <= gb * (1 + GAMMA_VERIFY_RTOL):
+            chosen = (g, out)
+            break
+        rejected.append((float(g), f"controller achieves {norm_g:.8g} (bound {gb:.8g})"))
+    if chosen is None:
+        Kc, why = _tustin_riccati_controller(P, nmeas, ncon, gb)
+        if Kc is not None:
+            stable_c, norm_c, _ = _norm_of_loop(P, _ss(*Kc, dt, nmeas, ncon), nmeas, ncon)
+            if stable_c and norm_c <= gb * (1 + GAMMA_VERIFY_RTOL):
+                chosen, source = (gb, (None, *Kc, None, None, None)), "sb10fd-tustin"
+            else:
+                rejected.append((float(gb), f"SB10FD on the Tustin image: controller achieves {norm_c:.8g} "
+                                            f"(bound {gb:.8g})"))
+        else:
+            rejected.append((float(gb), f"SB10FD on the Tustin image: {why}"))
+    if first is None and chosen is None:
+        raise SolverError(f"SB10DD failed at γ_b = {gb:.10g} and at every γ down to γ_opt = {gamma_opt:.10g}, "
+                          f"and so did the continuous Riccati route on the Tustin image: {rejected[-1][1]}; "
+                          "try method='lmi'")
+    g, out = chosen if chosen is not None else first
+    return {"K": out[1:5], "gamma_design": float(g), "verified": chosen is not None, "source": source,
+            "rejected": rejected, "calls": calls, "rcond": None if out[7] is None else np.asarray(out[7]).tolist()}
+
+
+def _gamma_search(P, nmeas, ncon, use_estimate: bool = True) -> tuple[float, int, dict]:
+    """γ_opt of the Riccati route (module docstring): the SB10AD estimate on the Cayley image, confirmed by SB10DD
+    just above it, or taken as it is where SB10DD cannot decide there; a bisection on verified SB10DD feasibility
+    where the estimate is missing, not optimal, or (``use_estimate=False``) was rejected by the caller."""
     calls = 0
     info: dict = {}
 
@@ -351,29 +461,51 @@ def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
         return sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)[0]
 
     def decide(g: float) -> bool | None:
-        """True (feasible), False (definitely infeasible) or None (SB10DD failed for numerical reasons only:
-        INFO 6, 7 or 9, which is not monotone in γ)."""
+        """True (feasible: its controller's closed-loop norm checked ≤ γ), False (definitely infeasible) or None
+        (SB10DD failed for numerical reasons only: INFO 6, 7 or 9, which is not monotone in γ).  The norm is
+        checked because near the optimum SB10DD can return PSD solutions whose controller misses γ."""
         nonlocal calls
         calls += 1
-        ok, why = sb10dd_feasible(P, nmeas, ncon, g, check_norm=False)
+        ok, why = sb10dd_feasible(P, nmeas, ncon, g, check_norm=True)
         if ok:
             return True
+        achieved = why.get("norm")
+        if achieved is not None and np.isfinite(achieved):
+            # a stabilising controller that misses γ still proves its own norm achievable
+            best_achieved[0] = min(best_achieved[0], float(achieved))
         return None if why.get("ambiguous") else False
 
+    best_achieved = [np.inf]
     lo, hi = 0.0, None
     start = _p11_bound(P, nmeas, ncon)
-    est = _cayley_estimate(P, nmeas, ncon, start)
+    est = _cayley_estimate(P, nmeas, ncon, start) if use_estimate else None
     info["cayley_sb10ad_estimate"] = est
+    info["gamma_opt_source"] = "sb10dd-bisection"
     if est is not None:
-        width = BRACKET_RTOL
-        while width <= BRACKET_MAX_RTOL:
-            up, down = est * (1 + width), est * (1 - width)
-            if feasible(up):
-                hi = up
-                if decide(down) is False:
-                    lo = down
+        unconfirmed = []
+        for w in CONFIRM_RTOLS:
+            calls += 1
+            ok, why = sb10dd_feasible(P, nmeas, ncon, est * (1 + w), check_norm=False)
+            if ok:
+                hi = est * (1 + w)
                 break
-            width *= 100.0
+            unconfirmed.append((float(est * (1 + w)), why.get("reason", "")))
+        if hi is None:
+            # SB10DD fails (numerical difficulties, an indefinite or non-verifying solution) just above the
+            # estimate: γ_opt is the SB10AD γ-iteration of the equivalent continuous problem, which the delivered
+            # controller and the lower bound then verify
+            info["gamma_opt_source"] = "sb10ad-bilinear"
+            info["sb10dd_unconfirmed"] = unconfirmed
+            return float(est), calls, info
+        below = decide(est * (1 - w))
+        if below is not True:
+            # SB10DD verifies est·(1 + w) and does not verify est·(1 − w): no bisection inside that bracket (the
+            # lower bound proves γ_opt to within about w)
+            info["gamma_opt_source"] = "sb10dd"
+            info["sb10dd_bracket"] = (float(est * (1 - w)) if below is False else None, float(hi))
+            return float(hi), calls, info
+        # SB10DD verifies a γ below the estimate: the estimate is not optimal, bisect below it
+        hi = est * (1 - w)
     if hi is None:
         # SB10DD can fail with "numerical difficulties" at large γ on an ill-conditioned plant while it works
         # nearer the optimum: search a bounded geometric grid around the start in both directions
@@ -404,6 +536,9 @@ def _bisect_sb10dd(P, nmeas, ncon) -> tuple[float, int, dict]:
                 hi = q
             else:
                 lo = q
+            if best_achieved[0] < hi:
+                hi = best_achieved[0]
+                info["upper_end_from_achieved_norm"] = hi
             break
         else:
             info["bisection_stopped"] = (f"SB10DD undecided (numerical failures) everywhere tried in ({lo:.8g}, "
@@ -576,7 +711,8 @@ def _bilinear_design(P: ct.StateSpace, nmeas: int, ncon: int, backoff: float, ga
             "timings": {"gamma_solve": d.timings.get("gamma_solve", d.timings.get("solve", 0.0)),
                         "controller_solve": d.timings.get("controller_solve", 0.0),
                         "continuous_total": time.perf_counter() - t0},
-            "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma}}
+            "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma},
+            "lower": (d.gamma_lower, d.diagnostics.get("gamma_lower_method", "continuous"))}
 
 
 def margins_discrete(G: Any, K: Any, *, disk: bool = True) -> Any:
@@ -707,50 +843,53 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     _check_ranks(D12, D21)
     diag: dict = {}
     timings: dict = {"setup": time.perf_counter() - t0}
+    reuse_lower = None
     if method == "riccati":
         t1 = time.perf_counter()
-        gamma_opt, calls, binfo = _bisect_sb10dd(P, nmeas, ncon)
+        gamma_opt, calls, binfo = _gamma_search(P, nmeas, ncon)
         timings["gamma_solve"] = time.perf_counter() - t1
         diag["sb10dd_calls"] = calls
         diag.update(binfo)
         est = binfo.get("cayley_sb10ad_estimate")
-        if "bisection_stopped" in binfo:
-            diag["gamma_opt_warning"] = (f"{binfo['bisection_stopped']}: γ_opt may lie well above the optimum; "
-                                         "compare with method='lmi'")
-        elif est is not None and abs(gamma_opt - est) > CAYLEY_AGREE_RTOL * est:
-            diag["gamma_opt_warning"] = (f"SB10DD bisection γ_opt = {gamma_opt:.8g} disagrees with SB10AD on the "
-                                         f"Cayley-mapped plant ({est:.8g}): SB10DD is unreliable on this plant; "
-                                         "compare with method='lmi'")
         if gamma is not None and gamma < gamma_opt * (1 - 1e-6):
             raise InfeasibleError(f"gamma={gamma:.6g} is below γ_opt={gamma_opt:.6g} (SB10DD): choose gamma ≥ "
                                   "γ_opt")
         gb = backoff * gamma_opt if gamma is None else float(gamma)
         t2 = time.perf_counter()
-        # SB10DD at γ_b; where it fails ("numerical difficulties" is not monotone in γ) or its controller does
-        # not verify, at γ closer to the optimum (still ≤ γ_b, so the design bound is unchanged), last at the
-        # bisection's feasible end; the first controller that verifies is kept, else the first one SB10DD gave
-        first, chosen, rejected = None, None, []
-        for g in (gb, *(gamma_opt + f * (gb - gamma_opt) for f in (0.5, 0.25, 0.1)), gamma_opt):
-            out, why = _sb10dd(P, nmeas, ncon, g)
-            if out is None:
-                rejected.append((float(g), why))
-                continue
-            if first is None:
-                first = (g, out)
-            stable_g, norm_g, _ = _norm_of_loop(P, _ss(*out[1:5], dt, nmeas, ncon), nmeas, ncon)
-            if stable_g and norm_g <= gb * (1 + GAMMA_VERIFY_RTOL):
-                chosen = (g, out)
-                break
-            rejected.append((float(g), f"controller achieves {norm_g:.8g} (bound {gb:.8g})"))
-        if first is None:
-            raise SolverError(f"SB10DD failed at γ_b = {gb:.10g} and at every γ down to γ_opt = {gamma_opt:.10g}: "
-                              f"{rejected[-1][1]}; try method='lmi'")
-        g, out = chosen if chosen is not None else first
-        diag["gamma_design"] = float(g)
-        if rejected:
-            diag["sb10dd_rejected"] = rejected
-        Kt = out[1:5]
-        diag["rcond"] = np.asarray(out[7]).tolist()
+        ctrl = _riccati_controller(P, nmeas, ncon, gamma_opt, gb)
+        if not ctrl["verified"] and binfo["gamma_opt_source"] == "sb10ad-bilinear":
+            # no controller verifies at γ_b of the unconfirmed SB10AD estimate: the estimate is rejected and the
+            # γ search is redone on SB10DD alone
+            t3 = time.perf_counter()
+            g2, calls2, binfo2 = _gamma_search(P, nmeas, ncon, use_estimate=False)
+            timings["gamma_solve"] += time.perf_counter() - t3
+            gb2 = backoff * g2 if gamma is None else float(gamma)
+            ctrl2 = _riccati_controller(P, nmeas, ncon, g2, gb2) if gamma is None or gamma >= g2 * (1 - 1e-6) \
+                else None
+            rejected_estimate = {"gamma_opt": float(gamma_opt), "gamma_b": float(gb),
+                                 "reason": ctrl["rejected"][-1][1] if ctrl["rejected"] else "no controller verifies"}
+            if ctrl2 is not None and ctrl2["verified"]:
+                gamma_opt, gb, ctrl = g2, gb2, ctrl2
+                diag.update(binfo2)
+                diag["cayley_sb10ad_estimate"] = binfo["cayley_sb10ad_estimate"]
+            diag["sb10ad_estimate_rejected"] = rejected_estimate
+            diag["sb10dd_calls"] = calls + calls2
+            diag["sb10dd_controller_calls"] = ctrl["calls"] + (ctrl2["calls"] if ctrl2 is not None else 0)
+        diag.setdefault("sb10dd_controller_calls", ctrl["calls"])
+        if "bisection_stopped" in diag:
+            diag["gamma_opt_warning"] = (f"{diag['bisection_stopped']}: γ_opt may lie well above the optimum; "
+                                         "compare with method='lmi'")
+        elif est is not None and abs(gamma_opt - est) > CAYLEY_AGREE_RTOL * est:
+            diag["gamma_opt_warning"] = (f"SB10DD bisection γ_opt = {gamma_opt:.8g} disagrees with SB10AD on the "
+                                         f"Cayley-mapped plant ({est:.8g}): SB10DD is unreliable on this plant; "
+                                         "compare with method='lmi'")
+        diag["gamma_design"] = ctrl["gamma_design"]
+        diag["controller_source"] = ctrl["source"]
+        if ctrl["rejected"]:
+            diag["sb10dd_rejected"] = ctrl["rejected"]
+        Kt = ctrl["K"]
+        if ctrl["rcond"] is not None:
+            diag["rcond"] = ctrl["rcond"]
         timings["controller_solve"] = time.perf_counter() - t2
     else:
         P0 = P
@@ -790,12 +929,15 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             diag["lmi_form_errors"] = errors
         diag["lmi_form"] = form
         gamma_opt, gb = sol["gamma_opt"], sol["gamma_b"]
+        reuse_lower = sol.get("lower")
         timings.update(sol["timings"])
         diag.update(sol["diagnostics"])
     timings["solve"] = timings.get("gamma_solve", 0.0) + timings.get("controller_solve", 0.0)
     t3 = time.perf_counter()
     K = _ss(*Kt, dt, nmeas, ncon)
-    stable, g, cl = _norm_of_loop(P, K, nmeas, ncon)
+    cl = closed_loop_discrete(P, K, nmeas, ncon)
+    g, w_peak = hinf_norm_discrete(cl)
+    stable = bool(np.isfinite(g))
     bound = gb * (1 + GAMMA_VERIFY_RTOL)
     if not stable:
         status = "unstable"
@@ -807,19 +949,23 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         status = "ok"
     # the lower bound on γ_opt of the bilinear-mapped continuous plant (the H∞ norm, hence γ_opt, is invariant
     # under z = (1 + s)/(1 − s) and under the frequency scaling s → s·dt/2 that makes the map Tustin's: the mapped
-    # plant is then close to the continuous plant the discrete one samples, and as well scaled)
+    # plant is then close to the continuous plant the discrete one samples, and as well scaled); the frequency-wise
+    # bound is tried first at the closed loop's peak, mapped there (ω ↦ (2/dt) tan(ω dt/2)), as in continuous time
+    # (the bilinear LMI form has it already: its continuous design's bound on the Cayley image, the same γ_opt)
     t_lb = time.perf_counter()
-    Pc = bilinear_to_continuous(P)
-    a = 2.0 / dt
-    Pc = ct.ss(np.asarray(Pc.A) * a, np.asarray(Pc.B) * np.sqrt(a), np.asarray(Pc.C) * np.sqrt(a), Pc.D)
-    lower = gamma_lower_bound(Pc, nmeas, ncon, float(gamma_opt))
-    gap = (float(gamma_opt) - lower.gamma_lower) / float(gamma_opt)
-    diag["gamma_lower_method"] = lower.method
+    if reuse_lower is not None and (gamma_opt - reuse_lower[0]) / gamma_opt <= GAMMA_GAP_MAX:
+        gamma_lower, diag["gamma_lower_method"] = float(reuse_lower[0]), f"{reuse_lower[1]} (bilinear form)"
+    else:
+        Pc = tustin_to_continuous(P)
+        w_c = 2.0 / dt * np.tan(w_peak * dt / 2.0) if stable and 0.0 < w_peak * dt < np.pi * (1 - 1e-9) else None
+        lower = gamma_lower_bound(Pc, nmeas, ncon, float(gamma_opt), frequencies=None if w_c is None else (w_c,))
+        gamma_lower, diag["gamma_lower_method"] = float(lower.gamma_lower), lower.method
+    gap = (float(gamma_opt) - gamma_lower) / float(gamma_opt)
     if status == "ok" and not gap <= GAMMA_GAP_MAX:
         status = "gamma_gap"
         diag["verification"] = (f"γ_opt = {gamma_opt:.10g} is not proved near the optimum: the lower bound "
-                                f"{lower.gamma_lower:.10g} ({lower.method}) leaves a relative gap {gap:.3g} > "
-                                f"{GAMMA_GAP_MAX:g}")
+                                f"{gamma_lower:.10g} ({diag['gamma_lower_method']}) leaves a relative gap {gap:.3g} "
+                                f"> {GAMMA_GAP_MAX:g}")
     timings["lower_bound"] = time.perf_counter() - t_lb
     poles = np.linalg.eigvals(K.A) if K.nstates else np.zeros(0)
     fastest = float(np.max(np.abs(np.log(poles + 0j)))) / dt if poles.size and np.all(poles != 0) else 0.0
@@ -830,7 +976,7 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     return HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=float(g), closed_loop=cl, method=method,
                                status=status, timings=timings, diagnostics=diag, gamma_b=float(gb), stable=stable,
                                controller_order=K.nstates, max_controller_pole=fastest, omega_max=np.pi / dt,
-                               gamma_lower=float(lower.gamma_lower), gamma_gap=float(gap))
+                               gamma_lower=gamma_lower, gamma_gap=float(gap))
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -21,10 +21,14 @@ TS = 1e-3
 GRID_POINTS = 4000
 #: Both routes "ok": their γ_opt agree to this on most problems (SB10DD bisection vs the certified LMI bound).
 AGREE_RTOL = 1e-2
-#: Measured at the time of writing: 21 of the 25 problems have both routes "ok" and agreeing to AGREE_RTOL; the
-#: rest are SB10DD failures or SB10DD suboptimal results (case00: +7 %, case12: ×27, flagged in the
-#: diagnostics) and one LMI "unverified".  A drop below this is a regression.
+#: Measured at the time of writing: 21 of the 25 problems have both routes verified and agreeing to AGREE_RTOL;
+#: the rest are an SB10DD failure (case04), SB10DD suboptimal results (case12: ×27, flagged in the diagnostics)
+#: and LMI "unverified" designs (case00, case09).  A drop below this is a regression.
 MIN_AGREEING = 21
+#: Riccati designs with status "ok" (verified and γ_opt proved within 1e-4 by the lower bound): 19 of 25 when
+#: measured (13 with the plain SB10DD bisection, before the SB10AD estimate was used as γ_opt where SB10DD cannot
+#: decide near it).  A drop below this is a regression.
+MIN_RICCATI_OK = 19
 
 
 def sampled(p):
@@ -33,9 +37,16 @@ def sampled(p):
 
 
 def grid_gamma(cl) -> float:
-    th = np.linspace(0.0, np.pi, GRID_POINTS)
-    fr = cl(np.exp(1j * th))
-    return float(max(np.linalg.svd(fr[:, :, k], compute_uv=False)[0] for k in range(th.size)))
+    """Largest σ̄(C (zI − A)⁻¹ B + D) on the grid, each point by an LU solve of ``zI − A``: on case00's
+    Riccati loop (poles within 1e-6 of z = 1) python-control's evaluation at z = 1 gives σ̄ = 8.07 where the
+    exact rational evaluation of the same matrices gives 7.2217 (the LU solve: 7.2234)."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (cl.A, cl.B, cl.C, cl.D))
+    n = A.shape[0]
+    best = 0.0
+    for z in np.exp(1j * np.linspace(0.0, np.pi, GRID_POINTS)):
+        H = C @ np.linalg.solve(z * np.eye(n) - A, B) + D if n else D
+        best = max(best, float(np.linalg.svd(H, compute_uv=False)[0]))
+    return best
 
 
 #: Verified designs: stable, achieved norm within the bound; "gamma_gap" adds that the lower bound on the
@@ -44,7 +55,7 @@ VERIFIED = ("ok", "gamma_gap")
 
 
 def test_reference_problems_at_1khz(reference_problems):
-    agreeing, rows = 0, []
+    agreeing, riccati_ok, rows = 0, 0, []
     for p in reference_problems:
         res = {}
         for method in ("riccati", "lmi"):
@@ -60,13 +71,15 @@ def test_reference_problems_at_1khz(reference_problems):
             else:
                 assert d.diagnostics.get("verification")
         (r, rs), (m, ms) = res["riccati"], res["lmi"]
+        riccati_ok += rs == "ok"
         if rs in VERIFIED and ms in VERIFIED and abs(r.gamma_opt - m.gamma_opt) <= AGREE_RTOL * m.gamma_opt:
             agreeing += 1
         rows.append(f"{p['name']}: riccati {rs} {r.gamma_opt if r else float('nan'):.6g}, "
                     f"lmi {ms} {m.gamma_opt if m else float('nan'):.6g}")
     print("\n".join(rows))
-    print(f"{agreeing} of {len(reference_problems)} agree")
+    print(f"{agreeing} of {len(reference_problems)} agree; {riccati_ok} Riccati designs ok")
     assert agreeing >= MIN_AGREEING
+    assert riccati_ok >= MIN_RICCATI_OK
 
 
 @pytest.mark.parametrize("name", ["case00", "case12"])

@@ -181,3 +181,24 @@ def test_default_config_file_loads():
     cfg = load_config(Path(__file__).resolve().parents[3] / "experiments" / "configs" / "sampling.toml")
     assert cfg.n_rates == 15 and cfg.rates[0] == 100.0 and cfg.rates[-1] == pytest.approx(1e4)
     assert cfg.adc_bits == 16 and cfg.delay_samples == 1 and cfg.sim_rate_hz == 1000.0
+
+
+#: The stored plant was written by json (round-trip floats) from the same code: only BLAS-level differences of the
+#: matrix exponential (ZOH) between machines are allowed.
+DATA_RTOL = 1e-12
+
+
+def test_physical_plant_data_is_the_study_problem():
+    """tests/data/physical_1931hz.json (the badly scaled plant of tests/hinf_lmi/test_discrete_scaling.py) is the
+    sampling study's physical design at its 10th grid rate."""
+    from pathlib import Path
+
+    data = json.loads((Path(__file__).resolve().parents[2] / "data" / "physical_1931hz.json").read_text())
+    rate = float(SamplingConfig().rates[9])
+    assert rate == pytest.approx(data["rate_hz"], rel=1e-15)
+    case = design_case("physical")
+    _, _, gp = sampled_problem(case.G, case.weights, rate)
+    assert (gp.nmeas, gp.ncon, float(gp.P.dt)) == (data["nmeas"], data["ncon"], data["dt"])
+    for k in "ABCD":
+        M = np.asarray(getattr(gp.P, k), dtype=float)
+        assert np.allclose(M, np.array(data[k]), rtol=DATA_RTOL, atol=DATA_RTOL * np.max(np.abs(M)))

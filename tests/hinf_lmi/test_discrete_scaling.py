@@ -1,0 +1,72 @@
+"""Discrete synthesis on a badly scaled plant: the physical EHSS design sampled at 1931 Hz.
+
+``tests/data/physical_1931hz.json`` is the discrete generalized plant of the sampling study's ``physical`` design
+(the Alleyne–Hedrick EHSS linearization with the tuned weights; W2 = 6.5e-7, states in m, m/s, Pa, m) at the
+study's grid rate 1930.70 Hz (``tests/data/README.md``).  SB10DD fails or returns indefinite solutions everywhere
+within 1e-4 of γ_opt on it, and an unguarded bisection stopped at γ = 161840 (the LMI route: 0.58882).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+
+from hinf_lmi.discrete import hinfsyn_discrete
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "physical_1931hz.json"
+
+#: The brief's agreement between the routes' γ_opt on this plant (measured 1.8e-8).
+ROUTES_RTOL = 1e-4
+#: γ_opt of the LMI route, 5 digits (measured 0.5888208).
+GAMMA_OPT_5 = 0.58882
+#: A design is only "ok" when its lower bound leaves at most this relative gap (hinf_lmi.tolerances.GAMMA_GAP_MAX).
+GAP_MAX = 1e-4
+#: Grid points on [0, π] for the independent norm check; a grid maximum is below the true norm, so it must not
+#: exceed γ_b (the hinf_lmi acceptance slack 1e-6 on top).
+GRID_POINTS = 4000
+VERIFY_RTOL = 1e-6
+
+
+def load_plant() -> tuple[ct.StateSpace, int, int]:
+    d = json.loads(DATA.read_text())
+    return ct.ss(np.array(d["A"]), np.array(d["B"]), np.array(d["C"]), np.array(d["D"]), d["dt"]), \
+        d["nmeas"], d["ncon"]
+
+
+def grid_gamma(cl: ct.StateSpace) -> float:
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (cl.A, cl.B, cl.C, cl.D))
+    n = A.shape[0]
+    best = 0.0
+    for z in np.exp(1j * np.linspace(0.0, np.pi, GRID_POINTS)):
+        best = max(best, float(np.linalg.svd(C @ np.linalg.solve(z * np.eye(n) - A, B) + D, compute_uv=False)[0]))
+    return best
+
+
+@pytest.fixture(scope="module")
+def designs():
+    P, nmeas, ncon = load_plant()
+    return {m: hinfsyn_discrete(P, nmeas, ncon, method=m) for m in ("riccati", "lmi")}
+
+
+def test_routes_agree_on_the_badly_scaled_plant(designs):
+    ric, lmi = designs["riccati"], designs["lmi"]
+    print(f"physical at 1931 Hz: riccati {ric.gamma_opt:.8f} ({ric.diagnostics['gamma_opt_source']}, "
+          f"{ric.diagnostics['sb10dd_calls']} SB10DD calls), lmi {lmi.gamma_opt:.8f}")
+    assert round(lmi.gamma_opt, 5) == GAMMA_OPT_5
+    assert ric.gamma_opt == pytest.approx(lmi.gamma_opt, rel=ROUTES_RTOL)
+    assert "gamma_opt_warning" not in ric.diagnostics
+
+
+@pytest.mark.parametrize("method", ["riccati", "lmi"])
+def test_status_is_honest(designs, method):
+    d = designs[method]
+    assert d.status == "ok"
+    assert d.gamma_gap <= GAP_MAX
+    assert d.gamma_lower <= d.gamma_opt
+    assert np.max(np.abs(np.linalg.eigvals(np.asarray(d.closed_loop.A)))) < 1.0
+    assert grid_gamma(d.closed_loop) <= d.gamma_b * (1 + VERIFY_RTOL)
+    assert d.gamma <= d.gamma_b * (1 + VERIFY_RTOL)
