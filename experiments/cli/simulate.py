@@ -4,8 +4,13 @@
 :meth:`~experiments.models.ehss.EHSSParams.alleyne_hedrick`.  ``--controller hinf`` designs with
 :func:`hinf_lmi.mixsyn` and the paper's weights (:func:`experiments.models.paper.paper_weights`, Sec. 4.4) on
 the model's zero-force linearization (Eq. 11 itself for ``paper``); ``--controller pid`` uses
-:func:`experiments.models.pid.tune_pid` on the same linearization.  Heavy modules are imported inside the
-handlers so that ``hinf-lmi --help`` stays fast.
+:func:`experiments.models.pid.tune_pid` on the same linearization.  ``--discrete METHOD`` (with ``--sample-time``)
+hands ``simulate`` a discrete-time controller, which it runs as given at its own rate: the controller discretised
+by :func:`hinf_lmi.discretize_controller` (``tustin``, ``prewarp`` at the loop's gain crossover, ``zoh``), or
+(``direct``, H∞ only) designed in discrete time by :func:`hinf_lmi.mixsyn_discrete` on the ZOH-sampled plant with
+the Tustin-sampled weights (:func:`experiments.studies.sampling.sampled_problem`).  Without it a sampled run
+discretises the continuous controller inside ``simulate`` (``--discretization``).  Heavy modules are imported
+inside the handlers so that ``hinf-lmi --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -26,7 +31,11 @@ from experiments.cli.args import (
 )
 from experiments.jsonsafe import json_number, jsonable
 
-__all__ = ["design_controller", "register", "run_simulation", "write_csv"]
+__all__ = ["DISCRETE_METHODS", "design_controller", "discrete_controller", "register", "run_simulation",
+           "write_csv"]
+
+#: ``--discrete`` choices: hinf_lmi.discretize_controller's methods, and the direct discrete H∞ design.
+DISCRETE_METHODS = ("tustin", "prewarp", "zoh", "direct")
 
 #: Default reference amplitude [N] per model: the paper's figures are normalised (unit step);
 #: on the physical actuator 1 kN (29 % of its stall force) exercises the nonlinearity.
@@ -104,6 +113,46 @@ def design_controller(kind: str, G: Any) -> tuple[Any, dict[str, Any]]:
                  "gamma_opt": float(d.gamma_opt), "status": d.status}
 
 
+def discrete_controller(method: str, kind: str, G: Any, K: Any, sample_time: float) -> tuple[Any, dict[str, Any]]:
+    """The discrete controller of ``--discrete method`` at ``1/sample_time`` and a JSON-able summary.
+
+    Raises
+    ------
+    InputError
+        ``direct`` with a PID controller, or a rate the discretisation refuses (below twice the crossover).
+    VerificationError
+        The direct discrete design is not verified.
+    """
+    from hinf_lmi import discretize_controller, margins
+    from hinf_lmi.errors import InputError, VerificationError
+
+    rate = 1.0 / float(sample_time)
+    if method == "direct":
+        if kind != "hinf":
+            raise InputError("--discrete direct designs an H-infinity controller in discrete time: use it with "
+                             "--controller hinf")
+        from experiments.models.paper import paper_weights
+        from experiments.studies.sampling import sampled_problem
+        from hinf_lmi import mixsyn_discrete
+
+        Gd, Wd, _ = sampled_problem(G, paper_weights(), rate)
+        d = mixsyn_discrete(Gd, Wd.get("W1"), Wd.get("W2"), Wd.get("W3"))
+        if d.status != "ok":
+            raise VerificationError(f"the direct discrete H-infinity design at {rate:g} Hz is not verified "
+                                    f"(status {d.status!r}); use --discrete tustin or another --sample-time")
+        return d.K, {"discrete": "direct", "dt": float(d.K.dt), "gamma_discrete": float(d.gamma),
+                     "gamma_opt_discrete": float(d.gamma_opt), "status_discrete": d.status}
+    wc = float(margins(G, K).wc_gain)
+    has_wc = math.isfinite(wc) and wc > 0
+    if method == "prewarp" and not has_wc:
+        raise InputError("--discrete prewarp: the loop has no gain crossover to prewarp at; use --discrete tustin "
+                         "or direct")
+    # the rate is checked against the loop's crossover, else against the controller's fastest pole or zero
+    Kd = discretize_controller(K, rate, method, prewarp_frequency=wc if method == "prewarp" else None,
+                               bandwidth=wc if has_wc else None)
+    return Kd, {"discrete": method, "dt": float(Kd.dt), "crossover_rad_s": wc if has_wc else None}
+
+
 def check_limits(args: argparse.Namespace) -> None:
     """Refuse a simulation that cannot finish or means nothing, before any design (one line each)."""
     from hinf_lmi.errors import InputError
@@ -120,6 +169,11 @@ def check_limits(args: argparse.Namespace) -> None:
     stops = [args.duration / args.sample_time] if args.sample_time else []
     if args.reference in ("sawtooth", "square"):
         stops.append(2 * args.duration / args.period)
+    if args.discrete is not None and args.sample_time is None:
+        raise InputError(f"--discrete {args.discrete} needs --sample-time: the period of the discrete controller")
+    if args.discrete is not None and args.discretization is not None:
+        raise InputError("--discretization applies to a continuous controller that simulate discretises; with "
+                         f"--discrete {args.discrete} the controller is already discrete: drop one of them")
     if stops and max(stops) > MAX_STOPS:
         raise InputError(f"--duration {args.duration:g} s holds more than {MAX_STOPS} reference switches or "
                          "controller samples; lengthen --period/--sample-time or shorten --duration")
@@ -134,6 +188,9 @@ def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float
     params = model_params(args.model)
     G = design_plant(args.model, params)
     K, info = design_controller(args.controller, G)
+    if args.discrete is not None:
+        K, dinfo = discrete_controller(args.discrete, args.controller, G, K, args.sample_time)
+        info = {**info, **dinfo}
     amp = DEFAULT_AMPLITUDE[args.model] if args.amplitude is None else args.amplitude
     ref = sim.Reference(args.reference, amplitude=amp, period=args.period, offset=args.offset,
                         delay=args.delay)
@@ -148,7 +205,7 @@ def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float
                        n_points=args.points, discretization=args.discretization)
     wall = time.perf_counter() - t0
     info = dict(info)
-    Kss = sim.controller_statespace(K)
+    Kss = sim.controller_statespace(K, allow_discrete=True)
     info.update(statespace_json(Kss))
     return res, info, wall, jit
 
@@ -235,8 +292,12 @@ def register(subparsers: Any) -> None:
                    f"state={PAPER_DISTURBANCE_FRACTION} from T (default duration/2). Repeatable.")
     s.add_argument("--sample-time", type=positive_arg("--sample-time"), default=None,
                    help="run the controller digitally with this period [s]")
-    s.add_argument("--discretization", choices=("tustin", "zoh"), default="tustin",
-                   help="controller discretization with --sample-time (default: %(default)s)")
+    s.add_argument("--discretization", choices=("tustin", "zoh"), default=None,
+                   help="how simulate discretises the continuous controller with --sample-time (default: tustin)")
+    s.add_argument("--discrete", choices=DISCRETE_METHODS, default=None,
+                   help="with --sample-time: run a discrete-time controller at that rate, the controller "
+                   "discretised (tustin, prewarp at the crossover, zoh) or designed in discrete time (direct, "
+                   "H-infinity only); choices: %(choices)s")
     s.add_argument("--saturation", type=positive_arg("--saturation"), default=None,
                    help="valve command limit |u| <= U")
     s.add_argument("--rtol", type=float, default=None,

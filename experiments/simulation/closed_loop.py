@@ -93,11 +93,13 @@ __all__ = [
     "compute_metrics",
     "controller_statespace",
     "flow_clamped",
+    "is_discrete_controller",
     "loop_prologue",
     "section53_disturbance",
     "simulate",
     "state_scales",
     "stop_grid",
+    "tustin_equivalent",
     "warm_up",
 ]
 
@@ -288,14 +290,23 @@ class SimulationResult:
 # ------------------------------------------------------------------------------ setup
 
 
-def controller_statespace(controller: Any) -> control.StateSpace:
+def is_discrete_controller(sys_: Any) -> bool:
+    """True for a discrete-time LTI controller with a sample time (``dt > 0``)."""
+    dt = getattr(sys_, "dt", None)
+    return isinstance(dt, (int, float, np.integer, np.floating)) and not isinstance(dt, (bool, np.bool_)) \
+        and float(dt) > 0
+
+
+def controller_statespace(controller: Any, *, allow_discrete: bool = False) -> control.StateSpace:
     """Coerce a controller (StateSpace, TransferFunction, HinfDesign, PIDResult) to a SISO
-    continuous-time :class:`control.StateSpace` u = K e.
+    :class:`control.StateSpace` u = K e: continuous time, or — with ``allow_discrete`` — discrete time with a
+    sample time (``dt > 0``, a difference equation ``x[k+1] = A x[k] + B e[k]``, ``u[k] = C x[k] + D e[k]``).
 
     Raises
     ------
     InputError
-        For a non-LTI, MIMO, discrete-time, improper or non-finite controller.
+        For a non-LTI, MIMO, improper or non-finite controller, a discrete one without a sample time
+        (``dt=True``), or a discrete one where only continuous controllers are accepted.
     """
     obj = controller
     for attr in ("K", "controller"):
@@ -317,8 +328,12 @@ def controller_statespace(controller: Any) -> control.StateSpace:
         raise InputError(f"the controller must be SISO (e -> u); it has {obj.ninputs} inputs and "
                          f"{obj.noutputs} outputs")
     if not obj.isctime():
-        raise InputError("the controller must be continuous-time; give sample_time to run it "
-                         "digitally")
+        if obj.dt is True:
+            raise InputError("the controller is discrete-time without a sample time (dt=True): give its dt in "
+                             "seconds (control.ss(A, B, C, D, dt))")
+        if not allow_discrete:
+            raise InputError(f"the controller is discrete-time (dt = {obj.dt:g} s) but this needs a "
+                             "continuous-time one: use simulate, which runs a discrete controller at its own rate")
     for name in ("A", "B", "C", "D"):
         if not np.all(np.isfinite(np.asarray(getattr(obj, name), dtype=float))):
             raise InputError(f"the controller's {name} matrix is not finite")
@@ -679,9 +694,36 @@ def flow_clamped(setup: _Setup, z: np.ndarray) -> np.ndarray:
 
 
 
+def tustin_equivalent(kd: control.StateSpace) -> control.StateSpace:
+    """The continuous controller whose Tustin discretisation at ``kd.dt`` is ``kd``:
+    ``K(s) = K_d((1 + sT/2)/(1 − sT/2))``; ``A_c = (2/T)(A + I)⁻¹(A − I)``, ``B_c = (2/√T)(A + I)⁻¹B``,
+    ``C_c = (2/√T) C (A + I)⁻¹``, ``D_c = D − C(A + I)⁻¹B`` (Franklin, Powell & Workman, *Digital Control of
+    Dynamic Systems*, 3rd ed., §6.3.1).  ``None`` when ``kd`` has a pole at ``z = −1`` (no continuous image).
+
+    Examples
+    --------
+    >>> k = tustin_equivalent(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1))
+    >>> round(float(k.A[0, 0]), 6), round(float(k.dcgain()), 6)
+    (-6.666667, 2.0)
+    """
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (kd.A, kd.B, kd.C, kd.D))
+    n = a.shape[0]
+    if n == 0:
+        return control.ss([], [], [], d)
+    T = float(kd.dt)
+    e = a + np.eye(n)
+    if np.linalg.cond(e) > 1e12:
+        return None
+    eb = np.linalg.solve(e, b)
+    ce = np.linalg.solve(e.T, c.T).T
+    g = 2.0 / math.sqrt(T)
+    return control.ss(2.0 / T * np.linalg.solve(e, a - np.eye(n)), g * eb, g * ce, d - c @ eb)
+
+
 def loop_prologue(params: Any, controller: Any, linear: bool, saturation: Any) -> tuple:
     """What :func:`simulate` and :func:`simulate_reference` both need: the prepared controller (and its time
-    map), the plant setup, the saturation vector, the sizes and the controller matrices as flat arrays."""
+    map), the plant setup, the saturation vector, the sizes and the controller matrices as flat arrays.
+    Continuous controllers only (:func:`controller_statespace`)."""
     k, t_map = _prepared_controller(controller_statespace(controller))
     lin = bool(linear) or not isinstance(params, EHSSParams)
     setup = _plant_setup(params, lin)
@@ -699,7 +741,7 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
              t_final: float, *, linear: bool = False, disturbance: Disturbance | None = None,
              sample_time: float | None = None, saturation: float | tuple[float, float] | None = None,
              rtol: float = DEFAULT_RTOL, n_points: int = DEFAULT_POINTS,
-             discretization: Literal["tustin", "zoh"] = "tustin",
+             discretization: Literal["tustin", "zoh"] | None = None,
              max_step: float | None = None, adc_bits: int | None = None,
              adc_range: float | tuple[float, float] | None = None,
              delay_samples: int = 0) -> SimulationResult:
@@ -711,7 +753,9 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         The physical model (nonlinear Eq. 6, or its zero-force linearization with
         ``linear=True``), or directly an LTI plant F/u such as :func:`experiments.models.ehss.paper_plant`.
     controller : control.StateSpace, TransferFunction, HinfDesign or PIDResult
-        SISO, continuous time, acting on e = r - F.
+        SISO, acting on e = r - F: continuous time, or discrete time with a sample time (``dt > 0``, e.g.
+        :func:`hinf_lmi.mixsyn_discrete`'s or :func:`hinf_lmi.discretize_controller`'s), which is run as given
+        — ``u[k] = C x[k] + D e[k]``, ``x[k+1] = A x[k] + B e[k]`` at ``t = k dt`` — at its own rate.
     reference : Reference or str
         A string gives that kind with amplitude 1 N, period 1 s.
     t_final : float
@@ -720,14 +764,17 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         Simulate the linearization at rest instead of the nonlinear model.
     disturbance : Disturbance, optional
     sample_time : float, optional
-        Run the controller digitally with this period (``discretization``) and a ZOH output.
+        Run the controller digitally with this period (``discretization``) and a ZOH output.  A discrete
+        controller runs at its ``dt``: ``sample_time`` may be omitted, and must equal ``dt`` if given.
     saturation : float or (float, float), optional
         Limit of the valve command: |u| <= s, or low <= u <= high.
     rtol : float
         Relative tolerance of the integrator.
     n_points : int
         Number of equally spaced output samples on [0, t_final].
-    discretization : {"tustin", "zoh"}
+    discretization : {"tustin", "zoh"}, optional
+        How a continuous controller is discretised with ``sample_time`` (:func:`control.sample_system`;
+        default Tustin); not for a discrete controller.
     max_step : float, optional
         Largest integrator step [s] (the output spacing bounds it anyway).
     adc_bits : int, optional
@@ -746,7 +793,8 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     Raises
     ------
     InputError
-        For a bad argument.
+        For a bad argument, including a discrete controller with a ``sample_time`` other than its ``dt`` or
+        with ``discretization``.
     SimulationError
         If the loop diverges or the nonlinear model leaves its physical range; the message names
         the time and the state.
@@ -755,17 +803,35 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
     dist = disturbance if disturbance is not None else Disturbance()
     if not isinstance(dist, Disturbance):
         raise InputError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
+    given = controller_statespace(controller, allow_discrete=True)
+    discrete = is_discrete_controller(given)
+    if discrete:
+        sample_time = _discrete_sample_time(given, sample_time, discretization)
     check_common(t_final, rtol, n_points, sample_time)
     t_final, rtol = float(t_final), float(rtol)
+    if discretization is None:
+        discretization = "tustin"
     if discretization not in ("tustin", "zoh"):
         raise InputError(f"discretization = {discretization!r}; use 'tustin' or 'zoh'")
     diop = _digital_io(sample_time, adc_bits, adc_range, delay_samples)
-    k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = loop_prologue(params, controller, linear, saturation)
+    if discrete:
+        # the difference equation as given; its Tustin equivalent only sets the plant states' scales
+        kd = given
+        kc = tustin_equivalent(kd)
+        k = kc if kc is not None else control.ss([], [], [], np.asarray(kd.D, dtype=float))
+        lin = bool(linear) or not isinstance(params, EHSSParams)
+        setup = _plant_setup(params, lin)
+        satp = _saturation_vector(saturation)
+        npl, nk = setup.jac_lin.shape[0], kd.nstates
+        ak, bk, ck, dk = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
+        t_map = np.eye(nk)
+    else:
+        k, t_map, lin, setup, satp, npl, nk, ak, bk, ck, dk = loop_prologue(params, given, linear, saturation)
+        kd = None if sample_time is None else control.sample_system(k, float(sample_time), method=discretization)
     cont = sample_time is None
     if cont:
         ad, bd, cd, dd = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
     else:
-        kd = control.sample_system(k, float(sample_time), method=discretization)
         ad = np.ascontiguousarray(np.asarray(kd.A, dtype=float).reshape(nk, nk))
         bd = np.ascontiguousarray(np.asarray(kd.B, dtype=float).reshape(nk))
         cd = np.ascontiguousarray(np.asarray(kd.C, dtype=float).reshape(nk))
@@ -816,7 +882,8 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
         n_flow_saturated_steps=int(stats[ST_FLOW_CLAMPED]), n_input_saturated_steps=int(stats[ST_INPUT_SATURATED]),
         first_flow_saturation=None if fstats[ST_STEPS] < 0 else float(fstats[ST_STEPS]),
         min_step=float(fstats[ST_REJECTED]), max_step=float(fstats[ST_RHS]), sim_time_s=wall,
-        settings={"rtol": float(rtol), "n_points": int(n_points), "discretization": discretization,
+        settings={"rtol": float(rtol), "n_points": int(n_points),
+                  "discretization": "discrete controller" if discrete else discretization,
                   "saturation": None if satp[SAT_ON] == 0 else (float(satp[SAT_LOW]), float(satp[SAT_HIGH])),
                   "reference": ref, "disturbance": dist, "adc_bits": adc_bits,
                   "adc_range": None if adc_bits is None else (float(diop[DIO_ADC_LOW]), float(diop[DIO_ADC_HIGH])),
@@ -827,6 +894,27 @@ def simulate(params: EHSSParams | control.LTI, controller: Any, reference: Refer
                 result.flow_saturated, *(() if cont else (out_samples,))):
         arr.setflags(write=False)
     return result
+
+
+#: A requested sample time equal to a discrete controller's dt within this relative tolerance is the same rate
+#: (dt = 1/rate computed two ways differs by rounding).
+DT_RTOL = 1e-9
+
+
+def _discrete_sample_time(kd: control.StateSpace, sample_time: Any, discretization: Any) -> float:
+    """The sample time of a run of the discrete controller ``kd``: its ``dt``; a different ``sample_time`` or any
+    ``discretization`` is refused (one line each)."""
+    dt = float(kd.dt)
+    if discretization is not None:
+        raise InputError(f"discretization = {discretization!r} applies to a continuous controller; this controller is "
+                         f"already discrete (dt = {dt:g} s): omit discretization")
+    if sample_time is not None:
+        if not (_real_number(sample_time) and math.isfinite(sample_time)
+                and math.isclose(float(sample_time), dt, rel_tol=DT_RTOL)):
+            raise InputError(f"sample_time = {sample_time!r} s differs from the discrete controller's dt = {dt:g} s: "
+                             "a discrete controller runs at its own rate (omit sample_time, or discretise the "
+                             "continuous controller at the rate you want)")
+    return dt
 
 
 def warm_up() -> float:

@@ -24,7 +24,9 @@ each reduced controller re-verified on the full continuous plant).
 
 The sampled nonlinear loop (:func:`experiments.simulation.closed_loop.simulate` with ``sample_time``,
 ``adc_bits``, ``delay_samples`` and ``saturation``) runs the paper's step and sine scenarios (Figs. 10 and 12 of
-:func:`experiments.studies.reproduction.scenarios`) on the paper-calibrated model, continuous and sampled.
+:func:`experiments.studies.reproduction.scenarios`) on the paper-calibrated model, continuous and sampled, with the
+continuous design and with two discrete controllers that ``simulate`` runs at their own rate
+(:func:`sim_controllers`): the Tustin discretisation prewarped at the crossover and the direct discrete design.
 
 Designs: ``paper`` is Eq. 11 (:func:`experiments.models.paper.paper_plant_tf`) with the tuned weights
 (:func:`experiments.models.paper.tuned_weights`); ``physical`` is the 4-state zero-force linearization of
@@ -78,6 +80,7 @@ __all__ = [
     "SampledPoint",
     "SampledRun",
     "SamplingConfig",
+    "SIM_CONTROLLERS",
     "SamplingStudy",
     "check_sample_rate",
     "design_case",
@@ -85,6 +88,7 @@ __all__ = [
     "load_config",
     "run_sampling_study",
     "sampled_problem",
+    "sim_controllers",
     "write_sampling_study",
 ]
 
@@ -100,6 +104,12 @@ GAMMA_VERIFY_RTOL = 1e-6
 GRID_POINTS_PER_DECADE = 400
 #: The nonlinear-loop variants: continuous; sampled with ideal I/O; each I/O effect alone; all of them.
 SIM_VARIANTS = ("continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "sampled_saturation", "sampled")
+#: The controllers of the nonlinear loop: the continuous design (run continuously, or discretised by simulate with
+#: Tustin), and two discrete controllers run by simulate at their own rate: the design discretised by Tustin with
+#: prewarp at the crossover, and the direct discrete design (:func:`hinf_lmi.mixsyn_discrete`).
+SIM_CONTROLLERS = ("continuous", "prewarp", "direct")
+#: The variants run with the discrete controllers (ideal I/O, and all I/O effects).
+DISCRETE_SIM_VARIANTS = ("sampled_ideal", "sampled")
 
 
 # ------------------------------------------------------------------------------------------------ config
@@ -541,7 +551,8 @@ def _lowest_rates(points: tuple[SampledPoint, ...], designs: tuple[str, ...]) ->
 @dataclass(frozen=True)
 class SampledRun:
     """One simulation of the nonlinear loop: ``variant`` one of :data:`SIM_VARIANTS` — ``continuous``,
-    ``sampled_ideal`` (ZOH + Tustin only), one I/O effect alone, or ``sampled`` (ADC, delay and DAC saturation)."""
+    ``sampled_ideal`` (ZOH + Tustin only), one I/O effect alone, or ``sampled`` (ADC, delay and DAC saturation);
+    ``controller`` one of :data:`SIM_CONTROLLERS`."""
 
     scenario: str
     figure: str
@@ -554,12 +565,34 @@ class SampledRun:
     n_input_saturated_steps: int = 0
     sim_time_s: float = 0.0
     error: str | None = None
+    controller: str = "continuous"
+
+
+def sim_controllers(case: DesignSummary, rate_hz: float, method: str = "lmi") -> dict[str, Any]:
+    """The controllers of the nonlinear loop at ``rate_hz`` (:data:`SIM_CONTROLLERS`): the continuous design, its
+    Tustin discretisation prewarped at the crossover, and the direct discrete design on the sampled problem
+    (``method`` its route), each verified.
+
+    Raises
+    ------
+    HinfLmiError
+        The direct design fails or is not verified ("ok").
+    """
+    Kp = discretize_controller(case.design.K, rate_hz, "prewarp", prewarp_frequency=case.crossover,
+                               bandwidth=case.crossover)
+    Gd, Wd, _ = sampled_problem(case.G, case.weights, rate_hz)
+    dd = mixsyn_discrete(Gd, Wd.get("W1"), Wd.get("W2"), Wd.get("W3"), method=method)
+    if dd.status != "ok":
+        raise HinfLmiError(f"the direct discrete {case.name} design at {rate_hz:g} Hz is not verified "
+                           f"({dd.status}): {dd.diagnostics.get('verification', '')}")
+    return {"continuous": case.design.K, "prewarp": Kp, "direct": dd.K}
 
 
 def _simulate_runs(case: DesignSummary, cfg: SamplingConfig) -> tuple[SampledRun, ...]:
     check_sample_rate(cfg.sim_rate_hz, case.crossover, f"the {case.name} design")
     params = EHSSParams.paper_calibrated()
     Ts = 1.0 / cfg.sim_rate_hz
+    controllers = sim_controllers(case, cfg.sim_rate_hz, cfg.direct_method)
     runs = []
     for s in paper_scenarios():
         if s.key not in cfg.scenarios:
@@ -573,16 +606,18 @@ def _simulate_runs(case: DesignSummary, cfg: SamplingConfig) -> tuple[SampledRun
                "sampled_saturation": {"sample_time": Ts, "saturation": cfg.valve_limit},
                "sampled": {"sample_time": Ts, **adc, "delay_samples": cfg.delay_samples,
                            "saturation": cfg.valve_limit}}
-        for variant in SIM_VARIANTS:
-            try:
-                res = simulate(params, case.design.K, s.reference, tf, disturbance=s.disturbance,
-                               n_points=cfg.n_points, **kws[variant])
-            except HinfLmiError as exc:
-                runs.append(SampledRun(s.key, s.figure, variant, None, np.zeros(0), np.zeros(0), np.zeros(0),
-                                       np.zeros(0), error=f"{type(exc).__name__}: {exc}"))
-                continue
-            runs.append(SampledRun(s.key, s.figure, variant, res.metrics, res.t, res.r, res.F, res.u,
-                                   res.n_input_saturated_steps, res.sim_time_s))
+        for name in SIM_CONTROLLERS:
+            # the discrete controllers run at their own rate (their dt is Ts): sample_time is checked against it
+            for variant in (SIM_VARIANTS if name == "continuous" else DISCRETE_SIM_VARIANTS):
+                try:
+                    res = simulate(params, controllers[name], s.reference, tf, disturbance=s.disturbance,
+                                   n_points=cfg.n_points, **kws[variant])
+                except HinfLmiError as exc:
+                    runs.append(SampledRun(s.key, s.figure, variant, None, np.zeros(0), np.zeros(0), np.zeros(0),
+                                           np.zeros(0), error=f"{type(exc).__name__}: {exc}", controller=name))
+                    continue
+                runs.append(SampledRun(s.key, s.figure, variant, res.metrics, res.t, res.r, res.F, res.u,
+                                       res.n_input_saturated_steps, res.sim_time_s, controller=name))
     return tuple(runs)
 
 
@@ -634,7 +669,8 @@ class SamplingStudy:
             "lowest_rates_hz": self.lowest_rates,
             "reduction": {k: {"rows": t.as_dicts(), "lowest_order_within_5pct": t.lowest_order_within,
                               "full_gamma": t.full_gamma} for k, t in self.reductions.items()},
-            "simulations": [{"scenario": r.scenario, "figure": r.figure, "variant": r.variant,
+            "simulations": [{"scenario": r.scenario, "figure": r.figure, "controller": r.controller,
+                             "variant": r.variant,
                              "metrics": r.metrics.as_dict() if r.metrics is not None else None,
                              "input_saturated_steps": r.n_input_saturated_steps, "sim_time_s": r.sim_time_s,
                              "error": r.error} for r in self.runs],
@@ -699,6 +735,10 @@ def _fmt(x: Any, spec: str = ".4g") -> str:
 
 ROUTE_LABELS = {"tustin": "Tustin", "prewarp": "Tustin, prewarp at ωc", "zoh": "ZOH",
                 "direct": "direct discrete design"}
+
+
+SIM_LABELS = {"continuous": "continuous", "prewarp": "Tustin, prewarp at ωc (discrete)",
+              "direct": "direct discrete design"}
 
 
 def _summary_md(s: SamplingStudy) -> str:
@@ -766,23 +806,28 @@ def _summary_md(s: SamplingStudy) -> str:
                          f"{r.status} |")
     if s.runs:
         L.append("")
-        L.append(f"Sampled nonlinear loop (paper design, paper-calibrated model): {cfg.sim_rate_hz:g} Hz, Tustin, "
+        L.append(f"Sampled nonlinear loop (paper design, paper-calibrated model): {cfg.sim_rate_hz:g} Hz, "
                  f"{cfg.adc_bits}-bit ADC on ±{cfg.adc_range_n:g} N (LSB {cfg.adc_lsb:.4g} N), "
                  f"{cfg.delay_samples} sample(s) computation delay, DAC/valve-driver range ±{cfg.valve_limit:.3g} "
                  "(units of u). `sampled_ideal` is the same rate without ADC, delay and saturation; `sampled_adc`, "
-                 "`sampled_delay`, `sampled_saturation` add one of them; `sampled` all three.")
+                 "`sampled_delay`, `sampled_saturation` add one of them; `sampled` all three. Controllers: "
+                 "*continuous* is the continuous design (discretised by `simulate` with Tustin when sampled); "
+                 f"*{SIM_LABELS['prewarp']}* and *{SIM_LABELS['direct']}* (`mixsyn_discrete(method="
+                 f"\"{cfg.direct_method}\")` at {cfg.sim_rate_hz:g} Hz) are discrete controllers that `simulate` "
+                 "runs as given, at their own rate.")
         L.append("")
-        L.append("| scenario | variant | IAE [N s] | RMS e [N] | overshoot [%] | settling [s] | steady e [N] | "
-                 "peak u | saturated steps |")
-        L.append("|---|---|---|---|---|---|---|---|---|")
-        for r in s.runs:
+        L.append("| scenario | controller | variant | IAE [N s] | RMS e [N] | overshoot [%] | settling [s] | "
+                 "steady e [N] | peak u | saturated steps |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|")
+        for r in sorted(s.runs, key=lambda r: (r.figure, r.variant != "continuous", r.variant, r.controller)):
             if r.metrics is None:
-                L.append(f"| {r.figure} {r.scenario} | {r.variant} | failed: {r.error} | | | | | | |")
+                L.append(f"| {r.figure} {r.scenario} | {SIM_LABELS[r.controller]} | {r.variant} | failed: {r.error} "
+                         "| | | | | | |")
                 continue
             m = r.metrics
-            L.append(f"| {r.figure} | {r.variant} | {m.iae:.4g} | {m.rms_error:.4g} | {_fmt(m.overshoot, '.3g')} | "
-                     f"{_fmt(m.settling_time, '.3g')} | {_fmt(m.steady_state_error, '.4g')} | {m.peak_u:.3g} | "
-                     f"{r.n_input_saturated_steps} |")
+            L.append(f"| {r.figure} | {SIM_LABELS[r.controller]} | {r.variant} | {m.iae:.4g} | {m.rms_error:.4g} | "
+                     f"{_fmt(m.overshoot, '.3g')} | {_fmt(m.settling_time, '.3g')} | "
+                     f"{_fmt(m.steady_state_error, '.4g')} | {m.peak_u:.3g} | {r.n_input_saturated_steps} |")
     L.append("")
     L.append(f"Computed in {s.timings.get('total', 0.0):.1f} s (rate sweep {s.timings.get('rate_sweep', 0.0):.1f} s, "
              f"simulations {s.timings.get('simulation', 0.0):.1f} s).")
@@ -838,8 +883,10 @@ def _figures(s: SamplingStudy, out: Path) -> list[Path]:
                 if first:
                     ax.plot(r.t, r.r, "k:", lw=0.8, label="reference")
                     first = False
-                if r.variant in ("continuous", "sampled_ideal", "sampled"):
+                if r.controller == "continuous" and r.variant in ("continuous", "sampled_ideal", "sampled"):
                     ax.plot(r.t, r.F, lw=1.0, label=r.variant)
+                elif r.controller != "continuous" and r.variant == "sampled":
+                    ax.plot(r.t, r.F, lw=1.0, ls="--", label=f"{SIM_LABELS[r.controller]}, {r.variant}")
             if any(r.scenario == key and "step" in key for r in s.runs):
                 ax.set_xlim(0.0, min(1.0, float(s.runs[0].t[-1]) if s.runs[0].t.size else 1.0))
             ax.set_title(f"{next(r.figure for r in s.runs if r.scenario == key)}: {key}")

@@ -68,3 +68,55 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, match):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1
+
+
+#: The CLI's run of a discrete controller is simulate() of the same controller: the same computation.
+CLI_RTOL = 1e-12
+#: hinf_lmi.discretize_controller's Tustin and simulate's (control.sample_system of a balanced realization) are the
+#: same difference equation in two realizations: rounding of the realization change only.
+SAME_EQUATION_RTOL = 1e-9
+
+
+@pytest.mark.parametrize("method", ["direct", "tustin"])
+def test_simulate_runs_a_discrete_controller_at_its_own_rate(capsys, tmp_path, method):
+    """--discrete gives simulate a discrete controller (dt = --sample-time), run as given: the CSV is simulate() of
+    that controller."""
+    import control
+
+    from experiments.models.ehss import EHSSParams
+    from experiments.simulation.closed_loop import Reference, simulate
+
+    out = tmp_path / f"{method}.csv"
+    d = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "hinf", "--duration", "0.05",
+                           "--points", "51", "--sample-time", "0.001", "--discrete", method, "--out", str(out),
+                           "--json"])
+    assert d["sample_time"] == 0.001
+    assert d["controller"]["discrete"] == method and d["controller"]["dt"] == 0.001
+    K = control.ss(*(np.array(d["controller"][k]) for k in ("A", "B", "C", "D")), d["controller"]["dt"])
+    res = simulate(EHSSParams.paper_calibrated(), K, Reference("step", 1.0, 1.0, 0.0, 0.0), 0.05, n_points=51)
+    F = np.loadtxt(out, delimiter=",", skiprows=1)[:, 2]
+    assert np.allclose(F, res.F, rtol=CLI_RTOL, atol=CLI_RTOL * np.max(np.abs(res.F)))
+    if method == "tustin":
+        # the same difference equation as simulate's own Tustin discretisation of the continuous controller
+        own = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "hinf", "--duration", "0.05",
+                                 "--points", "51", "--sample-time", "0.001", "--json"])
+        assert own["metrics"]["iae"] == pytest.approx(d["metrics"]["iae"], rel=SAME_EQUATION_RTOL)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--discrete", "tustin"], "needs --sample-time"),
+    (["--discrete", "tustin", "--sample-time", "0.001", "--discretization", "zoh"], "already discrete"),
+    (["--discrete", "direct", "--sample-time", "0.001", "--controller", "pid"], "--controller hinf"),
+])
+def test_simulate_discrete_option_errors_are_one_line(capsys, argv, words):
+    status = main(["simulate", "--duration", "0.05", *argv])
+    err = capsys.readouterr().err
+    assert status != 0
+    assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_prewarp_without_crossover_is_one_line(capsys):
+    # the paper's own weights give a loop with |L| < 1 everywhere: no crossover to prewarp at
+    status = main(["simulate", "--duration", "0.05", "--sample-time", "0.001", "--discrete", "prewarp"])
+    err = capsys.readouterr().err
+    assert status != 0 and "no gain crossover" in err and len(err.strip().splitlines()) == 1

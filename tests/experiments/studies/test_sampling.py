@@ -123,11 +123,39 @@ def test_every_reduced_controller_is_verified(study):
 
 
 def test_sampled_loop_runs_continuous_and_sampled(study):
-    variants = {r.variant: r for r in study.runs}
-    assert set(variants) == {"continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "sampled_saturation",
-                             "sampled"}
+    runs = {(r.controller, r.variant): r for r in study.runs}
+    assert set(runs) == {("continuous", v) for v in ("continuous", "sampled_ideal", "sampled_adc", "sampled_delay",
+                                                     "sampled_saturation", "sampled")} | {
+        (c, v) for c in ("prewarp", "direct") for v in ("sampled_ideal", "sampled")}
     assert all(r.error is None for r in study.runs)
-    assert variants["sampled"].metrics.peak_u <= SMALL.valve_limit * (1 + 1e-12)
+    for c in ("continuous", "prewarp", "direct"):
+        assert runs[(c, "sampled")].metrics.peak_u <= SMALL.valve_limit * (1 + 1e-12)
+
+
+#: A run of the study and the same simulate call made here: the same computation, bit for bit up to the order of
+#: floating-point reductions (none differ here).
+RERUN_RTOL = 1e-12
+
+
+def test_discrete_controllers_run_at_their_own_rate(study):
+    """The study's prewarp and direct runs are simulate() of discrete controllers (dt = 1/sim rate), whose metrics
+    differ from the continuous design's sampled run (a different difference equation)."""
+    from experiments.models.ehss import EHSSParams
+    from experiments.simulation.closed_loop import simulate
+    from experiments.studies.reproduction import scenarios
+    from experiments.studies.sampling import sim_controllers
+
+    ctrl = sim_controllers(study.designs["paper"], SMALL.sim_rate_hz, SMALL.direct_method)
+    assert ctrl["prewarp"].dt == ctrl["direct"].dt == 1.0 / SMALL.sim_rate_hz
+    s = next(x for x in scenarios() if x.key == "fig10_step_nonlinear")
+    for name in ("prewarp", "direct"):
+        run = next(r for r in study.runs if r.controller == name and r.variant == "sampled_ideal")
+        res = simulate(EHSSParams.paper_calibrated(), ctrl[name], s.reference, SMALL.t_final,
+                       disturbance=s.disturbance, n_points=SMALL.n_points)
+        assert np.allclose(res.F, run.F, rtol=RERUN_RTOL, atol=RERUN_RTOL * np.max(np.abs(run.F)))
+    tustin = next(r for r in study.runs if r.controller == "continuous" and r.variant == "sampled_ideal")
+    direct = next(r for r in study.runs if r.controller == "direct" and r.variant == "sampled_ideal")
+    assert direct.metrics.iae != tustin.metrics.iae
 
 
 def test_written_outputs_come_from_the_result(study, tmp_path):
