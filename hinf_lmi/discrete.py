@@ -136,11 +136,13 @@ METHODS = ("riccati", "lmi")
 __all__ = [
     "bilinear_to_discrete",
     "closed_loop_discrete",
+    "continuous_to_tustin",
     "discrete_generalized_plant",
     "hinfsyn_discrete",
     "margins_discrete",
     "mixsyn_discrete",
     "sb10dd_feasible",
+    "tustin_to_continuous",
 ]
 
 

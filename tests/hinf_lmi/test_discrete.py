@@ -46,6 +46,9 @@ OCTAVE_BACKOFF = 1 + 1e-5
 #: than this: the loop's bandwidth is ~3 decades below the Nyquist frequency, and the bisection tolerances
 #: (1e-7 relative) dominate (measured 5e-8).
 PAPER_DISCRETE_RTOL = 1e-6
+#: SB10DD calls of the Riccati route's γ search on the paper problem at 1 kHz (measured 2: SB10DD feasible at
+#: est·(1 + 5e-8), not at est·(1 − 5e-8); a bisection from a grid takes 30–40).
+MAX_GAMMA_SEARCH_CALLS = 5
 #: Two routes on the same discrete problem agree on γ_opt to this (SB10DD bisection stops at 1e-7 relative; the
 #: LMI γ is certified to ~1e-7 on this problem).
 ROUTES_RTOL = 1e-6
@@ -198,6 +201,9 @@ def test_paper_problem_1khz_both_routes(paper_problem, paper_1khz):
         assert d.gamma_opt == pytest.approx(g_cont, rel=PAPER_DISCRETE_RTOL)
         assert d.gamma <= d.gamma_b * (1 + 1e-6)
     assert lmi.gamma_opt == pytest.approx(ric.gamma_opt, rel=ROUTES_RTOL)
+    # the γ search: SB10AD's estimate on the Cayley image, confirmed by SB10DD just above and refuted just below
+    assert ric.diagnostics["gamma_opt_source"] == "sb10dd"
+    assert ric.diagnostics["sb10dd_calls"] <= MAX_GAMMA_SEARCH_CALLS
 
 
 def test_paper_problem_generalized_plant_matches_loop(paper_1khz):
