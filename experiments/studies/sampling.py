@@ -819,7 +819,8 @@ def _summary_md(s: SamplingStudy) -> str:
         L.append("| scenario | controller | variant | IAE [N s] | RMS e [N] | overshoot [%] | settling [s] | "
                  "steady e [N] | peak u | saturated steps |")
         L.append("|---|---|---|---|---|---|---|---|---|---|")
-        for r in sorted(s.runs, key=lambda r: (r.figure, r.variant != "continuous", r.variant, r.controller)):
+        for r in sorted(s.runs, key=lambda r: (r.figure, SIM_VARIANTS.index(r.variant),
+                                               SIM_CONTROLLERS.index(r.controller))):
             if r.metrics is None:
                 L.append(f"| {r.figure} {r.scenario} | {SIM_LABELS[r.controller]} | {r.variant} | failed: {r.error} "
                          "| | | | | | |")
