@@ -253,7 +253,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(json.dumps(jsonable(summary), indent=2))
         return 0
     print(f"{args.model} model ({'linearized' if res.linear else 'nonlinear'}), "
-          f"{info['type']} controller, {args.reference} reference, {args.duration:g} s")
+          f"{info['type']} controller"
+          + (f" (discrete: {info['discrete']}, dt {info['dt']:g} s)" if "discrete" in info else "")
+          + f", {args.reference} reference, {args.duration:g} s")
     print(f"  IAE {m.iae:.6g}  ITAE {m.itae:.6g}  RMS error {m.rms_error:.6g}  overshoot "
           f"{m.overshoot:.4g} %  settling {m.settling_time:.4g} s  steady-state error "
           f"{m.steady_state_error:.6g}  peak |u| {m.peak_u:.6g}")
