@@ -24,11 +24,11 @@ Riccati route
     ``diagnostics["gamma_opt_warning"]``.  The delivered controller is SB10DD's at ``γ_b``, or — where that
     fails or does not verify — at γ between γ_opt and γ_b, or else the central controller of the continuous
     problem (SB10FD on the Tustin image) at γ_b mapped back (``diagnostics["controller_source"]``); whichever,
-    it is verified on the discrete plant, and ``gamma_lower`` (the Riccati conditions of the Tustin image,
-    :mod:`.lower_bound`) proves how close γ_opt is to the optimum.  On the 25 reference problems sampled at
-    1 kHz (``tests/hinf_lmi/test_discrete_reference.py``) 21 agree with the LMI route to 1 % and 19 Riccati
-    designs are "ok"; SB10DD fails on one and is suboptimal (flagged) on one; on two the LMI controller does not
-    verify ("unverified").
+    it is verified on the discrete plant, and ``gamma_lower`` (:mod:`.lower_bound` on the Tustin image) proves how
+    close γ_opt is to the optimum.  On the 25 reference problems sampled at 1 kHz
+    (``tests/hinf_lmi/test_discrete_reference.py``) 21 agree with the LMI route to 1 % and 15 Riccati designs are
+    "ok"; SB10DD fails on one and is suboptimal (flagged) on one; on two the LMI controller does not verify
+    ("unverified").
 
 LMI route
     The discrete bounded-real lemma: ``A_cl`` is Schur-stable and ``‖T_zw‖∞ < γ`` iff some ``𝒫 > 0`` gives
@@ -68,8 +68,12 @@ LMI route
 
 Every controller is verified outside the method that produced it (as :func:`hinf_lmi.hinfsyn` does): the closed
 loop is formed from the original plant, its Schur stability is checked and its discrete H∞ norm computed by
-:func:`hinf_lmi.discrete_norm.hinf_norm_discrete`; ``status == "ok"`` only when the loop is stable and the
-achieved norm is ``≤ γ_b·(1 + 1e-6)``.
+:func:`hinf_lmi.discrete_norm.hinf_norm_discrete`; ``status == "ok"`` only when the loop is stable, the
+achieved norm is ``≤ γ_b·(1 + 1e-6)`` and the lower bound on γ_opt of the Tustin image
+(:func:`hinf_lmi.lower_bound.gamma_lower_bound`, tried first at the closed loop's peak frequency) is within 1e-4
+of γ_opt.  The delivered controller's norm is handed to the lower bound as ``achieved``: Riccati-condition
+verdicts that fail above it are wrong on that plant and are not used (on the physical EHSS design sampled at
+100 Hz they "proved" γ_opt ≥ 0.6788711 although an LMI controller achieves 0.678866).
 """
 
 from __future__ import annotations
@@ -234,10 +238,12 @@ def _closed_loop_a(P: ct.StateSpace, nmeas: int, ncon: int, AK, BK, CK, DK) -> n
     return np.block([[A + B2 @ DK @ Ei @ C2, B2 @ Fi @ CK], [BK @ Ei @ C2, AK + BK @ Ei @ D22 @ CK]])
 
 
-def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace]:
+def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace, float]:
+    """The independent verification of ``K`` on ``P``: (Schur-stable, discrete H∞ norm, closed loop, peak
+    frequency)."""
     cl = closed_loop_discrete(P, K, nmeas, ncon)
-    g, _ = hinf_norm_discrete(cl)
-    return bool(np.isfinite(g)), float(g), cl
+    g, w = hinf_norm_discrete(cl)
+    return bool(np.isfinite(g)), float(g), cl, float(w)
 
 
 def tustin_to_continuous(P: ct.StateSpace) -> ct.StateSpace:
@@ -345,7 +351,7 @@ def sb10dd_feasible(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     # the norm decides when asked for, and when X, Z are not certified ⪰ 0 (an ill-conditioned Riccati
     # equation returns solutions at rounding level with either sign)
     K = _ss(AK, BK, CK, DK, P.dt, nmeas, ncon)
-    stable, g, _ = _norm_of_loop(P, K, nmeas, ncon)
+    stable, g, *_ = _norm_of_loop(P, K, nmeas, ncon)
     info["norm"] = g
     if not stable:
         info["reason"] = f"{indefinite}the SB10DD controller does not stabilise the loop"
@@ -395,7 +401,8 @@ def _tustin_riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma: f
     """The continuous Riccati route's controller (SB10FD) at ``gamma`` for the Tustin image of ``P``
     (:func:`tustin_to_continuous`), mapped back to discrete time; ``(None, reason)`` when it cannot be built."""
     try:
-        d = continuous_hinfsyn(tustin_to_continuous(P), nmeas, ncon, method="riccati", gamma=float(gamma))
+        d = continuous_hinfsyn(tustin_to_continuous(P), nmeas, ncon, method="riccati", gamma=float(gamma),
+                               lower_bound=False)
         K = continuous_to_tustin(d.K, float(P.dt))
     except (HinfLmiError, np.linalg.LinAlgError) as exc:
         return None, f"{type(exc).__name__}: {exc}"
@@ -416,7 +423,7 @@ def _riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma_opt: floa
         Neither SB10DD nor the continuous route gave any controller.
     """
     dt = float(P.dt)
-    first, chosen, rejected, calls, source = None, None, [], 0, "sb10dd"
+    first, chosen, rejected, calls, source, loop = None, None, [], 0, "sb10dd", None
     for g in (gb, *(gamma_opt + f * (gb - gamma_opt) for f in (0.5, 0.25, 0.1)), gamma_opt):
         calls += 1
         out, why = _sb10dd(P, nmeas, ncon, g)
@@ -425,17 +432,18 @@ def _riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma_opt: floa
             continue
         if first is None:
             first = (g, out)
-        stable_g, norm_g, _ = _norm_of_loop(P, _ss(*out[1:5], dt, nmeas, ncon), nmeas, ncon)
-        if stable_g and norm_g <= gb * (1 + GAMMA_VERIFY_RTOL):
-            chosen = (g, out)
+        v = _norm_of_loop(P, _ss(*out[1:5], dt, nmeas, ncon), nmeas, ncon)
+        if v[0] and v[1] <= gb * (1 + GAMMA_VERIFY_RTOL):
+            chosen, loop = (g, out), v
             break
-        rejected.append((float(g), f"controller achieves {norm_g:.8g} (bound {gb:.8g})"))
+        rejected.append((float(g), f"controller achieves {v[1]:.8g} (bound {gb:.8g})"))
     if chosen is None:
         Kc, why = _tustin_riccati_controller(P, nmeas, ncon, gb)
         if Kc is not None:
-            stable_c, norm_c, _ = _norm_of_loop(P, _ss(*Kc, dt, nmeas, ncon), nmeas, ncon)
+            v = _norm_of_loop(P, _ss(*Kc, dt, nmeas, ncon), nmeas, ncon)
+            stable_c, norm_c = v[0], v[1]
             if stable_c and norm_c <= gb * (1 + GAMMA_VERIFY_RTOL):
-                chosen, source = (gb, (None, *Kc, None, None, None)), "sb10fd-tustin"
+                chosen, source, loop = (gb, (None, *Kc, None, None, None)), "sb10fd-tustin", v
             else:
                 rejected.append((float(gb), f"SB10FD on the Tustin image: controller achieves {norm_c:.8g} "
                                             f"(bound {gb:.8g})"))
@@ -447,7 +455,8 @@ def _riccati_controller(P: ct.StateSpace, nmeas: int, ncon: int, gamma_opt: floa
                           "try method='lmi'")
     g, out = chosen if chosen is not None else first
     return {"K": out[1:5], "gamma_design": float(g), "verified": chosen is not None, "source": source,
-            "rejected": rejected, "calls": calls, "rcond": None if out[7] is None else np.asarray(out[7]).tolist()}
+            "rejected": rejected, "calls": calls, "rcond": None if out[7] is None else np.asarray(out[7]).tolist(),
+            "loop": loop}
 
 
 def _gamma_search(P, nmeas, ncon, use_estimate: bool = True) -> tuple[float, int, dict]:
@@ -707,14 +716,13 @@ def _bilinear_design(P: ct.StateSpace, nmeas: int, ncon: int, backoff: float, ga
     (LMI route) on the mapped plant and the controller is mapped back by :func:`bilinear_to_discrete`."""
     Pc = bilinear_to_continuous(P)
     t0 = time.perf_counter()
-    d = continuous_hinfsyn(Pc, nmeas, ncon, method="lmi", backoff=backoff, gamma=gamma)
+    d = continuous_hinfsyn(Pc, nmeas, ncon, method="lmi", backoff=backoff, gamma=gamma, lower_bound=False)
     K = bilinear_to_discrete(d.K, float(P.dt))
     return {"gamma_opt": d.gamma_opt, "gamma_b": d.gamma_b, "K": (K.A, K.B, K.C, K.D),
             "timings": {"gamma_solve": d.timings.get("gamma_solve", d.timings.get("solve", 0.0)),
                         "controller_solve": d.timings.get("controller_solve", 0.0),
                         "continuous_total": time.perf_counter() - t0},
-            "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma},
-            "lower": (d.gamma_lower, d.diagnostics.get("gamma_lower_method", "continuous"))}
+            "diagnostics": {"continuous_status": d.status, "continuous_gamma": d.gamma}}
 
 
 def margins_discrete(G: Any, K: Any, *, disk: bool = True) -> Any:
@@ -845,7 +853,6 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     _check_ranks(D12, D21)
     diag: dict = {}
     timings: dict = {"setup": time.perf_counter() - t0}
-    reuse_lower = None
     if method == "riccati":
         t1 = time.perf_counter()
         gamma_opt, calls, binfo = _gamma_search(P, nmeas, ncon)
@@ -889,7 +896,7 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
         diag["controller_source"] = ctrl["source"]
         if ctrl["rejected"]:
             diag["sb10dd_rejected"] = ctrl["rejected"]
-        Kt = ctrl["K"]
+        Kt, verified_loop = ctrl["K"], ctrl["loop"]
         if ctrl["rcond"] is not None:
             diag["rcond"] = ctrl["rcond"]
         timings["controller_solve"] = time.perf_counter() - t2
@@ -907,7 +914,7 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             forms = [lmi_form]
         # each form in turn until one gives a controller that verifies (a form out of scope, a Clarabel
         # failure or a controller that does not verify moves on to the other form in "auto" mode)
-        first, chosen, errors = None, None, {}
+        first, chosen, errors, verified_loop = None, None, {}, None
         for form in forms:
             try:
                 sol = (_lmi_design if form == "z" else _bilinear_design)(P0, nmeas, ncon, backoff, gamma)
@@ -919,9 +926,10 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             Kf = _loop_shift(sol["K"], D22, nmeas, ncon) if np.any(D22 != 0) else sol["K"]
             entry = (form, sol, Kf)
             first = first or entry
-            stable_f, g_f, _ = _norm_of_loop(P, _ss(*Kf, dt, nmeas, ncon), nmeas, ncon)
+            v = _norm_of_loop(P, _ss(*Kf, dt, nmeas, ncon), nmeas, ncon)
+            stable_f, g_f = v[0], v[1]
             if stable_f and g_f <= sol["gamma_b"] * (1 + GAMMA_VERIFY_RTOL):
-                chosen = entry
+                chosen, verified_loop = entry, v
                 break
             errors[form] = f"controller does not verify (achieved γ = {g_f:.8g}, bound {sol['gamma_b']:.8g})"
         if first is None:
@@ -931,15 +939,13 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
             diag["lmi_form_errors"] = errors
         diag["lmi_form"] = form
         gamma_opt, gb = sol["gamma_opt"], sol["gamma_b"]
-        reuse_lower = sol.get("lower")
         timings.update(sol["timings"])
         diag.update(sol["diagnostics"])
     timings["solve"] = timings.get("gamma_solve", 0.0) + timings.get("controller_solve", 0.0)
     t3 = time.perf_counter()
     K = _ss(*Kt, dt, nmeas, ncon)
-    cl = closed_loop_discrete(P, K, nmeas, ncon)
-    g, w_peak = hinf_norm_discrete(cl)
-    stable = bool(np.isfinite(g))
+    # the verification the controller stage did for this very controller, else now
+    stable, g, cl, w_peak = verified_loop if verified_loop is not None else _norm_of_loop(P, K, nmeas, ncon)
     bound = gb * (1 + GAMMA_VERIFY_RTOL)
     if not stable:
         status = "unstable"
@@ -953,15 +959,16 @@ def hinfsyn_discrete(P: ct.StateSpace, nmeas: int, ncon: int, method: str = "ric
     # under z = (1 + s)/(1 − s) and under the frequency scaling s → s·dt/2 that makes the map Tustin's: the mapped
     # plant is then close to the continuous plant the discrete one samples, and as well scaled); the frequency-wise
     # bound is tried first at the closed loop's peak, mapped there (ω ↦ (2/dt) tan(ω dt/2)), as in continuous time
-    # (the bilinear LMI form has it already: its continuous design's bound on the Cayley image, the same γ_opt)
+    # (the delivered controller's norm, when it verifies, refutes Riccati-condition verdicts that fail above it)
     t_lb = time.perf_counter()
-    if reuse_lower is not None and (gamma_opt - reuse_lower[0]) / gamma_opt <= GAMMA_GAP_MAX:
-        gamma_lower, diag["gamma_lower_method"] = float(reuse_lower[0]), f"{reuse_lower[1]} (bilinear form)"
-    else:
-        Pc = tustin_to_continuous(P)
-        w_c = 2.0 / dt * np.tan(w_peak * dt / 2.0) if stable and 0.0 < w_peak * dt < np.pi * (1 - 1e-9) else None
-        lower = gamma_lower_bound(Pc, nmeas, ncon, float(gamma_opt), frequencies=None if w_c is None else (w_c,))
-        gamma_lower, diag["gamma_lower_method"] = float(lower.gamma_lower), lower.method
+    Pc = tustin_to_continuous(P)
+    w_c = 2.0 / dt * np.tan(w_peak * dt / 2.0) if stable and 0.0 < w_peak * dt < np.pi * (1 - 1e-9) else None
+    lower = gamma_lower_bound(Pc, nmeas, ncon, float(gamma_opt), frequencies=None if w_c is None else (w_c,),
+                              achieved=float(g) if status == "ok" else None)
+    gamma_lower, diag["gamma_lower_method"] = float(lower.gamma_lower), lower.method
+    if lower.details.get("riccati_refuted"):
+        diag["gamma_lower_note"] = lower.details["reason"] if lower.method == "riccati-conditions" else \
+            "Riccati conditions refuted on this plant (they fail above the delivered controller's norm)"
     gap = (float(gamma_opt) - gamma_lower) / float(gamma_opt)
     if status == "ok" and not gap <= GAMMA_GAP_MAX:
         status = "gamma_gap"

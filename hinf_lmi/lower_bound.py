@@ -37,7 +37,11 @@ the first γ at which a failure is decided *with margins* against rounding (othe
   ``ρ(X∞Y∞) − γ² > MARGIN_FACTOR · (‖X‖ δY + ‖Y‖ δX + δX δY)``.
 
 A failure is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone
-in γ, a numerical artefact is not) or those lie below the frequency-wise bound.  The result is *not* a
+in γ, a numerical artefact is not) or those lie below the frequency-wise bound.  Given the norm a verified
+controller achieves (``achieved``), the conditions must also not fail at the :data:`ACHIEVED_FACTORS` multiples of
+it, all provably feasible; where they do, their verdicts on that plant are refuted and the Riccati bound is not used
+(on plants with poles near the imaginary axis the error estimates miss the rounding errors: the physical EHSS design
+sampled at 100 Hz gives "fail" verdicts at scattered γ up to 1 % above the optimum).  The result is *not* a
 machine-checked proof: the Riccati part relies on the error estimates above.
 
 Two bounds that hold for any plant, regular or singular, complete it (:func:`frequency_bound`): for every
@@ -52,6 +56,7 @@ the Riccati conditions are not necessary; :func:`gamma_lower_bound` then raises
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -95,6 +100,9 @@ FREQ_SPREAD = 10.0
 EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
 #: A failure is confirmed at γ·(1 − c) for each c here (monotonicity check).
 CONFIRM = (1e-3, 1e-1)
+#: ``achieved`` check: the Riccati conditions must not fail at these multiples of a verified achieved norm (all of
+#: them proved feasible); on ill-conditioned plants their wrong verdicts above the optimum come at scattered γ.
+ACHIEVED_FACTORS = (1 + 1e-6, 1.01, 1.05)
 #: With ``frequency=None`` the more expensive bounds (the full frequency-wise bound, a few hundred frequency
 #: responses; the original coordinates after the LQR ones) are only computed while the cheaper ones leave a relative
 #: gap above this: the acceptance bound of an "ok" design (the cheap bounds usually reach 1e-7).
@@ -204,6 +212,22 @@ def _riccati(AR, QR, GR) -> dict:
         return {"verdict": "undecided", "reason": f"Schur ordering failed ({exc})"}
 
 
+@functools.lru_cache(maxsize=64)
+def _rotations_cached(n: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(0)
+    out = []
+    for _ in range(ROTATIONS):
+        Q = np.linalg.qr(rng.standard_normal((n, n)))[0]
+        Q.setflags(write=False)
+        out.append(Q)
+    return tuple(out)
+
+
+def _rotations(n: int) -> tuple[np.ndarray, ...]:
+    """The :data:`ROTATIONS` random orthogonal n × n bases (seed 0, the same on every call: computed once per n)."""
+    return _rotations_cached(int(n))
+
+
 def _riccati_decided(AR, QR, GR) -> dict:
     """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``)."""
     n = AR.shape[0]
@@ -236,10 +260,8 @@ def _riccati_decided(AR, QR, GR) -> dict:
     out["x1tx2_min_eig"] = wmin
     # the eigenvalues of X1ᵀX2 do not depend on the state basis (Q orthogonal: X1ᵀX2 → GᵀX1ᵀX2G, G orthogonal):
     # recomputed in random orthogonal coordinates, their spread measures the rounding errors actually made
-    rng = np.random.default_rng(0)
     wmins = [wmin]
-    for _ in range(ROTATIONS):
-        Q, _r = np.linalg.qr(rng.standard_normal((n, n)))
+    for Q in _rotations(n):
         Hq = np.block([[Q.T @ AR @ Q, -(Q.T @ GR @ Q)], [-(Q.T @ QR @ Q), -(Q.T @ AR @ Q).T]])
         _Tq, Zq, sq = scipy.linalg.schur(Hq, output="real", sort="lhp")
         if sq != n:
@@ -448,7 +470,8 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> dict:
 
 
 def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
-                      frequency: bool | None = None, frequencies: Any = None) -> LowerBound:
+                      frequency: bool | None = None, frequencies: Any = None,
+                      achieved: float | None = None) -> LowerBound:
     """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
 
     Parameters
@@ -467,6 +490,11 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         Frequencies (rad/s) at which to try the frequency-wise bound first (:func:`frequency_bound_at`), e.g. the
         peak frequency of a near-optimal closed loop: when it is within :data:`FAST_GAP` of ``gamma_opt`` nothing
         else is computed.
+    achieved : float, optional
+        The closed-loop norm a verified controller achieves (so ``γ_opt ≤ achieved``).  The Riccati conditions
+        must then not fail at :data:`ACHIEVED_FACTORS` × ``achieved``; where they are decided to fail there, their
+        verdicts on this plant are refuted (the error estimates do not cover its rounding errors, e.g. near-axis
+        poles that make X∞ huge) and the Riccati bound is not used (``details["riccati_refuted"]``).
 
     Returns
     -------
@@ -500,25 +528,41 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     if isinstance(gamma_opt, bool) or not isinstance(gamma_opt, (int, float, np.integer, np.floating)) or not (
             np.isfinite(gamma_opt) and gamma_opt > 0):
         raise InputError(f"gamma_opt must be a finite positive number, got {gamma_opt!r}")
+    if achieved is not None and not (isinstance(achieved, (int, float, np.integer, np.floating))
+                                     and not isinstance(achieved, bool) and achieved > 0):
+        raise InputError(f"achieved must be a positive number (a verified closed-loop norm), got {achieved!r}")
     g0 = float(gamma_opt)
+    ach = None if achieved is None or not np.isfinite(achieved) else float(achieved)
     Pq = _preconditioned(P, nmeas, ncon)
     if Pq is not P:
-        first = _lower_bound(Pq, nmeas, ncon, g0, frequency, frequencies, t0)
+        first = _lower_bound(Pq, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         if first.gamma_lower >= g0 * (1 - FAST_GAP):
             return first
-        second = _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+        second = _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         return first if first.gamma_lower >= second.gamma_lower else second
-    return _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0)
+    return _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+
+
+def _refuted(data: tuple, achieved: float | None) -> float | None:
+    """The first γ of :data:`ACHIEVED_FACTORS` × ``achieved`` (γ > a norm a verified controller achieves, hence
+    feasible) at which the Riccati conditions are decided to fail, else ``None``."""
+    if achieved is None:
+        return None
+    for f in ACHIEVED_FACTORS:
+        if _conditions(*data, achieved * f)["verdict"] == "fail":
+            return achieved * f
+    return None
 
 
 def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
-                 t0: float) -> LowerBound:
+                 t0: float, achieved: float | None = None) -> LowerBound:
     """:func:`gamma_lower_bound` in the coordinates of ``P``."""
     try:
         data = _normalise(*_split(P, nmeas, ncon))
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
         data = None
     fb, wf = (-np.inf, float("nan"))
+    refuted = False
     if frequencies is not None and not frequency:
         fb, wf = frequency_bound_at(P, nmeas, ncon, frequencies)
     if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
@@ -528,6 +572,12 @@ def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | Non
             [], False
     elif data is not None:
         g, r, tests, hint_passes = _riccati_bound(data, g0, fb)
+        g_bad = _refuted(data, achieved) if np.isfinite(g) else None
+        if g_bad is not None:
+            refuted = True
+            g, r = -np.inf, {"reason": f"Riccati conditions refuted on this plant: decided to fail at γ = "
+                                       f"{g_bad:.10g}, above the norm {achieved:.10g} a verified controller "
+                                       "achieves"}
     else:
         g, r, tests, hint_passes = -np.inf, {"reason": "singular problem (D12 or D21 rank deficient): Riccati "
                                                       "conditions not necessary"}, [], False
@@ -535,9 +585,10 @@ def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | Non
         # neither the given frequencies nor the Riccati conditions bound γ_opt closely: the full frequency-wise
         # bound, and the Riccati conditions confirmed against it
         fb, wf = frequency_bound(P, nmeas, ncon)
-        g2, r2, tests2, hint2 = _riccati_bound(data, g0, fb)
-        if g2 > g:
-            g, r, tests, hint_passes = g2, r2, tests2, hint2
+        if not refuted:
+            g2, r2, tests2, hint2 = _riccati_bound(data, g0, fb)
+            if g2 > g:
+                g, r, tests, hint_passes = g2, r2, tests2, hint2
     # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
     dbound = _feedthrough_bound(data[5], ncon, nmeas) if data is not None else -np.inf
     cands = {"riccati-conditions": g, "frequency-wise": fb, "feedthrough": dbound}
@@ -548,7 +599,7 @@ def _lower_bound(P: Any, nmeas: int, ncon: int, g0: float, frequency: bool | Non
                                else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
                                else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
                                "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
-                               "tests": tests, "time": time.perf_counter() - t0})
+                               "tests": tests, "riccati_refuted": refuted, "time": time.perf_counter() - t0})
 
 
 def _preconditioned(P: Any, nmeas: int, ncon: int) -> Any:

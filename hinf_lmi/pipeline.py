@@ -112,9 +112,12 @@ def _unshift(Kt: tuple, D22: np.ndarray, nmeas: int, ncon: int) -> tuple:
 
 def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: float = 1.01,
                        solver: str = "CLARABEL", solver_opts: dict | None = None, gamma: float | None = None,
-                       check: bool = True, omega_max: float | None = None, extra_setup: float = 0.0) -> HinfDesign:
+                       check: bool = True, omega_max: float | None = None, extra_setup: float = 0.0,
+                       lower_bound: bool = True) -> HinfDesign:
     """:func:`hinf_lmi.hinfsyn` of a continuous-time plant, with ``extra_setup`` seconds (mixsyn's augmentation)
-    counted in setup and total."""
+    counted in setup and total.  ``lower_bound=False`` skips the lower bound on γ_opt (``gamma_lower`` and
+    ``gamma_gap`` are then NaN and the status is the verification's alone) for a caller that bounds γ_opt itself,
+    as the discrete route does for the Cayley image it designs through this pipeline."""
     check_arguments(method, backoff, solver, solver_opts, gamma)
     if not isinstance(P, ct.StateSpace):
         raise InputError(f"P must be a control.StateSpace generalized plant, not {type(P).__name__}")
@@ -158,18 +161,22 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
             sol = retry
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
     t_lb = time.perf_counter()
-    lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,))
-    gap = (step.gamma_opt - lower.gamma_lower) / step.gamma_opt
+    if lower_bound:
+        lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,))
+        gamma_lower, lower_method = float(lower.gamma_lower), lower.method
+    else:
+        gamma_lower, lower_method = float("nan"), "not computed"
+    gap = (step.gamma_opt - gamma_lower) / step.gamma_opt
     status = ver.status
     diag.update(step.diagnostics)
     diag.update(sol.diagnostics)
     diag.update(ver.diagnostics())
     diag.update(extra)
-    diag["gamma_lower_method"] = lower.method
-    if status == "ok" and not gap <= GAMMA_GAP_MAX:
+    diag["gamma_lower_method"] = lower_method
+    if lower_bound and status == "ok" and not gap <= GAMMA_GAP_MAX:
         status = "gamma_gap"
         diag["verification"] = (f"γ_opt = {step.gamma_opt:.10g} is not proved near the optimum: the lower bound "
-                                f"{lower.gamma_lower:.10g} ({lower.method}) leaves a relative gap {gap:.3g} > "
+                                f"{gamma_lower:.10g} ({lower_method}) leaves a relative gap {gap:.3g} > "
                                 f"{GAMMA_GAP_MAX:g}")
     timings = {"setup": extra_setup + t_checks + step.timings.get("setup", 0.0) + sol.timings.get("setup", 0.0),
                "solve": step.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
@@ -181,7 +188,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     return HinfDesign(K=ver.K, gamma_opt=float(step.gamma_opt), gamma=float(ver.gamma), closed_loop=ver.closed_loop,
                       method=method, status=status, timings=timings, diagnostics=diag, gamma_b=float(gb),
                       stable=ver.stable, controller_order=ver.K.nstates, max_controller_pole=ver.max_controller_pole,
-                      omega_max=float(om), gamma_lower=float(lower.gamma_lower), gamma_gap=float(gap))
+                      omega_max=float(om), gamma_lower=gamma_lower, gamma_gap=float(gap))
 
 
 def region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_aug: float) -> HinfDesign:

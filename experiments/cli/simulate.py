@@ -137,7 +137,7 @@ def discrete_controller(method: str, kind: str, G: Any, K: Any, sample_time: flo
 
         Gd, Wd, _ = sampled_problem(G, paper_weights(), rate)
         d = mixsyn_discrete(Gd, Wd.get("W1"), Wd.get("W2"), Wd.get("W3"))
-        if d.status != "ok":
+        if d.status not in ("ok", "gamma_gap"):     # gamma_gap: verified controller, γ_opt not proved optimal
             raise VerificationError(f"the direct discrete H-infinity design at {rate:g} Hz is not verified "
                                     f"(status {d.status!r}); use --discrete tustin or another --sample-time")
         return d.K, {"discrete": "direct", "dt": float(d.K.dt), "gamma_discrete": float(d.gamma),

@@ -108,6 +108,9 @@ SIM_VARIANTS = ("continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "
 #: Tustin), and two discrete controllers run by simulate at their own rate: the design discretised by Tustin with
 #: prewarp at the crossover, and the direct discrete design (:func:`hinf_lmi.mixsyn_discrete`).
 SIM_CONTROLLERS = ("continuous", "prewarp", "direct")
+#: Design statuses of a controller that verifies (stable, norm within its bound); "gamma_gap" only says that γ_opt is
+#: not proved near the optimum, which does not matter for simulating the controller.
+VERIFIED_STATUSES = ("ok", "gamma_gap")
 #: The variants run with the discrete controllers (ideal I/O, and all I/O effects).
 DISCRETE_SIM_VARIANTS = ("sampled_ideal", "sampled")
 
@@ -576,13 +579,13 @@ def sim_controllers(case: DesignSummary, rate_hz: float, method: str = "lmi") ->
     Raises
     ------
     HinfLmiError
-        The direct design fails or is not verified ("ok").
+        The direct design fails or its controller does not verify (status not in :data:`VERIFIED_STATUSES`).
     """
     Kp = discretize_controller(case.design.K, rate_hz, "prewarp", prewarp_frequency=case.crossover,
                                bandwidth=case.crossover)
     Gd, Wd, _ = sampled_problem(case.G, case.weights, rate_hz)
     dd = mixsyn_discrete(Gd, Wd.get("W1"), Wd.get("W2"), Wd.get("W3"), method=method)
-    if dd.status != "ok":
+    if dd.status not in VERIFIED_STATUSES:
         raise HinfLmiError(f"the direct discrete {case.name} design at {rate_hz:g} Hz is not verified "
                            f"({dd.status}): {dd.diagnostics.get('verification', '')}")
     return {"continuous": case.design.K, "prewarp": Kp, "direct": dd.K}

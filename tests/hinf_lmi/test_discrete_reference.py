@@ -25,10 +25,11 @@ AGREE_RTOL = 1e-2
 #: the rest are an SB10DD failure (case04), SB10DD suboptimal results (case12: ×27, flagged in the diagnostics)
 #: and LMI "unverified" designs (case00, case09).  A drop below this is a regression.
 MIN_AGREEING = 21
-#: Riccati designs with status "ok" (verified and γ_opt proved within 1e-4 by the lower bound): 19 of 25 when
-#: measured (13 with the plain SB10DD bisection, before the SB10AD estimate was used as γ_opt where SB10DD cannot
-#: decide near it).  A drop below this is a regression.
-MIN_RICCATI_OK = 19
+#: Riccati designs with status "ok" (verified and γ_opt proved within 1e-4 by the lower bound): 15 of 25 when
+#: measured.  The lower bound's Riccati conditions are checked against the delivered controller's norm (they must
+#: not fail above it); on case00, case05, case08 and case12 they do, so those are "gamma_gap" (case12's γ_opt is
+#: 27× the LMI route's, and was "ok" before that check).  A drop below this is a regression.
+MIN_RICCATI_OK = 15
 
 
 def sampled(p):

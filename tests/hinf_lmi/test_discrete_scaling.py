@@ -64,9 +64,13 @@ def test_routes_agree_on_the_badly_scaled_plant(designs):
 @pytest.mark.parametrize("method", ["riccati", "lmi"])
 def test_status_is_honest(designs, method):
     d = designs[method]
+    other = designs["lmi" if method == "riccati" else "riccati"]
+    # "ok" exactly when verified and the lower bound proves γ_opt within GAP_MAX (measured: both "ok", gap 1e-7)
     assert d.status == "ok"
     assert d.gamma_gap <= GAP_MAX
+    # the lower bound is not contradicted by any controller we have: the other route's verified one included
     assert d.gamma_lower <= d.gamma_opt
+    assert d.gamma_lower <= other.gamma * (1 + VERIFY_RTOL)
     assert np.max(np.abs(np.linalg.eigvals(np.asarray(d.closed_loop.A)))) < 1.0
     assert grid_gamma(d.closed_loop) <= d.gamma_b * (1 + VERIFY_RTOL)
     assert d.gamma <= d.gamma_b * (1 + VERIFY_RTOL)

@@ -230,3 +230,26 @@ def test_physical_plant_data_is_the_study_problem():
     for k in "ABCD":
         M = np.asarray(getattr(gp.P, k), dtype=float)
         assert np.allclose(M, np.array(data[k]), rtol=DATA_RTOL, atol=DATA_RTOL * np.max(np.abs(M)))
+
+
+#: γ above the LMI optimum at which the contradicting controller is designed (within the bound's 1e-4 claim).
+ABOVE_OPT = 1 + 2e-6
+
+
+def test_riccati_lower_bound_is_not_contradicted_at_100hz():
+    """On the physical design sampled at 100 Hz the Riccati conditions of the Tustin image are decided to fail at
+    scattered γ above the optimum; the Riccati route's lower bound (0.6788711 before they were checked against the
+    delivered controller's norm) must not exceed the norm of a verified LMI controller (0.678866)."""
+    from hinf_lmi import hinfsyn_discrete
+
+    case = design_case("physical")
+    _, _, gp = sampled_problem(case.G, case.weights, 100.0)
+    ric = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="riccati")
+    lmi = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi")
+    tight = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi", gamma=lmi.gamma_opt * ABOVE_OPT)
+    assert tight.status in ("ok", "gamma_gap") and tight.stable      # verified: stable, norm within its γ_b
+    assert tight.gamma <= tight.gamma_b * (1 + VERIFY_RTOL)
+    for d in (ric, lmi):
+        assert d.gamma_lower <= tight.gamma * (1 + VERIFY_RTOL)
+        assert (d.status == "ok") == (d.gamma_gap <= 1e-4)
+    assert ric.gamma_opt == pytest.approx(lmi.gamma_opt, rel=1e-4)
