@@ -203,11 +203,11 @@ def _hamiltonian(A, B, C1, D1, nw: int, g: float) -> tuple[np.ndarray, np.ndarra
     return AR, QR, GR
 
 
-def _riccati(AR, QR, GR) -> dict:
+def _riccati(AR, QR, GR, subspace_only: bool = False) -> dict:
     """:func:`_riccati_decided`, with LAPACK's refusal to order a Schur form (eigenvalues too close to the axis to
     be separated in floating point) taken as an undecided test."""
     try:
-        return _riccati_decided(AR, QR, GR)
+        return _riccati_decided(AR, QR, GR, subspace_only)
     except (np.linalg.LinAlgError, ValueError) as exc:
         return {"verdict": "undecided", "reason": f"Schur ordering failed ({exc})"}
 
@@ -228,8 +228,9 @@ def _rotations(n: int) -> tuple[np.ndarray, ...]:
     return _rotations_cached(int(n))
 
 
-def _riccati_decided(AR, QR, GR) -> dict:
-    """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``)."""
+def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
+    """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``);
+    ``subspace_only`` stops after the ``X1ᵀX2`` test (verdict ``"fail"`` or ``"undecided"``)."""
     n = AR.shape[0]
     if n == 0:
         return {"verdict": "pass", "X": np.zeros((0, 0)), "dX": 0.0}
@@ -261,7 +262,11 @@ def _riccati_decided(AR, QR, GR) -> dict:
     # the eigenvalues of X1ᵀX2 do not depend on the state basis (Q orthogonal: X1ᵀX2 → GᵀX1ᵀX2G, G orthogonal):
     # recomputed in random orthogonal coordinates, their spread measures the rounding errors actually made
     wmins = [wmin]
-    for Q in _rotations(n):
+    bound_err = W_MARGIN * (2 * basis_err + basis_err ** 2)
+    # a "fail" needs max(wmins) < −min(bound_err, w_err) ≤ −min(bound_err, 100 n u): when λ_min(X1ᵀX2) is not below
+    # that, no rotation can make it a failure and they are skipped (the verdict is the same)
+    rotations = _rotations(n) if wmin < -min(bound_err, 100 * n * UNIT_ROUNDOFF) else ()
+    for Q in rotations:
         Hq = np.block([[Q.T @ AR @ Q, -(Q.T @ GR @ Q)], [-(Q.T @ QR @ Q), -(Q.T @ AR @ Q).T]])
         _Tq, Zq, sq = scipy.linalg.schur(Hq, output="real", sort="lhp")
         if sq != n:
@@ -271,12 +276,15 @@ def _riccati_decided(AR, QR, GR) -> dict:
         wmins.append(float(np.linalg.eigvalsh(0.5 * (Wq + Wq.T))[0]))
     spread = float(np.max(wmins) - np.min(wmins))
     w_err = max(SPREAD_FACTOR * spread, 100 * n * UNIT_ROUNDOFF)
-    out["x1tx2_min_eig_spread"] = spread
+    out["x1tx2_min_eig_spread"] = spread if rotations else None
     # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z (first-order bound), or the measured spread
-    if max(wmins) < -min(W_MARGIN * (2 * basis_err + basis_err ** 2), w_err):
+    if max(wmins) < -min(bound_err, w_err):
         out["verdict"] = "fail"
         out["reason"] = (f"X not PSD: λ_min(X1ᵀX2) = {wmin:.3e} (basis error bound {basis_err:.1e}, spread over "
                          f"rotated coordinates {spread:.1e})")
+        return out
+    if subspace_only:
+        out["verdict"] = "undecided"
         return out
     cond1 = float(np.linalg.cond(X1))
     out["cond_X1"] = cond1
@@ -543,13 +551,28 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     return _lower_bound(P, nmeas, ncon, g0, frequency, frequencies, t0, ach)
 
 
+def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
+    """Whether condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to fail at ``g`` (the verdicts of
+    :func:`_conditions` that come before the Riccati solutions are formed)."""
+    nu, ny = D12.shape[1], D21.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    if g < _feedthrough_bound(D11, nu, ny) * (1 - 1e-9):
+        return True
+    if _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g),
+                subspace_only=True)["verdict"] == "fail":
+        return True
+    return _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
+                    subspace_only=True)["verdict"] == "fail"
+
+
 def _refuted(data: tuple, achieved: float | None) -> float | None:
     """The first γ of :data:`ACHIEVED_FACTORS` × ``achieved`` (γ > a norm a verified controller achieves, hence
-    feasible) at which the Riccati conditions are decided to fail, else ``None``."""
+    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail (the failures
+    seen there on ill-conditioned plants), else ``None``."""
     if achieved is None:
         return None
     for f in ACHIEVED_FACTORS:
-        if _conditions(*data, achieved * f)["verdict"] == "fail":
+        if _subspace_fails(*data, achieved * f):
             return achieved * f
     return None
 
