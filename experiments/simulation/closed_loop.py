@@ -11,7 +11,9 @@ Sec. 5.3 disturbances) are defined in :mod:`experiments.simulation.signals`; the
   holds :math:`u` (zero-order hold) in between, as a real implementation would; optionally the force
   sample passes an ADC of ``adc_bits`` bits on ``adc_range`` (mid-tread quantiser, clamped to the range) and
   the command is applied ``delay_samples`` whole samples after it was computed (computation delay); the
-  saturation then acts as the DAC / valve-driver range on the held command.
+  saturation then acts as the DAC / valve-driver range on the held command;
+* or a discrete-time controller (``dt > 0``: a designed one, :func:`hinf_lmi.mixsyn_discrete`, or one discretised
+  beforehand, :func:`hinf_lmi.discretize_controller`), run as given at its own rate with the same sampled I/O.
 
 Integration: a compiled Radau IIA (order 5) integrator (:mod:`experiments.simulation.kernels`) with the
 analytic Jacobian of the closed loop, restarting exactly at every discontinuity and controller
