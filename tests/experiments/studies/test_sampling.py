@@ -123,11 +123,39 @@ def test_every_reduced_controller_is_verified(study):
 
 
 def test_sampled_loop_runs_continuous_and_sampled(study):
-    variants = {r.variant: r for r in study.runs}
-    assert set(variants) == {"continuous", "sampled_ideal", "sampled_adc", "sampled_delay", "sampled_saturation",
-                             "sampled"}
+    runs = {(r.controller, r.variant): r for r in study.runs}
+    assert set(runs) == {("continuous", v) for v in ("continuous", "sampled_ideal", "sampled_adc", "sampled_delay",
+                                                     "sampled_saturation", "sampled")} | {
+        (c, v) for c in ("prewarp", "direct") for v in ("sampled_ideal", "sampled")}
     assert all(r.error is None for r in study.runs)
-    assert variants["sampled"].metrics.peak_u <= SMALL.valve_limit * (1 + 1e-12)
+    for c in ("continuous", "prewarp", "direct"):
+        assert runs[(c, "sampled")].metrics.peak_u <= SMALL.valve_limit * (1 + 1e-12)
+
+
+#: A run of the study and the same simulate call made here: the same computation, bit for bit up to the order of
+#: floating-point reductions (none differ here).
+RERUN_RTOL = 1e-12
+
+
+def test_discrete_controllers_run_at_their_own_rate(study):
+    """The study's prewarp and direct runs are simulate() of discrete controllers (dt = 1/sim rate), whose metrics
+    differ from the continuous design's sampled run (a different difference equation)."""
+    from experiments.models.ehss import EHSSParams
+    from experiments.simulation.closed_loop import simulate
+    from experiments.studies.reproduction import scenarios
+    from experiments.studies.sampling import sim_controllers
+
+    ctrl = sim_controllers(study.designs["paper"], SMALL.sim_rate_hz, SMALL.direct_method)
+    assert ctrl["prewarp"].dt == ctrl["direct"].dt == 1.0 / SMALL.sim_rate_hz
+    s = next(x for x in scenarios() if x.key == "fig10_step_nonlinear")
+    for name in ("prewarp", "direct"):
+        run = next(r for r in study.runs if r.controller == name and r.variant == "sampled_ideal")
+        res = simulate(EHSSParams.paper_calibrated(), ctrl[name], s.reference, SMALL.t_final,
+                       disturbance=s.disturbance, n_points=SMALL.n_points)
+        assert np.allclose(res.F, run.F, rtol=RERUN_RTOL, atol=RERUN_RTOL * np.max(np.abs(run.F)))
+    tustin = next(r for r in study.runs if r.controller == "continuous" and r.variant == "sampled_ideal")
+    direct = next(r for r in study.runs if r.controller == "direct" and r.variant == "sampled_ideal")
+    assert direct.metrics.iae != tustin.metrics.iae
 
 
 def test_written_outputs_come_from_the_result(study, tmp_path):
@@ -181,3 +209,47 @@ def test_default_config_file_loads():
     cfg = load_config(Path(__file__).resolve().parents[3] / "experiments" / "configs" / "sampling.toml")
     assert cfg.n_rates == 15 and cfg.rates[0] == 100.0 and cfg.rates[-1] == pytest.approx(1e4)
     assert cfg.adc_bits == 16 and cfg.delay_samples == 1 and cfg.sim_rate_hz == 1000.0
+
+
+#: The stored plant was written by json (round-trip floats) from the same code: only BLAS-level differences of the
+#: matrix exponential (ZOH) between machines are allowed.
+DATA_RTOL = 1e-12
+
+
+def test_physical_plant_data_is_the_study_problem():
+    """tests/data/physical_1931hz.json (the badly scaled plant of tests/hinf_lmi/test_discrete_scaling.py) is the
+    sampling study's physical design at its 10th grid rate."""
+    from pathlib import Path
+
+    data = json.loads((Path(__file__).resolve().parents[2] / "data" / "physical_1931hz.json").read_text())
+    rate = float(SamplingConfig().rates[9])
+    assert rate == pytest.approx(data["rate_hz"], rel=1e-15)
+    case = design_case("physical")
+    _, _, gp = sampled_problem(case.G, case.weights, rate)
+    assert (gp.nmeas, gp.ncon, float(gp.P.dt)) == (data["nmeas"], data["ncon"], data["dt"])
+    for k in "ABCD":
+        M = np.asarray(getattr(gp.P, k), dtype=float)
+        assert np.allclose(M, np.array(data[k]), rtol=DATA_RTOL, atol=DATA_RTOL * np.max(np.abs(M)))
+
+
+#: γ above the LMI optimum at which the contradicting controller is designed (within the bound's 1e-4 claim).
+ABOVE_OPT = 1 + 2e-6
+
+
+def test_riccati_lower_bound_is_not_contradicted_at_100hz():
+    """On the physical design sampled at 100 Hz the Riccati conditions of the Tustin image are decided to fail at
+    scattered γ above the optimum; the Riccati route's lower bound (0.6788711 before they were checked against the
+    delivered controller's norm) must not exceed the norm of a verified LMI controller (0.678866)."""
+    from hinf_lmi import hinfsyn_discrete
+
+    case = design_case("physical")
+    _, _, gp = sampled_problem(case.G, case.weights, 100.0)
+    ric = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="riccati")
+    lmi = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi")
+    tight = hinfsyn_discrete(gp.P, gp.nmeas, gp.ncon, method="lmi", gamma=lmi.gamma_opt * ABOVE_OPT)
+    assert tight.status in ("ok", "gamma_gap") and tight.stable      # verified: stable, norm within its γ_b
+    assert tight.gamma <= tight.gamma_b * (1 + VERIFY_RTOL)
+    for d in (ric, lmi):
+        assert d.gamma_lower <= tight.gamma * (1 + VERIFY_RTOL)
+        assert (d.status == "ok") == (d.gamma_gap <= 1e-4)
+    assert ric.gamma_opt == pytest.approx(lmi.gamma_opt, rel=1e-4)
