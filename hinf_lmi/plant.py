@@ -36,7 +36,7 @@ from .errors import (
 )
 from .tolerances import IMAG_AXIS_RTOL
 
-__all__ = ["GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "check_plant_arguments",
+__all__ = ["HSV_RTOL", "GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "check_plant_arguments",
            "generalized_plant", "split_plant"]
 
 SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
@@ -270,9 +270,57 @@ def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
     return ct.ss(*_siso_tf_matrices(tf))
 
 
+#: Hankel singular values ``σ_i ≤ HSV_RTOL · σ_1`` mark states that are numerically non-minimal (neither
+#: controllable nor observable to working precision).
+HSV_RTOL = 1e-12
+
+
+def _lyap_factor(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Cholesky factor L (``W = L Lᵀ``) of the solution of ``A W + W Aᵀ + B Bᵀ = 0`` (A stable), computed directly
+    by Hammarling's method (SLICOT SB03OD): accurate where W is numerically singular and its Cholesky fails."""
+    from slycot import sb03od
+
+    n, m = B.shape
+    Bp = np.zeros((n, max(n, m)))
+    Bp[:, :m] = B
+    U, scale = sb03od(n, m, A.copy(), np.zeros((n, n)), Bp, "C", trans="T")[:2]
+    return np.triu(np.asarray(U)[:n, :n]) / scale
+
+
+def _minimal_balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray,
+                      D: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Square-root balanced truncation (Laub et al. 1987; Antoulas 2005, §7.3) of the numerically non-minimal states.
+
+    From Hammarling's Cholesky factors of the Gramians (:func:`_lyap_factor`), ``Loᵀ Lc = U Σ Vᵀ``; the states
+    with ``σ_i > HSV_RTOL·σ_1`` are kept, balanced.  The removed states change the transfer function by at most
+    ``2 Σ σ_removed ≤ 2 (n − k) · HSV_RTOL · ‖G‖∞`` (the balanced-truncation bound), i.e. at the level of the
+    rounding errors of any realisation computed from the coefficients.
+    """
+    Lc = _lyap_factor(A, B)
+    Lo = _lyap_factor(A.T, C.T)
+    U, s, Vt = np.linalg.svd(Lo.T @ Lc)
+    if not (s.size and s[0] > 0 and np.all(np.isfinite(s))):
+        raise np.linalg.LinAlgError("no Hankel singular values")
+    k = int(np.sum(s > HSV_RTOL * s[0]))
+    sq = np.sqrt(s[:k])
+    T = Lc @ Vt[:k].T / sq
+    Ti = (U[:, :k] / sq).T @ Lo.T
+    Ab, Bb, Cb = Ti @ A @ T, Ti @ B, C @ T
+    if not (all(np.all(np.isfinite(M)) for M in (Ab, Bb, Cb)) and np.max(np.linalg.eigvals(Ab).real) < 0):
+        raise np.linalg.LinAlgError("truncated realisation not stable")
+    return Ab, Bb, Cb, D
+
+
 def _balanced_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
-                       poles: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
-    """Balanced (or, failing that, diagonally balanced) realization of a stable system, same I/O map."""
+                       poles: np.ndarray | None = None, *, minimal: bool = False) -> tuple[np.ndarray, ...]:
+    """Balanced realization of a stable system, same I/O map; failing that, a diagonally balanced one.
+
+    With ``minimal`` (a realization computed here from transfer-function coefficients) and numerically singular
+    Gramians (Hankel singular values below ``HSV_RTOL·σ_1``: high-order plants, whose companion form is
+    exponentially ill-conditioned and whose diagonal balancing leaves ``‖B‖·‖C‖`` spread over 10+ decades), the
+    numerically non-minimal states are removed instead (:func:`_minimal_balanced`, an I/O change at rounding
+    level).  A realization given by the user keeps its order.
+    """
     try:
         if poles is None:
             poles = np.linalg.eigvals(A)
@@ -283,16 +331,22 @@ def _balanced_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
         Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
         Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
         U, s, Vt = np.linalg.svd(Lo.T @ Lc)
-        if s[-1] <= 1e-12 * s[0]:
+        if s[-1] <= HSV_RTOL * s[0]:
             raise np.linalg.LinAlgError("nearly non-minimal")
         sq = np.sqrt(s)
         T = Lc @ Vt.T / sq  # x = T x_bal
         Ti = (U / sq).T @ Lo.T
         return Ti @ A @ T, Ti @ B, C @ T, D
     except (np.linalg.LinAlgError, ValueError):
-        _, T = sla.matrix_balance(A, permute=False, separate=False)
-        Ti = np.diag(1.0 / np.diag(T))
-        return Ti @ A @ T, Ti @ B, C @ T, D
+        pass
+    if minimal and poles is not None and np.max(poles.real) < 0:
+        try:
+            return _minimal_balanced(A, B, C, D)
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError, RuntimeError):
+            pass
+    _, T = sla.matrix_balance(A, permute=False, separate=False)
+    Ti = np.diag(1.0 / np.diag(T))
+    return Ti @ A @ T, Ti @ B, C @ T, D
 
 
 def _balanced(sys: ct.StateSpace) -> ct.StateSpace:
@@ -387,7 +441,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
             if A.shape[0]:
                 poles = np.linalg.eigvals(A)
                 if np.max(poles.real) < 0:
-                    A, B, C, D = _balanced_matrices(A, B, C, D, poles)
+                    A, B, C, D = _balanced_matrices(A, B, C, D, poles, minimal=True)
             return ct.ss(A, B, C, D)
         ss = _siso_tf_to_ss(sys) if sys.ninputs == sys.noutputs == 1 else ct.ss(sys)
     else:

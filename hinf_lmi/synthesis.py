@@ -9,15 +9,17 @@ verified outside the method that produced it.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
 import control as ct
+import numpy as np
 
 from .discrete import hinfsyn_discrete, mixsyn_discrete
 from .errors import InputError
 from .pipeline import METHODS, check_arguments, continuous_hinfsyn, design_gamma, region_design
-from .plant import GeneralizedPlant, generalized_plant
+from .plant import HSV_RTOL, GeneralizedPlant, generalized_plant
 from .regions import PoleRegion
 from .verify import HinfDesign
 
@@ -148,6 +150,22 @@ def mixsyn(G: Any, W1: Any, W2: Any = None, W3: Any = None, *, method: str = "lm
     t_aug = time.perf_counter() - t0
     if region is not None:
         return region_design(gp, region, backoff, t_aug)
-    return continuous_hinfsyn(gp.P, gp.nmeas, gp.ncon, method=method, backoff=backoff, solver=solver,
-                              solver_opts=solver_opts, gamma=gamma, check=True, omega_max=gp.omega_max,
-                              extra_setup=t_aug)
+    d = continuous_hinfsyn(gp.P, gp.nmeas, gp.ncon, method=method, backoff=backoff, solver=solver,
+                           solver_opts=solver_opts, gamma=gamma, check=True, omega_max=gp.omega_max,
+                           extra_setup=t_aug)
+    order = _tf_order(G)
+    if order is not None and order > gp.state_blocks.get("G", order):
+        # the plant's realization dropped numerically non-minimal states (hinf_lmi.plant.HSV_RTOL): say so
+        note = (f"G (order {order}) realised with {gp.state_blocks['G']} balanced states: the other "
+                f"{order - gp.state_blocks['G']} have Hankel singular values ≤ {HSV_RTOL:g}·σ₁ (numerically "
+                "non-minimal; the transfer function changes by ≤ 2·Σσ_removed)")
+        d = dataclasses.replace(d, diagnostics={**d.diagnostics, "plant_realization": note})
+    return d
+
+
+def _tf_order(G: Any) -> int | None:
+    """The order of a SISO transfer function's denominator (None for other models)."""
+    if not (isinstance(G, ct.TransferFunction) and G.ninputs == G.noutputs == 1):
+        return None
+    den = np.trim_zeros(np.atleast_1d(np.asarray(G.den[0][0], dtype=float)), "f")
+    return max(int(den.size) - 1, 0)

@@ -265,6 +265,40 @@ def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: flo
     return hi, R_best, steps
 
 
+#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of the γ of a
+#: solve reported Solved (a tenth of the acceptance gap ``GAMMA_GAP_MAX``).
+POLISH_ACCEPT = 1e-5
+#: Relative steps above the solver's γ at which :func:`_riccati_upper` looks for a certified upper bound.
+UPPER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
+
+
+def _riccati_upper(N: Normalized, T: np.ndarray, nza: int, g_solver: float) -> tuple[tuple, list]:
+    """A certified upper bound on γ_opt near the solver's γ when no solver R certified one.
+
+    At ``γ = g_solver·(1 + δ)`` for δ in :data:`UPPER_STEPS` the stabilising solution X of the R-inequality's
+    Riccati equation (:func:`central_fi_gain`, in the coordinates T) gives ``R = X⁻¹``, certified in the
+    R-inequality by eigenvalues (:func:`certify_gamma_r`); the first certified γ is returned as
+    ``((γ, T, R), tried)`` (``γ = inf`` when none certifies).
+    """
+    Ti = np.linalg.inv(T)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    data = gamma_data(N, T)
+    tried = []
+    for delta in UPPER_STEPS:
+        gt = g_solver * (1 + delta)
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
+        gc, Rc = np.inf, None
+        if cen is not None:
+            try:
+                gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
+            except np.linalg.LinAlgError:
+                gc, Rc = np.inf, None
+        tried.append({"gamma": gt, "riccati_solution": cen is not None, "certified": gc})
+        if np.isfinite(gc):
+            return (gc, T, Rc), tried
+    return (np.inf, None, None), tried
+
+
 @dataclass(frozen=True)
 class FullInformationState:
     """What :func:`gamma_step` hands to :func:`controller_step`: the normalised plant and the best γ solve."""
@@ -307,6 +341,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
     # coordinates of the generalized plant.
     g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
+    g_trusted = np.inf  # smallest γ of a solve reported Solved
+    T_solver = T        # coordinates of the solve that returned g_solver
     converged = polish_now = False
     for T0 in (T, np.eye(n)):
         T = T0
@@ -330,7 +366,10 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             if not sol:
                 break
             gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
-            g_solver = min(g_solver, sol["g"])
+            if sol["g"] < g_solver:
+                g_solver, T_solver = sol["g"], T
+            if solves[-1]["status"] == "Solved" and "form" not in solves[-1]:
+                g_trusted = min(g_trusted, sol["g"])
             if gc < best[0]:
                 best = (gc, T, Rc)
             last = solves[-1]
@@ -339,20 +378,45 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
             # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
-            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates (then, if
-            # nothing was certified, in the block-balanced ones), and the best certified γ is polished.
-            if (self_certified and "form" not in last and last["tol"] == tol
-                    and abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(gc))):
+            # polished instead (_polish_gamma).  A solve reported Solved at a lower γ than the one certified
+            # here also sends it to polishing.  A Solved solve whose R certifies nothing (R near-singular) is
+            # first certified from the R-inequality's Riccati equation and polished (milliseconds, where more
+            # conic solves cost a second at n = 50 and often fail): accepted when within POLISH_ACCEPT of the
+            # solver's γ.  Anything else is re-solved in recentred coordinates (then, if nothing was certified,
+            # in the block-balanced ones), and the best certified γ is polished.
+            agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
+            if (self_certified and "form" not in last and last["tol"] == tol and agree
+                    and gc <= g_trusted * (1 + RECENTER_GAP)):
                 converged = True
                 break
             if self_certified and "form" in last:
                 polish_now = True
                 break
+            if not self_certified and last["status"] == "Solved" and "form" not in last and agree:
+                quick, bracket = _riccati_upper(N, T, nza, sol["g"])
+                if np.isfinite(quick[0]):
+                    g_new, R_new, steps = _polish_gamma(N, T, nza, quick[0], sol["g"] * (1 - 1e-4))
+                    if R_new is not None:
+                        quick = (g_new, T, R_new)
+                    diag["gamma_riccati_bracket"] = bracket
+                    diag["gamma_polish"] = {"gamma_before": bracket[-1]["certified"], "gamma_after": quick[0],
+                                            "steps": steps}
+                    if quick[0] < best[0]:
+                        best = quick
+                    if best[0] <= g_trusted * (1 + POLISH_ACCEPT):
+                        converged = True
+                        break
             w, U = np.linalg.eigh(sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
         if converged or polish_now or np.isfinite(best[0]):
             break   # the block-balanced coordinates only when these certified nothing; otherwise polish
+    if not converged and not np.isfinite(best[0]) and np.isfinite(g_solver):
+        # documented remedy when a solve returned a γ but no R certified one (near-singular R whose floored
+        # eigenvalues leave a direction the γ-terms do not reach): an upper bracket from the R-inequality's
+        # Riccati equation above the solver's γ, certified like a solver R, then polished
+        best, bracket = _riccati_upper(N, T_solver, nza, g_solver)
+        diag["gamma_riccati_bracket"] = bracket
     if not converged and np.isfinite(best[0]):
         # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
         g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
