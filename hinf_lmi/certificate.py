@@ -27,6 +27,15 @@ it need not be accurate, only *proved* to satisfy both inequalities for the exac
 Lyapunov matrix was too ill-conditioned (eigenvalues very close to the axis relative to the non-normality of A).
 When the first candidate fails with negative computed eigenvalues, it is refined once (one step of iterative
 refinement of the Lyapunov equation on the computed residual) and certified again.
+
+When both fail — typically a closed loop with modes spread over many decades and coupled non-normally (a weight
+pole at −0.01 beside controller poles at −1e4): the solution of ``AᵀX + XA = −I`` then has a condition number
+beyond 1e14 — a better-conditioned candidate is built by block diagonalisation (Bavely & Stewart, "An algorithm
+for computing reducing subspaces by block diagonalization", *SIAM J. Numer. Anal.* 16 (1979) 359–367): the
+eigenvalues are split at the widest gap of ``log|λ|`` (at least :data:`BLOCK_SPLIT_RATIOS`), an ordered real
+Schur form and a Sylvester equation give ``T⁻¹ A T = blkdiag(A₁, A₂)``, each block gets its own Lyapunov matrix
+(recursively), scaled by ``1/sqrt(λ_max λ_min)``, and ``X = T⁻ᵀ blkdiag(c₁X₁, c₂X₂) T⁻¹``.  Only the candidate
+changes: it is certified by the same rigorous test, so an unstable matrix is never certified.
 """
 
 from __future__ import annotations
@@ -77,7 +86,8 @@ class StabilityCertificate:
     bound : float
         The rigorous bound ``η`` on the floating-point error of ``AᵀX̂ + X̂A`` (scaled coordinates).
     method : str
-        ``"lyapunov"``, ``"lyapunov-refined"`` or ``"none"`` (the computed eigenvalues already fail).
+        ``"lyapunov"``, ``"lyapunov-refined"``, ``"lyapunov-blockdiag"`` or ``"none"`` (the computed eigenvalues
+        already fail).
     residual : float
         ``‖ÂᵀX̂ + X̂Â + I‖_F`` of the certificate candidate (scaled coordinates).
     x_min_eig : float
@@ -216,6 +226,50 @@ def _try(ab: np.ndarray, X: np.ndarray, m: float) -> tuple[bool, float, float, f
     return ok, eta, resid, (xlb / xmax if xmax > 0 else xlb), lyap_ub
 
 
+#: Smallest ratio of consecutive eigenvalue moduli at which the block-diagonal candidate splits the spectrum, tried
+#: in turn (a wide gap first: its Sylvester equation is well conditioned).
+BLOCK_SPLIT_RATIOS = (100.0, 10.0)
+#: Largest ‖Y‖_F of a block-diagonalising Sylvester solution (cond(T) ≈ ‖Y‖²) for which the split is used.
+BLOCK_MAX_COUPLING = 1e8
+#: Depth limit of the recursive splitting.
+BLOCK_MAX_DEPTH = 8
+
+
+def _block_candidate(a: np.ndarray, ratio: float, depth: int = 0) -> np.ndarray:
+    """Lyapunov matrix candidate for the Hurwitz matrix ``a`` by recursive block diagonalisation (module docstring).
+
+    Returns the solution of ``aᵀX + Xa = −I`` when no gap of at least ``ratio`` separates the eigenvalue moduli
+    (or the split is ill-conditioned); otherwise ``T⁻ᵀ blkdiag(c₁X₁, c₂X₂) T⁻¹`` from the two blocks.
+    """
+    n = a.shape[0]
+    if n >= 2 and depth < BLOCK_MAX_DEPTH:
+        mods = np.sort(np.abs(np.linalg.eigvals(a)))
+        lg = np.log(np.maximum(mods, TINY))
+        gaps = np.diff(lg)
+        i = int(np.argmax(gaps))
+        if gaps[i] >= np.log(ratio):
+            thr = float(np.sqrt(mods[i] * mods[i + 1]))
+            S, Z, k = scipy.linalg.schur(a, output="real", sort=lambda re, im: np.hypot(re, im) < thr)
+            if 0 < k < n:
+                Y = scipy.linalg.solve_sylvester(S[:k, :k], -S[k:, k:], -S[:k, k:])
+                if np.all(np.isfinite(Y)) and np.linalg.norm(Y) < BLOCK_MAX_COUPLING:
+                    parts = []
+                    for blk in (S[:k, :k], S[k:, k:]):
+                        Xb = _block_candidate(blk, ratio, depth + 1)
+                        wb = np.linalg.eigvalsh(Xb)
+                        if not (wb[0] > 0 and np.all(np.isfinite(wb))):
+                            break
+                        parts.append(Xb / np.sqrt(wb[0] * wb[-1]))
+                    else:
+                        Ti = np.block([[np.eye(k), -Y], [np.zeros((n - k, k)), np.eye(n - k)]]) @ Z.T
+                        X = Ti.T @ scipy.linalg.block_diag(*parts) @ Ti
+                        return 0.5 * (X + X.T)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        X = scipy.linalg.solve_continuous_lyapunov(a.T, -np.eye(n))
+    return 0.5 * (X + X.T)
+
+
 def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
     """Prove that every eigenvalue of ``A`` has real part ``< −margin``, rigorously in floating point.
 
@@ -288,6 +342,18 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
         return result(ok, eta, res, xl, lu, "lyapunov")
     X2 = 0.5 * ((X + dX) + (X + dX).T)
     ok2, eta2, res2, xl2, lu2 = _try(ab, X2, m)
-    if ok2 or lu2 < lu:
+    if ok2:
+        return result(ok2, eta2, res2, xl2, lu2, "lyapunov-refined")
+    for ratio in BLOCK_SPLIT_RATIOS:
+        try:
+            Xb = _block_candidate(am, ratio)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        if not np.all(np.isfinite(Xb)):
+            continue
+        okb, etab, resb, xlb, lub = _try(ab, Xb, m)
+        if okb:
+            return result(okb, etab, resb, xlb, lub, "lyapunov-blockdiag")
+    if lu2 < lu:
         return result(ok2, eta2, res2, xl2, lu2, "lyapunov-refined")
     return result(ok, eta, res, xl, lu, "lyapunov")

@@ -37,3 +37,28 @@ def paper_problem():
 
     w = paper_weights()
     return paper_plant(), w["W1"], w["W2"], w["W3"]
+
+
+def scaling_plant(n: int, seed: int) -> ct.TransferFunction:
+    """The random plants of ``tests/benchmarks/bench_scaling.py``: stable, order n, poles of modulus 10^[-1, 1.5]
+    (real and lightly to well damped complex pairs), unit DC gain."""
+    import numpy as np
+
+    rng = np.random.default_rng(1000 * n + seed)
+    poles: list[complex] = []
+    while len(poles) < n:
+        mag = 10 ** rng.uniform(-1, 1.5)
+        if rng.random() < 0.4 and len(poles) <= n - 2:
+            z = rng.uniform(0.1, 0.9)
+            poles += [complex(-z * mag, mag * np.sqrt(1 - z * z)), complex(-z * mag, -mag * np.sqrt(1 - z * z))]
+        else:
+            poles.append(complex(-mag))
+    den = np.real(np.poly(poles))
+    return ct.tf([den[-1]], den)
+
+
+@pytest.fixture(scope="session")
+def scaling_problem():
+    """``(plant(n, seed), W1, W2, W3)`` of the scaling benchmark: W1 = (0.5s + 10)/(s + 0.01), W2 = 0.01,
+    W3 = (s + 10)/(0.01s + 100)."""
+    return scaling_plant, ct.tf([0.5, 10], [1, 0.01]), 0.01, ct.tf([1, 10], [0.01, 100])

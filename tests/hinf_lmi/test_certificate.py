@@ -233,3 +233,32 @@ def test_input_errors():
         certify_hurwitz("abc")
     assert certify_hurwitz(np.zeros((0, 0))).certified
     assert certify_hurwitz(ct.ss(ct.tf([1], [1, 2, 3]))).certified
+
+
+def _bordered(L: np.ndarray, lam: float, rng: np.random.Generator) -> np.ndarray:
+    """``[[L, c], [0, λ]]`` (dyadic random c): its eigenvalues are exactly those of L and λ (block triangular)."""
+    n = L.shape[0]
+    c = np.round(rng.standard_normal((n, 1)) * 2.0 ** 10) * 2.0 ** -10 * float(np.max(np.abs(L)))
+    return np.block([[L, c], [np.zeros((1, n)), np.array([[lam]])]])
+
+
+@pytest.mark.parametrize("n, seed", [(32, 0), (48, 0)])
+def test_stiff_mixsyn_loop_certified_by_block_diagonalisation(scaling_problem, n, seed):
+    """Riccati closed loops of the scaling benchmark: a weight pole at −0.01 beside controller poles at −1e4
+    (spectral radius 1e4); the Lyapunov matrix of ``AᵀX + XA = −I`` is too ill-conditioned for a proof (x_min
+    below zero at 1e-14), the block-diagonal candidate is certified.  Bordered by an exact eigenvalue just right
+    of the axis the loop is never certified; just left of it (−1e-6·ρ), it is."""
+    plant, W1, W2, W3 = scaling_problem
+    d = hinf_lmi.mixsyn(plant(n, seed), W1, W2, W3, method="riccati")
+    L = np.asarray(d.closed_loop.A)
+    c = certify_hurwitz(L)
+    assert c.certified and c.method == "lyapunov-blockdiag", c
+    assert d.status == "ok" and d.diagnostics["stability_certificate"] == "lyapunov"
+    rng = np.random.default_rng(n)
+    rho = float(np.abs(np.linalg.eigvals(L)).max())
+    for lam in (2.0 ** np.round(np.log2(1e-9 * rho)), 2.0 ** np.round(np.log2(1e-12 * rho)), 0.0):
+        A = _bordered(L, lam, rng)
+        assert not certify_hurwitz(A).certified
+        assert not certify_hurwitz(_exact_similarity(A, rng)).certified
+    A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
+    assert certify_hurwitz(A).certified

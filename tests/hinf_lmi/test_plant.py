@@ -114,3 +114,37 @@ def test_integrator_shift_independent_of_realisation():
             got = complex(np.squeeze(ct.evalfr(gp.W1, s)))
             want = complex(np.squeeze(ct.evalfr(expected, s)))
             assert abs(got - want) <= SHIFT_ATOL * abs(want)
+
+
+#: The balanced minimal realization of a high-order transfer function matches the polynomial ratio to this
+#: (relative to its peak gain): the removed states change it by ≤ 2·Σσ_removed ≤ 2·n·1e-12 (HSV_RTOL), and
+#: evaluating a degree-32 polynomial ratio at jω costs ~1e-13 itself.
+MINIMAL_FREQRESP_RTOL = 1e-10
+#: In a balanced SISO realization |B_i| = |C_i| (equal Gramians); to this relative accuracy (the Gramian factors
+#: are accurate to ~1e-12 relative to σ₁, the smallest kept σ is ~1e-12·σ₁).  The diagonally balanced companion
+#: form of the same plant has max|C|/max|B| > 1e12.
+BALANCED_RTOL = 1e-3
+
+
+def test_high_order_tf_realised_minimal_and_balanced(scaling_problem):
+    plant, W1, W2, W3 = scaling_problem
+    G = plant(32, 0)
+    gp = generalized_plant(G, W1, W2, W3)
+    k = gp.state_blocks["G"]
+    assert 0 < k < 32                               # numerically non-minimal states removed
+    Gs = gp.G
+    assert np.max(np.linalg.eigvals(Gs.A).real) < 0
+    b, c = np.abs(np.ravel(Gs.B)), np.abs(np.ravel(Gs.C))
+    np.testing.assert_allclose(b, c, rtol=BALANCED_RTOL, atol=BALANCED_RTOL * b.max())
+    w = np.logspace(-2, 3, 40)
+    num, den = np.asarray(G.num[0][0]), np.asarray(G.den[0][0])
+    h0 = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+    h = np.array([complex(Gs(1j * x)) for x in w])
+    assert np.max(np.abs(h - h0)) <= MINIMAL_FREQRESP_RTOL * np.max(np.abs(h0))
+
+
+def test_statespace_plant_and_low_order_tf_keep_their_order(scaling_problem):
+    plant, W1, _, _ = scaling_problem
+    # a user's realization keeps its order even where its Gramians are numerically singular
+    assert generalized_plant(ct.tf2ss(plant(32, 0)), W1).state_blocks["G"] == 32
+    assert generalized_plant(plant(6, 1), W1).state_blocks["G"] == 6

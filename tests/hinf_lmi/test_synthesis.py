@@ -460,3 +460,27 @@ def test_controller_forms_both_verify_and_central_keeps_poles_slow(reference_pro
     assert v.ok and v.gamma <= 1.01 * step.gamma_opt * (1 + 1e-6)
     with pytest.raises(InputError, match="controller = 'fast'"):
         lmi.controller(problem, step, 1.01 * step.gamma_opt, variant="fast")
+
+
+#: On the scaling benchmark's plants both routes' γ_opt are certified to 1e-6 or better; their agreement is held to
+#: the acceptance bound of the issue (1e-4) divided by 100.
+SCALING_AGREEMENT_RTOL = 1e-6
+
+
+@pytest.mark.parametrize("n, seed", [(12, 0), (16, 0), (24, 1), (48, 0)])
+def test_high_order_mixsyn_both_routes_ok(scaling_problem, n, seed):
+    """Random SISO mixed-sensitivity plants of order 12–48 (the scaling benchmark's): both routes "ok" with γ_opt
+    proved within 1e-4 of the optimum, and the same γ_opt (from a diagonally balanced companion realization of G
+    the LMI route ended in SolverError at n = 16 and 48 and the Riccati loops were not certified from n = 12 on;
+    n = 12 also needs the Riccati polishing of a Solved γ that its R does not certify)."""
+    plant, W1, W2, W3 = scaling_problem
+    G = plant(n, seed)
+    d_lmi = mixsyn(G, W1, W2, W3, method="lmi")
+    d_ric = mixsyn(G, W1, W2, W3, method="riccati")
+    for d in (d_lmi, d_ric):
+        assert d.status == "ok", (d.method, d.status, d.diagnostics.get("verification"))
+        assert d.gamma_gap <= GAMMA_REL_TOL
+        assert d.gamma <= d.gamma_b * (1 + VERIFY_RTOL)
+    assert abs(d_lmi.gamma_opt - d_ric.gamma_opt) <= SCALING_AGREEMENT_RTOL * d_ric.gamma_opt
+    if n >= 16:
+        assert "plant_realization" in d_lmi.diagnostics

@@ -428,9 +428,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     diag["gamma_solves"] = solves
     diag["solver_iterations"] = sum(s["iterations"] for s in solves)
     if not np.isfinite(gamma_opt):
-        status = solves[-1]["status"] if solves else "no solve"
-        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {status}) even after "
-                          "loosening the tolerance and recentring; try method='riccati'")
+        tried = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
+        bracket = diag.get("gamma_riccati_bracket")
+        extra = (f"; the Riccati equation of the R-inequality certified no γ up to {bracket[-1]['gamma']:.6g}"
+                 if bracket else "")
+        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI: no γ was certified after "
+                          f"{len(solves)} solves in the LQR, recentred and block-balanced coordinates ({tried})"
+                          f"{extra}; try method='riccati'")
     # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
     duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
     diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
