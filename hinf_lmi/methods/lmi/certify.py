@@ -16,8 +16,8 @@ import numpy as np
 from ..._linalg import block, sym
 from .scaling import Normalized
 
-__all__ = ["CERTIFY_FLOORS", "RECENTER_GAP", "certify_gamma", "certify_gamma_r", "gamma_data", "newton_root",
-           "r_lmi"]
+__all__ = ["CERTIFY_FLOORS", "RECENTER_GAP", "certify_gamma", "certify_gamma_r", "certify_gamma_x", "gamma_data",
+           "newton_root", "r_lmi"]
 
 #: A solve is self-certified when the certified γ exceeds the solver's γ by at most this (relative); one that is not
 #: is recentred and re-solved, keeping the best certified γ.  (The aim for γ_opt is 1e-6, the acceptance bound
@@ -63,6 +63,29 @@ def certify_gamma_r(data: dict, R: np.ndarray, g_hint: float) -> tuple[float, np
         if best[0] <= g_hint * (1 + RECENTER_GAP):
             break
     return best
+
+
+def certify_gamma_x(data: dict, X: np.ndarray, g_hint: float) -> float:
+    """Smallest γ at which ``R = X⁻¹`` satisfies the R-inequality, decided without inverting X.
+
+    For ``X ≻ 0`` the congruence ``blkdiag(X, I, I)`` maps the R-inequality at ``R = X⁻¹`` to
+    ``[X Ar + Arᵀ X − γ X Q X,  C1aᵀ,  X B1r;  C1a,  −γ I,  D11a;  B1rᵀ X,  D11aᵀ,  −γ I] ≺ 0`` (the Riccati
+    inequality in matrix form), again ``L0 − γ J`` with ``J = blkdiag(X Q X, I, I) ⪰ 0``; its root is found by
+    :func:`newton_root`.  Near γ_opt X is finite while R = X⁻¹ is numerically singular, so this decides γ where
+    the R-form cannot.  Returns ``inf`` when X is not positive definite or certifies nothing.
+    """
+    X = sym(X)
+    if not np.linalg.eigvalsh(X)[0] > 0:
+        return np.inf
+    Ar, Q, C1a, B1r, D11a = data["Ar"], data["Q"], data["C1a"], data["B1r"], data["D11a"]
+    n, nw = B1r.shape
+    nza = C1a.shape[0]
+    Z = np.zeros
+    L0 = sym(block([[X @ Ar + Ar.T @ X, C1a.T, X @ B1r], [C1a, Z((nza, nza)), D11a],
+                    [B1r.T @ X, D11a.T, Z((nw, nw))]]))
+    J = np.eye(n + nza + nw)
+    J[:n, :n] = sym(X @ Q @ X)
+    return newton_root(L0, J, g_hint)
 
 
 def _certify_pd(data: dict, R: np.ndarray, g_hint: float) -> float:

@@ -18,11 +18,12 @@ from functools import lru_cache
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 
 from ..._linalg import block, sym
 from ...errors import InputError, SolverError
 from ...plant import PlantBlocks
-from .certify import RECENTER_GAP, certify_gamma_r, gamma_data, r_lmi
+from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi
 from .compiled import SOLVER_TOL, CompiledProblem
 from .scaling import Normalized, lqr_coordinates, normalize_blocks
 
@@ -133,7 +134,7 @@ CENTRAL_EPS = 1e-9
 
 
 def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray, nza: int,
-                    gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
+                    gb: float, *, schur: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
     """The central full-information gain ``u = F x + L w`` at ``γ_b``, from the R-inequality itself.
 
     In the normalised coordinates (``D12 = [0; I]``, z = [z_a; z_b]) the choice ``W = −C1b R − γ B2ᵀ``,
@@ -146,6 +147,10 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
     ``Ĝ/c + ε I`` (from the stable invariant subspace of its Hamiltonian) satisfies the inequality strictly, and
     ``F = W R⁻¹ = −C1b − γ B2ᵀ X`` needs no inverse.  This is the full-information part of the central H∞
     controller (Doyle–Glover–Khargonekar–Francis), here derived from and certified by the LMI.
+
+    The stable invariant subspace comes from the Hamiltonian's eigenvectors (fast), or with ``schur`` from its
+    ordered real Schur form (orthonormal basis, Laub 1979: accurate where the eigenvectors are nearly dependent,
+    as when γ is within 1e-5 of γ_opt; the γ polishing uses it).
 
     Returns ``(F, L, X, margin)`` (``margin``: smallest eigenvalue of minus the Riccati inequality's left side,
     positive when it holds strictly), or None when γ_b is too small for a stabilising solution or the computation is
@@ -176,12 +181,19 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
         scale = max(1.0, float(np.max(np.abs(Gc))), float(np.max(np.abs(Wc))))
         reg = CENTRAL_EPS * scale * np.eye(n)
         H = block([[Ah, Wc], [-(Gc + reg), -Ah.T]])
-        w, V = np.linalg.eig(H)
-        order = np.argsort(w.real)
-        stable = order[:n]
-        if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
-            return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
-        V1, V2 = V[:n, stable], V[n:, stable]
+        if schur:
+            Ts, Zs, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+            w = scipy.linalg.eigvals(Ts)
+            if sdim != n or not np.all(np.abs(w.real) > 0):
+                return None                      # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+            V1, V2 = Zs[:n, :n], Zs[n:, :n]
+        else:
+            w, V = np.linalg.eig(H)
+            order = np.argsort(w.real)
+            stable = order[:n]
+            if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
+                return None                      # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+            V1, V2 = V[:n, stable], V[n:, stable]
         Y = sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
         if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
             return None
@@ -240,7 +252,8 @@ def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: flo
     solution raises the lower end; one that exists lowers the search's upper end (γ_opt is below it), and the
     certified bound whenever its R certifies a lower γ.  Stops when the bracket is narrower than
     :data:`POLISH_RTOL` or after :data:`POLISH_MAX_MISSES` trials in a row that certify nothing new.
-    Returns ``(γ, R, steps)``: the best certified γ and its R (``None`` if nothing improved).
+    Returns ``(γ, R, steps, γ_no)``: the best certified γ and its R (``None`` if nothing improved), and the largest
+    trial γ without a stabilising solution (the bracket's lower end; ``g_lo`` if none).
     """
     Ti = np.linalg.inv(T)
     Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
@@ -249,24 +262,35 @@ def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: flo
     while up - lo > POLISH_RTOL * up and misses < POLISH_MAX_MISSES:
         gt = 0.5 * (lo + up)
         steps += 1
-        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt, schur=True)
         if cen is None:
             lo = gt
             continue
         up = gt
-        try:
-            gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
-        except np.linalg.LinAlgError:
-            gc, Rc = np.inf, None
+        gc, Rc = _certify_riccati(data, cen[2], gt)
         if gc < hi:
             hi, R_best, misses = gc, Rc, 0
         else:
             misses += 1
-    return hi, R_best, steps
+    return hi, R_best, steps, lo
 
 
-#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of the γ of a
-#: solve reported Solved (a tenth of the acceptance gap ``GAMMA_GAP_MAX``).
+def _certify_riccati(data: dict, X: np.ndarray, g: float) -> tuple[float, np.ndarray | None]:
+    """Certified γ of ``R = X⁻¹`` (X a stabilising Riccati solution at γ = g): the better of the R-form
+    (:func:`certify_gamma_r` of the computed inverse) and the X-form (:func:`certify_gamma_x`, no inverse)."""
+    try:
+        R = np.linalg.inv(X)
+        gr, Rr = certify_gamma_r(data, R, g)
+    except np.linalg.LinAlgError:
+        return np.inf, None
+    if gr <= g * (1 + RECENTER_GAP):
+        return gr, Rr
+    gx = certify_gamma_x(data, X, g)
+    return (gx, sym(R)) if gx < gr else (gr, Rr)
+
+
+#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of a γ without
+#: a stabilising Riccati solution and of any solve reported Solved (a tenth of the acceptance gap ``GAMMA_GAP_MAX``).
 POLISH_ACCEPT = 1e-5
 #: Relative steps above the solver's γ at which :func:`_riccati_upper` looks for a certified upper bound.
 UPPER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
@@ -286,13 +310,8 @@ def _riccati_upper(N: Normalized, T: np.ndarray, nza: int, g_solver: float) -> t
     tried = []
     for delta in UPPER_STEPS:
         gt = g_solver * (1 + delta)
-        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
-        gc, Rc = np.inf, None
-        if cen is not None:
-            try:
-                gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
-            except np.linalg.LinAlgError:
-                gc, Rc = np.inf, None
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt, schur=True)
+        gc, Rc = _certify_riccati(data, cen[2], gt) if cen is not None else (np.inf, None)
         tried.append({"gamma": gt, "riccati_solution": cen is not None, "certified": gc})
         if np.isfinite(gc):
             return (gc, T, Rc), tried
@@ -313,9 +332,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     """Certified γ_opt of the full-information problem (the R-inequality alone).
 
     A solve is trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is
-    certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing;
-    otherwise the problem is re-solved in coordinates recentred on the solution, then in block-balanced
-    coordinates, and the best certified γ is polished (:func:`_polish_gamma`).
+    certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing,
+    and no Solved solve reached a lower γ.  A Solved solve whose R certifies nothing (R near-singular at the
+    optimum) is certified from the R-inequality's Riccati equation just above its γ (:func:`_riccati_upper`) and
+    polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the γ where the Riccati equation
+    stops having a stabilising solution (and of any Solved γ); otherwise
+    the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and
+    the best certified γ is polished.
 
     Returns
     -------
@@ -381,8 +404,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # polished instead (_polish_gamma).  A solve reported Solved at a lower γ than the one certified
             # here also sends it to polishing.  A Solved solve whose R certifies nothing (R near-singular) is
             # first certified from the R-inequality's Riccati equation and polished (milliseconds, where more
-            # conic solves cost a second at n = 50 and often fail): accepted when within POLISH_ACCEPT of the
-            # solver's γ.  Anything else is re-solved in recentred coordinates (then, if nothing was certified,
+            # conic solves cost a second at n = 50 and often fail): accepted when within POLISH_ACCEPT of a γ
+            # at which the Riccati equation has no stabilising solution (and of any Solved γ).  Anything else is re-solved in recentred coordinates (then, if nothing was certified,
             # in the block-balanced ones), and the best certified γ is polished.
             agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
             if (self_certified and "form" not in last and last["tol"] == tol and agree
@@ -392,18 +415,22 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             if self_certified and "form" in last:
                 polish_now = True
                 break
-            if not self_certified and last["status"] == "Solved" and "form" not in last and agree:
-                quick, bracket = _riccati_upper(N, T, nza, sol["g"])
+            if not self_certified and "form" not in last and agree:
+                # in the coordinates recentred on the solver's R (where R ≈ I) the Riccati solution is best
+                # conditioned
+                wq, Uq = np.linalg.eigh(sym(sol["R"]))
+                Tq = T @ (Uq * np.sqrt(np.maximum(wq, 1e-6 * wq[-1])))
+                quick, bracket = _riccati_upper(N, Tq, nza, sol["g"])
                 if np.isfinite(quick[0]):
-                    g_new, R_new, steps = _polish_gamma(N, T, nza, quick[0], sol["g"] * (1 - 1e-4))
+                    g_new, R_new, steps, g_no = _polish_gamma(N, Tq, nza, quick[0], sol["g"] * (1 - 1e-4))
                     if R_new is not None:
-                        quick = (g_new, T, R_new)
+                        quick = (g_new, Tq, R_new)
                     diag["gamma_riccati_bracket"] = bracket
                     diag["gamma_polish"] = {"gamma_before": bracket[-1]["certified"], "gamma_after": quick[0],
-                                            "steps": steps}
+                                            "steps": steps, "gamma_no_riccati_solution": g_no}
                     if quick[0] < best[0]:
                         best = quick
-                    if best[0] <= g_trusted * (1 + POLISH_ACCEPT):
+                    if best[0] <= min(g_trusted, g_no) * (1 + POLISH_ACCEPT) and g_no > sol["g"] * (1 - 1e-4):
                         converged = True
                         break
             w, U = np.linalg.eigh(sym(sol["R"]))
@@ -419,7 +446,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
         diag["gamma_riccati_bracket"] = bracket
     if not converged and np.isfinite(best[0]):
         # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
-        g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
+        g_new, R_new, steps, _g_no = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
         diag["gamma_polish"] = {"gamma_before": best[0], "gamma_after": g_new, "steps": steps}
         if R_new is not None:
             best = (g_new, best[1], R_new)
