@@ -32,12 +32,12 @@ Numerical conditioning (the job, per the seed's badly scaled plant): frequency s
 normalised to ``[0; I]`` by an orthogonal rotation of z and a scaling of u, and state coordinates in which the
 H2 (LQR) cost-to-go matrix is the identity, so that R is O(1).  The γ returned is *certified*: the smallest γ
 for which the returned R satisfies the R-inequality, checked by eigenvalues outside the solver.  A solve is
-trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is certified; a Solved
-solve whose near-singular R certifies nothing is certified from the R-inequality's Riccati equation instead
+trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is certified; a solve
+whose near-singular R certifies nothing is certified from the R-inequality's Riccati equation instead
 (milliseconds); otherwise the problem is re-solved in coordinates recentred on the solution, then in
 block-balanced coordinates, and the best certified γ is kept and polished (bisection with R from the
-R-inequality's Riccati equation, each trial certified like a solver R).  When the κ-bounded controller LMI fails, the central controller
-is delivered (subject to the same verification).
+R-inequality's Riccati equation, each trial certified like a solver R).  When the κ-bounded controller LMI
+fails, the central controller is delivered (subject to the same verification).
 
 Both conic problems are built once per problem structure with cvxpy DPP parameters and cached; re-designs with
 new numbers apply the parameters to the compiled cone program and call Clarabel directly.  The common

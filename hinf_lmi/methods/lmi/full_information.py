@@ -333,7 +333,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
 
     A solve is trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is
     certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing,
-    and no Solved solve reached a lower γ.  A Solved solve whose R certifies nothing (R near-singular at the
+    and no Solved solve reached a lower γ.  A solve whose R certifies nothing (R near-singular at the
     optimum) is certified from the R-inequality's Riccati equation just above its γ (:func:`_riccati_upper`) and
     polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the γ where the Riccati equation
     stops having a stabilising solution (and of any Solved γ); otherwise
@@ -402,11 +402,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
             # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
             # polished instead (_polish_gamma).  A solve reported Solved at a lower γ than the one certified
-            # here also sends it to polishing.  A Solved solve whose R certifies nothing (R near-singular) is
-            # first certified from the R-inequality's Riccati equation and polished (milliseconds, where more
-            # conic solves cost a second at n = 50 and often fail): accepted when within POLISH_ACCEPT of a γ
-            # at which the Riccati equation has no stabilising solution (and of any Solved γ).  Anything else is re-solved in recentred coordinates (then, if nothing was certified,
-            # in the block-balanced ones), and the best certified γ is polished.
+            # here also sends it to polishing.  A solve (Solved or AlmostSolved, objectives agreeing) whose R
+            # certifies nothing (R near-singular) is first certified from the R-inequality's Riccati equation
+            # and polished, in coordinates recentred on its R (milliseconds, where more conic solves cost a
+            # second at n = 50 and often fail): accepted when within POLISH_ACCEPT of a γ at which the Riccati
+            # equation has no stabilising solution (and of any Solved γ).  Anything else is re-solved in
+            # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
+            # certified γ is polished.
             agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
             if (self_certified and "form" not in last and last["tol"] == tol and agree
                     and gc <= g_trusted * (1 + RECENTER_GAP)):

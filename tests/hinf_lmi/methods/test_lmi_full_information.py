@@ -1,0 +1,56 @@
+"""The full-information LMI route's γ certification in the Riccati (X) form and its failure message."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from hinf_lmi import generalized_plant, mixsyn, split_plant
+from hinf_lmi.errors import SolverError
+from hinf_lmi.methods.lmi import compiled
+from hinf_lmi.methods.lmi.certify import certify_gamma_r, certify_gamma_x, gamma_data
+from hinf_lmi.methods.lmi.full_information import central_fi_gain
+from hinf_lmi.methods.lmi.scaling import lqr_coordinates, normalize_blocks
+
+#: Away from γ_opt (X and R = X⁻¹ both well conditioned) the X-form and the R-form certify the same γ to this
+#: (both are Newton roots to ~1e-12 of congruent matrix pencils).
+FORMS_AGREE_RTOL = 1e-9
+
+
+def _data_and_x(paper_problem, rel: float):
+    P, nmeas, ncon = generalized_plant(*paper_problem)
+    b = split_plant(P, nmeas, ncon)
+    N = normalize_blocks(b)
+    T = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    Ti = np.linalg.inv(T)
+    nza = b.nz - b.nu
+    g = 4.974827 * (1 + rel)             # the paper's γ_opt (§4.4), 4.9748
+    cen = central_fi_gain(Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T, N.D11, nza, g, schur=True)
+    assert cen is not None
+    return gamma_data(N, T), cen[2], g
+
+
+@pytest.mark.parametrize("rel", [1e-1, 1e-2])
+def test_x_form_certifies_what_the_r_form_certifies(paper_problem, rel):
+    data, X, g = _data_and_x(paper_problem, rel)
+    gx = certify_gamma_x(data, X, g)
+    gr = certify_gamma_r(data, np.linalg.inv(X), g)[0]
+    assert np.isfinite(gx) and gx <= g * (1 + 1e-9)
+    assert abs(gx - gr) <= FORMS_AGREE_RTOL * gr
+    # an X that is not positive definite certifies nothing
+    assert certify_gamma_x(data, -X, g) == np.inf
+
+
+def test_gamma_solver_error_says_what_was_tried(monkeypatch, paper_problem):
+    def failing(self, values, tol=compiled.SOLVER_TOL, max_iter=200):
+        return {}, {"status": "NumericalError", "iterations": 3, "solve_time": 0.0, "obj_primal": np.nan,
+                    "obj_dual": np.nan, "compile_time": 0.0, "compile_source": "test"}
+
+    monkeypatch.setattr(compiled.CompiledProblem, "solve", failing)
+    with pytest.raises(SolverError) as info:
+        mixsyn(*paper_problem, method="lmi")
+    msg = str(info.value)
+    assert "NumericalError" in msg and "state-feedback" in msg and "recentred" in msg and "method='riccati'" in msg
+    assert not re.search(r":\s*(;|$|\))", msg)
