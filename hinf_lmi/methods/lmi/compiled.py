@@ -241,11 +241,13 @@ class CompiledProblem:
         self._cones = self.param_prog.clarabel_cones()
         self.compile_time = time.perf_counter() - t
 
-    def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200) -> tuple[dict, dict]:
+    def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200,
+              accept_max_iter: bool = False) -> tuple[dict, dict]:
         """Apply ``values`` (name → array) to the compiled program and solve with Clarabel.
 
-        Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved) and
-        the solver information (status, iterations, time, primal and dual objectives).
+        Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved, or, with
+        ``accept_max_iter``, MaxIterations: for callers that certify the iterate themselves) and the solver
+        information (status, iterations, time, primal and dual objectives).
         """
         compile_time = 0.0
         if self.param_prog is None:
@@ -260,7 +262,8 @@ class CompiledProblem:
                 "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
                 "compile_time": compile_time, "compile_source": self.source}
         x = np.asarray(sol.x)
-        if not np.all(np.isfinite(x)) or status not in ("Solved", "AlmostSolved"):
+        accepted = ("Solved", "AlmostSolved", "MaxIterations") if accept_max_iter else ("Solved", "AlmostSolved")
+        if not np.all(np.isfinite(x)) or status not in accepted:
             return {}, info
         return self.param_prog.split(x), info
 

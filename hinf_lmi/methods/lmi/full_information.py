@@ -37,6 +37,11 @@ STRICT_MARGIN = 1e-7
 TRUST_GAP = 1e-7
 #: The tolerance a failed γ solve is retried with.
 LOOSE_TOL = 1e-6
+#: Iteration limit of a γ solve.  Solves converge in 15–40 iterations; on ill-conditioned high-order plants the
+#: duality gap reaches 1e-12 by iteration 30 while the feasibility residual stalls at 1e-8 and Clarabel wanders on
+#: to 95 iterations (1 s each at n = 50).  The iterate at the limit is kept: its γ is certified (or polished)
+#: outside the solver like any other.
+GAMMA_MAX_ITER = 50
 
 
 def _build_gamma(n: int, nza: int, nu: int, nw: int):
@@ -376,7 +381,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
                 vals.pop("C1a")
                 vals.pop("D11a")
             for stol in dict.fromkeys((tol, max(tol, LOOSE_TOL))):
-                sol, info = gprob.solve(vals, tol=stol)
+                sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True)
                 solves.append(dict(info, tol=stol))
                 if sol:
                     break
@@ -525,6 +530,10 @@ def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, o
         Ti = np.linalg.inv(Tc)
         Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
         cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+        if cen is None:
+            # the Hamiltonian's eigenvectors are nearly dependent (high-order, ill-conditioned plants): its
+            # ordered Schur form instead, before the (much costlier) controller LMI
+            cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb, schur=True)
         if cen is not None:
             central = (_observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1]),) + cen
             fastest = float(np.max(np.abs(np.linalg.eigvals(central[0][0])))) if n else 0.0
