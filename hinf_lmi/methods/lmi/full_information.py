@@ -305,8 +305,9 @@ def _riccati_upper(N: Normalized, T: np.ndarray, nza: int, g_solver: float) -> t
     """A certified upper bound on γ_opt near the solver's γ when no solver R certified one.
 
     At ``γ = g_solver·(1 + δ)`` for δ in :data:`UPPER_STEPS` the stabilising solution X of the R-inequality's
-    Riccati equation (:func:`central_fi_gain`, in the coordinates T) gives ``R = X⁻¹``, certified in the
-    R-inequality by eigenvalues (:func:`certify_gamma_r`); the first certified γ is returned as
+    Riccati equation (:func:`central_fi_gain` from the Hamiltonian's Schur form, in the coordinates T) gives
+    ``R = X⁻¹``, certified in the R-inequality by eigenvalues (:func:`_certify_riccati`: the R-form, else the
+    X-form); the first certified γ is returned as
     ``((γ, T, R), tried)`` (``γ = inf`` when none certifies).
     """
     Ti = np.linalg.inv(T)
