@@ -42,6 +42,11 @@ LOOSE_TOL = 1e-6
 #: to 95 iterations (1 s each at n = 50).  The iterate at the limit is kept: its γ is certified (or polished)
 #: outside the solver like any other.
 GAMMA_MAX_ITER = 50
+#: From this many states on, the γ solve runs at tolerance :data:`COARSE_TOL` (at n = 50 an interior-point iteration
+#: costs about a second; 1e-6 takes ~16 iterations where 1e-9 takes 25–50) and its γ is certified and polished by the
+#: Riccati bisection (:func:`_polish_gamma`, certified in the LMI), which gives γ_opt to ~1e-7 either way.
+COARSE_STATES = 30
+COARSE_TOL = 1e-6
 
 
 def _build_gamma(n: int, nza: int, nu: int, nw: int):
@@ -371,6 +376,9 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     # coordinates of the generalized plant.
     g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
     g_trusted = np.inf  # smallest γ of a solve reported Solved
+    # large problems: a coarse conic solve (each interior-point iteration costs O(n⁶)), its γ polished by the
+    # certified Riccati bisection
+    tol0 = max(tol, COARSE_TOL) if n >= COARSE_STATES else tol
     T_solver = T        # coordinates of the solve that returned g_solver
     converged = polish_now = False
     for T0 in (T, np.eye(n)):
@@ -381,7 +389,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             if not nza:
                 vals.pop("C1a")
                 vals.pop("D11a")
-            for stol in dict.fromkeys((tol, max(tol, LOOSE_TOL))):
+            for stol in dict.fromkeys((tol0, max(tol0, LOOSE_TOL))):
                 sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True)
                 solves.append(dict(info, tol=stol))
                 if sol:
@@ -408,7 +416,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
             # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
             # polished instead (_polish_gamma).  A solve reported Solved at a lower γ than the one certified
-            # here also sends it to polishing.  A solve (Solved or AlmostSolved, objectives agreeing) whose R
+            # here also sends it to polishing.  A solve (objectives agreeing to its tolerance) whose R
             # certifies nothing (R near-singular) is first certified from the R-inequality's Riccati equation
             # and polished, in coordinates recentred on its R (milliseconds, where more conic solves cost a
             # second at n = 50 and often fail): accepted when within POLISH_ACCEPT of a γ at which the Riccati
@@ -416,14 +424,16 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
             # certified γ is polished.
             agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
-            if (self_certified and "form" not in last and last["tol"] == tol and agree
+            if (self_certified and "form" not in last and last["tol"] == tol0 and agree
                     and gc <= g_trusted * (1 + RECENTER_GAP)):
                 converged = True
                 break
             if self_certified and "form" in last:
                 polish_now = True
                 break
-            if not self_certified and "form" not in last and agree:
+            near = (abs(last["obj_primal"] - last["obj_dual"])
+                    <= max(TRUST_GAP, 10 * last["tol"]) * max(1.0, abs(sol["g"])))
+            if not self_certified and "form" not in last and near:
                 # in the coordinates recentred on the solver's R (where R ≈ I) the Riccati solution is best
                 # conditioned
                 wq, Uq = np.linalg.eigh(sym(sol["R"]))
