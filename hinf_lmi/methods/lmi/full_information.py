@@ -299,8 +299,9 @@ def _certify_riccati(data: dict, X: np.ndarray, g: float) -> tuple[float, np.nda
     return (gx, sym(R)) if gx < gr else (gr, Rr)
 
 
-#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of a γ without
-#: a stabilising Riccati solution and of any solve reported Solved (a tenth of the acceptance gap ``GAMMA_GAP_MAX``).
+#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of the solver's
+#: γ, of a γ without a stabilising Riccati solution and of any solve reported Solved (a tenth of the acceptance gap
+#: ``GAMMA_GAP_MAX``).
 POLISH_ACCEPT = 1e-5
 #: Relative steps above the solver's γ at which :func:`_riccati_upper` looks for a certified upper bound.
 UPPER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
@@ -346,8 +347,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing,
     and no Solved solve reached a lower γ.  A solve whose R certifies nothing (R near-singular at the
     optimum) is certified from the R-inequality's Riccati equation just above its γ (:func:`_riccati_upper`) and
-    polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the γ where the Riccati equation
-    stops having a stabilising solution (and of any Solved γ); otherwise
+    polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the solver's γ, of the γ where the
+    Riccati equation stops having a stabilising solution and of any Solved γ; otherwise
     the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and
     the best certified γ is polished.
 
@@ -419,8 +420,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # here also sends it to polishing.  A solve (objectives agreeing to its tolerance) whose R
             # certifies nothing (R near-singular) is first certified from the R-inequality's Riccati equation
             # and polished, in coordinates recentred on its R (milliseconds, where more conic solves cost a
-            # second at n = 50 and often fail): accepted when within POLISH_ACCEPT of a γ at which the Riccati
-            # equation has no stabilising solution (and of any Solved γ).  Anything else is re-solved in
+            # second at n = 50 and often fail): accepted when within POLISH_ACCEPT of this solve's γ, of a γ at
+            # which the Riccati equation has no stabilising solution and of any Solved γ.  Anything else is re-solved in
             # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
             # certified γ is polished.
             agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
@@ -448,7 +449,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
                                             "steps": steps, "gamma_no_riccati_solution": g_no}
                     if quick[0] < best[0]:
                         best = quick
-                    if best[0] <= min(g_trusted, g_no) * (1 + POLISH_ACCEPT) and g_no > sol["g"] * (1 - 1e-4):
+                    if (best[0] <= min(g_trusted, g_no, sol["g"]) * (1 + POLISH_ACCEPT)
+                            and g_no > sol["g"] * (1 - 1e-4)):
                         converged = True
                         break
             w, U = np.linalg.eigh(sym(sol["R"]))
