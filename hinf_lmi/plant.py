@@ -579,7 +579,11 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
     Parameters
     ----------
     G : TransferFunction or StateSpace
-        The plant, ``y = G u``: continuous time, proper; may be unstable.
+        The plant, ``y = G u``: continuous time, proper; may be unstable.  A stable SISO transfer function is
+        realised balanced; when its Hankel singular values fall below ``HSV_RTOL·σ₁`` (high orders: a degree-48
+        polynomial with poles over 2.5 decades keeps about 20 of them) the numerically non-minimal states are
+        removed (``state_blocks["G"]`` is then below the degree; the transfer function changes by at most
+        ``2·Σσ_removed``).  A StateSpace G keeps its order.
     W1 : TransferFunction, StateSpace or scalar
         Weight on the error ``e = r − y`` (shapes S); stable and proper.
     W2 : TransferFunction, StateSpace, scalar or None
