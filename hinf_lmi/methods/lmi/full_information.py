@@ -18,11 +18,12 @@ from functools import lru_cache
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 
 from ..._linalg import block, sym
 from ...errors import InputError, SolverError
 from ...plant import PlantBlocks
-from .certify import RECENTER_GAP, certify_gamma_r, gamma_data, r_lmi
+from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi
 from .compiled import SOLVER_TOL, CompiledProblem
 from .scaling import Normalized, lqr_coordinates, normalize_blocks
 
@@ -36,6 +37,16 @@ STRICT_MARGIN = 1e-7
 TRUST_GAP = 1e-7
 #: The tolerance a failed γ solve is retried with.
 LOOSE_TOL = 1e-6
+#: Iteration limit of a γ solve.  Solves converge in 15–40 iterations; on ill-conditioned high-order plants the
+#: duality gap reaches 1e-12 by iteration 30 while the feasibility residual stalls at 1e-8 and Clarabel wanders on
+#: to 95 iterations (1 s each at n = 50).  The iterate at the limit is kept: its γ is certified (or polished)
+#: outside the solver like any other.
+GAMMA_MAX_ITER = 50
+#: From this many states on, the γ solve runs at tolerance :data:`COARSE_TOL` (at n = 50 an interior-point iteration
+#: costs about a second; 1e-6 takes ~16 iterations where 1e-9 takes 25–50) and its γ is certified and polished by the
+#: Riccati bisection (:func:`_polish_gamma`, certified in the LMI), which gives γ_opt to ~1e-7 either way.
+COARSE_STATES = 30
+COARSE_TOL = 1e-6
 
 
 def _build_gamma(n: int, nza: int, nu: int, nw: int):
@@ -133,7 +144,7 @@ CENTRAL_EPS = 1e-9
 
 
 def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray, nza: int,
-                    gb: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
+                    gb: float, *, schur: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
     """The central full-information gain ``u = F x + L w`` at ``γ_b``, from the R-inequality itself.
 
     In the normalised coordinates (``D12 = [0; I]``, z = [z_a; z_b]) the choice ``W = −C1b R − γ B2ᵀ``,
@@ -146,6 +157,10 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
     ``Ĝ/c + ε I`` (from the stable invariant subspace of its Hamiltonian) satisfies the inequality strictly, and
     ``F = W R⁻¹ = −C1b − γ B2ᵀ X`` needs no inverse.  This is the full-information part of the central H∞
     controller (Doyle–Glover–Khargonekar–Francis), here derived from and certified by the LMI.
+
+    The stable invariant subspace comes from the Hamiltonian's eigenvectors (fast), or with ``schur`` from its
+    ordered real Schur form (orthonormal basis, Laub 1979: accurate where the eigenvectors are nearly dependent,
+    as when γ is within 1e-5 of γ_opt; the γ polishing uses it).
 
     Returns ``(F, L, X, margin)`` (``margin``: smallest eigenvalue of minus the Riccati inequality's left side,
     positive when it holds strictly), or None when γ_b is too small for a stabilising solution or the computation is
@@ -176,12 +191,19 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
         scale = max(1.0, float(np.max(np.abs(Gc))), float(np.max(np.abs(Wc))))
         reg = CENTRAL_EPS * scale * np.eye(n)
         H = block([[Ah, Wc], [-(Gc + reg), -Ah.T]])
-        w, V = np.linalg.eig(H)
-        order = np.argsort(w.real)
-        stable = order[:n]
-        if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
-            return None                          # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
-        V1, V2 = V[:n, stable], V[n:, stable]
+        if schur:
+            Ts, Zs, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+            w = scipy.linalg.eigvals(Ts)
+            if sdim != n or not np.all(np.abs(w.real) > 0):
+                return None                      # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+            V1, V2 = Zs[:n, :n], Zs[n:, :n]
+        else:
+            w, V = np.linalg.eig(H)
+            order = np.argsort(w.real)
+            stable = order[:n]
+            if not (np.all(w.real[stable] < 0) and np.all(w.real[order[n:]] > 0)):
+                return None                      # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
+            V1, V2 = V[:n, stable], V[n:, stable]
         Y = sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
         if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
             return None
@@ -240,7 +262,8 @@ def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: flo
     solution raises the lower end; one that exists lowers the search's upper end (γ_opt is below it), and the
     certified bound whenever its R certifies a lower γ.  Stops when the bracket is narrower than
     :data:`POLISH_RTOL` or after :data:`POLISH_MAX_MISSES` trials in a row that certify nothing new.
-    Returns ``(γ, R, steps)``: the best certified γ and its R (``None`` if nothing improved).
+    Returns ``(γ, R, steps, γ_no)``: the best certified γ and its R (``None`` if nothing improved), and the largest
+    trial γ without a stabilising solution (the bracket's lower end; ``g_lo`` if none).
     """
     Ti = np.linalg.inv(T)
     Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
@@ -249,20 +272,62 @@ def _polish_gamma(N: Normalized, T: np.ndarray, nza: int, g_hi: float, g_lo: flo
     while up - lo > POLISH_RTOL * up and misses < POLISH_MAX_MISSES:
         gt = 0.5 * (lo + up)
         steps += 1
-        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt)
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt, schur=True)
         if cen is None:
             lo = gt
             continue
         up = gt
-        try:
-            gc, Rc = certify_gamma_r(data, np.linalg.inv(cen[2]), gt)
-        except np.linalg.LinAlgError:
-            gc, Rc = np.inf, None
+        gc, Rc = _certify_riccati(data, cen[2], gt)
         if gc < hi:
             hi, R_best, misses = gc, Rc, 0
         else:
             misses += 1
-    return hi, R_best, steps
+    return hi, R_best, steps, lo
+
+
+def _certify_riccati(data: dict, X: np.ndarray, g: float) -> tuple[float, np.ndarray | None]:
+    """Certified γ of ``R = X⁻¹`` (X a stabilising Riccati solution at γ = g): the better of the R-form
+    (:func:`certify_gamma_r` of the computed inverse) and the X-form (:func:`certify_gamma_x`, no inverse)."""
+    try:
+        R = np.linalg.inv(X)
+        gr, Rr = certify_gamma_r(data, R, g)
+    except np.linalg.LinAlgError:
+        return np.inf, None
+    if gr <= g * (1 + RECENTER_GAP):
+        return gr, Rr
+    gx = certify_gamma_x(data, X, g)
+    return (gx, sym(R)) if gx < gr else (gr, Rr)
+
+
+#: A γ certified by the Riccati polishing is accepted without further conic solves when within this of the solver's
+#: γ, of a γ without a stabilising Riccati solution and of any solve reported Solved (a tenth of the acceptance gap
+#: ``GAMMA_GAP_MAX``).
+POLISH_ACCEPT = 1e-5
+#: Relative steps above the solver's γ at which :func:`_riccati_upper` looks for a certified upper bound.
+UPPER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
+
+
+def _riccati_upper(N: Normalized, T: np.ndarray, nza: int, g_solver: float) -> tuple[tuple, list]:
+    """A certified upper bound on γ_opt near the solver's γ when no solver R certified one.
+
+    At ``γ = g_solver·(1 + δ)`` for δ in :data:`UPPER_STEPS` the stabilising solution X of the R-inequality's
+    Riccati equation (:func:`central_fi_gain` from the Hamiltonian's Schur form, in the coordinates T) gives
+    ``R = X⁻¹``, certified in the R-inequality by eigenvalues (:func:`_certify_riccati`: the R-form, else the
+    X-form); the first certified γ is returned as
+    ``((γ, T, R), tried)`` (``γ = inf`` when none certifies).
+    """
+    Ti = np.linalg.inv(T)
+    Ac, B1c, B2c, C1c = Ti @ N.A @ T, Ti @ N.B1, Ti @ N.B2, N.C1 @ T
+    data = gamma_data(N, T)
+    tried = []
+    for delta in UPPER_STEPS:
+        gt = g_solver * (1 + delta)
+        cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gt, schur=True)
+        gc, Rc = _certify_riccati(data, cen[2], gt) if cen is not None else (np.inf, None)
+        tried.append({"gamma": gt, "riccati_solution": cen is not None, "certified": gc})
+        if np.isfinite(gc):
+            return (gc, T, Rc), tried
+    return (np.inf, None, None), tried
 
 
 @dataclass(frozen=True)
@@ -279,9 +344,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     """Certified γ_opt of the full-information problem (the R-inequality alone).
 
     A solve is trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is
-    certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing;
-    otherwise the problem is re-solved in coordinates recentred on the solution, then in block-balanced
-    coordinates, and the best certified γ is polished (:func:`_polish_gamma`).
+    certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`), with primal and dual objectives agreeing,
+    and no Solved solve reached a lower γ.  A solve whose R certifies nothing (R near-singular at the
+    optimum) is certified from the R-inequality's Riccati equation just above its γ (:func:`_riccati_upper`) and
+    polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the solver's γ, of the γ where the
+    Riccati equation stops having a stabilising solution and of any Solved γ; otherwise
+    the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and
+    the best certified γ is polished.
 
     Returns
     -------
@@ -307,6 +376,11 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     # (coordinates in which it is the identity) and re-solve; failing that, restart from the block-balanced
     # coordinates of the generalized plant.
     g_solver = np.inf   # smallest γ any solve returned (the lower end of the polishing bracket)
+    g_trusted = np.inf  # smallest γ of a solve reported Solved
+    # large problems: a coarse conic solve (each interior-point iteration costs O(n⁶)), its γ polished by the
+    # certified Riccati bisection
+    tol0 = max(tol, COARSE_TOL) if n >= COARSE_STATES else tol
+    T_solver = T        # coordinates of the solve that returned g_solver
     converged = polish_now = False
     for T0 in (T, np.eye(n)):
         T = T0
@@ -316,8 +390,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             if not nza:
                 vals.pop("C1a")
                 vals.pop("D11a")
-            for stol in dict.fromkeys((tol, max(tol, LOOSE_TOL))):
-                sol, info = gprob.solve(vals, tol=stol)
+            for stol in dict.fromkeys((tol0, max(tol0, LOOSE_TOL))):
+                sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True)
                 solves.append(dict(info, tol=stol))
                 if sol:
                     break
@@ -330,7 +404,10 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             if not sol:
                 break
             gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
-            g_solver = min(g_solver, sol["g"])
+            if sol["g"] < g_solver:
+                g_solver, T_solver = sol["g"], T
+            if solves[-1]["status"] == "Solved" and "form" not in solves[-1]:
+                g_trusted = min(g_trusted, sol["g"])
             if gc < best[0]:
                 best = (gc, T, Rc)
             last = solves[-1]
@@ -339,23 +416,57 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
             # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
             # (on badly scaled problems its Solved γ was 3e-5 high although self-certified): its certified γ is
-            # polished instead (_polish_gamma).  Anything else is re-solved in recentred coordinates (then, if
-            # nothing was certified, in the block-balanced ones), and the best certified γ is polished.
-            if (self_certified and "form" not in last and last["tol"] == tol
-                    and abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(gc))):
+            # polished instead (_polish_gamma).  A solve reported Solved at a lower γ than the one certified
+            # here also sends it to polishing.  A solve (objectives agreeing to its tolerance) whose R
+            # certifies nothing (R near-singular) is first certified from the R-inequality's Riccati equation
+            # and polished, in coordinates recentred on its R (milliseconds, where more conic solves cost a
+            # second at n = 50 and often fail): accepted when within POLISH_ACCEPT of this solve's γ, of a γ at
+            # which the Riccati equation has no stabilising solution and of any Solved γ.  Anything else is re-solved in
+            # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
+            # certified γ is polished.
+            agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
+            if (self_certified and "form" not in last and last["tol"] == tol0 and agree
+                    and gc <= g_trusted * (1 + RECENTER_GAP)):
                 converged = True
                 break
             if self_certified and "form" in last:
                 polish_now = True
                 break
+            near = (abs(last["obj_primal"] - last["obj_dual"])
+                    <= max(TRUST_GAP, 10 * last["tol"]) * max(1.0, abs(sol["g"])))
+            if not self_certified and "form" not in last and near:
+                # in the coordinates recentred on the solver's R (where R ≈ I) the Riccati solution is best
+                # conditioned
+                wq, Uq = np.linalg.eigh(sym(sol["R"]))
+                Tq = T @ (Uq * np.sqrt(np.maximum(wq, 1e-6 * wq[-1])))
+                quick, bracket = _riccati_upper(N, Tq, nza, sol["g"])
+                if np.isfinite(quick[0]):
+                    g_new, R_new, steps, g_no = _polish_gamma(N, Tq, nza, quick[0], sol["g"] * (1 - 1e-4))
+                    if R_new is not None:
+                        quick = (g_new, Tq, R_new)
+                    diag["gamma_riccati_bracket"] = bracket
+                    diag["gamma_polish"] = {"gamma_before": bracket[-1]["certified"], "gamma_after": quick[0],
+                                            "steps": steps, "gamma_no_riccati_solution": g_no}
+                    if quick[0] < best[0]:
+                        best = quick
+                    if (best[0] <= min(g_trusted, g_no, sol["g"]) * (1 + POLISH_ACCEPT)
+                            and g_no > sol["g"] * (1 - 1e-4)):
+                        converged = True
+                        break
             w, U = np.linalg.eigh(sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
         if converged or polish_now or np.isfinite(best[0]):
             break   # the block-balanced coordinates only when these certified nothing; otherwise polish
+    if not converged and not np.isfinite(best[0]) and np.isfinite(g_solver):
+        # documented remedy when a solve returned a γ but no R certified one (near-singular R whose floored
+        # eigenvalues leave a direction the γ-terms do not reach): an upper bracket from the R-inequality's
+        # Riccati equation above the solver's γ, certified like a solver R, then polished
+        best, bracket = _riccati_upper(N, T_solver, nza, g_solver)
+        diag["gamma_riccati_bracket"] = bracket
     if not converged and np.isfinite(best[0]):
         # documented remedy for inaccurate solves: polish the certified γ (see _polish_gamma)
-        g_new, R_new, steps = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
+        g_new, R_new, steps, _g_no = _polish_gamma(N, best[1], nza, best[0], min(g_solver, best[0]) * (1 - 1e-4))
         diag["gamma_polish"] = {"gamma_before": best[0], "gamma_after": g_new, "steps": steps}
         if R_new is not None:
             best = (g_new, best[1], R_new)
@@ -364,9 +475,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     diag["gamma_solves"] = solves
     diag["solver_iterations"] = sum(s["iterations"] for s in solves)
     if not np.isfinite(gamma_opt):
-        status = solves[-1]["status"] if solves else "no solve"
-        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {status}) even after "
-                          "loosening the tolerance and recentring; try method='riccati'")
+        tried = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
+        bracket = diag.get("gamma_riccati_bracket")
+        extra = (f"; the Riccati equation of the R-inequality certified no γ up to {bracket[-1]['gamma']:.6g}"
+                 if bracket else "")
+        raise SolverError(f"Clarabel could not solve the γ-minimisation LMI: no γ was certified after "
+                          f"{len(solves)} solves in the LQR, recentred and block-balanced coordinates ({tried})"
+                          f"{extra}; try method='riccati'")
     # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
     duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
     diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
@@ -428,6 +543,10 @@ def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, o
         Ti = np.linalg.inv(Tc)
         Ac, B1c, B2c, C1c = Ti @ N.A @ Tc, Ti @ N.B1, Ti @ N.B2, N.C1 @ Tc
         cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb)
+        if cen is None:
+            # the Hamiltonian's eigenvectors are nearly dependent (high-order, ill-conditioned plants): its
+            # ordered Schur form instead, before the (much costlier) controller LMI
+            cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb, schur=True)
         if cen is not None:
             central = (_observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1]),) + cen
             fastest = float(np.max(np.abs(np.linalg.eigvals(central[0][0])))) if n else 0.0
