@@ -520,7 +520,7 @@ def _writing(path: Path):
 #: the report's folder, the command that writes it).
 FURTHER_STUDIES = (
     ("pid_vs_hinf", "pid-vs-hinf"),
-    ("robust_box", "robust"),
+    ("robust_box", "robust --tune"),
     ("pole_region", "pole-region"),
     ("sampling", "sampling"),
 )

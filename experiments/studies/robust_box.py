@@ -54,10 +54,12 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 import hinf_lmi
 from experiments.jsonsafe import jsonable
 from experiments.models.ehss import EHSSParams, linearize, operating_point
-from experiments.models.paper import paper_weights, tuned_weights
+from experiments.models.paper import paper_weights, tuned_params, tuned_weights
 from experiments.simulation.closed_loop import Reference, simulate
-from hinf_lmi.errors import ConfigError, HinfLmiError, InputError
+from hinf_lmi.errors import ConfigError, HinfLmiError, InputError, SolverError
 from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, certify_union, grid_worst_case, synthesize
+from weights import bisect_bandwidth, scale_bandwidth
+from weights.tune import build_weights
 
 __all__ = [
     "BULK_MODULUS_RANGE",
@@ -65,15 +67,20 @@ __all__ = [
     "EHSSFamily",
     "RobustBoxConfig",
     "RobustStudy",
+    "RobustTuneConfig",
+    "RobustTuneResult",
     "box_grid",
     "box_pieces",
     "ehss_family",
     "load_robust_config",
     "parse_robust_config",
+    "robust_tune",
     "run_robust_study",
     "study_from_config",
     "summary_markdown",
     "summary_record",
+    "tune_from_config",
+    "tune_record",
     "write_robust_report",
 ]
 
@@ -100,10 +107,89 @@ CONFIG_DEFAULTS: dict[str, dict[str, Any]] = {
     "synthesis": {"iterations": 2, "maxfev": 1500},
     "simulation": {"step_amplitude": 1000.0, "t_final": 1.0},
     "widened": {"ctm_max": 1e-11},
+    "tune": {"enabled": False, "scale": [0.15, 1.0], "w3_fixed": True, "steps": 3, "w2_scale": 0.2, "iterations": 2,
+             "maxfev": 1000,
+             "margin_n": 15, "t_final": 2.0, "gamma_max": 1.0, "gm_min_db": 6.0, "pm_min_deg": 45.0,
+             "overshoot_max": 0.05, "sse_max": 0.01, "settling_max": 1.5},
 }
 #: Upper limits of the integer settings (a typo such as grid_n = 5000 must not start hours of work).
 _INT_LIMITS = {"grid_n": 200, "map_n": 60, "lb_n": 20, "pieces_n": 8, "refine_n": 8, "iterations": 50,
-               "maxfev": 100_000}
+               "maxfev": 100_000, "steps": 10, "margin_n": 60}
+
+
+@dataclass(frozen=True)
+class RobustTuneConfig:
+    """The ``[tune]`` table: the robust weight tuning (:func:`robust_tune`).
+
+    Attributes
+    ----------
+    enabled : bool
+        Run the tuning with the study (``hinf-lmi robust --tune`` runs it whatever this says).
+    scale : (float, float)
+        Range of the bandwidth scale ``s``: W1's crossover is ``s`` times the tuned one
+        (:func:`weights.scale_bandwidth`).
+    w3_fixed : bool
+        Keep W3's crossover (the roll-off demanded of T) at the tuned one while W1's moves (default); False moves
+        it with W1's.  The loop gain above the crossover is proportional to βe, which varies 10× over the default
+        box, so the binding channel of one controller is W3·T at the stiff corners (measured: 2.13 of the 2.24
+        grid worst of the worst-corner design at scale 0.5, near 300 rad/s); moving W3 with W1 keeps that ratio
+        and γ_wc ≈ 1.22-1.25 at every scale tried (0.5, 1; W2 × 0.05 .. 0.2).
+    steps : int
+        Bisection steps in ``log s`` after the two ends (:func:`weights.bisect_bandwidth`).
+    w2_scale : float
+        Factor on the tuned W2 (the control-effort weight): the tuned W2 = 6.5e-7 exceeds the plant's DC gain
+        4.7e-7 at Ctm = 1e-12, and ``|W2 K S(0)| ≈ W2 / |G(0)|`` then keeps γ > 1 at any bandwidth.
+    iterations, maxfev : int
+        Robust synthesis of each candidate (:func:`hinf_lmi.robust.synthesize`).
+    margin_n : int
+        GM and PM are required at every point of the margin_n × margin_n grid of the box.
+    t_final : float
+        Horizon [s] of the nonlinear steps at the four corners and the centre.
+    gamma_max, gm_min_db, pm_min_deg : float
+        Certified γ_wc, gain margin [dB] and phase margin [deg] limits.
+    overshoot_max, sse_max : float
+        Step overshoot and final error, as fractions of the step amplitude.
+    settling_max : float
+        2 % settling time limit [s] (``<= t_final``).
+    """
+
+    enabled: bool = False
+    scale: tuple = (0.15, 1.0)
+    w3_fixed: bool = True
+    steps: int = 3
+    w2_scale: float = 0.2
+    iterations: int = 2
+    maxfev: int = 1000
+    margin_n: int = 15
+    t_final: float = 2.0
+    gamma_max: float = 1.0
+    gm_min_db: float = 6.0
+    pm_min_deg: float = 45.0
+    overshoot_max: float = 0.05
+    sse_max: float = 0.01
+    settling_max: float = 1.5
+
+
+def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
+    for key in ("enabled", "w3_fixed"):
+        if not isinstance(v[f"tune.{key}"], bool):
+            raise ConfigError(f"tune.{key} must be true or false, got {v[f'tune.{key}']!r}")
+    scale = _cfg_range(v["tune.scale"], "tune.scale", positive=True)
+    nums = {k: _cfg_number(v[f"tune.{k}"], f"tune.{k}") for k in ("w2_scale", "t_final", "gamma_max", "gm_min_db",
+                                                                   "pm_min_deg", "overshoot_max", "sse_max",
+                                                                   "settling_max")}
+    for k in ("w2_scale", "t_final", "gamma_max", "overshoot_max", "sse_max", "settling_max"):
+        if nums[k] <= 0:
+            raise ConfigError(f"tune.{k} must be > 0, got {nums[k]:g}")
+    if nums["settling_max"] > nums["t_final"]:
+        raise ConfigError(f"tune.settling_max = {nums['settling_max']:g} s exceeds tune.t_final = "
+                          f"{nums['t_final']:g} s: the steps could not show it; lengthen t_final")
+    steps = v["tune.steps"]
+    if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= _INT_LIMITS["steps"]:
+        raise ConfigError(f"tune.steps must be an integer in [0, {_INT_LIMITS['steps']}], got {steps!r}")
+    return RobustTuneConfig(enabled=v["tune.enabled"], scale=scale, w3_fixed=v["tune.w3_fixed"], steps=int(steps),
+                            **{k: _cfg_int(v[f"tune.{k}"], f"tune.{k}") for k in ("iterations", "maxfev", "margin_n")},
+                            **nums)
 
 
 @dataclass(frozen=True)
@@ -131,6 +217,7 @@ class RobustBoxConfig:
     step_amplitude: float = 1000.0
     t_final: float = 1.0
     widened_ctm_max: float = 1e-11
+    tune: RobustTuneConfig = RobustTuneConfig()
     source: str = field(default="", compare=False)
 
     def params(self) -> EHSSParams:
@@ -258,7 +345,7 @@ def parse_robust_config(data: Any, source: str = "<dict>") -> RobustBoxConfig:
         **{k.split(".")[1]: _cfg_int(v[k], k) for k in ("grid.grid_n", "grid.map_n", "grid.lb_n",
                                                          "certificate.pieces_n", "certificate.refine_n",
                                                          "synthesis.iterations", "synthesis.maxfev")},
-        step_amplitude=amp, t_final=t_final, widened_ctm_max=wide, source=source)
+        step_amplitude=amp, t_final=t_final, widened_ctm_max=wide, tune=_cfg_tune(v), source=source)
 
 
 def load_robust_config(path: str | os.PathLike) -> RobustBoxConfig:
@@ -552,6 +639,8 @@ class RobustStudy:
         The study's settings (grid sizes, pieces, synthesis options, step).
     timings : dict
         Seconds per stage.
+    tuning : RobustTuneResult or None
+        The robust weight tuning (:func:`robust_tune`), None when it was not run.
     """
 
     ehss: EHSSFamily
@@ -569,6 +658,7 @@ class RobustStudy:
     widened: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    tuning: Any = None
 
     @property
     def gamma_wc(self) -> float:
@@ -609,7 +699,8 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
                      map_n: int = 15, lb_n: int = 5, pieces_n: int = 2, refine_n: int = 4, iterations: int = 2,
                      maxfev: int = 1500, params: EHSSParams | None = None, weights: dict | None = None,
                      force: float = 0.0, step_amplitude: float | None = 1000.0, t_final: float = 1.0,
-                     widened_ctm_max: float = 0.0, progress: Any = None) -> RobustStudy:
+                     widened_ctm_max: float = 0.0, tune: RobustTuneConfig | None = None,
+                     progress: Any = None) -> RobustStudy:
     """Certify the nominal tuned design over the box, compare with per-corner designs, synthesise a robust one.
 
     Parameters
@@ -639,6 +730,8 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
         Nonlinear step responses at the corners (amplitude in N, horizon in s); ``step_amplitude=None`` skips them.
     widened_ctm_max : float
         If > 0, also evaluate the box with Ctm up to this value: LB and both controllers' grid worst.
+    tune : RobustTuneConfig, optional
+        If given, also run the robust weight tuning (:func:`robust_tune`) on the box (its ``enabled`` is ignored).
     progress : callable, optional
         Receives one line per stage.
 
@@ -725,6 +818,14 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
                    "lb_n": int(lb_n), "grid_n": int(map_n)}
         timings["widened"] = time.perf_counter() - t
         say(f"widened box Ctm ≤ {widened_ctm_max:g}: LB = {widened['lower_bound']:.4g} ({timings['widened']:.1f} s)")
+    tuning = None
+    if tune is not None:
+        t = time.perf_counter()
+        tuning = robust_tune(ef.beta_range, ef.ctm_range, config=tune, params=params, force=force, lb_n=lb_n,
+                             pieces_n=pieces_n, refine_n=refine_n,
+                             step_amplitude=1000.0 if step_amplitude is None else step_amplitude, progress=say)
+        timings["tuning"] = time.perf_counter() - t
+        say(f"robust weight tuning: {tuning.message} ({timings['tuning']:.1f} s)")
     timings["total"] = time.perf_counter() - t0
     settings = {"grid_n": int(grid_n), "map_n": int(map_n), "lb_n": int(lb_n), "pieces_n": int(pieces_n),
                 "refine_n": int(refine_n), "iterations": int(iterations), "maxfev": int(maxfev),
@@ -733,18 +834,293 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     return RobustStudy(ehss=ef, nominal=nominal, nominal_certificates=certs, corner_gamma_opt=copt,
                        worst_corner=worst, worst_corner_design=wd, worst_corner_grid_worst=float(wgrid.worst),
                        robust=rd, robust_grid_worst=float(rgrid.worst), robust_refined=refined, grid=maps,
-                       steps=steps, widened=widened, settings=settings, timings=timings)
+                       steps=steps, widened=widened, settings=settings, timings=timings, tuning=tuning)
 
 
-def study_from_config(config: RobustBoxConfig, progress: Any = None) -> RobustStudy:
-    """Run :func:`run_robust_study` with the settings of a :class:`RobustBoxConfig`."""
+def study_from_config(config: RobustBoxConfig, progress: Any = None, *, tune: bool | None = None) -> RobustStudy:
+    """Run :func:`run_robust_study` with the settings of a :class:`RobustBoxConfig`; the robust weight tuning runs
+    when ``tune`` is True, or when it is None and ``[tune] enabled = true``."""
     if not isinstance(config, RobustBoxConfig):
         raise InputError(f"config must be a RobustBoxConfig (load_robust_config), got {type(config).__name__}")
     return run_robust_study(config.beta_range, config.ctm_range, grid_n=config.grid_n, map_n=config.map_n,
                             lb_n=config.lb_n, pieces_n=config.pieces_n, refine_n=config.refine_n,
                             iterations=config.iterations, maxfev=config.maxfev, params=config.params(),
                             weights=config.weight_tfs(), force=config.force, step_amplitude=config.step_amplitude,
-                            t_final=config.t_final, widened_ctm_max=config.widened_ctm_max, progress=progress)
+                            t_final=config.t_final, widened_ctm_max=config.widened_ctm_max,
+                            tune=config.tune if (config.tune.enabled if tune is None else tune) else None,
+                            progress=progress)
+
+
+# ======================================================================================================================
+# robust weight tuning
+# ======================================================================================================================
+@dataclass(frozen=True)
+class RobustTuneResult:
+    """Result of :func:`robust_tune`: the weights of highest bandwidth for which one controller meets the robust spec.
+
+    Attributes
+    ----------
+    feasible : bool
+        True iff the chosen candidate meets every requirement: certified γ_wc ≤ gamma_max over the box, GM and PM at
+        every margin-grid point, the nonlinear step spec at the four corners and the centre.  When False the
+        fields describe the **best achieved** candidate (lowest certified γ_wc among those synthesised), not a
+        feasible one.
+    scale : float
+        Its bandwidth scale (W1's and W3's crossovers are ``scale`` times the tuned ones).
+    params : dict
+        Its makeweight arguments (:func:`weights.tune.build_weights` reproduces the weights).
+    weights : dict
+        ``{"W1", "W2", "W3"}`` transfer functions.
+    K : control.StateSpace
+        Its robust controller (u = K e).
+    gamma_wc : float
+        Its certified worst-case γ over the box (``inf`` if no certificate).
+    certificate_status : str
+        Status of that certificate.
+    lower_bound : float
+        Max over the lb_n × lb_n grid of the per-point optimal γ with these weights.
+    w1_crossover : float
+        W1's crossover [rad/s] (the requested bandwidth).
+    bandwidth_min : float
+        Smallest closed-loop bandwidth (|T| 3 dB below |T(0)|) over the margin grid [rad/s].
+    gm_min_db, pm_min_deg : float
+        Smallest gain and phase margins over the margin grid.
+    steps : tuple of dict
+        The nonlinear steps at the corners and the centre: ``beta_e, Ctm`` and metrics (or ``error``).
+    candidates : tuple of dict
+        Every candidate tried, in order: scale, crossover, LB, certified γ_wc, margins, step summary, ``feasible``
+        and ``reasons`` (each requirement missed, empty when feasible).
+    bracket : tuple of float
+        ``(largest feasible scale, smallest infeasible one above it)`` (:class:`weights.BandwidthSearch`).
+    config : RobustTuneConfig
+    message : str
+    timings : dict
+        Seconds: ``total``.
+    """
+
+    feasible: bool
+    scale: float
+    params: dict
+    weights: dict
+    K: control.StateSpace
+    gamma_wc: float
+    certificate_status: str
+    lower_bound: float
+    w1_crossover: float
+    bandwidth_min: float
+    gm_min_db: float
+    pm_min_deg: float
+    steps: tuple
+    candidates: tuple
+    bracket: tuple
+    config: RobustTuneConfig
+    message: str
+    timings: dict = field(default_factory=dict)
+
+
+def _tune_margins(ef: EHSSFamily, K: control.StateSpace, n: int) -> dict[str, float]:
+    """Smallest GM, PM and closed-loop bandwidth of the loop over the n×n grid of the box (and if all are stable)."""
+    bv, cv, _ = box_grid(ef, n)
+    gm, pm, bw, stable = math.inf, math.inf, math.inf, True
+    for b in bv:
+        for c in cv:
+            m = hinf_lmi.margins(ef.plant(b, c), K, disk=False)
+            stable = stable and bool(m.stable)
+            gm, pm = min(gm, float(m.gm_db)), min(pm, float(m.pm_deg))
+            bw = min(bw, float(m.bandwidth)) if np.isfinite(m.bandwidth) else bw
+    return {"gm_min_db": gm, "pm_min_deg": pm, "bandwidth_min": bw, "stable": stable, "points": int(bv.size * cv.size)}
+
+
+def _tune_steps(ef: EHSSFamily, K: control.StateSpace, amplitude: float, t_final: float) -> tuple:
+    """Nonlinear steps at the four corners and the geometric centre of the box."""
+    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
+    cc = math.sqrt(c0 * c1) if c0 > 0 else 0.5 * (c0 + c1)
+    pts = sorted({(b0, c0), (b0, c1), (b1, c0), (b1, c1)}) + [(math.sqrt(b0 * b1), cc)]
+    out = []
+    for b, c in pts:
+        p = dataclasses.replace(ef.params, beta_e=float(b), Ctm=float(c))
+        try:
+            res = simulate(p, K, Reference("step", float(amplitude), 1.0), float(t_final))
+        except HinfLmiError as exc:
+            out.append({"beta_e": float(b), "Ctm": float(c), "error": f"{type(exc).__name__}: {exc}"})
+            continue
+        m = res.metrics
+        out.append({"beta_e": float(b), "Ctm": float(c), "overshoot": float(m.overshoot),
+                    "settling_time": float(m.settling_time), "steady_state_error": float(m.steady_state_error),
+                    "peak_u": float(m.peak_u), "iae": float(m.iae), "flow_saturated": bool(res.any_flow_saturation)})
+    return tuple(out)
+
+
+def _step_reasons(steps: tuple, cfg: RobustTuneConfig, amplitude: float) -> list[str]:
+    bad = []
+    for s in steps:
+        where = f"βe = {s['beta_e'] / 1e9:.3g} GPa, Ctm = {s['Ctm']:.3g}"
+        if "error" in s:
+            bad.append(f"step at {where}: {s['error']}")
+            continue
+        ov, sse, st = s["overshoot"], s["steady_state_error"], s["settling_time"]
+        if not ov <= 100.0 * cfg.overshoot_max:
+            bad.append(f"overshoot {ov:.3g} % > {100 * cfg.overshoot_max:g} % at {where}")
+        if not abs(sse) <= cfg.sse_max * abs(amplitude):
+            bad.append(f"final error {abs(sse):.3g} N > {cfg.sse_max * abs(amplitude):g} N at {where}")
+        if not st <= cfg.settling_max:
+            bad.append(f"2 % settling {st:.3g} s > {cfg.settling_max:g} s at {where}")
+    return bad
+
+
+def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *,
+                config: RobustTuneConfig | None = None, params: EHSSParams | None = None, force: float = 0.0,
+                lb_n: int = 5, pieces_n: int = 2, refine_n: int = 4, step_amplitude: float = 1000.0,
+                base_params: dict | None = None, progress: Any = None) -> RobustTuneResult:
+    """Robust weight tuning: the highest bandwidth scale of the tuned weights for which ONE controller is certified
+    with γ_wc ≤ gamma_max over the (βe, Ctm) box, with GM/PM met at every grid point and the nonlinear step spec
+    at the four corners and the centre.
+
+    Search (:func:`weights.bisect_bandwidth`): the candidate of scale ``s`` has the weights of ``base_params``
+    (default :func:`experiments.models.paper.tuned_params`) with W2 times ``config.w2_scale`` and W1's crossover
+    times ``s``, W3's crossover kept (``config.w3_fixed``, see :class:`RobustTuneConfig`) or moved with it
+    (:func:`weights.scale_bandwidth`); bisection in ``log s`` over ``config.scale``,
+    ``config.steps`` steps after the two ends (upper end first).  Each candidate, cheapest test first:
+
+    1. LB = max over the lb_n × lb_n grid of the per-point Riccati optimum; LB > gamma_max rejects it (no
+       controller can reach γ_wc ≤ gamma_max) — except at the lower end of the range, which is always synthesised
+       so that a best achieved design exists;
+    2. robust synthesis (:func:`hinf_lmi.robust.synthesize` from the Riccati design at the LB point, certified on
+       pieces_n × pieces_n sub-boxes; when that bound misses gamma_max but its grid does not, also the
+       refine_n × refine_n piecewise certificate): certified γ_wc ≤ gamma_max;
+    3. GM ≥ gm_min_db and PM ≥ pm_min_deg (and a stable loop) at every point of the margin_n × margin_n grid;
+    4. nonlinear steps of ``step_amplitude`` N (horizon t_final): overshoot ≤ overshoot_max, final error ≤
+       sse_max (fractions of the amplitude) and 2 % settling ≤ settling_max, at the corners and the centre.
+
+    Steps 2-4 are all evaluated once a controller exists, and every requirement missed is recorded.  The bisection
+    runs on 1-3 (robust performance and margins: harder as the bandwidth grows, the monotone part); the chosen
+    candidate is the largest scale passing them, and it is feasible only if it passes 4 too.  The step spec is not
+    bisected on: on the EHSS box its binding item, the overshoot at the soft, tight corner (βe_min, Ctm_min), where
+    a controller that must also serve the 100× lower DC gain of the leaky corner acts like a PI on a near-integrator,
+    *decreases* with the bandwidth (measured 21.8 % at scale 1, 26.7 % at 0.5), so lowering the bandwidth does not
+    help it; every candidate's step metrics are recorded to show this.
+
+    Returns
+    -------
+    RobustTuneResult
+        ``feasible=False`` (with the best achieved candidate) when no candidate meets the spec — a result, not an
+        exception.
+
+    Raises
+    ------
+    InputError
+        A bad box or argument.
+    """
+    say = progress or (lambda _m: None)
+    cfg = RobustTuneConfig() if config is None else config
+    if not isinstance(cfg, RobustTuneConfig):
+        raise InputError(f"config must be a RobustTuneConfig, got {type(cfg).__name__}")
+    if not (isinstance(step_amplitude, (int, float)) and math.isfinite(step_amplitude) and step_amplitude != 0):
+        raise InputError(f"step_amplitude must be a nonzero number of newtons, got {step_amplitude!r}")
+    box = _box(beta_range, ctm_range)
+    base = tuned_params() if base_params is None else dict(base_params)
+    base = dict(base, w2=float(base["w2"]) * cfg.w2_scale)
+    t0 = time.perf_counter()
+    kept: dict[float, dict] = {}
+    lo_end = float(cfg.scale[0])
+
+    def evaluate(scale: float) -> tuple[bool, dict]:
+        tc = time.perf_counter()
+        p = scale_bandwidth(base, scale, w3_follows=not cfg.w3_fixed)
+        w = build_weights(p)
+        ef = ehss_family(*box, params=params, weights=w, force=force)
+        _, _, lbpts = box_grid(ef, lb_n)
+        lbs = [hinf_lmi.hinfsyn(ef.family.at(th), 1, 1, method="riccati").gamma_opt for th in lbpts]
+        j = int(np.argmax(lbs))
+        lb = float(lbs[j])
+        at = (float(lbpts[j][0]), float(lbpts[j][1] / lbpts[j][0]))
+        rec: dict[str, Any] = {"scale": scale, "w1_crossover": p["w1_crossover"], "w2": p["w2"], "lower_bound": lb,
+                               "lower_bound_at": at}
+        reasons: list[str] = []
+        if lb > cfg.gamma_max:
+            reasons.append(f"LB = {lb:.4g} > γ_max = {cfg.gamma_max:g}: no controller reaches it")
+            if scale != lo_end:
+                rec.update(gamma_wc=math.inf, certificate_status="not attempted", robust_ok=False, feasible=False,
+                           reasons=tuple(reasons), time_s=time.perf_counter() - tc)
+                say(f"tune: scale {scale:.4g}: {reasons[0]}")
+                return False, rec
+        K0 = hinf_lmi.hinfsyn(ef.generalized(*at), 1, 1, method="riccati").K
+        try:
+            rd = synthesize(ef.family, 1, 1, K0=K0, iterations=cfg.iterations, maxfev=cfg.maxfev,
+                            pieces=box_pieces(ef, pieces_n), grid=3, lb_grid=ef.family.vertices,
+                            final_methods=("polytopic",))
+            K, gwc, status = rd.K, float(rd.gamma_wc), rd.status
+            if gwc > cfg.gamma_max and rd.certificate.grid_worst <= cfg.gamma_max and refine_n > pieces_n:
+                ref = certify_union(K, box_pieces(ef, refine_n), 1, 1, method="polytopic", grid=3)
+                if ref.certified and ref.gamma_wc < gwc:
+                    gwc, status = float(ref.gamma_wc), ref.status
+        except InputError as exc:   # the start design is not certified on the box
+            K, gwc, status = K0, math.inf, f"start not certified: {exc}"
+        if not gwc <= cfg.gamma_max:
+            reasons.append(f"certified γ_wc = {gwc:.4g} > γ_max = {cfg.gamma_max:g}")
+        mg = _tune_margins(ef, K, cfg.margin_n)
+        if not mg["stable"]:
+            reasons.append(f"the loop is unstable at a point of the {cfg.margin_n}×{cfg.margin_n} grid")
+        if not mg["gm_min_db"] >= cfg.gm_min_db:
+            reasons.append(f"min GM {mg['gm_min_db']:.3g} dB < {cfg.gm_min_db:g} dB")
+        if not mg["pm_min_deg"] >= cfg.pm_min_deg:
+            reasons.append(f"min PM {mg['pm_min_deg']:.3g}° < {cfg.pm_min_deg:g}°")
+        robust_ok = not reasons
+        steps = _tune_steps(ef, K, step_amplitude, cfg.t_final)
+        reasons += _step_reasons(steps, cfg, step_amplitude)
+        ok = [s for s in steps if "error" not in s]
+        rec.update(gamma_wc=gwc, certificate_status=status, gm_min_db=mg["gm_min_db"], pm_min_deg=mg["pm_min_deg"],
+                   bandwidth_min=mg["bandwidth_min"],
+                   overshoot_max_pct=max((s["overshoot"] for s in ok), default=math.nan),
+                   sse_max_abs=max((abs(s["steady_state_error"]) for s in ok), default=math.nan),
+                   settling_max_s=max((s["settling_time"] for s in ok), default=math.nan),
+                   robust_ok=robust_ok, feasible=not reasons, reasons=tuple(reasons), time_s=time.perf_counter() - tc)
+        kept[scale] = {"K": K, "weights": w, "params": p, "steps": steps}
+        say(f"tune: scale {scale:.4g} (W1 crossover {p['w1_crossover']:.4g} rad/s): γ_wc = {gwc:.4g}, "
+            f"{'feasible' if not reasons else reasons[0]} ({rec['time_s']:.1f} s)")
+        return rec["robust_ok"], rec
+
+    search = bisect_bandwidth(evaluate, float(cfg.scale[0]), float(cfg.scale[1]), cfg.steps)
+    cands = tuple({"feasible": False, "robust_ok": False, "reasons": (), **t.record, "scale": t.scale}
+                  for t in search.trials)
+    feasible = False
+    if search.feasible:
+        chosen = dict(cands[search.best])
+        feasible = bool(chosen["feasible"])
+        head = (f"highest certified bandwidth: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
+                f"{chosen['w1_crossover']:.4g} rad/s), certified γ_wc = {chosen['gamma_wc']:.4g} ≤ {cfg.gamma_max:g} "
+                f"with the margins met; bracket [{search.bracket[0]:.4g}, {search.bracket[1]:.4g}] after "
+                f"{len(cands)} candidates")
+        msg = head + ("; the nonlinear step spec holds at the 5 points" if feasible else
+                      f"; but the nonlinear step spec fails: {'; '.join(chosen['reasons'])} — no candidate meets "
+                      "the whole spec")
+    else:
+        synthesised = [c for c in cands if c["scale"] in kept]
+        if not synthesised:
+            raise SolverError(f"robust_tune: no candidate could be designed (first: {cands[0].get('error', '?')}); "
+                              "check the box and the weights")
+        chosen = min(synthesised, key=lambda c: (c["gamma_wc"], -c["scale"]))
+        msg = (f"no candidate of {len(cands)} meets the spec (scales {cfg.scale[0]:g} .. {cfg.scale[1]:g}); best "
+               f"achieved: scale {chosen['scale']:.4g}, certified γ_wc = {chosen['gamma_wc']:.4g} (LB "
+               f"{chosen['lower_bound']:.4g}); it misses: {'; '.join(chosen['reasons'])}")
+    k = kept[chosen["scale"]]
+    return RobustTuneResult(
+        feasible=feasible, scale=float(chosen["scale"]), params=dict(k["params"]),
+        weights=dict(k["weights"]), K=k["K"], gamma_wc=float(chosen["gamma_wc"]),
+        certificate_status=str(chosen["certificate_status"]), lower_bound=float(chosen["lower_bound"]),
+        w1_crossover=float(chosen["w1_crossover"]), bandwidth_min=float(chosen["bandwidth_min"]),
+        gm_min_db=float(chosen["gm_min_db"]), pm_min_deg=float(chosen["pm_min_deg"]), steps=k["steps"],
+        candidates=cands, bracket=tuple(float(b) for b in search.bracket), config=cfg, message=msg,
+        timings={"total": time.perf_counter() - t0})
+
+
+def tune_from_config(config: RobustBoxConfig, progress: Any = None) -> RobustTuneResult:
+    """Run :func:`robust_tune` with the box, plant and ``[tune]`` settings of a :class:`RobustBoxConfig`."""
+    if not isinstance(config, RobustBoxConfig):
+        raise InputError(f"config must be a RobustBoxConfig (load_robust_config), got {type(config).__name__}")
+    return robust_tune(config.beta_range, config.ctm_range, config=config.tune, params=config.params(),
+                       force=config.force, lb_n=config.lb_n, pieces_n=config.pieces_n, refine_n=config.refine_n,
+                       step_amplitude=config.step_amplitude, progress=progress)
 
 
 # ======================================================================================================================
@@ -798,8 +1174,76 @@ def summary_record(r: RobustStudy) -> dict[str, Any]:
         "steps": [{"controller": name, "beta_e": bc[0], "Ctm": bc[1], **_step_record(res)}
                   for (name, bc), res in r.steps.items()],
         "widened": r.widened,
+        "tuning": None if r.tuning is None else tune_record(r.tuning),
         "timings_s": r.timings,
     })
+
+
+def tune_record(t: RobustTuneResult) -> dict[str, Any]:
+    """The robust weight tuning as a JSON-able dict (``tuning`` of ``certificate.json``)."""
+    if not isinstance(t, RobustTuneResult):
+        raise InputError(f"tuning must be a RobustTuneResult (from robust_tune), got {type(t).__name__}")
+    return jsonable({
+        "feasible": t.feasible, "message": t.message, "scale": t.scale, "w1_crossover_rad_s": t.w1_crossover,
+        "params": t.params, "gamma_wc": t.gamma_wc, "certificate_status": t.certificate_status,
+        "lower_bound": t.lower_bound, "bandwidth_min_rad_s": t.bandwidth_min, "gm_min_db": t.gm_min_db,
+        "pm_min_deg": t.pm_min_deg, "steps": list(t.steps), "candidates": list(t.candidates),
+        "bracket": list(t.bracket), "settings": dataclasses.asdict(t.config), "time_s": t.timings.get("total")})
+
+
+def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
+    if t is None:
+        return ["Robust weight tuning was not run (`hinf-lmi robust --tune`, or `[tune] enabled = true`).", ""]
+    c = t.config
+    lo, hi = c.scale
+    how = (f"bisection on the bandwidth scale s ∈ [{lo:g}, {hi:g}] of the tuned W1's crossover "
+           f"({'W3’s crossover fixed' if c.w3_fixed else 'W3 moved with it'}, W2 × {c.w2_scale:g}), "
+           f"{len(t.candidates)} candidates, each a robust synthesis certified over the box")
+    spec = (f"certified γ_wc ≤ {c.gamma_max:g}, GM ≥ {c.gm_min_db:g} dB and PM ≥ {c.pm_min_deg:g}° at every point "
+            f"of a {c.margin_n}×{c.margin_n} grid, nonlinear steps at the four corners and the centre with "
+            f"overshoot ≤ {100 * c.overshoot_max:g} %, final error ≤ {100 * c.sse_max:g} % and 2 % settling ≤ "
+            f"{c.settling_max:g} s")
+    ok = [s for s in t.steps if "error" not in s]
+    ov = max((s["overshoot"] for s in ok), default=math.nan)
+    sse = max((abs(s["steady_state_error"]) for s in ok), default=math.nan)
+    st = max((s["settling_time"] for s in ok), default=math.nan)
+    numbers = (f"W1 crossover **{_fmt(t.w1_crossover)} rad/s** (s = {_fmt(t.scale)}), certified γ_wc = "
+               f"**{_fmt(t.gamma_wc)}** (LB {_fmt(t.lower_bound)}), min GM {_fmt(t.gm_min_db)} dB and min PM "
+               f"{_fmt(t.pm_min_deg)}° over the grid, closed-loop bandwidth ≥ {_fmt(t.bandwidth_min)} rad/s; "
+               f"nonlinear steps: overshoot ≤ {_fmt(ov, 3)} %, final error ≤ {_fmt(sse, 3)} N, settling ≤ "
+               f"{_fmt(st, 3)} s")
+    if t.feasible:
+        verdict = f"**Robust weight tuning** ({how}; spec: {spec}): the highest bandwidth meeting it is {numbers}."
+    elif any(cd.get("robust_ok") for cd in t.candidates):
+        verdict = (f"**Robust weight tuning** ({how}; spec: {spec}): **no candidate meets the whole spec.** The "
+                   f"highest bandwidth with a certified γ_wc ≤ {c.gamma_max:g} and the margins met has {numbers} — "
+                   f"it fails the step spec: {'; '.join(t.candidates[_cand_index(t)]['reasons'])}.")
+    else:
+        verdict = (f"**Robust weight tuning** ({how}; spec: {spec}): **no candidate reaches a certified γ_wc ≤ "
+                   f"{c.gamma_max:g}**; the best achieved has {numbers}.")
+    lines = [verdict, "", "| s | W1 crossover [rad/s] | LB | certified γ_wc | min GM [dB] | min PM [deg] | "
+             "max overshoot [%] | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for cd in t.candidates:
+        why = "meets the spec" if cd.get("feasible") else "; ".join(cd.get("reasons", ())) or cd.get("error", "")
+        lines.append(f"| {_fmt(cd['scale'])} | {_fmt(cd.get('w1_crossover', math.nan))} | "
+                     f"{_fmt(cd.get('lower_bound', math.nan))} | {_fmt(cd.get('gamma_wc', math.inf))} | "
+                     f"{_fmt(cd.get('gm_min_db', math.nan), 3)} | {_fmt(cd.get('pm_min_deg', math.nan), 3)} | "
+                     f"{_fmt(cd.get('overshoot_max_pct', math.nan), 3)} | {why} |")
+    lines += ["", f"Nonlinear steps of that design (t_final = {c.t_final:g} s):", "",
+              "| βe [GPa] | Ctm | overshoot [%] | settling [s] | final error [N] | peak abs(u) |",
+              "|---|---|---|---|---|---|"]
+    for s_ in t.steps:
+        if "error" in s_:
+            lines.append(f"| {s_['beta_e'] / 1e9:.3g} | {s_['Ctm']:.3g} | {s_['error']} | | | |")
+            continue
+        lines.append(f"| {s_['beta_e'] / 1e9:.3g} | {s_['Ctm']:.3g} | {_fmt(s_['overshoot'], 3)} | "
+                     f"{_fmt(s_['settling_time'], 3)} | "
+                     f"{_fmt(s_['steady_state_error'], 3)} | {_fmt(s_['peak_u'], 3)} |")
+    return lines + [""]
+
+
+def _cand_index(t: RobustTuneResult) -> int:
+    return next(i for i, cd in enumerate(t.candidates) if cd["scale"] == t.scale)
 
 
 def _controller_record(K: control.StateSpace) -> dict[str, Any]:
@@ -863,6 +1307,7 @@ def summary_markdown(r: RobustStudy) -> str:
                   f"widened box at larger βe.", ""]
     else:
         lines += ["The widened box (Ctm up to 1e-11, the sweep's range) was not computed (widened.ctm_max = 0).", ""]
+    lines += _tune_markdown(r.tuning)
     lines += ["## Certificates", "", "| controller | certificate | Lyapunov form | status | γ_wc | grid worst | "
               "conservatism | time [s] |", "|---|---|---|---|---|---|---|---|"]
     for ctrl, cs in (("nominal", nc), ("robust", rob)):
@@ -908,6 +1353,7 @@ def write_robust_report(result: RobustStudy, out_dir: str | os.PathLike) -> dict
     paths["json"].write_text(json.dumps(summary_record(result), indent=2) + "\n")
     paths["controller"].write_text(json.dumps(jsonable(
         {"robust": _controller_record(result.robust.K), "nominal": _controller_record(result.nominal.K),
+         **({} if result.tuning is None else {"robust_tuned": _controller_record(result.tuning.K)}),
          "convention": "u = K e, e = r - F (force error in N)"}), indent=1) + "\n")
     paths["summary"].write_text(summary_markdown(result))
     import matplotlib

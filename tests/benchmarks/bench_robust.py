@@ -2,7 +2,7 @@
 
 Plain script (not collected by pytest)::
 
-    PYTHONPATH=. /work/main/.venv/bin/python tests/benchmarks/bench_robust.py [--repeats 3] [--study] [--dense]
+    PYTHONPATH=. /work/main/.venv/bin/python tests/benchmarks/bench_robust.py [--repeats 3] [--study] [--dense] [--tune]
 
 Prints medians over ``repeats`` of
 
@@ -17,7 +17,10 @@ grid worst, the worst-corner design's grid worst, the robust γ_wc (piecewise ce
 < the worst-corner design's grid worst, γ_wc / LB <= 1.25.  ``--study`` also times the whole default study
 (experiments/configs/robust_box.toml, ``run`` of ``hinf-lmi robust`` without the files); ``--dense`` runs the
 soundness check of ten controllers against the 50 × 50 (+ corners) grid (every certificate issued must be >= the
-grid worst; about 1-3 minutes), which the test suite runs on a 12 × 12 grid with three controllers.
+grid worst; about 1-3 minutes), which the test suite runs on a 12 × 12 grid with three controllers; ``--tune``
+runs the default robust weight tuning (the ``[tune]`` table of experiments/configs/robust_box.toml, about 3-5
+minutes) and prints the bandwidth found, its certified γ_wc, the margins over the grid and the worst step metrics
+(one run, not a median: it is several robust syntheses).
 Exit status 1 if a check fails.
 """
 
@@ -42,7 +45,14 @@ import numpy as np
 
 import hinf_lmi
 from experiments.models.ehss import linearize, operating_point
-from experiments.studies.robust_box import box_grid, box_pieces, ehss_family, load_robust_config, study_from_config
+from experiments.studies.robust_box import (
+    box_grid,
+    box_pieces,
+    ehss_family,
+    load_robust_config,
+    study_from_config,
+    tune_from_config,
+)
 from hinf_lmi.robust import certify, certify_union, grid_worst_case, synthesize
 
 TARGETS = {"quadratic": 1.0, "pdlf": 5.0, "polytopic": 5.0, "synthesis": 60.0}
@@ -67,6 +77,7 @@ def main() -> int:
     ap.add_argument("--heavy-repeats", type=int, default=1, help="repeats of the synthesis and of the study")
     ap.add_argument("--study", action="store_true", help="also time the default study (about 2-3 min)")
     ap.add_argument("--dense", action="store_true", help="soundness of 10 controllers on the 50 x 50 grid")
+    ap.add_argument("--tune", action="store_true", help="also run the default robust weight tuning (3-5 min)")
     args = ap.parse_args()
     failures = []
     warnings.filterwarnings("ignore")
@@ -131,6 +142,8 @@ def main() -> int:
               f"{r.robust_grid_worst:.6g}, LB = {r.robust.lower_bound:.6g}, γ_wc / LB = "
               f"{r.gamma_wc / r.robust.lower_bound:.4f}")
         print("  stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in r.timings.items()))
+    if args.tune:
+        failures += _tune()
     print("\nall checks passed" if not failures else f"\nFAILED: {failures}")
     return 1 if failures else 0
 
@@ -160,6 +173,30 @@ def _dense(ef, pts) -> list[str]:
     print(f"\ndense soundness ({len(pts)} points, 10 controllers, {time.perf_counter() - t0:.0f} s): certified "
           f"{certified}, {'every certificate >= the grid worst' if not bad else bad}")
     return bad
+
+
+def _tune() -> list[str]:
+    """The default robust weight tuning: bandwidth found, certified γ_wc, margins and steps; every candidate."""
+    cfg = load_robust_config(ROOT / "experiments" / "configs" / "robust_box.toml")
+    t0 = time.perf_counter()
+    t = tune_from_config(cfg)
+    dt = time.perf_counter() - t0
+    ok = [s for s in t.steps if "error" not in s]
+    print(f"\nrobust weight tuning ({len(t.candidates)} candidates, {dt:.0f} s): feasible = {t.feasible}; scale "
+          f"{t.scale:.4g}, W1 crossover {t.w1_crossover:.4g} rad/s, certified γ_wc = {t.gamma_wc:.6g} (LB "
+          f"{t.lower_bound:.4g}), min GM {t.gm_min_db:.3g} dB, min PM {t.pm_min_deg:.3g}° "
+          f"({cfg.tune.margin_n}x{cfg.tune.margin_n} grid), closed-loop bandwidth >= {t.bandwidth_min:.3g} rad/s; "
+          f"steps: max overshoot {max(s['overshoot'] for s in ok):.3g} %, max |final error| "
+          f"{max(abs(s['steady_state_error']) for s in ok):.3g} N")
+    for c in t.candidates:
+        print(f"  s = {c['scale']:.4g}: LB {c.get('lower_bound', float('nan')):.4g}, γ_wc "
+              f"{c.get('gamma_wc', float('inf')):.4g}, {c.get('time_s', float('nan')):.0f} s: "
+              f"{'; '.join(c['reasons']) or 'meets the spec'}")
+    print(f"  {t.message}")
+    # whenever a candidate passed the robust part, the chosen one must be certified below gamma_max
+    if any(c["robust_ok"] for c in t.candidates) and not t.gamma_wc <= cfg.tune.gamma_max:
+        return [f"tuning chose an uncertified candidate (γ_wc = {t.gamma_wc:.6g})"]
+    return []
 
 
 if __name__ == "__main__":

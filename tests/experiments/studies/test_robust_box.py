@@ -161,7 +161,11 @@ def test_certificates_bound_the_grid(ehss: EHSSFamily) -> None:
 @pytest.mark.parametrize("point, backoff", [
     ((0.2e9, 1e-12), 1.01),
     ((1e9, 1e-13), 1.5),
-    # measured 1.7e-4: Clarabel stops "inaccurate" on the near-singular BRL of this near-optimal controller
+    # measured 1.7e-4.  The loop is near-optimal (its BRL feasible set shrinks to a point) with modes from 1.5e-3 to
+    # 6.4e3 rad/s: Clarabel's own optimum is 1e-4 .. 2e-4 off the norm in every LMI coordinate system tried (Riccati
+    # coordinates at 1.05 .. 10 × γ, eigenvalue floors 1e-8 .. 1e-4), whatever its settings (max_iter 1000,
+    # tolerances 1e-11, iterative refinement, equilibration, regularisation, presolve off); the strict-Riccati X
+    # that avoids the SDP has condition number ~1e14 in the scaled coordinates and fails the floating-point re-check.
     pytest.param((1e9, 1e-13), 1.01, marks=pytest.mark.xfail(strict=True, reason="solver accuracy 1.7e-4 > 1e-4")),
 ])
 def test_one_point_box_equals_the_norm(point, backoff) -> None:
@@ -191,6 +195,14 @@ iterations = 1
 maxfev = 30
 [simulation]
 t_final = 0.05
+[tune]
+scale = [0.15, 8.0]
+steps = 0
+iterations = 1
+maxfev = 20
+margin_n = 3
+t_final = 0.3
+settling_max = 0.3
 """
 
 
@@ -210,9 +222,10 @@ def study(tmp_path_factory):
     run = robust_box.study_from_config
     out, err = io.StringIO(), io.StringIO()
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(robust_box, "study_from_config", lambda c, progress=None: seen.append(run(c, progress)) or seen[-1])
+        mp.setattr(robust_box, "study_from_config",
+                   lambda c, progress=None, tune=None: seen.append(run(c, progress, tune=tune)) or seen[-1])
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            status = main(["robust", "--config", str(cfg), "--out", str(d / "out"), "--json"])
+            status = main(["robust", "--config", str(cfg), "--out", str(d / "out"), "--json", "--tune"])
     return seen[0] if seen else None, status, out.getvalue(), err.getvalue(), d / "out"
 
 
@@ -306,6 +319,13 @@ def test_config_file_defaults() -> None:
     ({"design": {"weights": {"W2": 0.1}}}, "W1 is required"),
     ({"simulation": {"t_final": -1.0}}, "simulation.t_final"),
     ({"widened": {"ctm_max": 1e-13}}, "widened.ctm_max"),
+    ({"tune": {"enabled": 1}}, "tune.enabled must be true or false"),
+    ({"tune": {"scale": [2.0, 1.0]}}, "tune.scale .* inverted"),
+    ({"tune": {"steps": 11}}, "tune.steps must be an integer"),
+    ({"tune": {"w2_scale": 0.0}}, "tune.w2_scale must be > 0"),
+    ({"tune": {"settling_max": 3.0}}, "tune.settling_max .* exceeds tune.t_final"),
+    ({"tune": {"maxfev": 0}}, "tune.maxfev must be an integer"),
+    ({"tune": {"speed": 1}}, r"\[tune\] unknown key 'speed'"),
 ])
 def test_config_rejects_bad_keys_and_values(data, match) -> None:
     with pytest.raises(ConfigError, match=match) as exc:
@@ -357,3 +377,71 @@ def test_write_robust_report_rejects_other_objects(tmp_path) -> None:
         write_robust_report({"gamma": 1.0}, tmp_path)
 
 
+
+
+# --------------------------------------------------------------------------------------- robust weight tuning
+def test_tuning_rejects_by_the_bound_then_synthesises(study) -> None:
+    """SMALL_CONFIG's [tune]: the upper end (s = 8) is refused by LB alone, the lower end (s = 0.15) is synthesised
+    and certified; every number of the result is checked against an independent evaluation."""
+    t = study[0].tuning
+    assert t is not None and len(t.candidates) == 2
+    up, lo = t.candidates
+    assert up["scale"] == 8.0 and up["lower_bound"] > 1.0 and up["certificate_status"] == "not attempted"
+    assert up["reasons"][0].startswith("LB = ") and not up["robust_ok"] and up["gamma_wc"] == np.inf
+    assert lo["scale"] == 0.15 and t.scale == 0.15 and np.isfinite(t.gamma_wc)
+    # the certificate bounds the closed-loop norm on a grid of the candidate's own family
+    ef = ehss_family(*BOX, weights=t.weights)
+    _, _, pts = box_grid(ef, 6)
+    ev = grid_worst_case(t.K, ef.family, 1, 1, pts)
+    assert t.gamma_wc >= ev.worst * (1 - NORM_RTOL)
+    assert t.lower_bound <= ev.worst * (1 + 1e-6)
+    # the weights are the tuned ones with W1's crossover scaled and W3's kept (w3_fixed)
+    tuned = parse_robust_config({}).tune
+    assert t.w1_crossover == pytest.approx(0.15 * 14.52) and t.params["w3_ratio"] * t.w1_crossover == pytest.approx(
+        8.511 * 14.52)
+    assert t.params["w2"] == pytest.approx(6.523e-07 * tuned.w2_scale)
+    # margins: the reported minima are attained on the 3 x 3 grid, and a reason is given iff a limit is missed
+    bv, cv, _ = box_grid(ef, 3)
+    pms = [hinf_lmi.margins(ef.plant(b, c), t.K, disk=False).pm_deg for b in bv for c in cv]
+    assert min(pms) == pytest.approx(t.pm_min_deg)
+    assert (t.pm_min_deg < 45.0) == any("min PM" in r for r in lo["reasons"])
+    assert (t.gamma_wc > 1.0) == any("certified γ_wc" in r for r in lo["reasons"])
+    # the steps: four corners and the centre; an overshoot above 5 % is a reason
+    assert len(t.steps) == 5 and {(s["beta_e"], s["Ctm"]) for s in t.steps[:4]} == {
+        (b, c) for b in BOX[0] for c in BOX[1]}
+    over = [s for s in t.steps if "error" not in s and s["overshoot"] > 5.0]
+    assert bool(over) == any(r.startswith("overshoot") for r in lo["reasons"])
+    assert t.feasible == (not lo["reasons"])
+    if not t.feasible:
+        assert "no candidate" in t.message
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        t.scale = 1.0
+
+
+def test_tuning_is_in_the_outputs(study) -> None:
+    r, status, out, err, d = study
+    t = r.tuning
+    line = json.loads(out.strip().splitlines()[-1])
+    assert line["tuning"]["gamma_wc"] == t.gamma_wc and line["tuning"]["feasible"] == t.feasible
+    rec = json.loads((d / "certificate.json").read_text())["tuning"]
+    assert rec["scale"] == t.scale and len(rec["candidates"]) == 2 and rec["settings"]["steps"] == 0
+    assert rec["pm_min_deg"] == t.pm_min_deg and len(rec["steps"]) == 5
+    K = json.loads((d / "controller.json").read_text())["robust_tuned"]
+    assert np.array_equal(np.array(K["A"]), np.asarray(t.K.A))
+    text = (d / "summary.md").read_text()
+    section = text.split("## Is it robust?")[1].split("## Certificates")[0]
+    assert "**Robust weight tuning**" in section
+    for x in (t.gamma_wc, t.w1_crossover, t.lower_bound):
+        assert f"{x:.4g}" in section
+    assert f"{t.pm_min_deg:.3g}" in section and f"{t.gm_min_db:.3g}" in section
+
+
+def test_tuning_argument_checks() -> None:
+    from experiments.studies.robust_box import robust_tune
+
+    with pytest.raises(InputError, match="RobustTuneConfig"):
+        robust_tune(config={"steps": 1})
+    with pytest.raises(InputError, match="step_amplitude"):
+        robust_tune(step_amplitude=0.0)
+    with pytest.raises(InputError, match="empty"):
+        robust_tune((2e9, 0.2e9))
