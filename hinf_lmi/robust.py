@@ -58,7 +58,10 @@ relative), and the eigensolver's backward error is taken as the standard LAPACK 
 Beside the bound, :func:`certify` evaluates the closed loop on a grid of the polytope with
 :func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.  A
 closed loop unstable at a vertex or grid point is a result (``status="not_robustly_stable"``), not an exception;
-an SDP that Clarabel cannot solve in any of the coordinates tried is ``status="solver_failed"``.
+an SDP that Clarabel cannot solve in any of the coordinates tried is ``status="solver_failed"``, its message listing
+every coordinate system tried with the solver's status; a failed quadratic certificate also runs a bounded
+quadratic-stability test of the vertices, which tells an intrinsic failure (no common Lyapunov matrix: use a
+parameter-dependent certificate) from a numerical one.
 
 Robust synthesis (:func:`synthesize`): see its docstring (multi-model minimax over a growing set of design points,
 each iterate certified; γ_wc never increases).
@@ -123,6 +126,12 @@ ACCEPT_CONSERVATISM = 1.0001
 MAX_ATTEMPTS = 3
 #: Clarabel settings of the retry after a numerical failure.
 LOOSE_SETTINGS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "max_iter": 400}
+#: Largest condition number of the common Lyapunov matrix of the quadratic-stability test run when the quadratic
+#: certificate fails (the reciprocal of the eigenvalue floor COORD_FLOOR of the LMI coordinates; larger bounds make
+#: the test itself fail numerically on the EHSS box).
+QSTAB_COND = 1e6
+#: Margins of that test (relative to the largest ‖A_v‖) within this of 0 are inconclusive (the solver's accuracy).
+QSTAB_TOL = 1e-6
 #: Certificate methods of :func:`certify`.
 METHODS = ("quadratic", "polytopic", "pdlf")
 #: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
@@ -673,7 +682,9 @@ class RobustCertificate:
         The power-of-two state scaling.
     margins : dict
         Re-check margins: the largest ``λ_max + τ`` over the negative-definite LMIs (< 0) and the smallest
-        ``λ_min − τ`` over the positive ones (> 0).
+        ``λ_min − τ`` over the positive ones (> 0); ``attempts`` (every coordinate system tried, its solver status
+        and bound); for a failed quadratic certificate ``quadratic_stability_margin`` (the diagnostic of
+        :func:`_quadratic_stability_margin`, also explained in :attr:`message`).
     timings : dict
         Seconds: ``setup``, ``solve``, ``check``, ``grid``, ``total``.
     message : str
@@ -897,6 +908,29 @@ def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, 
 
     gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
+
+
+def _quadratic_stability_margin(verts: list) -> tuple[float, str]:
+    """Largest t with ``A_vᵀX + X A_v ≼ −t I`` at every vertex for some ``I ≼ X ≼ QSTAB_COND·I`` (A_v divided by the
+    largest ‖A_v‖), the diagnostic of a failed quadratic certificate: t > 0 means the vertices are quadratically
+    stable, t < 0 that no common Lyapunov matrix of that condition number exists (Boyd, El Ghaoui, Feron &
+    Balakrishnan 1994, §5.1: quadratic stability of a polytopic system).  Bounded, with a strictly feasible point
+    (X = I, t small enough), so the solver answers where the bounded-real LMIs of a (nearly) infeasible quadratic
+    certificate fail numerically.  A solver answer, not a proof: it only explains the failure."""
+    n = verts[0][0].shape[0]
+    sc = max(_norm2(v[0]) for v in verts) or 1.0
+    X = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    cons = [X >> np.eye(n), X << QSTAB_COND * np.eye(n), t <= 1.0]
+    for v in verts:
+        A = v[0] / sc
+        M = X @ A
+        cons.append(M + M.T << -t * np.eye(n))
+    prob = cp.Problem(cp.Maximize(t), cons)
+    status = _solve(prob)
+    if t.value is None or status not in ("optimal", "optimal_inaccurate"):
+        return math.nan, status
+    return float(t.value), status
 
 
 def _pdlf_blocks(dm: tuple, Xi: Any, cvx: bool):
@@ -1229,7 +1263,24 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     marg = dict(marg, sdp_status=sstat, sdp_gamma=g_sdp, coordinates=cname, attempts=tuple(attempts))
     if not lyap:
         status = "infeasible" if sstat in ("infeasible", "infeasible_inaccurate") else "solver_failed"
-        msg = f"the {method} LMIs have no solution (Clarabel: {sstat}); the grid is stable (worst {ev.worst:.6g})"
+        tried = ", ".join(f"{a['coordinates']}: {a['sdp_status']}" for a in attempts)
+        msg = (f"the {method} LMIs have no solution in the {len(attempts)} coordinate systems tried ({tried}; each "
+               f"with Clarabel's default settings, then {LOOSE_SETTINGS} after a numerical failure); the grid is "
+               f"stable (worst {ev.worst:.6g})")
+        if method == "quadratic":
+            t_q, q_stat = _quadratic_stability_margin(nvert)
+            marg = dict(marg, quadratic_stability_margin=t_q)
+            if np.isfinite(t_q) and t_q < -QSTAB_TOL:
+                msg += (f"; Clarabel finds no common Lyapunov matrix I <= X <= {QSTAB_COND:g} I of the vertices "
+                        f"(best margin {t_q:.3g} < 0, {q_stat}): the vertices are not quadratically stable, which "
+                        "the quadratic certificate needs — use method='polytopic' or 'pdlf', or certify_union on "
+                        "pieces")
+            elif np.isfinite(t_q) and t_q > QSTAB_TOL:
+                msg += (f"; the vertices are quadratically stable (common X with margin {t_q:.3g}, {q_stat}), so the "
+                        "failure is the solver's on the bounded-real LMIs: try certify_union on pieces")
+            else:
+                msg += (f"; the quadratic-stability test is inconclusive (margin {t_q:.3g}, Clarabel: {q_stat}): the "
+                        "vertices are at best marginally quadratically stable — use method='polytopic' or 'pdlf'")
     elif not np.isfinite(gwc):
         status, msg = "unverified", (f"the {method} certificate from the solver (γ = {g_sdp:.6g}) failed the "
                                      f"floating-point re-check ({marg})")

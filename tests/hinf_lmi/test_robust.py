@@ -50,6 +50,21 @@ def test_destabilised_interior_point_is_never_certified() -> None:
         assert np.any(np.isclose(cert.unstable_points[:, 0], 0.5))
 
 
+def test_failed_quadratic_certificate_says_what_was_tried_and_why() -> None:
+    """The vertices of the saddle family are stable but their midpoint is not, so no common Lyapunov matrix exists:
+    the message lists every coordinate system tried and the quadratic-stability diagnosis (a negative margin)."""
+    fam = _saddle_family()
+    cert = certify(control.ss([], [], [], [[0.0]]), fam, 1, 1, method="quadratic", grid=fam.vertices[:0])
+    assert not cert.certified
+    attempts = cert.margins["attempts"]
+    assert len(attempts) >= 2 and f"in the {len(attempts)} coordinate systems tried" in cert.message
+    for a in attempts:
+        assert f"{a['coordinates']}: {a['sdp_status']}" in cert.message
+    assert cert.margins["quadratic_stability_margin"] < 0
+    assert "no common Lyapunov matrix" in cert.message and "method='polytopic'" in cert.message
+    assert "\n" not in cert.message
+
+
 def test_unstable_at_a_vertex_is_a_result() -> None:
     fam = _saddle_family()
     fam2 = AffinePlantFamily(fam.nominal, fam.coefficients, [[0.0], [0.5]])
