@@ -993,8 +993,9 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
        sse_max (fractions of the amplitude) and 2 % settling ≤ settling_max, at the corners and the centre.
 
     Steps 2-4 are all evaluated once a controller exists, and every requirement missed is recorded.  The bisection
-    runs on 1-3 (robust performance and margins: harder as the bandwidth grows, the monotone part); the chosen
-    candidate is the largest scale passing them, and it is feasible only if it passes 4 too.  The step spec is not
+    runs on 1-3 (robust performance and margins: harder as the bandwidth grows, the monotone part).  The result is
+    the largest scale tried that passes 1-4; if none does, the largest passing 1-3 (``feasible=False``); if none
+    does either, the candidate of lowest certified γ_wc (``feasible=False``).  The step spec is not
     bisected on: on the EHSS box its binding item, the overshoot at the soft, tight corner (βe_min, Ctm_min), where
     a controller that must also serve the 100× lower DC gain of the leaky corner acts like a PI on a near-integrator,
     *decreases* with the bandwidth (measured 21.8 % at scale 1, 26.7 % at 0.5), so lowering the bandwidth does not
@@ -1083,17 +1084,22 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
     search = bisect_bandwidth(evaluate, float(cfg.scale[0]), float(cfg.scale[1]), cfg.steps)
     cands = tuple({"feasible": False, "robust_ok": False, "reasons": (), **t.record, "scale": t.scale}
                   for t in search.trials)
-    feasible = False
-    if search.feasible:
+    full = [c for c in cands if c["feasible"]]
+    feasible = bool(full)
+    if full:
+        # the largest scale meeting everything (the step spec is not monotone: it need not be the bisection's best)
+        chosen = max(full, key=lambda c: c["scale"])
+        msg = (f"highest bandwidth meeting the spec: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
+               f"{chosen['w1_crossover']:.4g} rad/s), certified γ_wc = {chosen['gamma_wc']:.4g} ≤ {cfg.gamma_max:g}, "
+               f"margins and nonlinear steps met; robust bracket [{search.bracket[0]:.4g}, "
+               f"{search.bracket[1]:.4g}] after {len(cands)} candidates")
+    elif search.feasible:
         chosen = dict(cands[search.best])
-        feasible = bool(chosen["feasible"])
-        head = (f"highest certified bandwidth: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
-                f"{chosen['w1_crossover']:.4g} rad/s), certified γ_wc = {chosen['gamma_wc']:.4g} ≤ {cfg.gamma_max:g} "
-                f"with the margins met; bracket [{search.bracket[0]:.4g}, {search.bracket[1]:.4g}] after "
-                f"{len(cands)} candidates")
-        msg = head + ("; the nonlinear step spec holds at the 5 points" if feasible else
-                      f"; but the nonlinear step spec fails: {'; '.join(chosen['reasons'])} — no candidate meets "
-                      "the whole spec")
+        msg = (f"highest certified bandwidth: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
+               f"{chosen['w1_crossover']:.4g} rad/s), certified γ_wc = {chosen['gamma_wc']:.4g} ≤ {cfg.gamma_max:g} "
+               f"with the margins met; bracket [{search.bracket[0]:.4g}, {search.bracket[1]:.4g}] after "
+               f"{len(cands)} candidates; but the nonlinear step spec fails: {'; '.join(chosen['reasons'])} — no "
+               "candidate meets the whole spec")
     else:
         synthesised = [c for c in cands if c["scale"] in kept]
         if not synthesised:
