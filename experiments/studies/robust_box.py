@@ -29,6 +29,11 @@ The generalized plant is assembled here (``augw`` convention of :func:`hinf_lmi.
 realisations taken from it) rather than by :func:`hinf_lmi.generalized_plant`, which balances a stable plant's
 realisation: balancing depends on θ and would destroy the affine dependence.  The plant states are scaled by one
 fixed power-of-two diagonal matrix (pascals vs. 1e-14 m of spool travel) common to all θ.
+
+Robust weight tuning (:func:`robust_tune`, the ``[tune]`` table, ``hinf-lmi robust --tune``) is the box
+counterpart of :func:`weights.tune.tune` (the automatic version of the paper's Sec. 4.4 weight selection): the
+highest W1 bandwidth for which one controller is certified with γ_wc ≤ 1 over the whole box, with the margin spec on
+a grid and the step spec on the nonlinear model, searched by :func:`weights.bisect_bandwidth`.
 """
 
 from __future__ import annotations
