@@ -445,3 +445,27 @@ def test_tuning_argument_checks() -> None:
         robust_tune(step_amplitude=0.0)
     with pytest.raises(InputError, match="empty"):
         robust_tune((2e9, 0.2e9))
+
+
+def test_tuning_report_states_each_outcome(study) -> None:
+    """The "Is it robust?" paragraph says which of the three outcomes the tuning reached (the fixture reaches one;
+    the others are built from it by marking its candidate)."""
+    from experiments.studies.robust_box import summary_markdown
+
+    r = study[0]
+    t = r.tuning
+    i = next(k for k, c in enumerate(t.candidates) if c["scale"] == t.scale)
+
+    def section(**mark) -> str:
+        cands = tuple(dict(c, **mark) if k == i else c for k, c in enumerate(t.candidates))
+        tt = dataclasses.replace(t, candidates=cands, feasible=bool(mark.get("feasible")))
+        return summary_markdown(dataclasses.replace(r, tuning=tt)).split("## Is it robust?")[1].split("## Cert")[0]
+
+    ok = section(feasible=True, robust_ok=True, reasons=())
+    assert "the highest bandwidth meeting it is" in ok and "no candidate" not in ok
+    steps_only = section(feasible=False, robust_ok=True, reasons=("overshoot 9 % > 5 % at the corner",))
+    assert "no candidate meets the whole spec" in steps_only and "overshoot 9 % > 5 % at the corner" in steps_only
+    none = section(feasible=False, robust_ok=False, reasons=("certified γ_wc = 2 > γ_max = 1",))
+    assert "no candidate reaches a certified γ_wc ≤ 1" in none
+    no_run = summary_markdown(dataclasses.replace(r, tuning=None))
+    assert "Robust weight tuning was not run" in no_run
