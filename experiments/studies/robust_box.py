@@ -113,7 +113,7 @@ CONFIG_DEFAULTS: dict[str, dict[str, Any]] = {
     "simulation": {"step_amplitude": 1000.0, "t_final": 1.0},
     "widened": {"ctm_max": 1e-11},
     "tune": {"enabled": False, "scale": [0.15, 1.0], "w3_fixed": True, "steps": 3, "w2_scale": 0.2, "iterations": 2,
-             "maxfev": 1000,
+             "maxfev": 1000, "pieces_n": 2,
              "margin_n": 15, "t_final": 2.0, "gamma_max": 1.0, "gm_min_db": 6.0, "pm_min_deg": 45.0,
              "overshoot_max": 0.05, "sse_max": 0.01, "settling_max": 1.5},
 }
@@ -146,6 +146,8 @@ class RobustTuneConfig:
         4.7e-7 at Ctm = 1e-12, and ``|W2 K S(0)| ≈ W2 / |G(0)|`` then keeps γ > 1 at any bandwidth.
     iterations, maxfev : int
         Robust synthesis of each candidate (:func:`hinf_lmi.robust.synthesize`).
+    pieces_n : int
+        Its certificates are piecewise on pieces_n × pieces_n sub-boxes (:func:`box_pieces`).
     margin_n : int
         GM and PM are required at every point of the margin_n × margin_n grid of the box.
     t_final : float
@@ -165,6 +167,7 @@ class RobustTuneConfig:
     w2_scale: float = 0.2
     iterations: int = 2
     maxfev: int = 1000
+    pieces_n: int = 2
     margin_n: int = 15
     t_final: float = 2.0
     gamma_max: float = 1.0
@@ -193,7 +196,8 @@ def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
     if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= _INT_LIMITS["steps"]:
         raise ConfigError(f"tune.steps must be an integer in [0, {_INT_LIMITS['steps']}], got {steps!r}")
     return RobustTuneConfig(enabled=v["tune.enabled"], scale=scale, w3_fixed=v["tune.w3_fixed"], steps=int(steps),
-                            **{k: _cfg_int(v[f"tune.{k}"], f"tune.{k}") for k in ("iterations", "maxfev", "margin_n")},
+                            **{k: _cfg_int(v[f"tune.{k}"], f"tune.{k}") for k in ("iterations", "maxfev", "pieces_n",
+                                                                                    "margin_n")},
                             **nums)
 
 
@@ -827,7 +831,7 @@ def run_robust_study(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAK
     if tune is not None:
         t = time.perf_counter()
         tuning = robust_tune(ef.beta_range, ef.ctm_range, config=tune, params=params, force=force, lb_n=lb_n,
-                             pieces_n=pieces_n, refine_n=refine_n,
+                             refine_n=refine_n,
                              step_amplitude=1000.0 if step_amplitude is None else step_amplitude, progress=say)
         timings["tuning"] = time.perf_counter() - t
         say(f"robust weight tuning: {tuning.message} ({timings['tuning']:.1f} s)")
@@ -975,7 +979,7 @@ def _step_reasons(steps: tuple, cfg: RobustTuneConfig, amplitude: float) -> list
 
 def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *,
                 config: RobustTuneConfig | None = None, params: EHSSParams | None = None, force: float = 0.0,
-                lb_n: int = 5, pieces_n: int = 2, refine_n: int = 4, step_amplitude: float = 1000.0,
+                lb_n: int = 5, refine_n: int = 4, step_amplitude: float = 1000.0,
                 base_params: dict | None = None, progress: Any = None) -> RobustTuneResult:
     """Robust weight tuning: the highest bandwidth scale of the tuned weights for which ONE controller is certified
     with γ_wc ≤ gamma_max over the (βe, Ctm) box, with GM/PM met at every grid point and the nonlinear step spec
@@ -991,8 +995,8 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
        controller can reach γ_wc ≤ gamma_max) — except at the lower end of the range, which is always synthesised
        so that a best achieved design exists;
     2. robust synthesis (:func:`hinf_lmi.robust.synthesize` from the Riccati design at the LB point, certified on
-       pieces_n × pieces_n sub-boxes; when that bound misses gamma_max but its grid does not, also the
-       refine_n × refine_n piecewise certificate): certified γ_wc ≤ gamma_max;
+       ``config.pieces_n`` × ``config.pieces_n`` sub-boxes; when that bound misses gamma_max but its grid does not,
+       also the refine_n × refine_n piecewise certificate): certified γ_wc ≤ gamma_max;
     3. GM ≥ gm_min_db and PM ≥ pm_min_deg (and a stable loop) at every point of the margin_n × margin_n grid;
     4. nonlinear steps of ``step_amplitude`` N (horizon t_final): overshoot ≤ overshoot_max, final error ≤
        sse_max (fractions of the amplitude) and 2 % settling ≤ settling_max, at the corners and the centre.
@@ -1053,10 +1057,10 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
         K0 = hinf_lmi.hinfsyn(ef.generalized(*at), 1, 1, method="riccati").K
         try:
             rd = synthesize(ef.family, 1, 1, K0=K0, iterations=cfg.iterations, maxfev=cfg.maxfev,
-                            pieces=box_pieces(ef, pieces_n), grid=3, lb_grid=ef.family.vertices,
+                            pieces=box_pieces(ef, cfg.pieces_n), grid=3, lb_grid=ef.family.vertices,
                             final_methods=("polytopic",))
             K, gwc, status = rd.K, float(rd.gamma_wc), rd.status
-            if gwc > cfg.gamma_max and rd.certificate.grid_worst <= cfg.gamma_max and refine_n > pieces_n:
+            if gwc > cfg.gamma_max and rd.certificate.grid_worst <= cfg.gamma_max and refine_n > cfg.pieces_n:
                 ref = certify_union(K, box_pieces(ef, refine_n), 1, 1, method="polytopic", grid=3)
                 if ref.certified and ref.gamma_wc < gwc:
                     gwc, status = float(ref.gamma_wc), ref.status
@@ -1130,7 +1134,7 @@ def tune_from_config(config: RobustBoxConfig, progress: Any = None) -> RobustTun
     if not isinstance(config, RobustBoxConfig):
         raise InputError(f"config must be a RobustBoxConfig (load_robust_config), got {type(config).__name__}")
     return robust_tune(config.beta_range, config.ctm_range, config=config.tune, params=config.params(),
-                       force=config.force, lb_n=config.lb_n, pieces_n=config.pieces_n, refine_n=config.refine_n,
+                       force=config.force, lb_n=config.lb_n, refine_n=config.refine_n,
                        step_amplitude=config.step_amplitude, progress=progress)
 
 

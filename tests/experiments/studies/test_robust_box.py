@@ -200,6 +200,7 @@ scale = [0.15, 8.0]
 steps = 0
 iterations = 1
 maxfev = 20
+pieces_n = 1
 margin_n = 3
 t_final = 0.3
 settling_max = 0.3
