@@ -683,8 +683,9 @@ class RobustCertificate:
     margins : dict
         Re-check margins: the largest ``λ_max + τ`` over the negative-definite LMIs (< 0) and the smallest
         ``λ_min − τ`` over the positive ones (> 0); ``attempts`` (every coordinate system tried, its solver status
-        and bound); for a failed quadratic certificate ``quadratic_stability_margin`` (the diagnostic of
-        :func:`_quadratic_stability_margin`, also explained in :attr:`message`).
+        and bound); for a failed quadratic certificate ``quadratic_stability_margin``, the largest t with
+        ``A_vᵀX + X A_v ≼ −t I`` at every vertex for some ``I ≼ X ≼ QSTAB_COND·I`` (A_v normalised to unit norm;
+        explained in :attr:`message`).
     timings : dict
         Seconds: ``setup``, ``solve``, ``check``, ``grid``, ``total``.
     message : str
@@ -1272,15 +1273,15 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
             marg = dict(marg, quadratic_stability_margin=t_q)
             if np.isfinite(t_q) and t_q < -QSTAB_TOL:
                 msg += (f"; Clarabel finds no common Lyapunov matrix I <= X <= {QSTAB_COND:g} I of the vertices "
-                        f"(best margin {t_q:.3g} < 0, {q_stat}): the vertices are not quadratically stable, which "
-                        "the quadratic certificate needs — use method='polytopic' or 'pdlf', or certify_union on "
-                        "pieces")
+                        f"(best margin {t_q:.3g} < 0, {q_stat}): the vertices are not quadratically stable with a "
+                        "Lyapunov matrix of that condition number, which the quadratic certificate needs — use "
+                        "method='polytopic' or 'pdlf', or certify_union on pieces")
             elif np.isfinite(t_q) and t_q > QSTAB_TOL:
                 msg += (f"; the vertices are quadratically stable (common X with margin {t_q:.3g}, {q_stat}), so the "
                         "failure is the solver's on the bounded-real LMIs: try certify_union on pieces")
             else:
-                msg += (f"; the quadratic-stability test is inconclusive (margin {t_q:.3g}, Clarabel: {q_stat}): the "
-                        "vertices are at best marginally quadratically stable — use method='polytopic' or 'pdlf'")
+                msg += (f"; the quadratic-stability test of the vertices is inconclusive (margin {t_q:.3g}, Clarabel: "
+                        f"{q_stat}) — try method='polytopic' or 'pdlf'")
     elif not np.isfinite(gwc):
         status, msg = "unverified", (f"the {method} certificate from the solver (γ = {g_sdp:.6g}) failed the "
                                      f"floating-point re-check ({marg})")
