@@ -242,7 +242,12 @@ def _norm_of_loop(P, K, nmeas, ncon) -> tuple[bool, float, ct.StateSpace, float]
     """The independent verification of ``K`` on ``P``: (Schur-stable, discrete H∞ norm, closed loop, peak
     frequency)."""
     cl = closed_loop_discrete(P, K, nmeas, ncon)
-    g, w = hinf_norm_discrete(cl)
+    try:
+        g, w = hinf_norm_discrete(cl)
+    except InputError:
+        # a closed-loop pole at z = −1 (the bilinear map behind the norm is undefined there): on the unit circle,
+        # so not Schur-stable
+        return False, float("inf"), cl, float("nan")
     return bool(np.isfinite(g)), float(g), cl, float(w)
 
 

@@ -36,6 +36,7 @@ from typing import Any
 
 import control as ct
 import numpy as np
+import scipy.linalg
 
 from .errors import DiscreteTimeError, InputError
 from .norms import hinf_norm
@@ -153,6 +154,19 @@ def bilinear_to_continuous(sys: Any) -> ct.StateSpace:
     return ct.ss(Ac, np.sqrt(2.0) * EiB, np.sqrt(2.0) * CEi, D - C @ EiB)
 
 
+def _diagonally_balanced(sys: ct.StateSpace) -> ct.StateSpace:
+    """``sys`` in LAPACK ``dgebal``'s diagonally scaled state coordinates (the norm is unchanged): a Schur-stable
+    ``A`` has no eigenvalue at −1, but a badly scaled realisation can make ``A + I`` numerically singular (a sampled
+    closed loop: cond 6e14, balanced 180)."""
+    A = np.asarray(sys.A, dtype=float)
+    if A.size == 0:
+        return sys
+    _, T = scipy.linalg.matrix_balance(A, permute=False, separate=False)
+    d = np.diag(T)
+    return ct.ss(A * (1.0 / d)[:, None] * d[None, :], np.asarray(sys.B, dtype=float) / d[:, None],
+                 np.asarray(sys.C, dtype=float) * d[None, :], np.asarray(sys.D, dtype=float), sys.dt)
+
+
 def hinf_norm_discrete_result(sys: Any, tol: float = 1e-10) -> DiscreteNormResult:
     """Discrete H∞ norm with diagnostics; see :func:`hinf_norm_discrete`."""
     sys = _discrete_ss(sys)
@@ -163,7 +177,7 @@ def hinf_norm_discrete_result(sys: Any, tol: float = 1e-10) -> DiscreteNormResul
         lam = np.linalg.eigvals(A)
         k = int(np.argmax(np.abs(lam)))
         return DiscreteNormResult(float("inf"), float(abs(np.angle(lam[k]))) / dt, dt, False, rho)
-    Hc = bilinear_to_continuous(sys)
+    Hc = bilinear_to_continuous(_diagonally_balanced(sys))
     norm, wc = hinf_norm(Hc, tol)
     if not np.isfinite(norm):
         # the mapped system failed the continuous stability certificate although A is Schur-stable: a pole
