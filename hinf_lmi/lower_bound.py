@@ -600,8 +600,7 @@ class _FrequencyPoints:
 
     def __init__(self, data: tuple, frequencies: Any) -> None:
         self._data = data
-        n = data[0].shape[0]
-        self._Q = _rotations(n, 1, 1)[0]
+        self._Q: np.ndarray | None = None       # the second state basis, drawn at the first evaluation
         given = [] if frequencies is None else np.atleast_1d(frequencies)
         self._pending = [0.0] + [float(w) for w in given if np.isfinite(w) and w > 0]
         self.value, self.frequency = -np.inf, float("nan")
@@ -610,6 +609,8 @@ class _FrequencyPoints:
         """Whether the bound is above ``x``, computing further frequencies only while it is not."""
         while self.value <= x and self._pending:
             w = self._pending.pop(0)
+            if self._Q is None:
+                self._Q = _rotations(self._data[0].shape[0], 1, 1)[0]
             v = _robust_gain(self._data, self._Q, w) * (1 - FREQ_SAFETY)
             if v > self.value:
                 self.value, self.frequency = float(v), w
