@@ -11,7 +11,7 @@ import json
 import sys
 import warnings
 
-from experiments.cli.args import out_dir_arg
+from experiments.cli.args import study_arguments
 
 __all__ = ["register"]
 
@@ -61,10 +61,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "its certificate and lower bound, heatmaps, nonlinear corner steps and DIR/summary.md; with --tune also the "
         "robust weight tuning (the highest bandwidth one certified controller can guarantee).",
     )
-    p.add_argument("--config", required=True, metavar="FILE.toml", help="study configuration")
-    p.add_argument("--out", required=True, metavar="DIR", type=out_dir_arg,
-                   help="output directory (certificate.json, controller.json, PNGs, summary.md)")
-    p.add_argument("--json", action="store_true", help="print a final JSON line with the study's figures")
+    study_arguments(p, config=None, config_help="study configuration",
+                    out_help="output directory (certificate.json, controller.json, PNGs, summary.md)",
+                    json_help="print a final JSON line with the study's figures")
     p.add_argument("--tune", action="store_true",
                    help="also run the robust weight tuning of the [tune] table (whatever its 'enabled' says)")
     p.set_defaults(func=_cmd_robust)

@@ -13,7 +13,7 @@ import json
 import sys
 from typing import Any
 
-from experiments.cli.args import out_dir_arg
+from experiments.cli.args import study_arguments
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -39,7 +39,6 @@ def register(subparsers: Any) -> None:
     """Add the ``sampling`` sub-command."""
     p = subparsers.add_parser("sampling", help="sampling study: discretised vs discrete designs against the rate",
                               description=__doc__)
-    p.add_argument("--config", required=True, help="TOML file (see experiments/configs/sampling.toml)")
-    p.add_argument("--out", required=True, type=out_dir_arg, help="output directory (created if needed)")
-    p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    study_arguments(p, config=None, config_help="TOML file (see experiments/configs/sampling.toml)",
+                    out_help="output directory (created if needed)", json_help="print the results as JSON on stdout")
     p.set_defaults(func=_run)
