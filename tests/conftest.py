@@ -44,15 +44,9 @@ def scaling_plant(n: int, seed: int) -> ct.TransferFunction:
     (real and lightly to well damped complex pairs), unit DC gain."""
     import numpy as np
 
-    rng = np.random.default_rng(1000 * n + seed)
-    poles: list[complex] = []
-    while len(poles) < n:
-        mag = 10 ** rng.uniform(-1, 1.5)
-        if rng.random() < 0.4 and len(poles) <= n - 2:
-            z = rng.uniform(0.1, 0.9)
-            poles += [complex(-z * mag, mag * np.sqrt(1 - z * z)), complex(-z * mag, -mag * np.sqrt(1 - z * z))]
-        else:
-            poles.append(complex(-mag))
+    from tests.benchmarks.bench_scaling import poles_of
+
+    poles = poles_of(n, seed)
     den = np.real(np.poly(poles))
     return ct.tf([den[-1]], den)
 

@@ -39,10 +39,9 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from tests.test_norms import random_stable  # noqa: E402
-
 from hinf_lmi.loops import loop_functions, margins  # noqa: E402
 from hinf_lmi.norms import hinf_norm  # noqa: E402
+from tests.hinf_lmi.test_norms import random_stable  # noqa: E402
 
 
 def median_call_time(func: Callable[[object], object], items: list, repeats: int) -> float:
