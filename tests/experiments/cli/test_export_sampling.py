@@ -6,8 +6,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import shutil
-import subprocess
 
 import control as ct
 import numpy as np
@@ -16,30 +14,13 @@ import pytest
 from experiments.cli import main
 from hinf_lmi import discretize_controller
 from hinf_lmi.export import simulate_discrete
+from tests.hinf_lmi.test_export import build_and_run, needs_cc
 
-CC = shutil.which("cc") or shutil.which("gcc")
-needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler on PATH")
 RATE_HZ = 1000.0
 #: Double-precision C against the Python recursion of the same matrices (printed with 17 digits; only the
 #: rounding of the coefficients differs), as in tests/hinf_lmi/test_export.py.
 DOUBLE_RTOL = 1e-9
 
-DRIVER = r"""
-#include <stdio.h>
-#include "{name}.h"
-int main(void) {{
-    {name}_state_t s;
-    int n, k;
-    double y;
-    {name}_init(&s);
-    if (scanf("%d", &n) != 1) return 1;
-    for (k = 0; k < n; ++k) {{
-        if (scanf("%lf", &y) != 1) return 2;
-        printf("%.17g\n", (double){name}_step(&s, ({name}_real_t)y));
-    }}
-    return 0;
-}}
-"""
 PROBLEM = {"name": "paper", "G": {"num": [0.0119], "den": [1, 563.33, 1.809]},
            "W1": {"num": [0.09, 1], "den": [1, 0.2]}, "W2": {"num": [0.1], "den": [1]},
            "W3": {"num": [2.522], "den": [1, 0.23]}}
@@ -69,16 +50,11 @@ def test_export_c_compiles_and_matches_simulate_discrete(design_file, tmp_path, 
     out = tmp_path / "c"
     assert main(["export", "--design", str(f), "--rate", str(RATE_HZ), "--format", "c", "--out", str(out)]) == 0
     assert {p.name for p in out.iterdir()} == {"hinf_ctrl.h", "hinf_ctrl.c", "README.md"}
-    (out / "main.c").write_text(DRIVER.format(name="hinf_ctrl"))
-    exe = out / "prog"
-    subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-o", str(exe),
-                    str(out / "main.c"), str(out / "hinf_ctrl.c")], check=True, capture_output=True)
+    files = {p.name: p.read_text() for p in out.iterdir()}
     t = np.arange(2000) / RATE_HZ
     Kd = discretize_controller(_controller(f), RATE_HZ)
-    for y in (np.ones_like(t), np.sin(2 * np.pi * 5.0 * t)):
-        inp = f"{len(y)}\n" + "\n".join(repr(float(v)) for v in y) + "\n"
-        u_c = np.array(subprocess.run([str(exe)], input=inp, capture_output=True, text=True, check=True)
-                       .stdout.split(), dtype=float)
+    for label, y in (("step", np.ones_like(t)), ("sine", np.sin(2 * np.pi * 5.0 * t))):
+        u_c, _ = build_and_run(files, "hinf_ctrl", tmp_path / label, y)
         u_py = simulate_discrete(Kd, y)
         assert np.max(np.abs(u_c - u_py)) <= DOUBLE_RTOL * np.max(np.abs(u_py))
 
