@@ -184,55 +184,54 @@ def _split(P: Any, nmeas: int, ncon: int):
 def _normalise(A, B1, B2, C1, C2, D11, D12, D21):
     """Rotations of z, w and changes of u, y giving ``D12 = [0; I]``, ``D21 = [0 I]`` (γ unchanged), plus a
     frequency scaling ``s → ω0 s`` for conditioning (γ unchanged)."""
-    nu, ny = D12.shape[1], D21.shape[0]
-    U, s, Vt = np.linalg.svd(D12)
-    if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
+    x = _rotate_x((A, B1, B2, C1, C2, D11, D12, D21))
+    if x is None:
         raise RankConditionError("D12 does not have full column rank: the Riccati conditions are not necessary "
                                  "for this singular problem (no lower bound from them); the frequency-wise and "
                                  "full-control bounds still apply (gamma_lower_bound), or regularise (add a "
                                  "small penalty on u)")
-    Uo, so, Vot = np.linalg.svd(D21)
-    if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
+    xy = _rotate_y(x)
+    if xy is None:
         raise RankConditionError("D21 does not have full row rank: the Riccati conditions are not necessary for "
                                  "this singular problem (no lower bound from them); the frequency-wise and "
                                  "full-information bounds still apply (gamma_lower_bound), or add measurement "
                                  "noise")
-    Tz = np.vstack([U[:, nu:].T, U[:, :nu].T])              # z̃ = Tz z, orthogonal
-    Su = Vt.T / s                                             # u = Su ũ
-    Tw = np.vstack([Vot[ny:], Vot[:ny]])                      # w̃ = Tw w, orthogonal
-    Sy = (Uo / so).T                                          # ỹ = Sy y
-    B1n, B2n = B1 @ Tw.T, B2 @ Su
-    C1n, C2n = Tz @ C1, Sy @ C2
-    D11n = Tz @ D11 @ Tw.T
-    D12n = Tz @ D12 @ Su
-    D21n = Sy @ D21 @ Tw.T
-    n = A.shape[0]
-    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
-    ev = ev[ev > 0]
-    w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
-    sw = np.sqrt(w0)
-    A, B1n, B2n, C1n, C2n = A / w0, B1n / sw, B2n / sw, C1n / sw, C2n / sw
-    return (A, B1n, B2n, C1n, C2n, D11n, D12n, D21n)
+    return _frequency_scaled(xy)
 
 
 def _normalise_side(A, B1, B2, C1, C2, D11, D12, D21, side: str) -> tuple | None:
     """The blocks normalised on one side: ``"x"`` — ``D12 = [0; I]`` (rotation of z, change of u), needs D12 of full
     column rank; ``"y"`` — ``D21 = [0 I]`` (rotation of w, change of y), needs D21 of full row rank; frequency-scaled
     as in :func:`_normalise`.  None when that side's matrix is rank deficient."""
-    if side == "x":
-        nu = D12.shape[1]
-        U, s, Vt = np.linalg.svd(D12)
-        if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
-            return None
-        Tz, Su = np.vstack([U[:, nu:].T, U[:, :nu].T]), Vt.T / s
-        B2, C1, D11, D12 = B2 @ Su, Tz @ C1, Tz @ D11, Tz @ D12 @ Su
-    else:
-        ny = D21.shape[0]
-        Uo, so, Vot = np.linalg.svd(D21)
-        if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
-            return None
-        Tw, Sy = np.vstack([Vot[ny:], Vot[:ny]]), (Uo / so).T
-        B1, C2, D11, D21 = B1 @ Tw.T, Sy @ C2, D11 @ Tw.T, Sy @ D21 @ Tw.T
+    rotated = (_rotate_x if side == "x" else _rotate_y)((A, B1, B2, C1, C2, D11, D12, D21))
+    return None if rotated is None else _frequency_scaled(rotated)
+
+
+def _rotate_x(blocks: tuple) -> tuple | None:
+    """``D12 = [0; I]`` by ``z̃ = Tz z`` (orthogonal) and ``u = Su ũ``; None when D12 lacks full column rank."""
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
+    nu = D12.shape[1]
+    U, s, Vt = np.linalg.svd(D12)
+    if s.size < nu or s[-1] <= RANK_RTOL * max(1.0, s[0]):
+        return None
+    Tz, Su = np.vstack([U[:, nu:].T, U[:, :nu].T]), Vt.T / s
+    return (A, B1, B2 @ Su, Tz @ C1, C2, Tz @ D11, Tz @ D12 @ Su, D21)
+
+
+def _rotate_y(blocks: tuple) -> tuple | None:
+    """``D21 = [0 I]`` by ``w̃ = Tw w`` (orthogonal) and ``ỹ = Sy y``; None when D21 lacks full row rank."""
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
+    ny = D21.shape[0]
+    Uo, so, Vot = np.linalg.svd(D21)
+    if so.size < ny or so[-1] <= RANK_RTOL * max(1.0, so[0]):
+        return None
+    Tw, Sy = np.vstack([Vot[ny:], Vot[:ny]]), (Uo / so).T
+    return (A, B1 @ Tw.T, B2, C1, Sy @ C2, D11 @ Tw.T, D12, Sy @ D21 @ Tw.T)
+
+
+def _frequency_scaled(blocks: tuple) -> tuple:
+    """The frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the extreme nonzero |eig(A)|; γ unchanged)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
     n = A.shape[0]
     ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
     ev = ev[ev > 0]
