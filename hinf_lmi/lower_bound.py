@@ -240,12 +240,12 @@ def _frequency_scaled(blocks: tuple) -> tuple:
     return (A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw, D11, D12, D21)
 
 
-def _one_side(data: tuple, g: float, side: str) -> dict:
+def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False) -> dict:
     """Verdict at ``g`` of the full-information condition (side ``"x"``: the feedthrough part of (i) and (ii)) or
     of the full-control one (side ``"y"``: (i) and (iii)).  Any output-feedback controller is also a
     full-information controller (``y`` is a function of ``x`` and ``w``) and a full-control one, so a failure
     proves ``γ ≤ γ_opt`` whatever the rank of the other side's matrix (Doyle, Glover, Khargonekar & Francis 1989,
-    §III–IV)."""
+    §III–IV).  ``subspace_only`` stops the Riccati test after its ``X1ᵀX2`` part."""
     A, B1, B2, C1, C2, D11, D12, D21 = data
     nw, nz = B1.shape[1], C1.shape[0]
     if side == "x":
@@ -258,9 +258,10 @@ def _one_side(data: tuple, g: float, side: str) -> dict:
         return {"verdict": "fail" if g < d * (1 - 1e-9) else "undecided", "clear": g < d * (1 - 1e-6),
                 "reason": f"γ ≤ feedthrough bound {d:.10g}"}
     if side == "x":
-        out = _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g))
+        out = _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g), subspace_only)
     else:
-        out = _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g))
+        out = _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
+                       subspace_only)
     return {k: v for k, v in out.items() if k != "X"}
 
 
@@ -767,15 +768,8 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
 def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
     """Whether condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to fail at ``g`` (the verdicts of
     :func:`_conditions` that come before the Riccati solutions are formed)."""
-    nu, ny = D12.shape[1], D21.shape[0]
-    nw, nz = B1.shape[1], C1.shape[0]
-    if g < _feedthrough_bound(D11, nu, ny) * (1 - 1e-9):
-        return True
-    if _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g),
-                subspace_only=True)["verdict"] == "fail":
-        return True
-    return _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
-                    subspace_only=True)["verdict"] == "fail"
+    data = (A, B1, B2, C1, C2, D11, D12, D21)
+    return any(_one_side(data, g, side, subspace_only=True)["verdict"] == "fail" for side in ("x", "y"))
 
 
 def _refuted(data: tuple, achieved: float | None) -> float | None:
