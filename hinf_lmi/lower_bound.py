@@ -690,7 +690,7 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None
 
 def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
                       frequency: bool | None = None, frequencies: Any = None,
-                      achieved: float | None = None) -> LowerBound:
+                      achieved: float | None = None, basis: Any = None) -> LowerBound:
     """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
 
     Parameters
@@ -714,6 +714,11 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         must then not fail at :data:`ACHIEVED_FACTORS` × ``achieved``; where they are decided to fail there, their
         verdicts on this plant are refuted (the error estimates do not cover its rounding errors, e.g. near-axis
         poles that make X∞ huge) and the Riccati bound is not used (``details["riccati_refuted"]``).
+    basis : array_like, optional
+        An invertible ``n × n`` state basis ``T`` (``x = T x̃``) to precondition the plant in, instead of the LQR
+        basis computed here (:func:`_preconditioned`): e.g. the one a synthesis method already computed for the
+        same plant.  γ_opt is invariant under a state similarity, so any invertible T gives a valid bound; T only
+        decides how well conditioned the Hamiltonians are.
 
     Returns
     -------
@@ -755,7 +760,7 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     g0 = float(gamma_opt)
     ach = None if achieved is None or not np.isfinite(achieved) else float(achieved)
     raw = _split(P, nmeas, ncon)
-    pre = _preconditioned(raw)
+    pre = _preconditioned(raw, _basis(basis, raw[0].shape[0]))
     if pre is not None:
         first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         if first.gamma_lower >= g0 * (1 - FAST_GAP):
@@ -848,17 +853,32 @@ def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: fl
                                "tests": tests, "riccati_refuted": refuted, "time": time.perf_counter() - t0})
 
 
-def _preconditioned(raw: tuple) -> tuple | None:
+def _basis(basis: Any, n: int) -> np.ndarray | None:
+    """The checked ``basis`` argument of :func:`gamma_lower_bound` (None when not given)."""
+    if basis is None:
+        return None
+    T = np.asarray(basis, dtype=float)
+    if T.shape != (n, n) or not np.all(np.isfinite(T)):
+        raise InputError(f"basis must be a finite {n}×{n} matrix (a state basis of P), got shape {T.shape}")
+    return T
+
+
+def _preconditioned(raw: tuple, T: np.ndarray | None = None) -> tuple | None:
     """The plant blocks in state coordinates where the H2 (LQR) cost-to-go matrix is the identity (γ_opt is
     invariant under a state similarity): on stiff plants (poles over six decades) the Hamiltonians' stable
-    invariant subspaces are then well conditioned enough for the Riccati conditions to be decided.  None when the
-    coordinates do not exist (singular D12, no stabilising LQR solution)."""
+    invariant subspaces are then well conditioned enough for the Riccati conditions to be decided.  ``T``, when
+    given, is used instead of the LQR basis.  None when the coordinates do not exist (singular D12, no
+    stabilising LQR solution, or a singular ``T``)."""
     A, B1, B2, C1, C2, D11, D12, D21 = raw
     s = np.linalg.svd(D12, compute_uv=False)
     if not A.shape[0] or not s.size or s[-1] <= RANK_RTOL * max(1.0, s[0]):
         return None
-    T = lqr_coordinates(A, B2, C1, D12)
-    Ti = np.linalg.inv(T)
+    if T is None:
+        T = lqr_coordinates(A, B2, C1, D12)
+    try:
+        Ti = np.linalg.inv(T)
+    except np.linalg.LinAlgError:
+        return None
     return (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
 
 

@@ -162,7 +162,8 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
     t_lb = time.perf_counter()
     if lower_bound:
-        lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,))
+        lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,),
+                                  basis=step.state_basis)
         gamma_lower, lower_method = float(lower.gamma_lower), lower.method
     else:
         gamma_lower, lower_method = float("nan"), "not computed"

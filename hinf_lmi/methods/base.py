@@ -60,6 +60,9 @@ class GammaStep:
     diagnostics: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     state: Any = None
+    #: A well-conditioned state basis ``T`` (``x = T x̃``) of the plant the method found on the way, or None: the
+    #: pipeline's lower bound preconditions in it instead of computing its own (any invertible T is valid).
+    state_basis: Any = None
 
 
 @dataclass(frozen=True)

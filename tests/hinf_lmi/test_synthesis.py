@@ -262,13 +262,14 @@ def test_central_controller_when_controller_lmi_fails():
 
 def test_polished_gamma():
     """Seed 1, problem 118: no solve is accurate; the certified γ (5e-6 above SB10AD's) is polished by bisection
-    with R from the R-inequality's Riccati equation, to within EXTREME_AGREEMENT_RTOL."""
+    with R from the R-inequality's Riccati equation, and the best certified γ (the polished one or a later
+    recentred solve's) agrees with SB10AD's to within EXTREME_AGREEMENT_RTOL."""
     prob = (ct.tf([86.51408586640368], [1.0, 3.655738553844666]),
             ct.tf([0.37161422176760095, 0.82193694826093], [1.0, 0.0020155741180205547]), 0.0012024633119320912,
             ct.tf([1.0, 2.3133147957954527], [0.01, 5.123086463934744]))
     d = mixsyn(*prob, method="lmi")
     pol = d.diagnostics["gamma_polish"]
-    assert pol["gamma_after"] < pol["gamma_before"] and d.gamma_opt == pol["gamma_after"]
+    assert pol["gamma_after"] < pol["gamma_before"] and d.gamma_opt <= pol["gamma_after"]
     assert d.gamma_opt == pytest.approx(mixsyn(*prob, method="riccati").gamma_opt, rel=EXTREME_AGREEMENT_RTOL)
     _check_delivered(d)
 
@@ -393,7 +394,7 @@ def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
     from hinf_lmi.errors import SolverError
     from hinf_lmi.methods.lmi.compiled import SOLVER_TOL, CompiledProblem
 
-    def failing(self, values, tol=SOLVER_TOL, max_iter=200, accept_max_iter=False):
+    def failing(self, values, tol=SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True):
         return {}, {"status": "NumericalError", "iterations": 7, "solve_time": 0.0, "obj_primal": np.nan,
                     "obj_dual": np.nan, "compile_time": 0.0}
 

@@ -101,7 +101,8 @@ class LmiMethod(SynthesisMethod):
                              timings={"setup": timings["scaling"], "gamma_solve": timings["gamma_solve"]})
         route = unstable if _unstable_route(problem) else full_information
         g, state, diag, timings = route.gamma_step(problem.blocks, tol=tol)
-        return GammaStep(gamma_opt=g, diagnostics=diag, timings=timings, state=state)
+        return GammaStep(gamma_opt=g, diagnostics=diag, timings=timings, state=state,
+                         state_basis=getattr(state, "lqr_basis", None))
 
     def controller(self, problem: Problem, step: GammaStep, gamma_b: float, variant: str | None = None) -> Solution:
         """The controller at ``gamma_b``.

@@ -242,8 +242,12 @@ class CompiledProblem:
         self.compile_time = time.perf_counter() - t
 
     def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200,
-              accept_max_iter: bool = False) -> tuple[dict, dict]:
+              accept_max_iter: bool = False, decompose: bool = True) -> tuple[dict, dict]:
         """Apply ``values`` (name → array) to the compiled program and solve with Clarabel.
+
+        ``decompose=False`` turns off Clarabel's chordal decomposition of the PSD cones: for a problem whose LMI
+        matrices are dense in the variables (nothing to decompose) its analysis only costs time — about a fifth
+        of a millisecond-long solve.
 
         Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved, or, with
         ``accept_max_iter``, MaxIterations: for callers that certify the iterate themselves) and the solver
@@ -255,7 +259,7 @@ class CompiledProblem:
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
         nvar = c.shape[0]
-        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, _settings(tol, max_iter))
+        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, _settings(tol, max_iter, decompose))
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
@@ -275,9 +279,10 @@ def _zero_quadratic(nvar: int) -> sp.csc_matrix:
 
 
 @lru_cache(maxsize=32)
-def _settings(tol: float, max_iter: int) -> Any:
+def _settings(tol: float, max_iter: int, decompose: bool = True) -> Any:
     """Clarabel settings for a tolerance (built once; Clarabel copies them into each solver)."""
     settings = clarabel.DefaultSettings()
+    settings.chordal_decomposition_enable = decompose
     settings.verbose = False
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol

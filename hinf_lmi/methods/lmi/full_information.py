@@ -338,6 +338,7 @@ class FullInformationState:
     nza: int
     T: np.ndarray      # state basis of the best solve
     R: np.ndarray      # its (regularised) certifying R
+    lqr_basis: np.ndarray  # the LQR basis the first solve ran in (Tᵀ X2 T = I)
 
 
 def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInformationState, dict, dict]:
@@ -365,7 +366,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     n, nw, nz, nu = b.n, b.nw, b.nz, b.nu
     N = normalize_blocks(b)
     nza = nz - nu
-    T = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
+    T = T_lqr = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     t_setup = time.perf_counter() - t0
     gprob = gamma_problem(n, nza, nu, nw)
     diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T))}
@@ -385,13 +386,14 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     for T0 in (T, np.eye(n)):
         T = T0
         for _attempt in range(3):
-            data = gamma_data(N, T)
+            data, data_T = gamma_data(N, T), T
             vals = dict(data)
             if not nza:
                 vals.pop("C1a")
                 vals.pop("D11a")
             for stol in dict.fromkeys((tol0, max(tol0, LOOSE_TOL))):
-                sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True)
+                sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True,
+                                        decompose=False)  # the R-inequality is dense in R
                 solves.append(dict(info, tol=stol))
                 if sol:
                     break
@@ -485,13 +487,14 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
     duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
     diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
-    diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-r_lmi(**gamma_data(N, best[1]), R=sym(best[2]),
-                                                                 g=gamma_opt))[0])
+    best_data = data if best[1] is data_T else gamma_data(N, best[1])
+    diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-r_lmi(**best_data, R=sym(best[2]), g=gamma_opt))[0])
     t_compile = sum(s["compile_time"] for s in solves)
     diag["compile_time"] = t_compile
     # cvxpy compilation (or loading it from the disk cache) counts as setup, not as solve time
     timings = {"setup": t_setup + t_compile, "gamma_solve": t_gamma - t_compile}
-    return float(gamma_opt), FullInformationState(N=N, nza=nza, T=best[1], R=best[2]), diag, timings
+    return (float(gamma_opt), FullInformationState(N=N, nza=nza, T=best[1], R=best[2], lqr_basis=T_lqr), diag,
+            timings)
 
 
 def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, omega_max: float,
