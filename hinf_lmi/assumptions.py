@@ -66,7 +66,9 @@ def axis_zeros(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> np
     n = A.shape[0]
     if n == 0:
         return np.zeros(0, dtype=complex)
-    Dp = np.linalg.pinv(D)
+    # a nonzero row or column: D⁺ = Dᵀ / ‖D‖², no SVD needed
+    d2 = float(np.sum(D * D)) if min(D.shape) == 1 else 0.0
+    Dp = D.T / d2 if d2 > 0.0 else np.linalg.pinv(D)
     At = A - B @ Dp @ C
     tall = D.shape[0] >= D.shape[1]
     M = (np.eye(D.shape[0]) - D @ Dp) @ C if tall else B @ (np.eye(D.shape[1]) - Dp @ D)

@@ -317,11 +317,18 @@ def _one_sided_search(data: tuple, side: str, g0: float, fb: float) -> tuple[flo
     return g, verdict(g).get("reason", "") if np.isfinite(g) else ""
 
 
+def _spectral_norm(M: np.ndarray) -> float:
+    """``‖M‖₂``; a row or a column needs no SVD (its spectral norm is its Euclidean norm)."""
+    if min(M.shape) == 1:
+        return float(np.sqrt(np.sum(M * M)))
+    return float(np.linalg.norm(M, 2))
+
+
 def _feedthrough_bound(D11: np.ndarray, nu: int, ny: int) -> float:
     nz, nw = D11.shape
     r, c = nz - nu, nw - ny
-    a = np.linalg.norm(D11[:r, :], 2) if r > 0 and nw > 0 else 0.0
-    b = np.linalg.norm(D11[:, :c], 2) if c > 0 and nz > 0 else 0.0
+    a = _spectral_norm(D11[:r, :]) if r > 0 and nw > 0 else 0.0
+    b = _spectral_norm(D11[:, :c]) if c > 0 and nz > 0 else 0.0
     return float(max(a, b))
 
 

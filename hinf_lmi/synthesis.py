@@ -16,6 +16,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from ._linalg import trim_leading_zeros
 from .discrete import hinfsyn_discrete, mixsyn_discrete
 from .errors import InputError
 from .pipeline import METHODS, check_arguments, continuous_hinfsyn, design_gamma, region_design
@@ -167,5 +168,5 @@ def _tf_order(G: Any) -> int | None:
     """The order of a SISO transfer function's denominator (None for other models)."""
     if not (isinstance(G, ct.TransferFunction) and G.ninputs == G.noutputs == 1):
         return None
-    den = np.trim_zeros(np.atleast_1d(np.asarray(G.den[0][0], dtype=float)), "f")
+    den = trim_leading_zeros(np.atleast_1d(np.asarray(G.den[0][0], dtype=float)))
     return max(int(den.size) - 1, 0)

@@ -259,7 +259,8 @@ class CompiledProblem:
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
         nvar = c.shape[0]
-        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, _settings(tol, max_iter, decompose))
+        settings = _settings(tol, max_iter, decompose)
+        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, settings)
         sol = solver.solve()
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
