@@ -101,16 +101,20 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
     nmeas, ncon : int
         Numbers of measurements and controls.
     regular : bool
-        Require (A2), the rank conditions of a regular problem (the Riccati method needs them; the LMI method
-        does not, and for it a rank-deficient D12 or D21 is only recorded).
+        Require the conditions of a regular problem: D12 and D21 of full rank, and P12 and P21 without invariant
+        zeros on the imaginary axis (the Riccati method needs them).  The LMI method does not; for it a
+        rank-deficient D12 or D21 and an imaginary-axis zero are only recorded (the problem is then singular: its
+        infimum need not be attained).
 
     Returns
     -------
     dict
         What the checks measured: ``rank_D12`` and ``rank_D21`` (with the full ranks ``ncon`` and ``nmeas``),
         ``n_unstable_modes`` (eigenvalues of A in the closed right half-plane, all stabilizable and detectable),
-        and ``P12_axis_distance`` / ``P21_axis_distance``: the smallest relative distance from the axis of the
-        near-axis invariant-zero candidates of P12 / P21 (None when there is none).
+        ``P12_axis_distance`` / ``P21_axis_distance``: the smallest relative distance from the axis of the
+        near-axis invariant-zero candidates of P12 / P21 (None when there is none), ``imaginary_axis_zero``: the
+        block and zero on the axis (None when there is none; only with ``regular=False``) and ``singular``
+        (rank-deficient D12 or D21, or an imaginary-axis zero).
 
     Raises
     ------
@@ -119,7 +123,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
     StabilizabilityError
         ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable.
     ImaginaryAxisZeroError
-        P12 or P21 with an invariant zero on the imaginary axis.
+        P12 or P21 with an invariant zero on the imaginary axis (``regular=True``).
 
     Examples
     --------
@@ -164,6 +168,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
             f"measurement; {cause}")
     diag: dict = {"rank_D12": r12, "rank_D21": r21, "singular": bool(r12 < D12.shape[1] or r21 < D21.shape[0]),
                   "n_unstable_modes": int(np.sum(ev.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ev))))}
+    diag["imaginary_axis_zero"] = None
     full = {"P12": r12 == D12.shape[1], "P21": r21 == D21.shape[0]}
     for name, (Bx, Cx, Dx) in {"P12": (B2, C1, D12), "P21": (B1, C2, D21)}.items():
         if not full[name]:   # the zero test below needs D of full rank; a singular block is recorded above
@@ -174,9 +179,14 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
         on = z[np.abs(z.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(z))] if z.size else z
         if on.size:
             zz = on[0]
+            if not regular:
+                diag["singular"] = True
+                diag["imaginary_axis_zero"] = diag["imaginary_axis_zero"] or f"{name} at {zz.real:+.4g}{zz.imag:+.4g}j"
+                continue
             hint = (f"a plant zero on the imaginary axis (G(s) has a zero at {zz.real:+.4g}{zz.imag:+.4g}j)"
                     if name == "P12" else "a weight or plant pole on the imaginary axis")
             raise ImaginaryAxisZeroError(
                 f"{name} has an invariant zero on the imaginary axis at {zz.real:+.4g}{zz.imag:+.4g}j ({hint}): "
-                "the H∞ problem is singular; shift it slightly into the left half-plane")
+                "the H∞ problem is singular; shift it slightly into the left half-plane, or design it with "
+                "method='lmi', which needs no condition on the zeros")
     return diag

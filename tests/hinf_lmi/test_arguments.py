@@ -16,6 +16,7 @@ from hinf_lmi.errors import (
     InputError,
     StabilizabilityError,
 )
+from hinf_lmi.tolerances import GAMMA_VERIFY_RTOL
 
 #: A looser Clarabel tolerance moves the certified γ_opt by about that much (interior-point accuracy).
 LOOSE_TOL_GAMMA_RTOL = 1e-5
@@ -109,11 +110,16 @@ def test_undetectable_mode_named():
 
 
 def test_p12_imaginary_axis_zero():
-    """G and W2 both vanish at s = ±j: P12 has an imaginary-axis zero (the problem is singular)."""
+    """G and W2 both vanish at s = ±j: P12 has an imaginary-axis zero (the problem is singular).  The Riccati
+    route refuses it, naming P12 and the LMI route; the LMI route designs it and verifies the controller."""
     G = ct.tf([1, 0, 1], [1, 3, 3, 1])
     W2 = ct.tf([0.1, 0, 0.1], [1, 2, 1])
-    with pytest.raises(ImaginaryAxisZeroError, match="P12"):
-        mixsyn(G, ct.tf([1, 1], [1, 0.01]), W2)
+    with pytest.raises(ImaginaryAxisZeroError, match="P12.*method='lmi'"):
+        mixsyn(G, ct.tf([1, 1], [1, 0.01]), W2, method="riccati")
+    d = mixsyn(G, ct.tf([1, 1], [1, 0.01]), W2)
+    assert d.status in ("ok", "gamma_gap") and d.stable, d.diagnostics.get("verification")
+    assert d.gamma <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL) and d.gamma_lower <= d.gamma_opt
+    assert d.diagnostics["imaginary_axis_zero"].startswith("P12") and d.diagnostics["singular"]
 
 
 def test_riccati_gamma_below_optimum(paper_problem):

@@ -204,13 +204,35 @@ def test_compiled_problem_disk_cache(tmp_path, monkeypatch, paper_problem):
     assert shipped.source == "shipped" and s4["g"] == pytest.approx(s1["g"], rel=AFFINE_MAP_ATOL)
 
 
+#: A singular problem's infimum is approached, not attained: the general LMIs' certified γ_opt on the plant
+#: integrator below is 9e-5 above the limit of the problems with the pole shifted into the left half-plane.
+AXIS_ZERO_GAMMA_RTOL = 1e-3
+
+
+def _check_singular_delivered(d):
+    """A verified controller for a singular problem: stable, achieved γ within γ_b, γ_opt above its lower bound;
+    "ok" or, when the lower bound is loose, "gamma_gap" (never an unverified status)."""
+    assert d.status in ("ok", "gamma_gap"), d.diagnostics.get("verification")
+    assert d.stable and np.max(np.linalg.eigvals(d.closed_loop.A).real) < 0
+    assert d.gamma <= d.gamma_b * (1 + VERIFY_RTOL)
+    assert d.gamma_lower <= d.gamma_opt
+
+
 def test_imaginary_axis_zero_and_d21_rank():
     from hinf_lmi.errors import ImaginaryAxisZeroError
 
     # a plant integrator is an invariant zero of P21 on the imaginary axis (the measurement e = w − y cannot
-    # distinguish it): the problem is singular and must be reported, not sent to a solver
-    with pytest.raises(ImaginaryAxisZeroError, match="P21 .*imaginary axis"):
-        mixsyn(ct.tf([1], [1, 1, 0]), ct.tf([1, 1], [1, 0.1]), 0.1)
+    # distinguish it): the problem is singular; the Riccati route refuses it and points to the LMI route, which
+    # needs no condition on the zeros and designs it by the general LMIs
+    prob = (ct.tf([1], [1, 1, 0]), ct.tf([1, 1], [1, 0.1]), 0.1)
+    with pytest.raises(ImaginaryAxisZeroError, match="P21 .*imaginary axis.*method='lmi'"):
+        mixsyn(*prob, method="riccati")
+    d = mixsyn(*prob)
+    _check_singular_delivered(d)
+    assert d.diagnostics["imaginary_axis_zero"].startswith("P21") and d.diagnostics["singular"]
+    assert d.diagnostics["path"] == "general projected LMIs"
+    shifted = mixsyn(ct.tf([1], [1, 1 + 1e-6, 1e-6]), prob[1], prob[2], method="riccati")
+    assert d.gamma_opt == pytest.approx(shifted.gamma_opt, rel=AXIS_ZERO_GAMMA_RTOL)
     # a measurement without noise from w: D21 = 0
     P = ct.ss(np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0], [0.0], [1.0]]),
               np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))

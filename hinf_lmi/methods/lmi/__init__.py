@@ -54,27 +54,32 @@ from ...tolerances import IMAG_AXIS_RTOL, RANK_RTOL
 from ..base import GammaStep, Problem, Solution, SynthesisMethod
 from . import full_information, general, unstable
 from .compiled import SOLVER_TOL
-from .scaling import tilde_a_eigenvalues
+from .scaling import on_axis, tilde_a_eigenvalues
 
 __all__ = ["LmiMethod"]
 
 
 def _fast_routes_apply(problem: Problem) -> bool:
-    """Whether the mixed-sensitivity fast routes apply: ``D21`` square and invertible and ``D12`` of full column
-    rank (otherwise the general projected LMIs, :mod:`hinf_lmi.methods.lmi.general`)."""
+    """Whether the mixed-sensitivity fast routes apply: ``D21`` square and invertible, ``D12`` of full column
+    rank and ``Ã = A − B1 D21⁻¹ C2`` without an eigenvalue on the imaginary axis (P21 without an imaginary-axis
+    zero); otherwise the general projected LMIs (:mod:`hinf_lmi.methods.lmi.general`), which need none of
+    these."""
     b = problem.blocks
     if b.D21.shape[0] != b.D21.shape[1]:
         return False
     s21 = np.linalg.svd(b.D21, compute_uv=False)
     s12 = np.linalg.svd(b.D12, compute_uv=False)
-    return bool(s21.size and s21[-1] > RANK_RTOL * max(1.0, s21[0]) and s12.size == b.nu
-                and s12[-1] > RANK_RTOL * max(1.0, s12[0]))
+    if not (s21.size and s21[-1] > RANK_RTOL * max(1.0, s21[0]) and s12.size == b.nu
+            and s12[-1] > RANK_RTOL * max(1.0, s12[0])):
+        return False
+    ea = tilde_a_eigenvalues(b)
+    return not bool(np.any(on_axis(ea)))
 
 
 def _unstable_route(problem: Problem) -> bool:
     """Whether ``Ã = A − B1 D21⁻¹ C2`` has an eigenvalue on or right of the imaginary axis."""
     ea = tilde_a_eigenvalues(problem.blocks)
-    return bool(ea.size) and bool(np.max(ea.real) >= -IMAG_AXIS_RTOL * max(1.0, np.max(np.abs(ea))))
+    return bool(np.any(ea.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ea))))
 
 
 class LmiMethod(SynthesisMethod):
