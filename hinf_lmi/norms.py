@@ -123,7 +123,7 @@ class StabilityResult:
     abscissa_bound : float
         First-order upper bound :math:`\\max_i(\\mathrm{Re}\\,\\lambda_i + \\kappa_i\\eta)` on the spectral
         abscissa of the exact matrix (used to certify only when the perturbation discs of the
-        eigenvalues are disjoint).
+        eigenvalues are disjoint); ``nan`` when the Lyapunov certificate was tried first and decided.
     lyapunov_margin : float
         ``1 - ||R||_F - rounding bound`` of the Lyapunov certificate; positive certifies
         (``-inf`` if not attempted or ``P`` is not positive definite).
@@ -311,8 +311,32 @@ def _unstable_index(poles: np.ndarray, margin: float = 0.0) -> int:
     return i if excess[i] >= 0.0 else -1
 
 
-def _certify(a: np.ndarray, poles: np.ndarray, margin: float = 0.0) -> StabilityResult:
-    """Eigenvalue verdict and certification for ``a`` (balanced) with eigenvalues ``poles``."""
+def _lyapunov_margin(am: np.ndarray, norm_a: float) -> float:
+    """``1 − ‖R‖_F − rounding bound`` of the Lyapunov certificate ``AᵀP + PA = −I + R`` (positive certifies;
+    ``-inf`` when P is not numerically positive definite or the equation cannot be solved)."""
+    n = am.shape[0]
+    try:
+        p = scipy.linalg.solve_continuous_lyapunov(am.T, -np.eye(n))
+    except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - singular equation
+        return -np.inf
+    if not np.all(np.isfinite(p)):
+        return -np.inf
+    p = 0.5 * (p + p.T)
+    norm_p = float(np.linalg.norm(p))
+    resid = am.T @ p + p @ am + np.eye(n)
+    lyap = 1.0 - float(np.linalg.norm(resid)) - 2 * (n + 2) * _EPS * norm_a * norm_p
+    if np.linalg.eigvalsh(p)[0] <= (n + 2) * _EPS * norm_p:
+        return -np.inf  # P is not (numerically) positive definite
+    return lyap
+
+
+def _certify(a: np.ndarray, poles: np.ndarray, margin: float = 0.0, *,
+             lyapunov_first: bool = False) -> StabilityResult:
+    """Eigenvalue verdict and certification for ``a`` (balanced) with eigenvalues ``poles``.
+
+    Either certificate suffices; ``lyapunov_first`` tries the Lyapunov one before the eigenvector bound (the
+    verdict is the same; closed loops whose controller repeats the weights' poles have clustered eigenvalues,
+    which the eigenvector bound never certifies, so verifying them starts with the Lyapunov matrix)."""
     n = a.shape[0]
     if n == 0:
         return StabilityResult(True, True, -np.inf, complex(np.nan, np.nan), -np.inf, np.inf)
@@ -322,6 +346,11 @@ def _certify(a: np.ndarray, poles: np.ndarray, margin: float = 0.0) -> Stability
     absc, worst = float(poles.real.max()), complex(poles[k])
     am = a + margin * np.eye(n) if margin else a
     norm_a = float(np.linalg.norm(am))
+    lyap = -np.inf
+    if stable and lyapunov_first:
+        lyap = _lyapunov_margin(am, norm_a)
+        if lyap > 0.0:
+            return StabilityResult(stable, True, absc, worst, float("nan"), lyap)
     eta = 2 * (n + 2) * _EPS * norm_a
     w, vl, vr = scipy.linalg.eig(am, left=True, right=True, check_finite=False)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -334,19 +363,8 @@ def _certify(a: np.ndarray, poles: np.ndarray, margin: float = 0.0) -> Stability
     gaps = np.abs(w[:, None] - w[None, :]) - (radius[:, None] + radius[None, :])
     np.fill_diagonal(gaps, np.inf)
     certified = stable and bound + margin < 0.0 and bool(np.all(gaps > 0.0))
-    lyap = -np.inf
-    if stable and not certified:
-        try:
-            p = scipy.linalg.solve_continuous_lyapunov(am.T, -np.eye(n))
-        except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - singular equation
-            p = None
-        if p is not None and np.all(np.isfinite(p)):
-            p = 0.5 * (p + p.T)
-            norm_p = float(np.linalg.norm(p))
-            resid = am.T @ p + p @ am + np.eye(n)
-            lyap = 1.0 - float(np.linalg.norm(resid)) - 2 * (n + 2) * _EPS * norm_a * norm_p
-            if np.linalg.eigvalsh(p)[0] <= (n + 2) * _EPS * norm_p:
-                lyap = -np.inf  # P is not (numerically) positive definite
+    if stable and not certified and not lyapunov_first:
+        lyap = _lyapunov_margin(am, norm_a)
         certified = lyap > 0.0
     return StabilityResult(stable, bool(certified), absc, worst, bound, lyap)
 
@@ -710,11 +728,16 @@ def stability_and_norm(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, f
     return stab, float(res.norm)
 
 
-def stability_and_norm_result(sys: Any, tol: float = 1e-10) -> tuple[StabilityResult, HinfNormResult]:
-    """:func:`stability_and_norm` with the norm's :class:`HinfNormResult` (peak frequency included)."""
+def stability_and_norm_result(sys: Any, tol: float = 1e-10, *, lyapunov_first: bool = False
+                              ) -> tuple[StabilityResult, HinfNormResult]:
+    """:func:`stability_and_norm` with the norm's :class:`HinfNormResult` (peak frequency included).
+
+    ``lyapunov_first`` tries the Lyapunov certificate of stability before the eigenvector bound: the same verdict,
+    faster on closed loops with clustered eigenvalues (a controller that repeats the weights' poles), which the
+    eigenvector bound never certifies; ``abscissa_bound`` is then ``nan`` when the Lyapunov matrix decided."""
     (a, b, c, d), tol = _norm_input(sys, tol)
     prep = PreparedRealization(a)
-    stab = _certify(prep.a, prep.poles, 0.0)
+    stab = _certify(prep.a, prep.poles, 0.0, lyapunov_first=lyapunov_first)
     return stab, hinf_abcd(a, b, c, d, tol, prep=prep, accuracy=False)
 
 

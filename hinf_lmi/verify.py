@@ -233,7 +233,8 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
     K = Kt if isinstance(Kt, ct.StateSpace) else controller_statespace(Kt, nmeas, ncon)
     nk = K.nstates
     cl = closed_loop(P, K, nmeas, ncon)
-    stab, res = stability_and_norm_result(cl)
+    # mixed-sensitivity loops repeat the weights' poles (clustered eigenvalues): the Lyapunov certificate first
+    stab, res = stability_and_norm_result(cl, lyapunov_first=True)
     stable = bool(stab.stable)
     gamma = float(res.norm) if stable else float("inf")
     certified, how = bool(stab.certified), "eigenvalues"

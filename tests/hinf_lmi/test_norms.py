@@ -448,3 +448,25 @@ def test_stability_and_norm_equals_the_separate_routines():
     unstable = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]])
     stab, g = stability_and_norm(unstable)
     assert not stab.stable and g == float("inf")
+
+
+def test_lyapunov_first_gives_the_same_verdict():
+    """The verification tries the Lyapunov certificate first: the verdict (stable, certified) and the abscissa are
+    those of the default order on isolated, clustered (a weight pole repeated by the controller), ill-conditioned
+    and unstable state matrices; only the eigenvector bound is skipped when the Lyapunov matrix decides."""
+    from hinf_lmi.norms import stability_and_norm_result
+
+    mats = [np.array([[-1.0, 2.0], [0.0, -3.0]]),
+            np.array([[-0.2, 1.0, 0.0], [0.0, -0.2 + 1e-9, 1.0], [0.0, 0.0, -563.0]]),   # clustered pair
+            np.array([[-1e-3, 1e4], [0.0, -1e-3]]),                                        # Jordan-like, non-normal
+            np.array([[0.5, 0.0], [1.0, -2.0]])]                                           # unstable
+    for A in mats:
+        n = A.shape[0]
+        sys = control.ss(A, np.ones((n, 1)), np.ones((1, n)), np.zeros((1, 1)))
+        default, g0 = stability_and_norm_result(sys)
+        first, g1 = stability_and_norm_result(sys, lyapunov_first=True)
+        assert (first.stable, first.certified, first.spectral_abscissa) == (
+            default.stable, default.certified, default.spectral_abscissa)
+        assert g1.norm == g0.norm
+        if first.certified and first.lyapunov_margin > 0.0:
+            assert np.isnan(first.abscissa_bound) or first.abscissa_bound == default.abscissa_bound
