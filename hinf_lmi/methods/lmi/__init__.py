@@ -59,27 +59,24 @@ from .scaling import on_axis, tilde_a_eigenvalues
 __all__ = ["LmiMethod"]
 
 
-def _fast_routes_apply(problem: Problem) -> bool:
-    """Whether the mixed-sensitivity fast routes apply: ``D21`` square and invertible, ``D12`` of full column
-    rank and ``Ã = A − B1 D21⁻¹ C2`` without an eigenvalue on the imaginary axis (P21 without an imaginary-axis
-    zero); otherwise the general projected LMIs (:mod:`hinf_lmi.methods.lmi.general`), which need none of
-    these."""
+def _route(problem: Problem) -> str:
+    """The route of a plant: ``"general"`` (the projected LMIs, :mod:`hinf_lmi.methods.lmi.general`, which need
+    no condition) unless the mixed-sensitivity fast routes apply — ``D21`` square and invertible, ``D12`` of full
+    column rank and ``Ã = A − B1 D21⁻¹ C2`` without an eigenvalue on the imaginary axis (P21 without an
+    imaginary-axis zero); then ``"unstable"`` when Ã has an eigenvalue right of the axis, else
+    ``"full_information"``."""
     b = problem.blocks
     if b.D21.shape[0] != b.D21.shape[1]:
-        return False
+        return "general"
     s21 = np.linalg.svd(b.D21, compute_uv=False)
     s12 = np.linalg.svd(b.D12, compute_uv=False)
     if not (s21.size and s21[-1] > RANK_RTOL * max(1.0, s21[0]) and s12.size == b.nu
             and s12[-1] > RANK_RTOL * max(1.0, s12[0])):
-        return False
+        return "general"
     ea = tilde_a_eigenvalues(b)
-    return not bool(np.any(on_axis(ea)))
-
-
-def _unstable_route(problem: Problem) -> bool:
-    """Whether ``Ã = A − B1 D21⁻¹ C2`` has an eigenvalue on or right of the imaginary axis."""
-    ea = tilde_a_eigenvalues(problem.blocks)
-    return bool(np.any(ea.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ea))))
+    if np.any(on_axis(ea)):
+        return "general"
+    return "unstable" if np.any(ea.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ea))) else "full_information"
 
 
 class LmiMethod(SynthesisMethod):
@@ -100,11 +97,12 @@ class LmiMethod(SynthesisMethod):
         """Certified γ_opt: the full-information R-inequality (Ã Hurwitz), the reduced problem (Ã unstable) or
         the general projected LMIs."""
         tol = SOLVER_TOL if problem.tol is None else problem.tol
-        if not _fast_routes_apply(problem):
+        route_name = _route(problem)
+        if route_name == "general":
             state, diag, timings = general.general_gamma_step(problem.P, problem.nmeas, problem.ncon, tol=tol)
             return GammaStep(gamma_opt=state.gamma_opt, diagnostics=diag, state=state,
                              timings={"setup": timings["scaling"], "gamma_solve": timings["gamma_solve"]})
-        route = unstable if _unstable_route(problem) else full_information
+        route = unstable if route_name == "unstable" else full_information
         g, state, diag, timings = route.gamma_step(problem.blocks, tol=tol)
         return GammaStep(gamma_opt=g, diagnostics=diag, timings=timings, state=state,
                          state_basis=getattr(state, "lqr_basis", None))
