@@ -3,8 +3,10 @@
 COMPleib (F. Leibfritz, "COMPleib: COnstrained Matrix-optimization Problem library — a collection of test examples
 for nonlinear semidefinite programs, control system design and related problems", Tech. report, Univ. Trier, 2004)
 is a MATLAB file, ``COMPleib.m`` (version 1.1), not shipped here: pass its path.  The plants whose definition
-uses only literal matrices and elementary functions are read by a small evaluator of that MATLAB subset (those that
-``load`` a .mat file or use other constructs are skipped and listed).
+uses literal matrices, elementary functions (``zeros``, ``eye``, ``diag``, ``blkdiag``, ``spdiags``, ``size`` …),
+ranges ``a:b`` and ``a:s:b``, indexed assignments ``X(i, j:k) = …`` and ``for`` loops are read by a small evaluator
+of that MATLAB subset (81 of the 168; the others ``load`` .mat data files that COMPleib.m does not contain and are
+skipped and listed).
 
 For each plant with ``n ≤ --max-n`` and each route it prints γ_opt, the lower bound γ_lower, the achieved γ of the
 verified controller, the design's status and the time — each design in a child process killed after ``--timeout``
@@ -31,6 +33,7 @@ from typing import ClassVar
 
 import control as ct
 import numpy as np
+import scipy.linalg
 
 import hinf_lmi
 from hinf_lmi.errors import HinfLmiError
@@ -65,6 +68,8 @@ class _Parser:
 
     FUNCS: ClassVar[dict] = {"zeros": lambda *a: np.zeros(_dims(a)), "ones": lambda *a: np.ones(_dims(a)),
              "eye": lambda *a: np.eye(*[int(x) for x in _dims(a)]), "sqrt": np.sqrt, "exp": np.exp,
+             "full": lambda x: np.asarray(x, dtype=float), "spdiags": lambda *a: _spdiags(*a),
+             "blkdiag": lambda *a: scipy.linalg.block_diag(*[np.atleast_2d(x) for x in a]),
              "sin": np.sin, "cos": np.cos, "abs": np.abs, "diag": lambda x: np.diag(np.ravel(x)) if np.ndim(x) < 2
              or 1 in np.shape(x) else np.diag(x).reshape(-1, 1), "inv": np.linalg.inv, "pi": lambda: np.pi}
 
@@ -80,6 +85,18 @@ class _Parser:
             raise Unsupported(f"expected {text!r}, got {tok[1]!r}")
         self.i += 1
         return tok
+
+    def rexpr(self):
+        """An expression or a range ``a:b`` / ``a:step:b`` (the colon binds loosest, as in MATLAB)."""
+        a = self.expr()
+        if self.peek()[1] != ":":
+            return a
+        self.take()
+        b = self.expr()
+        if self.peek()[1] == ":":
+            self.take()
+            return _range(a, self.expr(), b)
+        return _range(a, b)
 
     def expr(self):
         v = self.term()
@@ -123,11 +140,13 @@ class _Parser:
     def power(self):
         v = self.postfix()
         if self.peek()[1] in ("^", ".^"):
-            self.take()
+            op = self.take()[1]
             w = self.unary()
-            if np.ndim(v) != 0:
+            if np.size(v) == 1:        # a 1×1 result of indexing is a scalar
+                v = float(np.ravel(v)[0])
+            if np.ndim(v) != 0 and op == "^":
                 raise Unsupported("matrix power")
-            v = v ** w
+            v = np.asarray(v, dtype=float) ** w if np.ndim(v) else v ** w
         return v
 
     def postfix(self):
@@ -149,12 +168,7 @@ class _Parser:
                 self.take()
                 out.append(slice(None))
             else:
-                a = self.expr()
-                if self.peek()[1] == ":":
-                    self.take()
-                    b = self.expr()
-                    a = ("range", a, b)
-                out.append(a)
+                out.append(self.rexpr())
             if self.peek()[1] == ",":
                 self.take()
         self.take(")")
@@ -169,7 +183,7 @@ class _Parser:
         if text == "(":
             self.take()
             saved, self.depth = self.depth, 0
-            v = self.expr()
+            v = self.rexpr()
             self.depth = saved
             self.take(")")
             return v
@@ -187,7 +201,8 @@ class _Parser:
                 return self.FUNCS[text](*a)
             if text == "size":
                 a = self.args()
-                return float(np.atleast_2d(a[0]).shape[int(a[1]) - 1])
+                shape = np.atleast_2d(a[0]).shape
+                return float(shape[int(a[1]) - 1]) if len(a) > 1 else np.array([[float(shape[0]), float(shape[1])]])
             raise Unsupported(f"unknown name {text!r}")
         raise Unsupported(f"unexpected {text!r}")
 
@@ -210,7 +225,7 @@ class _Parser:
                 continue
             if tok[0] == "end":
                 raise Unsupported("unterminated bracket")
-            row.append(self.expr())
+            row.append(self.rexpr())
         rows.append(row)
         self.depth -= 1
         blocks = [[np.atleast_2d(np.asarray(x, dtype=float)) for x in r] for r in rows if r]
@@ -222,9 +237,36 @@ class _Parser:
 
 
 def _dims(a):
+    if len(a) == 1 and np.size(a[0]) == 2:      # zeros(size(A))
+        return tuple(int(x) for x in np.ravel(a[0]))
     if len(a) == 1:
         return (int(a[0]), int(a[0]))
     return tuple(int(x) for x in a)
+
+
+def _spdiags(cols, diags, m, n):
+    """MATLAB's ``spdiags(B, d, m, n)`` as a dense matrix: column k of B on diagonal d[k] (m ≥ n convention: the
+    element of row j of B goes to column j)."""
+    cols = np.atleast_2d(cols)
+    if cols.shape[0] == 1 and np.size(diags) > 1:
+        cols = cols.T
+    out = np.zeros((int(m), int(n)))
+    for k, d in enumerate(np.ravel(diags)):
+        d = int(d)
+        for j in range(int(n)):
+            i = j - d
+            if 0 <= i < int(m) and j < cols.shape[0]:
+                out[i, j] = cols[j, k]
+    return out
+
+
+def _range(a, b, step=1.0):
+    """MATLAB's ``a:step:b`` as a row vector."""
+    a, b, step = float(a), float(b), float(step)
+    if step == 0 or (b - a) / step < 0:
+        return np.zeros((1, 0))
+    k = int(np.floor((b - a) / step + 1e-10))
+    return (a + step * np.arange(k + 1)).reshape(1, -1)
 
 
 def _index(v, args):
@@ -233,9 +275,7 @@ def _index(v, args):
     def conv(a):
         if isinstance(a, slice):
             return a
-        if isinstance(a, tuple):
-            return slice(int(a[1]) - 1, int(a[2]))
-        return np.atleast_1d(np.asarray(a, dtype=int)).ravel() - 1
+        return np.atleast_1d(np.rint(np.asarray(a, dtype=float)).astype(int)).ravel() - 1
 
     if len(args) == 1:
         return v.ravel(order="F")[conv(args[0])]
@@ -268,24 +308,99 @@ def _statements(block: str):
         yield "".join(cur)
 
 
-def _execute(block: str, env: dict) -> None:
-    for stmt in _statements(block):
-        s = stmt.strip()
+def _value(text: str, env: dict, s: str):
+    p = _Parser(_tokens(text), env)
+    val = p.rexpr()
+    if p.peek()[0] != "end":
+        raise Unsupported(f"trailing tokens in {s[:30]!r}")
+    return val
+
+
+def _assign_indexed(env: dict, name: str, index_text: str, val, s: str) -> None:
+    """``X(i, j) = val`` (scalars, index vectors, ranges or ``:``), growing X with zeros as MATLAB does."""
+    p = _Parser(_tokens(index_text), env)
+    args = p.args()
+    if p.peek()[0] != "end":
+        raise Unsupported(f"trailing tokens in {s[:30]!r}")
+    X = np.atleast_2d(np.asarray(env.get(name, np.zeros((0, 0))), dtype=float)).copy()
+    v = np.asarray(val, dtype=float)
+    if len(args) == 1:       # linear index of a vector
+        if isinstance(args[0], slice):
+            raise Unsupported(f"statement {s[:30]!r}")
+        idx = np.rint(np.ravel(args[0])).astype(int) - 1
+        flat = X.ravel(order="F") if X.size else np.zeros(0)
+        if idx.max() >= flat.size:
+            flat = np.concatenate([flat, np.zeros(idx.max() + 1 - flat.size)])
+        flat[idx] = np.ravel(v)
+        env[name] = flat.reshape(-1, 1) if X.shape[1] <= 1 else flat.reshape(1, -1)
+        return
+    if len(args) != 2:
+        raise Unsupported(f"statement {s[:30]!r}")
+    idx = []
+    for k, a in enumerate(args):
+        if isinstance(a, slice):
+            size = X.shape[k] if X.size else (np.atleast_2d(v).shape[k] if v.ndim else 1)
+            idx.append(np.arange(size))
+        else:
+            idx.append(np.rint(np.ravel(a)).astype(int) - 1)
+    rows, cols = idx
+    need = (max(X.shape[0], rows.max() + 1 if rows.size else 0), max(X.shape[1], cols.max() + 1 if cols.size else 0))
+    if need != X.shape:
+        G = np.zeros(need)
+        G[:X.shape[0], :X.shape[1]] = X
+        X = G
+    X[np.ix_(rows, cols)] = v if v.ndim == 0 else np.atleast_2d(v).reshape(rows.size, cols.size)
+    env[name] = X
+
+
+def _block_end(stmts: list[str], start: int) -> int:
+    """Index of the ``end`` closing the ``for``/``if``/``while`` opened at ``stmts[start]``."""
+    depth = 0
+    for k in range(start, len(stmts)):
+        s = stmts[k].strip()
+        if re.match(r"(for|if|while)\b", s):
+            depth += 1
+        elif re.fullmatch(r"end", s):
+            depth -= 1
+            if depth == 0:
+                return k
+    raise Unsupported("unterminated block")
+
+
+def _run(stmts: list[str], env: dict) -> None:
+    k = 0
+    while k < len(stmts):
+        s = stmts[k].strip()
+        k += 1
         m = re.match(r"\[\s*(\w+)\s*,\s*(\w+)\s*\]\s*=\s*size\((\w+)\)$", s)
         if m:
             shape = np.atleast_2d(env[m.group(3)]).shape
             env[m.group(1)], env[m.group(2)] = float(shape[0]), float(shape[1])
             continue
-        if re.match(r"(load|if|for|while|end|else|disp|save|clear)\b", s):
+        m = re.match(r"for\s+(\w+)\s*=(.*)$", s)
+        if m:
+            end = _block_end(stmts, k - 1)
+            for value in np.ravel(_value(m.group(2), env, s)):
+                env[m.group(1)] = float(value)
+                _run(stmts[k:end], env)
+            k = end + 1
+            continue
+        if s == "end":            # closes an enclosing block of the file (the plant sections are not nested)
+            continue
+        if re.match(r"(load|if|while|else|disp|save|clear)\b", s):
             raise Unsupported(f"statement {s[:30]!r}")
+        m = re.match(r"(\w+)\s*(\([^=]*\))\s*=(?!=)(.*)$", s, re.DOTALL)
+        if m:
+            _assign_indexed(env, m.group(1), m.group(2), _value(m.group(3), env, s), s)
+            continue
         m = re.match(r"(\w+)\s*=(?!=)(.*)$", s, re.DOTALL)
         if not m:
             raise Unsupported(f"statement {s[:30]!r}")
-        p = _Parser(_tokens(m.group(2)), env)
-        val = p.expr()
-        if p.peek()[0] != "end":
-            raise Unsupported(f"trailing tokens in {s[:30]!r}")
-        env[m.group(1)] = val
+        env[m.group(1)] = _value(m.group(2), env, s)
+
+
+def _execute(block: str, env: dict) -> None:
+    _run(list(_statements(block)), env)
 
 
 def read_compleib(path: str) -> tuple[dict, dict]:
