@@ -69,6 +69,7 @@ each iterate certified; γ_wc never increases).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -76,11 +77,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import clarabel
 import control as ct
 import cvxpy as cp
 import numpy as np
 import scipy.linalg
 import scipy.optimize
+import scipy.sparse as sp
 import scipy.spatial
 
 from .errors import InputError, UnsupportedProblemError
@@ -136,6 +139,11 @@ QSTAB_TOL = 1e-6
 METHODS = ("quadratic", "polytopic", "pdlf")
 #: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
 DEFAULT_GRID_LEVEL = 8
+#: How the quadratic and polytopic SDPs reach Clarabel: ``"direct"`` assembles Clarabel's conic data from the LMI
+#: data — the same arrays, bit for bit, as cvxpy's canonicalisation of the cvxpy formulation (checked by
+#: tests/hinf_lmi/test_robust.py), so the same solver answer without cvxpy's compilation time; ``"cvxpy"`` builds
+#: and compiles the cvxpy problem (the reference formulation; the PDLF SDP always takes this route).
+SDP_ASSEMBLY = "direct"
 
 _EPS = np.finfo(float).eps
 
@@ -785,6 +793,151 @@ def _solve(prob: cp.Problem) -> str:
     return "solver_error"
 
 
+#: Clarabel's status → cvxpy's (``cvxpy.reductions.solvers.conic_solvers.clarabel_conif``), for the direct route.
+_CLARABEL_STATUS = {"Solved": "optimal", "PrimalInfeasible": "infeasible", "DualInfeasible": "unbounded",
+                    "AlmostSolved": "optimal_inaccurate", "AlmostPrimalInfeasible": "infeasible_inaccurate",
+                    "AlmostDualInfeasible": "unbounded_inaccurate", "MaxIterations": "user_limit",
+                    "MaxTime": "user_limit"}
+_SQRT2 = np.sqrt(2.0)
+
+
+@functools.cache
+def _svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row i, column j and scale (1 on the diagonal, √2 off it) of the entries of Clarabel's PSD triangle cone of
+    size s: the upper triangle, column by column."""
+    j, i = np.tril_indices(s)
+    for a in (i, j):
+        a.setflags(write=False)
+    return i, j, _frozen(np.where(i == j, 1.0, _SQRT2))
+
+
+def _brl_coefficients(A: np.ndarray, B: np.ndarray, N: int) -> np.ndarray:
+    """Coefficients of the entries ``X_kl`` (k <= l, row by row: cvxpy's order of a symmetric variable) in the
+    BRL matrix ``[[XA + AᵀX, XB, 0], [BᵀX, 0, 0], [0, 0, 0]]`` of size N: shape (n(n+1)/2, N, N)."""
+    n, nw = B.shape
+    k, l = np.triu_indices(n)
+    t = np.arange(k.size)
+    EA = np.zeros((k.size, n, n))
+    EA[t, k, :] = A[l, :]
+    EA[t, l, :] = A[k, :]
+    EB = np.zeros((k.size, n, nw))
+    EB[t, k, :] = B[l, :]
+    EB[t, l, :] = B[k, :]
+    M = np.zeros((k.size, N, N))
+    M[:, :n, :n] = EA + EA.transpose(0, 2, 1)
+    M[:, :n, n:n + nw] = EB
+    M[:, n:n + nw, :n] = EB.transpose(0, 2, 1)
+    return M
+
+
+def _brl_sdp_data(verts: list, margin_x: float, polytopic: bool) -> tuple:
+    """Clarabel's data ``(A, b, q, cone sizes)`` of :func:`_polytopic_sdp` (``polytopic``) or :func:`_quadratic_sdp`
+    (one X): the columns are γ, then the upper triangles (row by row) of the X's, the rows the PSD cones in the order
+    of the constraints, in Clarabel's convention ``b − A x ∈ K`` with the √2-scaled upper triangle."""
+    n = verts[0][0].shape[0]
+    nw, nz = verts[0][1].shape[1], verts[0][2].shape[0]
+    N = n + nw + nz
+    nv = len(verts)
+    m = n * (n + 1) // 2
+    nX = nv if polytopic else 1
+    si, sj, ssc = _svec_index(n)
+    li, lj, lsc = _svec_index(N)
+    lmis = [(i, None) for i in range(nv)]
+    if polytopic:
+        lmis = [c for i in range(nv) for c in [(i, None)] + [(i, j) for j in range(i + 1, nv)]]
+    rows = nX * si.size + len(lmis) * li.size
+    Ad = np.zeros((rows, 1 + nX * m))
+    b = np.zeros(rows)
+    # X_v >= SDP_MARGIN I
+    pos = {(int(a), int(c)): r for r, (a, c) in enumerate(zip(si, sj))}
+    tri = [pos[(int(a), int(c))] for a, c in zip(*np.triu_indices(n))]
+    state_b = ssc * (-SDP_MARGIN * np.eye(n))[si, sj]
+    for v in range(nX):
+        r0 = v * si.size
+        Ad[r0 + np.array(tri), 1 + v * m + np.arange(m)] = -ssc[tri]
+        b[r0:r0 + si.size] = state_b
+    marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
+    G = np.zeros((N, N))
+    G[n:, n:] = -np.eye(nw + nz)
+
+    def const(C, D):
+        M = np.zeros((N, N))
+        M[n + nw:, :n] = C
+        M[:n, n + nw:] = C.T
+        M[n + nw:, n:n + nw] = D
+        M[n:n + nw, n + nw:] = D.T
+        return M
+
+    coef = {}
+    r0 = nX * si.size
+    for i, j in lmis:
+        rs = slice(r0, r0 + li.size)
+        A, B, C, D = verts[i]
+        xi = i if polytopic else 0
+        if j is None:
+            blocks = [(xi, (i, xi))]
+            Ad[rs, 0] = lsc * G[li, lj]
+            b[rs] = lsc * (-marg - const(C, D))[li, lj]
+        else:
+            blocks = [(j, (i, j)), (i, (j, i))]
+            Ad[rs, 0] = lsc * (2 * G)[li, lj]
+            b[rs] = lsc * (-2.0 * marg - (const(C, D) + const(*verts[j][2:])))[li, lj]
+        for x, (d, _) in blocks:
+            if d not in coef:
+                coef[d] = _brl_coefficients(verts[d][0], verts[d][1], N)[:, li, lj].T
+            Ad[rs, 1 + x * m:1 + (x + 1) * m] = lsc[:, None] * coef[d]
+        r0 += li.size
+    b[b == 0.0] = 0.0   # cvxpy's zeros are +0
+    q = np.zeros(1 + nX * m)
+    q[0] = 1.0
+    return sp.csc_array(Ad), b, q, [n] * nX + [N] * len(lmis)
+
+
+def _clarabel_solve(data: tuple) -> tuple[str, np.ndarray | None]:
+    """Solve Clarabel's data as cvxpy does (default settings, not verbose; after a numerical failure the same solver
+    updated with :data:`LOOSE_SETTINGS`, as cvxpy's warm start of a re-solved problem): the status in cvxpy's words
+    (``"solver_error"`` after two failures) and x when the status is optimal (accurate or not)."""
+    A, b, q, sizes = data
+    nx = q.size
+    P = sp.triu(sp.csc_array((nx, nx))).tocsc()
+    cones = [clarabel.PSDTriangleConeT(k) for k in sizes]
+    solver = None
+    for opts in ({}, LOOSE_SETTINGS):
+        if solver is not None and solver.is_data_update_allowed():
+            settings = solver.get_settings()
+            settings.verbose = False
+            for key, val in opts.items():
+                setattr(settings, key, val)
+            try:
+                solver.update(P=P, q=q, A=A, b=b, settings=settings)
+            except Exception:
+                solver = None
+        else:
+            solver = None
+        if solver is None:
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            for key, val in opts.items():
+                setattr(settings, key, val)
+            solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
+        sol = solver.solve()
+        status = _CLARABEL_STATUS.get(str(sol.status), "solver_error")
+        if status == "solver_error":
+            continue
+        return status, np.asarray(sol.x, dtype=float) if status in ("optimal", "optimal_inaccurate") else None
+    return "solver_error", None
+
+
+def _sym_from_triu(x: np.ndarray, n: int) -> np.ndarray:
+    """The symmetric matrix of its upper triangle given row by row (as cvxpy recovers a symmetric variable)."""
+    value = np.zeros((n, n))
+    value[np.triu_indices(n)] = x
+    out = value + value.T
+    d = np.arange(n)
+    out[d, d] -= value[d, d]
+    return out
+
+
 def _norm2(M: np.ndarray) -> float:
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
@@ -881,6 +1034,12 @@ def _perturbation(pert: tuple[float, float, float], X: np.ndarray) -> float:
 
 def _quadratic_sdp(verts: list, margin_x: float) -> tuple[np.ndarray | None, float, str]:
     n = verts[0][0].shape[0]
+    if SDP_ASSEMBLY == "direct":
+        status, x = _clarabel_solve(_brl_sdp_data(verts, margin_x, polytopic=False))
+        if x is None:
+            return None, math.inf, status
+        X = _sym_from_triu(x[1:], n)
+        return 0.5 * (X + X.T), float(x[0]), status
     X = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
     cons = [X >> SDP_MARGIN * np.eye(n)]
@@ -1051,6 +1210,13 @@ def _polytopic_sdp(verts: list, margin_x: float):
     n = verts[0][0].shape[0]
     nw, nz = verts[0][1].shape[1], verts[0][2].shape[0]
     nv = len(verts)
+    if SDP_ASSEMBLY == "direct":
+        status, x = _clarabel_solve(_brl_sdp_data(verts, margin_x, polytopic=True))
+        if x is None:
+            return None, math.inf, status
+        m = n * (n + 1) // 2
+        Xs = [_sym_from_triu(x[1 + v * m:1 + (v + 1) * m], n) for v in range(nv)]
+        return [0.5 * (X + X.T) for X in Xs], float(x[0]), status
     Xs = [cp.Variable((n, n), symmetric=True) for _ in range(nv)]
     g = cp.Variable()
     marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
