@@ -548,8 +548,65 @@ def _scale_mats(m: tuple, sc: np.ndarray) -> tuple:
 def _brl(A, B, C, D, X, g) -> np.ndarray:
     XA = X @ A
     XB = X @ B
-    nw, nz = B.shape[1], C.shape[0]
-    return np.block([[XA + XA.T, XB, C.T], [XB.T, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+    n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
+    L = np.empty((n + nw + nz, n + nw + nz))
+    L[:n, :n] = XA + XA.T
+    L[:n, n:n + nw] = XB
+    L[:n, n + nw:] = C.T
+    L[n:n + nw, :n] = XB.T
+    L[n:n + nw, n:n + nw] = -g * np.eye(nw)
+    L[n:n + nw, n + nw:] = D.T
+    L[n + nw:, :n] = C
+    L[n + nw:, n:n + nw] = D
+    L[n + nw:, n + nw:] = -g * np.eye(nz)
+    return L
+
+
+class _GammaLMI:
+    """An LMI matrix of the re-checks as a function of γ, whose only γ-dependent entries are its −γI blocks.
+
+    ``L1`` is the matrix formed at any γ (a sum of ``terms`` BRL matrices :func:`_brl`, plus ``add``), ``E`` the
+    rounding bound, plus ``ε|L|`` when ``relative``.  :meth:`margin` rebuilds L(γ) and E(γ) from the γ-independent
+    entries formed once, repeating for the γ blocks the floating-point operations of the full formation (so the
+    result is that of forming everything at γ) and returns :func:`_negdef_margin`."""
+
+    def __init__(self, L1: np.ndarray, E: np.ndarray, n: int, nw: int, terms: int = 1,
+                 add: np.ndarray | None = None, relative: bool = False):
+        N = L1.shape[0]
+        self.L0 = L1
+        self.E = E
+        self.E0 = E + _EPS * np.abs(L1) if relative else E
+        self.relative = relative
+        self.terms = terms
+        self.blocks = [(slice(n, n + nw), np.eye(nw)), (slice(n + nw, N), np.eye(N - n - nw))]
+        self.add = None if add is None else [add[s, s] for s, _ in self.blocks]
+
+    def margin(self, g: float) -> float:
+        L = self.L0.copy()
+        E = self.E0.copy() if self.relative else self.E0
+        for b, (s, eye) in enumerate(self.blocks):
+            blk = -g * eye
+            for _ in range(self.terms - 1):
+                blk = blk + -g * eye
+            if self.add is not None:
+                blk = blk + self.add[b]
+            L[s, s] = blk
+            if self.relative:
+                E[s, s] = self.E[s, s] + _EPS * np.abs(blk)
+        return _negdef_margin(L, E)
+
+
+def _passes(lmis: list, order: list, g: float, first_nan_fails: bool = False) -> bool:
+    """Whether every LMI of ``lmis`` passes at γ = g (margin < 0), stopping at the first that fails and moving it to
+    the front of ``order`` (the evaluation order of the next call; the answer does not depend on it).  A NaN margin
+    is ignored like the ``max`` of the full margin ignores it, except at ``lmis[0]`` when ``first_nan_fails`` (the
+    ``max`` of a sequence keeps a NaN first element)."""
+    for pos, i in enumerate(order):
+        v = lmis[i].margin(g)
+        if v >= 0 or (first_nan_fails and i == 0 and v != v):
+            order.insert(0, order.pop(pos))
+            return False
+    return True
 
 
 def _brl_tol(A, B, C, D, X, g) -> float:
@@ -616,7 +673,7 @@ def _negdef_margin(L: np.ndarray, E: np.ndarray) -> float:
     M = L * p[:, None] * p[None, :]
     M = 0.5 * (M + M.T)
     Eb = E * p[:, None] * p[None, :]
-    return float(np.linalg.eigvalsh(M)[-1]) + 1.01 * _norm2(Eb) + EIG_TOL_FACTOR * M.shape[0] * _EPS * _norm2(M)
+    return float(np.linalg.eigvalsh(M)[-1]) + 1.01 * _svd_norm2(Eb) + EIG_TOL_FACTOR * M.shape[0] * _EPS * _svd_norm2(M)
 
 
 def _posdef_margin(S: np.ndarray, E: np.ndarray | None = None) -> float:
@@ -942,6 +999,11 @@ def _norm2(M: np.ndarray) -> float:
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
+def _svd_norm2(M: np.ndarray) -> float:
+    """:func:`_norm2` of a non-empty matrix without ``numpy.linalg.norm``'s wrapping (the same singular values)."""
+    return float(np.linalg.svd(M, compute_uv=False)[0])
+
+
 class _Coordinates:
     """Well-conditioned LMI coordinates ``x̃ = D Vᵀ x`` (V from an eigendecomposition, nearly orthogonal; D a
     power-of-two diagonal, exact), with a rigorous bound on the rounding of the similarity.
@@ -1061,12 +1123,14 @@ def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, 
     px = _posdef_margin(X)
     if px <= 0:
         return math.inf, {"min_pos": px}
-    bounds = [_brl_bound(v, X) for v in verts]
+    n, nw = X.shape[0], verts[0][1].shape[1]
+    lmis = [_GammaLMI(_brl(*v, X, 1.0), _brl_bound(v, X), n, nw) for v in verts]
 
     def margin(gm: float) -> float:
-        return max(_negdef_margin(_brl(*v, X, gm), E) for v, E in zip(verts, bounds))
+        return max(lmi.margin(gm) for lmi in lmis)
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(lmis)))
+    gwc = _bisect_gamma(lambda gm: _passes(lmis, order, gm, first_nan_fails=True), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
@@ -1174,18 +1238,19 @@ def _check_pdlf(coef: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: flo
         nl = X.shape[0] + m[1].shape[1] + m[2].shape[0]
         Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((nl, nl))
         EM = (k + 1) * _EPS * sum(np.abs(Mi) for Mi in M_used) if k else np.zeros((nl, nl))
-        data.append((m, X, Msum, _brl_bound(m, X, Em, EX) + EM))
+        data.append(_GammaLMI(_brl(*m, X, 1.0) + Msum, _brl_bound(m, X, Em, EX) + EM, X.shape[0], m[1].shape[1],
+                              add=Msum, relative=True))
     if min_pos <= 0:
         return math.inf, {"min_pos": min_pos}
 
     def margin(gm: float) -> float:
         worst = -math.inf
-        for m, X, Msum, E in data:
-            L = _brl(*m, X, gm) + Msum
-            worst = max(worst, _negdef_margin(L, E + _EPS * np.abs(L)))
+        for lmi in data:
+            worst = max(worst, lmi.margin(gm))
         return worst
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(data)))
+    gwc = _bisect_gamma(lambda gm: _passes(data, order, gm), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": min_pos}
 
 
@@ -1241,21 +1306,25 @@ def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]
         return math.inf, {"min_pos": px}
     nv = len(verts)
     items = [(i, None) for i in range(nv)] + [(i, j) for i in range(nv) for j in range(i + 1, nv)]
-    bounds = {}
+    n, nw = Xs[0].shape[0], verts[0][1].shape[1]
+    lmis = []
     for i, j in items:
         if j is None:
-            bounds[(i, j)] = _brl_bound(verts[i], Xs[i])
+            lmis.append(_GammaLMI(_pair_brl(verts[i], None, Xs[i], None, 1.0, False),
+                                  _brl_bound(verts[i], Xs[i]) + 0.0, n, nw))
         else:
-            bounds[(i, j)] = _brl_bound(verts[i], Xs[j]) + _brl_bound(verts[j], Xs[i])
+            lmis.append(_GammaLMI(_pair_brl(verts[i], verts[j], Xs[i], Xs[j], 1.0, False),
+                                  _brl_bound(verts[i], Xs[j]) + _brl_bound(verts[j], Xs[i]), n, nw, terms=2,
+                                  relative=True))
 
     def margin(gm: float) -> float:
         worst = -math.inf
-        for i, j in items:
-            L = _pair_brl(verts[i], None if j is None else verts[j], Xs[i], None if j is None else Xs[j], gm, False)
-            worst = max(worst, _negdef_margin(L, bounds[(i, j)] + (0.0 if j is None else _EPS * np.abs(L))))
+        for lmi in lmis:
+            worst = max(worst, lmi.margin(gm))
         return worst
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(lmis)))
+    gwc = _bisect_gamma(lambda gm: _passes(lmis, order, gm), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
