@@ -87,9 +87,10 @@ import scipy.sparse as sp
 import scipy.spatial
 
 from .errors import InputError, UnsupportedProblemError
-from .norms import hinf_norm
+from .norms import hinf_abcd, hinf_norm
+from .plant import split_plant
 from .synthesis import hinfsyn
-from .verify import closed_loop
+from .verify import closed_loop, closed_loop_matrices
 
 __all__ = [
     "AffinePlantFamily",
@@ -116,6 +117,8 @@ STATE_MARGIN = 1e-11
 #: Eigenvalue floor (relative) of the Riccati matrix defining the LMI coordinates (bounds their condition number by
 #: 1/sqrt(COORD_FLOOR)).
 COORD_FLOOR = 1e-6
+#: Tolerance of the closed-loop H∞ norms of the minimax step (hinf_norm's default).
+NORM_TOL = 1e-10
 #: Relative accuracy of the bisection on γ with the Lyapunov matrices fixed.
 GAMMA_BISECT_RTOL = 1e-9
 #: Relative size of the quadratic-in-θ part of the closed loop accepted as zero (rounding of the products).
@@ -125,6 +128,9 @@ HULL_RTOL = 1e-9
 #: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case, or of
 #: the solver's own optimum when Clarabel reports it accurate; otherwise the best over all coordinates is kept.
 ACCEPT_CONSERVATISM = 1.0001
+#: A certificate more than this (relative) below the grid worst case contradicts an attained value and is rejected
+#: (status ``"unverified"``): every certified γ_wc is >= (1 − this) × its grid worst.
+GRID_CONSISTENCY_RTOL = 1e-6
 #: Once a certificate is found, at most this many coordinate systems are tried in all.
 MAX_ATTEMPTS = 3
 #: Clarabel settings of the retry after a numerical failure.
@@ -1520,7 +1526,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     elif not np.isfinite(gwc):
         status, msg = "unverified", (f"the {method} certificate from the solver (γ = {g_sdp:.6g}) failed the "
                                      f"floating-point re-check ({marg})")
-    elif gwc < ev.worst * (1.0 - 1e-6):
+    elif gwc < ev.worst * (1.0 - GRID_CONSISTENCY_RTOL):
         # a sound certificate can never be below an attained value: refuse it loudly
         status, msg = "unverified", (f"inconsistent: certified {gwc:.9g} < grid worst {ev.worst:.9g}; the certificate "
                                      "is rejected")
@@ -1565,7 +1571,8 @@ class RobustDesign:
     timings : dict
         Seconds: ``iterations``, ``lower_bound``, ``total``.
     diagnostics : dict
-        Per-iteration records (γ of the controller step, certified γ, accepted).
+        Per-iteration records (γ of the controller step, certified γ — ``nan`` when the certification stopped early,
+        then ``rejected_by`` says why —, grid worst, accepted).
     """
 
     K: ct.StateSpace
@@ -1610,6 +1617,11 @@ def certify_union(K: Any, pieces: Sequence[AffinePlantFamily], nmeas: int, ncon:
     if not pcs or not all(isinstance(pc, AffinePlantFamily) for pc in pcs):
         raise InputError("pieces must be a non-empty sequence of AffinePlantFamily")
     certs = [certify(K, pc, nmeas, ncon, method=method, grid=grid, max_attempts=None) for pc in pcs]
+    return _union(certs, pcs, method, t0)
+
+
+def _union(certs: list, pcs: list, method: str, t0: float) -> RobustCertificate:
+    """The union certificate of :func:`certify_union` from the pieces' certificates (in the order of the pieces)."""
     bad = [c for c in certs if not c.certified]
     worst_grid = max(certs, key=lambda c: c.grid_worst)
     unstable = np.vstack([c.unstable_points for c in certs]) if certs else np.zeros((0, pcs[0].nparams))
@@ -1696,11 +1708,20 @@ def _minimax_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, po
         D[maskD] *= 1.0 + xd
         return A, B, C, D
 
+    blocks_of = [split_plant(P, nmeas, ncon) for P in plants]
+
+    def norm(P: ct.StateSpace, b: Any, Km: tuple) -> float:
+        # hinf_norm(closed_loop(P, K)) without the StateSpace objects (the same matrices, the same norm routine)
+        m = closed_loop_matrices(b, Km)
+        if not all(np.all(np.isfinite(M)) for M in m):
+            return hinf_norm(closed_loop(P, _as_ss(Km), nmeas, ncon))[0]   # its error message
+        return hinf_abcd(*(np.array(M, dtype=float) for M in m), NORM_TOL, accuracy=False).norm
+
     def f(x: np.ndarray) -> float:
-        Kx = _as_ss(kof(x))
+        Km = kof(x)
         worst = 0.0
-        for P in plants:
-            worst = max(worst, hinf_norm(closed_loop(P, Kx, nmeas, ncon))[0])
+        for P, b in zip(plants, blocks_of):
+            worst = max(worst, norm(P, b, Km))
             if not np.isfinite(worst):
                 return 1e300
         return worst
@@ -1728,8 +1749,12 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     the result over the whole set (:func:`certify` with ``method``, or :func:`certify_union` over ``pieces``);
     (iii) accepts it only if the certified γ_wc decreased, and adds the worst point of the certificate's grid to the
     design set (an outer-approximation / cutting-plane loop).  γ_wc never increases; every accepted iterate is
-    certified.  (An alternating LMI scheme — Lyapunov step / controller step — was tried first and stalled here: the
-    controller step cannot move off the boundary of the Lyapunov step's optimum.)
+    certified.  Step (ii) stops as soon as the candidate is known not to improve: when its grid worst case on the
+    set (or on a piece) is at or above the incumbent's γ_wc — every certificate :func:`certify` issues is at least
+    its grid worst case, to :data:`GRID_CONSISTENCY_RTOL` — or when a piece (the incumbent's worst pieces first) is
+    not certified or certified at or above it; the decision and the design set are those of the full certificate.
+    (An alternating LMI scheme — Lyapunov step / controller step — was tried first and stalled here: the controller
+    step cannot move off the boundary of the Lyapunov step's optimum.)
 
     Parameters
     ----------
@@ -1790,6 +1815,36 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
             return certify(_as_ss(Km), family, nmeas, ncon, method=method, grid=grid)
         return certify_union(_as_ss(Km), pieces, nmeas, ncon, method=method, grid=grid)
 
+    def candidate_cert(Km: tuple, incumbent: RobustCertificate) -> tuple[RobustCertificate | None, dict]:
+        """``cert_of(Km)`` when it may be below the incumbent's γ_wc, else None and the evidence that it is not: a
+        grid worst case at or above it (any certificate issued is >= (1 − GRID_CONSISTENCY_RTOL) × its grid worst),
+        or a piece not certified or certified at or above it (pieces in decreasing order of the incumbent's piece
+        bounds, the likeliest to refute first).  The grid worst over the whole set is returned either way."""
+        Kss = _as_ss(Km)
+        fams = [family] if pieces is None else list(pieces)
+        evs = [grid_worst_case(Kss, pc, nmeas, ncon, grid) for pc in fams]
+        jw = max(range(len(evs)), key=lambda i: evs[i].worst)
+        info = {"grid_worst": evs[jw].worst, "grid_worst_theta": evs[jw].worst_theta}
+        bound = incumbent.gamma_wc
+        for i, ev in enumerate(evs):
+            if not ev.worst * (1.0 - GRID_CONSISTENCY_RTOL) < bound:
+                where = f"piece {i}" if pieces is not None else "the set"
+                return None, dict(info, rejected_by=f"grid worst {ev.worst:.9g} on {where} >= γ_wc {bound:.9g}")
+        if pieces is None:
+            return cert_of(Km), info
+        t0 = time.perf_counter()
+        prev = incumbent.margins.get("pieces", ())
+        order = (sorted(range(len(fams)), key=lambda i: -prev[i].gamma_wc) if len(prev) == len(fams)
+                 else range(len(fams)))
+        certs: list = [None] * len(fams)
+        for i in order:
+            certs[i] = certify(Kss, fams[i], nmeas, ncon, method=method, grid=grid, max_attempts=None)
+            if not certs[i].certified or not certs[i].gamma_wc < bound:
+                what = (f"certified {certs[i].gamma_wc:.9g}" if certs[i].certified else f"not certified "
+                        f"({certs[i].status})")
+                return None, dict(info, rejected_by=f"piece {i} {what}, γ_wc to beat {bound:.9g}")
+        return _union(certs, fams, method, t0), info
+
     cert = cert_of(K)
     if not cert.certified:
         raise InputError(f"K0 is not certified on the set (status {cert.status!r}: {cert.message}); start from a "
@@ -1803,11 +1858,14 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     it = 0
     for it in range(1, int(iterations) + 1):
         newK, g_design, nfev = _minimax_step(family, best_K, nmeas, ncon, pts, maxfev)
-        c_new = cert_of(newK)
+        c_new, info = candidate_cert(newK, best_cert)
         rec = {"iteration": it, "design_points": int(pts.shape[0]), "design_gamma": g_design, "nfev": nfev,
-               "certified_gamma": c_new.gamma_wc, "grid_worst": c_new.grid_worst, "accepted": False}
-        pts = np.vstack([pts, c_new.grid_worst_theta]) if np.isfinite(c_new.grid_worst) else pts
-        if c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
+               "certified_gamma": c_new.gamma_wc if c_new is not None else math.nan,
+               "grid_worst": info["grid_worst"], "accepted": False}
+        if c_new is None:
+            rec["rejected_by"] = info["rejected_by"]
+        pts = np.vstack([pts, info["grid_worst_theta"]]) if np.isfinite(info["grid_worst"]) else pts
+        if c_new is not None and c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
             improvement = (best_cert.gamma_wc - c_new.gamma_wc) / best_cert.gamma_wc
             best_K, best_cert = newK, c_new
             history.append(c_new.gamma_wc)

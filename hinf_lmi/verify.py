@@ -22,10 +22,11 @@ from ._linalg import block
 from .certificate import certify_hurwitz
 from .errors import InputError
 from .norms import stability_and_norm_result
-from .plant import split_plant
+from .plant import PlantBlocks, split_plant
 from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND
 
-__all__ = ["HinfDesign", "Verification", "closed_loop", "controller_statespace", "verify_controller"]
+__all__ = ["HinfDesign", "Verification", "closed_loop", "closed_loop_matrices", "controller_statespace",
+           "verify_controller"]
 
 
 @dataclass(frozen=True)
@@ -138,9 +139,21 @@ def closed_loop(P: Any, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpac
     >>> float(cl.A[0, 0])
     -3.0
     """
-    b = split_plant(P, nmeas, ncon)
+    return ct.ss(*closed_loop_matrices(split_plant(P, nmeas, ncon), (K.A, K.B, K.C, K.D)))
+
+
+def closed_loop_matrices(b: PlantBlocks, K: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C, D)`` of :func:`closed_loop` from the plant's blocks (:func:`hinf_lmi.plant.split_plant`) and the
+    controller's ``(AK, BK, CK, DK)`` (for many controllers on one plant: no StateSpace objects).
+
+    Raises
+    ------
+    InputError
+        If ``I − D22 DK`` is singular (the loop is ill-posed).
+    """
+    nmeas, ncon = b.ny, b.nu
     A, B1, B2, C1, C2, D11, D12, D21, D22 = b.A, b.B1, b.B2, b.C1, b.C2, b.D11, b.D12, b.D21, b.D22
-    AK, BK, CK, DK = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
+    AK, BK, CK, DK = (np.asarray(M, dtype=float) for M in K)
     nk = AK.shape[0]
     BK = BK.reshape(nk, nmeas)
     CK = CK.reshape(ncon, nk)
@@ -158,7 +171,7 @@ def closed_loop(P: Any, K: ct.StateSpace, nmeas: int, ncon: int) -> ct.StateSpac
     Bcl = np.vstack([B1 + B2 @ Uu_w, BK @ Yw])
     Ccl = np.hstack([C1 + D12 @ Uu_x, D12 @ Uu_k])
     Dcl = D11 + D12 @ Uu_w
-    return ct.ss(Acl, Bcl, Ccl, Dcl)
+    return Acl, Bcl, Ccl, Dcl
 
 
 def controller_statespace(Kt: tuple, nmeas: int, ncon: int) -> ct.StateSpace:
