@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import hinf_lmi
+import hinf_lmi.robust
 from hinf_lmi.errors import InputError, UnsupportedProblemError
 from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, lattice_points, synthesize
 
@@ -169,3 +170,40 @@ def test_synthesis_improves_a_poor_start_and_stays_certified() -> None:
     # γ_wc / LB = 1 - 8e-10 (u = -13.18 y, from γ_wc = 0.505 at u = -y)
     assert abs(rd.ratio - 1.0) <= LB_RTOL
     assert rd.ratio == pytest.approx(rd.gamma_wc / rd.lower_bound)
+
+
+def _two_parameter_family() -> AffinePlantFamily:
+    """ẋ = A(θ) x + [1; 0] w + [0; 1] u with A(θ) = [[-1 - θ1, 1], [-θ2, -2]], z = [x1; 0.1 u], y = x2 + 0.1 w,
+    θ ∈ [0, 1] × [-0.5, 0.5]: four vertices; with a first-order controller the closed loop has three states."""
+    B = np.array([[1.0, 0.0], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    D = np.array([[0.0, 0.0], [0.0, 0.1], [0.1, 0.0]])
+    P0 = control.ss([[-1.0, 1.0], [0.0, -2.0]], B, C, D)
+    zero = (np.zeros((2, 2)), np.zeros((3, 2)), np.zeros((3, 2)))
+    P1 = control.ss([[-1.0, 0.0], [0.0, 0.0]], *zero)
+    P2 = control.ss([[0.0, 0.0], [-1.0, 0.0]], *zero)
+    return AffinePlantFamily(P0, [P1, P2], box_vertices([0.0, -0.5], [1.0, 0.5]))
+
+
+@pytest.mark.parametrize("method", ["polytopic", "quadratic"])
+def test_direct_sdp_assembly_is_cvxpys_problem(method, monkeypatch) -> None:
+    """Clarabel's data assembled directly are cvxpy's canonicalisation of the cvxpy formulation bit for bit: both
+    routes give the same certificate — bound, Lyapunov matrices, every coordinate system's solver status and
+    optimum — on a 3-state closed loop with four vertices (certified) and on the saddle family (no certificate)."""
+    cases = [(control.ss([[-3.0]], [[1.0]], [[-2.0]], [[-0.5]]), _two_parameter_family(), 2),
+             (control.ss([], [], [], [[0.0]]), _saddle_family(), np.zeros((0, 1)))]
+    statuses = []
+    for K, fam, grid in cases:
+        certs = []
+        for route in ("direct", "cvxpy"):
+            monkeypatch.setattr(hinf_lmi.robust, "SDP_ASSEMBLY", route)
+            certs.append(certify(K, fam, 1, 1, method=method, grid=grid))
+        a, b = certs
+        assert a.status == b.status and a.gamma_wc == b.gamma_wc
+        assert len(a.lyapunov) == len(b.lyapunov)
+        assert all(np.array_equal(x, y) for x, y in zip(a.lyapunov, b.lyapunov))
+        attempts = [[(t["coordinates"], t["sdp_status"], t["sdp_gamma"], t["gamma_wc"]) for t in c.margins["attempts"]]
+                    for c in certs]
+        assert attempts[0] == attempts[1]
+        statuses.append(a.status)
+    assert statuses[0] == "ok" and statuses[1] != "ok"    # the saddle family: the LMIs must refuse
