@@ -54,6 +54,9 @@ the rounding of the PDLF corner data).  With the Lyapunov matrices fixed, γ_wc 
 re-check (bisection, rounded up); the PDLF's ``M_i`` are replaced by PSD matrices that pass it.  What remains
 unproven: the affine closed-loop model of ``pdlf`` is built from floating-point closed loops (rounding ~1e-16
 relative), and the eigensolver's backward error is taken as the standard LAPACK bound with a safety factor.
+The quadratic and polytopic SDPs reach Clarabel as conic data assembled directly from the LMI data — the arrays
+cvxpy's canonicalisation of the same formulation produces, bit for bit (:data:`SDP_ASSEMBLY`) — so the solver's
+answers are cvxpy's without its compilation time; the PDLF SDP is compiled by cvxpy.
 
 Beside the bound, :func:`certify` evaluates the closed loop on a grid of the polytope with
 :func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.  A
