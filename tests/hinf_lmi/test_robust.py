@@ -15,7 +15,7 @@ import pytest
 import hinf_lmi
 import hinf_lmi.robust
 from hinf_lmi.errors import InputError, UnsupportedProblemError
-from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, lattice_points, synthesize
+from hinf_lmi.robust import AffinePlantFamily, box_vertices, certify, certify_union, lattice_points, synthesize
 
 #: hinf_norm's returned value is attained and within 1 + 2·1e-10 below the norm: a certified bound may not be below
 #: a grid value by more than this.
@@ -207,3 +207,21 @@ def test_direct_sdp_assembly_is_cvxpys_problem(method, monkeypatch) -> None:
         assert attempts[0] == attempts[1]
         statuses.append(a.status)
     assert statuses[0] == "ok" and statuses[1] != "ok"    # the saddle family: the LMIs must refuse
+
+
+def test_synthesis_stops_the_certificate_of_a_candidate_that_cannot_improve() -> None:
+    """Once converged, each new candidate is refuted by one piece (the incumbent's worst, certified first) without
+    certifying the others; the returned γ_wc is certify_union's own for the returned controller."""
+    fam = _first_order_family()
+    pcs = [AffinePlantFamily(fam.nominal, fam.coefficients, [[1.0], [2.0]]),
+           AffinePlantFamily(fam.nominal, fam.coefficients, [[2.0], [3.0]])]
+    rd = synthesize(fam, 1, 1, K0=control.ss([], [], [], [[-1.0]]), iterations=3, maxfev=100, pieces=pcs, rtol=0.0,
+                    final_methods=("polytopic",))
+    records = rd.diagnostics["records"]
+    accepted = [r for r in records if r["accepted"]]
+    rejected = [r for r in records if "rejected_by" in r]
+    assert [r["certified_gamma"] for r in accepted] == list(rd.history[1:])
+    assert rejected and all(not r["accepted"] and np.isnan(r["certified_gamma"]) for r in rejected)
+    assert all(r["rejected_by"].startswith(("piece ", "grid worst ")) for r in rejected)
+    union = certify_union(rd.K, pcs, 1, 1, method="polytopic")
+    assert rd.certificates["polytopic_union"].gamma_wc == union.gamma_wc == rd.history[-1]
