@@ -186,7 +186,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     timings["lower_bound"] = time.perf_counter() - t_lb
     timings["total"] = extra_setup + time.perf_counter() - t0
     return HinfDesign(K=ver.K, gamma_opt=float(step.gamma_opt), gamma=float(ver.gamma), closed_loop=ver.closed_loop,
-                      method=method, status=status, timings=timings, diagnostics=diag, gamma_b=float(gb),
+                      method=method, status=status, timings=timings, diagnostics=diag, gamma_b=float(sol.gamma_b),
                       stable=ver.stable, controller_order=ver.K.nstates, max_controller_pole=ver.max_controller_pole,
                       omega_max=float(om), gamma_lower=gamma_lower, gamma_gap=float(gap))
 

@@ -114,9 +114,11 @@ class LmiMethod(SynthesisMethod):
         diag = dict(step.diagnostics)
         if isinstance(step.state, general.GeneralState):
             tol = SOLVER_TOL if problem.tol is None else problem.tol
-            K, cdiag, timings = general.general_controller_step(step.state, gamma_b, tol=tol)
+            K, cdiag, timings = general.general_controller_step(step.state, gamma_b, tol=tol,
+                                                                omega_max=problem.omega_max)
             diag.update(cdiag)
-            return Solution(K=K, gamma_b=gamma_b, diagnostics=diag, timings=timings)
+            # the general route raises γ_b when no controller at the requested one passes its check
+            return Solution(K=K, gamma_b=cdiag["gamma_b"], diagnostics=diag, timings=timings)
         if isinstance(step.state, unstable.UnstableState):
             K, cdiag, timings = unstable.controller_step(problem.P, problem.nmeas, problem.ncon, step.state,
                                                          gamma_b, omega_max=problem.omega_max)

@@ -29,6 +29,20 @@ controller of bounded size); ``N̂ = DK`` is a free variable, so ``D_K`` is chos
 is recovered from ``M Nᵀ = I − X Y`` (SVD split) by the paper's formulae.  ``D22 ≠ 0`` is handled by the loop shift
 ``K = K0 (I + D22 K0)⁻¹``.
 
+**Singular plants** (rank-deficient D12/D21, infimum not attained): close to γ_opt the controller's X, Y and gains
+grow without bound, the largest-margin LMI drives them to their bounds and Clarabel's answer is inaccurate (a
+negative margin).  Each controller is therefore checked here (certified closed-loop stability, achieved norm,
+fast-pole rule of :mod:`hinf_lmi.verify`); when the one at γ_b fails, the same LMI is solved on the γ-normalised
+plant (w and z scaled by ``1/√γ``, so that its γ blocks are ``−I``) with a fixed margin ε, minimising a common bound η
+on ``X, Y`` and ``‖[K̂ L̂; M̂ N̂]‖`` (the smallest controller with a margin; Scherer, Gahinet & Chilali 1997 §IV;
+the conditioning remedy of Gahinet & Apkarian 1994 §5), in the best γ solve's basis, the basis balanced on its
+certifying (R, S) and the other bases.  A controller whose only fault is modes faster than the fast-pole bound
+(near-cancelled modes of an ill-conditioned ``I − XY``) is reduced by singular-perturbation approximation of those
+modes (Liu & Anderson, "Singular perturbation approximation of balanced systems", *Int. J. Control* 50 (1989)
+1379–1405) and checked again.  When nothing passes at γ_b, γ_b is raised by the factors of :data:`GAMMA_RAISE`; the γ
+used, whether it was raised, and every attempt are in the diagnostics (``gamma_b``, ``gamma_b_raised``,
+``controller_search``).
+
 Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|) and unit-norm columns
 of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y (γ is unchanged by both; the controller is mapped
 back).  Clarabel fails or stalls on some badly scaled instances in one state basis and not in another, so the γ
@@ -50,6 +64,8 @@ import numpy as np
 import scipy.linalg
 
 from ...errors import InputError, SolverError, StabilizabilityError
+from ...tolerances import FAST_POLE_FACTOR
+from ...verify import Verification, verify_controller
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -68,6 +84,12 @@ ATTAIN_FRACTION = 0.5
 CTRL_BOUNDS = (1e6, 1e9)
 #: Cap on the margin maximised by the controller LMI (beyond it nothing is gained).
 MARGIN_CAP = 1.0
+#: Factors of ``γ_b`` (= backoff·γ_opt) at which the bounded-size controller LMI is solved, in order, when no controller
+#: at γ_b passes the check (close to an unattained infimum the controller's gains and poles grow without bound, so
+#: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.
+GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
+#: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order.
+SIZE_MARGINS = (1e-4, 1e-6)
 #: Number of the best γ solves that are polished and re-solved in a recentred basis.
 REFINE_BEST = 2
 #: Regularisation (relative to 1, scaled coordinates) of the H2 Riccati equation that defines the second basis.
@@ -90,7 +112,8 @@ class GeneralSolution:
     gamma_opt : float
         Certified upper bound on the optimal γ (the infimum when ``attained``).
     gamma_b : float
-        The γ the controller was designed for, ``backoff · gamma_opt``.
+        The γ the controller was designed and checked for: ``backoff · gamma_opt``, or larger when no controller
+        passed the check there (``diagnostics["gamma_b_raised"]``).
     attained : bool
         False when the bound ρ on R and S binds (in one of the solves in the scaled plant's state basis, R or S
         reaches half of it): the infimum is
@@ -340,8 +363,9 @@ def _holds(N: _Scaled, NR, NS, R, S, g: float) -> bool:
     return True
 
 
-def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[dict, str]:
-    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
+def _scg_lmi(N: _Scaled, gb: float) -> tuple:
+    """Variables and matrices of the Scherer–Gahinet–Chilali H∞ LMI at γ_b: ``X, Y, Θ = [K̂ L̂; M̂ N̂]``, the
+    bounded-real matrix (⪯ 0 wanted), the coupling ``[Y I; I X]`` and the variables by name."""
     A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
     n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
     X = cp.Variable((n, n), symmetric=True)
@@ -350,7 +374,6 @@ def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[di
     Lh = cp.Variable((n, ny))
     Mh = cp.Variable((nu, n))
     Nh = cp.Variable((nu, ny))
-    t = cp.Variable()
     a11 = A @ Y + B2 @ Mh
     a22 = X @ A + Lh @ C2
     big = cp.bmat([
@@ -358,17 +381,23 @@ def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[di
         [Kh + (A + B2 @ Nh @ C2).T, a22 + a22.T, X @ B1 + Lh @ D21, (C1 + D12 @ Nh @ C2).T],
         [(B1 + B2 @ Nh @ D21).T, (X @ B1 + Lh @ D21).T, -gb * np.eye(nw), (D11 + D12 @ Nh @ D21).T],
         [C1 @ Y + D12 @ Mh, C1 + D12 @ Nh @ C2, D11 + D12 @ Nh @ D21, -gb * np.eye(nz)]])
-    m = big.shape[0]
     Cp = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
     Th = cp.bmat([[Kh, Lh], [Mh, Nh]])
+    return X, Y, Th, big, Cp, {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}
+
+
+def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[dict, str]:
+    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
+    X, Y, Th, big, Cp, parts = _scg_lmi(N, gb)
+    n, m = X.shape[0], big.shape[0]
+    t = cp.Variable()
     cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << bound * np.eye(n),
             Y << bound * np.eye(n), cp.sigma_max(Th) <= bound, t <= MARGIN_CAP]
     prob = cp.Problem(cp.Maximize(t), cons)
     status = _solve(prob, tol)
     if X.value is None or t.value is None:
         return {}, status
-    return {k: np.asarray(v.value, dtype=float) for k, v in
-            {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}.items()} | {"t": float(t.value)}, status
+    return {k: np.asarray(v.value, dtype=float) for k, v in parts.items()} | {"t": float(t.value)}, status
 
 
 def _ga_controller(N: _Scaled, gb: float, tol: float, rho: float, bound: float,
@@ -550,7 +579,8 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     StabilizabilityError
         (A, B2) not stabilizable or (C2, A) not detectable.
     SolverError
-        Clarabel fails on the γ minimisation or on the controller LMI, or no γ could be certified.
+        Clarabel fails on the γ minimisation, no γ could be certified, or no controller LMI attempt (at γ_b or the
+        raised γ of :data:`GAMMA_RAISE`) gave a stable controller within its γ (the message lists the attempts).
 
     Examples
     --------
@@ -566,7 +596,7 @@ def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.0
     sol_state, gdiag, gtimings = general_gamma_step(P, nmeas, ncon, tol=tol, backoff=backoff)
     gb = float(backoff) * sol_state.gamma_opt
     K0, cdiag, ctimings = general_controller_step(sol_state, gb, tol=tol)
-    return GeneralSolution(K=K0, gamma_opt=sol_state.gamma_opt, gamma_b=gb, attained=sol_state.attained,
+    return GeneralSolution(K=K0, gamma_opt=sol_state.gamma_opt, gamma_b=cdiag["gamma_b"], attained=sol_state.attained,
                            timings={**gtimings, **ctimings, "total": gtimings["scaling"] + gtimings["gamma_solve"]
                                     + ctimings["controller_solve"]},
                            diagnostics={**gdiag, **cdiag})
@@ -583,6 +613,7 @@ class GeneralState:
     D22: np.ndarray
     nmeas: int
     ncon: int
+    P: Any = None
 
 
 def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
@@ -654,24 +685,103 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
             "basis": best["basis"], "attained": bool(attained), "path": "general projected LMIs"}
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
-                         nmeas=nmeas, ncon=ncon)
+                         nmeas=nmeas, ncon=ncon, P=P)
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
 
 
-def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9) -> tuple[tuple, dict, dict]:
-    """A controller at ``gb``: the Scherer–Gahinet–Chilali change of variables, else the Gahinet–Apkarian
-    reconstruction, in each state basis of the γ step in turn.
+def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9,
+                            omega_max: float | None = None) -> tuple[tuple, dict, dict]:
+    """A verified controller at ``gb`` or, when none verifies there, at the smallest γ of ``gb × GAMMA_RAISE`` at
+    which one does.
+
+    First the largest-margin Scherer–Gahinet–Chilali LMI (else the Gahinet–Apkarian reconstruction) at ``gb``,
+    in each state basis of the γ step in turn.  Its controller is checked here (:func:`hinf_lmi.verify
+    .verify_controller` on the plant of the γ step: certified stability, achieved norm ≤ γ, no controller pole
+    above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the bounded-size controller
+    LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for ``f`` in
+    :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of :data:`SIZE_MARGINS`,
+    until a controller passes.  The γ used is ``diagnostics["gamma_b"]`` (``"gamma_b_raised"`` says whether it
+    exceeds ``gb``) and every attempt is listed in ``diagnostics["controller_search"]``.  When no attempt passes,
+    the stable controller whose norm is within its γ (too fast poles) at the smallest γ is returned, so that the
+    caller's verification reports it.
 
     Raises
     ------
     SolverError
-        No basis gave a controller (the message lists what was tried).
+        No attempt gave a stable controller within its γ (the message lists what was tried).
     """
     t2 = time.perf_counter()
-    best, bases, D22, nmeas, ncon = state.best, state.bases, state.D22, state.nmeas, state.ncon
-    # the controller LMI in the basis of the best γ solve, then in the other bases (the controller does not depend
-    # on the state basis); the first with a positive margin is kept
+    if omega_max is None:
+        omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
+    first = _margin_controller(state, gb, tol)
+    diag = {k: v for k, v in first.items() if k not in ("K", "N")}
+    search: list = []
+    fallback: tuple | None = None
+    if first["K"] is not None:
+        K0 = _finish(state, first["N"], first["K"])
+        ver = _check_controller(state, K0, gb, omega_max)
+        search.append({"gamma": gb, "form": first["controller_form"], "verification": _describe(ver, gb)})
+        if ver is not None and ver.status == "ok":
+            return _result(K0, dict(diag, controller_search=search), gb, gb, t2)
+        if _within_bound(ver):
+            red = _reduced_candidates(state, K0, gb, omega_max)
+            if red is not None:
+                search[-1]["reduced"] = dict(red[2], verification=_describe(red[1], gb))
+                return _result(red[0], dict(diag, controller_search=search, controller_reduction=red[2]), gb, gb,
+                               t2)
+            fallback = (K0, dict(diag), gb)
+    bases = _controller_bases(state)
+    for factor in GAMMA_RAISE:
+        g = gb * factor
+        for bname, Nb in bases:
+            done = False
+            for eps in SIZE_MARGINS:
+                csol, cstatus = _sized_controller_sdp(_gamma_normalised(Nb, g), eps, tol)
+                entry = {"gamma": g, "factor": factor, "basis": bname, "margin": eps, "status": cstatus,
+                         "size": csol.get("eta", float("nan"))}
+                search.append(entry)
+                if not csol:
+                    continue
+                Ks, cond_ixy = _recover(Nb, csol)
+                K0 = _finish(state, Nb, Ks)
+                ver = _check_controller(state, K0, g, omega_max)
+                entry["verification"] = _describe(ver, g)
+                cdiag = {"controller_form": "bounded-size Scherer-Gahinet-Chilali controller LMI",
+                         "cond_I_minus_XY": cond_ixy, "controller_basis": bname,
+                         "controller_tries": diag.get("controller_tries", []),
+                         "reconstruction": diag.get("reconstruction", {})}
+                if ver is not None and ver.status == "ok":
+                    return _result(K0, dict(cdiag, controller_search=search), gb, g, t2)
+                if _within_bound(ver):
+                    red = _reduced_candidates(state, K0, g, omega_max)
+                    if red is not None:
+                        entry["reduced"] = dict(red[2], verification=_describe(red[1], g))
+                        return _result(red[0], dict(cdiag, controller_search=search, controller_reduction=red[2]),
+                                       gb, g, t2)
+                    if fallback is None:
+                        fallback = (K0, cdiag, g)
+                    done = True      # verified but too fast: a larger γ, not another basis, slows it down
+                    break
+            if done:
+                break
+    if fallback is not None:
+        K0, cdiag, g = fallback
+        return _result(K0, dict(cdiag, controller_search=search), gb, g, t2)
+    raise SolverError(f"no controller at γ_b = {gb:.6g} passed the check (certified stable, norm within γ_b): "
+                      f"tried the largest-margin controller LMI in every state basis and the Gahinet-Apkarian "
+                      f"reconstruction ({diag.get('controller_tries')}; {diag.get('reconstruction')}), then the "
+                      f"bounded-size controller LMI at γ = γ_b × {list(GAMMA_RAISE)} in the bases "
+                      f"{[b for b, _ in bases]} with margins {list(SIZE_MARGINS)} ({search}); loosen tol or give "
+                      f"a larger backoff")
+
+
+def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
+    """The largest-margin controller LMI at ``gb`` in each basis of the γ step (first positive margin), else the
+    Gahinet–Apkarian reconstruction: ``K`` (scaled coordinates of basis ``N``) or None, and what was tried."""
+    best, bases = state.best, state.bases
     ctrl_tries = []
+    csol: dict = {}
+    Nb = best["N"]
     for bound in CTRL_BOUNDS:
         for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
             csol, cstatus = _controller_sdp(Nb, gb, tol, bound)
@@ -680,32 +790,135 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                 break
         if csol and csol["t"] > 0:
             break
-    ga_info: dict = {}
     if csol and csol["t"] > 0:
         Ks, cond_ixy = _recover(Nb, csol)
-        form = "Scherer-Gahinet-Chilali change of variables"
-    else:
-        # documented remedy: Gahinet–Apkarian reconstruction (analysis LMI at γ_b, then Θ with X_cl fixed)
-        Nb = best["N"]
-        Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1], RS=(best["Rc"], best["Sc"]))
-        cond_ixy = float("nan")
-        if Ks is None:
-            for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
-                Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1])
-                if Ks is not None:
-                    break
-        form = "Gahinet-Apkarian reconstruction"
-        if Ks is None:
-            raise SolverError(f"Clarabel could not solve the controller LMI at γ_b = {gb:.6g} in any state basis "
-                              f"({ctrl_tries}), nor the Gahinet-Apkarian reconstruction ({ga_info}); try a larger "
-                              "backoff")
+        return {"K": Ks, "N": Nb, "controller_form": "Scherer-Gahinet-Chilali change of variables",
+                "controller_tries": ctrl_tries, "reconstruction": {}, "cond_I_minus_XY": cond_ixy}
+    # documented remedy: Gahinet–Apkarian reconstruction (analysis LMI at γ_b, then Θ with X_cl fixed)
+    Nb = best["N"]
+    Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1], RS=(best["Rc"], best["Sc"]))
+    if Ks is None:
+        for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
+            Ks, ga_info = _ga_controller(Nb, gb, tol, best["rho"], CTRL_BOUNDS[-1])
+            if Ks is not None:
+                break
+    return {"K": Ks, "N": Nb, "controller_form": "Gahinet-Apkarian reconstruction", "controller_tries": ctrl_tries,
+            "reconstruction": ga_info, "cond_I_minus_XY": float("nan")}
+
+
+def _controller_bases(state: GeneralState) -> list:
+    """State bases for the bounded-size controller LMI: the best γ solve's, the one recentred on its certifying
+    (R, S) (``T⁻¹RT⁻ᵀ = TᵀST``), then the γ step's other bases."""
+    best = state.best
+    out = [(best["basis"], best["N"])]
+    T = _balancing(best["Rc"], best["Sc"]) if best.get("Rc") is not None else None
+    if T is not None and np.all(np.isfinite(T)) and np.linalg.cond(T) < 1e12:
+        out.append((best["basis"] + "+recentred on the certificate", _transform(best["N"], T)))
+    out += [(name, Nx) for name, Nx in state.bases if Nx is not best["N"]]
+    return out
+
+
+def _gamma_normalised(N: _Scaled, g: float) -> _Scaled:
+    """The plant with w and z scaled by ``1/√g`` (``‖T_zw‖ < g`` ⟺ ``‖T_z̃w̃‖ < 1``; the controller is unchanged)."""
+    s = np.sqrt(g)
+    return _Scaled(A=N.A, B1=N.B1 / s, B2=N.B2, C1=N.C1 / s, C2=N.C2, D11=N.D11 / g, D12=N.D12 / s,
+                   D21=N.D21 / s, w0=N.w0, su=N.su, sy=N.sy)
+
+
+def _sized_controller_sdp(N: _Scaled, eps: float, tol: float) -> tuple[dict, str]:
+    """Scherer–Gahinet–Chilali H∞ LMI at γ = 1 (a γ-normalised plant) with the fixed margin ``eps`` (the LMI
+    ``⪯ −eps I``, ``[Y I; I X] ⪰ eps I``), minimising the bound ``η`` on ``X, Y ⪯ ηI`` and ``‖[K̂ L̂; M̂ N̂]‖ ≤ η``.
+
+    The standard remedy for a near-singular ``I − XY`` and huge controller matrices close to an unattained
+    infimum: the smallest variables that satisfy the inequality with a margin, instead of the largest margin (which
+    drives X, Y to their bounds, where the solver is inaccurate)."""
+    X, Y, Th, big, Cp, parts = _scg_lmi(N, 1.0)
+    n, m = X.shape[0], big.shape[0]
+    eta = cp.Variable()
+    cons = [_sym(big) << -eps * np.eye(m), _sym(Cp) >> eps * np.eye(2 * n), X << eta * np.eye(n),
+            Y << eta * np.eye(n), cp.sigma_max(Th) <= eta]
+    prob = cp.Problem(cp.Minimize(eta), cons)
+    status = _solve(prob, tol)
+    if X.value is None or eta.value is None:
+        return {}, status
+    return {k: np.asarray(v.value, dtype=float) for k, v in parts.items()} | {"eta": float(eta.value)}, status
+
+
+def _finish(state: GeneralState, Nb: _Scaled, Ks: tuple) -> tuple:
+    """The controller in original units, with the loop shift for ``D22 ≠ 0``."""
     K0 = _unscale(Nb, Ks)
-    if np.any(D22 != 0):
+    if np.any(state.D22 != 0):
         AK, BK, CK, DK = K0
-        E = np.linalg.inv(np.eye(ncon) + DK @ D22)
-        F = np.linalg.inv(np.eye(nmeas) + D22 @ DK)
-        K0 = (AK - BK @ D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
-    t3 = time.perf_counter()
-    diag = {"controller_tries": ctrl_tries, "controller_form": form, "reconstruction": ga_info,
-            "cond_I_minus_XY": cond_ixy, "gamma_b": gb}
-    return tuple(np.asarray(M, dtype=float) for M in K0), diag, {"controller_solve": t3 - t2}
+        E = np.linalg.inv(np.eye(state.ncon) + DK @ state.D22)
+        F = np.linalg.inv(np.eye(state.nmeas) + state.D22 @ DK)
+        K0 = (AK - BK @ state.D22 @ E @ CK, BK @ F, E @ CK, DK @ F)
+    return tuple(np.asarray(M, dtype=float) for M in K0)
+
+
+def _check_controller(state: GeneralState, K0: tuple, g: float, omega_max: float) -> Verification | None:
+    """:func:`verify_controller` on the plant of the γ step (None when the loop is ill-posed or K not finite)."""
+    if not all(np.all(np.isfinite(M)) for M in K0):
+        return None
+    try:
+        return verify_controller(state.P, state.nmeas, state.ncon, K0, g, omega_max)
+    except (InputError, np.linalg.LinAlgError, ValueError):
+        return None
+
+
+def _residualize(K0: tuple, wcut: float) -> tuple[tuple, int] | None:
+    """Singular-perturbation approximation of the controller's modes faster than ``wcut`` (``ẋ_f = 0``: exact at
+    DC, close below ``wcut``): the modes are separated by an ordered real Schur form and a Sylvester equation
+    (block diagonalisation).  Returns ``(K, number of modes removed)``, or None when no mode is that fast or the
+    separation fails."""
+    AK, BK, CK, DK = K0
+    nk = AK.shape[0]
+    if nk == 0:
+        return None
+    try:
+        Ts, U, k = scipy.linalg.schur(AK, output="real", sort=lambda x, y: abs(complex(x, y)) <= wcut)
+        if k == nk:
+            return None
+        A, B, C = Ts, U.T @ BK, CK @ U
+        Xs = scipy.linalg.solve_sylvester(A[:k, :k], -A[k:, k:], -A[:k, k:])
+        # x = [I Xs; 0 I] x' block-diagonalises A
+        B = np.vstack([B[:k] - Xs @ B[k:], B[k:]])
+        C = np.hstack([C[:, :k], C[:, :k] @ Xs + C[:, k:]])
+        Af = A[k:, k:]
+        D = DK - C[:, k:] @ np.linalg.solve(Af, B[k:])
+    except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError):
+        return None
+    Kr = (A[:k, :k], B[:k], C[:, :k], D)
+    if not all(np.all(np.isfinite(M)) for M in Kr):
+        return None
+    return Kr, nk - k
+
+
+def _reduced_candidates(state: GeneralState, K0: tuple, g: float, omega_max: float) -> tuple | None:
+    """When only the fast-pole rule fails: the controller with its modes above ``FAST_POLE_FACTOR × ω_max`` (then
+    above a tenth of that) residualised, if it passes the check at the same γ: ``(K, Verification, info)``."""
+    for cut in (FAST_POLE_FACTOR * omega_max, 0.1 * FAST_POLE_FACTOR * omega_max):
+        red = _residualize(K0, cut)
+        if red is None:
+            continue
+        Kr, removed = red
+        ver = _check_controller(state, Kr, g, omega_max)
+        if ver is not None and ver.status == "ok":
+            return Kr, ver, {"removed_fast_modes": removed, "cut_rad_s": float(cut), "order": Kr[0].shape[0]}
+    return None
+
+
+def _within_bound(ver: Verification | None) -> bool:
+    """Stable (certified) with the achieved norm within its γ: only the fast-pole rule failed."""
+    return ver is not None and ver.status == "fast_poles"
+
+
+def _describe(ver: Verification | None, g: float) -> dict:
+    if ver is None:
+        return {"status": "not checked (ill-posed loop or non-finite controller)"}
+    return {"status": ver.status, "achieved_over_gamma": float(ver.gamma / g),
+            "max_controller_pole": ver.max_controller_pole}
+
+
+def _result(K0: tuple, diag: dict, gb: float, g: float, t2: float) -> tuple[tuple, dict, dict]:
+    diag = dict(diag, gamma_b=float(g), gamma_b_requested=float(gb), gamma_b_raised=bool(g > gb))
+    return K0, diag, {"controller_solve": time.perf_counter() - t2}

@@ -1,0 +1,63 @@
+"""``hinfsyn(method="lmi")`` on singular COMPleib plants (rank-deficient D12 and D21, infimum not attained;
+tests/data/compleib_singular.json): the general route delivers a controller that is verified independently here
+(certified closed-loop stability, achieved norm within the promised γ_b), at ``backoff·γ_opt`` or, when it says so
+in its diagnostics, at a larger γ_b."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+
+import hinf_lmi
+from hinf_lmi import hinfsyn
+from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.tolerances import FAST_POLE_FACTOR
+
+DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_singular.json").read_text())
+#: Slack allowed between the achieved norm and γ_b (the norm routine's accuracy plus rounding, as in
+#: hinf_lmi's verification).
+GAMMA_VERIFY_RTOL = 1e-6
+#: The design's default backoff (γ_b = BACKOFF·γ_opt unless raised).
+BACKOFF = 1.01
+#: Relative rounding allowed when comparing γ_b with BACKOFF·γ_opt.
+GAMMA_B_RTOL = 1e-12
+
+
+def _plant(d):
+    return ct.ss(*(np.array(d[k], dtype=float) for k in "ABCD"))
+
+
+@pytest.mark.parametrize("name", ["AC12", "NN3"])
+def test_singular_plant_gives_verified_controller(name):
+    d_ = DATA[name]
+    P = _plant(d_)
+    D = np.asarray(P.D)
+    nz, nw = P.noutputs - d_["nmeas"], P.ninputs - d_["ncon"]
+    assert np.linalg.matrix_rank(D[:nz, nw:]) < d_["ncon"] and np.linalg.matrix_rank(D[nz:, :nw]) < d_["nmeas"]
+    d = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
+    assert d.status in ("ok", "gamma_gap")
+    assert d.diagnostics["attained"] is False
+    # γ_b is backoff·γ_opt, or larger and then flagged
+    assert d.gamma_b >= BACKOFF * d.gamma_opt * (1 - GAMMA_B_RTOL)
+    assert d.diagnostics["gamma_b_raised"] == (d.gamma_b > BACKOFF * d.gamma_opt * (1 + GAMMA_B_RTOL))
+    assert d.diagnostics["gamma_b_requested"] == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
+    # independent check of the delivered controller
+    cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    achieved = hinf_lmi.hinf_norm(cl)[0]
+    assert achieved <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+    assert d.gamma == pytest.approx(achieved, rel=GAMMA_VERIFY_RTOL)
+    assert d.gamma_lower <= d.gamma_opt
+
+
+def test_singular_plant_at_backoff_gamma():
+    """AC12's controller is delivered at backoff·γ_opt itself (its fast, near-cancelled modes residualised)."""
+    d_ = DATA["AC12"]
+    d = hinfsyn(_plant(d_), d_["nmeas"], d_["ncon"], method="lmi")
+    assert not d.diagnostics["gamma_b_raised"]
+    assert d.gamma_b == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
+    assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
