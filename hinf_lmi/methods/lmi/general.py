@@ -34,8 +34,8 @@ grow without bound, the largest-margin LMI drives them to their bounds and Clara
 negative margin).  Each controller is therefore checked here (certified closed-loop stability, achieved norm,
 fast-pole rule of :mod:`hinf_lmi.verify`); when the one at γ_b fails, the same LMI is solved on the γ-normalised
 plant (w and z scaled by ``1/√γ``, so that its γ blocks are ``−I``) with a fixed margin ε, minimising a common bound η
-on ``X, Y`` and ``‖[K̂ L̂; M̂ N̂]‖`` (the smallest controller with a margin; Scherer, Gahinet & Chilali 1997 §IV;
-the conditioning remedy of Gahinet & Apkarian 1994 §5), in the best γ solve's basis, the basis balanced on its
+on ``X, Y`` and ``‖[K̂ L̂; M̂ N̂]‖`` (the smallest controller with a margin, in the variables of Scherer,
+Gahinet & Chilali 1997 §IV), in the best γ solve's basis, the basis balanced on its
 certifying (R, S) and the other bases.  A controller whose only fault is modes faster than the fast-pole bound
 (near-cancelled modes of an ill-conditioned ``I − XY``) is reduced by singular-perturbation approximation of those
 modes (Liu & Anderson, "Singular perturbation approximation of balanced systems", *Int. J. Control* 50 (1989)
