@@ -613,7 +613,7 @@ class GeneralState:
     D22: np.ndarray
     nmeas: int
     ncon: int
-    P: Any = None
+    P: ct.StateSpace
 
 
 def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
@@ -742,8 +742,12 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                 search.append(entry)
                 if not csol:
                     continue
-                Ks, cond_ixy = _recover(Nb, csol)
-                K0 = _finish(state, Nb, Ks)
+                try:
+                    Ks, cond_ixy = _recover(Nb, csol)
+                    K0 = _finish(state, Nb, Ks)
+                except np.linalg.LinAlgError:
+                    entry["verification"] = {"status": "not recovered (I − XY or I + DK·D22 singular)"}
+                    continue
                 ver = _check_controller(state, K0, g, omega_max)
                 entry["verification"] = _describe(ver, g)
                 cdiag = {"controller_form": "bounded-size Scherer-Gahinet-Chilali controller LMI",
@@ -767,12 +771,13 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     if fallback is not None:
         K0, cdiag, g = fallback
         return _result(K0, dict(cdiag, controller_search=search), gb, g, t2)
+    outcomes = sorted({str(e.get("verification", {}).get("status", e.get("status"))) for e in search})
     raise SolverError(f"no controller at γ_b = {gb:.6g} passed the check (certified stable, norm within γ_b): "
                       f"tried the largest-margin controller LMI in every state basis and the Gahinet-Apkarian "
                       f"reconstruction ({diag.get('controller_tries')}; {diag.get('reconstruction')}), then the "
                       f"bounded-size controller LMI at γ = γ_b × {list(GAMMA_RAISE)} in the bases "
-                      f"{[b for b, _ in bases]} with margins {list(SIZE_MARGINS)} ({search}); loosen tol or give "
-                      f"a larger backoff")
+                      f"{[b for b, _ in bases]} with margins {list(SIZE_MARGINS)} ({len(search)} attempts, outcomes "
+                      f"{outcomes}); loosen tol or give a larger backoff")
 
 
 def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
