@@ -59,7 +59,8 @@ class HinfDesign:
         ``central_attempt`` / ``controller_lmi_error`` (see :func:`hinf_lmi.hinfsyn`), and on failure
         ``verification`` (why the design is not "ok").
     gamma_b : float
-        The γ the controller was designed for (``backoff × gamma_opt``).
+        The γ the controller was designed and verified for: ``backoff × gamma_opt``, or larger when the method had
+        to raise it (the general LMI route on singular plants; ``diagnostics["gamma_b_raised"]``).
     stable : bool
         Closed-loop stability.
     controller_order : int
