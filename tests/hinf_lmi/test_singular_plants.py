@@ -61,3 +61,4 @@ def test_singular_plant_at_backoff_gamma():
     assert not d.diagnostics["gamma_b_raised"]
     assert d.gamma_b == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
     assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
+    assert d.controller_order == len(d_["A"]) - d.diagnostics["controller_reduction"]["removed_fast_modes"]
