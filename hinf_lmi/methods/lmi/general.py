@@ -88,7 +88,8 @@ MARGIN_CAP = 1.0
 #: at γ_b passes the check (close to an unattained infimum the controller's gains and poles grow without bound, so
 #: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.
 GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
-#: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order.
+#: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order; the
+#: smaller one only after a solve whose controller failed the check (not after a failed solve).
 SIZE_MARGINS = (1e-4, 1e-6)
 #: Number of the best γ solves that are polished and re-solved in a recentred basis.
 REFINE_BEST = 2
@@ -731,7 +732,8 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                                t2)
             fallback = (K0, dict(diag), gb)
     bases = _controller_bases(state)
-    for factor in GAMMA_RAISE:
+    # γ_b = 0 (a zero certified γ_opt) cannot be normalised: only the largest-margin attempt applies
+    for factor in GAMMA_RAISE if gb > 0 else ():
         g = gb * factor
         for bname, Nb in bases:
             done = False
@@ -741,7 +743,7 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                          "size": csol.get("eta", float("nan"))}
                 search.append(entry)
                 if not csol:
-                    continue
+                    break            # a smaller margin only helps a solve that gave a controller failing the check
                 try:
                     Ks, cond_ixy = _recover(Nb, csol)
                     K0 = _finish(state, Nb, Ks)
