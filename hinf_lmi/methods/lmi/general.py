@@ -41,7 +41,7 @@ certifying (R, S) and the other bases.  A controller whose only fault is modes f
 modes (Liu & Anderson, "Singular perturbation approximation of balanced systems", *Int. J. Control* 50 (1989)
 1379–1405) and checked again.  When nothing passes at γ_b, γ_b is raised by the factors of :data:`GAMMA_RAISE`; the γ
 used, whether it was raised, and every attempt are in the diagnostics (``gamma_b``, ``gamma_b_raised``,
-``controller_search``).
+``controller_search``); a raised γ_b is refined by bisecting the factor.
 
 Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|) and unit-norm columns
 of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y (γ is unchanged by both; the controller is mapped
@@ -88,6 +88,8 @@ MARGIN_CAP = 1.0
 #: at γ_b passes the check (close to an unattained infimum the controller's gains and poles grow without bound, so
 #: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.
 GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
+#: Bisection steps of the raise factor between the last failing and the first passing factor of GAMMA_RAISE.
+RAISE_BISECTIONS = 2
 #: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order; the
 #: smaller one only after a solve whose controller failed the check (not after a failed solve).
 SIZE_MARGINS = (1e-4, 1e-6)
@@ -701,10 +703,11 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the bounded-size controller
     LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for ``f`` in
     :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of :data:`SIZE_MARGINS`,
-    until a controller passes.  The γ used is ``diagnostics["gamma_b"]`` (``"gamma_b_raised"`` says whether it
-    exceeds ``gb``) and every attempt is listed in ``diagnostics["controller_search"]``.  When no attempt passes,
-    the stable controller whose norm is within its γ (too fast poles) at the smallest γ is returned, so that the
-    caller's verification reports it.
+    until a controller passes (then :data:`RAISE_BISECTIONS` geometric bisections of the factor between the last
+    failing and that one, with the passing basis and margin).  The γ used is ``diagnostics["gamma_b"]``
+    (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
+    ``diagnostics["controller_search"]``.  When no attempt passes, the stable controller whose norm is within its γ
+    (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.
 
     Raises
     ------
@@ -732,40 +735,24 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                                t2)
             fallback = (K0, dict(diag), gb)
     bases = _controller_bases(state)
+    ctx = {"state": state, "tol": tol, "omega_max": omega_max, "search": search, "diag": diag}
     # γ_b = 0 (a zero certified γ_opt) cannot be normalised: only the largest-margin attempt applies
-    for factor in GAMMA_RAISE if gb > 0 else ():
-        g = gb * factor
+    factors = GAMMA_RAISE if gb > 0 else ()
+    for k, factor in enumerate(factors):
         for bname, Nb in bases:
             done = False
             for eps in SIZE_MARGINS:
-                csol, cstatus = _sized_controller_sdp(_gamma_normalised(Nb, g), eps, tol)
-                entry = {"gamma": g, "factor": factor, "basis": bname, "margin": eps, "status": cstatus,
-                         "size": csol.get("eta", float("nan"))}
-                search.append(entry)
-                if not csol:
+                out, ver, cand = _sized_attempt(ctx, bname, Nb, gb, factor, eps)
+                if out is None and cand is None:
                     break            # a smaller margin only helps a solve that gave a controller failing the check
-                try:
-                    Ks, cond_ixy = _recover(Nb, csol)
-                    K0 = _finish(state, Nb, Ks)
-                except np.linalg.LinAlgError:
-                    entry["verification"] = {"status": "not recovered (I − XY or I + DK·D22 singular)"}
-                    continue
-                ver = _check_controller(state, K0, g, omega_max)
-                entry["verification"] = _describe(ver, g)
-                cdiag = {"controller_form": "bounded-size Scherer-Gahinet-Chilali controller LMI",
-                         "cond_I_minus_XY": cond_ixy, "controller_basis": bname,
-                         "controller_tries": diag.get("controller_tries", []),
-                         "reconstruction": diag.get("reconstruction", {})}
-                if ver is not None and ver.status == "ok":
+                if out is not None:
+                    if k > 0:
+                        out = _refine(ctx, bname, Nb, gb, factors[k - 1], factor, eps, out)
+                    K0, cdiag, g = out
                     return _result(K0, dict(cdiag, controller_search=search), gb, g, t2)
                 if _within_bound(ver):
-                    red = _reduced_candidates(state, K0, g, omega_max)
-                    if red is not None:
-                        entry["reduced"] = dict(red[2], verification=_describe(red[1], g))
-                        return _result(red[0], dict(cdiag, controller_search=search, controller_reduction=red[2]),
-                                       gb, g, t2)
                     if fallback is None:
-                        fallback = (K0, cdiag, g)
+                        fallback = cand
                     done = True      # verified but too fast: a larger γ, not another basis, slows it down
                     break
             if done:
@@ -780,6 +767,56 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                       f"bounded-size controller LMI at γ = γ_b × {list(GAMMA_RAISE)} in the bases "
                       f"{[b for b, _ in bases]} with margins {list(SIZE_MARGINS)} ({len(search)} attempts, outcomes "
                       f"{outcomes}); loosen tol or give a larger backoff")
+
+
+def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,
+                   eps: float) -> tuple[tuple | None, Verification | None, tuple | None]:
+    """One bounded-size controller LMI at ``γ = gb·factor`` in basis ``Nb``, recorded in ``ctx["search"]``:
+    ``(passing, verification, candidate)`` with ``passing = (K, diagnostics, γ)`` when the controller (or its
+    residualised fast modes) passes the check, ``candidate`` the same for any recovered controller (None when the
+    solve or the recovery failed)."""
+    state, search, g = ctx["state"], ctx["search"], gb * factor
+    csol, cstatus = _sized_controller_sdp(_gamma_normalised(Nb, g), eps, ctx["tol"])
+    entry = {"gamma": g, "factor": factor, "basis": bname, "margin": eps, "status": cstatus,
+             "size": csol.get("eta", float("nan"))}
+    search.append(entry)
+    if not csol:
+        return None, None, None
+    try:
+        Ks, cond_ixy = _recover(Nb, csol)
+        K0 = _finish(state, Nb, Ks)
+    except np.linalg.LinAlgError:
+        entry["verification"] = {"status": "not recovered (I − XY or I + DK·D22 singular)"}
+        return None, None, None
+    ver = _check_controller(state, K0, g, ctx["omega_max"])
+    entry["verification"] = _describe(ver, g)
+    cdiag = {"controller_form": "bounded-size Scherer-Gahinet-Chilali controller LMI", "cond_I_minus_XY": cond_ixy,
+             "controller_basis": bname, "controller_tries": ctx["diag"].get("controller_tries", []),
+             "reconstruction": ctx["diag"].get("reconstruction", {})}
+    cand = (K0, cdiag, g)
+    if ver is not None and ver.status == "ok":
+        return cand, ver, cand
+    if _within_bound(ver):
+        red = _reduced_candidates(state, K0, g, ctx["omega_max"])
+        if red is not None:
+            entry["reduced"] = dict(red[2], verification=_describe(red[1], g))
+            return (red[0], dict(cdiag, controller_reduction=red[2]), g), ver, cand
+    return None, ver, cand
+
+
+def _refine(ctx: dict, bname: str, Nb: _Scaled, gb: float, f_lo: float, f_hi: float, eps: float,
+            best: tuple) -> tuple:
+    """Bisection (geometric, :data:`RAISE_BISECTIONS` steps) of the raise factor between the last factor that gave
+    no passing controller and the first that did, with the basis and margin that passed: the passing controller
+    at the smallest factor tried."""
+    for _ in range(RAISE_BISECTIONS):
+        f_mid = float(np.sqrt(f_lo * f_hi))
+        out, _ver, _cand = _sized_attempt(ctx, bname, Nb, gb, f_mid, eps)
+        if out is not None:
+            best, f_hi = out, f_mid
+        else:
+            f_lo = f_mid
+    return best
 
 
 def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
