@@ -54,6 +54,9 @@ the rounding of the PDLF corner data).  With the Lyapunov matrices fixed, γ_wc 
 re-check (bisection, rounded up); the PDLF's ``M_i`` are replaced by PSD matrices that pass it.  What remains
 unproven: the affine closed-loop model of ``pdlf`` is built from floating-point closed loops (rounding ~1e-16
 relative), and the eigensolver's backward error is taken as the standard LAPACK bound with a safety factor.
+The quadratic and polytopic SDPs reach Clarabel as conic data assembled directly from the LMI data — the arrays
+cvxpy's canonicalisation of the same formulation produces, bit for bit (:data:`SDP_ASSEMBLY`) — so the solver's
+answers are cvxpy's without its compilation time; the PDLF SDP is compiled by cvxpy.
 
 Beside the bound, :func:`certify` evaluates the closed loop on a grid of the polytope with
 :func:`hinf_lmi.hinf_norm` (a lower bound on the true worst case) and reports the ratio γ_wc / grid worst.  A
@@ -69,6 +72,7 @@ each iterate certified; γ_wc never increases).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -76,17 +80,20 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import clarabel
 import control as ct
 import cvxpy as cp
 import numpy as np
 import scipy.linalg
 import scipy.optimize
+import scipy.sparse as sp
 import scipy.spatial
 
 from .errors import InputError, UnsupportedProblemError
-from .norms import hinf_norm
+from .norms import hinf_abcd, hinf_norm
+from .plant import split_plant
 from .synthesis import hinfsyn
-from .verify import closed_loop
+from .verify import closed_loop, closed_loop_matrices
 
 __all__ = [
     "AffinePlantFamily",
@@ -113,6 +120,8 @@ STATE_MARGIN = 1e-11
 #: Eigenvalue floor (relative) of the Riccati matrix defining the LMI coordinates (bounds their condition number by
 #: 1/sqrt(COORD_FLOOR)).
 COORD_FLOOR = 1e-6
+#: Tolerance of the closed-loop H∞ norms of the minimax step (hinf_norm's default).
+NORM_TOL = 1e-10
 #: Relative accuracy of the bisection on γ with the Lyapunov matrices fixed.
 GAMMA_BISECT_RTOL = 1e-9
 #: Relative size of the quadratic-in-θ part of the closed loop accepted as zero (rounding of the products).
@@ -122,6 +131,9 @@ HULL_RTOL = 1e-9
 #: The search over LMI coordinates stops at the first certificate within this factor of the grid worst case, or of
 #: the solver's own optimum when Clarabel reports it accurate; otherwise the best over all coordinates is kept.
 ACCEPT_CONSERVATISM = 1.0001
+#: A certificate more than this (relative) below the grid worst case contradicts an attained value and is rejected
+#: (status ``"unverified"``): every certified γ_wc is >= (1 − this) × its grid worst.
+GRID_CONSISTENCY_RTOL = 1e-6
 #: Once a certificate is found, at most this many coordinate systems are tried in all.
 MAX_ATTEMPTS = 3
 #: Clarabel settings of the retry after a numerical failure.
@@ -136,6 +148,11 @@ QSTAB_TOL = 1e-6
 METHODS = ("quadratic", "polytopic", "pdlf")
 #: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
 DEFAULT_GRID_LEVEL = 8
+#: How the quadratic and polytopic SDPs reach Clarabel: ``"direct"`` assembles Clarabel's conic data from the LMI
+#: data — the same arrays, bit for bit, as cvxpy's canonicalisation of the cvxpy formulation (checked by
+#: tests/hinf_lmi/test_robust.py), so the same solver answer without cvxpy's compilation time; ``"cvxpy"`` builds
+#: and compiles the cvxpy problem (the reference formulation; the PDLF SDP always takes this route).
+SDP_ASSEMBLY = "direct"
 
 _EPS = np.finfo(float).eps
 
@@ -540,8 +557,65 @@ def _scale_mats(m: tuple, sc: np.ndarray) -> tuple:
 def _brl(A, B, C, D, X, g) -> np.ndarray:
     XA = X @ A
     XB = X @ B
-    nw, nz = B.shape[1], C.shape[0]
-    return np.block([[XA + XA.T, XB, C.T], [XB.T, -g * np.eye(nw), D.T], [C, D, -g * np.eye(nz)]])
+    n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
+    L = np.empty((n + nw + nz, n + nw + nz))
+    L[:n, :n] = XA + XA.T
+    L[:n, n:n + nw] = XB
+    L[:n, n + nw:] = C.T
+    L[n:n + nw, :n] = XB.T
+    L[n:n + nw, n:n + nw] = -g * np.eye(nw)
+    L[n:n + nw, n + nw:] = D.T
+    L[n + nw:, :n] = C
+    L[n + nw:, n:n + nw] = D
+    L[n + nw:, n + nw:] = -g * np.eye(nz)
+    return L
+
+
+class _GammaLMI:
+    """An LMI matrix of the re-checks as a function of γ, whose only γ-dependent entries are its −γI blocks.
+
+    ``L1`` is the matrix formed at any γ (a sum of ``terms`` BRL matrices :func:`_brl`, plus ``add``), ``E`` the
+    rounding bound, plus ``ε|L|`` when ``relative``.  :meth:`margin` rebuilds L(γ) and E(γ) from the γ-independent
+    entries formed once, repeating for the γ blocks the floating-point operations of the full formation (so the
+    result is that of forming everything at γ) and returns :func:`_negdef_margin`."""
+
+    def __init__(self, L1: np.ndarray, E: np.ndarray, n: int, nw: int, terms: int = 1,
+                 add: np.ndarray | None = None, relative: bool = False):
+        N = L1.shape[0]
+        self.L0 = L1
+        self.E = E
+        self.E0 = E + _EPS * np.abs(L1) if relative else E
+        self.relative = relative
+        self.terms = terms
+        self.blocks = [(slice(n, n + nw), np.eye(nw)), (slice(n + nw, N), np.eye(N - n - nw))]
+        self.add = None if add is None else [add[s, s] for s, _ in self.blocks]
+
+    def margin(self, g: float) -> float:
+        L = self.L0.copy()
+        E = self.E0.copy() if self.relative else self.E0
+        for b, (s, eye) in enumerate(self.blocks):
+            blk = -g * eye
+            for _ in range(self.terms - 1):
+                blk = blk + -g * eye
+            if self.add is not None:
+                blk = blk + self.add[b]
+            L[s, s] = blk
+            if self.relative:
+                E[s, s] = self.E[s, s] + _EPS * np.abs(blk)
+        return _negdef_margin(L, E)
+
+
+def _passes(lmis: list, order: list, g: float, first_nan_fails: bool = False) -> bool:
+    """Whether every LMI of ``lmis`` passes at γ = g (margin < 0), stopping at the first that fails and moving it to
+    the front of ``order`` (the evaluation order of the next call; the answer does not depend on it).  A NaN margin
+    is ignored like the ``max`` of the full margin ignores it, except at ``lmis[0]`` when ``first_nan_fails`` (the
+    ``max`` of a sequence keeps a NaN first element)."""
+    for pos, i in enumerate(order):
+        v = lmis[i].margin(g)
+        if v >= 0 or (first_nan_fails and i == 0 and v != v):
+            order.insert(0, order.pop(pos))
+            return False
+    return True
 
 
 def _brl_tol(A, B, C, D, X, g) -> float:
@@ -608,7 +682,7 @@ def _negdef_margin(L: np.ndarray, E: np.ndarray) -> float:
     M = L * p[:, None] * p[None, :]
     M = 0.5 * (M + M.T)
     Eb = E * p[:, None] * p[None, :]
-    return float(np.linalg.eigvalsh(M)[-1]) + 1.01 * _norm2(Eb) + EIG_TOL_FACTOR * M.shape[0] * _EPS * _norm2(M)
+    return float(np.linalg.eigvalsh(M)[-1]) + 1.01 * _svd_norm2(Eb) + EIG_TOL_FACTOR * M.shape[0] * _EPS * _svd_norm2(M)
 
 
 def _posdef_margin(S: np.ndarray, E: np.ndarray | None = None) -> float:
@@ -785,8 +859,158 @@ def _solve(prob: cp.Problem) -> str:
     return "solver_error"
 
 
+#: Clarabel's status → cvxpy's (``cvxpy.reductions.solvers.conic_solvers.clarabel_conif``), for the direct route.
+_CLARABEL_STATUS = {"Solved": "optimal", "PrimalInfeasible": "infeasible", "DualInfeasible": "unbounded",
+                    "AlmostSolved": "optimal_inaccurate", "AlmostPrimalInfeasible": "infeasible_inaccurate",
+                    "AlmostDualInfeasible": "unbounded_inaccurate", "MaxIterations": "user_limit",
+                    "MaxTime": "user_limit"}
+_SQRT2 = np.sqrt(2.0)
+
+
+@functools.cache
+def _svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row i, column j and scale (1 on the diagonal, √2 off it) of the entries of Clarabel's PSD triangle cone of
+    size s: the upper triangle, column by column."""
+    j, i = np.tril_indices(s)
+    for a in (i, j):
+        a.setflags(write=False)
+    return i, j, _frozen(np.where(i == j, 1.0, _SQRT2))
+
+
+def _brl_coefficients(A: np.ndarray, B: np.ndarray, N: int) -> np.ndarray:
+    """Coefficients of the entries ``X_kl`` (k <= l, row by row: cvxpy's order of a symmetric variable) in the
+    BRL matrix ``[[XA + AᵀX, XB, 0], [BᵀX, 0, 0], [0, 0, 0]]`` of size N: shape (n(n+1)/2, N, N)."""
+    n, nw = B.shape
+    k, l = np.triu_indices(n)
+    t = np.arange(k.size)
+    EA = np.zeros((k.size, n, n))
+    EA[t, k, :] = A[l, :]
+    EA[t, l, :] = A[k, :]
+    EB = np.zeros((k.size, n, nw))
+    EB[t, k, :] = B[l, :]
+    EB[t, l, :] = B[k, :]
+    M = np.zeros((k.size, N, N))
+    M[:, :n, :n] = EA + EA.transpose(0, 2, 1)
+    M[:, :n, n:n + nw] = EB
+    M[:, n:n + nw, :n] = EB.transpose(0, 2, 1)
+    return M
+
+
+def _brl_sdp_data(verts: list, margin_x: float, polytopic: bool) -> tuple:
+    """Clarabel's data ``(A, b, q, cone sizes)`` of :func:`_polytopic_sdp` (``polytopic``) or :func:`_quadratic_sdp`
+    (one X): the columns are γ, then the upper triangles (row by row) of the X's, the rows the PSD cones in the order
+    of the constraints, in Clarabel's convention ``b − A x ∈ K`` with the √2-scaled upper triangle."""
+    n = verts[0][0].shape[0]
+    nw, nz = verts[0][1].shape[1], verts[0][2].shape[0]
+    N = n + nw + nz
+    nv = len(verts)
+    m = n * (n + 1) // 2
+    nX = nv if polytopic else 1
+    si, sj, ssc = _svec_index(n)
+    li, lj, lsc = _svec_index(N)
+    lmis = [(i, None) for i in range(nv)]
+    if polytopic:
+        lmis = [c for i in range(nv) for c in [(i, None)] + [(i, j) for j in range(i + 1, nv)]]
+    rows = nX * si.size + len(lmis) * li.size
+    Ad = np.zeros((rows, 1 + nX * m))
+    b = np.zeros(rows)
+    # X_v >= SDP_MARGIN I
+    pos = {(int(a), int(c)): r for r, (a, c) in enumerate(zip(si, sj))}
+    tri = [pos[(int(a), int(c))] for a, c in zip(*np.triu_indices(n))]
+    state_b = ssc * (-SDP_MARGIN * np.eye(n))[si, sj]
+    for v in range(nX):
+        r0 = v * si.size
+        Ad[r0 + np.array(tri), 1 + v * m + np.arange(m)] = -ssc[tri]
+        b[r0:r0 + si.size] = state_b
+    marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
+    G = np.zeros((N, N))
+    G[n:, n:] = -np.eye(nw + nz)
+
+    def const(C, D):
+        M = np.zeros((N, N))
+        M[n + nw:, :n] = C
+        M[:n, n + nw:] = C.T
+        M[n + nw:, n:n + nw] = D
+        M[n:n + nw, n + nw:] = D.T
+        return M
+
+    coef = {}
+    r0 = nX * si.size
+    for i, j in lmis:
+        rs = slice(r0, r0 + li.size)
+        A, B, C, D = verts[i]
+        xi = i if polytopic else 0
+        if j is None:
+            blocks = [(xi, (i, xi))]
+            Ad[rs, 0] = lsc * G[li, lj]
+            b[rs] = lsc * (-marg - const(C, D))[li, lj]
+        else:
+            blocks = [(j, (i, j)), (i, (j, i))]
+            Ad[rs, 0] = lsc * (2 * G)[li, lj]
+            b[rs] = lsc * (-2.0 * marg - (const(C, D) + const(*verts[j][2:])))[li, lj]
+        for x, (d, _) in blocks:
+            if d not in coef:
+                coef[d] = _brl_coefficients(verts[d][0], verts[d][1], N)[:, li, lj].T
+            Ad[rs, 1 + x * m:1 + (x + 1) * m] = lsc[:, None] * coef[d]
+        r0 += li.size
+    b[b == 0.0] = 0.0   # cvxpy's zeros are +0
+    q = np.zeros(1 + nX * m)
+    q[0] = 1.0
+    return sp.csc_array(Ad), b, q, [n] * nX + [N] * len(lmis)
+
+
+def _clarabel_solve(data: tuple) -> tuple[str, np.ndarray | None]:
+    """Solve Clarabel's data as cvxpy does (default settings, not verbose; after a numerical failure the same solver
+    updated with :data:`LOOSE_SETTINGS`, as cvxpy's warm start of a re-solved problem): the status in cvxpy's words
+    (``"solver_error"`` after two failures) and x when the status is optimal (accurate or not)."""
+    A, b, q, sizes = data
+    nx = q.size
+    P = sp.triu(sp.csc_array((nx, nx))).tocsc()
+    cones = [clarabel.PSDTriangleConeT(k) for k in sizes]
+    solver = None
+    for opts in ({}, LOOSE_SETTINGS):
+        if solver is not None and solver.is_data_update_allowed():
+            settings = solver.get_settings()
+            settings.verbose = False
+            for key, val in opts.items():
+                setattr(settings, key, val)
+            try:
+                solver.update(P=P, q=q, A=A, b=b, settings=settings)
+            except Exception:
+                solver = None
+        else:
+            solver = None
+        if solver is None:
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            for key, val in opts.items():
+                setattr(settings, key, val)
+            solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
+        sol = solver.solve()
+        status = _CLARABEL_STATUS.get(str(sol.status), "solver_error")
+        if status == "solver_error":
+            continue
+        return status, np.asarray(sol.x, dtype=float) if status in ("optimal", "optimal_inaccurate") else None
+    return "solver_error", None
+
+
+def _sym_from_triu(x: np.ndarray, n: int) -> np.ndarray:
+    """The symmetric matrix of its upper triangle given row by row (as cvxpy recovers a symmetric variable)."""
+    value = np.zeros((n, n))
+    value[np.triu_indices(n)] = x
+    out = value + value.T
+    d = np.arange(n)
+    out[d, d] -= value[d, d]
+    return out
+
+
 def _norm2(M: np.ndarray) -> float:
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
+
+
+def _svd_norm2(M: np.ndarray) -> float:
+    """:func:`_norm2` of a non-empty matrix without ``numpy.linalg.norm``'s wrapping (the same singular values)."""
+    return float(np.linalg.svd(M, compute_uv=False)[0])
 
 
 class _Coordinates:
@@ -881,6 +1105,12 @@ def _perturbation(pert: tuple[float, float, float], X: np.ndarray) -> float:
 
 def _quadratic_sdp(verts: list, margin_x: float) -> tuple[np.ndarray | None, float, str]:
     n = verts[0][0].shape[0]
+    if SDP_ASSEMBLY == "direct":
+        status, x = _clarabel_solve(_brl_sdp_data(verts, margin_x, polytopic=False))
+        if x is None:
+            return None, math.inf, status
+        X = _sym_from_triu(x[1:], n)
+        return 0.5 * (X + X.T), float(x[0]), status
     X = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
     cons = [X >> SDP_MARGIN * np.eye(n)]
@@ -902,12 +1132,14 @@ def _check_quadratic(verts: list, X: np.ndarray, g_hint: float) -> tuple[float, 
     px = _posdef_margin(X)
     if px <= 0:
         return math.inf, {"min_pos": px}
-    bounds = [_brl_bound(v, X) for v in verts]
+    n, nw = X.shape[0], verts[0][1].shape[1]
+    lmis = [_GammaLMI(_brl(*v, X, 1.0), _brl_bound(v, X), n, nw) for v in verts]
 
     def margin(gm: float) -> float:
-        return max(_negdef_margin(_brl(*v, X, gm), E) for v, E in zip(verts, bounds))
+        return max(lmi.margin(gm) for lmi in lmis)
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(lmis)))
+    gwc = _bisect_gamma(lambda gm: _passes(lmis, order, gm, first_nan_fails=True), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
@@ -1015,18 +1247,19 @@ def _check_pdlf(coef: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: flo
         nl = X.shape[0] + m[1].shape[1] + m[2].shape[0]
         Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((nl, nl))
         EM = (k + 1) * _EPS * sum(np.abs(Mi) for Mi in M_used) if k else np.zeros((nl, nl))
-        data.append((m, X, Msum, _brl_bound(m, X, Em, EX) + EM))
+        data.append(_GammaLMI(_brl(*m, X, 1.0) + Msum, _brl_bound(m, X, Em, EX) + EM, X.shape[0], m[1].shape[1],
+                              add=Msum, relative=True))
     if min_pos <= 0:
         return math.inf, {"min_pos": min_pos}
 
     def margin(gm: float) -> float:
         worst = -math.inf
-        for m, X, Msum, E in data:
-            L = _brl(*m, X, gm) + Msum
-            worst = max(worst, _negdef_margin(L, E + _EPS * np.abs(L)))
+        for lmi in data:
+            worst = max(worst, lmi.margin(gm))
         return worst
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(data)))
+    gwc = _bisect_gamma(lambda gm: _passes(data, order, gm), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": min_pos}
 
 
@@ -1051,6 +1284,13 @@ def _polytopic_sdp(verts: list, margin_x: float):
     n = verts[0][0].shape[0]
     nw, nz = verts[0][1].shape[1], verts[0][2].shape[0]
     nv = len(verts)
+    if SDP_ASSEMBLY == "direct":
+        status, x = _clarabel_solve(_brl_sdp_data(verts, margin_x, polytopic=True))
+        if x is None:
+            return None, math.inf, status
+        m = n * (n + 1) // 2
+        Xs = [_sym_from_triu(x[1 + v * m:1 + (v + 1) * m], n) for v in range(nv)]
+        return [0.5 * (X + X.T) for X in Xs], float(x[0]), status
     Xs = [cp.Variable((n, n), symmetric=True) for _ in range(nv)]
     g = cp.Variable()
     marg = np.diag(np.r_[np.full(n, margin_x), np.full(nw + nz, SDP_MARGIN)])
@@ -1075,21 +1315,25 @@ def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]
         return math.inf, {"min_pos": px}
     nv = len(verts)
     items = [(i, None) for i in range(nv)] + [(i, j) for i in range(nv) for j in range(i + 1, nv)]
-    bounds = {}
+    n, nw = Xs[0].shape[0], verts[0][1].shape[1]
+    lmis = []
     for i, j in items:
         if j is None:
-            bounds[(i, j)] = _brl_bound(verts[i], Xs[i])
+            lmis.append(_GammaLMI(_pair_brl(verts[i], None, Xs[i], None, 1.0, False),
+                                  _brl_bound(verts[i], Xs[i]) + 0.0, n, nw))
         else:
-            bounds[(i, j)] = _brl_bound(verts[i], Xs[j]) + _brl_bound(verts[j], Xs[i])
+            lmis.append(_GammaLMI(_pair_brl(verts[i], verts[j], Xs[i], Xs[j], 1.0, False),
+                                  _brl_bound(verts[i], Xs[j]) + _brl_bound(verts[j], Xs[i]), n, nw, terms=2,
+                                  relative=True))
 
     def margin(gm: float) -> float:
         worst = -math.inf
-        for i, j in items:
-            L = _pair_brl(verts[i], None if j is None else verts[j], Xs[i], None if j is None else Xs[j], gm, False)
-            worst = max(worst, _negdef_margin(L, bounds[(i, j)] + (0.0 if j is None else _EPS * np.abs(L))))
+        for lmi in lmis:
+            worst = max(worst, lmi.margin(gm))
         return worst
 
-    gwc = _bisect_gamma(lambda gm: margin(gm) < 0, g_hint)
+    order = list(range(len(lmis)))
+    gwc = _bisect_gamma(lambda gm: _passes(lmis, order, gm), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
@@ -1285,7 +1529,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     elif not np.isfinite(gwc):
         status, msg = "unverified", (f"the {method} certificate from the solver (γ = {g_sdp:.6g}) failed the "
                                      f"floating-point re-check ({marg})")
-    elif gwc < ev.worst * (1.0 - 1e-6):
+    elif gwc < ev.worst * (1.0 - GRID_CONSISTENCY_RTOL):
         # a sound certificate can never be below an attained value: refuse it loudly
         status, msg = "unverified", (f"inconsistent: certified {gwc:.9g} < grid worst {ev.worst:.9g}; the certificate "
                                      "is rejected")
@@ -1330,7 +1574,8 @@ class RobustDesign:
     timings : dict
         Seconds: ``iterations``, ``lower_bound``, ``total``.
     diagnostics : dict
-        Per-iteration records (γ of the controller step, certified γ, accepted).
+        Per-iteration records (γ of the controller step, certified γ — ``nan`` when the certification stopped early,
+        then ``rejected_by`` says why —, grid worst, accepted).
     """
 
     K: ct.StateSpace
@@ -1375,6 +1620,11 @@ def certify_union(K: Any, pieces: Sequence[AffinePlantFamily], nmeas: int, ncon:
     if not pcs or not all(isinstance(pc, AffinePlantFamily) for pc in pcs):
         raise InputError("pieces must be a non-empty sequence of AffinePlantFamily")
     certs = [certify(K, pc, nmeas, ncon, method=method, grid=grid, max_attempts=None) for pc in pcs]
+    return _union(certs, pcs, method, t0)
+
+
+def _union(certs: list, pcs: list, method: str, t0: float) -> RobustCertificate:
+    """The union certificate of :func:`certify_union` from the pieces' certificates (in the order of the pieces)."""
     bad = [c for c in certs if not c.certified]
     worst_grid = max(certs, key=lambda c: c.grid_worst)
     unstable = np.vstack([c.unstable_points for c in certs]) if certs else np.zeros((0, pcs[0].nparams))
@@ -1461,11 +1711,20 @@ def _minimax_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, po
         D[maskD] *= 1.0 + xd
         return A, B, C, D
 
+    blocks_of = [split_plant(P, nmeas, ncon) for P in plants]
+
+    def norm(P: ct.StateSpace, b: Any, Km: tuple) -> float:
+        # hinf_norm(closed_loop(P, K)) without the StateSpace objects (the same matrices, the same norm routine)
+        m = closed_loop_matrices(b, Km)
+        if not all(np.all(np.isfinite(M)) for M in m):
+            return hinf_norm(closed_loop(P, _as_ss(Km), nmeas, ncon))[0]   # its error message
+        return hinf_abcd(*(np.array(M, dtype=float) for M in m), NORM_TOL, accuracy=False).norm
+
     def f(x: np.ndarray) -> float:
-        Kx = _as_ss(kof(x))
+        Km = kof(x)
         worst = 0.0
-        for P in plants:
-            worst = max(worst, hinf_norm(closed_loop(P, Kx, nmeas, ncon))[0])
+        for P, b in zip(plants, blocks_of):
+            worst = max(worst, norm(P, b, Km))
             if not np.isfinite(worst):
                 return 1e300
         return worst
@@ -1493,8 +1752,12 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     the result over the whole set (:func:`certify` with ``method``, or :func:`certify_union` over ``pieces``);
     (iii) accepts it only if the certified γ_wc decreased, and adds the worst point of the certificate's grid to the
     design set (an outer-approximation / cutting-plane loop).  γ_wc never increases; every accepted iterate is
-    certified.  (An alternating LMI scheme — Lyapunov step / controller step — was tried first and stalled here: the
-    controller step cannot move off the boundary of the Lyapunov step's optimum.)
+    certified.  Step (ii) stops as soon as the candidate is known not to improve: when its grid worst case on the
+    set (or on a piece) is at or above the incumbent's γ_wc — every certificate :func:`certify` issues is at least
+    its grid worst case, to :data:`GRID_CONSISTENCY_RTOL` — or when a piece (the incumbent's worst pieces first) is
+    not certified or certified at or above it; the decision and the design set are those of the full certificate.
+    (An alternating LMI scheme — Lyapunov step / controller step — was tried first and stalled here: the controller
+    step cannot move off the boundary of the Lyapunov step's optimum.)
 
     Parameters
     ----------
@@ -1555,6 +1818,36 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
             return certify(_as_ss(Km), family, nmeas, ncon, method=method, grid=grid)
         return certify_union(_as_ss(Km), pieces, nmeas, ncon, method=method, grid=grid)
 
+    def candidate_cert(Km: tuple, incumbent: RobustCertificate) -> tuple[RobustCertificate | None, dict]:
+        """``cert_of(Km)`` when it may be below the incumbent's γ_wc, else None and the evidence that it is not: a
+        grid worst case at or above it (any certificate issued is >= (1 − GRID_CONSISTENCY_RTOL) × its grid worst),
+        or a piece not certified or certified at or above it (pieces in decreasing order of the incumbent's piece
+        bounds, the likeliest to refute first).  The grid worst over the whole set is returned either way."""
+        Kss = _as_ss(Km)
+        fams = [family] if pieces is None else list(pieces)
+        evs = [grid_worst_case(Kss, pc, nmeas, ncon, grid) for pc in fams]
+        jw = max(range(len(evs)), key=lambda i: evs[i].worst)
+        info = {"grid_worst": evs[jw].worst, "grid_worst_theta": evs[jw].worst_theta}
+        bound = incumbent.gamma_wc
+        for i, ev in enumerate(evs):
+            if not ev.worst * (1.0 - GRID_CONSISTENCY_RTOL) < bound:
+                where = f"piece {i}" if pieces is not None else "the set"
+                return None, dict(info, rejected_by=f"grid worst {ev.worst:.9g} on {where} >= γ_wc {bound:.9g}")
+        if pieces is None:
+            return cert_of(Km), info
+        t0 = time.perf_counter()
+        prev = incumbent.margins.get("pieces", ())
+        order = (sorted(range(len(fams)), key=lambda i: -prev[i].gamma_wc) if len(prev) == len(fams)
+                 else range(len(fams)))
+        certs: list = [None] * len(fams)
+        for i in order:
+            certs[i] = certify(Kss, fams[i], nmeas, ncon, method=method, grid=grid, max_attempts=None)
+            if not certs[i].certified or not certs[i].gamma_wc < bound:
+                what = (f"certified {certs[i].gamma_wc:.9g}" if certs[i].certified else f"not certified "
+                        f"({certs[i].status})")
+                return None, dict(info, rejected_by=f"piece {i} {what}, γ_wc to beat {bound:.9g}")
+        return _union(certs, fams, method, t0), info
+
     cert = cert_of(K)
     if not cert.certified:
         raise InputError(f"K0 is not certified on the set (status {cert.status!r}: {cert.message}); start from a "
@@ -1568,11 +1861,14 @@ def synthesize(family: AffinePlantFamily, nmeas: int, ncon: int, *, K0: Any, ite
     it = 0
     for it in range(1, int(iterations) + 1):
         newK, g_design, nfev = _minimax_step(family, best_K, nmeas, ncon, pts, maxfev)
-        c_new = cert_of(newK)
+        c_new, info = candidate_cert(newK, best_cert)
         rec = {"iteration": it, "design_points": int(pts.shape[0]), "design_gamma": g_design, "nfev": nfev,
-               "certified_gamma": c_new.gamma_wc, "grid_worst": c_new.grid_worst, "accepted": False}
-        pts = np.vstack([pts, c_new.grid_worst_theta]) if np.isfinite(c_new.grid_worst) else pts
-        if c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
+               "certified_gamma": c_new.gamma_wc if c_new is not None else math.nan,
+               "grid_worst": info["grid_worst"], "accepted": False}
+        if c_new is None:
+            rec["rejected_by"] = info["rejected_by"]
+        pts = np.vstack([pts, info["grid_worst_theta"]]) if np.isfinite(info["grid_worst"]) else pts
+        if c_new is not None and c_new.certified and c_new.gamma_wc < best_cert.gamma_wc:
             improvement = (best_cert.gamma_wc - c_new.gamma_wc) / best_cert.gamma_wc
             best_K, best_cert = newK, c_new
             history.append(c_new.gamma_wc)
