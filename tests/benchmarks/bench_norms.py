@@ -12,7 +12,9 @@ for our implementation and for the python-control baseline measured in the same 
 * ``margins(G, K)`` (with and without the disk margin) on 8-state loops (5-state plant, 3-state
   controller) vs the python-control equivalent: ``stability_margins(G K)`` + ``linfnorm`` of S
   and T + ``bandwidth(T)``;
-* ``loop_functions(G, K)`` vs ``control.feedback``-based S, T, KS, L.
+* ``loop_functions(G, K)`` vs ``control.feedback``-based S, T, KS, L;
+* ``certify_hurwitz(A)`` (the rigorous stability certificate) on coupled stable 60 × 60 matrices whose abscissa
+  is −1e-6 of their spectral radius, with the share that is certified (no baseline: python-control has none).
 
 Targets: hinf_norm <= 1 ms and margins <= 2 ms on 8-state systems.
 """
@@ -39,6 +41,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from hinf_lmi.certificate import certify_hurwitz  # noqa: E402
 from hinf_lmi.loops import loop_functions, margins  # noqa: E402
 from hinf_lmi.norms import hinf_norm  # noqa: E402
 from tests.hinf_lmi.test_norms import random_stable  # noqa: E402
@@ -109,6 +112,20 @@ def python_control_loop_functions(gk: tuple) -> tuple:
     return s_fun, control.feedback(loop, 1), k * s_fun, loop
 
 
+def near_axis_matrices(count: int, n: int, seed: int) -> list[np.ndarray]:
+    """Stable n × n matrices ``Q (D + N) Qᵀ``: eigenvalues from −1e-6·ρ to −ρ (ρ = 1e3), a strictly upper
+    triangular coupling N of half the eigenvalues' size, and a random orthogonal Q."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        d = -np.logspace(-3, 3, n)
+        d[0] = -1e-6 * 1e3
+        N = np.triu(rng.standard_normal((n, n)), 1) * 0.5 * np.sqrt(np.abs(d)[:, None] * np.abs(d)[None, :])
+        Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+        out.append(Q @ (np.diag(d) + N) @ Q.T)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -145,6 +162,12 @@ def main(argv: list[str] | None = None) -> int:
     ours = median_call_time(lambda gk: loop_functions(*gk), loops, args.repeats)
     base = median_call_time(python_control_loop_functions, loops, args.repeats)
     print(f"{'loop_functions':<34}{ours * 1e3:>11.3f}{base * 1e3:>15.3f}{ours / base:>8.2f}")
+
+    mats = near_axis_matrices(10, 60, seed=60)
+    ours = median_call_time(certify_hurwitz, mats, args.repeats)
+    certified = sum(certify_hurwitz(A).certified for A in mats)
+    print()
+    print(f"{'certify_hurwitz, n = 60 near axis':<34}{ours * 1e3:>11.3f} ms   certified {certified} of {len(mats)}")
     return 0
 
 

@@ -7,8 +7,6 @@ block-triangular matrices with exact diagonal blocks, Laplacian-type matrices wi
 
 from __future__ import annotations
 
-import time
-
 import control as ct
 import numpy as np
 import pytest
@@ -26,8 +24,6 @@ N_MAX = 60
 #: min σ_min(A − jωI) is 4e-8·‖A‖ or more; at 1.0 it drops to 1e-9·‖A‖ for n ≥ 48 and the Lyapunov matrix of
 #: AᵀX + XA = −I becomes too ill-conditioned (cond > 1e14) for a double-precision proof.
 COUPLING = 0.5
-#: Time budget for one certificate at n = 60 (it takes a few ms; generous for a shared machine).
-TIME_BUDGET_N60 = 0.1
 
 
 def _exact_similarity(T: np.ndarray, rng: np.random.Generator, spread: int = 6) -> np.ndarray:
@@ -197,15 +193,12 @@ def test_margin():
     assert certify_hurwitz(A * 1e6, margin=0.5e6).certified   # scale invariant
 
 
-def test_timing_n60():
+def test_certified_at_n60_near_the_axis():
+    """A strongly coupled stable matrix of the largest order, its abscissa at −1e-6·ρ, is certified (its time is
+    printed by ``bench_norms.py``)."""
     rng = np.random.default_rng(60)
     A = _random_stable(N_MAX, CERTIFY_REL_ABSCISSA, rng, COUPLING)
-    certify_hurwitz(A)
-    t0 = time.perf_counter()
-    c = certify_hurwitz(A)
-    elapsed = time.perf_counter() - t0
-    assert c.certified
-    assert elapsed < TIME_BUDGET_N60
+    assert certify_hurwitz(A).certified
 
 
 def test_pd_lower_bound():

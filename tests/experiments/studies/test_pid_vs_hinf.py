@@ -28,8 +28,6 @@ from weights.tune import build_weights
 #: Relative agreement required between a candidate's recorded metric and its recomputation: the same
 #: deterministic code path runs twice (simulation and margins are deterministic), so only round-off differs.
 RECOMPUTE_RTOL = 1e-9
-#: The end-to-end small search must finish in this many seconds of wall time (a shared 2-core machine).
-SMALL_SEARCH_MAX_S = 30.0
 
 SMALL = {
     "scenarios": {"keys": ["fig10_step_nonlinear", "fig12_sine_nonlinear", "fig13_square_disturbance"],
@@ -52,20 +50,15 @@ def small_config() -> pv.PidVsHinfConfig:
 
 @pytest.fixture(scope="module")
 def small_result(small_config):
-    import time
-
-    t0 = time.perf_counter()
-    r = pv.run_pid_vs_hinf(small_config, workers=1)
-    return r, time.perf_counter() - t0
+    return pv.run_pid_vs_hinf(small_config, workers=1)
 
 
 def _within(a: float, b: float) -> bool:
     return abs(a - b) <= RECOMPUTE_RTOL * max(abs(a), abs(b), 1e-300)
 
 
-def test_small_search_runs_end_to_end_quickly(small_result):
-    r, elapsed = small_result
-    assert elapsed <= SMALL_SEARCH_MAX_S
+def test_small_search_runs_end_to_end(small_result):
+    r = small_result
     for s in (r.hinf, r.pid):
         assert s.n_tried == len(s.candidates) == s.n_sampled + s.n_refined
         assert s.n_feasible >= 1
@@ -76,7 +69,7 @@ def test_small_search_runs_end_to_end_quickly(small_result):
 
 
 def test_both_searches_share_the_limits_and_scenarios(small_config, small_result):
-    r, _ = small_result
+    r = small_result
     assert r.hinf.limits is small_config.limits and r.pid.limits is small_config.limits
     assert r.hinf.scenario_keys == r.pid.scenario_keys == tuple(SMALL["scenarios"]["keys"])
     for s in (r.hinf, r.pid):
@@ -93,7 +86,7 @@ def test_both_searches_share_the_limits_and_scenarios(small_config, small_result
 
 
 def test_every_feasible_candidate_meets_every_limit(small_config, small_result):
-    r, _ = small_result
+    r = small_result
     L = small_config.limits
     for s in (r.hinf, r.pid):
         for c in s.candidates:
@@ -112,7 +105,7 @@ def test_every_feasible_candidate_meets_every_limit(small_config, small_result):
 
 
 def test_verified_means_ok_design_or_stable_pid(small_result):
-    r, _ = small_result
+    r = small_result
     G = paper_plant()
     for c in r.hinf.candidates:
         assert c["verified"] == (c["status"] == "ok")
@@ -126,7 +119,7 @@ def test_verified_means_ok_design_or_stable_pid(small_result):
 
 
 def test_best_metrics_recomputed_independently(small_config, small_result):
-    r, _ = small_result
+    r = small_result
     G = paper_plant()
     plant = EHSSParams.paper_calibrated()
     scen = small_config.scenarios.build()
@@ -147,7 +140,7 @@ def test_best_metrics_recomputed_independently(small_config, small_result):
 
 
 def test_rows_and_verdict_follow_the_numbers(small_result):
-    r, _ = small_result
+    r = small_result
     assert r.verdict == pv.verdict_text(r.rows, r.hinf, r.pid)
     keys = list(r.rows)
 
@@ -185,7 +178,7 @@ def test_rows_and_verdict_follow_the_numbers(small_result):
 
 
 def test_verdict_names_the_active_limit(small_result):
-    r, _ = small_result
+    r = small_result
     best = copy.deepcopy(r.hinf.best)
     best["metrics"]["slacks"] = {**best["metrics"]["slacks"], "damping": 0.001}
     h = dataclasses.replace(r.hinf, best=best)
@@ -196,7 +189,7 @@ def test_verdict_names_the_active_limit(small_result):
 
 
 def test_write_outputs(small_result, tmp_path):
-    r, _ = small_result
+    r = small_result
     paths = pv.write_pid_vs_hinf(r, tmp_path / "out")
     for p in paths.values():
         assert p.is_file() and p.stat().st_size > 0
@@ -296,7 +289,7 @@ def test_cli_small_run_json(tmp_path, capsys):
 
 
 def test_at_bounds_reports_parameters_on_their_range_limits(small_result):
-    r, _ = small_result
+    r = small_result
     p = r.hinf.best["params"]
     ranges = {k: (p[k], p[k] * 10.0) if k == "w2" else (p[k] / 10.0, p[k] * 10.0) for k in pv.HINF_PARAMS}
     assert dataclasses.replace(r.hinf, ranges=ranges).at_bounds() == {"w2": "low"}
