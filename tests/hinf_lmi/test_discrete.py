@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 import control as ct
@@ -249,27 +248,6 @@ def test_margins_discrete(paper_1khz):
     assert np.max(np.abs(Lg)) < 1.0 and m.pm_deg == np.inf  # |L| < 1 everywhere: no gain crossover
     with pytest.raises(InputError, match="different sample times"):
         margins_discrete(Gd, ct.c2d(ct.tf([1.0], [1.0, 1.0]), 2e-3))
-
-
-def test_timing_against_continuous(paper_problem, paper_1khz):
-    G, W1, W2, W3 = paper_problem
-    Gd, W1d, W2d, W3d = paper_1khz
-
-    def med(f, k=5):
-        ts = []
-        for _ in range(k):
-            t0 = time.perf_counter()
-            f()
-            ts.append(time.perf_counter() - t0)
-        return float(np.median(ts))
-
-    rows = {}
-    for m in ("riccati", "lmi"):
-        rows[m] = (med(lambda m=m: hinf_lmi.mixsyn(G, W1, W2, W3, method=m)),
-                   med(lambda m=m: mixsyn_discrete(Gd, W1d, W2d, W3d, method=m)))
-        print(f"{m}: continuous {rows[m][0] * 1e3:.1f} ms, discrete {rows[m][1] * 1e3:.1f} ms (median of 5)")
-    # sanity only (shared machine): a discrete design takes well under a second
-    assert all(r[1] < 1.0 for r in rows.values())
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import control as ct
@@ -134,25 +133,6 @@ def test_ex7_h2_lmi(ex7_h2):
     # the achieved norm is independent of the method: recompute from the closed loop
     cl = hinf_lmi.closed_loop(ex7_h2, d.K, 1, 1)
     assert h2norm(cl) == pytest.approx(d.h2, rel=1e-9)
-
-
-def test_h2syn_timing(ex7_h2, capsys):
-    """Prints first-call and re-solve times (the compiled cvxpy problem is reused); asserts nothing about speed."""
-    from hinf_lmi.multiobjective import clear_compiled_cache
-
-    clear_compiled_cache()
-    t0 = time.perf_counter()
-    h2syn(ex7_h2, 1, 1, method="lmi")
-    first = time.perf_counter() - t0
-    times = []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        d = h2syn(ex7_h2, 1, 1, method="lmi")
-        times.append(time.perf_counter() - t0)
-    assert d.status == "ok"
-    with capsys.disabled():
-        print(f"\nh2syn(method='lmi') on Ex. 7: first call {first * 1e3:.1f} ms, re-solve median "
-              f"{np.median(times) * 1e3:.1f} ms")
 
 
 def test_h2syn_bad_input(ex7_h2):

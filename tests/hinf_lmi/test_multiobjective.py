@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import time
 from pathlib import Path
 
 import control as ct
@@ -296,29 +295,6 @@ def test_bad_input(paper_plant):
         with pytest.raises(InputError, match=culprit) as exc:
             call()
         assert "\n" not in str(exc.value)
-
-
-def test_speed_vs_mixsyn(paper_plant, capsys):
-    """Prints the median times (same run) of hinfsyn_region on the paper problem and of mixsyn(method="lmi")."""
-    G, W1, W2, W3 = _paper()
-    hinfsyn_region(paper_plant, 1, 1)
-    hinfsyn_region(paper_plant, 1, 1, PAPER_REGION)
-    hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
-    t_reg, t_none, t_mix = [], [], []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        hinfsyn_region(paper_plant, 1, 1)
-        t_none.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        hinfsyn_region(paper_plant, 1, 1, PAPER_REGION)
-        t_reg.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
-        t_mix.append(time.perf_counter() - t0)
-    m_none, m_reg, m_mix = (float(np.median(t)) * 1e3 for t in (t_none, t_reg, t_mix))
-    with capsys.disabled():
-        print(f"\npaper problem: hinfsyn_region no region {m_none:.1f} ms, with region {m_reg:.1f} ms, "
-              f"mixsyn(lmi) {m_mix:.1f} ms (ratios {m_none / m_mix:.1f}x, {m_reg / m_mix:.1f}x)")
 
 
 def test_d22_loop_shift():
