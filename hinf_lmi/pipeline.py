@@ -26,7 +26,7 @@ from .methods.base import Problem, Solution
 from .multiobjective import hinfsyn_region
 from .plant import GeneralizedPlant, check_plant_arguments, split_plant
 from .regions import PoleRegion
-from .tolerances import GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
+from .tolerances import GAMMA_B_RAISED_RTOL, GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
 from .verify import HinfDesign, Verification, verify_controller
 
 __all__ = ["continuous_hinfsyn", "check_arguments", "design_gamma", "region_design", "METHODS",
@@ -179,6 +179,12 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         diag["verification"] = (f"γ_opt = {step.gamma_opt:.10g} is not proved near the optimum: the lower bound "
                                 f"{gamma_lower:.10g} ({lower_method}) leaves a relative gap {gap:.3g} > "
                                 f"{GAMMA_GAP_MAX:g}")
+    if status == "ok" and sol.gamma_b > gb * (1 + GAMMA_B_RAISED_RTOL):
+        # verified, but at a larger γ than the one asked for (backoff·γ_opt or the given gamma): not "ok"
+        status = "gamma_b_raised"
+        diag["verification"] = (f"the controller is verified at γ_b = {sol.gamma_b:.10g}, "
+                                f"{sol.gamma_b / gb:.4g}× the requested {gb:.10g}: no controller designed at the "
+                                "requested γ passed the verification")
     timings = {"setup": extra_setup + t_checks + step.timings.get("setup", 0.0) + sol.timings.get("setup", 0.0),
                "solve": step.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
     timings.update({k: v for k, v in step.timings.items() if k != "setup"})

@@ -33,6 +33,10 @@ GAMMA_VERIFY_RTOL = 1e-6
 #: counts as "ok": γ_opt is then proved within 1e-4 of the optimum.
 GAMMA_GAP_MAX = 1e-4
 
+#: A method's γ_b more than this (relative, rounding only) above the requested one (``backoff·γ_opt`` or the given
+#: ``gamma``) was raised by the method: the design's status is then ``"gamma_b_raised"``, never "ok".
+GAMMA_B_RAISED_RTOL = 1e-12
+
 #: A requested γ more than this (relative) below γ_opt is infeasible; within it, it is the optimum itself up to
 #: the accuracy of γ_opt.
 GAMMA_BELOW_OPT_RTOL = 1e-9

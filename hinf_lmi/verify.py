@@ -46,9 +46,11 @@ class HinfDesign:
     method : str
         The synthesis method's registry name (``"lmi"`` or ``"riccati"``).
     status : str
-        ``"ok"`` only for a verified design whose γ_opt is proved near the optimum; otherwise ``"unstable"``,
-        ``"unverified"`` (stability not certified, or norm above the bound), ``"fast_poles"`` or ``"gamma_gap"``
-        (verified, but the independent lower bound leaves a relative gap above ``GAMMA_GAP_MAX``).
+        ``"ok"`` only for a verified design at the requested γ_b whose γ_opt is proved near the optimum; otherwise
+        ``"unstable"``, ``"unverified"`` (stability not certified, or norm above the bound), ``"fast_poles"``,
+        ``"gamma_gap"`` (verified, but the independent lower bound leaves a relative gap above ``GAMMA_GAP_MAX``)
+        or ``"gamma_b_raised"`` (verified, γ_opt proved near the optimum, but only at a γ_b the method had to raise
+        above ``backoff·γ_opt``: ``diagnostics["gamma_b_raised"]``).
     timings : dict
         ``setup``, ``solve``, ``verify`` and ``total`` seconds (plus method-specific parts).
     diagnostics : dict

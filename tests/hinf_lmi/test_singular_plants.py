@@ -62,3 +62,17 @@ def test_singular_plant_at_backoff_gamma():
     assert d.gamma_b == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
     assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
     assert d.controller_order == len(d_["A"]) - d.diagnostics["controller_reduction"]["removed_fast_modes"]
+
+
+def test_raised_gamma_b_is_never_ok(monkeypatch):
+    """NN3's controller verifies only at a raised γ_b.  Even with a lower bound that proves γ_opt optimal (here a
+    stand-in equal to γ_opt), the design is not "ok": the requested backoff·γ_opt was not met."""
+    import hinf_lmi.pipeline as pipeline
+    from hinf_lmi.lower_bound import LowerBound
+
+    monkeypatch.setattr(pipeline, "gamma_lower_bound",
+                        lambda P, nmeas, ncon, g, **kw: LowerBound(gamma_lower=float(g), method="stand-in"))
+    d_ = DATA["NN3"]
+    d = hinfsyn(_plant(d_), d_["nmeas"], d_["ncon"], method="lmi")
+    assert d.diagnostics["gamma_b_raised"] and d.gamma_gap == 0.0
+    assert d.status == "gamma_b_raised" and "requested" in d.diagnostics["verification"]
