@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import ImaginaryAxisZeroError, RankConditionError, StabilizabilityError
 from .plant import split_plant
-from .tolerances import AXIS_CANDIDATE_RTOL, IMAG_AXIS_RTOL, PBH_RTOL, RANK_RTOL
+from .tolerances import AXIS_CANDIDATE_RTOL, IMAG_AXIS_RTOL, PBH_RTOL, RANK_RTOL, not_left_of_axis, on_imaginary_axis
 
 __all__ = ["check_assumptions", "rank", "uncontrollable_mode", "axis_zeros"]
 
@@ -167,7 +167,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
             f"(A, C2) is not detectable: the mode at {lam.real:+.4g}{lam.imag:+.4g}j is not seen by the "
             f"measurement; {cause}")
     diag: dict = {"rank_D12": r12, "rank_D21": r21, "singular": bool(r12 < D12.shape[1] or r21 < D21.shape[0]),
-                  "n_unstable_modes": int(np.sum(ev.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ev))))}
+                  "n_unstable_modes": int(np.sum(not_left_of_axis(ev)))}
     diag["imaginary_axis_zero"] = None
     full = {"P12": r12 == D12.shape[1], "P21": r21 == D21.shape[0]}
     for name, (Bx, Cx, Dx) in {"P12": (B2, C1, D12), "P21": (B1, C2, D21)}.items():
@@ -176,7 +176,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
             continue
         z = axis_zeros(A, Bx, Cx, Dx)
         diag[f"{name}_axis_distance"] = _closest_to_axis(z)
-        on = z[np.abs(z.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(z))] if z.size else z
+        on = z[on_imaginary_axis(z)] if z.size else z
         if on.size:
             zz = on[0]
             if not regular:

@@ -35,7 +35,7 @@ from .errors import (
     InputError,
     UnstableWeightError,
 )
-from .tolerances import IMAG_AXIS_RTOL
+from .tolerances import IMAG_AXIS_RTOL, on_imaginary_axis
 
 __all__ = ["HSV_RTOL", "GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "check_plant_arguments",
            "generalized_plant", "split_plant"]
@@ -213,7 +213,7 @@ def _shift_tf_poles(tf: ct.TransferFunction, eps: float, name: str) -> ct.Transf
             num = np.atleast_1d(np.asarray(tf.num[i][j], dtype=float))
             den = np.atleast_1d(np.asarray(tf.den[i][j], dtype=float))
             roots = np.roots(den)
-            on_axis = np.abs(roots.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(roots))
+            on_axis = on_imaginary_axis(roots)
             if np.any(on_axis):
                 roots = np.where(on_axis, -eps + 1j * roots.imag, roots)
                 den = np.real(np.poly(roots)) * den[0]

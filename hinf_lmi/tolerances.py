@@ -9,10 +9,27 @@ LMI route, the norm routine's bisection) stay in that algorithm's module.
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
+
 #: A pole, zero or eigenvalue λ with ``|Re λ| ≤ IMAG_AXIS_RTOL · max(1, |λ|)`` lies on the imaginary axis: a
 #: weight pole there is integral action (shifted by ``integrator_shift``), a zero there makes the H∞ problem
 #: singular, and an eigenvalue of ``A − B1 D21⁻¹ C2`` there is an imaginary-axis zero of P21.
 IMAG_AXIS_RTOL = 1e-9
+
+
+def on_imaginary_axis(values: Any) -> np.ndarray:
+    """Which of the (complex) ``values`` lie on the imaginary axis: ``|Re λ| ≤ IMAG_AXIS_RTOL · max(1, |λ|)``."""
+    v = np.asarray(values)
+    return np.abs(v.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(v))
+
+
+def not_left_of_axis(values: Any) -> np.ndarray:
+    """Which of the ``values`` lie on or right of the imaginary axis (the closed right half-plane, with the
+    tolerance of :func:`on_imaginary_axis`)."""
+    v = np.asarray(values)
+    return v.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(v))
 
 #: Eigenvalues with ``|Re λ| ≤ AXIS_CANDIDATE_RTOL · max(1, |λ|)`` are tested (by a rank test) for being invariant
 #: zeros on the axis; the candidates are deliberately many, the rank test decides.

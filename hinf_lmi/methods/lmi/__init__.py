@@ -50,11 +50,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...tolerances import IMAG_AXIS_RTOL, RANK_RTOL
+from ...tolerances import RANK_RTOL, not_left_of_axis, on_imaginary_axis
 from ..base import GammaStep, Problem, Solution, SynthesisMethod
 from . import full_information, general, unstable
 from .compiled import SOLVER_TOL
-from .scaling import on_axis, tilde_a_eigenvalues
+from .scaling import tilde_a_eigenvalues
 
 __all__ = ["LmiMethod"]
 
@@ -74,9 +74,9 @@ def _route(problem: Problem) -> str:
             and s12[-1] > RANK_RTOL * max(1.0, s12[0])):
         return "general"
     ea = tilde_a_eigenvalues(b)
-    if np.any(on_axis(ea)):
+    if np.any(on_imaginary_axis(ea)):   # an imaginary-axis zero of P21
         return "general"
-    return "unstable" if np.any(ea.real >= -IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ea))) else "full_information"
+    return "unstable" if np.any(not_left_of_axis(ea)) else "full_information"
 
 
 class LmiMethod(SynthesisMethod):
@@ -105,7 +105,7 @@ class LmiMethod(SynthesisMethod):
         route = unstable if route_name == "unstable" else full_information
         g, state, diag, timings = route.gamma_step(problem.blocks, tol=tol)
         return GammaStep(gamma_opt=g, diagnostics=diag, timings=timings, state=state,
-                         state_basis=getattr(state, "lqr_basis", None))
+                         state_basis=state.lqr_basis if route is full_information else None)
 
     def controller(self, problem: Problem, step: GammaStep, gamma_b: float, variant: str | None = None) -> Solution:
         """The controller at ``gamma_b``.

@@ -15,9 +15,8 @@ import numpy as np
 from ..._linalg import block, sym
 from ...errors import UnsupportedProblemError
 from ...plant import PlantBlocks
-from ...tolerances import IMAG_AXIS_RTOL
 
-__all__ = ["Normalized", "normalize", "normalize_blocks", "lqr_coordinates", "on_axis", "require_invertible_d21",
+__all__ = ["Normalized", "normalize", "normalize_blocks", "lqr_coordinates", "require_invertible_d21",
            "tilde_a_eigenvalues"]
 
 
@@ -59,12 +58,6 @@ def tilde_a_eigenvalues(b: PlantBlocks) -> np.ndarray:
     if not b.n:
         return np.zeros(0)
     return np.linalg.eigvals(b.A - b.B1 @ np.linalg.solve(b.D21, b.C2))
-
-
-def on_axis(ev: np.ndarray) -> np.ndarray:
-    """Which eigenvalues lie on the imaginary axis (``|Re λ| ≤ IMAG_AXIS_RTOL · max(1, |λ|)``): for those of Ã,
-    the imaginary-axis zeros of P21."""
-    return np.abs(ev.real) <= IMAG_AXIS_RTOL * np.maximum(1.0, np.abs(ev))
 
 
 def normalize_blocks(b: PlantBlocks) -> Normalized:

@@ -78,10 +78,11 @@ import scipy.linalg
 from ..._linalg import sym
 from ...errors import ImaginaryAxisZeroError, SolverError
 from ...plant import PlantBlocks
+from ...tolerances import on_imaginary_axis
 from ...verify import verify_controller
 from .certify import CERTIFY_FLOORS, RECENTER_GAP, gamma_data, newton_root, r_lmi
 from .compiled import SOLVER_TOL, CompiledProblem
-from .scaling import Normalized, lqr_coordinates, normalize_blocks, on_axis, tilde_a_eigenvalues
+from .scaling import Normalized, lqr_coordinates, normalize_blocks, tilde_a_eigenvalues
 
 __all__ = ["UnstableState", "analysis_problem", "certify_gamma_u", "controller_step", "gamma_problem_u",
            "gamma_step", "new_analysis_problem", "new_gamma_problem_u", "new_theta_problem", "theta_dims",
@@ -281,8 +282,8 @@ def gamma_step(b: PlantBlocks, *, tol: float = SOLVER_TOL) -> tuple[float, Unsta
     ea = tilde_a_eigenvalues(b)
     n = b.n
     nw, nz, nu = b.nw, b.nz, b.nu
-    if n and np.any(on_axis(ea)):
-        worst = ea[np.argmax(on_axis(ea))]
+    if n and np.any(on_imaginary_axis(ea)):
+        worst = ea[np.argmax(on_imaginary_axis(ea))]
         raise ImaginaryAxisZeroError(
             f"A − B1·D21⁻¹·C2 has an eigenvalue on the imaginary axis ({worst:.4g}): P21 has an imaginary-axis "
             "zero (a weight or plant pole on the axis) and the problem is singular; shift it slightly into the "
