@@ -49,9 +49,13 @@ eigenvalues floored and rounded to powers of two — after an exact power-of-two
 mapped back to the exactly scaled coordinates, where the data are the floating-point closed loops themselves, and
 every LMI is re-checked there: a matrix counts as negative (positive) definite only if its exactly equilibrated
 copy ``P L P`` (P a power-of-two diagonal) has ``λ_max < −(‖P E P‖₂ + EIG_TOL_FACTOR·N·eps·‖P L P‖₂)`` (resp.
-``λ_min >`` that), E an elementwise bound on the rounding of forming L (γ_n bounds of the matrix products, plus
-the rounding of the PDLF corner data).  With the Lyapunov matrices fixed, γ_wc is the smallest γ passing the
-re-check (bisection, rounded up); the PDLF's ``M_i`` are replaced by PSD matrices that pass it.  What remains
+``λ_min >`` that), E an elementwise bound on the rounding of forming L (γ_n bounds of the matrix products, which
+are formed in extended precision — 80-bit ``long double`` on x86-64 — and rounded once to double, plus the
+rounding of the PDLF corner data).  With the Lyapunov matrices fixed, γ_wc is the smallest γ passing the
+re-check (bisection, rounded up); the PDLF's ``M_i`` are replaced by PSD matrices that pass it.  Since every LMI is
+affine jointly in the Lyapunov matrices and γ, the solver's matrices are also blended with stabilising BRL Riccati
+solutions at the vertices, nearly optimal but only marginally feasible (:func:`_polish`); a blend is kept only if it
+passes the same re-check at a lower γ.  What remains
 unproven: the affine closed-loop model of ``pdlf`` is built from floating-point closed loops (rounding ~1e-16
 relative), and the eigensolver's backward error is taken as the standard LAPACK bound with a safety factor.
 The quadratic and polytopic SDPs reach Clarabel as conic data assembled directly from the LMI data — the arrays
@@ -144,6 +148,12 @@ LOOSE_SETTINGS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "m
 QSTAB_COND = 1e6
 #: Margins of that test (relative to the largest ‖A_v‖) within this of 0 are inconclusive (the solver's accuracy).
 QSTAB_TOL = 1e-6
+#: Level, relative to a vertex's closed-loop norm, of the BRL Riccati solution blended into the solver's Lyapunov
+#: matrices, and the weights of the solver's matrices tried (:func:`_polish`).  Measured on the near-optimal loop
+#: (backoff 1.01) of the one-point EHSS box at 1 GPa, 1e-13: the solver's matrices alone certify 1.7e-4 above the
+#: norm, their blends 6.9e-6 (weight 0.003), by all three methods.
+POLISH_LEVEL = 1e-6
+POLISH_WEIGHTS = (0.5, 0.2, 0.05, 0.01, 0.003)
 #: Certificate methods of :func:`certify`.
 METHODS = ("quadratic", "polytopic", "pdlf")
 #: Default resolution of the barycentric lattice used as grid (points = C(level + nv - 1, nv - 1)).
@@ -155,6 +165,10 @@ DEFAULT_GRID_LEVEL = 8
 SDP_ASSEMBLY = "direct"
 
 _EPS = np.finfo(float).eps
+#: Precision in which the re-checks form their matrix products (80-bit on x86-64; where ``long double`` is double,
+#: the bounds simply use double's roundoff).
+_EXT = np.longdouble
+_EPS_EXT = float(np.finfo(np.longdouble).eps)
 
 
 # ======================================================================================================================
@@ -555,11 +569,14 @@ def _scale_mats(m: tuple, sc: np.ndarray) -> tuple:
 # LMI matrices and the floating-point re-check
 # ======================================================================================================================
 def _brl(A, B, C, D, X, g) -> np.ndarray:
-    XA = X @ A
-    XB = X @ B
+    """The BRL matrix at (X, γ = g); its products X A and X B are formed in extended precision (:data:`_EXT`) and
+    rounded once to double, which :func:`_brl_bound` bounds."""
+    Xe = X.astype(_EXT)
+    XAe = Xe @ A.astype(_EXT)
+    XB = (Xe @ B.astype(_EXT)).astype(float)
     n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
     L = np.empty((n + nw + nz, n + nw + nz))
-    L[:n, :n] = XA + XA.T
+    L[:n, :n] = (XAe + XAe.T).astype(float)
     L[:n, n:n + nw] = XB
     L[:n, n + nw:] = C.T
     L[n:n + nw, :n] = XB.T
@@ -638,19 +655,22 @@ def _pos_tol(M: np.ndarray) -> float:
     return EIG_TOL_FACTOR * M.shape[0] * _EPS * float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
-def _brl_bound(m: tuple, X: np.ndarray, Em: tuple | None = None, EX: np.ndarray | None = None) -> np.ndarray:
+def _brl_bound(m: tuple, X: np.ndarray, Em: tuple | None = None, EX: np.ndarray | None = None, *,
+               extended: bool = True) -> np.ndarray:
     """Elementwise bound on |L(exact) − fl(L)| for the BRL matrix :func:`_brl` formed in floating point.
 
     ``Em`` bounds the error of the data ``(A, B, C, D)`` (elementwise), ``EX`` that of X; the products carry the
-    standard bound ``γ_n |X||A|`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., §3.5).
+    standard bound ``γ_n |X||A|`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., §3.5) with
+    the unit roundoff of the precision they were formed in — extended (:func:`_brl`) or, with
+    ``extended=False``, double — plus one rounding to double of each entry.
     """
     A, B, C = m[0], m[1], m[2]
     n, nw, nz = A.shape[0], B.shape[1], C.shape[0]
-    cn = 1.01 * (n + 2) * _EPS
+    cn = 1.01 * (n + 2) * (_EPS_EXT if extended else _EPS)
     aX, aA, aB = np.abs(X), np.abs(A), np.abs(B)
     XA = X @ A
     E11 = cn * (aX @ aA + aA.T @ aX) + _EPS * np.abs(XA + XA.T)
-    E12 = cn * (aX @ aB)
+    E12 = cn * (aX @ aB) + (_EPS * np.abs(X @ B) if extended else 0.0)
     E13 = np.zeros((n, nz))
     E23 = np.zeros((nw, nz))
     if EX is not None:
@@ -1220,7 +1240,7 @@ def _check_pdlf(coef: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: flo
     min_pos = math.inf
     for i in range(k):
         Q = _pdlf_blocks(coef[i + 1], Xv[i + 1], False)
-        EQ = _brl_bound(coef[i + 1], Xv[i + 1])
+        EQ = _brl_bound(coef[i + 1], Xv[i + 1], extended=False)
         nx = coef[0][0].shape[0]
         EQ[nx:, :] = 0.0
         EQ[:, nx + coef[0][1].shape[1]:] = 0.0   # Q_i has only the XA and XB blocks
@@ -1240,9 +1260,10 @@ def _check_pdlf(coef: list, corners: np.ndarray, Xv: list, Mv: list, g_hint: flo
     data = []
     for d in corners:
         m = tuple(coef[0][j] + sum(di * cm[j] for di, cm in zip(d, coef[1:])) for j in range(4))
-        Em = tuple((k + 1) * _EPS * (np.abs(coef[0][j]) + sum(np.abs(cm[j]) for cm in coef[1:])) for j in range(4))
+        # sums of k + 1 terms with exact products (d_i = ±1): error <= γ_k Σ|terms| < k·eps Σ|terms|
+        Em = tuple(k * _EPS * (np.abs(coef[0][j]) + sum(np.abs(cm[j]) for cm in coef[1:])) for j in range(4))
         X = Xv[0] + sum(di * Xi for di, Xi in zip(d, Xv[1:]))
-        EX = (k + 1) * _EPS * (np.abs(Xv[0]) + sum(np.abs(Xi) for Xi in Xv[1:]))
+        EX = k * _EPS * (np.abs(Xv[0]) + sum(np.abs(Xi) for Xi in Xv[1:]))
         min_pos = min(min_pos, _posdef_margin(X, EX))
         nl = X.shape[0] + m[1].shape[1] + m[2].shape[0]
         Msum = sum(di * di * Mi for di, Mi in zip(d, M_used)) if k else np.zeros((nl, nl))
@@ -1335,6 +1356,53 @@ def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]
     order = list(range(len(lmis)))
     gwc = _bisect_gamma(lambda gm: _passes(lmis, order, gm), g_hint)
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
+
+
+def _riccati_at_norm(m: tuple) -> tuple[np.ndarray | None, float]:
+    """The stabilising BRL Riccati solution of the closed loop ``m`` at :data:`POLISH_LEVEL` above its H∞ norm,
+    and that level (None where it does not exist)."""
+    g = hinf_norm(ct.ss(*m))[0] * (1.0 + POLISH_LEVEL)
+    if not np.isfinite(g):
+        return None, math.inf
+    return _brl_riccati(m, g), g
+
+
+def _polish(method: str, nvert: list, ncoef: list, corners: np.ndarray, lyap: tuple, Ms: list, gq: float
+            ) -> tuple[float, tuple, dict] | None:
+    """The solver's Lyapunov matrices blended with stabilising BRL Riccati solutions, the best re-checked one.
+
+    Every LMI of the certificates is affine jointly in the Lyapunov matrices (and multipliers) and γ.  The solver's
+    point is strictly feasible but, on ill-conditioned loops, 1e-4 or more above the optimum; the Riccati solution
+    at :data:`POLISH_LEVEL` above a vertex's norm is nearly optimal there but only marginally feasible.  Their convex
+    combinations ``α X_solver + (1 − α) X_Riccati`` (α in :data:`POLISH_WEIGHTS`; per vertex for ``polytopic``, for
+    the centre's X₀ for ``pdlf``, whose X_i and M_i are scaled by α) keep part of the strictness at a γ close to the
+    optimum.  Each candidate passes or fails the same rigorous re-check, so a candidate can only lower a valid
+    bound.  Returns ``(γ, Lyapunov matrices, margins)`` of the best candidate below ``gq``, or None."""
+    if method == "quadratic":
+        worst = max(range(len(nvert)), key=lambda i: hinf_norm(ct.ss(*nvert[i]))[0])
+        anchors = [_riccati_at_norm(nvert[worst])]
+    elif method == "polytopic":
+        anchors = [_riccati_at_norm(m) for m in nvert]
+    else:
+        anchors = [_riccati_at_norm(ncoef[0])]
+    if any(X is None for X, _ in anchors):
+        return None
+    g_anchor = max(g for _, g in anchors)
+    best = None
+    for a in POLISH_WEIGHTS:
+        hint = a * gq + (1.0 - a) * g_anchor
+        if method == "quadratic":
+            X = [a * lyap[0] + (1.0 - a) * anchors[0][0]]
+            g, marg = _check_quadratic(nvert, X[0], hint)
+        elif method == "polytopic":
+            X = [a * Xv + (1.0 - a) * Xr for Xv, (Xr, _) in zip(lyap, anchors)]
+            g, marg = _check_polytopic(nvert, X, hint)
+        else:
+            X = [a * lyap[0] + (1.0 - a) * anchors[0][0]] + [a * Xi for Xi in lyap[1:]]
+            g, marg = _check_pdlf(ncoef, corners, X, [a * M for M in Ms], hint)
+        if g < gq and (best is None or g < best[0]):
+            best = (g, tuple(X), dict(marg, polish_weight=a, polish_level=POLISH_LEVEL))
+    return best
 
 
 def _io_normalisation(g: float) -> tuple[float, float]:
@@ -1455,6 +1523,7 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     for cname, coords in _initial_coordinates(N, vert_mats, q, r):
         ts = time.perf_counter()
         lyap_lmi: tuple = ()
+        Ms: list = []
         if method in ("polytopic", "quadratic"):
             verts = [coords.apply(m)[0] for m in nvert]
             margin_x = STATE_MARGIN * max(_norm2(m[0]) for m in verts)
@@ -1487,15 +1556,20 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                 lyap = tuple(coords.to_scaled(X) for X in Xv)
                 Ms = [coords.to_scaled(M, extra=nw_ + nz_) for M in Mv]
                 gq, marg = _check_pdlf(ncoef, corners, list(lyap), Ms, g_sdp)
+        polished = None
+        if lyap and np.isfinite(gq) and gq * q > ACCEPT_CONSERVATISM * ev.worst:
+            polished = _polish(method, nvert, ncoef, corners, lyap, Ms, gq)
+            if polished is not None:
+                gq, lyap, marg = polished
         t_check += time.perf_counter() - tc
         gwc_try = gq * q if np.isfinite(gq) else math.inf
         attempts.append({"coordinates": cname, "sdp_status": sstat, "sdp_gamma": g_sdp * q if np.isfinite(g_sdp)
-                         else math.inf, "gamma_wc": gwc_try, **marg})
+                         else math.inf, "gamma_wc": gwc_try, "polished": polished is not None, **marg})
         if best is None or gwc_try < best[0] or (not best[2] and lyap):
             best = (gwc_try, cname, lyap, sstat, g_sdp * q if np.isfinite(g_sdp) else math.inf, marg,
                     {"name": cname, "V": None if coords.V is None else _frozen(coords.V),
                      "d": None if coords.V is None else _frozen(coords.d), "io_scale": q,
-                     "lyapunov_lmi": tuple(_frozen(x) for x in lyap_lmi)})
+                     "lyapunov_lmi": tuple(_frozen(x) for x in lyap_lmi), "polished": polished is not None})
         sdp_q = g_sdp * q if np.isfinite(g_sdp) else math.inf
         if gwc_try <= ACCEPT_CONSERVATISM * ev.worst or (sstat == "optimal" and gwc_try <= sdp_q * ACCEPT_CONSERVATISM):
             break

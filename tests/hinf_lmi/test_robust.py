@@ -225,3 +225,37 @@ def test_synthesis_stops_the_certificate_of_a_candidate_that_cannot_improve() ->
     assert all(r["rejected_by"].startswith(("piece ", "grid worst ")) for r in rejected)
     union = certify_union(rd.K, pcs, 1, 1, method="polytopic")
     assert rd.certificates["polytopic_union"].gamma_wc == union.gamma_wc == rd.history[-1]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_rounding_bound_of_the_recheck_holds_in_exact_arithmetic(seed) -> None:
+    """The re-check's BRL matrix (products in extended precision, rounded once to double) differs from the exact
+    matrix of the same floating-point data by at most the elementwise bound, on badly scaled data; where long double
+    is wider than double the bound is far below the double-precision one."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(seed)
+    n, nw, nz = 6, 1, 2
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    X = (Q * 10.0 ** rng.uniform(-8, 8, n)) @ Q.T
+    X = 0.5 * (X + X.T)
+    A = rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-3, 4, (n, n))
+    B = rng.standard_normal((n, nw))
+    C = rng.standard_normal((nz, n))
+    D = rng.standard_normal((nz, nw))
+    L = hinf_lmi.robust._brl(A, B, C, D, X, 1.5)
+    E = hinf_lmi.robust._brl_bound((A, B, C, D), X)
+    Xf = [[Fraction(v) for v in row] for row in X]
+    Af = [[Fraction(v) for v in row] for row in A]
+    Bf = [[Fraction(v) for v in row] for row in B]
+    XA = [[sum(Xf[i][k] * Af[k][j] for k in range(n)) for j in range(n)] for i in range(n)]
+    for i in range(n):
+        for j in range(n):
+            assert abs(Fraction(L[i, j]) - (XA[i][j] + XA[j][i])) <= Fraction(E[i, j]), (i, j)
+        for j in range(nw):
+            exact = sum(Xf[i][k] * Bf[k][j] for k in range(n))
+            assert abs(Fraction(L[i, n + j]) - exact) <= Fraction(E[i, n + j]), (i, j)
+    if np.finfo(np.longdouble).eps < 1e-18:
+        Ed = hinf_lmi.robust._brl_bound((A, B, C, D), X, extended=False)
+        assert np.all(E[:n, :n] <= Ed[:n, :n])
+        assert np.max(E[:n, :n] / Ed[:n, :n]) < 0.6

@@ -161,12 +161,10 @@ def test_certificates_bound_the_grid(ehss: EHSSFamily) -> None:
 @pytest.mark.parametrize("point, backoff", [
     ((0.2e9, 1e-12), 1.01),
     ((1e9, 1e-13), 1.5),
-    # measured 1.7e-4.  The loop is near-optimal (its BRL feasible set shrinks to a point) with modes from 1.5e-3 to
-    # 6.4e3 rad/s: Clarabel's own optimum is 1e-4 .. 2e-4 off the norm in every LMI coordinate system tried (Riccati
-    # coordinates at 1.05 .. 10 × γ, eigenvalue floors 1e-8 .. 1e-4), whatever its settings (max_iter 1000,
-    # tolerances 1e-11, iterative refinement, equilibration, regularisation, presolve off); the strict-Riccati X
-    # that avoids the SDP has condition number ~1e14 in the scaled coordinates and fails the floating-point re-check.
-    pytest.param((1e9, 1e-13), 1.01, marks=pytest.mark.xfail(strict=True, reason="solver accuracy 1.7e-4 > 1e-4")),
+    # near-optimal loops: the solver's Lyapunov matrices alone certify 1.7e-4 above the norm at backoff 1.01;
+    # blended with the BRL Riccati solution (robust._polish), 6.9e-6 at 1.01 and 2.7e-5 at 1.001 (measured)
+    ((1e9, 1e-13), 1.01),
+    ((1e9, 1e-13), 1.001),
 ])
 def test_one_point_box_equals_the_norm(point, backoff) -> None:
     one = ehss_family((1e9, 1e9), (1e-13, 1e-13))
@@ -327,6 +325,10 @@ def test_config_file_defaults() -> None:
     ({"tune": {"settling_max": 3.0}}, "tune.settling_max .* exceeds tune.t_final"),
     ({"tune": {"maxfev": 0}}, "tune.maxfev must be an integer"),
     ({"tune": {"speed": 1}}, r"\[tune\] unknown key 'speed'"),
+    ({"tune": {"prefilter": 1}}, "tune.prefilter must be true or false"),
+    ({"tune": {"prefilter_leads": [1.0]}}, r"tune.prefilter_leads must lie in \[0, 1\)"),
+    ({"tune": {"prefilter_leads": []}}, "tune.prefilter_leads must be a non-empty list"),
+    ({"tune": {"prefilter_tau": [1.0, 0.1]}}, "tune.prefilter_tau .* inverted"),
 ])
 def test_config_rejects_bad_keys_and_values(data, match) -> None:
     with pytest.raises(ConfigError, match=match) as exc:
@@ -435,6 +437,44 @@ def test_tuning_is_in_the_outputs(study) -> None:
     for x in (t.gamma_wc, t.w1_crossover, t.lower_bound):
         assert f"{x:.4g}" in section
     assert f"{t.pm_min_deg:.3g}" in section and f"{t.gm_min_db:.3g}" in section
+
+
+#: Overshoot limit of the default step spec, in percent.
+OVERSHOOT_MAX_PCT = 5.0
+
+
+def test_prefilter_removes_the_overshoot_of_a_type_two_loop() -> None:
+    """A design at the worst corner with the robust tuning's weights at s = 0.3873 overshoots a plain step by ~29 % at
+    the soft, tight corner (measured); the prefilter found meets the whole step spec at the corners and the centre,
+    re-simulated here independently, and it is the smallest τ of its lead that meets the overshoot (bisection)."""
+    from experiments.models.paper import tuned_params
+    from experiments.simulation.closed_loop import Reference, simulate
+    from experiments.studies.robust_box import RobustTuneConfig, prefilter_search
+    from weights import scale_bandwidth
+    from weights.tune import build_weights
+    base = tuned_params()
+    w = build_weights(scale_bandwidth(dict(base, w2=float(base["w2"]) * 0.2), 0.3873))
+    ef = ehss_family(*BOX, weights=w)
+    K = hinf_lmi.hinfsyn(ef.generalized(BOX[0][0], BOX[1][1]), 1, 1, method="riccati").K
+    cfg = RobustTuneConfig()
+    corners = [(b, c) for b in BOX[0] for c in BOX[1]] + [(float(np.sqrt(BOX[0][0] * BOX[0][1])),
+                                                           float(np.sqrt(BOX[1][0] * BOX[1][1])))]
+
+    def steps(ref):
+        return [simulate(dataclasses.replace(ef.params, beta_e=b, Ctm=c), K, ref, cfg.t_final).metrics
+                for b, c in corners]
+
+    plain = steps(Reference("step", 1000.0))
+    assert max(m.overshoot for m in plain) > 20.0
+    pf, tried = prefilter_search(ef, K, cfg, 1000.0)
+    assert pf is not None and 0.0 <= pf["lead"] < 1.0 and cfg.prefilter_tau[0] <= pf["tau"] <= cfg.prefilter_tau[1]
+    filtered = steps(Reference("filtered_step", 1000.0, period=pf["tau"], lead=pf["lead"]))
+    assert all(m.overshoot <= OVERSHOOT_MAX_PCT and m.settling_time <= cfg.settling_max
+               and abs(m.steady_state_error) <= cfg.sse_max * 1000.0 for m in filtered)
+    assert [m.overshoot for m in filtered] == [s_["overshoot"] for s_ in pf["steps"]]
+    faster = steps(Reference("filtered_step", 1000.0, period=0.8 * pf["tau"], lead=pf["lead"]))
+    assert max(m.overshoot for m in faster) > OVERSHOOT_MAX_PCT
+    assert any(t_[4] for t_ in tried) and all(len(t_) == 5 for t_ in tried)
 
 
 def test_tuning_argument_checks() -> None:
