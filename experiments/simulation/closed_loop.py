@@ -205,7 +205,7 @@ def _metrics(t: np.ndarray, r: np.ndarray, F: np.ndarray, u: np.ndarray,
     if reference is None:
         is_step, t0, r_final, step, period = True, t[0], r[-1], r[-1] - r[0], 1.0
     else:
-        is_step, t0, period = reference.kind == "step", reference.delay, reference.period
+        is_step, t0, period = reference.kind in ("step", "filtered_step"), reference.delay, reference.period
         r_final, step = reference.offset + reference.amplitude, reference.amplitude
     iae, itae, rms, overshoot, settling, sse, peak_u = kernels.tracking_metrics(
         t, r, F, u, is_step, float(t0), float(r_final), float(step), float(settle_band),

@@ -71,6 +71,7 @@ from experiments.simulation.layout import (
     REF_AMPLITUDE,
     REF_DELAY,
     REF_KIND,
+    REF_LEAD,
     REF_LEN,
     REF_OFFSET,
     REF_PERIOD,
@@ -158,7 +159,7 @@ reference_value = njit(cache=True)(_reference_value_py)
 def ref_value(t, tmid, P):
     """Reference r(t) from the packed vector (:func:`reference_value`)."""
     return reference_value(int(P[OFF_REF + REF_KIND]), P[OFF_REF + REF_AMPLITUDE], P[OFF_REF + REF_PERIOD],
-                           P[OFF_REF + REF_OFFSET], P[OFF_REF + REF_DELAY], t, tmid)
+                           P[OFF_REF + REF_OFFSET], P[OFF_REF + REF_DELAY], P[OFF_REF + REF_LEAD], t, tmid)
 
 
 @njit(cache=True)

@@ -48,14 +48,15 @@ HEADER_LEN = 5
 OFF_PLANT = HEADER_LEN
 PLANT_LEN = len(EQ6_COEFFICIENTS)
 
-# --- reference: [kind, amplitude, period, offset, delay] ------------------------------------------------
+# --- reference: [kind, amplitude, period, offset, delay, lead] ------------------------------------------
 OFF_REF = OFF_PLANT + PLANT_LEN
 REF_KIND = 0
 REF_AMPLITUDE = 1
 REF_PERIOD = 2
 REF_OFFSET = 3
 REF_DELAY = 4
-REF_LEN = 5
+REF_LEAD = 5
+REF_LEN = 6
 
 #: Reference kinds (``P[OFF_REF + REF_KIND]``).
 REF_CONST = 0
@@ -63,7 +64,9 @@ REF_STEP = 1
 REF_SINE = 2
 REF_SAWTOOTH = 3
 REF_SQUARE = 4
-REF_KINDS = {"step": REF_STEP, "sine": REF_SINE, "sawtooth": REF_SAWTOOTH, "square": REF_SQUARE}
+REF_FILTERED_STEP = 5
+REF_KINDS = {"step": REF_STEP, "sine": REF_SINE, "sawtooth": REF_SAWTOOTH, "square": REF_SQUARE,
+             "filtered_step": REF_FILTERED_STEP}
 
 # --- disturbance: [load force, load time, state gain, state time, load force on output (0/1)] ---------------
 OFF_DIST = OFF_REF + REF_LEN

@@ -86,7 +86,7 @@ def simulate_reference(params: EHSSParams | control.LTI, controller: Any,
             f_true = float(cp @ z[:npl])
         fload = dist.load_force if (dist.load_force != 0.0 and tmid >= dist.load_time) else 0.0
         f_meas = f_true + (fload if on_output else 0.0)
-        r = reference_value(ref.code, ref.amplitude, ref.period, ref.offset, ref.delay, t, tmid)
+        r = reference_value(ref.code, ref.amplitude, ref.period, ref.offset, ref.delay, ref.lead, t, tmid)
         e = r - f_meas
         uc = dk * e + (float(ck @ z[npl:]) if nk else 0.0)
         sat_hit = sat_on and (uc < lo or uc > hi)

@@ -1,7 +1,9 @@
 """Signals of the closed-loop simulation (paper Sec. 5): force references, the load and Sec. 5.3 disturbances.
 
 * references (:class:`Reference`): step, sine, sawtooth, square, each with amplitude, period, offset
-  and start delay (sawtooth/square follow :mod:`scipy.signal`).  :func:`reference_value` is the one scalar
+  and start delay (sawtooth/square follow :mod:`scipy.signal`), and the step seen through a reference prefilter
+  :math:`F(s) = (a \\tau s + 1)/(\\tau s + 1)` (two-degree-of-freedom tracking: the prefilter shapes the command,
+  the feedback loop and its robustness are unchanged).  :func:`reference_value` is the one scalar
   definition of r(t) used by both integrators (the compiled kernels njit it);
 * disturbances (:class:`Disturbance`):
 
@@ -31,8 +33,10 @@ from experiments.simulation.layout import (
     REF_AMPLITUDE,
     REF_CONST,
     REF_DELAY,
+    REF_FILTERED_STEP,
     REF_KIND,
     REF_KINDS,
+    REF_LEAD,
     REF_LEN,
     REF_OFFSET,
     REF_PERIOD,
@@ -45,22 +49,29 @@ from hinf_lmi.errors import InputError
 __all__ = ["Disturbance", "Reference", "reference_value", "section53_disturbance"]
 
 
-def reference_value(kind: int, amp: float, per: float, off: float, dly: float, t: float, tmid: float) -> float:
+def reference_value(kind: int, amp: float, per: float, off: float, dly: float, lead: float, t: float,
+                    tmid: float) -> float:
     """Reference r(t) of kind code ``kind`` (``REF_*`` of :mod:`experiments.simulation.layout`); the piece of a
     piecewise signal is chosen by ``tmid`` (the midpoint of the smooth segment holding ``t``).
 
     Before the delay every kind equals the offset.  Sawtooth and square follow ``scipy.signal`` (rising ramp
-    -A..A; +A then -A).  Plain Python written for numba: :mod:`experiments.simulation.kernels` njits it.
+    -A..A; +A then -A).  The filtered step is the step response of ``(lead·per·s + 1)/(per·s + 1)``:
+    ``off + amp (1 − (1 − lead) exp(−(t − dly)/per))``.  Plain Python written for numba:
+    :mod:`experiments.simulation.kernels` njits it.
 
     Examples
     --------
-    >>> [reference_value(REF_KINDS["square"], 2.0, 1.0, 0.5, 0.0, t, t) for t in (0.25, 0.75)]
+    >>> [reference_value(REF_KINDS["square"], 2.0, 1.0, 0.5, 0.0, 0.0, t, t) for t in (0.25, 0.75)]
     [2.5, -1.5]
+    >>> round(reference_value(REF_KINDS["filtered_step"], 1.0, 0.5, 0.0, 0.0, 0.0, 0.5, 0.5), 6)
+    0.632121
     """
     if kind == REF_CONST or tmid < dly:
         return off
     if kind == REF_STEP:
         return off + amp
+    if kind == REF_FILTERED_STEP:
+        return off + amp * (1.0 - (1.0 - lead) * math.exp(-(t - dly) / per))
     if kind == REF_SINE:
         return off + amp * math.sin(2.0 * math.pi * (t - dly) / per)
     if kind == REF_SAWTOOTH:
@@ -95,30 +106,47 @@ class Reference:
 
     Parameters
     ----------
-    kind : {"step", "sine", "sawtooth", "square"}
-        ``step``: ``offset + amplitude`` from ``delay`` on.  ``sine``:
+    kind : {"step", "sine", "sawtooth", "square", "filtered_step"}
+        ``step``: ``offset + amplitude`` from ``delay`` on.  ``filtered_step``: that step through the reference
+        prefilter ``(lead·period·s + 1)/(period·s + 1)`` (``period`` is its time constant).  ``sine``:
         ``offset + amplitude*sin(2 pi (t - delay)/period)``.  ``sawtooth``: a ramp rising from
         ``offset - amplitude`` to ``offset + amplitude`` every period.  ``square``:
         ``offset + amplitude`` for the first half-period, ``offset - amplitude`` for the second.
         Every kind equals ``offset`` before ``delay``.
     amplitude, period, offset, delay : float
         [N], [s] (> 0), [N], [s] (>= 0).
+    lead : float
+        The prefilter's zero as a fraction of its time constant, in [0, 1) (``filtered_step`` only; 0 is the
+        first-order lag ``1/(period·s + 1)``).
+
+    Examples
+    --------
+    >>> r = Reference("filtered_step", 1000.0, period=0.2, lead=0.5)
+    >>> [round(float(v), 3) for v in r.value([0.0, 0.2, 10.0])]
+    [500.0, 816.06, 1000.0]
     """
 
-    kind: Literal["step", "sine", "sawtooth", "square"] = "step"
+    kind: Literal["step", "sine", "sawtooth", "square", "filtered_step"] = "step"
     amplitude: float = 1.0
     period: float = 1.0
     offset: float = 0.0
     delay: float = 0.0
+    lead: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in REF_KINDS:
             raise InputError(f"Reference.kind = {self.kind!r}; use one of {sorted(REF_KINDS)}")
-        _finite_fields(self, ("amplitude", "period", "offset", "delay"))
+        _finite_fields(self, ("amplitude", "period", "offset", "delay", "lead"))
         if self.period <= 0.0:
             raise InputError(f"Reference.period = {self.period!r} must be > 0 s")
         if self.delay < 0.0:
             raise InputError(f"Reference.delay = {self.delay!r} must be >= 0 s")
+        if not 0.0 <= self.lead < 1.0:
+            raise InputError(f"Reference.lead = {self.lead!r} must be in [0, 1) (the prefilter's zero as a fraction "
+                             "of its time constant)")
+        if self.lead != 0.0 and self.kind != "filtered_step":
+            raise InputError(f"Reference.lead = {self.lead!r} applies to kind 'filtered_step' only, not "
+                             f"{self.kind!r}")
 
     @property
     def code(self) -> int:
@@ -126,10 +154,10 @@ class Reference:
         return REF_KINDS[self.kind]
 
     def kernel_vector(self) -> np.ndarray:
-        """``[kind, amplitude, period, offset, delay]`` for the compiled kernel."""
+        """``[kind, amplitude, period, offset, delay, lead]`` for the compiled kernel."""
         v = np.zeros(REF_LEN)
-        v[REF_KIND], v[REF_AMPLITUDE], v[REF_PERIOD], v[REF_OFFSET], v[REF_DELAY] = (
-            self.code, self.amplitude, self.period, self.offset, self.delay)
+        v[REF_KIND], v[REF_AMPLITUDE], v[REF_PERIOD], v[REF_OFFSET], v[REF_DELAY], v[REF_LEAD] = (
+            self.code, self.amplitude, self.period, self.offset, self.delay, self.lead)
         return v
 
     def breakpoints(self, t_final: float) -> np.ndarray:
@@ -152,6 +180,9 @@ class Reference:
         ph = (tt - self.delay) / self.period
         if self.kind == "step":
             out = np.where(on, self.offset + self.amplitude, out)
+        elif self.kind == "filtered_step":
+            decay = np.exp(-np.maximum(tt - self.delay, 0.0) / self.period)
+            out = np.where(on, self.offset + self.amplitude * (1.0 - (1.0 - self.lead) * decay), out)
         elif self.kind == "sine":
             out = np.where(on, self.offset + self.amplitude * np.sin(2 * np.pi * ph), out)
         elif self.kind == "sawtooth":

@@ -96,6 +96,34 @@ def test_linear_loop_matches_the_exact_lti_step_response(pid_paper):
     assert rel_rms(res.F, exact) <= LTI_RTOL
 
 
+@pytest.mark.parametrize("lead", [0.0, 0.5])
+def test_filtered_step_is_the_step_through_the_prefilter(pid_paper, lead):
+    """A filtered step into the linear loop equals the exact LTI step response of T(s)·F(s),
+    F(s) = (lead·τ s + 1)/(τ s + 1): the prefilter is outside the feedback loop."""
+    G = paper_plant()
+    K = pid_paper.controller
+    tau = 0.01
+    res = simulate(G, K, Reference("filtered_step", amplitude=2.0, period=tau, lead=lead), 0.05, n_points=501)
+    T = control.feedback(control.series(K, control.ss(G)), 1)
+    F = control.tf([lead * tau, 1.0], [tau, 1.0])
+    exact = 2.0 * np.asarray(control.step_response(control.series(F, T), res.t).outputs).reshape(-1)
+    assert rel_rms(res.F, exact) <= LTI_RTOL
+    r_exact = 2.0 * np.asarray(control.step_response(F, res.t).outputs).reshape(-1)
+    np.testing.assert_allclose(res.r, r_exact, rtol=1e-12, atol=1e-12)
+    assert res.metrics.overshoot == pytest.approx(max(0.0, 100.0 * (res.F.max() / 2.0 - 1.0)), abs=1e-9)
+
+
+@pytest.mark.parametrize("lead", [-0.1, 1.0, math.nan])
+def test_filtered_step_refuses_a_bad_lead(lead):
+    with pytest.raises(InputError, match="lead"):
+        Reference("filtered_step", 1.0, period=0.1, lead=lead)
+
+
+def test_lead_of_another_kind_is_refused():
+    with pytest.raises(InputError, match="filtered_step"):
+        Reference("step", 1.0, lead=0.5)
+
+
 def test_linear_flag_uses_the_zero_force_linearization(paper, pid_paper):
     ref = Reference("step", amplitude=1.0)
     a = simulate(paper, pid_paper, ref, 0.03, linear=True, n_points=301)
@@ -153,7 +181,7 @@ def test_flow_saturation_is_recorded_not_nan(paper, pid_paper):
 # ------------------------------------------------------------------------------ signals
 
 
-@pytest.mark.parametrize("kind", ["step", "sine", "sawtooth", "square"])
+@pytest.mark.parametrize("kind", ["step", "sine", "sawtooth", "square", "filtered_step"])
 def test_recorded_reference_matches_its_definition(paper, kind):
     ref = Reference(kind, amplitude=3.0, period=0.02, offset=-1.0, delay=0.013)
     res = simulate(paper_plant(), 0.0, ref, 0.1, n_points=1001)
