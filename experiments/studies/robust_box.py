@@ -115,7 +115,8 @@ CONFIG_DEFAULTS: dict[str, dict[str, Any]] = {
     "tune": {"enabled": False, "scale": [0.15, 1.0], "w3_fixed": True, "steps": 3, "w2_scale": 0.2, "iterations": 2,
              "maxfev": 1000, "pieces_n": 2,
              "margin_n": 15, "t_final": 2.0, "gamma_max": 1.0, "gm_min_db": 6.0, "pm_min_deg": 45.0,
-             "overshoot_max": 0.05, "sse_max": 0.01, "settling_max": 1.5},
+             "overshoot_max": 0.05, "sse_max": 0.01, "settling_max": 1.5, "prefilter": True,
+             "prefilter_tau": [0.01, 2.0], "prefilter_leads": [0.0, 0.25, 0.5]},
 }
 #: Upper limits of the integer settings (a typo such as grid_n = 5000 must not start hours of work).
 _INT_LIMITS = {"grid_n": 200, "map_n": 60, "lb_n": 20, "pieces_n": 8, "refine_n": 8, "iterations": 50,
@@ -158,6 +159,14 @@ class RobustTuneConfig:
         Step overshoot and final error, as fractions of the step amplitude.
     settling_max : float
         2 % settling time limit [s] (``<= t_final``).
+    prefilter : bool
+        When a candidate meets the robust spec and the margins but not the step spec, search a reference prefilter
+        ``F(s) = (a τ s + 1)/(τ s + 1)`` (two-degree-of-freedom tracking, :func:`prefilter_search`): it shapes the
+        command only, so the certificate and the margins of the feedback loop are unchanged.
+    prefilter_tau : (float, float)
+        Range of its time constant τ [s].
+    prefilter_leads : tuple of float
+        Values of a tried, each in [0, 1) (0: the first-order lag ``1/(τ s + 1)``).
     """
 
     enabled: bool = False
@@ -176,10 +185,13 @@ class RobustTuneConfig:
     overshoot_max: float = 0.05
     sse_max: float = 0.01
     settling_max: float = 1.5
+    prefilter: bool = True
+    prefilter_tau: tuple = (0.01, 2.0)
+    prefilter_leads: tuple = (0.0, 0.25, 0.5)
 
 
 def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
-    for key in ("enabled", "w3_fixed"):
+    for key in ("enabled", "w3_fixed", "prefilter"):
         if not isinstance(v[f"tune.{key}"], bool):
             raise ConfigError(f"tune.{key} must be true or false, got {v[f'tune.{key}']!r}")
     scale = _cfg_range(v["tune.scale"], "tune.scale", positive=True)
@@ -195,7 +207,16 @@ def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
     steps = v["tune.steps"]
     if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= _INT_LIMITS["steps"]:
         raise ConfigError(f"tune.steps must be an integer in [0, {_INT_LIMITS['steps']}], got {steps!r}")
+    tau = _cfg_range(v["tune.prefilter_tau"], "tune.prefilter_tau", positive=True)
+    leads = v["tune.prefilter_leads"]
+    if not isinstance(leads, list) or not leads:
+        raise ConfigError(f"tune.prefilter_leads must be a non-empty list of numbers in [0, 1), got {leads!r}")
+    leads = tuple(_cfg_number(a, "tune.prefilter_leads") for a in leads)
+    if not all(0.0 <= a < 1.0 for a in leads):
+        raise ConfigError(f"tune.prefilter_leads must lie in [0, 1) (the prefilter's zero as a fraction of its time "
+                          f"constant), got {list(leads)}")
     return RobustTuneConfig(enabled=v["tune.enabled"], scale=scale, w3_fixed=v["tune.w3_fixed"], steps=int(steps),
+                            prefilter=v["tune.prefilter"], prefilter_tau=tau, prefilter_leads=leads,
                             **{k: _cfg_int(v[f"tune.{k}"], f"tune.{k}") for k in ("iterations", "maxfev", "pieces_n",
                                                                                     "margin_n")},
                             **nums)
@@ -895,7 +916,12 @@ class RobustTuneResult:
     gm_min_db, pm_min_deg : float
         Smallest gain and phase margins over the margin grid.
     steps : tuple of dict
-        The nonlinear steps at the corners and the centre: ``beta_e, Ctm`` and metrics (or ``error``).
+        The nonlinear steps at the corners and the centre: ``beta_e, Ctm`` and metrics (or ``error``), through the
+        prefilter when there is one.
+    prefilter : dict or None
+        The reference prefilter ``F(s) = (lead·tau·s + 1)/(tau·s + 1)`` of the chosen candidate: ``tau`` [s],
+        ``lead``, and ``steps_unfiltered`` (the plain steps, which missed the step spec); None when the plain
+        steps meet it or no prefilter does.
     candidates : tuple of dict
         Every candidate tried, in order: scale, crossover, LB, certified γ_wc, margins, step summary, ``feasible``
         and ``reasons`` (each requirement missed, empty when feasible).
@@ -920,6 +946,7 @@ class RobustTuneResult:
     gm_min_db: float
     pm_min_deg: float
     steps: tuple
+    prefilter: dict | None
     candidates: tuple
     bracket: tuple
     config: RobustTuneConfig
@@ -940,8 +967,12 @@ def _tune_margins(ef: EHSSFamily, K: control.StateSpace, n: int) -> dict[str, fl
     return {"gm_min_db": gm, "pm_min_deg": pm, "bandwidth_min": bw, "stable": stable, "points": int(bv.size * cv.size)}
 
 
-def _tune_steps(ef: EHSSFamily, K: control.StateSpace, amplitude: float, t_final: float) -> tuple:
-    """Nonlinear steps at the four corners and the geometric centre of the box."""
+def _tune_steps(ef: EHSSFamily, K: control.StateSpace, amplitude: float, t_final: float,
+                prefilter: tuple[float, float] | None = None) -> tuple:
+    """Nonlinear steps at the four corners and the geometric centre of the box (through the prefilter
+    ``(tau, lead)`` when given)."""
+    ref = (Reference("step", float(amplitude), 1.0) if prefilter is None
+           else Reference("filtered_step", float(amplitude), period=float(prefilter[0]), lead=float(prefilter[1])))
     (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
     cc = math.sqrt(c0 * c1) if c0 > 0 else 0.5 * (c0 + c1)
     pts = sorted({(b0, c0), (b0, c1), (b1, c0), (b1, c1)}) + [(math.sqrt(b0 * b1), cc)]
@@ -949,7 +980,7 @@ def _tune_steps(ef: EHSSFamily, K: control.StateSpace, amplitude: float, t_final
     for b, c in pts:
         p = dataclasses.replace(ef.params, beta_e=float(b), Ctm=float(c))
         try:
-            res = simulate(p, K, Reference("step", float(amplitude), 1.0), float(t_final))
+            res = simulate(p, K, ref, float(t_final))
         except HinfLmiError as exc:
             out.append({"beta_e": float(b), "Ctm": float(c), "error": f"{type(exc).__name__}: {exc}"})
             continue
@@ -977,6 +1008,67 @@ def _step_reasons(steps: tuple, cfg: RobustTuneConfig, amplitude: float) -> list
     return bad
 
 
+#: Bisection steps in log τ of :func:`prefilter_search` (a relative resolution of τ_max/τ_min to the 2^-steps).
+PREFILTER_STEPS = 12
+
+
+def prefilter_search(ef: EHSSFamily, K: control.StateSpace, cfg: RobustTuneConfig, amplitude: float
+                     ) -> tuple[dict | None, tuple]:
+    """The reference prefilter ``F(s) = (a τ s + 1)/(τ s + 1)`` with which the nonlinear steps at the corners and
+    the centre meet the step spec of ``cfg``, or None.
+
+    The overshoot of a step through F falls as τ grows and its settling time grows with τ, so for each a of
+    ``cfg.prefilter_leads`` the smallest τ in ``cfg.prefilter_tau`` with every overshoot ≤ ``overshoot_max`` is
+    found by bisection in log τ (:data:`PREFILTER_STEPS`), and the steps there are checked against the whole spec.
+    Of the prefilters meeting it, the one of smallest worst settling time is returned.  The prefilter acts on the
+    command only (u = K (F r − y)): the feedback loop, its certificate and its margins are those of K.
+
+    Returns
+    -------
+    (dict or None, tuple)
+        ``{"tau", "lead", "steps"}`` of the chosen prefilter (None if none meets the spec), and every prefilter
+        tried as ``(tau, lead, worst overshoot %, worst settling s, meets)``.
+    """
+    lo_t, hi_t = (float(x) for x in cfg.prefilter_tau)
+    tried = []
+    best = None
+
+    def run(tau: float, a: float) -> tuple[tuple, list[str], float, float]:
+        steps = _tune_steps(ef, K, amplitude, cfg.t_final, (tau, a))
+        ok = [s_ for s_ in steps if "error" not in s_]
+        ov = max((s_["overshoot"] for s_ in ok), default=math.inf) if len(ok) == len(steps) else math.inf
+        st = max((s_["settling_time"] for s_ in ok), default=math.inf) if len(ok) == len(steps) else math.inf
+        bad = _step_reasons(steps, cfg, amplitude)
+        tried.append((tau, a, ov, st, not bad))
+        return steps, bad, ov, st
+
+    for a in cfg.prefilter_leads:
+        steps, bad, ov, st = run(hi_t, a)
+        if not ov <= 100.0 * cfg.overshoot_max:
+            continue
+        lo, hi, found = math.log(lo_t), math.log(hi_t), (hi_t, steps, bad, st)
+        for _ in range(PREFILTER_STEPS):
+            mid = 0.5 * (lo + hi)
+            steps, bad, ov, st = run(math.exp(mid), a)
+            if ov <= 100.0 * cfg.overshoot_max:
+                hi, found = mid, (math.exp(mid), steps, bad, st)
+            else:
+                lo = mid
+        tau, steps, bad, st = found
+        if not bad and (best is None or st < best[3]):
+            best = (tau, a, steps, st)
+    if best is None:
+        return None, tuple(tried)
+    return {"tau": float(best[0]), "lead": float(best[1]), "steps": best[2]}, tuple(tried)
+
+
+def _prefilter_phrase(pf: dict | None) -> str:
+    if not pf:
+        return ""
+    return (f" with the reference prefilter F(s) = ({pf['lead'] * pf['tau']:.4g} s + 1)/({pf['tau']:.4g} s + 1) "
+            "(the plain steps miss the step spec)")
+
+
 def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *,
                 config: RobustTuneConfig | None = None, params: EHSSParams | None = None, force: float = 0.0,
                 lb_n: int = 5, refine_n: int = 4, step_amplitude: float = 1000.0,
@@ -999,7 +1091,9 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
        also the refine_n × refine_n piecewise certificate): certified γ_wc ≤ gamma_max;
     3. GM ≥ gm_min_db and PM ≥ pm_min_deg (and a stable loop) at every point of the margin_n × margin_n grid;
     4. nonlinear steps of ``step_amplitude`` N (horizon t_final): overshoot ≤ overshoot_max, final error ≤
-       sse_max (fractions of the amplitude) and 2 % settling ≤ settling_max, at the corners and the centre.
+       sse_max (fractions of the amplitude) and 2 % settling ≤ settling_max, at the corners and the centre;
+       when plain steps miss it on a candidate that passes 1-3, through a reference prefilter
+       (:func:`prefilter_search`, ``config.prefilter``), which leaves 1-3 unchanged.
 
     Steps 2-4 are all evaluated once a controller exists, and every requirement missed is recorded.  The bisection
     runs on 1-3 (robust performance and margins: harder as the bandwidth grows, the monotone part).  The result is
@@ -1077,7 +1171,26 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
             reasons.append(f"min PM {mg['pm_min_deg']:.3g}° < {cfg.pm_min_deg:g}°")
         robust_ok = not reasons
         steps = _tune_steps(ef, K, step_amplitude, cfg.t_final)
-        reasons += _step_reasons(steps, cfg, step_amplitude)
+        step_bad = _step_reasons(steps, cfg, step_amplitude)
+        prefilter = None
+        if step_bad and robust_ok and cfg.prefilter:
+            pf, tried = prefilter_search(ef, K, cfg, step_amplitude)
+            rec["prefilters_tried"] = len(tried)
+            if pf is not None:
+                prefilter = {"tau": pf["tau"], "lead": pf["lead"], "steps_unfiltered": steps,
+                             "reasons_unfiltered": tuple(step_bad)}
+                steps, step_bad = pf["steps"], []
+            else:
+                near = [x for x in tried if x[2] <= 100.0 * cfg.overshoot_max]
+                why = ""
+                if near:
+                    tau, a, ov, st, _ = min(near, key=lambda x: x[3])
+                    why = (f"; the fastest meeting the overshoot, τ = {tau:.4g} s with lead {a:g}, settles in "
+                           f"{st:.4g} s")
+                step_bad.append(f"no reference prefilter (τ in {list(cfg.prefilter_tau)} s, lead in "
+                                f"{list(cfg.prefilter_leads)}) meets the step spec{why}")
+        reasons += step_bad
+        rec["prefilter"] = None if prefilter is None else {"tau": prefilter["tau"], "lead": prefilter["lead"]}
         ok = [s for s in steps if "error" not in s]
         rec.update(gamma_wc=gwc, certificate_status=status, gm_min_db=mg["gm_min_db"], pm_min_deg=mg["pm_min_deg"],
                    bandwidth_min=mg["bandwidth_min"],
@@ -1085,7 +1198,7 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
                    sse_max_abs=max((abs(s["steady_state_error"]) for s in ok), default=math.nan),
                    settling_max_s=max((s["settling_time"] for s in ok), default=math.nan),
                    robust_ok=robust_ok, feasible=not reasons, reasons=tuple(reasons), time_s=time.perf_counter() - tc)
-        kept[scale] = {"K": K, "weights": w, "params": p, "steps": steps}
+        kept[scale] = {"K": K, "weights": w, "params": p, "steps": steps, "prefilter": prefilter}
         say(f"tune: scale {scale:.4g} (W1 crossover {p['w1_crossover']:.4g} rad/s): γ_wc = {gwc:.4g}, "
             f"{'feasible' if not reasons else reasons[0]} ({rec['time_s']:.1f} s)")
         return rec["robust_ok"], rec
@@ -1100,8 +1213,8 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
         chosen = max(full, key=lambda c: c["scale"])
         msg = (f"highest bandwidth meeting the spec: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
                f"{chosen['w1_crossover']:.4g} rad/s), certified γ_wc = {chosen['gamma_wc']:.4g} ≤ {cfg.gamma_max:g}, "
-               f"margins and nonlinear steps met; robust bracket [{search.bracket[0]:.4g}, "
-               f"{search.bracket[1]:.4g}] after {len(cands)} candidates")
+               f"margins and nonlinear steps met{_prefilter_phrase(chosen.get('prefilter'))}; robust bracket "
+               f"[{search.bracket[0]:.4g}, {search.bracket[1]:.4g}] after {len(cands)} candidates")
     elif search.feasible:
         chosen = dict(cands[search.best])
         msg = (f"highest certified bandwidth: scale {chosen['scale']:.4g} of the tuned weights (W1 crossover "
@@ -1125,6 +1238,7 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
         certificate_status=str(chosen["certificate_status"]), lower_bound=float(chosen["lower_bound"]),
         w1_crossover=float(chosen["w1_crossover"]), bandwidth_min=float(chosen["bandwidth_min"]),
         gm_min_db=float(chosen["gm_min_db"]), pm_min_deg=float(chosen["pm_min_deg"]), steps=k["steps"],
+        prefilter=k["prefilter"],
         candidates=cands, bracket=tuple(float(b) for b in search.bracket), config=cfg, message=msg,
         timings={"total": time.perf_counter() - t0})
 
@@ -1202,7 +1316,13 @@ def tune_record(t: RobustTuneResult) -> dict[str, Any]:
         "feasible": t.feasible, "message": t.message, "scale": t.scale, "w1_crossover_rad_s": t.w1_crossover,
         "params": t.params, "gamma_wc": t.gamma_wc, "certificate_status": t.certificate_status,
         "lower_bound": t.lower_bound, "bandwidth_min_rad_s": t.bandwidth_min, "gm_min_db": t.gm_min_db,
-        "pm_min_deg": t.pm_min_deg, "steps": list(t.steps), "candidates": list(t.candidates),
+        "pm_min_deg": t.pm_min_deg, "steps": list(t.steps),
+        "prefilter": None if t.prefilter is None else {
+            "tau_s": t.prefilter["tau"], "lead": t.prefilter["lead"],
+            "num": [t.prefilter["lead"] * t.prefilter["tau"], 1.0], "den": [t.prefilter["tau"], 1.0],
+            "steps_unfiltered": list(t.prefilter["steps_unfiltered"]),
+            "reasons_unfiltered": list(t.prefilter["reasons_unfiltered"])},
+        "candidates": list(t.candidates),
         "bracket": list(t.bracket), "settings": dataclasses.asdict(t.config), "time_s": t.timings.get("total")})
 
 
@@ -1227,7 +1347,18 @@ def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
                f"{_fmt(t.pm_min_deg)}° over the grid, closed-loop bandwidth ≥ {_fmt(t.bandwidth_min)} rad/s; "
                f"nonlinear steps: overshoot ≤ {_fmt(ov, 3)} %, final error ≤ {_fmt(sse, 3)} N, settling ≤ "
                f"{_fmt(st, 3)} s")
-    if t.feasible:
+    if t.feasible and t.prefilter:
+        pf = t.prefilter
+        unf = [s_ for s_ in pf["steps_unfiltered"] if "error" not in s_]
+        verdict = (f"**Robust weight tuning** ({how}; spec: {spec}): the highest bandwidth meeting it is {numbers}, "
+                   f"with the reference prefilter F(s) = ({_fmt(pf['lead'] * pf['tau'])} s + 1)/"
+                   f"({_fmt(pf['tau'])} s + 1) on the force command (two-degree-of-freedom tracking: u = K (F r − y); "
+                   "the feedback loop, its certificate and margins are K's alone). Plain steps miss the step spec "
+                   f"(overshoot up to {_fmt(max((s_['overshoot'] for s_ in unf), default=math.nan), 3)} %: "
+                   f"{'; '.join(pf['reasons_unfiltered'])}): at the soft, tight corner the plant is nearly an "
+                   "integrator and K has integral action, so the error of a plain step must change sign — a type-2 "
+                   "loop overshoots any step.")
+    elif t.feasible:
         verdict = f"**Robust weight tuning** ({how}; spec: {spec}): the highest bandwidth meeting it is {numbers}."
     elif any(cd.get("robust_ok") for cd in t.candidates):
         verdict = (f"**Robust weight tuning** ({how}; spec: {spec}): **no candidate meets the whole spec.** The "
@@ -1244,7 +1375,8 @@ def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
                      f"{_fmt(cd.get('lower_bound', math.nan))} | {_fmt(cd.get('gamma_wc', math.inf))} | "
                      f"{_fmt(cd.get('gm_min_db', math.nan), 3)} | {_fmt(cd.get('pm_min_deg', math.nan), 3)} | "
                      f"{_fmt(cd.get('overshoot_max_pct', math.nan), 3)} | {why} |")
-    lines += ["", f"Nonlinear steps of that design (t_final = {c.t_final:g} s):", "",
+    lines += ["", f"Nonlinear steps of that design (t_final = {c.t_final:g} s"
+              f"{', through the prefilter' if t.prefilter else ''}):", "",
               "| βe [GPa] | Ctm | overshoot [%] | settling [s] | final error [N] | peak abs(u) |",
               "|---|---|---|---|---|---|"]
     for s_ in t.steps:
@@ -1369,7 +1501,11 @@ def write_robust_report(result: RobustStudy, out_dir: str | os.PathLike) -> dict
     paths["controller"].write_text(json.dumps(jsonable(
         {"robust": _controller_record(result.robust.K), "nominal": _controller_record(result.nominal.K),
          **({} if result.tuning is None else {"robust_tuned": _controller_record(result.tuning.K)}),
-         "convention": "u = K e, e = r - F (force error in N)"}), indent=1) + "\n")
+         **({} if result.tuning is None or result.tuning.prefilter is None else {"robust_tuned_prefilter": {
+             "num": [result.tuning.prefilter["lead"] * result.tuning.prefilter["tau"], 1.0],
+             "den": [result.tuning.prefilter["tau"], 1.0]}}),
+         "convention": "u = K e, e = r - F (force error in N); with a prefilter, e = Fp r - F (Fp = num/den in s)"}),
+        indent=1) + "\n")
     paths["summary"].write_text(summary_markdown(result))
     import matplotlib
 
