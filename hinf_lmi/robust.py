@@ -168,7 +168,18 @@ _EPS = np.finfo(float).eps
 #: Precision in which the re-checks form their matrix products (80-bit on x86-64; where ``long double`` is double,
 #: the bounds simply use double's roundoff).
 _EXT = np.longdouble
-_EPS_EXT = float(np.finfo(np.longdouble).eps)
+
+
+def _extended_eps() -> float:
+    """The machine epsilon of :data:`_EXT` as numpy's matrix product actually rounds (a probe of its arithmetic, so
+    that an FPU set to a narrower precision than the type's cannot make the bounds unsound): finfo's value when a
+    product of that precision resolves it, else double's."""
+    e = np.finfo(_EXT).eps
+    probe = np.array([[1.0, e]], dtype=_EXT) @ np.array([[1.0], [1.0]], dtype=_EXT)
+    return float(e) if probe[0, 0] - _EXT(1.0) == e else float(_EPS)
+
+
+_EPS_EXT = _extended_eps()
 
 
 # ======================================================================================================================
