@@ -185,15 +185,15 @@ def run_simulation(args: argparse.Namespace) -> tuple[Any, dict[str, Any], float
     from experiments.simulation import closed_loop as sim
 
     check_limits(args)
+    amp = DEFAULT_AMPLITUDE[args.model] if args.amplitude is None else args.amplitude
+    ref = sim.Reference(args.reference, amplitude=amp, period=args.period, offset=args.offset,
+                        delay=args.delay, lead=args.lead)
     params = model_params(args.model)
     G = design_plant(args.model, params)
     K, info = design_controller(args.controller, G)
     if args.discrete is not None:
         K, dinfo = discrete_controller(args.discrete, args.controller, G, K, args.sample_time)
         info = {**info, **dinfo}
-    amp = DEFAULT_AMPLITUDE[args.model] if args.amplitude is None else args.amplitude
-    ref = sim.Reference(args.reference, amplitude=amp, period=args.period, offset=args.offset,
-                        delay=args.delay)
     dist = _parse_disturbance(args.disturbance, G, args.duration)
     plant = params
     t0 = time.perf_counter()
@@ -234,7 +234,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     summary = {
         "model": args.model, "linear": bool(res.linear), "duration": float(args.duration),
         "reference": {"kind": args.reference, "amplitude": float(res.settings["reference"].amplitude),
-                      "period": args.period, "offset": args.offset, "delay": args.delay},
+                      "period": args.period, "offset": args.offset, "delay": args.delay, "lead": args.lead},
         "disturbance": {k: float(getattr(res.settings["disturbance"], k)) for k in
                         ("load_force", "load_time", "state_gain", "state_time")},
         "sample_time": res.sample_time, "saturation": res.settings["saturation"],
@@ -277,11 +277,16 @@ def register(subparsers: Any) -> None:
     s.add_argument("--controller", choices=("hinf", "pid"), default="hinf",
                    help="hinf: hinf_lmi.mixsyn with the paper's weights; pid: experiments.models.pid.tune_pid "
                    "(default: %(default)s)")
-    s.add_argument("--reference", choices=("step", "sawtooth", "sine", "square"), default="step",
-                   help="reference signal r(t) (choices: %(choices)s; default: %(default)s)")
+    s.add_argument("--reference", choices=("step", "sawtooth", "sine", "square", "filtered_step"), default="step",
+                   help="reference signal r(t); filtered_step: the step through the prefilter "
+                   "(lead*period*s + 1)/(period*s + 1) (choices: %(choices)s; default: %(default)s)")
     s.add_argument("--amplitude", type=float, default=None,
                    help="reference amplitude [N] (default 1 for paper, 1000 for physical)")
-    s.add_argument("--period", type=positive_arg("--period"), default=1.0, help="period [s] (default 1)")
+    s.add_argument("--period", type=positive_arg("--period"), default=1.0,
+                   help="period [s]; for filtered_step the prefilter's time constant (default 1)")
+    s.add_argument("--lead", type=float, default=0.0,
+                   help="filtered_step only: the prefilter's zero as a fraction of its time constant, in [0, 1) "
+                   "(default 0: the lag 1/(period*s + 1))")
     s.add_argument("--offset", type=float, default=0.0, help="reference offset [N]")
     s.add_argument("--delay", type=float, default=0.0,
                    help="reference start time [s], in [0, --duration) (default: %(default)s)")

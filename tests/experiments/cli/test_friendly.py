@@ -114,8 +114,8 @@ def test_help_gives_choices_and_defaults():
     assert "(choices: lmi, riccati, both; default: lmi)" in design
     assert "``" not in design
     sim = " ".join(_help("simulate").split())
-    for text in ("(choices: paper, physical; default: paper)", "(choices: step, sawtooth, sine, square; "
-                 "default: step)", "default: 1e-8", "limit of --points (default: 1000000)"):
+    for text in ("(choices: paper, physical; default: paper)", "(choices: step, sawtooth, sine, square, "
+                 "filtered_step; default: step)", "default: 1e-8", "limit of --points (default: 1000000)"):
         assert text in sim
     sweep = " ".join(_help("sweep").split())
     assert "--task-timeout" in sweep and "(default: 300)" in sweep

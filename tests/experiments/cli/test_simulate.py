@@ -59,8 +59,18 @@ def test_simulate_hinf_uses_the_paper_design(capsys):
     assert d["metrics"]["steady_state_error"] > 0.9
 
 
+def test_simulate_a_filtered_step(capsys):
+    d = _run_json(capsys, ["simulate", "--model", "paper", "--controller", "pid", "--reference", "filtered_step",
+                           "--period", "0.01", "--lead", "0.5", "--amplitude", "100", "--duration", "0.05",
+                           "--json"])
+    assert d["reference"]["kind"] == "filtered_step" and d["reference"]["lead"] == 0.5
+    assert np.isfinite(d["metrics"]["overshoot"]) and np.isfinite(d["metrics"]["settling_time"])
+
+
 @pytest.mark.parametrize("argv, match", [
     (["simulate", "--disturbance", "wind=3"], "--disturbance"),
+    (["simulate", "--reference", "filtered_step", "--lead", "1.5", "--duration", "0.01"], "lead"),
+    (["simulate", "--lead", "0.5", "--duration", "0.01"], "filtered_step"),
     (["linearize", "--model", "physical", "--force", "1e5"], "stall force"),
     (["simulate", "--controller", "pid", "--duration", "0.01", "--rtol", "2"], "rtol"),
 ])
