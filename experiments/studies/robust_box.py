@@ -112,15 +112,20 @@ CONFIG_DEFAULTS: dict[str, dict[str, Any]] = {
     "synthesis": {"iterations": 2, "maxfev": 1500},
     "simulation": {"step_amplitude": 1000.0, "t_final": 1.0},
     "widened": {"ctm_max": 1e-11},
-    "tune": {"enabled": False, "scale": [0.15, 1.0], "w3_fixed": True, "steps": 3, "w2_scale": 0.2, "iterations": 2,
+    "tune": {"enabled": False, "scale": [0.15, 1.0], "w3_fixed": True, "steps": 3, "w2_scale": 0.06, "iterations": 2,
              "maxfev": 1000, "pieces_n": 2,
              "margin_n": 15, "t_final": 2.0, "gamma_max": 1.0, "gm_min_db": 6.0, "pm_min_deg": 45.0,
              "overshoot_max": 0.05, "sse_max": 0.01, "settling_max": 1.5, "prefilter": True,
-             "prefilter_tau": [0.01, 2.0], "prefilter_leads": [0.0, 0.25, 0.5]},
+             "prefilter_tau": [0.01, 2.0], "prefilter_leads": [0.0, 0.25, 0.5], "w1_hf_scale": 0.66, "w3_scale": 1.17,
+             "shapes": 4, "shape_seed": 0},
 }
 #: Upper limits of the integer settings (a typo such as grid_n = 5000 must not start hours of work).
 _INT_LIMITS = {"grid_n": 200, "map_n": 60, "lb_n": 20, "pieces_n": 8, "refine_n": 8, "iterations": 50,
-               "maxfev": 100_000, "steps": 10, "margin_n": 60}
+               "maxfev": 100_000, "steps": 10, "margin_n": 60, "shapes": 40}
+#: Ranges of the shape screen of :func:`robust_tune` (``[tune] shapes``), each factor drawn log-uniformly: on W2
+#: (the control-effort weight), on W1's high-frequency gain (the reciprocal of the peak |S| allowed) and on W3's
+#: crossover.
+SHAPE_RANGES = {"w2_scale": (0.03, 1.0), "w1_hf_scale": (0.6, 1.0), "w3_scale": (0.7, 1.5)}
 
 
 @dataclass(frozen=True)
@@ -145,6 +150,20 @@ class RobustTuneConfig:
     w2_scale : float
         Factor on the tuned W2 (the control-effort weight): the tuned W2 = 6.5e-7 exceeds the plant's DC gain
         4.7e-7 at Ctm = 1e-12, and ``|W2 K S(0)| ≈ W2 / |G(0)|`` then keeps γ > 1 at any bandwidth.
+    w1_hf_scale, w3_scale : float
+        Factors on W1's high-frequency gain (the reciprocal of the peak |S| allowed) and on W3's crossover.  The
+        default shape (W2 × 0.06, W1's high-frequency gain × 0.66, W3's crossover × 1.17) is a rounded draw of a
+        random screen of these three factors at bandwidth scales 0.3-0.5 on the default box: the one draw of six
+        that met the whole spec; with W2 × 0.2 and the tuned W1 and W3 no bandwidth meets the step spec (the
+        stiff, leaky corner settles in 1.61 s with the fastest prefilter that removes the overshoot).
+    shapes : int
+        Shapes screened before the bisection: the configured one (w2_scale, w1_hf_scale, w3_scale) and ``shapes``
+        drawn (seed ``shape_seed``) from :data:`SHAPE_RANGES`, each evaluated at the geometric middle of ``scale``;
+        the bisection then runs on the screened shape meeting the whole spec with the lowest certified γ_wc (the
+        most headroom for bandwidth), else on the one meeting the robust spec and margins with the lowest γ_wc,
+        else on the configured one.  0: no screen.
+    shape_seed : int
+        Seed of the screen.
     iterations, maxfev : int
         Robust synthesis of each candidate (:func:`hinf_lmi.robust.synthesize`).
     pieces_n : int
@@ -173,7 +192,7 @@ class RobustTuneConfig:
     scale: tuple = (0.15, 1.0)
     w3_fixed: bool = True
     steps: int = 3
-    w2_scale: float = 0.2
+    w2_scale: float = 0.06
     iterations: int = 2
     maxfev: int = 1000
     pieces_n: int = 2
@@ -188,6 +207,10 @@ class RobustTuneConfig:
     prefilter: bool = True
     prefilter_tau: tuple = (0.01, 2.0)
     prefilter_leads: tuple = (0.0, 0.25, 0.5)
+    w1_hf_scale: float = 0.66
+    w3_scale: float = 1.17
+    shapes: int = 4
+    shape_seed: int = 0
 
 
 def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
@@ -197,8 +220,9 @@ def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
     scale = _cfg_range(v["tune.scale"], "tune.scale", positive=True)
     nums = {k: _cfg_number(v[f"tune.{k}"], f"tune.{k}") for k in ("w2_scale", "t_final", "gamma_max", "gm_min_db",
                                                                    "pm_min_deg", "overshoot_max", "sse_max",
-                                                                   "settling_max")}
-    for k in ("w2_scale", "t_final", "gamma_max", "overshoot_max", "sse_max", "settling_max"):
+                                                                   "settling_max", "w1_hf_scale", "w3_scale")}
+    for k in ("w2_scale", "t_final", "gamma_max", "overshoot_max", "sse_max", "settling_max", "w1_hf_scale",
+              "w3_scale"):
         if nums[k] <= 0:
             raise ConfigError(f"tune.{k} must be > 0, got {nums[k]:g}")
     if nums["settling_max"] > nums["t_final"]:
@@ -219,6 +243,8 @@ def _cfg_tune(v: dict[str, Any]) -> RobustTuneConfig:
                             prefilter=v["tune.prefilter"], prefilter_tau=tau, prefilter_leads=leads,
                             **{k: _cfg_int(v[f"tune.{k}"], f"tune.{k}") for k in ("iterations", "maxfev", "pieces_n",
                                                                                     "margin_n")},
+                            shapes=_cfg_count(v["tune.shapes"], "tune.shapes"),
+                            shape_seed=_cfg_count(v["tune.shape_seed"], "tune.shape_seed", limit=2 ** 32 - 1),
                             **nums)
 
 
@@ -270,6 +296,14 @@ def _cfg_int(value: Any, key: str) -> int:
     hi = _INT_LIMITS[key.split(".")[-1]]
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
         raise ConfigError(f"{key} must be an integer in [1, {hi}], got {value!r}")
+    return int(value)
+
+
+def _cfg_count(value: Any, key: str, *, limit: int | None = None) -> int:
+    """An integer in [0, limit] (limit: :data:`_INT_LIMITS` of the key)."""
+    hi = _INT_LIMITS[key.split(".")[-1]] if limit is None else limit
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= hi:
+        raise ConfigError(f"{key} must be an integer in [0, {hi}], got {value!r}")
     return int(value)
 
 
@@ -922,9 +956,15 @@ class RobustTuneResult:
         The reference prefilter ``F(s) = (lead·tau·s + 1)/(tau·s + 1)`` of the chosen candidate: ``tau`` [s],
         ``lead``, and ``steps_unfiltered`` (the plain steps, which missed the step spec); None when the plain
         steps meet it or no prefilter does.
+    shape : dict
+        The weight shape of the bisection: ``w2_scale``, ``w1_hf_scale``, ``w3_scale`` (see
+        :class:`RobustTuneConfig`).
+    screen : tuple of dict
+        The shapes screened (``config.shapes``), each with its evaluation at the middle scale; empty without a
+        screen.
     candidates : tuple of dict
-        Every candidate tried, in order: scale, crossover, LB, certified γ_wc, margins, step summary, ``feasible``
-        and ``reasons`` (each requirement missed, empty when feasible).
+        Every candidate of the bisection, in order: scale, crossover, LB, certified γ_wc, margins, step summary,
+        ``feasible`` and ``reasons`` (each requirement missed, empty when feasible).
     bracket : tuple of float
         ``(largest feasible scale, smallest infeasible one above it)`` (:class:`weights.BandwidthSearch`).
     config : RobustTuneConfig
@@ -947,6 +987,8 @@ class RobustTuneResult:
     pm_min_deg: float
     steps: tuple
     prefilter: dict | None
+    shape: dict
+    screen: tuple
     candidates: tuple
     bracket: tuple
     config: RobustTuneConfig
@@ -1122,13 +1164,17 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
     if not (isinstance(step_amplitude, (int, float)) and math.isfinite(step_amplitude) and step_amplitude != 0):
         raise InputError(f"step_amplitude must be a nonzero number of newtons, got {step_amplitude!r}")
     box = _box(beta_range, ctm_range)
-    base = tuned_params() if base_params is None else dict(base_params)
-    base = dict(base, w2=float(base["w2"]) * cfg.w2_scale)
+    base0 = tuned_params() if base_params is None else dict(base_params)
     t0 = time.perf_counter()
     kept: dict[float, dict] = {}
     lo_end = float(cfg.scale[0])
 
-    def evaluate(scale: float) -> tuple[bool, dict]:
+    def shaped(shape: dict) -> dict:
+        return dict(base0, w2=float(base0["w2"]) * shape["w2_scale"],
+                    w1_hf=float(base0["w1_hf"]) * shape["w1_hf_scale"],
+                    w3_ratio=float(base0["w3_ratio"]) * shape["w3_scale"])
+
+    def evaluate_shape(base: dict, scale: float, lower_end: bool) -> tuple[bool, dict]:
         tc = time.perf_counter()
         p = scale_bandwidth(base, scale, w3_follows=not cfg.w3_fixed)
         w = build_weights(p)
@@ -1143,7 +1189,7 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
         reasons: list[str] = []
         if lb > cfg.gamma_max:
             reasons.append(f"LB = {lb:.4g} > γ_max = {cfg.gamma_max:g}: no controller reaches it")
-            if scale != lo_end:
+            if not lower_end:
                 rec.update(gamma_wc=math.inf, certificate_status="not attempted", robust_ok=False, feasible=False,
                            reasons=tuple(reasons), time_s=time.perf_counter() - tc)
                 say(f"tune: scale {scale:.4g}: {reasons[0]}")
@@ -1203,6 +1249,32 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
             f"{'feasible' if not reasons else reasons[0]} ({rec['time_s']:.1f} s)")
         return rec["robust_ok"], rec
 
+    shape = {"w2_scale": cfg.w2_scale, "w1_hf_scale": cfg.w1_hf_scale, "w3_scale": cfg.w3_scale}
+    screen: list[dict] = []
+    if cfg.shapes:
+        rng = np.random.default_rng(cfg.shape_seed)
+        mid = math.sqrt(float(cfg.scale[0]) * float(cfg.scale[1]))
+        shapes = [shape] + [{k: float(math.exp(rng.uniform(math.log(a), math.log(b))))
+                             for k, (a, b) in SHAPE_RANGES.items()} for _ in range(cfg.shapes)]
+        for sh in shapes:
+            _, rec = evaluate_shape(shaped(sh), mid, True)
+            screen.append({**sh, "scale": mid, "gamma_wc": rec["gamma_wc"], "lower_bound": rec["lower_bound"],
+                           "robust_ok": rec["robust_ok"], "feasible": rec["feasible"],
+                           "prefilter": rec.get("prefilter"), "reasons": rec["reasons"]})
+            say(f"tune: shape {sh}: γ_wc = {rec['gamma_wc']:.4g}, "
+                f"{'feasible' if rec['feasible'] else 'robust spec met' if rec['robust_ok'] else 'rejected'}")
+        kept.clear()
+        for tier in ("feasible", "robust_ok"):
+            ok = [r for r in screen if r[tier]]
+            if ok:
+                best = min(ok, key=lambda r: r["gamma_wc"])
+                shape = {k: best[k] for k in SHAPE_RANGES}
+                break
+    base = shaped(shape)
+
+    def evaluate(scale: float) -> tuple[bool, dict]:
+        return evaluate_shape(base, scale, scale == lo_end)
+
     search = bisect_bandwidth(evaluate, float(cfg.scale[0]), float(cfg.scale[1]), cfg.steps)
     cands = tuple({"feasible": False, "robust_ok": False, "reasons": (), **t.record, "scale": t.scale}
                   for t in search.trials)
@@ -1238,7 +1310,7 @@ def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_R
         certificate_status=str(chosen["certificate_status"]), lower_bound=float(chosen["lower_bound"]),
         w1_crossover=float(chosen["w1_crossover"]), bandwidth_min=float(chosen["bandwidth_min"]),
         gm_min_db=float(chosen["gm_min_db"]), pm_min_deg=float(chosen["pm_min_deg"]), steps=k["steps"],
-        prefilter=k["prefilter"],
+        prefilter=k["prefilter"], shape=dict(shape), screen=tuple(screen),
         candidates=cands, bracket=tuple(float(b) for b in search.bracket), config=cfg, message=msg,
         timings={"total": time.perf_counter() - t0})
 
@@ -1322,6 +1394,7 @@ def tune_record(t: RobustTuneResult) -> dict[str, Any]:
             "num": [t.prefilter["lead"] * t.prefilter["tau"], 1.0], "den": [t.prefilter["tau"], 1.0],
             "steps_unfiltered": list(t.prefilter["steps_unfiltered"]),
             "reasons_unfiltered": list(t.prefilter["reasons_unfiltered"])},
+        "shape": t.shape, "screen": list(t.screen),
         "candidates": list(t.candidates),
         "bracket": list(t.bracket), "settings": dataclasses.asdict(t.config), "time_s": t.timings.get("total")})
 
@@ -1331,8 +1404,13 @@ def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
         return ["Robust weight tuning was not run (`hinf-lmi robust --tune`, or `[tune] enabled = true`).", ""]
     c = t.config
     lo, hi = c.scale
-    how = (f"bisection on the bandwidth scale s ∈ [{lo:g}, {hi:g}] of the tuned W1's crossover "
-           f"({'W3’s crossover fixed' if c.w3_fixed else 'W3 moved with it'}, W2 × {c.w2_scale:g}), "
+    sh = t.shape
+    screened = (f"after a screen of {len(t.screen)} weight shapes at s = {_fmt(t.screen[0]['scale'])} "
+                f"({sum(bool(r['feasible']) for r in t.screen)} meeting the whole spec), "
+                if t.screen else "")
+    how = (f"{screened}bisection on the bandwidth scale s ∈ [{lo:g}, {hi:g}] of the tuned W1's crossover "
+           f"({'W3’s crossover fixed' if c.w3_fixed else 'W3 moved with it'}; shape: W2 × {_fmt(sh['w2_scale'], 3)}, "
+           f"W1's high-frequency gain × {_fmt(sh['w1_hf_scale'], 3)}, W3's crossover × {_fmt(sh['w3_scale'], 3)}), "
            f"{len(t.candidates)} candidates, each a robust synthesis certified over the box")
     spec = (f"certified γ_wc ≤ {c.gamma_max:g}, GM ≥ {c.gm_min_db:g} dB and PM ≥ {c.pm_min_deg:g}° at every point "
             f"of a {c.margin_n}×{c.margin_n} grid, nonlinear steps at the four corners and the centre with "
@@ -1375,6 +1453,15 @@ def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
                      f"{_fmt(cd.get('lower_bound', math.nan))} | {_fmt(cd.get('gamma_wc', math.inf))} | "
                      f"{_fmt(cd.get('gm_min_db', math.nan), 3)} | {_fmt(cd.get('pm_min_deg', math.nan), 3)} | "
                      f"{_fmt(cd.get('overshoot_max_pct', math.nan), 3)} | {why} |")
+    if t.screen:
+        lines += ["", f"Weight shapes screened at s = {_fmt(t.screen[0]['scale'])} (the first is the configured one):",
+                  "", "| W2 × | W1 high-frequency gain × | W3 crossover × | LB | certified γ_wc | verdict |",
+                  "|---|---|---|---|---|---|"]
+        for r in t.screen:
+            why = ("meets the spec" + _prefilter_phrase(r.get("prefilter")) if r["feasible"]
+                   else "; ".join(r["reasons"]))
+            lines.append(f"| {_fmt(r['w2_scale'], 3)} | {_fmt(r['w1_hf_scale'], 3)} | {_fmt(r['w3_scale'], 3)} | "
+                         f"{_fmt(r['lower_bound'])} | {_fmt(r['gamma_wc'])} | {why} |")
     lines += ["", f"Nonlinear steps of that design (t_final = {c.t_final:g} s"
               f"{', through the prefilter' if t.prefilter else ''}):", "",
               "| βe [GPa] | Ctm | overshoot [%] | settling [s] | final error [N] | peak abs(u) |",

@@ -196,6 +196,7 @@ t_final = 0.05
 [tune]
 scale = [0.15, 8.0]
 steps = 0
+shapes = 0
 iterations = 1
 maxfev = 20
 pieces_n = 1
@@ -326,6 +327,8 @@ def test_config_file_defaults() -> None:
     ({"tune": {"maxfev": 0}}, "tune.maxfev must be an integer"),
     ({"tune": {"speed": 1}}, r"\[tune\] unknown key 'speed'"),
     ({"tune": {"prefilter": 1}}, "tune.prefilter must be true or false"),
+    ({"tune": {"shapes": -1}}, r"tune.shapes must be an integer in \[0, 40\]"),
+    ({"tune": {"w3_scale": 0.0}}, "tune.w3_scale must be > 0"),
     ({"tune": {"prefilter_leads": [1.0]}}, r"tune.prefilter_leads must lie in \[0, 1\)"),
     ({"tune": {"prefilter_leads": []}}, "tune.prefilter_leads must be a non-empty list"),
     ({"tune": {"prefilter_tau": [1.0, 0.1]}}, "tune.prefilter_tau .* inverted"),
@@ -398,11 +401,13 @@ def test_tuning_rejects_by_the_bound_then_synthesises(study) -> None:
     ev = grid_worst_case(t.K, ef.family, 1, 1, pts)
     assert t.gamma_wc >= ev.worst * (1 - NORM_RTOL)
     assert t.lower_bound <= ev.worst * (1 + 1e-6)
-    # the weights are the tuned ones with W1's crossover scaled and W3's kept (w3_fixed)
+    # the weights are the tuned ones in the configured shape, W1's crossover scaled and W3's kept (w3_fixed)
     tuned = parse_robust_config({}).tune
     assert t.w1_crossover == pytest.approx(0.15 * 14.52) and t.params["w3_ratio"] * t.w1_crossover == pytest.approx(
-        8.511 * 14.52)
+        8.511 * 14.52 * tuned.w3_scale)
     assert t.params["w2"] == pytest.approx(6.523e-07 * tuned.w2_scale)
+    assert t.params["w1_hf"] == pytest.approx(0.5456 * tuned.w1_hf_scale)
+    assert t.shape == {"w2_scale": tuned.w2_scale, "w1_hf_scale": tuned.w1_hf_scale, "w3_scale": tuned.w3_scale}
     # margins: the reported minima are attained on the 3 x 3 grid, and a reason is given iff a limit is missed
     bv, cv, _ = box_grid(ef, 3)
     pms = [hinf_lmi.margins(ef.plant(b, c), t.K, disk=False).pm_deg for b in bv for c in cv]
@@ -475,6 +480,37 @@ def test_prefilter_removes_the_overshoot_of_a_type_two_loop() -> None:
     faster = steps(Reference("filtered_step", 1000.0, period=0.8 * pf["tau"], lead=pf["lead"]))
     assert max(m.overshoot for m in faster) > OVERSHOOT_MAX_PCT
     assert any(t_[4] for t_ in tried) and all(len(t_) == 5 for t_ in tried)
+
+
+def test_shape_screen_picks_by_the_stated_rule() -> None:
+    """The screen evaluates the configured shape and ``shapes`` seeded draws from SHAPE_RANGES at the middle scale,
+    and the bisection runs on the rule's pick (the feasible shape of lowest γ_wc, else the robust one of lowest
+    γ_wc, else the configured one) — checked on a cheap configuration."""
+    from experiments.models.paper import tuned_params
+    from experiments.studies.robust_box import SHAPE_RANGES, RobustTuneConfig, robust_tune
+    cfg = RobustTuneConfig(scale=(0.15, 0.3), steps=0, iterations=1, maxfev=20, pieces_n=1, margin_n=3,
+                           t_final=0.3, settling_max=0.3, shapes=2, shape_seed=3, w2_scale=0.2, w1_hf_scale=1.0,
+                           w3_scale=1.0)
+    t = robust_tune(config=cfg, lb_n=2, refine_n=1)
+    assert len(t.screen) == 3
+    first = t.screen[0]
+    assert (first["w2_scale"], first["w1_hf_scale"], first["w3_scale"]) == (0.2, 1.0, 1.0)
+    rng = np.random.default_rng(3)
+    for r in t.screen[1:]:
+        for k, (a, b) in SHAPE_RANGES.items():
+            assert r[k] == pytest.approx(float(np.exp(rng.uniform(np.log(a), np.log(b)))), rel=1e-15)
+        assert r["scale"] == pytest.approx(np.sqrt(0.15 * 0.3))
+    for tier in ("feasible", "robust_ok"):
+        ok = [r for r in t.screen if r[tier]]
+        if ok:
+            expect = min(ok, key=lambda r: r["gamma_wc"])
+            break
+    else:
+        expect = first
+    assert t.shape == {k: expect[k] for k in SHAPE_RANGES}
+    base = tuned_params()
+    assert t.params["w2"] == pytest.approx(base["w2"] * t.shape["w2_scale"])
+    assert t.params["w1_hf"] == pytest.approx(base["w1_hf"] * t.shape["w1_hf_scale"])
 
 
 def test_tuning_argument_checks() -> None:
