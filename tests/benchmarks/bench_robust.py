@@ -148,15 +148,19 @@ def main() -> int:
     return 1 if failures else 0
 
 
+#: The ten box-stabilising controllers of the soundness check (also run by the test suite): Riccati designs at
+#: these (βe, Ctm) points of the default box with these backoffs.
+SOUNDNESS_DESIGNS = (((0.2e9, 1e-12), 1.01), ((0.2e9, 1e-12), 1.2), ((0.2e9, 1e-12), 2.0), ((0.2e9, 1e-14), 1.01),
+                     ((2e9, 1e-12), 1.01), ((2e9, 1e-12), 1.5), ((5e8, 1e-13), 1.01), ((5e8, 3e-13), 1.3),
+                     ((1e9, 5e-13), 1.01), ((0.3e9, 6e-13), 1.1))
+
+
 def _dense(ef, pts) -> list[str]:
     """Every certificate issued for ten box-stabilising controllers is >= their worst case on the dense grid."""
-    (b0, b1), (c0, c1) = ef.beta_range, ef.ctm_range
     certified = {"quadratic": 0, "polytopic": 0}
     bad = []
     t0 = time.perf_counter()
-    for (b, c), backoff in [((b0, c1), 1.01), ((b0, c1), 1.2), ((b0, c1), 2.0), ((b0, c0), 1.01),
-                            ((b1, c1), 1.01), ((b1, c1), 1.5), ((5e8, 1e-13), 1.01), ((5e8, 3e-13), 1.3),
-                            ((1e9, 5e-13), 1.01), ((0.3e9, 6e-13), 1.1)]:
+    for (b, c), backoff in SOUNDNESS_DESIGNS:
         K = hinf_lmi.hinfsyn(ef.generalized(b, c), 1, 1, method="riccati", backoff=backoff).K
         ev = grid_worst_case(K, ef.family, 1, 1, pts)
         if not np.isfinite(ev.worst):

@@ -44,8 +44,8 @@ NORM_RTOL = 1e-9
 FRESP_RTOL = 1e-8
 #: The default box of the study.
 BOX = ((0.2e9, 2.0e9), (1e-14, 1e-12))
-#: Size of the soundness grid of the suite (per axis, corners included; the benchmark uses 50).
-SOUND_N = 12
+#: Size of the soundness grid (per axis, log-spaced, corners included).
+DENSE_N = 50
 #: The published PNGs stay small (dpi <= 100).
 MAX_PNG_BYTES = 300_000
 #: The study's configuration file.
@@ -131,21 +131,21 @@ def test_generalized_plant_matches_hinf_lmi(ehss: EHSSFamily) -> None:
 
 
 # ---------------------------------------------------------------------------------------------------- soundness
-def _controllers(ehss: EHSSFamily) -> list[control.StateSpace]:
-    """Three designs that stabilise the box: at the worst corner, at an interior point, at the stiff leaky corner
-    (the benchmark tests/benchmarks/bench_robust.py runs ten, on the 50×50 grid)."""
-    (b0, b1), (c0, c1) = BOX
-    return [hinf_lmi.hinfsyn(ehss.generalized(b, c), 1, 1, method="riccati", backoff=backoff).K
-            for (b, c), backoff in [((b0, c1), 1.01), ((5e8, 1e-13), 1.01), ((b1, c1), 1.01)]]
+def test_certificates_bound_the_dense_grid(ehss: EHSSFamily) -> None:
+    """For ten controllers that stabilise the box, every certificate issued (LMIs checked at the vertices only) is
+    >= the closed-loop norm on the 50 × 50 grid (corners included)."""
+    from tests.benchmarks.bench_robust import SOUNDNESS_DESIGNS
 
-
-def test_certificates_bound_the_grid(ehss: EHSSFamily) -> None:
-    """Every certificate issued (LMIs checked at the vertices only) is >= the closed-loop norm on a 12×12 grid."""
-    _, _, pts = box_grid(ehss, SOUND_N)
+    _, _, pts = box_grid(ehss, DENSE_N)
+    assert pts.shape[0] == DENSE_N * DENSE_N
     certified = {"quadratic": 0, "polytopic": 0}
-    for K in _controllers(ehss):
+    stabilising = 0
+    for (b, c), backoff in SOUNDNESS_DESIGNS:
+        K = hinf_lmi.hinfsyn(ehss.generalized(b, c), 1, 1, method="riccati", backoff=backoff).K
         ev = grid_worst_case(K, ehss.family, 1, 1, pts)
-        assert np.isfinite(ev.worst)
+        if not np.isfinite(ev.worst):
+            continue
+        stabilising += 1
         for method in ("quadratic", "polytopic"):
             cert = certify(K, ehss.family, 1, 1, method=method, grid=ehss.family.vertices[:0])
             if cert.certified:
@@ -153,9 +153,9 @@ def test_certificates_bound_the_grid(ehss: EHSSFamily) -> None:
                 assert cert.gamma_wc >= ev.worst * (1 - NORM_RTOL), (method, cert.gamma_wc, ev.worst)
             else:
                 assert cert.status in ("infeasible", "solver_failed", "unverified")
-    # not vacuous: measured 3 of 3 polytopic and 2 of 3 quadratic certificates (Clarabel fails on the quadratic
-    # LMIs of the design at the stiff leaky corner, which are infeasible or nearly so)
-    assert certified["polytopic"] == 3 and certified["quadratic"] >= 1
+    # not vacuous: measured 10 of 10 stabilising, 7 polytopic and 2 quadratic certificates (Clarabel fails on the
+    # quadratic LMIs of designs at the stiff leaky corner, which are infeasible or nearly so)
+    assert stabilising == 10 and certified["polytopic"] >= 6 and certified["quadratic"] >= 1, certified
 
 
 @pytest.mark.parametrize("point, backoff", [
