@@ -138,8 +138,11 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         P0 = ct.ss(P.A, P.B, P.C, D0)
     tol = (solver_opts or {}).get("tol", None)
     om = _omega_max_of(P) if omega_max is None else float(omega_max)
+    # the lower bound the design's status is judged by, offered to the method to stop its search once γ_opt is
+    # proved near the optimum (not when the caller bounds γ_opt itself)
+    bound = (lambda g: gamma_lower_bound(P0, nmeas, ncon, g).gamma_lower) if lower_bound else None
     problem = Problem(P=P0, nmeas=nmeas, ncon=ncon, blocks=split_plant(P0, nmeas, ncon), omega_max=om,
-                      tol=None if tol is None else float(tol))
+                      tol=None if tol is None else float(tol), gamma_lower=bound)
     m.accepts(problem)
     t_checks = time.perf_counter() - t0
     step = m.optimal_gamma(problem)

@@ -18,6 +18,7 @@ and the controller did not verify — asks the same method for that variant at t
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,6 +43,10 @@ class Problem:
         Bandwidth scale of the fast-pole test (rad/s).
     tol : float or None
         Solver tolerance requested by the user (None: the method's default).
+    gamma_lower : callable or None
+        ``γ ↦`` a lower bound on the optimal γ of ``P`` (the caller's :func:`hinf_lmi.lower_bound
+        .gamma_lower_bound`, with γ as its hint), or None: a method may use it to stop searching once its γ_opt is
+        proved near the optimum.
     """
 
     P: Any
@@ -50,6 +55,7 @@ class Problem:
     blocks: PlantBlocks
     omega_max: float
     tol: float | None = None
+    gamma_lower: Callable[[float], float] | None = None
 
 
 @dataclass(frozen=True)

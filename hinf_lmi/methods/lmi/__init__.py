@@ -99,7 +99,8 @@ class LmiMethod(SynthesisMethod):
         tol = SOLVER_TOL if problem.tol is None else problem.tol
         route_name = _route(problem)
         if route_name == "general":
-            state, diag, timings = general.general_gamma_step(problem.P, problem.nmeas, problem.ncon, tol=tol)
+            state, diag, timings = general.general_gamma_step(problem.P, problem.nmeas, problem.ncon, tol=tol,
+                                                              gamma_lower=problem.gamma_lower)
             return GammaStep(gamma_opt=state.gamma_opt, diagnostics=diag, state=state,
                              timings={"setup": timings["scaling"], "gamma_solve": timings["gamma_solve"]})
         route = unstable if route_name == "unstable" else full_information

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,7 +64,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ...errors import InputError, SolverError, StabilizabilityError
+from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR
 from ...verify import Verification, verify_controller
 
@@ -102,6 +103,14 @@ LQR_REG = 1e-8
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative bracket width at which the γ certification's bisection stops.
 BISECT_RTOL = 1e-12
+#: Margin of the single γ minimisation tried first when a lower bound on γ_opt is available: the projected
+#: inequalities ``⪯ −FAST_MARGIN·γ I`` and the coupling ``⪰ FAST_MARGIN·γ I``, so that the solver's R, S hold
+#: strictly and certify a γ within about this fraction of the solver's.
+FAST_MARGIN = 1e-8
+#: That solve's certified γ is γ_opt when a lower bound proves it within this fraction of the optimum (a tenth of
+#: the gap :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX` allowed for an "ok" design) and R, S stay below
+#: ATTAIN_FRACTION·ρ; otherwise the full search of the bases and bounds ρ follows, as without a lower bound.
+FAST_ACCEPT_RTOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -321,13 +330,21 @@ def _projected_lmis(N: _Scaled, NR: np.ndarray, NS: np.ndarray, R: Any, S: Any, 
     return _sym(NR.T @ LR @ NR), _sym(NS.T @ LS @ NS), _sym(Cp)
 
 
-def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
+def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float,
+               margin: float = 0.0) -> tuple[dict, str]:
+    """``min γ`` subject to the projected inequalities ``⪯ −margin·γ I``, the coupling ``⪰ margin·γ I`` and
+    ``R, S ⪯ ρI``."""
     n = N.A.shape[0]
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
     MR, MS, Cp = _projected_lmis(N, NR, NS, R, S, g)
-    cons = [MR << 0, MS << 0, Cp >> 0, R << rho * np.eye(n), S << rho * np.eye(n)]
+    if margin > 0:
+        cons = [MR << -margin * g * np.eye(MR.shape[0]), MS << -margin * g * np.eye(MS.shape[0]),
+                Cp >> margin * g * np.eye(2 * n)]
+    else:
+        cons = [MR << 0, MS << 0, Cp >> 0]
+    cons += [R << rho * np.eye(n), S << rho * np.eye(n)]
     prob = cp.Problem(cp.Minimize(g), cons)
     status = _solve(prob, tol)
     if R.value is None or g.value is None:
@@ -389,13 +406,15 @@ def _scg_lmi(N: _Scaled, gb: float) -> tuple:
     return X, Y, Th, big, Cp, {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}
 
 
-def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[dict, str]:
-    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
+def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float | None) -> tuple[dict, str]:
+    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables (``bound`` None: without the
+    bounds on X, Y and Θ)."""
     X, Y, Th, big, Cp, parts = _scg_lmi(N, gb)
     n, m = X.shape[0], big.shape[0]
     t = cp.Variable()
-    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << bound * np.eye(n),
-            Y << bound * np.eye(n), cp.sigma_max(Th) <= bound, t <= MARGIN_CAP]
+    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), t <= MARGIN_CAP]
+    if bound is not None:
+        cons += [X << bound * np.eye(n), Y << bound * np.eye(n), cp.sigma_max(Th) <= bound]
     prob = cp.Problem(cp.Maximize(t), cons)
     status = _solve(prob, tol)
     if X.value is None or t.value is None:
@@ -520,11 +539,12 @@ def _lqr_basis(N: _Scaled) -> np.ndarray | None:
     return U / np.sqrt(w)[None, :]
 
 
-def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str) -> dict:
-    """γ minimisation in the basis of N with the bound ρ, and the certified γ of its solution."""
+def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str, margin: float = 0.0) -> dict:
+    """γ minimisation in the basis of N with the bound ρ (and the relative margin of :func:`_gamma_sdp`), and the
+    certified γ of its solution."""
     NR, NS = _kernels(N)
     kd = (NR.shape[1] - N.B1.shape[1], NS.shape[1] - N.C1.shape[0])
-    sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho)
+    sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho, margin=margin)
     if not sol:
         return {"R": None, "S": None, "N": N, "g": np.nan, "g_cert": np.inf, "status": status, "kernel_dims": kd,
                 "rho": rho, "basis": basis}
@@ -553,6 +573,52 @@ def _polish(st: dict, tol: float) -> dict:
         if gm <= gt * (1 + 1e-7):
             break
     return dict(st, g_cert=g_cert, polish=polish, Rc=Rc, Sc=Sc)
+
+
+def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
+    """The γ minimisation in every basis for every bound ρ of :data:`RHOS`; the :data:`REFINE_BEST` best certified
+    solves polished and, if still not close to the solver's γ, re-solved in the basis recentred on their solution:
+    ``(stages, best)``."""
+    stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
+    best = min(stages, key=lambda st: st["g_cert"])
+    for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        cand = _polish(cand, tol)
+        stages.append(cand)
+        if cand["g_cert"] < best["g_cert"]:
+            best = cand
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        T = _balancing(cand["R"], cand["S"])
+        if T is None:
+            continue
+        again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
+        if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
+            again = _polish(again, tol)
+        stages.append(again)
+        if again["g_cert"] < best["g_cert"]:
+            best = again
+    return stages, best
+
+
+def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, dict]:
+    """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the LQR basis (else the scaled
+    plant's): the stage when its certified γ is within :data:`FAST_ACCEPT_RTOL` of the lower bound
+    ``gamma_lower(γ)`` and its R, S stay below ``ATTAIN_FRACTION·ρ``, else None; and what was found."""
+    name, Nb = next(((b, Nx) for b, Nx in bases if b == "lqr"), bases[0])
+    st = _gamma_stage(Nb, tol, RHOS[0], name, margin=FAST_MARGIN)
+    info: dict = {"basis": name, "rho": RHOS[0], "margin": FAST_MARGIN, "status": st["status"],
+                  "gamma_solver": st["g"], "gamma_certified": st["g_cert"], "accepted": False}
+    if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
+        return None, info
+    try:
+        lower = float(gamma_lower(float(st["g_cert"])))
+    except (HinfLmiError, np.linalg.LinAlgError, ValueError) as exc:
+        return None, dict(info, gamma_lower_error=f"{type(exc).__name__}: {exc}")
+    accepted = bool(np.isfinite(lower) and st["g_cert"] <= lower * (1 + FAST_ACCEPT_RTOL))
+    info = dict(info, gamma_lower=lower, accepted=accepted)
+    return (dict(st, fast_path=True) if accepted else None), info
 
 
 def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
@@ -619,9 +685,16 @@ class GeneralState:
     P: ct.StateSpace
 
 
-def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
-                       backoff: float = 1.01) -> tuple[GeneralState, dict, dict]:
+def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, backoff: float = 1.01,
+                       gamma_lower: Callable[[float], float] | None = None) -> tuple[GeneralState, dict, dict]:
     """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
+
+    ``gamma_lower``, when given, maps a certified γ to a lower bound on the optimal γ of ``P`` (e.g.
+    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then one γ minimisation with the margin :data:`FAST_MARGIN`
+    is solved first (in the LQR basis, else the scaled plant's) and its certified γ is γ_opt when the bound proves
+    it within :data:`FAST_ACCEPT_RTOL` of the optimum and R, S stay below ``ATTAIN_FRACTION·ρ``
+    (``diagnostics["gamma_fast_path"]``); otherwise, and without ``gamma_lower``, the search of the module
+    docstring runs (the fast solve is then only reported).
 
     Raises
     ------
@@ -650,26 +723,11 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
     # documented remedy for Clarabel failing or stalling on a badly scaled instance: several state bases and
     # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
     # recentred on its solution
-    stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
-    best = min(stages, key=lambda st: st["g_cert"])
-    for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
-        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
-            continue
-        cand = _polish(cand, tol)
-        stages.append(cand)
-        if cand["g_cert"] < best["g_cert"]:
-            best = cand
-        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
-            continue
-        T = _balancing(cand["R"], cand["S"])
-        if T is None:
-            continue
-        again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
-        if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
-            again = _polish(again, tol)
-        stages.append(again)
-        if again["g_cert"] < best["g_cert"]:
-            best = again
+    fast, fast_diag = _fast_stage(bases, tol, gamma_lower) if gamma_lower is not None else (None, None)
+    if fast is not None:
+        stages, best = [fast], fast
+    else:
+        stages, best = _searched_stages(bases, tol)
     if best["R"] is None:
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
                           "the plant is stabilizable/detectable, or loosen tol")
@@ -681,12 +739,16 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
     rmax = float(np.linalg.eigvalsh(_sym(best["R"]))[-1])
     smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
-    attained = not any(st.get("bound_active", False) for st in stages if st["basis"] == "scaled")
+    # (the fast path is taken only when its R and S stay below the bound)
+    attained = fast is not None or not any(st.get("bound_active", False) for st in stages
+                                            if st["basis"] == "scaled")
     diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
                              for st in stages],
             "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
             "basis": best["basis"], "attained": bool(attained), "path": "general projected LMIs"}
+    if fast_diag is not None:
+        diag["gamma_fast_path"] = fast_diag
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
                          nmeas=nmeas, ncon=ncon, P=P)
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
@@ -826,6 +888,19 @@ def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
     ctrl_tries = []
     csol: dict = {}
     Nb = best["N"]
+    if best.get("fast_path"):
+        # without the bounds the LMI has the same constraints but fewer cones (Clarabel takes half the time); a
+        # solution within the first bounds is feasible for the bounded LMI with a margin at least its optimal one,
+        # hence optimal for it too
+        csol, cstatus = _controller_sdp(Nb, gb, tol, None)
+        size = _controller_size(csol) if csol else float("nan")
+        ctrl_tries.append({"bound": None, "status": cstatus, "margin": csol.get("t", float("nan")),
+                           "size": size})
+        if csol and csol["t"] > 0 and size <= CTRL_BOUNDS[0]:
+            Ks, cond_ixy = _recover(Nb, csol)
+            return {"K": Ks, "N": Nb, "controller_form": "Scherer-Gahinet-Chilali change of variables",
+                    "controller_tries": ctrl_tries, "reconstruction": {}, "cond_I_minus_XY": cond_ixy}
+        csol = {}
     for bound in CTRL_BOUNDS:
         for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
             csol, cstatus = _controller_sdp(Nb, gb, tol, bound)
@@ -848,6 +923,13 @@ def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
                 break
     return {"K": Ks, "N": Nb, "controller_form": "Gahinet-Apkarian reconstruction", "controller_tries": ctrl_tries,
             "reconstruction": ga_info, "cond_I_minus_XY": float("nan")}
+
+
+def _controller_size(csol: dict) -> float:
+    """The smallest bound b of the controller LMI that the solution satisfies: ``X, Y ⪯ bI``, ``‖[K̂ L̂; M̂ N̂]‖ ≤ b``."""
+    theta = np.block([[csol["Kh"], csol["Lh"]], [csol["Mh"], csol["Nh"]]])
+    return max(float(np.linalg.eigvalsh(_sym(csol["X"]))[-1]), float(np.linalg.eigvalsh(_sym(csol["Y"]))[-1]),
+               float(np.linalg.norm(theta, 2)))
 
 
 def _controller_bases(state: GeneralState) -> list:
