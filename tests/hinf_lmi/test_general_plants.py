@@ -10,6 +10,7 @@ import control as ct
 import pytest
 
 from hinf_lmi import hinfsyn
+from hinf_lmi.methods.lmi.general import CTRL_BOUNDS, FAST_ACCEPT_RTOL
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "general_plants.json").read_text())
 
@@ -28,3 +29,23 @@ def test_published_plants_by_lmi(name, key):
     assert d.gamma_opt == pytest.approx(d_[key], rel=GAMMA_RTOL)
     assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= GAP_MAX
     assert d.gamma <= d.gamma_b * (1 + 1e-6)
+
+
+def test_fast_path_on_sb10fd_example():
+    """With the pipeline's lower bound, SB10FD's plant takes the fast path: one margin γ solve (the LQR basis' R, S
+    reach the bound ρ, the scaled plant's do not), γ_opt proved within FAST_ACCEPT_RTOL, and the controller LMI
+    solved without its size bounds, whose solution lies within them."""
+    d_ = DATA["sb10fd_example"]
+    P = ct.ss(d_["A"], d_["B"], d_["C"], d_["D"])
+    d = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
+    assert d.status == "ok"
+    tried = d.diagnostics["gamma_fast_path"]
+    assert [t["accepted"] for t in tried] == [False] * (len(tried) - 1) + [True]
+    fast = tried[-1]
+    assert d.gamma_opt == fast["gamma_certified"]
+    assert fast["gamma_certified"] - fast["gamma_lower"] <= FAST_ACCEPT_RTOL * fast["gamma_certified"]
+    assert d.gamma_opt == pytest.approx(d_["gamma_opt_sb10ad"], rel=GAMMA_RTOL)
+    first = d.diagnostics["controller_tries"][0]
+    assert first["bound"] is None and first["size"] <= CTRL_BOUNDS[0] and first["margin"] > 0
+    assert len(d.diagnostics["controller_tries"]) == 1
+    assert d.diagnostics["attained"]

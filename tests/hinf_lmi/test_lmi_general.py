@@ -14,7 +14,7 @@ from slycot import sb10ad
 import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import InputError, StabilizabilityError
-from hinf_lmi.methods.lmi.general import GeneralSolution, lmi_general_synthesis
+from hinf_lmi.methods.lmi.general import GeneralSolution, general_gamma_step, lmi_general_synthesis
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "general_plants.json").read_text())
 #: Required agreement of γ_opt with the published optimum (the acceptance bound).
@@ -137,3 +137,32 @@ def test_input_errors():
     Pn = ct.ss(A, [[0.0, 0.0], [1.0, 1.0]], [[1.0, 0.0], [1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]])
     with pytest.raises(StabilizabilityError, match="stabilizable"):
         lmi_general_synthesis(Pn, 1, 1)
+
+
+def _never_close(g: float) -> float:
+    """A lower bound that never proves the fast path's γ near the optimum."""
+    return 0.5 * g
+
+
+def _raises(g: float) -> float:
+    raise InputError("no bound here")
+
+
+@pytest.mark.parametrize("bound", [_never_close, _raises])
+def test_rejected_fast_path_runs_the_full_search(bound):
+    """When the lower bound does not prove the fast γ near the optimum (or fails), γ_opt, the basis and the solves
+    are those of the search without a bound."""
+    d = DATA["sb10fd_example"]
+    P = _plant(d)
+    plain, pdiag, _ = general_gamma_step(P, d["nmeas"], d["ncon"])
+    state, diag, _ = general_gamma_step(P, d["nmeas"], d["ncon"], gamma_lower=bound)
+    assert not any(t["accepted"] for t in diag["gamma_fast_path"])
+    assert "gamma_fast_path" not in pdiag
+    assert state.gamma_opt == plain.gamma_opt
+    assert diag["basis"] == pdiag["basis"]
+    assert len(diag["gamma_stages"]) == len(pdiag["gamma_stages"])
+    assert state.attained == plain.attained
+    if bound is _raises:
+        assert all("gamma_lower_error" in t for t in diag["gamma_fast_path"] if not t["bound_active"])
+    else:       # a gap above FAST_RETRY_GAP: no second basis
+        assert len(diag["gamma_fast_path"]) == 1 or diag["gamma_fast_path"][0]["bound_active"]

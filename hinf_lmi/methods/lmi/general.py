@@ -22,6 +22,16 @@ first solve's γ cannot be certified to within 1e-7 of the solver's, the state b
 (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished by maximal-margin solves at
 ``γ_solver·(1 + δ)``, certified the same way.
 
+**Fast path** (when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does with
+:func:`hinf_lmi.lower_bound.gamma_lower_bound`): each of these SDPs costs Clarabel seconds at n = 20 (dense KKT
+blocks of the 2n × 2n coupling), so the γ minimisation is first solved once with a small margin (projected
+inequalities ``⪯ −εγI``, coupling ``⪰ εγI``: the solver's R, S then certify a γ at once), in the LQR basis, then
+in the scaled plant's.  Its certified γ is γ_opt when the bound proves it within :data:`FAST_ACCEPT_RTOL` of the
+optimum with R and S below ``ATTAIN_FRACTION·ρ`` (the search below could improve it by no more than that);
+otherwise the search below runs as without a bound.  After the fast path the largest-margin controller LMI is
+solved without its size bounds first: a solution within them is feasible for the bounded LMI with a margin at
+least the bounded optimum, hence optimal for it too.
+
 **Controller** at ``γ_b = backoff·γ_opt`` — the change of variables of Scherer, Gahinet & Chilali,
 "Multiobjective output-feedback control via LMI optimization", *IEEE TAC* 42 (1997) 896–911, §IV (H∞ LMI with
 ``X, Y, K̂, L̂, M̂, N̂``), solved for the largest margin with ``‖[K̂ L̂; M̂ N̂]‖`` and ``X, Y`` bounded (a
@@ -107,10 +117,18 @@ BISECT_RTOL = 1e-12
 #: inequalities ``⪯ −FAST_MARGIN·γ I`` and the coupling ``⪰ FAST_MARGIN·γ I``, so that the solver's R, S hold
 #: strictly and certify a γ within about this fraction of the solver's.
 FAST_MARGIN = 1e-8
-#: That solve's certified γ is γ_opt when a lower bound proves it within this fraction of the optimum (a tenth of
-#: the gap :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX` allowed for an "ok" design) and R, S stay below
-#: ATTAIN_FRACTION·ρ; otherwise the full search of the bases and bounds ρ follows, as without a lower bound.
-FAST_ACCEPT_RTOL = 1e-5
+#: That solve's certified γ is γ_opt when a lower bound proves it within this fraction of the optimum and R, S stay
+#: below ATTAIN_FRACTION·ρ; otherwise the full search of the bases and bounds ρ follows, as without a lower bound.
+#: A fifth of the gap :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX` allowed for an "ok" design; the lower bound of
+#: :func:`hinf_lmi.lower_bound.gamma_lower_bound` steps down from its hint by 1e-6, 3e-6, 1e-5, 3e-5, …, so this
+#: accepts a bound at 1e-5 below the certified γ whatever the rounding.
+FAST_ACCEPT_RTOL = 2e-5
+#: The bases of that solve, in order (the next one only when the previous one's γ is not accepted): the LQR basis,
+#: in which R is O(1), then the scaled plant's.
+FAST_BASES = ("lqr", "scaled")
+#: No further basis is tried when the lower bound leaves a gap above this (the certified γ of the bases differ by far
+#: less: the lower bound is weak or the solve far from the optimum, which the full search then handles).
+FAST_RETRY_GAP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -602,23 +620,36 @@ def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
     return stages, best
 
 
-def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, dict]:
-    """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the LQR basis (else the scaled
-    plant's): the stage when its certified γ is within :data:`FAST_ACCEPT_RTOL` of the lower bound
-    ``gamma_lower(γ)`` and its R, S stay below ``ATTAIN_FRACTION·ρ``, else None; and what was found."""
-    name, Nb = next(((b, Nx) for b, Nx in bases if b == "lqr"), bases[0])
-    st = _gamma_stage(Nb, tol, RHOS[0], name, margin=FAST_MARGIN)
-    info: dict = {"basis": name, "rho": RHOS[0], "margin": FAST_MARGIN, "status": st["status"],
-                  "gamma_solver": st["g"], "gamma_certified": st["g_cert"], "accepted": False}
-    if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
-        return None, info
-    try:
-        lower = float(gamma_lower(float(st["g_cert"])))
-    except (HinfLmiError, np.linalg.LinAlgError, ValueError) as exc:
-        return None, dict(info, gamma_lower_error=f"{type(exc).__name__}: {exc}")
-    accepted = bool(np.isfinite(lower) and st["g_cert"] <= lower * (1 + FAST_ACCEPT_RTOL))
-    info = dict(info, gamma_lower=lower, accepted=accepted)
-    return (dict(st, fast_path=True) if accepted else None), info
+def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, list]:
+    """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of
+    :data:`FAST_BASES` in turn (stopping after a gap above :data:`FAST_RETRY_GAP`): the first stage whose certified
+    γ the lower bound ``gamma_lower(γ)`` proves within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below
+    ``ATTAIN_FRACTION·ρ`` (None if none), and what each attempt found."""
+    tried = []
+    for name in FAST_BASES:
+        Nb = next((Nx for b, Nx in bases if b == name), None)
+        if Nb is None:
+            continue
+        st = _gamma_stage(Nb, tol, RHOS[0], name, margin=FAST_MARGIN)
+        info: dict = {"basis": name, "rho": RHOS[0], "margin": FAST_MARGIN, "status": st["status"],
+                      "gamma_solver": st["g"], "gamma_certified": st["g_cert"],
+                      "bound_active": st.get("bound_active"), "accepted": False}
+        tried.append(info)
+        if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
+            continue
+        try:
+            lower = float(gamma_lower(float(st["g_cert"])))
+        except (HinfLmiError, np.linalg.LinAlgError, ValueError) as exc:
+            info["gamma_lower_error"] = f"{type(exc).__name__}: {exc}"
+            continue
+        gap = (st["g_cert"] - lower) / st["g_cert"]
+        info.update(gamma_lower=lower, gap=gap)
+        if gap <= FAST_ACCEPT_RTOL:
+            info["accepted"] = True
+            return dict(st, fast_path=True), tried
+        if not gap <= FAST_RETRY_GAP:
+            break        # the bound, not this solve's accuracy, is what is missing: another basis cannot close it
+    return None, tried
 
 
 def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
@@ -690,11 +721,11 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
 
     ``gamma_lower``, when given, maps a certified γ to a lower bound on the optimal γ of ``P`` (e.g.
-    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then one γ minimisation with the margin :data:`FAST_MARGIN`
-    is solved first (in the LQR basis, else the scaled plant's) and its certified γ is γ_opt when the bound proves
-    it within :data:`FAST_ACCEPT_RTOL` of the optimum and R, S stay below ``ATTAIN_FRACTION·ρ``
-    (``diagnostics["gamma_fast_path"]``); otherwise, and without ``gamma_lower``, the search of the module
-    docstring runs (the fast solve is then only reported).
+    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then a γ minimisation with the margin :data:`FAST_MARGIN` is
+    solved first, in the bases of :data:`FAST_BASES` in turn, and the first certified γ that the bound proves
+    within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ``, is γ_opt
+    (``diagnostics["gamma_fast_path"]`` lists the attempts); otherwise, and without ``gamma_lower``, the search of
+    the module docstring runs, as if the fast solves had not been made.
 
     Raises
     ------
