@@ -33,8 +33,8 @@ def test_published_plants_by_lmi(name, key):
 
 def test_fast_path_on_sb10fd_example():
     """With the pipeline's lower bound, SB10FD's plant takes the fast path: one margin γ solve (the LQR basis' R, S
-    reach the bound ρ, the scaled plant's do not), γ_opt proved within FAST_ACCEPT_RTOL, and the controller LMI
-    solved without its size bounds, whose solution lies within them."""
+    reach the bound ρ, the scaled plant's do not), γ_opt proved within FAST_ACCEPT_RTOL, and the controller from
+    the LMI with K̂ eliminated, whose variables lie within the first size bound."""
     d_ = DATA["sb10fd_example"]
     P = ct.ss(d_["A"], d_["B"], d_["C"], d_["D"])
     d = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
@@ -46,6 +46,8 @@ def test_fast_path_on_sb10fd_example():
     assert fast["gamma_certified"] - fast["gamma_lower"] <= FAST_ACCEPT_RTOL * fast["gamma_certified"]
     assert d.gamma_opt == pytest.approx(d_["gamma_opt_sb10ad"], rel=GAMMA_RTOL)
     first = d.diagnostics["controller_tries"][0]
+    assert first["form"] == "K̂ eliminated" and first["verification"]["status"] == "ok"
     assert first["bound"] is None and first["size"] <= CTRL_BOUNDS[0] and first["margin"] > 0
     assert len(d.diagnostics["controller_tries"]) == 1
+    assert d.diagnostics["controller_form"].endswith("K̂ eliminated")
     assert d.diagnostics["attained"]

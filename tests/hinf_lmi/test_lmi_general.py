@@ -14,7 +14,12 @@ from slycot import sb10ad
 import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import InputError, StabilizabilityError
-from hinf_lmi.methods.lmi.general import GeneralSolution, general_gamma_step, lmi_general_synthesis
+from hinf_lmi.methods.lmi.general import (
+    GeneralSolution,
+    general_controller_step,
+    general_gamma_step,
+    lmi_general_synthesis,
+)
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "general_plants.json").read_text())
 #: Required agreement of γ_opt with the published optimum (the acceptance bound).
@@ -166,3 +171,26 @@ def test_rejected_fast_path_runs_the_full_search(bound):
         assert all("gamma_lower_error" in t for t in diag["gamma_fast_path"] if not t["bound_active"])
     else:       # a gap above FAST_RETRY_GAP: no second basis
         assert len(diag["gamma_fast_path"]) == 1 or diag["gamma_fast_path"][0]["bound_active"]
+
+
+
+def test_fast_path_controller_with_d22():
+    """γ step with a lower bound (fast path), then the controller with K̂ eliminated on the plant with D22 ≠ 0:
+    certified stable with the achieved norm within γ_b (the loop shift is undone by the caller of the step)."""
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    d = DATA["sb10fd_example"]
+    P = _plant(d)
+    D = np.array(P.D)
+    D[-d["nmeas"]:, -d["ncon"]:] = [[0.3, -0.1], [0.2, 0.4]]
+    P22 = ct.ss(P.A, P.B, P.C, D)
+    state, diag, _ = general_gamma_step(P22, d["nmeas"], d["ncon"],
+                                        gamma_lower=lambda g: gamma_lower_bound(P, d["nmeas"], d["ncon"], g)
+                                        .gamma_lower)
+    assert diag["gamma_fast_path"][-1]["accepted"]
+    assert abs(state.gamma_opt - d["gamma_opt_sb10ad"]) <= GAMMA_RTOL * d["gamma_opt_sb10ad"]
+    gb = 1.01 * state.gamma_opt
+    K, cdiag, _ = general_controller_step(state, gb)
+    assert cdiag["controller_form"].endswith("K̂ eliminated") and not cdiag["gamma_b_raised"]
+    sol = GeneralSolution(K=K, gamma_opt=state.gamma_opt, gamma_b=cdiag["gamma_b"], attained=state.attained)
+    _verify(P22, d["nmeas"], d["ncon"], sol)

@@ -28,9 +28,12 @@ blocks of the 2n × 2n coupling), so the γ minimisation is first solved once wi
 inequalities ``⪯ −εγI``, coupling ``⪰ εγI``: the solver's R, S then certify a γ at once), in the LQR basis, then
 in the scaled plant's.  Its certified γ is γ_opt when the bound proves it within :data:`FAST_ACCEPT_RTOL` of the
 optimum with R and S below ``ATTAIN_FRACTION·ρ`` (the search below could improve it by no more than that);
-otherwise the search below runs as without a bound.  After the fast path the largest-margin controller LMI is
-solved without its size bounds first: a solution within them is feasible for the bounded LMI with a margin at
-least the bounded optimum, hence optimal for it too.
+otherwise the search below runs as without a bound.  After the fast path the controller comes first from the
+largest-margin controller LMI below with ``K̂`` eliminated (:func:`_eliminated_controller_sdp`: a Schur complement
+on its (w, z) block splits the bounded-real inequality into two of order n + nw + nz, and K̂ follows in closed
+form), kept when its variables are within the first size bound and it passes the check; else the controller LMI is
+solved without its size bounds (a solution within them is feasible for the bounded LMI with a margin at least the
+bounded optimum, hence optimal for it too); else the search below.
 
 **Controller** at ``γ_b = backoff·γ_opt`` — the change of variables of Scherer, Gahinet & Chilali,
 "Multiobjective output-feedback control via LMI optimization", *IEEE TAC* 42 (1997) 896–911, §IV (H∞ LMI with
@@ -790,16 +793,18 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     """A verified controller at ``gb`` or, when none verifies there, at the smallest γ of ``gb × GAMMA_RAISE`` at
     which one does.
 
-    First the largest-margin Scherer–Gahinet–Chilali LMI (else the Gahinet–Apkarian reconstruction) at ``gb``,
-    in each state basis of the γ step in turn.  Its controller is checked here (:func:`hinf_lmi.verify
-    .verify_controller` on the plant of the γ step: certified stability, achieved norm ≤ γ, no controller pole
-    above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the bounded-size controller
-    LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for ``f`` in
-    :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of :data:`SIZE_MARGINS`,
-    until a controller passes (then :data:`RAISE_BISECTIONS` geometric bisections of the factor between the last
-    failing and that one, with the passing basis and margin).  The γ used is ``diagnostics["gamma_b"]``
-    (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
-    ``diagnostics["controller_search"]``.  When no attempt passes, the stable controller whose norm is within its γ
+    After the γ step's fast path, first the largest-margin LMI with ``K̂`` eliminated
+    (:func:`_eliminated_controller_sdp`), kept when it passes the check below. Then the largest-margin
+    Scherer–Gahinet–Chilali LMI (else the Gahinet–Apkarian reconstruction) at ``gb``, in each state basis of the γ
+    step in turn (after the fast path, first without the size bounds). Its controller is checked here
+    (:func:`hinf_lmi.verify.verify_controller` on the plant of the γ step: certified stability, achieved norm ≤ γ,
+    no controller pole above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the
+    bounded-size controller LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for
+    ``f`` in :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of
+    :data:`SIZE_MARGINS`, until a controller passes (then :data:`RAISE_BISECTIONS` geometric bisections of the
+    factor between the last failing and that one, with the passing basis and margin). The γ used is
+    ``diagnostics["gamma_b"]`` (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
+    ``diagnostics["controller_search"]``. When no attempt passes, the stable controller whose norm is within its γ
     (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.
 
     Raises
@@ -810,9 +815,15 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     t2 = time.perf_counter()
     if omega_max is None:
         omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
-    first = _margin_controller(state, gb, tol)
-    diag = {k: v for k, v in first.items() if k not in ("K", "N")}
     search: list = []
+    reduced_try: list = []
+    if state.best.get("fast_path"):
+        quick = _eliminated_controller(state, gb, tol, omega_max, reduced_try)
+        if quick is not None:
+            return _result(quick[0], dict(quick[1], controller_search=search), gb, gb, t2)
+    first = _margin_controller(state, gb, tol)
+    first["controller_tries"] = reduced_try + first["controller_tries"]
+    diag = {k: v for k, v in first.items() if k not in ("K", "N")}
     fallback: tuple | None = None
     if first["K"] is not None:
         K0 = _finish(state, first["N"], first["K"])
@@ -954,6 +965,81 @@ def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
                 break
     return {"K": Ks, "N": Nb, "controller_form": "Gahinet-Apkarian reconstruction", "controller_tries": ctrl_tries,
             "reconstruction": ga_info, "cond_I_minus_XY": float("nan")}
+
+
+def _eliminated_controller(state: GeneralState, gb: float, tol: float, omega_max: float,
+                           tries: list) -> tuple | None:
+    """The controller of :func:`_eliminated_controller_sdp` in the fast path's basis, when its variables are within
+    the first bound of :data:`CTRL_BOUNDS` and it passes the check (:func:`_check_controller`): ``(K, diagnostics)``,
+    else None; the attempt is appended to ``tries``."""
+    Nb = state.best["N"]
+    csol, cstatus = _eliminated_controller_sdp(Nb, gb, tol)
+    size = _controller_size(csol) if csol else float("nan")
+    entry = {"bound": None, "form": "K̂ eliminated", "status": cstatus, "margin": csol.get("t", float("nan")),
+             "size": size}
+    tries.append(entry)
+    if not (csol and csol["t"] > 0 and size <= CTRL_BOUNDS[0]):
+        return None
+    try:
+        Ks, cond_ixy = _recover(Nb, csol)
+        K0 = _finish(state, Nb, Ks)
+    except np.linalg.LinAlgError:
+        entry["verification"] = {"status": "not recovered (I − XY or I + DK·D22 singular)"}
+        return None
+    ver = _check_controller(state, K0, gb, omega_max)
+    entry["verification"] = _describe(ver, gb)
+    if ver is None or ver.status != "ok":
+        return None
+    return K0, {"controller_form": "Scherer-Gahinet-Chilali change of variables, K̂ eliminated",
+                "controller_tries": list(tries), "reconstruction": {}, "cond_I_minus_XY": cond_ixy}
+
+
+def _eliminated_controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict, str]:
+    """The largest-margin Scherer–Gahinet–Chilali LMI at γ_b with ``K̂`` eliminated, without size bounds.
+
+    ``K̂`` enters the bounded-real matrix only through its free (x_Y, x_X) block ``Z = K̂ + (A + B2 N̂ C2)ᵀ``.  With
+    ``r1``, ``r2`` the (x_Y, [w z]) and (x_X, [w z]) blocks and ``Γ`` the ([w z], [w z]) block, a Schur complement on
+    ``Γ`` shows that the matrix is ``≺ 0`` with ``Z = r2 Γ⁻¹ r1ᵀ`` iff ``[M11 r1; r1ᵀ Γ] ≺ 0`` and
+    ``[M22 r2; r2ᵀ Γ] ≺ 0`` (the off-diagonal block of the complement vanishes; for any other Z the matrix can only
+    be ≺ 0 when these hold, as they are its principal submatrices).  Two inequalities of order n + nw + nz replace
+    one of order 2n + nw + nz and the n² entries of K̂ leave the problem; K̂ is then ``Z − (A + B2 N̂ C2)ᵀ``."""
+    A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
+    n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((n, n), symmetric=True)
+    Lh = cp.Variable((n, ny))
+    Mh = cp.Variable((nu, n))
+    Nh = cp.Variable((nu, ny))
+    t = cp.Variable()
+    a11 = A @ Y + B2 @ Mh
+    a22 = X @ A + Lh @ C2
+    r1 = cp.hstack([B1 + B2 @ Nh @ D21, (C1 @ Y + D12 @ Mh).T])
+    r2 = cp.hstack([X @ B1 + Lh @ D21, (C1 + D12 @ Nh @ C2).T])
+    dcl = D11 + D12 @ Nh @ D21
+    gam = cp.bmat([[-gb * np.eye(nw), dcl.T], [dcl, -gb * np.eye(nz)]])
+    L1 = cp.bmat([[a11 + a11.T, r1], [r1.T, gam]])
+    L2 = cp.bmat([[a22 + a22.T, r2], [r2.T, gam]])
+    Cp = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
+    m = n + nw + nz
+    cons = [_sym(L1) << -t * np.eye(m), _sym(L2) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n),
+            t <= MARGIN_CAP]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    status = _solve(prob, tol)
+    if X.value is None or t.value is None:
+        return {}, status
+    sol = {k: np.asarray(v.value, dtype=float) for k, v in (("X", X), ("Y", Y), ("Lh", Lh), ("Mh", Mh), ("Nh", Nh))}
+    Xv, Yv, Lv, Mv, Nv = (sol[k] for k in ("X", "Y", "Lh", "Mh", "Nh"))
+    r1v = np.hstack([B1 + B2 @ Nv @ D21, (C1 @ Yv + D12 @ Mv).T])
+    r2v = np.hstack([Xv @ B1 + Lv @ D21, (C1 + D12 @ Nv @ C2).T])
+    dv = D11 + D12 @ Nv @ D21
+    gv = np.block([[-gb * np.eye(nw), dv.T], [dv, -gb * np.eye(nz)]])
+    try:
+        Z = r2v @ np.linalg.solve(gv, r1v.T)
+    except np.linalg.LinAlgError:
+        return {}, status + " (Γ singular)"
+    sol["Kh"] = Z - (A + B2 @ Nv @ C2).T
+    sol["t"] = float(t.value)
+    return sol, status
 
 
 def _controller_size(csol: dict) -> float:
