@@ -727,8 +727,9 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then a γ minimisation with the margin :data:`FAST_MARGIN` is
     solved first, in the bases of :data:`FAST_BASES` in turn, and the first certified γ that the bound proves
     within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ``, is γ_opt
-    (``diagnostics["gamma_fast_path"]`` lists the attempts); otherwise, and without ``gamma_lower``, the search of
-    the module docstring runs, as if the fast solves had not been made.
+    (``diagnostics["gamma_fast_path"]`` lists the attempts; ``attained`` is then True, on the evidence of that
+    solve's R and S within the bound); otherwise, and without ``gamma_lower``, the search of the module docstring
+    runs, as if the fast solves had not been made.
 
     Raises
     ------
