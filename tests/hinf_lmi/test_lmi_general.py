@@ -194,3 +194,19 @@ def test_fast_path_controller_with_d22():
     assert cdiag["controller_form"].endswith("K̂ eliminated") and not cdiag["gamma_b_raised"]
     sol = GeneralSolution(K=K, gamma_opt=state.gamma_opt, gamma_b=cdiag["gamma_b"], attained=state.attained)
     _verify(P22, d["nmeas"], d["ncon"], sol)
+
+
+def test_no_fast_path_on_a_singular_plant():
+    """A singular plant (D21 = 0) goes straight to the search, whatever the bound offered."""
+    A, B1, B2, C1, C2, D11, D12, D21 = _singular("noD21", 1)
+    P = ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
+    calls = []
+
+    def bound(g: float) -> float:
+        calls.append(g)
+        return g
+
+    plain, _, _ = general_gamma_step(P, 1, 1)
+    state, diag, _ = general_gamma_step(P, 1, 1, gamma_lower=bound)
+    assert "gamma_fast_path" not in diag and not calls
+    assert state.gamma_opt == plain.gamma_opt

@@ -22,8 +22,9 @@ first solve's γ cannot be certified to within 1e-7 of the solver's, the state b
 (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished by maximal-margin solves at
 ``γ_solver·(1 + δ)``, certified the same way.
 
-**Fast path** (when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does with
-:func:`hinf_lmi.lower_bound.gamma_lower_bound`): each of these SDPs costs Clarabel seconds at n = 20 (dense KKT
+**Fast path** (regular plants, when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does
+with :func:`hinf_lmi.lower_bound.gamma_lower_bound`; at a singular plant's unattained infimum R or S is unbounded and
+the margin solve would only add time): each of these SDPs costs Clarabel seconds at n = 20 (dense KKT
 blocks of the 2n × 2n coupling), so the γ minimisation is first solved once with a small margin (projected
 inequalities ``⪯ −εγI``, coupling ``⪰ εγI``: the solver's R, S then certify a γ at once), in the LQR basis, then
 in the scaled plant's.  Its certified γ is γ_opt when the bound proves it within :data:`FAST_ACCEPT_RTOL` of the
@@ -78,7 +79,7 @@ import numpy as np
 import scipy.linalg
 
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
-from ...tolerances import FAST_POLE_FACTOR
+from ...tolerances import FAST_POLE_FACTOR, RANK_RTOL
 from ...verify import Verification, verify_controller
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
@@ -623,6 +624,15 @@ def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
     return stages, best
 
 
+def _regular(N: _Scaled) -> bool:
+    """D12 of full column rank and D21 of full row rank (relative rank tolerance RANK_RTOL)."""
+    def full(M: np.ndarray, k: int) -> bool:
+        sv = np.linalg.svd(M, compute_uv=False)
+        return sv.size == k and bool(sv[-1] > RANK_RTOL * max(1.0, sv[0]))
+
+    return full(N.D12, N.D12.shape[1]) and full(N.D21, N.D21.shape[0])
+
+
 def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, list]:
     """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of
     :data:`FAST_BASES` in turn (stopping after a gap above :data:`FAST_RETRY_GAP`): the first stage whose certified
@@ -724,7 +734,8 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
 
     ``gamma_lower``, when given, maps a certified γ to a lower bound on the optimal γ of ``P`` (e.g.
-    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then a γ minimisation with the margin :data:`FAST_MARGIN` is
+    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then, for a regular plant (D12 of full column rank, D21 of
+    full row rank), a γ minimisation with the margin :data:`FAST_MARGIN` is
     solved first, in the bases of :data:`FAST_BASES` in turn, and the first certified γ that the bound proves
     within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ``, is γ_opt
     (``diagnostics["gamma_fast_path"]`` lists the attempts; ``attained`` is then True, on the evidence of that
@@ -758,7 +769,9 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # documented remedy for Clarabel failing or stalling on a badly scaled instance: several state bases and
     # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
     # recentred on its solution
-    fast, fast_diag = _fast_stage(bases, tol, gamma_lower) if gamma_lower is not None else (None, None)
+    # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
+    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower) if gamma_lower is not None and _regular(N)
+                       else (None, None))
     if fast is not None:
         stages, best = [fast], fast
     else:
