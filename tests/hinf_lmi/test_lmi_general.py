@@ -14,7 +14,12 @@ from slycot import sb10ad
 import hinf_lmi
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.errors import InputError, StabilizabilityError
-from hinf_lmi.methods.lmi.general import GeneralSolution, lmi_general_synthesis
+from hinf_lmi.methods.lmi.general import (
+    GeneralSolution,
+    general_controller_step,
+    general_gamma_step,
+    lmi_general_synthesis,
+)
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "general_plants.json").read_text())
 #: Required agreement of γ_opt with the published optimum (the acceptance bound).
@@ -137,3 +142,71 @@ def test_input_errors():
     Pn = ct.ss(A, [[0.0, 0.0], [1.0, 1.0]], [[1.0, 0.0], [1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]])
     with pytest.raises(StabilizabilityError, match="stabilizable"):
         lmi_general_synthesis(Pn, 1, 1)
+
+
+def _never_close(g: float) -> float:
+    """A lower bound that never proves the fast path's γ near the optimum."""
+    return 0.5 * g
+
+
+def _raises(g: float) -> float:
+    raise InputError("no bound here")
+
+
+@pytest.mark.parametrize("bound", [_never_close, _raises])
+def test_rejected_fast_path_runs_the_full_search(bound):
+    """When the lower bound does not prove the fast γ near the optimum (or fails), γ_opt, the basis and the solves
+    are those of the search without a bound."""
+    d = DATA["sb10fd_example"]
+    P = _plant(d)
+    plain, pdiag, _ = general_gamma_step(P, d["nmeas"], d["ncon"])
+    state, diag, _ = general_gamma_step(P, d["nmeas"], d["ncon"], gamma_lower=bound)
+    assert not any(t["accepted"] for t in diag["gamma_fast_path"])
+    assert "gamma_fast_path" not in pdiag
+    assert state.gamma_opt == plain.gamma_opt
+    assert diag["basis"] == pdiag["basis"]
+    assert len(diag["gamma_stages"]) == len(pdiag["gamma_stages"])
+    assert state.attained == plain.attained
+    if bound is _raises:
+        assert all("gamma_lower_error" in t for t in diag["gamma_fast_path"] if not t["bound_active"])
+    else:       # a gap above FAST_RETRY_GAP: no second basis
+        assert len(diag["gamma_fast_path"]) == 1 or diag["gamma_fast_path"][0]["bound_active"]
+
+
+
+def test_fast_path_controller_with_d22():
+    """γ step with a lower bound (fast path), then the controller with K̂ eliminated on the plant with D22 ≠ 0:
+    certified stable with the achieved norm within γ_b (the loop shift is undone by the caller of the step)."""
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    d = DATA["sb10fd_example"]
+    P = _plant(d)
+    D = np.array(P.D)
+    D[-d["nmeas"]:, -d["ncon"]:] = [[0.3, -0.1], [0.2, 0.4]]
+    P22 = ct.ss(P.A, P.B, P.C, D)
+    state, diag, _ = general_gamma_step(P22, d["nmeas"], d["ncon"],
+                                        gamma_lower=lambda g: gamma_lower_bound(P, d["nmeas"], d["ncon"], g)
+                                        .gamma_lower)
+    assert diag["gamma_fast_path"][-1]["accepted"]
+    assert abs(state.gamma_opt - d["gamma_opt_sb10ad"]) <= GAMMA_RTOL * d["gamma_opt_sb10ad"]
+    gb = 1.01 * state.gamma_opt
+    K, cdiag, _ = general_controller_step(state, gb)
+    assert cdiag["controller_form"].endswith("K̂ eliminated") and not cdiag["gamma_b_raised"]
+    sol = GeneralSolution(K=K, gamma_opt=state.gamma_opt, gamma_b=cdiag["gamma_b"], attained=state.attained)
+    _verify(P22, d["nmeas"], d["ncon"], sol)
+
+
+def test_no_fast_path_on_a_singular_plant():
+    """A singular plant (D21 = 0) goes straight to the search, whatever the bound offered."""
+    A, B1, B2, C1, C2, D11, D12, D21 = _singular("noD21", 1)
+    P = ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
+    calls = []
+
+    def bound(g: float) -> float:
+        calls.append(g)
+        return g
+
+    plain, _, _ = general_gamma_step(P, 1, 1)
+    state, diag, _ = general_gamma_step(P, 1, 1, gamma_lower=bound)
+    assert "gamma_fast_path" not in diag and not calls
+    assert state.gamma_opt == plain.gamma_opt

@@ -22,6 +22,20 @@ first solve's γ cannot be certified to within 1e-7 of the solver's, the state b
 (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished by maximal-margin solves at
 ``γ_solver·(1 + δ)``, certified the same way.
 
+**Fast path** (regular plants, when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does
+with :func:`hinf_lmi.lower_bound.gamma_lower_bound`; at a singular plant's unattained infimum R or S is unbounded and
+the margin solve would only add time): each of these SDPs costs Clarabel seconds at n = 20 (dense KKT
+blocks of the 2n × 2n coupling), so the γ minimisation is first solved once with a small margin (projected
+inequalities ``⪯ −εγI``, coupling ``⪰ εγI``: the solver's R, S then certify a γ at once), in the LQR basis, then
+in the scaled plant's.  Its certified γ is γ_opt when the bound proves it within :data:`FAST_ACCEPT_RTOL` of the
+optimum with R and S below ``ATTAIN_FRACTION·ρ`` (the search below could improve it by no more than that);
+otherwise the search below runs as without a bound.  After the fast path the controller comes first from the
+largest-margin controller LMI below with ``K̂`` eliminated (:func:`_eliminated_controller_sdp`: a Schur complement
+on its (w, z) block splits the bounded-real inequality into two of order n + nw + nz, and K̂ follows in closed
+form), kept when its variables are within the first size bound and it passes the check; else the controller LMI is
+solved without its size bounds (a solution within them is feasible for the bounded LMI with a margin at least the
+bounded optimum, hence optimal for it too); else the search below.
+
 **Controller** at ``γ_b = backoff·γ_opt`` — the change of variables of Scherer, Gahinet & Chilali,
 "Multiobjective output-feedback control via LMI optimization", *IEEE TAC* 42 (1997) 896–911, §IV (H∞ LMI with
 ``X, Y, K̂, L̂, M̂, N̂``), solved for the largest margin with ``‖[K̂ L̂; M̂ N̂]‖`` and ``X, Y`` bounded (a
@@ -55,6 +69,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,8 +78,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ...errors import InputError, SolverError, StabilizabilityError
-from ...tolerances import FAST_POLE_FACTOR
+from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
+from ...tolerances import FAST_POLE_FACTOR, RANK_RTOL
 from ...verify import Verification, verify_controller
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
@@ -102,6 +117,22 @@ LQR_REG = 1e-8
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative bracket width at which the γ certification's bisection stops.
 BISECT_RTOL = 1e-12
+#: Margin of the single γ minimisation tried first when a lower bound on γ_opt is available: the projected
+#: inequalities ``⪯ −FAST_MARGIN·γ I`` and the coupling ``⪰ FAST_MARGIN·γ I``, so that the solver's R, S hold
+#: strictly and certify a γ within about this fraction of the solver's.
+FAST_MARGIN = 1e-8
+#: That solve's certified γ is γ_opt when a lower bound proves it within this fraction of the optimum and R, S stay
+#: below ATTAIN_FRACTION·ρ; otherwise the full search of the bases and bounds ρ follows, as without a lower bound.
+#: A fifth of the gap :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX` allowed for an "ok" design; the lower bound of
+#: :func:`hinf_lmi.lower_bound.gamma_lower_bound` steps down from its hint by 1e-6, 3e-6, 1e-5, 3e-5, …, so this
+#: accepts a bound at 1e-5 below the certified γ whatever the rounding.
+FAST_ACCEPT_RTOL = 2e-5
+#: The bases of that solve, in order (the next one only when the previous one's γ is not accepted): the LQR basis,
+#: in which R is O(1), then the scaled plant's.
+FAST_BASES = ("lqr", "scaled")
+#: No further basis is tried when the lower bound leaves a gap above this (the certified γ of the bases differ by far
+#: less: the lower bound is weak or the solve far from the optimum, which the full search then handles).
+FAST_RETRY_GAP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -321,13 +352,21 @@ def _projected_lmis(N: _Scaled, NR: np.ndarray, NS: np.ndarray, R: Any, S: Any, 
     return _sym(NR.T @ LR @ NR), _sym(NS.T @ LS @ NS), _sym(Cp)
 
 
-def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float) -> tuple[dict, str]:
+def _gamma_sdp(N: _Scaled, NR: np.ndarray, NS: np.ndarray, tol: float, rho: float,
+               margin: float = 0.0) -> tuple[dict, str]:
+    """``min γ`` subject to the projected inequalities ``⪯ −margin·γ I``, the coupling ``⪰ margin·γ I`` and
+    ``R, S ⪯ ρI``."""
     n = N.A.shape[0]
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
     MR, MS, Cp = _projected_lmis(N, NR, NS, R, S, g)
-    cons = [MR << 0, MS << 0, Cp >> 0, R << rho * np.eye(n), S << rho * np.eye(n)]
+    if margin > 0:
+        cons = [MR << -margin * g * np.eye(MR.shape[0]), MS << -margin * g * np.eye(MS.shape[0]),
+                Cp >> margin * g * np.eye(2 * n)]
+    else:
+        cons = [MR << 0, MS << 0, Cp >> 0]
+    cons += [R << rho * np.eye(n), S << rho * np.eye(n)]
     prob = cp.Problem(cp.Minimize(g), cons)
     status = _solve(prob, tol)
     if R.value is None or g.value is None:
@@ -389,13 +428,15 @@ def _scg_lmi(N: _Scaled, gb: float) -> tuple:
     return X, Y, Th, big, Cp, {"X": X, "Y": Y, "Kh": Kh, "Lh": Lh, "Mh": Mh, "Nh": Nh}
 
 
-def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float) -> tuple[dict, str]:
-    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables."""
+def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float | None) -> tuple[dict, str]:
+    """Scherer–Gahinet–Chilali H∞ LMI at γ_b, largest margin with bounded variables (``bound`` None: without the
+    bounds on X, Y and Θ)."""
     X, Y, Th, big, Cp, parts = _scg_lmi(N, gb)
     n, m = X.shape[0], big.shape[0]
     t = cp.Variable()
-    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), X << bound * np.eye(n),
-            Y << bound * np.eye(n), cp.sigma_max(Th) <= bound, t <= MARGIN_CAP]
+    cons = [_sym(big) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n), t <= MARGIN_CAP]
+    if bound is not None:
+        cons += [X << bound * np.eye(n), Y << bound * np.eye(n), cp.sigma_max(Th) <= bound]
     prob = cp.Problem(cp.Maximize(t), cons)
     status = _solve(prob, tol)
     if X.value is None or t.value is None:
@@ -520,11 +561,12 @@ def _lqr_basis(N: _Scaled) -> np.ndarray | None:
     return U / np.sqrt(w)[None, :]
 
 
-def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str) -> dict:
-    """γ minimisation in the basis of N with the bound ρ, and the certified γ of its solution."""
+def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str, margin: float = 0.0) -> dict:
+    """γ minimisation in the basis of N with the bound ρ (and the relative margin of :func:`_gamma_sdp`), and the
+    certified γ of its solution."""
     NR, NS = _kernels(N)
     kd = (NR.shape[1] - N.B1.shape[1], NS.shape[1] - N.C1.shape[0])
-    sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho)
+    sol, status = _gamma_sdp(N, NR, NS, tol, rho=rho, margin=margin)
     if not sol:
         return {"R": None, "S": None, "N": N, "g": np.nan, "g_cert": np.inf, "status": status, "kernel_dims": kd,
                 "rho": rho, "basis": basis}
@@ -553,6 +595,74 @@ def _polish(st: dict, tol: float) -> dict:
         if gm <= gt * (1 + 1e-7):
             break
     return dict(st, g_cert=g_cert, polish=polish, Rc=Rc, Sc=Sc)
+
+
+def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
+    """The γ minimisation in every basis for every bound ρ of :data:`RHOS`; the :data:`REFINE_BEST` best certified
+    solves polished and, if still not close to the solver's γ, re-solved in the basis recentred on their solution:
+    ``(stages, best)``."""
+    stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
+    best = min(stages, key=lambda st: st["g_cert"])
+    for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        cand = _polish(cand, tol)
+        stages.append(cand)
+        if cand["g_cert"] < best["g_cert"]:
+            best = cand
+        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
+            continue
+        T = _balancing(cand["R"], cand["S"])
+        if T is None:
+            continue
+        again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
+        if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
+            again = _polish(again, tol)
+        stages.append(again)
+        if again["g_cert"] < best["g_cert"]:
+            best = again
+    return stages, best
+
+
+def _regular(N: _Scaled) -> bool:
+    """D12 of full column rank and D21 of full row rank (relative rank tolerance RANK_RTOL)."""
+    def full(M: np.ndarray, k: int) -> bool:
+        sv = np.linalg.svd(M, compute_uv=False)
+        return sv.size == k and bool(sv[-1] > RANK_RTOL * max(1.0, sv[0]))
+
+    return full(N.D12, N.D12.shape[1]) and full(N.D21, N.D21.shape[0])
+
+
+def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, list]:
+    """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of
+    :data:`FAST_BASES` in turn (stopping after a gap above :data:`FAST_RETRY_GAP`): the first stage whose certified
+    γ the lower bound ``gamma_lower(γ)`` proves within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below
+    ``ATTAIN_FRACTION·ρ`` (None if none), and what each attempt found."""
+    tried = []
+    for name in FAST_BASES:
+        Nb = next((Nx for b, Nx in bases if b == name), None)
+        if Nb is None:
+            continue
+        st = _gamma_stage(Nb, tol, RHOS[0], name, margin=FAST_MARGIN)
+        info: dict = {"basis": name, "rho": RHOS[0], "margin": FAST_MARGIN, "status": st["status"],
+                      "gamma_solver": st["g"], "gamma_certified": st["g_cert"],
+                      "bound_active": st.get("bound_active"), "accepted": False}
+        tried.append(info)
+        if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
+            continue
+        try:
+            lower = float(gamma_lower(float(st["g_cert"])))
+        except (HinfLmiError, np.linalg.LinAlgError, ValueError) as exc:
+            info["gamma_lower_error"] = f"{type(exc).__name__}: {exc}"
+            continue
+        gap = (st["g_cert"] - lower) / st["g_cert"]
+        info.update(gamma_lower=lower, gap=gap)
+        if gap <= FAST_ACCEPT_RTOL:
+            info["accepted"] = True
+            return dict(st, fast_path=True), tried
+        if not gap <= FAST_RETRY_GAP:
+            break        # the bound, not this solve's accuracy, is what is missing: another basis cannot close it
+    return None, tried
 
 
 def lmi_general_synthesis(P: Any, nmeas: int, ncon: int, *, backoff: float = 1.01,
@@ -619,9 +729,18 @@ class GeneralState:
     P: ct.StateSpace
 
 
-def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
-                       backoff: float = 1.01) -> tuple[GeneralState, dict, dict]:
+def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, backoff: float = 1.01,
+                       gamma_lower: Callable[[float], float] | None = None) -> tuple[GeneralState, dict, dict]:
     """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
+
+    ``gamma_lower``, when given, maps a certified γ to a lower bound on the optimal γ of ``P`` (e.g.
+    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then, for a regular plant (D12 of full column rank, D21 of
+    full row rank), a γ minimisation with the margin :data:`FAST_MARGIN` is
+    solved first, in the bases of :data:`FAST_BASES` in turn, and the first certified γ that the bound proves
+    within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ``, is γ_opt
+    (``diagnostics["gamma_fast_path"]`` lists the attempts; ``attained`` is then True, on the evidence of that
+    solve's R and S within the bound); otherwise, and without ``gamma_lower``, the search of the module docstring
+    runs, as if the fast solves had not been made.
 
     Raises
     ------
@@ -650,26 +769,13 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
     # documented remedy for Clarabel failing or stalling on a badly scaled instance: several state bases and
     # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
     # recentred on its solution
-    stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
-    best = min(stages, key=lambda st: st["g_cert"])
-    for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
-        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
-            continue
-        cand = _polish(cand, tol)
-        stages.append(cand)
-        if cand["g_cert"] < best["g_cert"]:
-            best = cand
-        if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
-            continue
-        T = _balancing(cand["R"], cand["S"])
-        if T is None:
-            continue
-        again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
-        if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
-            again = _polish(again, tol)
-        stages.append(again)
-        if again["g_cert"] < best["g_cert"]:
-            best = again
+    # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
+    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower) if gamma_lower is not None and _regular(N)
+                       else (None, None))
+    if fast is not None:
+        stages, best = [fast], fast
+    else:
+        stages, best = _searched_stages(bases, tol)
     if best["R"] is None:
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
                           "the plant is stabilizable/detectable, or loosen tol")
@@ -681,12 +787,16 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9,
     rmax = float(np.linalg.eigvalsh(_sym(best["R"]))[-1])
     smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
-    attained = not any(st.get("bound_active", False) for st in stages if st["basis"] == "scaled")
+    # (the fast path is taken only when its R and S stay below the bound)
+    attained = fast is not None or not any(st.get("bound_active", False) for st in stages
+                                            if st["basis"] == "scaled")
     diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
                              for st in stages],
             "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
             "basis": best["basis"], "attained": bool(attained), "path": "general projected LMIs"}
+    if fast_diag is not None:
+        diag["gamma_fast_path"] = fast_diag
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
                          nmeas=nmeas, ncon=ncon, P=P)
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
@@ -697,16 +807,18 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     """A verified controller at ``gb`` or, when none verifies there, at the smallest γ of ``gb × GAMMA_RAISE`` at
     which one does.
 
-    First the largest-margin Scherer–Gahinet–Chilali LMI (else the Gahinet–Apkarian reconstruction) at ``gb``,
-    in each state basis of the γ step in turn.  Its controller is checked here (:func:`hinf_lmi.verify
-    .verify_controller` on the plant of the γ step: certified stability, achieved norm ≤ γ, no controller pole
-    above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the bounded-size controller
-    LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for ``f`` in
-    :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of :data:`SIZE_MARGINS`,
-    until a controller passes (then :data:`RAISE_BISECTIONS` geometric bisections of the factor between the last
-    failing and that one, with the passing basis and margin).  The γ used is ``diagnostics["gamma_b"]``
-    (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
-    ``diagnostics["controller_search"]``.  When no attempt passes, the stable controller whose norm is within its γ
+    After the γ step's fast path, first the largest-margin LMI with ``K̂`` eliminated
+    (:func:`_eliminated_controller_sdp`), kept when it passes the check below. Then the largest-margin
+    Scherer–Gahinet–Chilali LMI (else the Gahinet–Apkarian reconstruction) at ``gb``, in each state basis of the γ
+    step in turn (after the fast path, first without the size bounds). Its controller is checked here
+    (:func:`hinf_lmi.verify.verify_controller` on the plant of the γ step: certified stability, achieved norm ≤ γ,
+    no controller pole above ``FAST_POLE_FACTOR × omega_max``); when it fails or no margin is positive, the
+    bounded-size controller LMI (:func:`_sized_controller_sdp`, γ-normalised plant) is solved at ``gb × f`` for
+    ``f`` in :data:`GAMMA_RAISE`, in the bases of :func:`_controller_bases` and with the margins of
+    :data:`SIZE_MARGINS`, until a controller passes (then :data:`RAISE_BISECTIONS` geometric bisections of the
+    factor between the last failing and that one, with the passing basis and margin). The γ used is
+    ``diagnostics["gamma_b"]`` (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
+    ``diagnostics["controller_search"]``. When no attempt passes, the stable controller whose norm is within its γ
     (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.
 
     Raises
@@ -717,9 +829,15 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     t2 = time.perf_counter()
     if omega_max is None:
         omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
-    first = _margin_controller(state, gb, tol)
-    diag = {k: v for k, v in first.items() if k not in ("K", "N")}
     search: list = []
+    reduced_try: list = []
+    if state.best.get("fast_path"):
+        quick = _eliminated_controller(state, gb, tol, omega_max, reduced_try)
+        if quick is not None:
+            return _result(quick[0], dict(quick[1], controller_search=search), gb, gb, t2)
+    first = _margin_controller(state, gb, tol)
+    first["controller_tries"] = reduced_try + first["controller_tries"]
+    diag = {k: v for k, v in first.items() if k not in ("K", "N")}
     fallback: tuple | None = None
     if first["K"] is not None:
         K0 = _finish(state, first["N"], first["K"])
@@ -826,6 +944,19 @@ def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
     ctrl_tries = []
     csol: dict = {}
     Nb = best["N"]
+    if best.get("fast_path"):
+        # without the bounds the LMI has the same constraints but fewer cones (Clarabel takes half the time); a
+        # solution within the first bounds is feasible for the bounded LMI with a margin at least its optimal one,
+        # hence optimal for it too
+        csol, cstatus = _controller_sdp(Nb, gb, tol, None)
+        size = _controller_size(csol) if csol else float("nan")
+        ctrl_tries.append({"bound": None, "status": cstatus, "margin": csol.get("t", float("nan")),
+                           "size": size})
+        if csol and csol["t"] > 0 and size <= CTRL_BOUNDS[0]:
+            Ks, cond_ixy = _recover(Nb, csol)
+            return {"K": Ks, "N": Nb, "controller_form": "Scherer-Gahinet-Chilali change of variables",
+                    "controller_tries": ctrl_tries, "reconstruction": {}, "cond_I_minus_XY": cond_ixy}
+        csol = {}
     for bound in CTRL_BOUNDS:
         for Nb in [best["N"]] + [Nx for _, Nx in bases if Nx is not best["N"]]:
             csol, cstatus = _controller_sdp(Nb, gb, tol, bound)
@@ -848,6 +979,88 @@ def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
                 break
     return {"K": Ks, "N": Nb, "controller_form": "Gahinet-Apkarian reconstruction", "controller_tries": ctrl_tries,
             "reconstruction": ga_info, "cond_I_minus_XY": float("nan")}
+
+
+def _eliminated_controller(state: GeneralState, gb: float, tol: float, omega_max: float,
+                           tries: list) -> tuple | None:
+    """The controller of :func:`_eliminated_controller_sdp` in the fast path's basis, when its variables are within
+    the first bound of :data:`CTRL_BOUNDS` and it passes the check (:func:`_check_controller`): ``(K, diagnostics)``,
+    else None; the attempt is appended to ``tries``."""
+    Nb = state.best["N"]
+    csol, cstatus = _eliminated_controller_sdp(Nb, gb, tol)
+    size = _controller_size(csol) if csol else float("nan")
+    entry = {"bound": None, "form": "K̂ eliminated", "status": cstatus, "margin": csol.get("t", float("nan")),
+             "size": size}
+    tries.append(entry)
+    if not (csol and csol["t"] > 0 and size <= CTRL_BOUNDS[0]):
+        return None
+    try:
+        Ks, cond_ixy = _recover(Nb, csol)
+        K0 = _finish(state, Nb, Ks)
+    except np.linalg.LinAlgError:
+        entry["verification"] = {"status": "not recovered (I − XY or I + DK·D22 singular)"}
+        return None
+    ver = _check_controller(state, K0, gb, omega_max)
+    entry["verification"] = _describe(ver, gb)
+    if ver is None or ver.status != "ok":
+        return None
+    return K0, {"controller_form": "Scherer-Gahinet-Chilali change of variables, K̂ eliminated",
+                "controller_tries": list(tries), "reconstruction": {}, "cond_I_minus_XY": cond_ixy}
+
+
+def _eliminated_controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict, str]:
+    """The largest-margin Scherer–Gahinet–Chilali LMI at γ_b with ``K̂`` eliminated, without size bounds.
+
+    ``K̂`` enters the bounded-real matrix only through its free (x_Y, x_X) block ``Z = K̂ + (A + B2 N̂ C2)ᵀ``.  With
+    ``r1``, ``r2`` the (x_Y, [w z]) and (x_X, [w z]) blocks and ``Γ`` the ([w z], [w z]) block, a Schur complement on
+    ``Γ`` shows that the matrix is ``≺ 0`` with ``Z = r2 Γ⁻¹ r1ᵀ`` iff ``[M11 r1; r1ᵀ Γ] ≺ 0`` and
+    ``[M22 r2; r2ᵀ Γ] ≺ 0`` (the off-diagonal block of the complement vanishes; for any other Z the matrix can only
+    be ≺ 0 when these hold, as they are its principal submatrices).  Two inequalities of order n + nw + nz replace
+    one of order 2n + nw + nz and the n² entries of K̂ leave the problem; K̂ is then ``Z − (A + B2 N̂ C2)ᵀ``."""
+    A, B1, B2, C1, C2, D11, D12, D21 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21
+    n, nz, nw, nu, ny = A.shape[0], C1.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((n, n), symmetric=True)
+    Lh = cp.Variable((n, ny))
+    Mh = cp.Variable((nu, n))
+    Nh = cp.Variable((nu, ny))
+    t = cp.Variable()
+    a11 = A @ Y + B2 @ Mh
+    a22 = X @ A + Lh @ C2
+    r1 = cp.hstack([B1 + B2 @ Nh @ D21, (C1 @ Y + D12 @ Mh).T])
+    r2 = cp.hstack([X @ B1 + Lh @ D21, (C1 + D12 @ Nh @ C2).T])
+    dcl = D11 + D12 @ Nh @ D21
+    gam = cp.bmat([[-gb * np.eye(nw), dcl.T], [dcl, -gb * np.eye(nz)]])
+    L1 = cp.bmat([[a11 + a11.T, r1], [r1.T, gam]])
+    L2 = cp.bmat([[a22 + a22.T, r2], [r2.T, gam]])
+    Cp = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
+    m = n + nw + nz
+    cons = [_sym(L1) << -t * np.eye(m), _sym(L2) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n),
+            t <= MARGIN_CAP]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    status = _solve(prob, tol)
+    if X.value is None or t.value is None:
+        return {}, status
+    sol = {k: np.asarray(v.value, dtype=float) for k, v in (("X", X), ("Y", Y), ("Lh", Lh), ("Mh", Mh), ("Nh", Nh))}
+    Xv, Yv, Lv, Mv, Nv = (sol[k] for k in ("X", "Y", "Lh", "Mh", "Nh"))
+    r1v = np.hstack([B1 + B2 @ Nv @ D21, (C1 @ Yv + D12 @ Mv).T])
+    r2v = np.hstack([Xv @ B1 + Lv @ D21, (C1 + D12 @ Nv @ C2).T])
+    dv = D11 + D12 @ Nv @ D21
+    gv = np.block([[-gb * np.eye(nw), dv.T], [dv, -gb * np.eye(nz)]])
+    try:
+        Z = r2v @ np.linalg.solve(gv, r1v.T)
+    except np.linalg.LinAlgError:
+        return {}, status + " (Γ singular)"
+    sol["Kh"] = Z - (A + B2 @ Nv @ C2).T
+    sol["t"] = float(t.value)
+    return sol, status
+
+
+def _controller_size(csol: dict) -> float:
+    """The smallest bound b of the controller LMI that the solution satisfies: ``X, Y ⪯ bI``, ``‖[K̂ L̂; M̂ N̂]‖ ≤ b``."""
+    theta = np.block([[csol["Kh"], csol["Lh"]], [csol["Mh"], csol["Nh"]]])
+    return max(float(np.linalg.eigvalsh(_sym(csol["X"]))[-1]), float(np.linalg.eigvalsh(_sym(csol["Y"]))[-1]),
+               float(np.linalg.norm(theta, 2)))
 
 
 def _controller_bases(state: GeneralState) -> list:
