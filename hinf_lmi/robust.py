@@ -1369,17 +1369,30 @@ def _check_polytopic(verts: list, Xs: list, g_hint: float) -> tuple[float, dict]
     return gwc, {"max_neg": margin(gwc) if np.isfinite(gwc) else math.nan, "min_pos": px}
 
 
-def _riccati_at_norm(m: tuple) -> tuple[np.ndarray | None, float]:
-    """The stabilising BRL Riccati solution of the closed loop ``m`` at :data:`POLISH_LEVEL` above its H∞ norm,
-    and that level (None where it does not exist)."""
-    g = hinf_norm(ct.ss(*m))[0] * (1.0 + POLISH_LEVEL)
-    if not np.isfinite(g):
-        return None, math.inf
-    return _brl_riccati(m, g), g
+def _polish_anchors(method: str, nvert: list, ncoef: list, g_vert: list, g_centre: float) -> tuple:
+    """The stabilising BRL Riccati solutions that :func:`_polish` blends in, with their levels: at
+    :data:`POLISH_LEVEL` above the H∞ norm (``g_vert``, ``g_centre``: the norms of ``nvert`` and ``ncoef[0]``) of
+    the worst vertex (``quadratic``), of each vertex (``polytopic``) or of the centre (``pdlf``); empty where one
+    does not exist.  They depend on the closed loop only, not on the LMI coordinates of an attempt."""
+    if method == "quadratic":
+        worst = max(range(len(nvert)), key=lambda i: g_vert[i])
+        pairs = [(nvert[worst], g_vert[worst])]
+    elif method == "polytopic":
+        pairs = list(zip(nvert, g_vert))
+    else:
+        pairs = [(ncoef[0], g_centre)]
+    anchors = []
+    for m, g in pairs:
+        level = g * (1.0 + POLISH_LEVEL)
+        X = _brl_riccati(m, level) if np.isfinite(level) else None
+        if X is None:
+            return ()
+        anchors.append((X, level))
+    return tuple(anchors)
 
 
-def _polish(method: str, nvert: list, ncoef: list, corners: np.ndarray, lyap: tuple, Ms: list, gq: float
-            ) -> tuple[float, tuple, dict] | None:
+def _polish(method: str, nvert: list, ncoef: list, corners: np.ndarray, lyap: tuple, Ms: list, gq: float,
+            anchors: tuple) -> tuple[float, tuple, dict] | None:
     """The solver's Lyapunov matrices blended with stabilising BRL Riccati solutions, the best re-checked one.
 
     Every LMI of the certificates is affine jointly in the Lyapunov matrices (and multipliers) and γ.  The solver's
@@ -1388,15 +1401,9 @@ def _polish(method: str, nvert: list, ncoef: list, corners: np.ndarray, lyap: tu
     combinations ``α X_solver + (1 − α) X_Riccati`` (α in :data:`POLISH_WEIGHTS`; per vertex for ``polytopic``, for
     the centre's X₀ for ``pdlf``, whose X_i and M_i are scaled by α) keep part of the strictness at a γ close to the
     optimum.  Each candidate passes or fails the same rigorous re-check, so a candidate can only lower a valid
-    bound.  Returns ``(γ, Lyapunov matrices, margins)`` of the best candidate below ``gq``, or None."""
-    if method == "quadratic":
-        worst = max(range(len(nvert)), key=lambda i: hinf_norm(ct.ss(*nvert[i]))[0])
-        anchors = [_riccati_at_norm(nvert[worst])]
-    elif method == "polytopic":
-        anchors = [_riccati_at_norm(m) for m in nvert]
-    else:
-        anchors = [_riccati_at_norm(ncoef[0])]
-    if any(X is None for X, _ in anchors):
+    bound.  ``anchors``: :func:`_polish_anchors`.  Returns ``(γ, Lyapunov matrices, margins)`` of the best
+    candidate below ``gq``, or None."""
+    if not anchors:
         return None
     g_anchor = max(g for _, g in anchors)
     best = None
@@ -1429,15 +1436,11 @@ def _coordinates_of(X: np.ndarray) -> _Coordinates:
     return _Coordinates(V, 2.0 ** np.round(np.log2(np.sqrt(w))))
 
 
-def _initial_coordinates(N: _Normalized, vert_mats: list, q: float, r: float) -> list:
+def _initial_coordinates(norm: list, gi: list, c0n: tuple, g0: float) -> list:
     """Coordinates to try, lazily: Riccati coordinates of the worst vertex at two levels, of the centre, of the other
-    vertices, then the plain scaled ones (the first that certifies close to the grid worst case ends the search)."""
-    norm = [(A, B / r, C / r, D / q) for A, B, C, D in vert_mats]
-    gi = [hinf_norm(ct.ss(*m))[0] for m in norm]
+    vertices, then the plain scaled ones (the first that certifies close to the grid worst case ends the search).
+    ``norm``, ``c0n``: the I/O-normalised vertex and centre closed loops; ``gi``, ``g0``: their H∞ norms."""
     order = list(np.argsort(gi)[::-1])
-    c0 = N.cl0s
-    c0n = (c0[0], c0[1] / r, c0[2] / r, c0[3] / q)
-    g0 = hinf_norm(ct.ss(*c0n))[0]
     cands = [("riccati_worst_vertex", norm[order[0]], 1.05 * gi[order[0]]),
              ("riccati_worst_vertex_1.5", norm[order[0]], 1.5 * gi[order[0]])]
     if np.isfinite(g0):
@@ -1531,7 +1534,10 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
     nvert = [(A, B / r, C / r, D / q) for A, B, C, D in vert_mats]      # exact (powers of two)
     ncoef = [(A, B / r, C / r, D / q) for A, B, C, D in [N.cl0s] + list(N.dcls)]
     nw_, nz_ = nvert[0][1].shape[1], nvert[0][2].shape[0]
-    for cname, coords in _initial_coordinates(N, vert_mats, q, r):
+    g_vert = [hinf_norm(ct.ss(*m))[0] for m in nvert]
+    g_centre = hinf_norm(ct.ss(*ncoef[0]))[0]
+    anchors = None      # of the Riccati blend, computed once when first needed
+    for cname, coords in _initial_coordinates(nvert, g_vert, ncoef[0], g_centre):
         ts = time.perf_counter()
         lyap_lmi: tuple = ()
         Ms: list = []
@@ -1569,7 +1575,9 @@ def certify(K: Any, family: AffinePlantFamily, nmeas: int, ncon: int, *, method:
                 gq, marg = _check_pdlf(ncoef, corners, list(lyap), Ms, g_sdp)
         polished = None
         if lyap and np.isfinite(gq) and gq * q > ACCEPT_CONSERVATISM * ev.worst:
-            polished = _polish(method, nvert, ncoef, corners, lyap, Ms, gq)
+            if anchors is None:
+                anchors = _polish_anchors(method, nvert, ncoef, g_vert, g_centre)
+            polished = _polish(method, nvert, ncoef, corners, lyap, Ms, gq, anchors)
             if polished is not None:
                 gq, lyap, marg = polished
         t_check += time.perf_counter() - tc
