@@ -78,8 +78,9 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
-from ...tolerances import FAST_POLE_FACTOR, RANK_RTOL
+from ...tolerances import FAST_POLE_FACTOR
 from ...verify import Verification, verify_controller
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
@@ -625,12 +626,8 @@ def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
 
 
 def _regular(N: _Scaled) -> bool:
-    """D12 of full column rank and D21 of full row rank (relative rank tolerance RANK_RTOL)."""
-    def full(M: np.ndarray, k: int) -> bool:
-        sv = np.linalg.svd(M, compute_uv=False)
-        return sv.size == k and bool(sv[-1] > RANK_RTOL * max(1.0, sv[0]))
-
-    return full(N.D12, N.D12.shape[1]) and full(N.D21, N.D21.shape[0])
+    """D12 of full column rank and D21 of full row rank (:func:`hinf_lmi.assumptions.rank`)."""
+    return rank(N.D12) == N.D12.shape[1] and rank(N.D21) == N.D21.shape[0]
 
 
 def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, list]:
