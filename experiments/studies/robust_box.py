@@ -1104,11 +1104,15 @@ def prefilter_search(ef: EHSSFamily, K: control.StateSpace, cfg: RobustTuneConfi
     return {"tau": float(best[0]), "lead": float(best[1]), "steps": best[2]}, tuple(tried)
 
 
+def _prefilter_tf(pf: dict) -> str:
+    """The prefilter ``{"tau", "lead"}`` as text, ``F(s) = (lead·tau s + 1)/(tau s + 1)``."""
+    return f"F(s) = ({_fmt(pf['lead'] * pf['tau'])} s + 1)/({_fmt(pf['tau'])} s + 1)"
+
+
 def _prefilter_phrase(pf: dict | None) -> str:
     if not pf:
         return ""
-    return (f" with the reference prefilter F(s) = ({pf['lead'] * pf['tau']:.4g} s + 1)/({pf['tau']:.4g} s + 1) "
-            "(the plain steps miss the step spec)")
+    return f" with the reference prefilter {_prefilter_tf(pf)} (the plain steps miss the step spec)"
 
 
 def robust_tune(beta_range: Any = BULK_MODULUS_RANGE, ctm_range: Any = LEAKAGE_RANGE, *,
@@ -1429,8 +1433,8 @@ def _tune_markdown(t: RobustTuneResult | None) -> list[str]:
         pf = t.prefilter
         unf = [s_ for s_ in pf["steps_unfiltered"] if "error" not in s_]
         verdict = (f"**Robust weight tuning** ({how}; spec: {spec}): the highest bandwidth meeting it is {numbers}, "
-                   f"with the reference prefilter F(s) = ({_fmt(pf['lead'] * pf['tau'])} s + 1)/"
-                   f"({_fmt(pf['tau'])} s + 1) on the force command (two-degree-of-freedom tracking: u = K (F r − y); "
+                   f"with the reference prefilter {_prefilter_tf(pf)} on the force command (two-degree-of-freedom "
+                   "tracking: u = K (F r − y); "
                    "the feedback loop, its certificate and margins are K's alone). Plain steps miss the step spec "
                    f"(overshoot up to {_fmt(max((s_['overshoot'] for s_ in unf), default=math.nan), 3)} %: "
                    f"{'; '.join(pf['reasons_unfiltered'])}): at the soft, tight corner the plant is nearly an "
