@@ -1,7 +1,9 @@
 """Small linear-algebra helpers shared by the synthesis modules (an internal module of hinf_lmi).
 
 :func:`block` is a fast ``numpy.block`` for 2-D float blocks (the synthesis path assembles many tiny block
-matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated.
+matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated; :func:`hinf_hamiltonian` is the
+Hamiltonian of the H∞ Riccati equation of a full-information problem, used by the lower bound's existence test and
+by the Riccati starting point of the general LMI route.
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
@@ -55,6 +57,56 @@ def block(rows: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
 def sym(M: Any) -> Any:
     """The symmetric part ``(M + Mᵀ)/2`` (numpy arrays and cvxpy expressions alike)."""
     return (M + M.T) / 2
+
+
+def hinf_hamiltonian(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.ndarray, nw: int,
+                     g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The H∞ Hamiltonian ``H = [A_R, −G_R; −Q_R, −A_Rᵀ]`` of the full-information problem ``x' = Ax + B[w; u]``,
+    ``z = C1 x + D1 [w; u]`` at level γ = ``g``, as its pieces ``(A_R, Q_R, G_R)``.
+
+    With ``R = D1ᵀD1 − diag(γ²I_nw, 0)``: ``A_R = A − B R⁻¹D1ᵀC1``, ``G_R = B R⁻¹Bᵀ``,
+    ``Q_R = C1ᵀ(I − D1 R⁻¹D1ᵀ)C1`` (Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, §17.3, the general
+    case); its stabilising solution X solves ``A_RᵀX + XA_R − XG_RX + Q_R = 0``.  The dual (filter) Hamiltonian is
+    this one of the transposed data.
+
+    Parameters
+    ----------
+    A, B, C1, D1 : numpy.ndarray
+        State matrix, ``[B1 B2]``, ``C1`` and ``[D11 D12]`` (D12 of full column rank, so that R is invertible).
+    nw : int
+        Number of disturbance inputs (the first columns of B and D1).
+    g : float
+        The level γ.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A_R, Q_R, G_R)``, Q_R and G_R symmetric.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        R is singular (γ equals a singular value of the feedthrough or D12 lacks full column rank).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> AR, QR, GR = hinf_hamiltonian(np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0], [0.0]]),
+    ...                               np.array([[0.0, 0.0], [0.0, 1.0]]), 1, 2.0)
+    >>> float(AR[0, 0]), float(QR[0, 0]), float(GR[0, 0])
+    (-1.0, 1.0, 0.75)
+    """
+    m = B.shape[1]
+    J = np.zeros((m, m))
+    J[:nw, :nw] = g * g * np.eye(nw)
+    R = D1.T @ D1 - J
+    n = A.shape[0]
+    Ri = np.linalg.solve(R, np.hstack([D1.T @ C1, B.T]))
+    Ri_D1tC1, Ri_Bt = Ri[:, :n], Ri[:, n:]
+    AR = A - B @ Ri_D1tC1
+    GR = B @ Ri_Bt
+    QR = C1.T @ C1 - C1.T @ D1 @ Ri_D1tC1
+    return AR, 0.5 * (QR + QR.T), 0.5 * (GR + GR.T)
 
 
 def trim_leading_zeros(a: np.ndarray) -> np.ndarray:

@@ -73,7 +73,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block
+from ._linalg import block, hinf_hamiltonian
 from .errors import InputError, RankConditionError
 from .methods.lmi.scaling import lqr_coordinates
 
@@ -258,9 +258,9 @@ def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False) -> 
         return {"verdict": "fail" if g < d * (1 - 1e-9) else "undecided", "clear": g < d * (1 - 1e-6),
                 "reason": f"γ ≤ feedthrough bound {d:.10g}"}
     if side == "x":
-        out = _riccati(*_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g), subspace_only)
+        out = _riccati(*hinf_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g), subspace_only)
     else:
-        out = _riccati(*_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
+        out = _riccati(*hinf_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
                        subspace_only)
     return {k: v for k, v in out.items() if k != "X"}
 
@@ -330,22 +330,6 @@ def _feedthrough_bound(D11: np.ndarray, nu: int, ny: int) -> float:
     a = _spectral_norm(D11[:r, :]) if r > 0 and nw > 0 else 0.0
     b = _spectral_norm(D11[:, :c]) if c > 0 and nz > 0 else 0.0
     return float(max(a, b))
-
-
-def _hamiltonian(A, B, C1, D1, nw: int, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """H∞ of condition (ii) and the pieces ``(A_R, Q_R, G_R)``: ``H = [A_R, −G_R; −Q_R, −A_Rᵀ]``."""
-    m = B.shape[1]
-    J = np.zeros((m, m))
-    J[:nw, :nw] = g * g * np.eye(nw)
-    R = D1.T @ D1 - J
-    n = A.shape[0]
-    Ri = np.linalg.solve(R, np.hstack([D1.T @ C1, B.T]))
-    Ri_D1tC1, Ri_Bt = Ri[:, :n], Ri[:, n:]
-    AR = A - B @ Ri_D1tC1
-    GR = B @ Ri_Bt
-    QR = C1.T @ C1 - C1.T @ D1 @ Ri_D1tC1
-    GR, QR = 0.5 * (GR + GR.T), 0.5 * (QR + QR.T)
-    return AR, QR, GR
 
 
 @functools.lru_cache(maxsize=128)
@@ -668,13 +652,13 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None
                    reason=f"γ ≤ feedthrough bound {dbound:.10g} (condition (i))")
         return out
     B = np.hstack([B1, B2])
-    rx = _riccati(*_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g))
+    rx = _riccati(*hinf_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g))
     out["X"] = {k: v for k, v in rx.items() if k != "X"}
     if rx["verdict"] == "fail":
         out.update(verdict="fail", reason="(ii) " + rx["reason"], clear=rx.get("clear", False))
         return out
     C = np.vstack([C1, C2])
-    ry = _riccati(*_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g))
+    ry = _riccati(*hinf_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g))
     out["Y"] = {k: v for k, v in ry.items() if k != "X"}
     if ry["verdict"] == "fail":
         out.update(verdict="fail", reason="(iii) " + ry["reason"], clear=ry.get("clear", False))

@@ -107,13 +107,8 @@ def _regularised_gamma(A, B1, B2, C1, C2, D11, D12, D21, eps: float) -> float:
     return float(sb10ad(n, B.shape[1], C.shape[0], nu, ny, 1e4, A, B, C, D, job=1, gtol=1e-10)[0])
 
 
-#: Known shortfall: on this plant the best certified γ is 4.6e-4 above the regularised limit (Clarabel's solutions
-#: near the bound ρ are inaccurate and polishing does not recover the last digits).
-_SHORTFALL = pytest.mark.xfail(strict=True, reason="certified γ 4.6e-4 above the regularised Riccati limit")
-
-
-@pytest.mark.parametrize("kind, seed", [("noD21", 1), ("noD21", 2), ("noD12", 1),
-                                        pytest.param("noD12", 2, marks=_SHORTFALL), ("both", 1), ("both", 2)])
+@pytest.mark.parametrize("kind, seed", [("noD21", 1), ("noD21", 2), ("noD12", 1), ("noD12", 2), ("both", 1),
+                                        ("both", 2)])
 def test_singular_plants_against_regularised_riccati(kind, seed):
     blocks = _singular(kind, seed)
     A, B1, B2, C1, C2, D11, D12, D21 = blocks
@@ -169,8 +164,9 @@ def test_rejected_fast_path_runs_the_full_search(bound):
     assert state.attained == plain.attained
     if bound is _raises:
         assert all("gamma_lower_error" in t for t in diag["gamma_fast_path"] if not t["bound_active"])
-    else:       # a gap above FAST_RETRY_GAP: no second basis
-        assert len(diag["gamma_fast_path"]) == 1 or diag["gamma_fast_path"][0]["bound_active"]
+    else:       # a gap above FAST_RETRY_GAP: no second basis of the γ minimisation after the Riccati candidate
+        solves = [t for t in diag["gamma_fast_path"] if t["basis"] != "riccati"]
+        assert len(solves) == 1 or solves[0]["bound_active"]
 
 
 

@@ -22,6 +22,13 @@ first solve's γ cannot be certified to within 1e-7 of the solver's, the state b
 (``T⁻¹RT⁻ᵀ = TᵀST`` diagonal) and the minimisation repeated; each solve is polished by maximal-margin solves at
 ``γ_solver·(1 + δ)``, certified the same way.
 
+**Riccati start** (:mod:`hinf_lmi.methods.lmi.riccati_start`): before any SDP, candidates ``R = γ X∞⁻¹``,
+``S = γ Y∞⁻¹`` from the Riccati equations of a regularised plant ``P_ε`` (regular and strictly feasible whatever
+P's ranks; P's inequalities are compressions of P_ε's) are certified like a solver's R, S, each in the state basis
+balanced on it.  They cost milliseconds and reach the optimum (regular plants) or the infimum as ε → 0 (singular
+ones) to rounding where Clarabel's solutions stop at its tolerance; the best certified one is a stage of the γ step
+like the solves (basis ``"riccati"``).
+
 **Fast path** (regular plants, when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does
 with :func:`hinf_lmi.lower_bound.gamma_lower_bound`; at a singular plant's unattained infimum R or S is unbounded and
 the margin solve would only add time): each of these SDPs costs Clarabel seconds at n = 20 (dense KKT
@@ -42,6 +49,12 @@ bounded optimum, hence optimal for it too); else the search below.
 controller of bounded size); ``N̂ = DK`` is a free variable, so ``D_K`` is chosen for ``D11 ≠ 0``.  The controller
 is recovered from ``M Nᵀ = I − X Y`` (SVD split) by the paper's formulae.  ``D22 ≠ 0`` is handled by the loop shift
 ``K = K0 (I + D22 K0)⁻¹``.
+
+**Central controller of P_ε**: P's closed loop with any controller is a sub-block of P_ε's, so the central H∞
+controller of P_ε at γ_b (SLICOT SB10FD; Glover & Doyle 1988), which exists when the Riccati threshold γ_ε of P_ε is
+below γ_b, holds P's norm below γ_b too.  On a singular plant it is tried first (largest ε first: smaller gains),
+on a regular one after the largest-margin controller LMI fails, and at each raised γ before the bounded-size LMI;
+it is checked like the LMI controllers.
 
 **Singular plants** (rank-deficient D12/D21, infimum not attained): close to γ_opt the controller's X, Y and gains
 grow without bound, the largest-margin LMI drives them to their bounds and Clarabel's answer is inaccurate (a
@@ -82,6 +95,7 @@ from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR
 from ...verify import Verification, verify_controller
+from .riccati_start import regularised_blocks, riccati_candidates
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -104,6 +118,9 @@ MARGIN_CAP = 1.0
 #: at γ_b passes the check (close to an unattained infimum the controller's gains and poles grow without bound, so
 #: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.
 GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
+#: The central controller of a regularised plant P_ε is tried at γ_b only for the ε whose Riccati threshold γ_ε is
+#: below ``γ_b / (1 + CENTRAL_MARGIN)`` (closer to γ_ε the controller's gains grow without bound).
+CENTRAL_MARGIN = 1e-3
 #: Bisection steps of the raise factor between the last failing and the first passing factor of GAMMA_RAISE.
 RAISE_BISECTIONS = 2
 #: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order; the
@@ -630,19 +647,62 @@ def _regular(N: _Scaled) -> bool:
     return rank(N.D12) == N.D12.shape[1] and rank(N.D21) == N.D21.shape[0]
 
 
-def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) -> tuple[dict | None, list]:
-    """The γ minimisation with the margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of
-    :data:`FAST_BASES` in turn (stopping after a gap above :data:`FAST_RETRY_GAP`): the first stage whose certified
-    γ the lower bound ``gamma_lower(γ)`` proves within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below
-    ``ATTAIN_FRACTION·ρ`` (None if none), and what each attempt found."""
+def _riccati_stage(N: _Scaled, regular: bool) -> dict | None:
+    """The candidates of :func:`hinf_lmi.methods.lmi.riccati_start.riccati_candidates` certified on the projected
+    inequalities like a solver's (R, S), each in the basis balanced on it (:func:`_balancing`; the Riccati R and S
+    are badly scaled where X∞ or Y∞ is nearly singular): the stage of the smallest certified γ, None when no
+    candidate certifies.  Its ``rs_max_eig`` is measured in the scaled plant's basis, like the solves'; as R and S
+    are bounded by ``γ/λ_min(X∞)`` and ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised, not a sign of
+    an unattained infimum) the bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
+    best: dict | None = None
+    count = 0
+    cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=regular)
+    certified: set = set()
+    for cand in cands:
+        T = _balancing(cand.R, cand.S) if cand.epsilon not in certified else None
+        if T is None:
+            continue     # R or S not positive definite, or this ε's smaller δ already certified (a lower γ)
+        count += 1
+        Ti = np.linalg.inv(T)
+        Nb = _transform(N, T)
+        Rb, Sb = _sym(Ti @ cand.R @ Ti.T), _sym(T.T @ cand.S @ T)
+        NR, NS = _kernels(Nb)
+        g_cert, Rc, Sc, shift = _certify(Nb, NR, NS, Rb, Sb, cand.gamma)
+        if np.isfinite(g_cert):
+            certified.add(cand.epsilon)
+        if not np.isfinite(g_cert) or (best is not None and g_cert >= best["g_cert"]):
+            continue
+        rs = max(float(np.linalg.eigvalsh(cand.R)[-1]), float(np.linalg.eigvalsh(cand.S)[-1]))
+        sigma = float(np.max(np.abs(np.diag(Rb))))
+        best = {"R": Rb, "S": Sb, "Rc": Rc, "Sc": Sc, "N": Nb, "g": cand.gamma, "g_cert": g_cert,
+                "status": "riccati", "shift": shift, "kernel_dims": (NR.shape[1] - N.B1.shape[1],
+                                                                    NS.shape[1] - N.C1.shape[0]),
+                "rho": next((r for r in RHOS if r >= 2 * sigma), RHOS[-1]), "basis": "riccati", "rs_max_eig": rs,
+                "bound_active": rs >= ATTAIN_FRACTION * RHOS[-1], "epsilon": cand.epsilon,
+                "gamma_riccati": cand.gamma_riccati}
+    if best is not None:
+        best.update(candidates=count, N0=N, regular=regular,
+                    thresholds=tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)))
+    return best
+
+
+def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float],
+                riccati: dict | None = None) -> tuple[dict | None, list]:
+    """The certified Riccati candidate ``riccati`` (:func:`_riccati_stage`), then the γ minimisation with the
+    margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of :data:`FAST_BASES` in turn (stopping after a gap
+    above :data:`FAST_RETRY_GAP`): the first stage whose certified γ the lower bound ``gamma_lower(γ)`` proves
+    within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ`` (None if none), and what
+    each attempt found."""
     tried = []
+    named = [("riccati", riccati)] if riccati is not None else []
     for name in FAST_BASES:
         Nb = next((Nx for b, Nx in bases if b == name), None)
-        if Nb is None:
-            continue
-        st = _gamma_stage(Nb, tol, RHOS[0], name, margin=FAST_MARGIN)
-        info: dict = {"basis": name, "rho": RHOS[0], "margin": FAST_MARGIN, "status": st["status"],
-                      "gamma_solver": st["g"], "gamma_certified": st["g_cert"],
+        if Nb is not None:
+            named.append((name, Nb))
+    for name, item in named:
+        st = item if name == "riccati" else _gamma_stage(item, tol, RHOS[0], name, margin=FAST_MARGIN)
+        info: dict = {"basis": name, "rho": st["rho"], "margin": 0.0 if name == "riccati" else FAST_MARGIN,
+                      "status": st["status"], "gamma_solver": st["g"], "gamma_certified": st["g_cert"],
                       "bound_active": st.get("bound_active"), "accepted": False}
         tried.append(info)
         if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
@@ -657,7 +717,7 @@ def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float]) 
         if gap <= FAST_ACCEPT_RTOL:
             info["accepted"] = True
             return dict(st, fast_path=True), tried
-        if not gap <= FAST_RETRY_GAP:
+        if name != "riccati" and not gap <= FAST_RETRY_GAP:
             break        # the bound, not this solve's accuracy, is what is missing: another basis cannot close it
     return None, tried
 
@@ -724,6 +784,7 @@ class GeneralState:
     nmeas: int
     ncon: int
     P: ct.StateSpace
+    riccati: dict | None = None
 
 
 def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, backoff: float = 1.01,
@@ -767,12 +828,18 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # bounds ρ; the best certified γ is polished and, if still not close to the solver's γ, re-solved in the basis
     # recentred on its solution
     # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
-    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower) if gamma_lower is not None and _regular(N)
+    regular = _regular(N)
+    riccati = _riccati_stage(N, regular)
+    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati) if gamma_lower is not None and regular
                        else (None, None))
     if fast is not None:
         stages, best = [fast], fast
     else:
         stages, best = _searched_stages(bases, tol)
+        if riccati is not None:
+            stages.append(riccati)
+            if riccati["g_cert"] < best["g_cert"]:
+                best = riccati
     if best["R"] is None:
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
                           "the plant is stabilizable/detectable, or loosen tol")
@@ -787,7 +854,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # (the fast path is taken only when its R and S stay below the bound)
     attained = fast is not None or not any(st.get("bound_active", False) for st in stages
                                             if st["basis"] == "scaled")
-    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
+    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc", "N0")}
                              for st in stages],
             "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
@@ -795,7 +862,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     if fast_diag is not None:
         diag["gamma_fast_path"] = fast_diag
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
-                         nmeas=nmeas, ncon=ncon, P=P)
+                         nmeas=nmeas, ncon=ncon, P=P, riccati=riccati)
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
 
 
@@ -828,6 +895,11 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
         omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
     search: list = []
     reduced_try: list = []
+    singular = state.riccati is not None and not state.riccati["regular"]
+    if singular:
+        central = _central_controller(state, gb, omega_max, search)
+        if central is not None:
+            return _result(central[0], dict(central[1], controller_search=search), gb, gb, t2)
     if state.best.get("fast_path"):
         quick = _eliminated_controller(state, gb, tol, omega_max, reduced_try)
         if quick is not None:
@@ -849,11 +921,20 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                 return _result(red[0], dict(diag, controller_search=search, controller_reduction=red[2]), gb, gb,
                                t2)
             fallback = (K0, dict(diag), gb)
+    if not singular:
+        central = _central_controller(state, gb, omega_max, search)
+        if central is not None:
+            return _result(central[0], dict(diag, **central[1], controller_search=search), gb, gb, t2)
     bases = _controller_bases(state)
     ctx = {"state": state, "tol": tol, "omega_max": omega_max, "search": search, "diag": diag}
     # γ_b = 0 (a zero certified γ_opt) cannot be normalised: only the largest-margin attempt applies
     factors = GAMMA_RAISE if gb > 0 else ()
     for k, factor in enumerate(factors):
+        if factor > 1:
+            central = _central_controller(state, gb * factor, omega_max, search)
+            if central is not None:
+                return _result(central[0], dict(diag, **central[1], controller_search=search), gb, gb * factor,
+                               t2)
         for bname, Nb in bases:
             done = False
             for eps in SIZE_MARGINS:
@@ -882,6 +963,55 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                       f"bounded-size controller LMI at γ = γ_b × {list(GAMMA_RAISE)} in the bases "
                       f"{[b for b, _ in bases]} with margins {list(SIZE_MARGINS)} ({len(search)} attempts, outcomes "
                       f"{outcomes}); loosen tol or give a larger backoff")
+
+
+def _central_controller(state: GeneralState, gb: float, omega_max: float, search: list) -> tuple | None:
+    """The central H∞ controller (SLICOT SB10FD) at ``gb`` of a regularised plant ``P_ε`` of the Riccati stage
+    (:func:`hinf_lmi.methods.lmi.riccati_start.regularised_blocks`, in the scaled plant's basis), for the ε of its
+    candidates whose Riccati threshold lies below ``gb / (1 + CENTRAL_MARGIN)``, largest ε first (smaller gains).
+
+    P_ε is regular whatever P's ranks, and P's closed loop with any controller is a sub-block of P_ε's, so a
+    controller with ``‖T_zw(P_ε)‖ < gb`` holds ``‖T_zw(P)‖ < gb``; it is checked on P like any other
+    (:func:`_check_controller`; a controller whose only fault is too fast modes is residualised,
+    :func:`_reduced_candidates`).  ``(K, diagnostics)`` of the first that passes, else None; every attempt is
+    appended to ``search``."""
+    from slycot import sb10fd
+    from slycot.exceptions import SlycotArithmeticError, SlycotError
+
+    st = state.riccati
+    if st is None or not gb > 0:
+        return None
+    N = st["N0"]
+    nu, ny = N.B2.shape[1], N.C2.shape[0]
+    for eps, g_eps in st["thresholds"]:
+        if not g_eps * (1 + CENTRAL_MARGIN) < gb:
+            continue
+        e_uy = 0.0 if st["regular"] else eps
+        A, B1, B2, C1, C2, D11, D12, D21 = regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21,
+                                                              eps, e_uy, e_uy)
+        B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+        D = np.block([[D11, D12], [D21, np.zeros((ny, nu))]])
+        entry: dict = {"gamma": gb, "form": "central controller of P_ε (SB10FD)", "epsilon": eps,
+                       "gamma_epsilon": g_eps}
+        search.append(entry)
+        try:
+            AK, BK, CK, DK, _rcond = sb10fd(A.shape[0], B.shape[1], C.shape[0], nu, ny, gb, A, B, C, D)
+        except (SlycotArithmeticError, SlycotError, ValueError) as exc:
+            entry["verification"] = {"status": f"SB10FD failed: {str(exc).strip().splitlines()[0]}"}
+            continue
+        K0 = _finish(state, N, (AK, BK, CK, DK))
+        ver = _check_controller(state, K0, gb, omega_max)
+        entry["verification"] = _describe(ver, gb)
+        cdiag = {"controller_form": f"central controller of the regularised plant P_ε, ε = {eps:g} (SLICOT "
+                                    "SB10FD)", "controller_epsilon": eps}
+        if ver is not None and ver.status == "ok":
+            return K0, cdiag
+        if _within_bound(ver):
+            red = _reduced_candidates(state, K0, gb, omega_max)
+            if red is not None:
+                entry["reduced"] = dict(red[2], verification=_describe(red[1], gb))
+                return red[0], dict(cdiag, controller_reduction=red[2])
+    return None
 
 
 def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,

@@ -1,0 +1,143 @@
+"""The general LMI route's Riccati starting point (:mod:`hinf_lmi.methods.lmi.riccati_start`): candidates (R, S, γ)
+from the Riccati equations of a regularised plant, certified on the plant's own projected inequalities.
+
+Regular COMPleib plants (tests/data/compleib_regular.json) against SLICOT SB10AD's optimum, computed here; a
+deliberately wrong candidate must be rejected by the certification; the regularised plant is a super-problem of
+the plant (its projected inequalities compress to the plant's)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+from slycot import sb10ad
+
+import hinf_lmi
+from hinf_lmi import hinfsyn
+from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.methods.lmi import general
+from hinf_lmi.methods.lmi.riccati_start import RiccatiCandidate, regularised_blocks, riccati_candidates
+
+DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_regular.json").read_text())
+#: Agreement of the certified γ_opt with SB10AD's (bisection to 1e-10 relative; the Riccati candidate is taken
+#: at γ_ε (1 + 1e-7 … 1e-5) with ε ≤ 1e-3 on the state only, and certified within about 1e-6 of it).
+GAMMA_SB10AD_RTOL = 1e-5
+#: Slack allowed between the achieved norm and γ_b (as in hinf_lmi's verification).
+GAMMA_VERIFY_RTOL = 1e-6
+#: Relative distance below SB10AD's optimum of the wrong candidate's γ.
+WRONG_FACTOR = 0.98
+
+
+def _plant(d):
+    return ct.ss(*(np.array(d[k], dtype=float) for k in "ABCD"))
+
+
+def _sb10ad_gamma(P, nmeas, ncon) -> float:
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    return float(sb10ad(A.shape[0], B.shape[1], C.shape[0], ncon, nmeas, 1e4, A, B, C, D, job=1,
+                        gtol=1e-12)[0])
+
+
+@pytest.mark.parametrize("name", ["AC8", "EB4"])
+def test_regular_compleib_plant_is_ok_at_the_riccati_optimum(name):
+    d_ = DATA[name]
+    P = _plant(d_)
+    ny, nu = d_["nmeas"], d_["ncon"]
+    g_ref = _sb10ad_gamma(P, ny, nu)
+    d = hinfsyn(P, ny, nu, method="lmi")
+    assert d.status == "ok", d.diagnostics.get("verification")
+    assert abs(d.gamma_opt - g_ref) <= GAMMA_SB10AD_RTOL * g_ref, (d.gamma_opt, g_ref)
+    assert d.diagnostics["basis"] == "riccati"
+    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= hinf_lmi.tolerances.GAMMA_GAP_MAX
+    cl = hinf_lmi.closed_loop(P, d.K, ny, nu)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_riccati_stage_ends_the_gamma_search_when_the_bound_proves_it():
+    """On EB4 the certified Riccati candidate is within the fast path's acceptance of the lower bound: no γ
+    minimisation is solved."""
+    d_ = DATA["EB4"]
+    d = hinfsyn(_plant(d_), d_["nmeas"], d_["ncon"], method="lmi")
+    fast = d.diagnostics["gamma_fast_path"]
+    assert [f["basis"] for f in fast] == ["riccati"] and fast[0]["accepted"]
+    assert fast[0]["gap"] <= general.FAST_ACCEPT_RTOL
+    assert [st["status"] for st in d.diagnostics["gamma_stages"]] == ["riccati"]
+
+
+def test_wrong_candidate_is_not_certified(monkeypatch):
+    """A candidate at a γ below the optimum (R, S of a feasible level, relabelled) fails the certification: the
+    route's γ_opt stays above SB10AD's optimum and comes from the γ minimisation."""
+    d_ = DATA["AC8"]
+    P = _plant(d_)
+    g_ref = _sb10ad_gamma(P, d_["nmeas"], d_["ncon"])
+    real = riccati_candidates
+
+    def wrong(*blocks, regular):
+        return [RiccatiCandidate(epsilon=c.epsilon, gamma_riccati=WRONG_FACTOR * g_ref, gamma=WRONG_FACTOR * g_ref,
+                                 R=c.R, S=c.S) for c in real(*blocks, regular=regular)]
+
+    monkeypatch.setattr(general, "riccati_candidates", wrong)
+    sol = general.lmi_general_synthesis(P, d_["nmeas"], d_["ncon"])
+    assert sol.gamma_opt >= g_ref * (1 - GAMMA_SB10AD_RTOL)
+    stages = sol.diagnostics["gamma_stages"]
+    assert all(st["status"] != "riccati" for st in stages)
+    assert sol.diagnostics["basis"] != "riccati"
+
+
+def test_regularised_plant_is_a_super_problem():
+    """P's projected inequalities are compressions of P_ε's: a candidate of P_ε certified on P_ε's own inequalities
+    holds P's at the same γ (checked on the singular plant whose D12 and D21 are zero)."""
+    rng = np.random.default_rng(3)
+    n = 4
+    A = rng.standard_normal((n, n)) - 2 * np.eye(n)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1, C2 = rng.standard_normal((2, n)), rng.standard_normal((1, n))
+    D11, D12, D21 = np.zeros((2, 2)), np.zeros((2, 1)), np.zeros((1, 2))
+    cands = riccati_candidates(A, B1, B2, C1, C2, D11, D12, D21, regular=False)
+    assert cands
+    c = cands[0]
+    blocks = regularised_blocks(A, B1, B2, C1, C2, D11, D12, D21, c.epsilon, c.epsilon, c.epsilon)
+    Ne = general._Scaled(*blocks, w0=1.0, su=np.ones(1), sy=np.ones(1))
+    N = general._Scaled(A, B1, B2, C1, C2, D11, D12, D21, w0=1.0, su=np.ones(1), sy=np.ones(1))
+    g = c.gamma * (1 + 1e-3)
+    assert general._holds(Ne, *general._kernels(Ne), c.R, c.S, g)
+    assert general._holds(N, *general._kernels(N), c.R, c.S, g)
+    # and below the regularised threshold P_ε's inequalities fail at these R, S
+    assert not general._holds(Ne, *general._kernels(Ne), c.R, c.S, c.gamma_riccati * WRONG_FACTOR)
+
+
+def test_no_candidate_on_a_plant_the_riccati_conditions_never_hold():
+    """An unstabilizable mode (x2' = x2, not reached by u): the Riccati conditions hold at no γ tried."""
+    A = np.diag([-1.0, 1.0])
+    B1, B2 = np.array([[1.0], [1.0]]), np.array([[1.0], [0.0]])
+    C1, C2 = np.array([[1.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 1.0]])
+    D11, D12, D21 = np.zeros((2, 1)), np.array([[0.0], [1.0]]), np.array([[1.0]])
+    assert riccati_candidates(A, B1, B2, C1, C2, D11, D12, D21, regular=True) == []
+
+
+def _zero_feedthrough_plant(seed: int = 3):
+    rng = np.random.default_rng(seed)
+    n = 4
+    A = rng.standard_normal((n, n)) - 2 * np.eye(n)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1, C2 = rng.standard_normal((2, n)), rng.standard_normal((1, n))
+    return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.zeros((3, 3)))
+
+
+def test_singular_plant_gets_the_regularised_central_controller_at_backoff():
+    """D12 = 0 and D21 = 0: the central controller of a regularised plant P_ε at γ_b = backoff·γ_opt holds P's
+    norm below γ_b (checked here independently); only ε whose Riccati threshold lies below γ_b were tried."""
+    P = _zero_feedthrough_plant(4)
+    sol = general.lmi_general_synthesis(P, 1, 1)
+    assert sol.diagnostics["controller_form"].startswith("central controller of the regularised plant")
+    assert not sol.diagnostics["gamma_b_raised"] and sol.gamma_b == pytest.approx(1.01 * sol.gamma_opt)
+    for entry in sol.diagnostics["controller_search"]:
+        if entry.get("form", "").startswith("central"):
+            assert entry["gamma_epsilon"] * (1 + general.CENTRAL_MARGIN) < entry["gamma"]
+    cl = hinf_lmi.closed_loop(P, ct.ss(*sol.K), 1, 1)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= sol.gamma_b * (1 + GAMMA_VERIFY_RTOL)
