@@ -647,13 +647,15 @@ def _regular(N: _Scaled) -> bool:
     return rank(N.D12) == N.D12.shape[1] and rank(N.D21) == N.D21.shape[0]
 
 
-def _riccati_stage(N: _Scaled, regular: bool) -> dict | None:
+def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     """The candidates of :func:`hinf_lmi.methods.lmi.riccati_start.riccati_candidates` certified on the projected
     inequalities like a solver's (R, S), each in the basis balanced on it (:func:`_balancing`; the Riccati R and S
     are badly scaled where X∞ or Y∞ is nearly singular): the stage of the smallest certified γ, None when no
-    candidate certifies.  Its ``rs_max_eig`` is measured in the scaled plant's basis, like the solves'; as R and S
-    are bounded by ``γ/λ_min(X∞)`` and ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised, not a sign of
-    an unattained infimum) the bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
+    candidate certifies, and what the central controller of P_ε needs (:func:`_central_controller`: the scaled
+    plant ``N0``, ``regular`` and the ``thresholds`` (ε, γ_ε) of all candidates, certified or not — a controller
+    is checked on its own).  The stage's ``rs_max_eig`` is measured in the scaled plant's basis, like the solves';
+    as R and S are bounded by ``γ/λ_min(X∞)`` and ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised,
+    not a sign of an unattained infimum) the bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
     best: dict | None = None
     count = 0
     cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=regular)
@@ -681,9 +683,9 @@ def _riccati_stage(N: _Scaled, regular: bool) -> dict | None:
                 "bound_active": rs >= ATTAIN_FRACTION * RHOS[-1], "epsilon": cand.epsilon,
                 "gamma_riccati": cand.gamma_riccati}
     if best is not None:
-        best.update(candidates=count, N0=N, regular=regular,
-                    thresholds=tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)))
-    return best
+        best["candidates"] = count
+    return best, {"N0": N, "regular": regular,
+                  "thresholds": tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True))}
 
 
 def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float],
@@ -784,7 +786,7 @@ class GeneralState:
     nmeas: int
     ncon: int
     P: ct.StateSpace
-    riccati: dict | None = None
+    regularised: dict | None = None
 
 
 def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, backoff: float = 1.01,
@@ -829,7 +831,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # recentred on its solution
     # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
     regular = _regular(N)
-    riccati = _riccati_stage(N, regular)
+    riccati, regularised = _riccati_stage(N, regular)
     fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati) if gamma_lower is not None and regular
                        else (None, None))
     if fast is not None:
@@ -854,7 +856,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # (the fast path is taken only when its R and S stay below the bound)
     attained = fast is not None or not any(st.get("bound_active", False) for st in stages
                                             if st["basis"] == "scaled")
-    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc", "N0")}
+    diag = {"gamma_stages": [{k: v for k, v in st.items() if k not in ("R", "S", "N", "Rc", "Sc")}
                              for st in stages],
             "gamma_solver": best["g"], "gamma_certified": g_cert, "R_max_eig": rmax,
             "S_max_eig": smax, "rho": best["rho"], "kernel_dims": best["kernel_dims"], "w0": N.w0,
@@ -862,7 +864,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     if fast_diag is not None:
         diag["gamma_fast_path"] = fast_diag
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
-                         nmeas=nmeas, ncon=ncon, P=P, riccati=riccati)
+                         nmeas=nmeas, ncon=ncon, P=P, regularised=regularised)
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
 
 
@@ -895,7 +897,7 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
         omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
     search: list = []
     reduced_try: list = []
-    singular = state.riccati is not None and not state.riccati["regular"]
+    singular = state.regularised is not None and not state.regularised["regular"]
     if singular:
         central = _central_controller(state, gb, omega_max, search)
         if central is not None:
@@ -978,7 +980,7 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
     from slycot import sb10fd
     from slycot.exceptions import SlycotArithmeticError, SlycotError
 
-    st = state.riccati
+    st = state.regularised
     if st is None or not gb > 0:
         return None
     N = st["N0"]
