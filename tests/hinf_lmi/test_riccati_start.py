@@ -141,3 +141,33 @@ def test_singular_plant_gets_the_regularised_central_controller_at_backoff():
     cl = hinf_lmi.closed_loop(P, ct.ss(*sol.K), 1, 1)
     assert certify_hurwitz(np.asarray(cl.A)).certified
     assert hinf_lmi.hinf_norm(cl)[0] <= sol.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def _ac8_scaled():
+    d_ = DATA["AC8"]
+    P = _plant(d_)
+    ny, nu = d_["nmeas"], d_["ncon"]
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    nw, nz = B.shape[1] - nu, C.shape[0] - ny
+    N = general._scale(A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw])
+    return P, ny, nu, N
+
+
+def test_blend_of_a_solve_and_riccati_candidates_is_certified_and_sound():
+    """The convex combinations of a γ minimisation's certified (R, S) with the Riccati candidates certify a γ
+    below the solve's (AC8: the solve stops 1.2e-4 above the optimum) that their R, S hold; combinations with a
+    candidate relabelled below the optimum never certify a γ below it."""
+    P, ny, nu, N = _ac8_scaled()
+    g_ref = _sb10ad_gamma(P, ny, nu)
+    st = general._gamma_stage(N, 1e-9, general.RHOS[0], "scaled")
+    assert np.isfinite(st["g_cert"]) and st["g_cert"] > g_ref * (1 + GAMMA_SB10AD_RTOL)
+    cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=True)
+    blend = general._blended_stage(st, cands)
+    assert blend is not None and blend["g_cert"] < st["g_cert"]
+    assert abs(blend["g_cert"] - g_ref) <= GAMMA_SB10AD_RTOL * g_ref
+    Nb = blend["N"]
+    assert general._holds(Nb, *general._kernels(Nb), blend["Rc"], blend["Sc"], blend["g_cert"] * (1 + 1e-9))
+    wrong = [RiccatiCandidate(epsilon=c.epsilon, gamma_riccati=WRONG_FACTOR * g_ref, gamma=WRONG_FACTOR * g_ref,
+                              R=c.R, S=c.S) for c in cands]
+    bad = general._blended_stage(st, wrong)
+    assert bad is None or bad["g_cert"] >= g_ref * (1 - GAMMA_SB10AD_RTOL)

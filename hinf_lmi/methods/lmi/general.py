@@ -121,6 +121,9 @@ GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
 #: The central controller of a regularised plant P_ε is tried at γ_b only for the ε whose Riccati threshold γ_ε is
 #: below ``γ_b / (1 + CENTRAL_MARGIN)`` (closer to γ_ε the controller's gains grow without bound).
 CENTRAL_MARGIN = 1e-3
+#: Weights θ on a Riccati candidate in its convex combinations with a certified stage, tried in order until one
+#: does not certify.
+BLEND_WEIGHTS = (0.5, 0.9, 0.99, 0.999)
 #: Bisection steps of the raise factor between the last failing and the first passing factor of GAMMA_RAISE.
 RAISE_BISECTIONS = 2
 #: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order; the
@@ -244,6 +247,7 @@ class _Scaled:
     w0: float
     su: np.ndarray     # u = diag(su) ũ
     sy: np.ndarray     # ỹ = diag(sy) y
+    T: np.ndarray | None = None    # this basis is x = T x' of the scaled plant's (None: the scaled plant's own)
 
 
 def _scale(A, B1, B2, C1, C2, D11, D12, D21) -> _Scaled:
@@ -550,7 +554,7 @@ def _transform(N: _Scaled, T: np.ndarray) -> _Scaled:
     """The scaled plant in the state basis ``x = T x'`` (the controller is unchanged)."""
     Ti = np.linalg.inv(T)
     return _Scaled(A=Ti @ N.A @ T, B1=Ti @ N.B1, B2=Ti @ N.B2, C1=N.C1 @ T, C2=N.C2 @ T, D11=N.D11, D12=N.D12,
-                   D21=N.D21, w0=N.w0, su=N.su, sy=N.sy)
+                   D21=N.D21, w0=N.w0, su=N.su, sy=N.sy, T=T if N.T is None else N.T @ T)
 
 
 def _balancing(R: np.ndarray, S: np.ndarray) -> np.ndarray | None:
@@ -684,8 +688,48 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
                 "gamma_riccati": cand.gamma_riccati}
     if best is not None:
         best["candidates"] = count
-    return best, {"N0": N, "regular": regular,
+    return best, {"N0": N, "regular": regular, "candidates": cands,
                   "thresholds": tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True))}
+
+
+def _blended_stage(st: dict, cands: list) -> dict | None:
+    """Convex combinations of a certified stage's ``(Rc, Sc, γ_cert)`` with the Riccati candidates below its γ:
+    the projected inequalities and the coupling are affine jointly in (R, S, γ), so where the candidate holds them
+    (not strictly, or only to rounding) and the stage strictly, ``θ·candidate + (1 − θ)·stage`` holds them strictly
+    at ``θ γ_cand + (1 − θ) γ_cert``.  Each combination (weights :data:`BLEND_WEIGHTS` in turn, until one does not
+    certify) is certified like a solver's R, S, in the stage's basis, else in the basis balanced on it: the stage
+    of the smallest certified γ below the stage's, None if none."""
+    Nb = st["N"]
+    T = np.eye(Nb.A.shape[0]) if Nb.T is None else Nb.T
+    Ti = np.linalg.inv(T)
+    NR, NS = _kernels(Nb)
+    g0, R0, S0 = st["g_cert"], st["Rc"], st["Sc"]
+    best: dict | None = None
+    for cand in sorted((c for c in cands if c.gamma < g0), key=lambda c: c.gamma):
+        Rb, Sb = _sym(Ti @ cand.R @ Ti.T), _sym(T.T @ cand.S @ T)
+        for theta in BLEND_WEIGHTS:
+            g = theta * cand.gamma + (1 - theta) * g0
+            R, S = theta * Rb + (1 - theta) * R0, theta * Sb + (1 - theta) * S0
+            Nc, NRc, NSc = Nb, NR, NS
+            gc, Rc, Sc, shift = _certify(Nb, NR, NS, R, S, g)
+            if not np.isfinite(gc):
+                Tc = _balancing(R, S)
+                if Tc is None:
+                    break
+                Tci = np.linalg.inv(Tc)
+                Nc = _transform(Nb, Tc)
+                NRc, NSc = _kernels(Nc)
+                R, S = _sym(Tci @ R @ Tci.T), _sym(Tc.T @ S @ Tc)
+                gc, Rc, Sc, shift = _certify(Nc, NRc, NSc, R, S, g)
+            if not np.isfinite(gc):
+                break        # a larger weight on the candidate only moves further from the strict stage
+            if gc < (g0 if best is None else best["g_cert"]):
+                best = {"R": R, "S": S, "Rc": Rc, "Sc": Sc, "N": Nc, "g": g, "g_cert": gc, "status": "blend",
+                        "shift": shift, "kernel_dims": st["kernel_dims"], "rho": st["rho"],
+                        "basis": f"{st['basis']}+riccati", "rs_max_eig": st.get("rs_max_eig", float("nan")),
+                        "bound_active": st.get("bound_active", False), "weight": theta,
+                        "epsilon": cand.epsilon}
+    return best
 
 
 def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float],
@@ -842,6 +886,10 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
             stages.append(riccati)
             if riccati["g_cert"] < best["g_cert"]:
                 best = riccati
+        blend = _blended_stage(best, regularised["candidates"]) if np.isfinite(best["g_cert"]) else None
+        if blend is not None:
+            stages.append(blend)
+            best = blend
     if best["R"] is None:
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI (status {best['status']}); check that "
                           "the plant is stabilizable/detectable, or loosen tol")
@@ -1208,7 +1256,7 @@ def _gamma_normalised(N: _Scaled, g: float) -> _Scaled:
     """The plant with w and z scaled by ``1/√g`` (``‖T_zw‖ < g`` ⟺ ``‖T_z̃w̃‖ < 1``; the controller is unchanged)."""
     s = np.sqrt(g)
     return _Scaled(A=N.A, B1=N.B1 / s, B2=N.B2, C1=N.C1 / s, C2=N.C2, D11=N.D11 / g, D12=N.D12 / s,
-                   D21=N.D21 / s, w0=N.w0, su=N.su, sy=N.sy)
+                   D21=N.D21 / s, w0=N.w0, su=N.su, sy=N.sy, T=N.T)
 
 
 def _sized_controller_sdp(N: _Scaled, eps: float, tol: float) -> tuple[dict, str]:
