@@ -27,7 +27,10 @@ first solve's γ cannot be certified to within 1e-7 of the solver's, the state b
 P's ranks; P's inequalities are compressions of P_ε's) are certified like a solver's R, S, each in the state basis
 balanced on it.  They cost milliseconds and reach the optimum (regular plants) or the infimum as ε → 0 (singular
 ones) to rounding where Clarabel's solutions stop at its tolerance; the best certified one is a stage of the γ step
-like the solves (basis ``"riccati"``).
+like the solves (basis ``"riccati"``).  After the search, convex combinations of the best certified stage with the
+candidates are certified too (:func:`_blended_stage`: the projected inequalities and the coupling are affine
+jointly in (R, S, γ), so a candidate that holds them only to rounding, blended with a strictly feasible solve,
+holds them strictly).
 
 **Fast path** (regular plants, when the caller supplies a lower bound on γ_opt, as :func:`hinf_lmi.hinfsyn` does
 with :func:`hinf_lmi.lower_bound.gamma_lower_bound`; at a singular plant's unattained infimum R or S is unbounded and
@@ -651,6 +654,20 @@ def _regular(N: _Scaled) -> bool:
     return rank(N.D12) == N.D12.shape[1] and rank(N.D21) == N.D21.shape[0]
 
 
+def _balanced_certificate(N: _Scaled, R: np.ndarray, S: np.ndarray, g: float) -> tuple | None:
+    """:func:`_certify` of (R, S) near γ = ``g`` in the basis balanced on them (:func:`_balancing`):
+    ``(γ_cert, Rc, Sc, shift, Nb, Rb, Sb)`` with ``Nb`` the plant and ``Rb, Sb`` the matrices in that basis; None
+    when R or S is not positive definite."""
+    T = _balancing(R, S)
+    if T is None:
+        return None
+    Ti = np.linalg.inv(T)
+    Nb = _transform(N, T)
+    Rb, Sb = _sym(Ti @ R @ Ti.T), _sym(T.T @ S @ T)
+    NR, NS = _kernels(Nb)
+    return (*_certify(Nb, NR, NS, Rb, Sb, g), Nb, Rb, Sb)
+
+
 def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     """The candidates of :func:`hinf_lmi.methods.lmi.riccati_start.riccati_candidates` certified on the projected
     inequalities like a solver's (R, S), each in the basis balanced on it (:func:`_balancing`; the Riccati R and S
@@ -663,17 +680,17 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     best: dict | None = None
     count = 0
     cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=regular)
+    NR, NS = _kernels(N)
+    kd = (NR.shape[1] - N.B1.shape[1], NS.shape[1] - N.C1.shape[0])
     certified: set = set()
     for cand in cands:
-        T = _balancing(cand.R, cand.S) if cand.epsilon not in certified else None
-        if T is None:
-            continue     # R or S not positive definite, or this ε's smaller δ already certified (a lower γ)
+        if cand.epsilon in certified:
+            continue     # this ε's smaller δ already certified (a lower γ)
+        balanced = _balanced_certificate(N, cand.R, cand.S, cand.gamma)
+        if balanced is None:
+            continue
         count += 1
-        Ti = np.linalg.inv(T)
-        Nb = _transform(N, T)
-        Rb, Sb = _sym(Ti @ cand.R @ Ti.T), _sym(T.T @ cand.S @ T)
-        NR, NS = _kernels(Nb)
-        g_cert, Rc, Sc, shift = _certify(Nb, NR, NS, Rb, Sb, cand.gamma)
+        g_cert, Rc, Sc, shift, Nb, Rb, Sb = balanced
         if np.isfinite(g_cert):
             certified.add(cand.epsilon)
         if not np.isfinite(g_cert) or (best is not None and g_cert >= best["g_cert"]):
@@ -681,8 +698,7 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
         rs = max(float(np.linalg.eigvalsh(cand.R)[-1]), float(np.linalg.eigvalsh(cand.S)[-1]))
         sigma = float(np.max(np.abs(np.diag(Rb))))
         best = {"R": Rb, "S": Sb, "Rc": Rc, "Sc": Sc, "N": Nb, "g": cand.gamma, "g_cert": g_cert,
-                "status": "riccati", "shift": shift, "kernel_dims": (NR.shape[1] - N.B1.shape[1],
-                                                                    NS.shape[1] - N.C1.shape[0]),
+                "status": "riccati", "shift": shift, "kernel_dims": kd,
                 "rho": next((r for r in RHOS if r >= 2 * sigma), RHOS[-1]), "basis": "riccati", "rs_max_eig": rs,
                 "bound_active": rs >= ATTAIN_FRACTION * RHOS[-1], "epsilon": cand.epsilon,
                 "gamma_riccati": cand.gamma_riccati}
@@ -710,17 +726,13 @@ def _blended_stage(st: dict, cands: list) -> dict | None:
         for theta in BLEND_WEIGHTS:
             g = theta * cand.gamma + (1 - theta) * g0
             R, S = theta * Rb + (1 - theta) * R0, theta * Sb + (1 - theta) * S0
-            Nc, NRc, NSc = Nb, NR, NS
+            Nc = Nb
             gc, Rc, Sc, shift = _certify(Nb, NR, NS, R, S, g)
             if not np.isfinite(gc):
-                Tc = _balancing(R, S)
-                if Tc is None:
+                balanced = _balanced_certificate(Nb, R, S, g)
+                if balanced is None:
                     break
-                Tci = np.linalg.inv(Tc)
-                Nc = _transform(Nb, Tc)
-                NRc, NSc = _kernels(Nc)
-                R, S = _sym(Tci @ R @ Tci.T), _sym(Tc.T @ S @ Tc)
-                gc, Rc, Sc, shift = _certify(Nc, NRc, NSc, R, S, g)
+                gc, Rc, Sc, shift, Nc, R, S = balanced
             if not np.isfinite(gc):
                 break        # a larger weight on the candidate only moves further from the strict stage
             if gc < (g0 if best is None else best["g_cert"]):
