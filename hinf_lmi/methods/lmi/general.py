@@ -1059,7 +1059,8 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
         try:
             AK, BK, CK, DK, _rcond = sb10fd(A.shape[0], B.shape[1], C.shape[0], nu, ny, gb, A, B, C, D)
         except (SlycotArithmeticError, SlycotError, ValueError) as exc:
-            entry["verification"] = {"status": f"SB10FD failed: {str(exc).strip().splitlines()[0]}"}
+            first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            entry["verification"] = {"status": f"SB10FD failed: {first_line}"}
             continue
         K0 = _finish(state, N, (AK, BK, CK, DK))
         ver = _check_controller(state, K0, gb, omega_max)
