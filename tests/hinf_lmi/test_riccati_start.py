@@ -171,3 +171,19 @@ def test_blend_of_a_solve_and_riccati_candidates_is_certified_and_sound():
                               R=c.R, S=c.S) for c in cands]
     bad = general._blended_stage(st, wrong)
     assert bad is None or bad["g_cert"] >= g_ref * (1 - GAMMA_SB10AD_RTOL)
+
+
+def test_central_controller_failing_after_the_loop_shift_falls_back_to_the_lmi_controller():
+    """With D22 ≠ 0 the caller's loop shift moves the central controller's poles (its D_K is large): the pipeline
+    then asks for the LMI controllers (variant "lmi"), and the design is verified on the plant with D22."""
+    P0 = _zero_feedthrough_plant(4)
+    D = np.array(P0.D)
+    D[2, 2] = 0.7
+    P = ct.ss(P0.A, P0.B, P0.C, D)
+    d = hinfsyn(P, 1, 1, method="lmi")
+    assert d.status == "ok"
+    assert not d.diagnostics["controller_form"].startswith("central")
+    assert d.diagnostics["central_attempt"]["status"] == "fast_poles"
+    cl = hinf_lmi.closed_loop(P, d.K, 1, 1)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)

@@ -113,17 +113,23 @@ class LmiMethod(SynthesisMethod):
 
         Full-information route: ``variant`` None or ``"central"`` gives the central gain (falling back to the
         controller LMI when it is unreliable or needlessly fast), ``"lmi"`` the κ-bounded controller LMI; a
-        central controller delivered without trying the LMI names ``"lmi"`` as its fallback.  Unstable route:
-        the order-n_u controller from a fixed closed-loop Lyapunov matrix (no variants).
+        central controller delivered without trying the LMI names ``"lmi"`` as its fallback.  General route:
+        ``"lmi"`` leaves out the central controller of the regularised plant, which otherwise names ``"lmi"`` as
+        its fallback.  Unstable route: the order-n_u controller from a fixed closed-loop Lyapunov matrix (no
+        variants).
         """
         diag = dict(step.diagnostics)
         if isinstance(step.state, general.GeneralState):
             tol = SOLVER_TOL if problem.tol is None else problem.tol
             K, cdiag, timings = general.general_controller_step(step.state, gamma_b, tol=tol,
-                                                                omega_max=problem.omega_max)
+                                                                omega_max=problem.omega_max,
+                                                                central=variant != "lmi")
             diag.update(cdiag)
-            # the general route raises γ_b when no controller at the requested one passes its check
-            return Solution(K=K, gamma_b=cdiag["gamma_b"], diagnostics=diag, timings=timings)
+            # the general route raises γ_b when no controller at the requested one passes its check; a central
+            # controller of the regularised plant names the LMI controllers as its fallback
+            central = str(cdiag.get("controller_form", "")).startswith("central controller")
+            return Solution(K=K, gamma_b=cdiag["gamma_b"], diagnostics=diag, timings=timings,
+                            fallback="lmi" if central else None)
         if isinstance(step.state, unstable.UnstableState):
             K, cdiag, timings = unstable.controller_step(problem.P, problem.nmeas, problem.ncon, step.state,
                                                          gamma_b, omega_max=problem.omega_max)

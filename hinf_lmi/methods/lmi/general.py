@@ -86,7 +86,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import control as ct
@@ -929,7 +929,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
 
 
 def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9,
-                            omega_max: float | None = None) -> tuple[tuple, dict, dict]:
+                            omega_max: float | None = None, central: bool = True) -> tuple[tuple, dict, dict]:
     """A verified controller at ``gb`` or, when none verifies there, at the smallest γ of ``gb × GAMMA_RAISE`` at
     which one does.
 
@@ -945,7 +945,10 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     factor between the last failing and that one, with the passing basis and margin). The γ used is
     ``diagnostics["gamma_b"]`` (``"gamma_b_raised"`` says whether it exceeds ``gb``) and every attempt is listed in
     ``diagnostics["controller_search"]``. When no attempt passes, the stable controller whose norm is within its γ
-    (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.
+    (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.  The central
+    controller of a regularised plant (:func:`_central_controller`) is tried first on a singular plant, after the
+    largest-margin LMI on a regular one and at each raised γ; ``central=False`` leaves it out (the caller's remedy
+    when it fails a check this step cannot make, e.g. after the caller's loop shift for ``D22 ≠ 0``).
 
     Raises
     ------
@@ -958,10 +961,12 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     search: list = []
     reduced_try: list = []
     singular = state.regularised is not None and not state.regularised["regular"]
-    if singular:
-        central = _central_controller(state, gb, omega_max, search)
-        if central is not None:
-            return _result(central[0], dict(central[1], controller_search=search), gb, gb, t2)
+    if not central:
+        state = replace(state, regularised=None)
+    if singular and central:
+        found = _central_controller(state, gb, omega_max, search)
+        if found is not None:
+            return _result(found[0], dict(found[1], controller_search=search), gb, gb, t2)
     if state.best.get("fast_path"):
         quick = _eliminated_controller(state, gb, tol, omega_max, reduced_try)
         if quick is not None:
@@ -984,19 +989,18 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                                t2)
             fallback = (K0, dict(diag), gb)
     if not singular:
-        central = _central_controller(state, gb, omega_max, search)
-        if central is not None:
-            return _result(central[0], dict(diag, **central[1], controller_search=search), gb, gb, t2)
+        found = _central_controller(state, gb, omega_max, search)
+        if found is not None:
+            return _result(found[0], dict(diag, **found[1], controller_search=search), gb, gb, t2)
     bases = _controller_bases(state)
     ctx = {"state": state, "tol": tol, "omega_max": omega_max, "search": search, "diag": diag}
     # γ_b = 0 (a zero certified γ_opt) cannot be normalised: only the largest-margin attempt applies
     factors = GAMMA_RAISE if gb > 0 else ()
     for k, factor in enumerate(factors):
         if factor > 1:
-            central = _central_controller(state, gb * factor, omega_max, search)
-            if central is not None:
-                return _result(central[0], dict(diag, **central[1], controller_search=search), gb, gb * factor,
-                               t2)
+            found = _central_controller(state, gb * factor, omega_max, search)
+            if found is not None:
+                return _result(found[0], dict(diag, **found[1], controller_search=search), gb, gb * factor, t2)
         for bname, Nb in bases:
             done = False
             for eps in SIZE_MARGINS:
