@@ -681,7 +681,7 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None
 
 def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
                       frequency: bool | None = None, frequencies: Any = None,
-                      achieved: float | None = None, basis: Any = None) -> LowerBound:
+                      achieved: float | None = None, basis: Any = None, extra_bases: Any = ()) -> LowerBound:
     """A lower bound on the optimal γ of ``P``, just below the given (claimed optimal) ``gamma_opt``.
 
     Parameters
@@ -710,6 +710,11 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         basis computed here (:func:`_preconditioned`): e.g. the one a synthesis method already computed for the
         same plant.  γ_opt is invariant under a state similarity, so any invertible T gives a valid bound; T only
         decides how well conditioned the Hamiltonians are.
+    extra_bases : sequence of array_like, optional
+        Further state bases, tried in order (only the Riccati conditions, in that basis) while the bound leaves a
+        relative gap above :data:`FAST_GAP`; the largest bound is returned.  E.g. the bases balanced on candidate
+        LMI solutions of the plant: near a regular plant's optimum X∞ or Y∞ may be nearly singular in the LQR basis,
+        and the coupling test (iv) then stays undecided far below the optimum.
 
     Returns
     -------
@@ -751,14 +756,26 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     g0 = float(gamma_opt)
     ach = None if achieved is None or not np.isfinite(achieved) else float(achieved)
     raw = _split(P, nmeas, ncon)
+    extra = [_basis(T, raw[0].shape[0]) for T in extra_bases]
     pre = _preconditioned(raw, _basis(basis, raw[0].shape[0]))
     if pre is not None:
-        first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
-        if first.gamma_lower >= g0 * (1 - FAST_GAP):
-            return first
+        best = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+        if best.gamma_lower >= g0 * (1 - FAST_GAP):
+            return best
         second = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
-        return first if first.gamma_lower >= second.gamma_lower else second
-    return _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+        best = best if best.gamma_lower >= second.gamma_lower else second
+    else:
+        best = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+    for T in extra:
+        if best.gamma_lower >= g0 * (1 - FAST_GAP):
+            break
+        data = _preconditioned(raw, T)
+        if data is None:
+            continue
+        other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
+        if other.gamma_lower > best.gamma_lower:
+            best = other
+    return best
 
 
 def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:

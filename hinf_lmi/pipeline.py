@@ -140,7 +140,8 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     om = _omega_max_of(P) if omega_max is None else float(omega_max)
     # the lower bound the design's status is judged by, offered to the method to stop its search once γ_opt is
     # proved near the optimum (not when the caller bounds γ_opt itself)
-    bound = (lambda g: gamma_lower_bound(P0, nmeas, ncon, g).gamma_lower) if lower_bound else None
+    bound = ((lambda g, bases=(): gamma_lower_bound(P0, nmeas, ncon, g, extra_bases=bases).gamma_lower)
+             if lower_bound else None)
     problem = Problem(P=P0, nmeas=nmeas, ncon=ncon, blocks=split_plant(P0, nmeas, ncon), omega_max=om,
                       tol=None if tol is None else float(tol), gamma_lower=bound)
     m.accepts(problem)
@@ -166,7 +167,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     t_lb = time.perf_counter()
     if lower_bound:
         lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,),
-                                  basis=step.state_basis)
+                                  basis=step.state_basis, extra_bases=step.extra_bases)
         gamma_lower, lower_method = float(lower.gamma_lower), lower.method
     else:
         gamma_lower, lower_method = float("nan"), "not computed"

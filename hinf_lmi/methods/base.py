@@ -44,9 +44,9 @@ class Problem:
     tol : float or None
         Solver tolerance requested by the user (None: the method's default).
     gamma_lower : callable or None
-        ``γ ↦`` a lower bound on the optimal γ of ``P`` (the caller's :func:`hinf_lmi.lower_bound
-        .gamma_lower_bound`, with γ as its hint), or None: a method may use it to stop searching once its γ_opt is
-        proved near the optimum.
+        ``(γ, bases) ↦`` a lower bound on the optimal γ of ``P`` (the caller's :func:`hinf_lmi.lower_bound
+        .gamma_lower_bound`, with γ as its hint and ``bases`` as its ``extra_bases``), or None: a method may use it
+        to stop searching once its γ_opt is proved near the optimum.
     """
 
     P: Any
@@ -55,7 +55,7 @@ class Problem:
     blocks: PlantBlocks
     omega_max: float
     tol: float | None = None
-    gamma_lower: Callable[[float], float] | None = None
+    gamma_lower: Callable[[float, tuple], float] | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,9 @@ class GammaStep:
     #: A well-conditioned state basis ``T`` (``x = T x̃``) of the plant the method found on the way, or None: the
     #: pipeline's lower bound preconditions in it instead of computing its own (any invertible T is valid).
     state_basis: Any = None
+    #: Further state bases in which the lower bound tries the Riccati conditions while it leaves a gap (e.g. the
+    #: ones balanced on candidate LMI solutions); any invertible T is valid.
+    extra_bases: tuple = ()
 
 
 @dataclass(frozen=True)

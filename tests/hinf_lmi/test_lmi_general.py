@@ -139,12 +139,12 @@ def test_input_errors():
         lmi_general_synthesis(Pn, 1, 1)
 
 
-def _never_close(g: float) -> float:
+def _never_close(g: float, bases: tuple = ()) -> float:
     """A lower bound that never proves the fast path's γ near the optimum."""
     return 0.5 * g
 
 
-def _raises(g: float) -> float:
+def _raises(g: float, bases: tuple = ()) -> float:
     raise InputError("no bound here")
 
 
@@ -181,7 +181,8 @@ def test_fast_path_controller_with_d22():
     D[-d["nmeas"]:, -d["ncon"]:] = [[0.3, -0.1], [0.2, 0.4]]
     P22 = ct.ss(P.A, P.B, P.C, D)
     state, diag, _ = general_gamma_step(P22, d["nmeas"], d["ncon"],
-                                        gamma_lower=lambda g: gamma_lower_bound(P, d["nmeas"], d["ncon"], g)
+                                        gamma_lower=lambda g, bases: gamma_lower_bound(P, d["nmeas"], d["ncon"], g,
+                                                                                extra_bases=bases)
                                         .gamma_lower)
     assert diag["gamma_fast_path"][-1]["accepted"]
     assert abs(state.gamma_opt - d["gamma_opt_sb10ad"]) <= GAMMA_RTOL * d["gamma_opt_sb10ad"]
@@ -198,7 +199,7 @@ def test_no_fast_path_on_a_singular_plant():
     P = ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
     calls = []
 
-    def bound(g: float) -> float:
+    def bound(g: float, bases: tuple = ()) -> float:
         calls.append(g)
         return g
 

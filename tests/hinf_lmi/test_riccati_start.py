@@ -143,8 +143,9 @@ def test_singular_plant_gets_the_regularised_central_controller_at_backoff():
     assert hinf_lmi.hinf_norm(cl)[0] <= sol.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
-def _ac8_scaled():
-    d_ = DATA["AC8"]
+def _scaled(name: str):
+    """The plant ``name`` of the data file, its nmeas, ncon and the general route's scaled blocks."""
+    d_ = DATA[name]
     P = _plant(d_)
     ny, nu = d_["nmeas"], d_["ncon"]
     A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
@@ -157,7 +158,7 @@ def test_blend_of_a_solve_and_riccati_candidates_is_certified_and_sound():
     """The convex combinations of a γ minimisation's certified (R, S) with the Riccati candidates certify a γ
     below the solve's (AC8: the solve stops 1.2e-4 above the optimum) that their R, S hold; combinations with a
     candidate relabelled below the optimum never certify a γ below it."""
-    P, ny, nu, N = _ac8_scaled()
+    P, ny, nu, N = _scaled("AC8")
     g_ref = _sb10ad_gamma(P, ny, nu)
     st = general._gamma_stage(N, 1e-9, general.RHOS[0], "scaled")
     assert np.isfinite(st["g_cert"]) and st["g_cert"] > g_ref * (1 + GAMMA_SB10AD_RTOL)
@@ -187,3 +188,21 @@ def test_central_controller_failing_after_the_loop_shift_falls_back_to_the_lmi_c
     cl = hinf_lmi.closed_loop(P, d.K, 1, 1)
     assert certify_hurwitz(np.asarray(cl.A)).certified
     assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate():
+    """HE5: in the LQR basis the Riccati conditions' coupling test stays undecided far below the optimum; in the
+    basis balanced on a Riccati candidate (``extra_bases``) the bound comes within 1e-4 of SB10AD's optimum, and
+    stays below it (a state similarity leaves γ_opt unchanged)."""
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    P, ny, nu, N = _scaled("HE5")
+    g_ref = _sb10ad_gamma(P, ny, nu)
+    plain = gamma_lower_bound(P, ny, nu, g_ref).gamma_lower
+    assert plain < g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX)
+    cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=True)
+    T = general._balancing(cands[0].R, cands[0].S)
+    better = gamma_lower_bound(P, ny, nu, g_ref, extra_bases=(T,)).gamma_lower
+    assert g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX) <= better <= g_ref
+    d = hinfsyn(P, ny, nu, method="lmi")
+    assert d.status == "ok" and abs(d.gamma_opt - g_ref) <= hinf_lmi.tolerances.GAMMA_GAP_MAX * g_ref

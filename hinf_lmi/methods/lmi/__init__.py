@@ -101,7 +101,7 @@ class LmiMethod(SynthesisMethod):
         if route_name == "general":
             state, diag, timings = general.general_gamma_step(problem.P, problem.nmeas, problem.ncon, tol=tol,
                                                               gamma_lower=problem.gamma_lower)
-            return GammaStep(gamma_opt=state.gamma_opt, diagnostics=diag, state=state,
+            return GammaStep(gamma_opt=state.gamma_opt, diagnostics=diag, state=state, extra_bases=state.lower_bases,
                              timings={"setup": timings["scaling"], "gamma_solve": timings["gamma_solve"]})
         route = unstable if route_name == "unstable" else full_information
         g, state, diag, timings = route.gamma_step(problem.blocks, tol=tol)

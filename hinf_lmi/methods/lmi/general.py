@@ -674,9 +674,11 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     are badly scaled where X∞ or Y∞ is nearly singular): the stage of the smallest certified γ, None when no
     candidate certifies, and what the central controller of P_ε needs (:func:`_central_controller`: the scaled
     plant ``N0``, ``regular`` and the ``thresholds`` (ε, γ_ε) of all candidates, certified or not — a controller
-    is checked on its own).  The stage's ``rs_max_eig`` is measured in the scaled plant's basis, like the solves';
-    as R and S are bounded by ``γ/λ_min(X∞)`` and ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised,
-    not a sign of an unattained infimum) the bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
+    is checked on its own), and ``bases``: the state bases balanced on the best certified candidate and on the
+    first candidate (largest ε), for the lower bound's Riccati conditions.  The stage's ``rs_max_eig`` is
+    measured in the scaled plant's basis, like the solves'; as R and S are bounded by ``γ/λ_min(X∞)`` and
+    ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised, not a sign of an unattained infimum) the
+    bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
     best: dict | None = None
     count = 0
     cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=regular)
@@ -702,9 +704,13 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
                 "rho": next((r for r in RHOS if r >= 2 * sigma), RHOS[-1]), "basis": "riccati", "rs_max_eig": rs,
                 "bound_active": rs >= ATTAIN_FRACTION * RHOS[-1], "epsilon": cand.epsilon,
                 "gamma_riccati": cand.gamma_riccati}
+    bases = [] if best is None else [best["N"].T]
+    first = next((T for T in (_balancing(c.R, c.S) for c in cands) if T is not None), None)
+    if first is not None and (best is None or best["epsilon"] != cands[0].epsilon):
+        bases.append(first)
     if best is not None:
         best["candidates"] = count
-    return best, {"N0": N, "regular": regular, "candidates": cands,
+    return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
                   "thresholds": tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True))}
 
 
@@ -744,11 +750,12 @@ def _blended_stage(st: dict, cands: list) -> dict | None:
     return best
 
 
-def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float],
-                riccati: dict | None = None) -> tuple[dict | None, list]:
+def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float, tuple], float],
+                riccati: dict | None = None, lower_bases: tuple = ()) -> tuple[dict | None, list]:
     """The certified Riccati candidate ``riccati`` (:func:`_riccati_stage`), then the γ minimisation with the
     margin :data:`FAST_MARGIN` at ``ρ = RHOS[0]`` in the bases of :data:`FAST_BASES` in turn (stopping after a gap
-    above :data:`FAST_RETRY_GAP`): the first stage whose certified γ the lower bound ``gamma_lower(γ)`` proves
+    above :data:`FAST_RETRY_GAP`): the first stage whose certified γ the lower bound ``gamma_lower(γ, lower_bases)``
+    proves
     within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ`` (None if none), and what
     each attempt found."""
     tried = []
@@ -766,7 +773,7 @@ def _fast_stage(bases: list, tol: float, gamma_lower: Callable[[float], float],
         if st["R"] is None or not np.isfinite(st["g_cert"]) or st["bound_active"]:
             continue
         try:
-            lower = float(gamma_lower(float(st["g_cert"])))
+            lower = float(gamma_lower(float(st["g_cert"]), lower_bases))
         except (HinfLmiError, np.linalg.LinAlgError, ValueError) as exc:
             info["gamma_lower_error"] = f"{type(exc).__name__}: {exc}"
             continue
@@ -844,14 +851,21 @@ class GeneralState:
     P: ct.StateSpace
     regularised: dict | None = None
 
+    @property
+    def lower_bases(self) -> tuple:
+        """State bases balanced on Riccati candidates, for the lower bound's Riccati conditions (may be empty)."""
+        return () if self.regularised is None else tuple(self.regularised["bases"])
+
 
 def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, backoff: float = 1.01,
-                       gamma_lower: Callable[[float], float] | None = None) -> tuple[GeneralState, dict, dict]:
+                       gamma_lower: Callable[[float, tuple], float] | None = None
+                       ) -> tuple[GeneralState, dict, dict]:
     """Certified γ_opt of the projected LMIs (any plant); ``backoff`` is only validated here.
 
-    ``gamma_lower``, when given, maps a certified γ to a lower bound on the optimal γ of ``P`` (e.g.
-    :func:`hinf_lmi.lower_bound.gamma_lower_bound`): then, for a regular plant (D12 of full column rank, D21 of
-    full row rank), a γ minimisation with the margin :data:`FAST_MARGIN` is
+    ``gamma_lower``, when given, maps a certified γ and a tuple of state bases to a lower bound on the optimal γ
+    of ``P`` (e.g. :func:`hinf_lmi.lower_bound.gamma_lower_bound` with those as its ``extra_bases``; the bases are
+    the ones balanced on Riccati candidates, ``GeneralState.lower_bases``): then, for a regular plant (D12 of full
+    column rank, D21 of full row rank), a γ minimisation with the margin :data:`FAST_MARGIN` is
     solved first, in the bases of :data:`FAST_BASES` in turn, and the first certified γ that the bound proves
     within :data:`FAST_ACCEPT_RTOL` of the optimum, with R, S below ``ATTAIN_FRACTION·ρ``, is γ_opt
     (``diagnostics["gamma_fast_path"]`` lists the attempts; ``attained`` is then True, on the evidence of that
@@ -888,8 +902,8 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
     regular = _regular(N)
     riccati, regularised = _riccati_stage(N, regular)
-    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati) if gamma_lower is not None and regular
-                       else (None, None))
+    fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati, regularised["bases"])
+                       if gamma_lower is not None and regular else (None, None))
     if fast is not None:
         stages, best = [fast], fast
     else:
