@@ -1,4 +1,4 @@
-"""``hinf-lmi design``: mixed-sensitivity designs of problems read from a JSON file.
+"""``hinf-lmi design``: H∞ designs of problems read from a JSON file.
 
 The file holds one problem or a list of them: mixed-sensitivity entries in the format of
 ``tests/data/reference_problems.json`` (``G``, ``W1``, ``W2``, ``W3`` as ``{"num": [...], "den": [...]}``;
@@ -33,9 +33,11 @@ from hinf_lmi.errors import HinfLmiError, InputError, UnsupportedProblemError
 
 #: ``design --help`` text (the module docstring without its reStructuredText markup).
 DESCRIPTION = (
-    "Design mixed-sensitivity problems read from a JSON file: one problem or a list, each with G, W1, W2, W3 as "
-    '{"num": [...], "den": [...]} (W2/W3 may be null; other fields are ignored), by the LMI route, the Riccati '
-    "route or both (seed paper Sec. 4.4). Exit status 1 when any design fails or is not verified."
+    "Design problems read from a JSON file: one problem or a list, each a mixed-sensitivity entry with G, W1, W2, "
+    'W3 as {"num": [...], "den": [...]} (W2/W3 may be null; other fields are ignored) or a general plant '
+    '{"name", "A", "B", "C", "D", "nmeas", "ncon"} (matrices as lists of rows), by the LMI route, the Riccati '
+    "route or both (seed paper Sec. 4.4); every record carries gamma_lower and gamma_gap. Exit status 1 when any "
+    "design fails or is not verified."
 )
 
 
