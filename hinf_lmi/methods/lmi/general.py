@@ -673,9 +673,9 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     inequalities like a solver's (R, S), each in the basis balanced on it (:func:`_balancing`; the Riccati R and S
     are badly scaled where X∞ or Y∞ is nearly singular): the stage of the smallest certified γ, None when no
     candidate certifies, and what the central controller of P_ε needs (:func:`_central_controller`: the scaled
-    plant ``N0``, ``regular`` and the ``thresholds`` (ε, γ_ε) of all candidates, certified or not — a controller
-    is checked on its own), and ``bases``: the state bases balanced on the best certified candidate and on the
-    first candidate (largest ε), for the lower bound's Riccati conditions.  The stage's ``rs_max_eig`` is
+    plant ``N0``, ``regular`` and all ``candidates``, certified or not, for their thresholds (ε, γ_ε) — a
+    controller is checked on its own), and ``bases``: the state bases balanced on the best certified candidate
+    and on the first candidate (largest ε), for the lower bound's Riccati conditions.  The stage's ``rs_max_eig`` is
     measured in the scaled plant's basis, like the solves'; as R and S are bounded by ``γ/λ_min(X∞)`` and
     ``γ/λ_min(Y∞)`` (about ``γ/ε²`` where a state is not penalised, not a sign of an unattained infimum) the
     bound counts as active only from ``ATTAIN_FRACTION·RHOS[-1]``."""
@@ -710,8 +710,7 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
         bases.append(first)
     if best is not None:
         best["candidates"] = count
-    return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
-                  "thresholds": tuple(sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True))}
+    return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases)}
 
 
 def _blended_stage(st: dict, cands: list) -> dict | None:
@@ -974,10 +973,10 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
         omega_max = float(max(1.0, np.max(np.abs(np.linalg.eigvals(np.asarray(state.P.A, dtype=float))))))
     search: list = []
     reduced_try: list = []
-    singular = state.regularised is not None and not state.regularised["regular"]
     if not central:
-        state = replace(state, regularised=None)
-    if singular and central:
+        state = replace(state, regularised=None)      # no regularised plant: _central_controller finds nothing
+    singular = state.regularised is not None and not state.regularised["regular"]
+    if singular:
         found = _central_controller(state, gb, omega_max, search)
         if found is not None:
             return _result(found[0], dict(found[1], controller_search=search), gb, gb, t2)
@@ -1063,7 +1062,7 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
         return None
     N = st["N0"]
     nu, ny = N.B2.shape[1], N.C2.shape[0]
-    for eps, g_eps in st["thresholds"]:
+    for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, reverse=True):
         if not g_eps * (1 + CENTRAL_MARGIN) < gb:
             continue
         e_uy = 0.0 if st["regular"] else eps
