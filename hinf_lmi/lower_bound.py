@@ -59,6 +59,11 @@ of (i) it involves) proves ``γ ≤ γ_opt``, and when D21 has full row rank so 
 Glover, Khargonekar & Francis 1989, the full-information and full-control problems).  :func:`gamma_lower_bound`
 finds the largest such γ by bisection between the frequency-wise bound and γ_hint.  Noise-level eigenvalues
 never count as negative (:data:`W_FLOOR`, :data:`X_FLOOR`).
+
+Where all of these leave a gap above :data:`FAST_GAP`, the bound of weak duality for the projected LMIs of
+Gahinet & Apkarian (1994) is tried (:func:`hinf_lmi.dual_bound.dual_lower_bound`): Lagrange multipliers found by
+Clarabel on the dual SDP, certified by recomputing the Lagrangian's equalities and checking four matrices
+semidefinite.  It needs no rank condition, so it is the bound of most singular problems.
 """
 
 from __future__ import annotations
@@ -74,6 +79,7 @@ import numpy as np
 import scipy.linalg
 
 from ._linalg import block, hinf_hamiltonian
+from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 from .methods.lmi.scaling import lqr_coordinates
 
@@ -138,6 +144,12 @@ ACHIEVED_FACTORS = (1 + 1e-6, 1.01, 1.05)
 #: responses; the original coordinates after the LQR ones) are only computed while the cheaper ones leave a relative
 #: gap above this: the acceptance bound of an "ok" design (the cheap bounds usually reach 1e-7).
 FAST_GAP = 1e-4
+#: The dual bound (:mod:`hinf_lmi.dual_bound`, one small SDP per margin) is tried while the other bounds leave a
+#: relative gap above :data:`FAST_GAP`, on plants of at most this many states (its SDPs grow with n²).
+DUAL_MAX_STATES = 30
+#: A dual bound above the given ``gamma_opt`` by more than this (relative) is not used: ``gamma_opt`` is, where the
+#: toolkit calls this, a certified upper bound, so such a bound would contradict it (``details["dual_unused"]``).
+DUAL_HINT_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -150,12 +162,14 @@ class LowerBound:
         ``γ_lower ≤ γ_opt``: the largest of the Riccati bound, the frequency-wise bound and the feedthrough bound.
     method : str
         Which of them: ``"riccati-conditions"``, ``"riccati-full-information"`` or ``"riccati-full-control"``
-        (singular problems), ``"frequency-wise"`` or ``"feedthrough"``.
+        (singular problems), ``"frequency-wise"``, ``"feedthrough"`` or ``"lmi-dual"`` (certified multipliers of
+        the projected LMIs, :mod:`hinf_lmi.dual_bound`).
     details : dict
         ``epsilon`` (``γ_lower = γ_hint (1 − ε)``), ``reason`` (which condition fails and by how much),
         ``riccati_bound``, ``frequency_bound`` (with its ``frequency``), ``feedthrough_bound`` (condition (i)),
         ``hint_passes`` (whether the conditions *hold* at γ_hint·(1 − 1e-7):
-        then the hint is not optimal), ``tests`` (the verdicts tried) and ``time``.
+        then the hint is not optimal), ``tests`` (the verdicts tried) and ``time``; ``dual_bound`` and ``dual``
+        (the dual bound and its diagnostics) where it was tried.
     """
 
     gamma_lower: float
@@ -734,7 +748,9 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     For a singular problem (rank-deficient ``D12`` or ``D21``) the Riccati conditions together are not necessary:
     the frequency-wise bound is used, and the full-information (``D12`` of full rank) or full-control (``D21`` of
     full rank) condition, whose failures still bound γ_opt (``method`` ``"riccati-full-information"`` /
-    ``"riccati-full-control"``).
+    ``"riccati-full-control"``).  While a gap above :data:`FAST_GAP` is left, on plants of at most
+    :data:`DUAL_MAX_STATES` states, the dual bound of the projected LMIs is tried as well (``method``
+    ``"lmi-dual"``); it is not used where it lies above ``gamma_opt`` by more than :data:`DUAL_HINT_RTOL`.
 
     Examples
     --------
@@ -775,7 +791,25 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
         if other.gamma_lower > best.gamma_lower:
             best = other
+    if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
+        best = _with_dual(best, raw, g0, t0)
     return best
+
+
+def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound:
+    """``best``, or the dual bound of the plant blocks where it is larger (and not above ``g0``)."""
+    dual = dual_lower_bound(*raw)
+    gd = dual.gamma_lower
+    details = {**best.details, "dual_bound": gd, "dual": dual.details}
+    if gd > g0 * (1 + DUAL_HINT_RTOL):
+        details["dual_unused"] = f"the dual bound {gd:.10g} lies above γ_hint = {g0:.10g}"
+    elif gd > best.gamma_lower:
+        details.update(epsilon=(g0 - gd) / g0, reason=f"certified multipliers of the projected LMIs "
+                       f"({dual.details.get('which', '')})")
+        details["time"] = time.perf_counter() - t0
+        return LowerBound(gamma_lower=float(gd), method="lmi-dual", details=details)
+    details["time"] = time.perf_counter() - t0
+    return LowerBound(gamma_lower=best.gamma_lower, method=best.method, details=details)
 
 
 def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
