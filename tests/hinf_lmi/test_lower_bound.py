@@ -174,15 +174,18 @@ def _random_singular_plant(kind: str, seed: int) -> ct.StateSpace:
 def test_singular_problem_one_sided_riccati_bound(kind, side):
     """D21 = 0 (or D12 = 0): the Riccati conditions as a whole are not necessary, but the full-information (or
     full-control) condition of the regular side is: its bound is below every achieved norm and above the
-    frequency-wise bound."""
+    frequency-wise bound.  Where the dual bound of the projected LMIs is larger it is used, and it too stays below
+    the achieved norm."""
     for seed in (1, 2, 3):
         P = _random_singular_plant(kind, seed)
         d = hinf_lmi.hinfsyn(P, 1, 1, method="lmi")
         lb = gamma_lower_bound(P, 1, 1, d.gamma_opt)
         assert lb.gamma_lower <= d.gamma, (seed, lb.gamma_lower, d.gamma)
-        if lb.method == f"riccati-{side}":
+        if lb.method in (f"riccati-{side}", "lmi-dual"):
             assert lb.gamma_lower >= lb.details["frequency_bound"]
-        assert lb.method in (f"riccati-{side}", "frequency-wise", "feedthrough")
+        if lb.method == "lmi-dual":
+            assert lb.gamma_lower > lb.details["riccati_bound"]
+        assert lb.method in (f"riccati-{side}", "frequency-wise", "feedthrough", "lmi-dual")
     assert d.gamma_lower == pytest.approx(lb.gamma_lower, rel=1e-12)
 
 
