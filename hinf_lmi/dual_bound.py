@@ -76,8 +76,10 @@ ROUNDING_FACTOR = 100.0
 MARGINS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 #: Bisection steps on the blend weight θ of ``(1 − θ) Z + θ Z0``.
 BLEND_STEPS = 40
-#: Clarabel's time limit per solve (s), so that the bound is bounded in time on large plants.
-TIME_LIMIT = 60.0
+#: Clarabel's time limit per solve, and the time after which no further margin is tried (s): the bound stays
+#: bounded in time on large plants (the margins tried by then still give a valid bound).
+TIME_LIMIT = 20.0
+TIME_BUDGET = 40.0
 UNIT_ROUNDOFF = 2.0 ** -53
 #: Clarabel's tolerances, tighter than its defaults (1e-8): the multipliers are certified only beyond their errors.
 SOLVER_OPTIONS = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11, "max_iter": 400}
@@ -198,7 +200,8 @@ def _certify(sides: tuple[_Side, _Side], Zs: list) -> tuple[float, float]:
     return (c + 2.0 * fid) / g, margin
 
 
-def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0) -> tuple[list | None, str, float]:
+def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
+           time_limit: float = TIME_LIMIT) -> tuple[list | None, str, float]:
     """The dual SDP on the face: ``mode="bound"`` maximises the bound with ``𝒲|T ⪰ mu·I``; ``mode="margin"``
     maximises the margin t of ``𝒲|T ⪰ t·I`` (t ≤ 1).  Returns the multipliers (or None), the status and t."""
     Zs, Wt, cons = [], [], []
@@ -233,7 +236,7 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0) -> tuple[list
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            prob.solve(solver="CLARABEL", time_limit=TIME_LIMIT, **SOLVER_OPTIONS)
+            prob.solve(solver="CLARABEL", time_limit=time_limit, **SOLVER_OPTIONS)
     except (cp.SolverError, ValueError, ArithmeticError) as exc:
         return None, f"solver error ({type(exc).__name__})", 0.0
     if any(Z is not None and Z.value is None for Z in Zs):
@@ -308,7 +311,11 @@ def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarr
                                                        "time": time.perf_counter() - t0})
     best, which, anchor = m0[0], "largest margin", Z0
     for m in MARGINS:
-        Z1, st1, _ = _solve(sides, "bound", m * t_max)
+        left = TIME_BUDGET - (time.perf_counter() - t0)
+        if left <= 0:
+            details["solves"].append({"mode": f"margin {m:g}", "status": "not tried: time budget spent"})
+            break
+        Z1, st1, _ = _solve(sides, "bound", m * t_max, min(TIME_LIMIT, left))
         r = _certify(sides, Z1) if Z1 is not None else (-np.inf, -np.inf)
         details["solves"].append({"mode": f"margin {m:g}", "status": st1, "bound": r[0], "certified": r[1] > 0})
         if Z1 is None:
