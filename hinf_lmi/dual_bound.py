@@ -44,8 +44,14 @@ A multiplier counts only when λ_min of 𝒲 on T exceeds :data:`ROUNDING_FACTOR
 of 𝒲 is below that, and Z ⪰ 0 after its eigenvalues below zero (rounding) are clipped.  The result is exact in
 exact arithmetic up to those rounding-level quantities; it is not a machine-checked proof.
 
-Where the face found here is not the minimal one (the largest margin is not positive) no multiplier certifies and
-the bound is −∞ (``details["reason"]`` says so).
+Where the largest margin on that face is 0 (it is not the minimal face: e.g. R may grow without bound along a
+stable direction, which forces 𝒲 to vanish there), the solver's multipliers of ``Z ⪰ 0`` in the largest-margin
+problem expose a smaller face (Permenter & Parrilo's facial reduction, "Partial facial reduction", *Math.
+Programming* 171 (2018) 1–54): ``λ = 0`` there means ``𝒲*(Y) = −Q`` with Q ⪰ 0, so every dual feasible Z has
+``Z Q = 0``.  Their eigenvectors of large eigenvalue are cut from U (:data:`EXPOSE_STEPS`, :data:`EXPOSE_RTOL`)
+and the structural reduction resumes from there.  Any face gives a valid bound (the certificate is checked on
+it); a wrong rank decision only loses value.  Where no face with a positive margin is found no multiplier
+certifies and the bound is −∞ (``details["reason"]`` says so).
 """
 
 from __future__ import annotations
@@ -74,6 +80,10 @@ ROUNDING_FACTOR = 100.0
 #: The dual SDP is re-solved with ``𝒲|T ⪰ m·t0·I`` for m here (t0 the largest margin on the face), in order: the
 #: larger margins certify, the smaller ones come closer to the optimum and are blended with the best so far.
 MARGINS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+#: Where the largest margin is 0, at most this many smaller faces are exposed by the multipliers of ``Z ⪰ 0``
+#: (their eigenvectors with eigenvalues above EXPOSE_RTOL times the largest entry of both sides' are cut).
+EXPOSE_STEPS = 4
+EXPOSE_RTOL = 1e-6
 #: Bisection steps on the blend weight θ of ``(1 − θ) Z + θ Z0``.
 BLEND_STEPS = 40
 #: Clarabel's time limit per solve, and the time after which no further margin is tried (s): the bound stays
@@ -95,6 +105,7 @@ class DualBound:
         ``γ_lower ≤ γ_opt``, or ``-inf`` when no multiplier certifies.
     details : dict
         ``reason``; ``face`` (dimensions of the multiplier faces and of the forced null spaces V of 𝒲_R, 𝒲_S);
+        ``exposed`` (the dimensions cut from each side's face at each facial-reduction step);
         ``margin`` (the largest margin t0 of 𝒲 on the face); ``solves`` (status and bound of each SDP tried);
         ``which`` (the multipliers that gave the bound: ``"margin m"``, ``"blend θ"`` or ``"largest margin"``);
         ``time``.
@@ -126,6 +137,8 @@ class _Side:
     A: np.ndarray
     C1: np.ndarray
     steps: int
+    #: The face in N's coordinates (NU = N @ U).
+    U: np.ndarray
 
     def w(self, Z):
         """𝒲(U Z Uᵀ) (numpy arrays or cvxpy expressions)."""
@@ -136,13 +149,14 @@ class _Side:
 
 
 def _face(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray,
-          D12: np.ndarray) -> _Side:
-    """The R side of the plant (the S side is the R side of the transposed plant) on its reduced face."""
+          D12: np.ndarray, U0: np.ndarray | None = None) -> _Side:
+    """The R side of the plant (the S side is the R side of the transposed plant) on its reduced face, starting
+    from the face ``U0`` (N's coordinates; default: all of them)."""
     n, p1, m1 = A.shape[0], C1.shape[0], B1.shape[1]
     N12 = _complement(np.vstack([B2, D12]), n + p1, KERNEL_RTOL)
     N = scipy.linalg.block_diag(N12, np.eye(m1))
     Ex, Ez = N[:n], N[n:n + p1]
-    U = np.eye(N.shape[1])
+    U = np.eye(N.shape[1]) if U0 is None else U0
     scale = np.linalg.norm(A) + np.linalg.norm(C1)
     steps = 0
     for _ in range(N.shape[1] + 1):
@@ -163,7 +177,7 @@ def _face(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np
     G = np.zeros_like(L0)
     G[n:, n:] = np.eye(p1 + m1)
     NU = N @ U
-    return _Side(NU=NU, V=V, T=T, F0=NU.T @ L0 @ NU, G=NU.T @ G @ NU, A=A, C1=C1, steps=steps)
+    return _Side(NU=NU, V=V, T=T, F0=NU.T @ L0 @ NU, G=NU.T @ G @ NU, A=A, C1=C1, steps=steps, U=U)
 
 
 def _psd_sqrt(W: np.ndarray) -> np.ndarray:
@@ -201,10 +215,11 @@ def _certify(sides: tuple[_Side, _Side], Zs: list) -> tuple[float, float]:
 
 
 def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
-           time_limit: float = TIME_LIMIT) -> tuple[list | None, str, float]:
+           time_limit: float = TIME_LIMIT) -> tuple[list | None, str, float, list]:
     """The dual SDP on the face: ``mode="bound"`` maximises the bound with ``𝒲|T ⪰ mu·I``; ``mode="margin"``
-    maximises the margin t of ``𝒲|T ⪰ t·I`` (t ≤ 1).  Returns the multipliers (or None), the status and t."""
-    Zs, Wt, cons = [], [], []
+    maximises the margin t of ``𝒲|T ⪰ t·I`` (t ≤ 1).  Returns the multipliers (or None), the status, t and the
+    solver's multipliers of ``Z ⪰ 0`` (exposing vectors of a face of Z where the margin is 0)."""
+    Zs, Wt, cons, psd = [], [], [], []
     obj, norm = 0, 0
     for s in sides:
         k = s.NU.shape[1]
@@ -212,15 +227,17 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
             Zs.append(None)
             Wt.append(None)
             continue
-        Z = cp.Variable((k, k), PSD=True)
+        Z = cp.Variable((k, k), symmetric=True)
+        psd.append(Z >> 0)
         Zs.append(Z)
         W = s.T.T @ s.w(Z) @ s.T
         Wt.append(0.5 * (W + W.T) if s.T.shape[1] else None)
         obj = obj + cp.trace(s.F0 @ Z)
         norm = norm + cp.trace(s.G @ Z)
     if all(Z is None for Z in Zs):
-        return None, "no multipliers", 0.0
+        return None, "no multipliers", 0.0, []
     cons.append(norm == 1)
+    cons += psd
     t = cp.Variable()
     if mode == "margin":
         cons += [W >> t * np.eye(W.shape[0]) for W in Wt if W is not None] + [t <= 1.0]
@@ -238,11 +255,18 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
             warnings.simplefilter("ignore")
             prob.solve(solver="CLARABEL", time_limit=time_limit, **SOLVER_OPTIONS)
     except (cp.SolverError, ValueError, ArithmeticError) as exc:
-        return None, f"solver error ({type(exc).__name__})", 0.0
+        return None, f"solver error ({type(exc).__name__})", 0.0, []
     if any(Z is not None and Z.value is None for Z in Zs):
-        return None, str(prob.status), 0.0
+        return None, str(prob.status), 0.0, []
     tval = float(t.value) if mode == "margin" and t.value is not None else 0.0
-    return [None if Z is None else np.array(Z.value) for Z in Zs], str(prob.status), tval
+    duals, j = [], 0
+    for Z in Zs:
+        if Z is None:
+            duals.append(None)
+        else:
+            duals.append(None if psd[j].dual_value is None else np.array(psd[j].dual_value))
+            j += 1
+    return [None if Z is None else np.array(Z.value) for Z in Zs], str(prob.status), tval, duals
 
 
 def _blend(sides, Z1: list, Z0: list) -> tuple[float, float, list | None]:
@@ -265,6 +289,40 @@ def _blend(sides, Z1: list, Z0: list) -> tuple[float, float, list | None]:
         if hi - lo <= 1e-3 * hi:
             break
     return best[0], hi, mix(hi)
+
+
+def _largest_margin(data: tuple) -> tuple:
+    """The faces of both sides (structural, then exposed while the largest margin is 0), the largest-margin
+    multipliers on them, that margin, their (bound, certification margin) and the diagnostics."""
+    sides = tuple(_face(*d) for d in data)
+    details: dict = {"solves": [], "exposed": []}
+    for _ in range(EXPOSE_STEPS + 1):
+        Z0, st0, t_max, duals = _solve(sides, "margin")
+        details["solves"].append({"mode": "margin", "status": st0, "t": t_max})
+        m0 = _certify(sides, Z0) if Z0 is not None else (-np.inf, -np.inf)
+        if m0[1] > 0 or Z0 is None:
+            break
+        # no margin on this face: the multipliers of Z ⪰ 0 expose a smaller face of Z; any face is valid (the
+        # certificate is checked on it), so the rank decision only decides how much of the optimum is kept
+        new, cut = [], []
+        top = max([float(np.abs(Q).max()) for Q in duals if Q is not None and Q.size] + [np.finfo(float).tiny])
+        for s, d, Q in zip(sides, data, duals):
+            if Q is None or not s.U.shape[1]:
+                new.append(s)
+                cut.append(0)
+                continue
+            w, v = np.linalg.eigh(0.5 * (Q + Q.T))
+            big = w > EXPOSE_RTOL * top
+            cut.append(int(big.sum()))
+            new.append(_face(*d, U0=s.U @ v[:, ~big]) if big.any() else s)
+        details["exposed"].append(tuple(cut))
+        if not any(cut):
+            break
+        sides = tuple(new)
+    details["face"] = {"R": (sides[0].NU.shape[1], sides[0].V.shape[1]),
+                       "S": (sides[1].NU.shape[1], sides[1].V.shape[1])}
+    details["margin"] = t_max
+    return sides, Z0, t_max, m0, details
 
 
 def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2: np.ndarray,
@@ -296,17 +354,11 @@ def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarr
     t0 = time.perf_counter()
     A, B1, B2, C1, C2, D11, D12, D21 = (np.atleast_2d(np.asarray(M, dtype=float)) for M in
                                         (A, B1, B2, C1, C2, D11, D12, D21))
-    sides = (_face(A, B1, B2, C1, D11, D12), _face(A.T, C1.T, C2.T, B1.T, D11.T, D21.T))
-    details: dict = {"face": {"R": (sides[0].NU.shape[1], sides[0].V.shape[1]),
-                              "S": (sides[1].NU.shape[1], sides[1].V.shape[1])}, "solves": []}
-    Z0, st0, t_max = _solve(sides, "margin")
-    details["solves"].append({"mode": "margin", "status": st0, "t": t_max})
-    best, which = -np.inf, ""
-    m0 = _certify(sides, Z0) if Z0 is not None else (-np.inf, -np.inf)
-    details["margin"] = t_max
+    data = ((A, B1, B2, C1, D11, D12), (A.T, C1.T, C2.T, B1.T, D11.T, D21.T))
+    sides, Z0, t_max, m0, details = _largest_margin(data)
     if not m0[1] > 0:
         reason = ("no multiplier with a positive margin on the face found (the face is not the minimal one, or the "
-                  f"solve failed: {st0})")
+                  f"solve failed: {details['solves'][-1]['status']})")
         return DualBound(gamma_lower=-np.inf, details={**details, "reason": reason,
                                                        "time": time.perf_counter() - t0})
     best, which, anchor = m0[0], "largest margin", Z0
@@ -315,7 +367,7 @@ def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarr
         if left <= 0:
             details["solves"].append({"mode": f"margin {m:g}", "status": "not tried: time budget spent"})
             break
-        Z1, st1, _ = _solve(sides, "bound", m * t_max, min(TIME_LIMIT, left))
+        Z1, st1, _, _ = _solve(sides, "bound", m * t_max, min(TIME_LIMIT, left))
         r = _certify(sides, Z1) if Z1 is not None else (-np.inf, -np.inf)
         details["solves"].append({"mode": f"margin {m:g}", "status": st1, "bound": r[0], "certified": r[1] > 0})
         if Z1 is None:

@@ -113,9 +113,23 @@ def test_plant_without_actuator_gives_its_own_norm(seed):
 
 
 def test_no_certified_multiplier_gives_minus_infinity():
-    """HE5 (regular): the R-side multipliers are forced onto a face that the structural reduction does not find
-    (its largest margin is 0 to rounding).  Then no number is returned, and the reason is given."""
-    b = dual_lower_bound(*_blocks(REGULAR["HE5"]))
+    """AC8 (regular): the multipliers are forced onto faces that neither the structural reduction nor the exposing
+    vectors find with a positive margin.  Then no number is returned, and the reason is given."""
+    b = dual_lower_bound(*_blocks(REGULAR["AC8"]))
     assert b.gamma_lower == -np.inf
     assert "minimal" in b.details["reason"]
-    assert abs(b.details["margin"]) < 1e-6
+    assert b.details["exposed"]
+
+
+def test_exposed_face_gives_a_bound_where_all_others_are_zero():
+    """NN3 (D12 = 0, D21 = 0): the structural face has no margin; the face exposed by the solver's multipliers does,
+    and gives a positive bound where the Riccati and frequency-wise bounds give 0.  It stays below the norm of the
+    delivered controller (recomputed here)."""
+    d_ = SINGULAR["NN3"]
+    b = dual_lower_bound(*_blocks(d_))
+    assert b.details["exposed"] and b.gamma_lower > 0
+    P = ct.ss(*(np.array(d_[k], dtype=float) for k in "ABCD"))
+    d = hinf_lmi.hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
+    assert d.gamma_lower == pytest.approx(b.gamma_lower, rel=1e-12)
+    cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
+    assert b.gamma_lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL)
