@@ -230,8 +230,11 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
         Z = cp.Variable((k, k), symmetric=True)
         psd.append(Z >> 0)
         Zs.append(Z)
-        W = s.T.T @ s.w(Z) @ s.T
-        Wt.append(0.5 * (W + W.T) if s.T.shape[1] else None)
+        if s.T.shape[1]:
+            W = s.T.T @ s.w(Z) @ s.T
+            Wt.append(0.5 * (W + W.T))
+        else:
+            Wt.append(None)
         obj = obj + cp.trace(s.F0 @ Z)
         norm = norm + cp.trace(s.G @ Z)
     if all(Z is None for Z in Zs):
