@@ -119,8 +119,10 @@ FREQ_SAFETY = 1e-10
 FREQ_MAX_COND = 1e8
 #: The frequency-wise value is lowered by this factor times the difference of its values in two state bases.
 FREQ_SPREAD = 10.0
-#: Relative distances below γ_hint tried, in order (the first decided failure is returned).
-EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
+#: Relative distances below γ_hint tried, in order (the first decided failure is returned).  5e-5 and 9e-5 resolve
+#: gaps just inside the acceptance limit 1e-4 of an "ok" design (COMPleib HE5, whose γ_opt lies 7e-5 above the
+#: optimum: the conditions fail at 9e-5 below it, where the next step would be the limit itself).
+EPSILONS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 5e-5, 9e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 0.3)
 #: The first pass tries only the first few EPSILONS (before any frequency response is computed): on a regular
 #: problem whose γ_hint is optimal to ~1e-6 the Riccati conditions fail there and nothing else is needed.
 QUICK_EPSILONS = 3

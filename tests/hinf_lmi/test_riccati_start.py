@@ -27,8 +27,8 @@ DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_regu
 GAMMA_SB10AD_RTOL = 1e-5
 #: Slack allowed between the achieved norm and γ_b (as in hinf_lmi's verification).
 GAMMA_VERIFY_RTOL = 1e-6
-#: Relative rounding of a gap computed as (γ − γ(1 − ε))/γ.
-GAP_ROUNDING = 1e-9
+#: HE5's gap: the lower bound's grid step 9e-5 below γ_opt, with rounding (the acceptance limit is 1e-4).
+HE5_GAP = 9e-5 * (1 + 1e-9)
 #: Relative distance below SB10AD's optimum of the wrong candidate's γ.
 WRONG_FACTOR = 0.98
 
@@ -207,7 +207,8 @@ def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate():
     better = gamma_lower_bound(P, ny, nu, g_ref, extra_bases=(T,)).gamma_lower
     assert g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX) <= better <= g_ref
     # γ_opt (the γ minimisation's, 7e-5 above SB10AD's) is proved within the acceptance gap: the bound fails at
-    # γ_opt·(1 − 1e-4) on its grid of steps, so the gap equals the limit up to rounding
+    # γ_opt·(1 − 9e-5), the last step of its grid inside the limit, so the gap is 9e-5, 1e-5 inside it
     d = hinfsyn(P, ny, nu, method="lmi")
     assert abs(d.gamma_opt - g_ref) <= hinf_lmi.tolerances.GAMMA_GAP_MAX * g_ref
-    assert d.gamma_lower <= g_ref and d.gamma_gap <= hinf_lmi.tolerances.GAMMA_GAP_MAX * (1 + GAP_ROUNDING)
+    assert d.gamma_lower <= g_ref and d.gamma_gap <= HE5_GAP
+    assert d.status == "ok"
