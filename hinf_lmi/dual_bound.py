@@ -31,14 +31,17 @@ feasible for large γ), so the best multipliers reach γ_opt.
 
 **Facial reduction.**  For a singular plant the dual has no strictly feasible point: where D12 has too low a rank
 the x-components of ``ker [B2ᵀ D12ᵀ]`` do not span the state space, and for ``v ⊥ range(E_x)`` (``E_x`` the
-x-rows of N_R) ``vᵀ 𝒲_R(Z) v = 0`` for every Z.  A PSD W11 then needs ``𝒲_R(Z) v = 0``, i.e. ``Z q = 0`` for
-``q = E_xᵀ A v + E_zᵀ C1 v``: Z is confined to a face ``Z = U Z' Uᵀ``, which may shrink ``range(E_x U)`` and start
-over (:func:`_face`; the recursion of the plant's infinite zero structure).  On that face 𝒲(Z) vanishes on V
-(computed ~1e-18, zero in exact arithmetic) and is checked on its complement T.  Numbers from an interior-point
-solver sit on the boundary only to its tolerance (λ_min(W) ≈ −1e-9); such multipliers are not used as they are:
-the dual SDP is re-solved with a margin on W (fractions :data:`MARGINS` of the largest margin the face allows),
-and, if still needed, blended with the largest-margin multipliers (concavity of λ_min), by bisection on the blend
-weight.
+x-rows of N_R) ``vᵀ 𝒲_R(Z) v = 0`` for every Z.  A PSD W11 then needs ``𝒲_R(Z) v = 0``, i.e. ``E_x Z q = 0`` for
+``q = E_xᵀ A v + E_zᵀ C1 v``.  :func:`_face` imposes the sufficient ``Z q = 0``: Z is confined to a face
+``Z = U Z' Uᵀ``, which may shrink ``range(E_x U)`` and start over (the recursion of the plant's infinite zero
+structure).  Where E_x has a kernel this face may be smaller than needed, which can only lose value.  On the face
+𝒲(Z) vanishes on V for *every* symmetric Z' (computed ~1e-18, zero in exact arithmetic) and is checked on its
+complement T.  Numbers from an interior-point solver sit on the boundary only to its tolerance
+(λ_min(W) ≈ −1e-9); such multipliers are not used as they are: the dual SDP is re-solved with a margin on W
+(fractions :data:`MARGINS` of the largest margin the face allows), and where that is still not certified the
+solution is blended with the best certified multipliers so far (λ_min is concave), by bisection on the blend
+weight.  A margin μ costs about μ·tr([[R, I], [I, S]]) at the primal optimum, which near a singular plant's
+unattained infimum is large: the bound stays 1e-5–1e-3 below γ_opt on some plants for that reason.
 
 A multiplier counts only when λ_min of 𝒲 on T exceeds :data:`ROUNDING_FACTOR` × n × u × (its scale), the V-part
 of 𝒲 is below that, and Z ⪰ 0 after its eigenvalues below zero (rounding) are clipped.  The result is exact in
