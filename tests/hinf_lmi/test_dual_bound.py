@@ -133,3 +133,38 @@ def test_exposed_face_gives_a_bound_where_all_others_are_zero():
     assert d.gamma_lower == pytest.approx(b.gamma_lower, rel=1e-12)
     cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
     assert b.gamma_lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL)
+
+
+def _random_plant(seed: int) -> tuple:
+    """A random plant of 2–6 states whose D12 and D21 have random rank (often zero): mostly singular."""
+    rng = np.random.default_rng(100 + seed)
+    n, nw, nz = int(rng.integers(2, 7)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    nu, ny = int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    A = rng.standard_normal((n, n))
+    A -= (np.linalg.eigvals(A).real.max() - rng.uniform(-1, 1)) * np.eye(n)
+    B1, B2 = rng.standard_normal((n, nw)), rng.standard_normal((n, nu))
+    C1, C2 = rng.standard_normal((nz, n)), rng.standard_normal((ny, n))
+    D11 = 0.3 * rng.standard_normal((nz, nw)) * (rng.random() < 0.5)
+    r12, r21 = int(rng.integers(0, min(nz, nu) + 1)), int(rng.integers(0, min(ny, nw) + 1))
+    D12 = rng.standard_normal((nz, r12)) @ rng.standard_normal((r12, nu)) if r12 else np.zeros((nz, nu))
+    D21 = rng.standard_normal((ny, r21)) @ rng.standard_normal((r21, nw)) if r21 else np.zeros((ny, nw))
+    return A, B1, B2, C1, C2, D11, D12, D21
+
+
+def test_dual_bound_below_independent_controllers_on_random_plants():
+    """Twelve random plants (ten of them singular): the dual bound never exceeds the norm an SB10AD controller of the
+    regularised plant achieves on the plant, and it is informative (finite and positive) on most of them."""
+    informative = 0
+    for seed in range(12):
+        b = _random_plant(seed)
+        ny, nu = b[4].shape[0], b[2].shape[1]
+        lower = dual_lower_bound(*b).gamma_lower
+        P = _ss(b)
+        for eps in EPSILONS[:2]:
+            K = ct.hinfsyn(_ss(regularised_blocks(*b, eps, eps, eps)), ny, nu)[0]
+            cl = hinf_lmi.closed_loop(P, K, ny, nu)
+            ev = np.linalg.eigvals(np.asarray(cl.A))
+            if ev.real.max() < -STABLE_MARGIN * np.linalg.norm(np.asarray(cl.A)):
+                assert lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL), (seed, eps)
+        informative += bool(np.isfinite(lower) and lower > 0)
+    assert informative >= 8
