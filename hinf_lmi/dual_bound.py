@@ -39,7 +39,7 @@ structure).  Where E_x has a kernel this face may be smaller than needed, which 
 complement T.  Numbers from an interior-point solver sit on the boundary only to its tolerance
 (λ_min(W) ≈ −1e-9); such multipliers are not used as they are: the dual SDP is re-solved with a margin on W
 (fractions :data:`MARGINS` of the largest margin the face allows), and where that is still not certified the
-solution is blended with the best certified multipliers so far (λ_min is concave), by bisection on the blend
+solution is blended with each certified multiplier found so far (λ_min is concave), by bisection on the blend
 weight.  A margin μ costs about μ·tr([[R, I], [I, S]]) at the primal optimum, which near a singular plant's
 unattained infimum is large: the bound stays 1e-5–1e-3 below γ_opt on some plants for that reason.
 
@@ -367,7 +367,8 @@ def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarr
                   f"solve failed: {details['solves'][-1]['status']})")
         return DualBound(gamma_lower=-np.inf, details={**details, "reason": reason,
                                                        "time": time.perf_counter() - t0})
-    best, which, anchor = m0[0], "largest margin", Z0
+    best, which = m0[0], "largest margin"
+    certified = [Z0]
     for m in MARGINS:
         left = TIME_BUDGET - (time.perf_counter() - t0)
         if left <= 0:
@@ -379,12 +380,16 @@ def dual_lower_bound(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarr
         if Z1 is None:
             continue
         if r[1] > 0:
+            certified.append(Z1)
             if r[0] > best:
-                best, which, anchor = r[0], f"margin {m:g}", Z1
+                best, which = r[0], f"margin {m:g}"
             continue
-        # not certified (the solver's tolerance): blend it with the best certified multipliers so far
-        b, th, Zb = _blend(sides, Z1, anchor)
+        # not certified (the solver's tolerance): blend it with each certified multiplier found so far
+        blends = [_blend(sides, Z1, cz) for cz in certified]
+        b, th, Zb = max(blends, key=lambda x: x[0])
+        if Zb is not None:
+            certified.append(Zb)
         if b > best:
-            best, which, anchor = b, f"blend {th:.3g} of margin {m:g}", Zb
+            best, which = b, f"blend {th:.3g} of margin {m:g}"
     return DualBound(gamma_lower=float(best), details={**details, "which": which, "reason": "certified multipliers",
                                                        "time": time.perf_counter() - t0})
