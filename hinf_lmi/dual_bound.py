@@ -81,7 +81,7 @@ FACE_STOP = 1e-12
 #: bound of the rounding errors of forming 𝒲), and ‖𝒲 V‖ is below that.
 ROUNDING_FACTOR = 100.0
 #: The dual SDP is re-solved with ``𝒲|T ⪰ m·t0·I`` for m here (t0 the largest margin on the face), in order: the
-#: larger margins certify, the smaller ones come closer to the optimum and are blended with the best so far.
+#: larger margins certify, the smaller ones come closer to the optimum and are blended with the certified ones.
 MARGINS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 #: Where the largest margin is 0, at most this many smaller faces are exposed by the multipliers of ``Z ⪰ 0``
 #: (their eigenvectors with eigenvalues above EXPOSE_RTOL times the largest entry of both sides' are cut).
@@ -93,6 +93,7 @@ BLEND_STEPS = 40
 #: bounded in time on large plants (the margins tried by then still give a valid bound).
 TIME_LIMIT = 20.0
 TIME_BUDGET = 40.0
+#: Unit roundoff of IEEE double precision.
 UNIT_ROUNDOFF = 2.0 ** -53
 #: Clarabel's tolerances, tighter than its defaults (1e-8): the multipliers are certified only beyond their errors.
 SOLVER_OPTIONS = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11, "max_iter": 400}

@@ -161,7 +161,8 @@ class LowerBound:
     Attributes
     ----------
     gamma_lower : float
-        ``γ_lower ≤ γ_opt``: the largest of the Riccati bound, the frequency-wise bound and the feedthrough bound.
+        ``γ_lower ≤ γ_opt``: the largest of the Riccati bound, the frequency-wise bound, the feedthrough bound and
+        (where it is tried) the dual bound.
     method : str
         Which of them: ``"riccati-conditions"``, ``"riccati-full-information"`` or ``"riccati-full-control"``
         (singular problems), ``"frequency-wise"``, ``"feedthrough"`` or ``"lmi-dual"`` (certified multipliers of
@@ -806,6 +807,7 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     if gd > g0 * (1 + DUAL_HINT_RTOL):
         details["dual_unused"] = f"the dual bound {gd:.10g} lies above γ_hint = {g0:.10g}"
     elif gd > best.gamma_lower:
+        gd = min(gd, g0)     # within the hint's rounding above it: the hint, a certified upper bound, is the bound
         details.update(epsilon=(g0 - gd) / g0, reason=f"certified multipliers of the projected LMIs "
                        f"({dual.details.get('which', '')})")
         details["time"] = time.perf_counter() - t0
