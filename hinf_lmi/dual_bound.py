@@ -48,8 +48,11 @@ of 𝒲 is below that, and Z ⪰ 0 after its eigenvalues below zero (rounding) a
 exact arithmetic up to those rounding-level quantities; it is not a machine-checked proof.
 
 Where the largest margin on that face is 0 (it is not the minimal face: e.g. R may grow without bound along a
-stable direction, which forces 𝒲 to vanish there), the solver's multipliers of ``Z ⪰ 0`` in the largest-margin
-problem expose a smaller face (Permenter & Parrilo's facial reduction, "Partial facial reduction", *Math.
+stable direction, which forces 𝒲 to vanish there), the modes that z does not see and that are stable or on the
+imaginary axis are cut from Z first (:func:`_stable_unobservable`: for a PSD P on them ``L(P)`` is ⪯ 0, so every
+dual feasible Z avoids the stable ones and 𝒲 vanishes on them; on the imaginary-axis ones the cut is sufficient
+for that).  If the margin is still 0, the solver's multipliers of ``Z ⪰ 0`` in the largest-margin problem expose
+a smaller face (Permenter & Parrilo's facial reduction, "Partial facial reduction", *Math.
 Programming* 171 (2018) 1–54): ``λ = 0`` there means ``𝒲*(Y) = −Q`` with Q ⪰ 0, so every dual feasible Z has
 ``Z Q = 0``.  Their eigenvectors of large eigenvalue are cut from U (:data:`EXPOSE_STEPS`, :data:`EXPOSE_RTOL`)
 and the structural reduction resumes from there.  Any face gives a valid bound (the certificate is checked on
@@ -75,6 +78,8 @@ KERNEL_RTOL = 1e-13
 #: Rank decisions of the facial reduction (range of ``E_x U``, of the constraint vectors q).  Deciding too much as
 #: zero only shrinks the face (a weaker but valid bound), the check of 𝒲 on V then rejects what does not vanish.
 FACE_RTOL = 1e-10
+#: Modes with real part below −STABLE_RTOL·max(1, ‖A‖) count as stable (the unobservable ones are cut from the face).
+STABLE_RTOL = 1e-9
 #: The face is final when ‖q‖ is below this fraction of ‖A‖ + ‖C1‖.
 FACE_STOP = 1e-12
 #: A multiplier certifies when λ_min(𝒲|T) exceeds ROUNDING_FACTOR·n·u·scale (scale = ‖N_R U‖²‖Z‖(‖A‖ + ‖C1‖), a
@@ -152,15 +157,43 @@ class _Side:
         return Wh + Wh.T
 
 
+def _stable_unobservable(A: np.ndarray, C1: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the largest A-invariant subspace in ker C1 on which A has no eigenvalue with real part
+    above STABLE_RTOL·max(1, ‖A‖) (stable and imaginary-axis modes that C1 does not see)."""
+    n = A.shape[0]
+    Nk = _complement(C1.T, n, FACE_RTOL)          # ker C1
+    for _ in range(n):
+        if not Nk.shape[1]:
+            return Nk
+        M = A @ Nk - Nk @ (Nk.T @ A @ Nk)          # the part of A·ker leaving it
+        c = _complement(M.T, Nk.shape[1], FACE_RTOL)
+        if c.shape[1] == Nk.shape[1]:
+            break
+        Nk = Nk @ c
+    if not Nk.shape[1]:
+        return Nk
+    An = Nk.T @ A @ Nk
+    lim = STABLE_RTOL * max(1.0, float(np.linalg.norm(A)))
+    _T, Zs, k = scipy.linalg.schur(An, output="real", sort=lambda re, im: re <= lim)
+    return Nk @ Zs[:, :k]
+
+
 def _face(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np.ndarray,
-          D12: np.ndarray, U0: np.ndarray | None = None) -> _Side:
+          D12: np.ndarray, U0: np.ndarray | None = None, unobservable: bool = False) -> _Side:
     """The R side of the plant (the S side is the R side of the transposed plant) on its reduced face, starting
-    from the face ``U0`` (N's coordinates; default: all of them)."""
+    from the face ``U0`` (N's coordinates; default: all of them), with the stable and imaginary-axis modes that C1
+    does not see cut from it first when ``unobservable``."""
     n, p1, m1 = A.shape[0], C1.shape[0], B1.shape[1]
     N12 = _complement(np.vstack([B2, D12]), n + p1, KERNEL_RTOL)
     N = scipy.linalg.block_diag(N12, np.eye(m1))
     Ex, Ez = N[:n], N[n:n + p1]
     U = np.eye(N.shape[1]) if U0 is None else U0
+    if unobservable:
+        # R may grow without bound along stable modes that z does not see: there 𝒲 must vanish and Z avoid them
+        # (on imaginary-axis modes the cut is only sufficient for 𝒲 to vanish; any face is valid)
+        Sb = _stable_unobservable(A, C1)
+        if Sb.shape[1]:
+            U = U @ _complement(U.T @ Ex.T @ Sb, U.shape[1], FACE_RTOL)
     scale = np.linalg.norm(A) + np.linalg.norm(C1)
     steps = 0
     for _ in range(N.shape[1] + 1):
@@ -303,12 +336,20 @@ def _largest_margin(data: tuple) -> tuple:
     multipliers on them, that margin, their (bound, certification margin) and the diagnostics."""
     sides = tuple(_face(*d) for d in data)
     details: dict = {"solves": [], "exposed": []}
-    for _ in range(EXPOSE_STEPS + 1):
+    cut = False
+    for _ in range(EXPOSE_STEPS + 2):
         Z0, st0, t_max, duals = _solve(sides, "margin")
         details["solves"].append({"mode": "margin", "status": st0, "t": t_max})
         m0 = _certify(sides, Z0) if Z0 is not None else (-np.inf, -np.inf)
         if m0[1] > 0 or Z0 is None:
             break
+        if not cut:
+            cut = True
+            smaller = tuple(_face(*d, unobservable=True) for d in data)
+            if any(a.U.shape != b.U.shape for a, b in zip(smaller, sides)):
+                details["exposed"].append("unobservable modes")
+                sides = smaller
+                continue
         # no margin on this face: the multipliers of Z ⪰ 0 expose a smaller face of Z; any face is valid (the
         # certificate is checked on it), so the rank decision only decides how much of the optimum is kept
         new, cut = [], []
@@ -321,7 +362,7 @@ def _largest_margin(data: tuple) -> tuple:
             w, v = np.linalg.eigh(0.5 * (Q + Q.T))
             big = w > EXPOSE_RTOL * top
             cut.append(int(big.sum()))
-            new.append(_face(*d, U0=s.U @ v[:, ~big]) if big.any() else s)
+            new.append(_face(*d, U0=s.U @ v[:, ~big], unobservable=cut) if big.any() else s)
         details["exposed"].append(tuple(cut))
         if not any(cut):
             break
