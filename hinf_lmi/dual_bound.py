@@ -336,15 +336,15 @@ def _largest_margin(data: tuple) -> tuple:
     multipliers on them, that margin, their (bound, certification margin) and the diagnostics."""
     sides = tuple(_face(*d) for d in data)
     details: dict = {"solves": [], "exposed": []}
-    cut = False
+    unobservable_cut = False
     for _ in range(EXPOSE_STEPS + 2):
         Z0, st0, t_max, duals = _solve(sides, "margin")
         details["solves"].append({"mode": "margin", "status": st0, "t": t_max})
         m0 = _certify(sides, Z0) if Z0 is not None else (-np.inf, -np.inf)
         if m0[1] > 0 or Z0 is None:
             break
-        if not cut:
-            cut = True
+        if not unobservable_cut:
+            unobservable_cut = True
             smaller = tuple(_face(*d, unobservable=True) for d in data)
             if any(a.U.shape != b.U.shape for a, b in zip(smaller, sides)):
                 details["exposed"].append("unobservable modes")
@@ -352,19 +352,19 @@ def _largest_margin(data: tuple) -> tuple:
                 continue
         # no margin on this face: the multipliers of Z ⪰ 0 expose a smaller face of Z; any face is valid (the
         # certificate is checked on it), so the rank decision only decides how much of the optimum is kept
-        new, cut = [], []
+        new, counts = [], []
         top = max([float(np.abs(Q).max()) for Q in duals if Q is not None and Q.size] + [np.finfo(float).tiny])
         for s, d, Q in zip(sides, data, duals):
             if Q is None or not s.U.shape[1]:
                 new.append(s)
-                cut.append(0)
+                counts.append(0)
                 continue
             w, v = np.linalg.eigh(0.5 * (Q + Q.T))
             big = w > EXPOSE_RTOL * top
-            cut.append(int(big.sum()))
-            new.append(_face(*d, U0=s.U @ v[:, ~big], unobservable=cut) if big.any() else s)
-        details["exposed"].append(tuple(cut))
-        if not any(cut):
+            counts.append(int(big.sum()))
+            new.append(_face(*d, U0=s.U @ v[:, ~big], unobservable=True) if big.any() else s)
+        details["exposed"].append(tuple(counts))
+        if not any(counts):
             break
         sides = tuple(new)
     details["face"] = {"R": (sides[0].NU.shape[1], sides[0].V.shape[1]),
