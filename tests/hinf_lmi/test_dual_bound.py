@@ -60,7 +60,7 @@ def _ss(b: tuple) -> ct.StateSpace:
 @pytest.mark.parametrize("name", NAMES)
 def test_dual_bound_makes_singular_designs_ok(name):
     """Before the dual bound these designs were "gamma_gap": the Riccati and frequency-wise bounds left a gap of
-    2e-2 to 0.87.  The dual bound stays below the norm the delivered controller achieves (recomputed here)."""
+    4.5e-3 to 0.87.  The dual bound stays below the norm the delivered controller achieves (recomputed here)."""
     d_ = SINGULAR[name]
     P = ct.ss(*(np.array(d_[k], dtype=float) for k in "ABCD"))
     d = hinf_lmi.hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
