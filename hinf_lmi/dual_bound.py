@@ -70,6 +70,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from ._linalg import sym
+
 __all__ = ["DualBound", "dual_lower_bound"]
 
 #: Singular values of ``[B2; D12]`` (``[C2ᵀ; D21ᵀ]``) above this fraction of the largest count as nonzero.  The rank
@@ -125,7 +127,8 @@ class DualBound:
 
 
 def _complement(M: np.ndarray, n: int, rtol: float) -> np.ndarray:
-    """Orthonormal basis of ``range(M)⊥`` in ℝⁿ."""
+    """Orthonormal basis of ``range(M)⊥`` in ℝⁿ: the trailing left singular vectors of M.  (``null_space(M.T)``
+    spans the same space in another basis; the dual SDP's numbers, not its value, depend on the basis.)"""
     if M.size == 0:
         return np.eye(n)
     u, s, _ = np.linalg.svd(M)
@@ -218,7 +221,7 @@ def _face(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, D11: np
 
 
 def _psd_sqrt(W: np.ndarray) -> np.ndarray:
-    w, v = np.linalg.eigh(0.5 * (W + W.T))
+    w, v = np.linalg.eigh(sym(W))
     return (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
 
 
@@ -232,7 +235,7 @@ def _certify(sides: tuple[_Side, _Side], Zs: list) -> tuple[float, float]:
         if Z is None:
             Ws.append(np.zeros((n, n)))
             continue
-        w, v = np.linalg.eigh(0.5 * (Z + Z.T))
+        w, v = np.linalg.eigh(sym(Z))
         Z = (v * np.clip(w, 0.0, None)) @ v.T
         W = s.w(Z)
         scale = np.linalg.norm(s.NU) ** 2 * np.linalg.norm(Z) * (np.linalg.norm(s.A) + np.linalg.norm(s.C1))
@@ -241,7 +244,7 @@ def _certify(sides: tuple[_Side, _Side], Zs: list) -> tuple[float, float]:
             margin = min(margin, -np.linalg.norm(W @ s.V))
         Wt = s.T.T @ W @ s.T
         if Wt.size:
-            margin = min(margin, float(np.linalg.eigvalsh(0.5 * (Wt + Wt.T))[0]) - tol)
+            margin = min(margin, float(np.linalg.eigvalsh(sym(Wt))[0]) - tol)
         Ws.append(s.T @ Wt @ s.T.T)
         c += float(np.trace(s.F0 @ Z))
         g += float(np.trace(s.G @ Z))
@@ -269,7 +272,7 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
         Zs.append(Z)
         if s.T.shape[1]:
             W = s.T.T @ s.w(Z) @ s.T
-            Wt.append(0.5 * (W + W.T))
+            Wt.append(sym(W))
         else:
             Wt.append(None)
         obj = obj + cp.trace(s.F0 @ Z)
@@ -287,7 +290,7 @@ def _solve(sides: tuple[_Side, _Side], mode: str, mu: float = 0.0,
         if Wt[0] is not None and Wt[1] is not None:
             X = cp.Variable((Wt[0].shape[0], Wt[1].shape[0]))
             J = cp.bmat([[Wt[0], X], [X.T, Wt[1]]])
-            cons.append(0.5 * (J + J.T) >> 0)
+            cons.append(sym(J) >> 0)
             obj = obj - 2 * cp.trace(X @ (sides[1].T.T @ sides[0].T))
         prob = cp.Problem(cp.Maximize(obj), cons)
     try:
@@ -359,7 +362,7 @@ def _largest_margin(data: tuple) -> tuple:
                 new.append(s)
                 counts.append(0)
                 continue
-            w, v = np.linalg.eigh(0.5 * (Q + Q.T))
+            w, v = np.linalg.eigh(sym(Q))
             big = w > EXPOSE_RTOL * top
             counts.append(int(big.sum()))
             new.append(_face(*d, U0=s.U @ v[:, ~big], unobservable=True) if big.any() else s)

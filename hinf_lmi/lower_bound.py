@@ -804,16 +804,15 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     dual = dual_lower_bound(*raw)
     gd = dual.gamma_lower
     details = {**best.details, "dual_bound": gd, "dual": dual.details}
+    value, method = best.gamma_lower, best.method
     if gd > g0 * (1 + DUAL_HINT_RTOL):
         details["dual_unused"] = f"the dual bound {gd:.10g} lies above γ_hint = {g0:.10g}"
-    elif gd > best.gamma_lower:
-        gd = min(gd, g0)     # within the hint's rounding above it: the hint, a certified upper bound, is the bound
-        details.update(epsilon=(g0 - gd) / g0, reason=f"certified multipliers of the projected LMIs "
+    elif gd > value:
+        value, method = min(gd, g0), "lmi-dual"   # within the hint's rounding above it: the hint is the bound
+        details.update(epsilon=(g0 - value) / g0, reason=f"certified multipliers of the projected LMIs "
                        f"({dual.details.get('which', '')})")
-        details["time"] = time.perf_counter() - t0
-        return LowerBound(gamma_lower=float(gd), method="lmi-dual", details=details)
     details["time"] = time.perf_counter() - t0
-    return LowerBound(gamma_lower=best.gamma_lower, method=best.method, details=details)
+    return LowerBound(gamma_lower=float(value), method=method, details=details)
 
 
 def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
