@@ -5,7 +5,9 @@ assumptions (:mod:`hinf_lmi.assumptions`); remove ``D22`` by the loop shift; let
 (:mod:`hinf_lmi.methods`: LMI by cvxpy + Clarabel, Riccati by SLICOT) check its scope and compute γ_opt; compute the
 design γ once (:func:`design_gamma`, ``γ_b = backoff × γ_opt`` or the requested γ); let the method deliver a
 controller at γ_b; undo the loop shift; verify the controller on the original plant outside the method
-(:mod:`hinf_lmi.verify`); if it fails and the method names a fallback form, try that at the same γ_b.  A pole region
+(:mod:`hinf_lmi.verify`); if it fails and the method names a fallback form, try that at the same γ_b.  A controller
+certified stable whose norm is below the method's γ_opt (by more than ``GAMMA_UPPER_MIN_RTOL``) proves the optimum
+lower: γ_opt becomes that norm (``diagnostics["gamma_opt_source"]``); then the lower bound is computed.  A pole region
 (seed paper §4.4 problem with a closed-loop pole constraint) goes to :func:`region_design` instead.
 """
 
@@ -26,7 +28,14 @@ from .methods.base import Problem, Solution
 from .multiobjective import hinfsyn_region
 from .plant import GeneralizedPlant, check_plant_arguments, split_plant
 from .regions import PoleRegion
-from .tolerances import GAMMA_B_RAISED_RTOL, GAMMA_BELOW_OPT_RTOL, GAMMA_GAP_MAX
+from .tolerances import (
+    GAMMA_B_RAISED_RTOL,
+    GAMMA_BELOW_OPT_RTOL,
+    GAMMA_GAP_MAX,
+    GAMMA_UPPER_MIN_RTOL,
+    GAMMA_VERIFY_RTOL,
+    NORM_UPPER_RTOL,
+)
 from .verify import HinfDesign, Verification, verify_controller
 
 __all__ = ["continuous_hinfsyn", "check_arguments", "design_gamma", "region_design", "METHODS",
@@ -164,14 +173,26 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
                                         "max_controller_pole": ver.max_controller_pole}
             sol = retry
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
+    gamma_opt = float(step.gamma_opt)
+    upper = float(ver.gamma) * (1 + NORM_UPPER_RTOL)
+    if ver.stable and ver.certified and upper < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
+        # the delivered controller proves the optimum lower than the method's γ_opt (a singular plant's
+        # unattained infimum, where the method's certificate stops short of it)
+        extra["gamma_opt_source"] = (f"verified controller (norm {ver.gamma:.10g}; the method's γ_opt was "
+                                     f"{gamma_opt:.10g})")
+        extra["gamma_opt_method"] = gamma_opt
+        gamma_opt = upper
     t_lb = time.perf_counter()
-    if lower_bound:
-        lower = gamma_lower_bound(P0, nmeas, ncon, step.gamma_opt, frequencies=(ver.peak_frequency,),
+    if lower_bound and gamma_opt == 0:
+        # no norm is below 0: a verified controller of norm 0 is optimal
+        gamma_lower, lower_method = 0.0, "zero optimum"
+    elif lower_bound:
+        lower = gamma_lower_bound(P0, nmeas, ncon, gamma_opt, frequencies=(ver.peak_frequency,),
                                   basis=step.state_basis, extra_bases=step.extra_bases)
         gamma_lower, lower_method = float(lower.gamma_lower), lower.method
     else:
         gamma_lower, lower_method = float("nan"), "not computed"
-    gap = (step.gamma_opt - gamma_lower) / step.gamma_opt
+    gap = (gamma_opt - gamma_lower) / gamma_opt if gamma_opt > 0 else 0.0
     status = ver.status
     diag.update(step.diagnostics)
     diag.update(sol.diagnostics)
@@ -180,15 +201,16 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     diag["gamma_lower_method"] = lower_method
     if lower_bound and status == "ok" and not gap <= GAMMA_GAP_MAX:
         status = "gamma_gap"
-        diag["verification"] = (f"γ_opt = {step.gamma_opt:.10g} is not proved near the optimum: the lower bound "
+        diag["verification"] = (f"γ_opt = {gamma_opt:.10g} is not proved near the optimum: the lower bound "
                                 f"{gamma_lower:.10g} ({lower_method}) leaves a relative gap {gap:.3g} > "
                                 f"{GAMMA_GAP_MAX:g}")
-    if status == "ok" and sol.gamma_b > gb * (1 + GAMMA_B_RAISED_RTOL):
-        # verified, but at a larger γ than the one asked for (backoff·γ_opt or the given gamma): not "ok"
+    raised = sol.gamma_b > gb * (1 + GAMMA_B_RAISED_RTOL)
+    if status == "ok" and raised and not ver.gamma <= gb * (1 + GAMMA_VERIFY_RTOL):
+        # verified, but only at a larger γ than the one asked for (backoff·γ_opt or the given gamma): not "ok"
         status = "gamma_b_raised"
-        diag["verification"] = (f"the controller is verified at γ_b = {sol.gamma_b:.10g}, "
-                                f"{sol.gamma_b / gb:.4g}× the requested {gb:.10g}: no controller designed at the "
-                                "requested γ passed the verification")
+        times = f"{sol.gamma_b / gb:.4g}× " if gb > 0 else "above "
+        diag["verification"] = (f"the controller is verified at γ_b = {sol.gamma_b:.10g}, {times}the requested "
+                                f"{gb:.10g}: no controller designed at the requested γ passed the verification")
     timings = {"setup": extra_setup + t_checks + step.timings.get("setup", 0.0) + sol.timings.get("setup", 0.0),
                "solve": step.timings.get("gamma_solve", 0.0) + sol.timings.get("controller_solve", 0.0)}
     timings.update({k: v for k, v in step.timings.items() if k != "setup"})
@@ -196,7 +218,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     timings["verify"] = t_verify
     timings["lower_bound"] = time.perf_counter() - t_lb
     timings["total"] = extra_setup + time.perf_counter() - t0
-    return HinfDesign(K=ver.K, gamma_opt=float(step.gamma_opt), gamma=float(ver.gamma), closed_loop=ver.closed_loop,
+    return HinfDesign(K=ver.K, gamma_opt=gamma_opt, gamma=float(ver.gamma), closed_loop=ver.closed_loop,
                       method=method, status=status, timings=timings, diagnostics=diag, gamma_b=float(sol.gamma_b),
                       stable=ver.stable, controller_order=ver.K.nstates, max_controller_pole=ver.max_controller_pole,
                       omega_max=float(om), gamma_lower=gamma_lower, gamma_gap=float(gap))

@@ -46,6 +46,15 @@ PBH_RTOL = 1e-9
 #: norm routine's own accuracy (1e-10) plus rounding in forming the closed loop.
 GAMMA_VERIFY_RTOL = 1e-6
 
+#: A closed loop certified stable whose computed H∞ norm is γ proves the optimum ≤ γ·(1 + NORM_UPPER_RTOL): the norm
+#: routine's value is attained and within a factor 1 + 2·1e-10 below the norm; the rest covers rounding in the
+#: frequency response.
+NORM_UPPER_RTOL = 1e-9
+
+#: A verified controller lowers a method's γ_opt to its own norm only when that is more than this (relative) below
+#: γ_opt: where the optimum is attained and γ_opt is accurate, a controller's norm is never that far below it.
+GAMMA_UPPER_MIN_RTOL = 1e-6
+
 #: Largest relative gap ``(γ_opt − γ_lower)/γ_opt`` between γ_opt and its independent lower bound for which a design
 #: counts as "ok": γ_opt is then proved within 1e-4 of the optimum.
 GAMMA_GAP_MAX = 1e-4
@@ -76,6 +85,8 @@ __all__ = [
     "RANK_RTOL",
     "PBH_RTOL",
     "GAMMA_VERIFY_RTOL",
+    "NORM_UPPER_RTOL",
+    "GAMMA_UPPER_MIN_RTOL",
     "GAMMA_BELOW_OPT_RTOL",
     "GAMMA_GAP_MAX",
     "FAST_POLE_FACTOR",

@@ -38,7 +38,9 @@ class HinfDesign:
     K : control.StateSpace
         The controller, ``u = K y`` (for ``mixsyn``: ``u = K e``, ``e = r − y``).
     gamma_opt : float
-        The optimal γ found by the method (LMI: certified upper bound of the infimum; Riccati: SB10AD).
+        The optimal γ found by the method (LMI: certified upper bound of the infimum; Riccati: SB10AD), or the
+        returned controller's norm where that is lower (it is certified stable, so the optimum is at most its norm;
+        ``diagnostics["gamma_opt_source"]``).
     gamma : float
         The closed-loop H∞ norm that ``K`` achieves (our own norm routine; ``inf`` if unstable).
     closed_loop : control.StateSpace
@@ -50,7 +52,7 @@ class HinfDesign:
         ``"unstable"``, ``"unverified"`` (stability not certified, or norm above the bound), ``"fast_poles"``,
         ``"gamma_gap"`` (verified, but the independent lower bound leaves a relative gap above ``GAMMA_GAP_MAX``)
         or ``"gamma_b_raised"`` (verified, γ_opt proved near the optimum, but only at a γ_b the method had to raise
-        above ``backoff·γ_opt``: ``diagnostics["gamma_b_raised"]``).
+        above ``backoff·γ_opt``, and the norm achieved exceeds the requested γ_b: ``diagnostics["gamma_b_raised"]``).
     timings : dict
         ``setup``, ``solve``, ``verify`` and ``total`` seconds (plus method-specific parts).
     diagnostics : dict

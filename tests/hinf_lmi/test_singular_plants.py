@@ -41,10 +41,15 @@ def test_singular_plant_gives_verified_controller(name):
     d = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
     assert d.status in ("ok", "gamma_gap")
     assert d.diagnostics["attained"] is False
-    # γ_b is backoff·γ_opt, or larger and then flagged
-    assert d.gamma_b >= BACKOFF * d.gamma_opt * (1 - GAMMA_B_RTOL)
-    assert d.diagnostics["gamma_b_raised"] == (d.gamma_b > BACKOFF * d.gamma_opt * (1 + GAMMA_B_RTOL))
-    assert d.diagnostics["gamma_b_requested"] == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
+    # γ_b is backoff·γ_opt of the method, or larger and then flagged; a delivered controller certified stable whose
+    # norm is below that γ_opt lowers the design's γ_opt to its norm
+    g_method = d.diagnostics.get("gamma_opt_method", d.gamma_opt)
+    assert d.gamma_opt <= g_method
+    if d.gamma_opt < g_method:
+        assert d.gamma_opt == pytest.approx(d.gamma, rel=GAMMA_VERIFY_RTOL)
+    assert d.gamma_b >= BACKOFF * g_method * (1 - GAMMA_B_RTOL)
+    assert d.diagnostics["gamma_b_raised"] == (d.gamma_b > BACKOFF * g_method * (1 + GAMMA_B_RTOL))
+    assert d.diagnostics["gamma_b_requested"] == pytest.approx(BACKOFF * g_method, rel=GAMMA_B_RTOL)
     # independent check of the delivered controller
     cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
     assert certify_hurwitz(np.asarray(cl.A)).certified
@@ -59,7 +64,7 @@ def test_singular_plant_at_backoff_gamma():
     d_ = DATA["AC12"]
     d = hinfsyn(_plant(d_), d_["nmeas"], d_["ncon"], method="lmi")
     assert not d.diagnostics["gamma_b_raised"]
-    assert d.gamma_b == pytest.approx(BACKOFF * d.gamma_opt, rel=GAMMA_B_RTOL)
+    assert d.gamma_b == pytest.approx(BACKOFF * d.diagnostics.get("gamma_opt_method", d.gamma_opt), rel=GAMMA_B_RTOL)
     assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
     assert d.controller_order == len(d_["A"]) - d.diagnostics["controller_reduction"]["removed_fast_modes"]
 

@@ -59,6 +59,13 @@ below γ_b, holds P's norm below γ_b too.  On a singular plant it is tried firs
 on a regular one after the largest-margin controller LMI fails, and at each raised γ before the bounded-size LMI;
 it is checked like the LMI controllers.
 
+**Upper bound from a verified controller** (singular plants): the SDP's certified γ can stop well above the
+unattained infimum (its R, S are bounded by ρ, and Clarabel is inaccurate there).  Any controller whose closed loop
+on P is certified stable proves the infimum at most its norm, so the γ step also forms the central controllers of
+P_ε at ``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`) and, where one certifies a norm more than
+``GAMMA_UPPER_MIN_RTOL`` below the LMIs' γ, that norm is γ_opt (``diagnostics["gamma_opt_source"]``); the controller
+is then a candidate at γ_b like the others.
+
 **Singular plants** (rank-deficient D12/D21, infimum not attained): close to γ_opt the controller's X, Y and gains
 grow without bound, the largest-margin LMI drives them to their bounds and Clarabel's answer is inaccurate (a
 negative margin).  Each controller is therefore checked here (certified closed-loop stability, achieved norm,
@@ -96,7 +103,7 @@ import scipy.linalg
 
 from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
-from ...tolerances import FAST_POLE_FACTOR
+from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL, NORM_UPPER_RTOL
 from ...verify import Verification, verify_controller
 from .riccati_start import regularised_blocks, riccati_candidates
 
@@ -139,6 +146,10 @@ LQR_REG = 1e-8
 #: Relative steps above the solver's γ at which a maximal-margin (R, S) is sought when the solver's own R, S do not
 #: certify a γ that close (the first certified one is γ_opt).
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
+#: Relative steps above a regularised plant's Riccati threshold γ_ε at which its central controller is formed for
+#: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): the smallest whose closed loop
+#: is certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff).
+UPPER_DELTAS = (1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative bracket width at which the γ certification's bisection stops.
 BISECT_RTOL = 1e-12
 #: Margin of the single γ minimisation tried first when a lower bound on γ_opt is available: the projected
@@ -849,6 +860,8 @@ class GeneralState:
     ncon: int
     P: ct.StateSpace
     regularised: dict | None = None
+    #: The verified controller (``control.StateSpace``) whose norm is γ_opt, when that is below the LMIs' γ.
+    upper_controller: Any = None
 
     @property
     def lower_bases(self) -> tuple:
@@ -922,7 +935,6 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     if not np.isfinite(g_cert):
         raise SolverError(f"the γ-minimisation LMI's solution (status {best['status']}, γ = {best['g']:.6g}) could "
                           "not be certified within 1 % of the solver's γ; loosen tol or rescale the plant")
-    t2 = time.perf_counter()
     rmax = float(np.linalg.eigvalsh(_sym(best["R"]))[-1])
     smax = float(np.linalg.eigvalsh(_sym(best["S"]))[-1])
     # not attained: in some solve the optimal R or S reached the bound ρ (R, S grow without bound at the infimum)
@@ -938,6 +950,17 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
         diag["gamma_fast_path"] = fast_diag
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
                          nmeas=nmeas, ncon=ncon, P=P, regularised=regularised)
+    # a singular plant's SDP stops short of its unattained infimum (R, S unbounded); a verified controller of a
+    # regularised plant can prove a lower γ
+    upper = None if regular else _controller_upper_bound(state, float(g_cert))
+    diag["gamma_opt_source"] = "projected LMIs (certified R, S)"
+    if upper is not None and upper["gamma_upper"] < g_cert * (1 - GAMMA_UPPER_MIN_RTOL):
+        state = replace(state, gamma_opt=upper["gamma_upper"], upper_controller=upper["K"])
+        diag["gamma_opt_source"] = (f"verified central controller of P_ε, ε = {upper['epsilon']:g} (norm "
+                                    f"{upper['achieved']:.10g}; the projected LMIs certified {g_cert:.10g})")
+    if upper is not None:
+        diag["gamma_upper_controller"] = {k: v for k, v in upper.items() if k != "K"}
+    t2 = time.perf_counter()
     return state, diag, {"scaling": t1 - t0, "gamma_solve": t2 - t1}
 
 
@@ -976,8 +999,11 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     if not central:
         state = replace(state, regularised=None)      # no regularised plant: _central_controller finds nothing
     singular = state.regularised is not None and not state.regularised["regular"]
+    upper_fallback: tuple | None = None
     if singular:
         found = _central_controller(state, gb, omega_max, search)
+        if found is None:
+            found, upper_fallback = _upper_controller(state, gb, omega_max, search)
         if found is not None:
             return _result(found[0], dict(found[1], controller_search=search), gb, gb, t2)
     if state.best.get("fast_path"):
@@ -987,7 +1013,7 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     first = _margin_controller(state, gb, tol)
     first["controller_tries"] = reduced_try + first["controller_tries"]
     diag = {k: v for k, v in first.items() if k not in ("K", "N")}
-    fallback: tuple | None = None
+    fallback: tuple | None = upper_fallback
     if first["K"] is not None:
         K0 = _finish(state, first["N"], first["K"])
         ver = _check_controller(state, K0, gb, omega_max)
@@ -1007,22 +1033,25 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
             return _result(found[0], dict(diag, **found[1], controller_search=search), gb, gb, t2)
     bases = _controller_bases(state)
     ctx = {"state": state, "tol": tol, "omega_max": omega_max, "search": search, "diag": diag}
-    # γ_b = 0 (a zero certified γ_opt) cannot be normalised: only the largest-margin attempt applies
-    factors = GAMMA_RAISE if gb > 0 else ()
+    # γ_b = 0 cannot be normalised: the raised γ then starts from the projected LMIs' certified γ (γ_opt = 0 comes
+    # from a controller of norm 0, and one of those may have faster poles than allowed); when that is 0 too, only
+    # the largest-margin attempt applies
+    base = gb if gb > 0 else float(state.best["g_cert"])
+    factors = GAMMA_RAISE if base > 0 else ()
     for k, factor in enumerate(factors):
-        if factor > 1:
-            found = _central_controller(state, gb * factor, omega_max, search)
+        if factor > 1 or base != gb:
+            found = _central_controller(state, base * factor, omega_max, search)
             if found is not None:
-                return _result(found[0], dict(diag, **found[1], controller_search=search), gb, gb * factor, t2)
+                return _result(found[0], dict(diag, **found[1], controller_search=search), gb, base * factor, t2)
         for bname, Nb in bases:
             done = False
             for eps in SIZE_MARGINS:
-                out, ver, cand = _sized_attempt(ctx, bname, Nb, gb, factor, eps)
+                out, ver, cand = _sized_attempt(ctx, bname, Nb, base, factor, eps)
                 if out is None and cand is None:
                     break            # a smaller margin only helps a solve that gave a controller failing the check
                 if out is not None:
                     if k > 0:
-                        out = _refine(ctx, bname, Nb, gb, factors[k - 1], factor, eps, out)
+                        out = _refine(ctx, bname, Nb, base, factors[k - 1], factor, eps, out)
                     K0, cdiag, g = out
                     return _result(K0, dict(cdiag, controller_search=search), gb, g, t2)
                 if _within_bound(ver):
@@ -1054,32 +1083,21 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
     (:func:`_check_controller`; a controller whose only fault is too fast modes is residualised,
     :func:`_reduced_candidates`).  ``(K, diagnostics)`` of the first that passes, else None; every attempt is
     appended to ``search``."""
-    from slycot import sb10fd
-    from slycot.exceptions import SlycotArithmeticError, SlycotError
-
     st = state.regularised
     if st is None or not gb > 0:
         return None
     N = st["N0"]
-    nu, ny = N.B2.shape[1], N.C2.shape[0]
     for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, reverse=True):
         if not g_eps * (1 + CENTRAL_MARGIN) < gb:
             continue
-        e_uy = 0.0 if st["regular"] else eps
-        A, B1, B2, C1, C2, D11, D12, D21 = regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21,
-                                                              eps, e_uy, e_uy)
-        B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
-        D = np.block([[D11, D12], [D21, np.zeros((ny, nu))]])
         entry: dict = {"gamma": gb, "form": "central controller of P_ε (SB10FD)", "epsilon": eps,
                        "gamma_epsilon": g_eps}
         search.append(entry)
-        try:
-            AK, BK, CK, DK, _rcond = sb10fd(A.shape[0], B.shape[1], C.shape[0], nu, ny, gb, A, B, C, D)
-        except (SlycotArithmeticError, SlycotError, ValueError) as exc:
-            first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            entry["verification"] = {"status": f"SB10FD failed: {first_line}"}
+        Ks = _central_gain(st, eps, gb)
+        if isinstance(Ks, str):
+            entry["verification"] = {"status": f"SB10FD failed: {Ks}"}
             continue
-        K0 = _finish(state, N, (AK, BK, CK, DK))
+        K0 = _finish(state, N, Ks)
         ver = _check_controller(state, K0, gb, omega_max)
         entry["verification"] = _describe(ver, gb)
         cdiag = {"controller_form": f"central controller of the regularised plant P_ε, ε = {eps:g} (SLICOT "
@@ -1092,6 +1110,81 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
                 entry["reduced"] = dict(red[2], verification=_describe(red[1], gb))
                 return red[0], dict(cdiag, controller_reduction=red[2])
     return None
+
+
+def _upper_controller(state: GeneralState, gb: float, omega_max: float,
+                      search: list) -> tuple[tuple | None, tuple | None]:
+    """The controller whose verified norm is γ_opt (``GeneralState.upper_controller``), checked at ``gb`` like
+    any other: ``(passing, fallback)``, ``passing = (K, diagnostics)`` when it passes, ``fallback = (K,
+    diagnostics, gb)`` when only the fast-pole rule failed; the attempt is appended to ``search``."""
+    K = state.upper_controller
+    if K is None:
+        return None, None
+    K0 = tuple(np.asarray(M, dtype=float) for M in ct.ssdata(K))
+    ver = _check_controller(state, K0, gb, omega_max)
+    search.append({"gamma": gb, "form": "the central controller of P_ε that bounds γ_opt",
+                   "verification": _describe(ver, gb)})
+    cdiag = {"controller_form": "central controller of the regularised plant P_ε whose verified norm is γ_opt "
+                                "(SLICOT SB10FD)"}
+    if ver is not None and ver.status == "ok":
+        return (K0, cdiag), None
+    return None, ((K0, cdiag, gb) if _within_bound(ver) else None)
+
+
+def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
+    """SLICOT SB10FD's central controller ``(AK, BK, CK, DK)`` at γ = ``g`` of the regularised plant P_ε of the γ
+    step's Riccati stage (``st``: ``GeneralState.regularised``), in its scaled plant's coordinates; the first line
+    of SB10FD's error when it fails."""
+    from slycot import sb10fd
+    from slycot.exceptions import SlycotArithmeticError, SlycotError
+
+    N = st["N0"]
+    nu, ny = N.B2.shape[1], N.C2.shape[0]
+    e_uy = 0.0 if st["regular"] else eps
+    A, B1, B2, C1, C2, D11, D12, D21 = regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21,
+                                                          eps, e_uy, e_uy)
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    D = np.block([[D11, D12], [D21, np.zeros((ny, nu))]])
+    try:
+        AK, BK, CK, DK, _rcond = sb10fd(A.shape[0], B.shape[1], C.shape[0], nu, ny, g, A, B, C, D)
+    except (SlycotArithmeticError, SlycotError, ValueError) as exc:
+        return (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+    return AK, BK, CK, DK
+
+
+def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
+    """An upper bound on the infimum below ``limit`` from verified central controllers of the regularised plants
+    P_ε (:func:`_central_gain`): for each ε, smallest Riccati threshold γ_ε first, the controller at
+    ``γ_ε (1 + δ)`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P that is certified stable
+    (:func:`_check_controller` without a γ bound or fast-pole rule); its computed norm times
+    ``1 + NORM_UPPER_RTOL`` bounds the infimum from above, whatever the LMIs certified.  The best bound with the ε,
+    γ_ε, design γ and norm it came from and its controller ``K`` (None if none is below ``limit``)."""
+    st = state.regularised
+    if st is None:
+        return None
+    best: dict | None = None
+    tried = 0
+    for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, key=lambda c: c[1]):
+        cap = limit if best is None else best["gamma_upper"]
+        for delta in UPPER_DELTAS:
+            g = g_eps * (1 + delta)
+            if not g < cap:
+                break
+            Ks = _central_gain(st, eps, g)
+            if isinstance(Ks, str):
+                continue
+            tried += 1
+            ver = _check_controller(state, _finish(state, st["N0"], Ks), np.inf, np.inf)
+            if ver is None or ver.status != "ok" or not np.isfinite(ver.gamma):
+                continue
+            upper = float(ver.gamma) * (1 + NORM_UPPER_RTOL)
+            if upper < cap:
+                best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
+                        "achieved": float(ver.gamma), "K": ver.K}
+            break
+    if best is not None:
+        best["controllers_tried"] = tried
+    return best
 
 
 def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,
@@ -1379,8 +1472,8 @@ def _within_bound(ver: Verification | None) -> bool:
 def _describe(ver: Verification | None, g: float) -> dict:
     if ver is None:
         return {"status": "not checked (ill-posed loop or non-finite controller)"}
-    return {"status": ver.status, "achieved_over_gamma": float(ver.gamma / g),
-            "max_controller_pole": ver.max_controller_pole}
+    ratio = float(ver.gamma / g) if g > 0 else (0.0 if ver.gamma == 0 else float("inf"))
+    return {"status": ver.status, "achieved_over_gamma": ratio, "max_controller_pole": ver.max_controller_pole}
 
 
 def _result(K0: tuple, diag: dict, gb: float, g: float, t2: float) -> tuple[tuple, dict, dict]:

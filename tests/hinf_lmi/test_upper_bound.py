@@ -1,0 +1,98 @@
+"""Upper bounds on a singular plant's infimum from verified controllers.
+
+On a singular plant (rank-deficient D12 or D21) the infimum of the projected LMIs of Gahinet & Apkarian (1994) is not
+attained, and the γ their solver certifies can stop well above it.  A controller whose closed loop is certified
+stable proves the optimum at most its norm, so the general route's γ step also forms the central controllers of the
+regularised plants P_ε (:func:`hinf_lmi.methods.lmi.general.general_gamma_step`), and the pipeline lowers γ_opt to
+the delivered controller's norm when that is lower.  Every bound is checked here outside hinf-lmi: stability by the
+Lyapunov certificate, the norm by python-control's ``linfnorm`` (SLICOT AB13DD).  Plants:
+``tests/data/compleib_singular.json`` (COMPleib 1.1, see ``tests/data/README.md``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+
+import hinf_lmi
+from hinf_lmi import hinfsyn
+from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.methods.lmi.general import general_gamma_step
+
+DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_singular.json").read_text())
+#: Agreement of SLICOT AB13DD's norm with hinf-lmi's (each routine's accuracy, 1e-10, plus rounding in forming the
+#: closed loop; the same slack as the verification's).
+NORM_RTOL = 1e-6
+
+
+def _plant(name):
+    d = DATA[name]
+    return ct.ss(*(np.array(d[k], dtype=float) for k in "ABCD")), d["nmeas"], d["ncon"]
+
+
+def _independent_norm(P, K, nmeas, ncon):
+    """Certified-stable closed loop's norm by SLICOT AB13DD (python-control), or fail."""
+    cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    return float(ct.linfnorm(cl)[0])
+
+
+@pytest.mark.parametrize("name, gain", [
+    # TF2's projected LMIs certify 5200.0865; P_ε's central controller at ε = 1e-4 achieves 5200.0000
+    ("TF2", 1e-5),
+    # REA3's certify 86.298 where P_ε's central controller at ε = 1e-5 achieves 74.251
+    ("REA3", 0.1),
+])
+def test_gamma_step_bound_from_a_verified_controller(name, gain):
+    P, nmeas, ncon = _plant(name)
+    state, diag, _ = general_gamma_step(P, nmeas, ncon)
+    g_lmi = diag["gamma_certified"]
+    assert state.gamma_opt < g_lmi * (1 - gain)
+    assert diag["gamma_opt_source"].startswith("verified central controller of P_ε")
+    achieved = _independent_norm(P, state.upper_controller, nmeas, ncon)
+    assert achieved <= state.gamma_opt * (1 + NORM_RTOL)
+    assert state.gamma_opt == pytest.approx(achieved, rel=NORM_RTOL)
+
+
+def test_rea3_design_at_the_lower_gamma():
+    """REA3's design: γ_opt is the verified bound, the controller is delivered at backoff·γ_opt of that bound, and
+    the independent lower bound stays below it; the gap is 2e-3 (it was 0.14 against the LMIs' γ)."""
+    P, nmeas, ncon = _plant("REA3")
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.status == "gamma_gap"
+    assert not d.diagnostics["gamma_b_raised"]
+    assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=1e-12)
+    assert d.gamma_opt < 0.9 * d.diagnostics["gamma_certified"]
+    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= 3e-3
+    assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
+
+
+def test_delivered_controller_lowers_gamma_opt():
+    """AC12's controller, designed at 1.01 × the LMIs' 0.2373, achieves 0.2309: that is the design's γ_opt."""
+    P, nmeas, ncon = _plant("AC12")
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    g_method = d.diagnostics["gamma_opt_method"]
+    assert d.gamma_opt < g_method * (1 - 1e-2)
+    assert d.diagnostics["gamma_opt_source"].startswith("verified controller")
+    assert d.gamma_opt == pytest.approx(d.gamma, rel=NORM_RTOL)
+    achieved = _independent_norm(P, d.K, nmeas, ncon)
+    assert achieved <= d.gamma_opt * (1 + NORM_RTOL)
+    assert d.gamma_lower <= d.gamma_opt
+
+
+def test_zero_optimum():
+    """NN10 (D12 = 0, D21 = 0): a central controller of P_ε achieves norm 0, so the optimum is 0; the gap is then 0
+    with no lower bound to compute, and the delivered controller achieves 0 too."""
+    P, nmeas, ncon = _plant("NN10")
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.gamma_opt == 0.0 and d.gamma_gap == 0.0
+    assert d.diagnostics["gamma_lower_method"] == "zero optimum"
+    assert d.diagnostics["gamma_certified"] > 0
+    assert _independent_norm(P, d.K, nmeas, ncon) <= 1e-12
+    # designed above the requested γ_b = 0 (an LMI at γ = 0 cannot be normalised), it achieves γ_b itself: "ok"
+    assert d.diagnostics["gamma_b_raised"] and d.gamma_b > 0
+    assert d.status == "ok"
