@@ -33,7 +33,6 @@ from .tolerances import (
     GAMMA_BELOW_OPT_RTOL,
     GAMMA_GAP_MAX,
     GAMMA_UPPER_MIN_RTOL,
-    GAMMA_VERIFY_RTOL,
     NORM_UPPER_RTOL,
 )
 from .verify import HinfDesign, Verification, verify_controller
@@ -204,9 +203,8 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         diag["verification"] = (f"γ_opt = {gamma_opt:.10g} is not proved near the optimum: the lower bound "
                                 f"{gamma_lower:.10g} ({lower_method}) leaves a relative gap {gap:.3g} > "
                                 f"{GAMMA_GAP_MAX:g}")
-    raised = sol.gamma_b > gb * (1 + GAMMA_B_RAISED_RTOL)
-    if status == "ok" and raised and not ver.gamma <= gb * (1 + GAMMA_VERIFY_RTOL):
-        # verified, but only at a larger γ than the one asked for (backoff·γ_opt or the given gamma): not "ok"
+    if status == "ok" and sol.gamma_b > gb * (1 + GAMMA_B_RAISED_RTOL):
+        # verified, but at a larger γ than the one asked for (backoff·γ_opt or the given gamma): not "ok"
         status = "gamma_b_raised"
         times = f"{sol.gamma_b / gb:.4g}× " if gb > 0 else "above "
         diag["verification"] = (f"the controller is verified at γ_b = {sol.gamma_b:.10g}, {times}the requested "

@@ -52,7 +52,7 @@ class HinfDesign:
         ``"unstable"``, ``"unverified"`` (stability not certified, or norm above the bound), ``"fast_poles"``,
         ``"gamma_gap"`` (verified, but the independent lower bound leaves a relative gap above ``GAMMA_GAP_MAX``)
         or ``"gamma_b_raised"`` (verified, γ_opt proved near the optimum, but only at a γ_b the method had to raise
-        above ``backoff·γ_opt``, and the norm achieved exceeds the requested γ_b: ``diagnostics["gamma_b_raised"]``).
+        above ``backoff·γ_opt``: ``diagnostics["gamma_b_raised"]``).
     timings : dict
         ``setup``, ``solve``, ``verify`` and ``total`` seconds (plus method-specific parts).
     diagnostics : dict

@@ -93,6 +93,8 @@ def test_zero_optimum():
     assert d.diagnostics["gamma_lower_method"] == "zero optimum"
     assert d.diagnostics["gamma_certified"] > 0
     assert _independent_norm(P, d.K, nmeas, ncon) <= 1e-12
-    # designed above the requested γ_b = 0 (an LMI at γ = 0 cannot be normalised), it achieves γ_b itself: "ok"
-    assert d.diagnostics["gamma_b_raised"] and d.gamma_b > 0
+    # that controller, its fast mode residualised, is delivered at γ_b = 0 itself
+    assert not d.diagnostics["gamma_b_raised"] and d.gamma_b == 0.0
+    assert d.diagnostics["controller_reduction"]["removed_fast_modes"] >= 1
     assert d.status == "ok"
+

@@ -1115,20 +1115,28 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
 def _upper_controller(state: GeneralState, gb: float, omega_max: float,
                       search: list) -> tuple[tuple | None, tuple | None]:
     """The controller whose verified norm is γ_opt (``GeneralState.upper_controller``), checked at ``gb`` like
-    any other: ``(passing, fallback)``, ``passing = (K, diagnostics)`` when it passes, ``fallback = (K,
-    diagnostics, gb)`` when only the fast-pole rule failed; the attempt is appended to ``search``."""
+    any other (a controller whose only fault is too fast modes is residualised, :func:`_reduced_candidates`):
+    ``(passing, fallback)``, ``passing = (K, diagnostics)`` when it passes, ``fallback = (K, diagnostics, gb)`` when
+    only the fast-pole rule failed; the attempt is appended to ``search``."""
     K = state.upper_controller
     if K is None:
         return None, None
     K0 = tuple(np.asarray(M, dtype=float) for M in ct.ssdata(K))
     ver = _check_controller(state, K0, gb, omega_max)
-    search.append({"gamma": gb, "form": "the central controller of P_ε that bounds γ_opt",
-                   "verification": _describe(ver, gb)})
+    entry = {"gamma": gb, "form": "the central controller of P_ε that bounds γ_opt",
+             "verification": _describe(ver, gb)}
+    search.append(entry)
     cdiag = {"controller_form": "central controller of the regularised plant P_ε whose verified norm is γ_opt "
                                 "(SLICOT SB10FD)"}
     if ver is not None and ver.status == "ok":
         return (K0, cdiag), None
-    return None, ((K0, cdiag, gb) if _within_bound(ver) else None)
+    if not _within_bound(ver):
+        return None, None
+    red = _reduced_candidates(state, K0, gb, omega_max)
+    if red is not None:
+        entry["reduced"] = dict(red[2], verification=_describe(red[1], gb))
+        return (red[0], dict(cdiag, controller_reduction=red[2])), None
+    return None, (K0, cdiag, gb)
 
 
 def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
