@@ -33,9 +33,8 @@ from .tolerances import (
     GAMMA_BELOW_OPT_RTOL,
     GAMMA_GAP_MAX,
     GAMMA_UPPER_MIN_RTOL,
-    NORM_UPPER_RTOL,
 )
-from .verify import HinfDesign, Verification, verify_controller
+from .verify import HinfDesign, Verification, norm_upper_bound, verify_controller
 
 __all__ = ["continuous_hinfsyn", "check_arguments", "design_gamma", "region_design", "METHODS",
            "SOLVER_OPTS_KEYS", "MAX_SOLVER_TOL"]
@@ -173,8 +172,9 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
             sol = retry
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
     gamma_opt = float(step.gamma_opt)
-    upper = float(ver.gamma) * (1 + NORM_UPPER_RTOL)
-    if ver.stable and ver.certified and upper < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
+    upper = (norm_upper_bound(ver.closed_loop) if ver.stable and ver.certified
+             and ver.gamma < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL) else np.inf)
+    if upper < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
         # the delivered controller proves the optimum lower than the method's γ_opt (a singular plant's
         # unattained infimum, where the method's certificate stops short of it)
         extra["gamma_opt_source"] = (f"verified controller (norm {ver.gamma:.10g}; the method's γ_opt was "

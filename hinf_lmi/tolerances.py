@@ -46,10 +46,13 @@ PBH_RTOL = 1e-9
 #: norm routine's own accuracy (1e-10) plus rounding in forming the closed loop.
 GAMMA_VERIFY_RTOL = 1e-6
 
-#: A closed loop certified stable whose computed H∞ norm is γ proves the optimum ≤ γ·(1 + NORM_UPPER_RTOL): the norm
-#: routine's value is attained and within a factor 1 + 2·1e-10 below the norm; the rest covers rounding in the
-#: frequency response.
+#: A closed loop certified stable proves the optimum at most its norm; as an upper bound its computed norm counts
+#: with the relative slack ``NORM_UPPER_RTOL + NORM_ACCURACY_FACTOR × accuracy estimate``: the norm routine's
+#: certified level is within 1 + 2·1e-10 of its attained value, but the frequency response itself is only as
+#: accurate as the estimate (the peak's change under unit-roundoff perturbations of A), and on stiff loops its
+#: computed values scatter by several times that (6× seen; 100× as the margin).
 NORM_UPPER_RTOL = 1e-9
+NORM_ACCURACY_FACTOR = 100.0
 
 #: A verified controller lowers a method's γ_opt to its own norm only when that is more than this (relative) below
 #: γ_opt: where the optimum is attained and γ_opt is accurate, a controller's norm is never that far below it.
@@ -86,6 +89,7 @@ __all__ = [
     "PBH_RTOL",
     "GAMMA_VERIFY_RTOL",
     "NORM_UPPER_RTOL",
+    "NORM_ACCURACY_FACTOR",
     "GAMMA_UPPER_MIN_RTOL",
     "GAMMA_BELOW_OPT_RTOL",
     "GAMMA_GAP_MAX",

@@ -21,12 +21,12 @@ import numpy as np
 from ._linalg import block
 from .certificate import certify_hurwitz
 from .errors import InputError
-from .norms import stability_and_norm_result
+from .norms import hinf_norm_result, stability_and_norm_result
 from .plant import PlantBlocks, split_plant
-from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND
+from .tolerances import FAST_POLE_FACTOR, GAMMA_VERIFY_RTOL, ILL_POSED_COND, NORM_ACCURACY_FACTOR, NORM_UPPER_RTOL
 
 __all__ = ["HinfDesign", "Verification", "closed_loop", "closed_loop_matrices", "controller_statespace",
-           "verify_controller"]
+           "norm_upper_bound", "verify_controller"]
 
 
 @dataclass(frozen=True)
@@ -284,3 +284,20 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
                         gamma=gamma, bound=bound, max_controller_pole=fastest,
                         spectral_abscissa=float(stab.spectral_abscissa) if cl.nstates else 0.0, reason=reason,
                         peak_frequency=float(res.peak_frequency), certificate=how)
+
+
+def norm_upper_bound(closed_loop: ct.StateSpace) -> float:
+    """An upper bound on the H∞ norm of a closed loop certified stable (the caller's :func:`verify_controller`):
+    the norm routine's certified level with the slack of :data:`hinf_lmi.tolerances.NORM_UPPER_RTOL` and
+    ``NORM_ACCURACY_FACTOR`` times its accuracy estimate.  A controller of that loop proves the optimal γ at most
+    this.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> b = norm_upper_bound(ct.ss([[-1.0]], [[1.0]], [[2.0]], [[0.0]]))
+    >>> 2.0 <= b <= 2.0 * (1 + 1e-8)
+    True
+    """
+    res = hinf_norm_result(closed_loop)
+    return float(res.upper_bound) * (1 + NORM_UPPER_RTOL + NORM_ACCURACY_FACTOR * float(res.accuracy_estimate))

@@ -27,6 +27,8 @@ DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_sing
 #: Agreement of SLICOT AB13DD's norm with hinf-lmi's (each routine's accuracy, 1e-10, plus rounding in forming the
 #: closed loop; the same slack as the verification's).
 NORM_RTOL = 1e-6
+#: Frequencies of the grid check (and of its refinement around the largest value).
+GRID_POINTS = 1500
 
 
 def _plant(name):
@@ -39,6 +41,22 @@ def _independent_norm(P, K, nmeas, ncon):
     cl = hinf_lmi.closed_loop(P, K, nmeas, ncon)
     assert certify_hurwitz(np.asarray(cl.A)).certified
     return float(ct.linfnorm(cl)[0])
+
+
+def _grid_peak(P, K, nmeas, ncon):
+    """Largest σ_max of the closed loop's frequency response on a log grid over the poles' range, refined around
+    its largest value: a lower estimate of the norm computed without any Hamiltonian."""
+    A, B, C, D = (np.asarray(M) for M in ct.ssdata(hinf_lmi.closed_loop(P, K, nmeas, ncon)))
+
+    def smax(w):
+        return np.linalg.svd(C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D, compute_uv=False)[0]
+
+    mods = np.abs(np.linalg.eigvals(A))
+    grid = np.concatenate(([0.0], np.logspace(np.log10(mods.min()) - 2, np.log10(mods.max()) + 2, GRID_POINTS)))
+    vals = np.array([smax(w) for w in grid])
+    k = int(np.argmax(vals))
+    fine = np.linspace(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)], GRID_POINTS)
+    return max(float(vals.max()), max(smax(w) for w in fine))
 
 
 @pytest.mark.parametrize("name, gain", [
@@ -56,6 +74,9 @@ def test_gamma_step_bound_from_a_verified_controller(name, gain):
     achieved = _independent_norm(P, state.upper_controller, nmeas, ncon)
     assert achieved <= state.gamma_opt * (1 + NORM_RTOL)
     assert state.gamma_opt == pytest.approx(achieved, rel=NORM_RTOL)
+    # the bound is above every value of the frequency response (without the slack it could fall below the peak of a
+    # stiff loop, whose computed values scatter)
+    assert _grid_peak(P, state.upper_controller, nmeas, ncon) <= state.gamma_opt
 
 
 def test_rea3_design_at_the_lower_gamma():
@@ -98,3 +119,29 @@ def test_zero_optimum():
     assert d.diagnostics["controller_reduction"]["removed_fast_modes"] >= 1
     assert d.status == "ok"
 
+
+
+def _random_singular_plant(seed):
+    """A random plant with D12 = 0 and D21 = 0 (6 states for this seed), built as in the offline soundness sweep."""
+    rng = np.random.default_rng(seed)
+    n, nw, nz, nu, ny = (int(rng.integers(2, 8)), int(rng.integers(1, 4)), int(rng.integers(1, 4)),
+                         int(rng.integers(1, 3)), int(rng.integers(1, 3)))
+    A = rng.standard_normal((n, n))
+    A -= (np.linalg.eigvals(A).real.max() - rng.uniform(-1, 1)) * np.eye(n)
+    B1, B2 = rng.standard_normal((n, nw)), rng.standard_normal((n, nu))
+    C1, C2 = rng.standard_normal((nz, n)), rng.standard_normal((ny, n))
+    D11 = 0.3 * rng.standard_normal((nz, nw)) * (rng.random() < 0.5)
+    D = np.block([[D11, np.zeros((nz, nu))], [np.zeros((ny, nw)), np.zeros((ny, nu))]])
+    return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), D), ny, nu
+
+
+def test_bound_covers_a_stiff_loop():
+    """A stiff loop (controller poles to 7e4 rad/s, response flat to 5e-7 from 0 to 0.5 rad/s) whose computed
+    frequency response scatters by about 5e-7: the norm routine's own level falls below values of the response,
+    the bound with the accuracy slack does not."""
+    P, nmeas, ncon = _random_singular_plant(507)
+    state, diag, _ = general_gamma_step(P, nmeas, ncon)
+    assert state.upper_controller is not None and state.gamma_opt < diag["gamma_certified"]
+    peak = _grid_peak(P, state.upper_controller, nmeas, ncon)
+    assert hinf_lmi.hinf_norm(hinf_lmi.closed_loop(P, state.upper_controller, nmeas, ncon))[0] < peak
+    assert peak <= state.gamma_opt

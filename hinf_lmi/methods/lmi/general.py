@@ -103,8 +103,8 @@ import scipy.linalg
 
 from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
-from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL, NORM_UPPER_RTOL
-from ...verify import Verification, verify_controller
+from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
+from ...verify import Verification, norm_upper_bound, verify_controller
 from .riccati_start import regularised_blocks, riccati_candidates
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
@@ -1162,11 +1162,12 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
 
 def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
     """An upper bound on the infimum below ``limit`` from verified central controllers of the regularised plants
-    P_ε (:func:`_central_gain`): for each ε, smallest Riccati threshold γ_ε first, the controller at
-    ``γ_ε (1 + δ)`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P that is certified stable
-    (:func:`_check_controller` without a γ bound or fast-pole rule); its computed norm times
-    ``1 + NORM_UPPER_RTOL`` bounds the infimum from above, whatever the LMIs certified.  The best bound with the ε,
-    γ_ε, design γ and norm it came from and its controller ``K`` (None if none is below ``limit``)."""
+    P_ε (:func:`_central_gain`): for each ε whose Riccati threshold γ_ε is below ``limit``, the controller at
+    ``γ_ε (1 + δ) < limit`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P that is certified
+    stable (:func:`_check_controller` without a γ bound or fast-pole rule); its norm with the slack of
+    :func:`hinf_lmi.verify.norm_upper_bound` bounds the infimum from above, whatever the LMIs certified.  The best
+    bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if none is below
+    ``limit``)."""
     st = state.regularised
     if st is None:
         return None
@@ -1176,8 +1177,8 @@ def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
         cap = limit if best is None else best["gamma_upper"]
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
-            if not g < cap:
-                break
+            if not g < limit:
+                break        # P's norm can lie below P_ε's design γ: only the LMIs' γ limits the search
             Ks = _central_gain(st, eps, g)
             if isinstance(Ks, str):
                 continue
@@ -1185,7 +1186,7 @@ def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
             ver = _check_controller(state, _finish(state, st["N0"], Ks), np.inf, np.inf)
             if ver is None or ver.status != "ok" or not np.isfinite(ver.gamma):
                 continue
-            upper = float(ver.gamma) * (1 + NORM_UPPER_RTOL)
+            upper = norm_upper_bound(ver.closed_loop)
             if upper < cap:
                 best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
                         "achieved": float(ver.gamma), "K": ver.K}
