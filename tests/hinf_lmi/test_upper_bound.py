@@ -4,9 +4,11 @@ On a singular plant (rank-deficient D12 or D21) the infimum of the projected LMI
 attained, and the γ their solver certifies can stop well above it.  A controller whose closed loop is certified
 stable proves the optimum at most its norm, so the general route's γ step also forms the central controllers of the
 regularised plants P_ε (:func:`hinf_lmi.methods.lmi.general.general_gamma_step`), and the pipeline lowers γ_opt to
-the delivered controller's norm when that is lower.  Every bound is checked here outside hinf-lmi: stability by the
-Lyapunov certificate, the norm by python-control's ``linfnorm`` (SLICOT AB13DD).  Plants:
-``tests/data/compleib_singular.json`` (COMPleib 1.1, see ``tests/data/README.md``).
+the delivered controller's norm when that is lower.  Every bound is checked here on the closed loop formed again:
+stability by the Lyapunov certificate called directly, the norm by python-control's ``linfnorm`` (SLICOT AB13DD)
+and by a frequency grid (on the stiff loop below AB13DD is 3e-5 above every value of the response, so the grid is
+the check there).  Plants: ``tests/data/compleib_singular.json`` (COMPleib 1.1, see ``tests/data/README.md``) and
+one random plant.
 """
 
 from __future__ import annotations
