@@ -21,7 +21,7 @@ import control as ct
 import numpy as np
 
 from .assumptions import check_assumptions
-from .errors import DiscreteTimeError, InfeasibleError, InputError, SolverError
+from .errors import DiscreteTimeError, HinfLmiError, InfeasibleError, InputError, SolverError
 from .lower_bound import gamma_lower_bound
 from .methods import get_method, method_names
 from .methods.base import Problem, Solution
@@ -172,8 +172,12 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
             sol = retry
             ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
     gamma_opt = float(step.gamma_opt)
-    upper = (norm_upper_bound(ver.closed_loop) if ver.stable and ver.certified
-             and ver.gamma < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL) else np.inf)
+    upper = np.inf
+    if ver.stable and ver.certified and ver.gamma < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
+        try:
+            upper = norm_upper_bound(ver.closed_loop)
+        except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+            upper = np.inf       # the norm routine did not converge on this loop: γ_opt stays the method's
     if upper < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
         # the delivered controller proves the optimum lower than the method's γ_opt (a singular plant's
         # unattained infimum, where the method's certificate stops short of it)

@@ -147,3 +147,24 @@ def test_bound_covers_a_stiff_loop():
     peak = _grid_peak(P, state.upper_controller, nmeas, ncon)
     assert hinf_lmi.hinf_norm(hinf_lmi.closed_loop(P, state.upper_controller, nmeas, ncon))[0] < peak
     assert peak <= state.gamma_opt
+
+
+def test_a_norm_that_fails_gives_no_bound(monkeypatch):
+    """Where the norm routine raises on a candidate's loop, that loop bounds nothing and the design goes on with
+    the method's γ_opt (TF2 in the γ step, AC12 in the pipeline)."""
+    import hinf_lmi.methods.lmi.general as general
+    import hinf_lmi.pipeline as pipeline
+    from hinf_lmi.errors import SolverError
+
+    def failing(closed_loop):
+        raise SolverError("hinf_norm: Bruinsma-Steinbuch iteration did not converge (stand-in)")
+
+    monkeypatch.setattr(general, "norm_upper_bound", failing)
+    monkeypatch.setattr(pipeline, "norm_upper_bound", failing)
+    P, nmeas, ncon = _plant("TF2")
+    state, diag, _ = general_gamma_step(P, nmeas, ncon)
+    assert state.gamma_opt == diag["gamma_certified"] and state.upper_controller is None
+    P, nmeas, ncon = _plant("AC12")
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert "gamma_opt_method" not in d.diagnostics
+    assert d.gamma_opt == d.diagnostics["gamma_certified"] and d.gamma < d.gamma_opt

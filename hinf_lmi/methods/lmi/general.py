@@ -1186,7 +1186,10 @@ def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
             ver = _check_controller(state, _finish(state, st["N0"], Ks), np.inf, np.inf)
             if ver is None or ver.status != "ok" or not np.isfinite(ver.gamma):
                 continue
-            upper = norm_upper_bound(ver.closed_loop)
+            try:
+                upper = norm_upper_bound(ver.closed_loop)
+            except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+                continue         # the norm routine did not converge on this loop: no bound from it
             if upper < cap:
                 best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
                         "achieved": float(ver.gamma), "K": ver.K}
