@@ -5,7 +5,9 @@ The file holds one problem or a list of them: mixed-sensitivity entries in the f
 ``W2``/``W3`` may be null; other fields are ignored; seed paper §4.4), and general plants
 ``{"name", "A", "B", "C", "D", "nmeas", "ncon"}`` (matrices as lists of rows, :mod:`experiments.problems`).  Each
 problem is designed by the LMI route, the Riccati route or both; every record carries ``gamma_lower`` (the
-independent lower bound on the optimum) and ``gamma_gap`` (its relative gap to ``gamma_opt``).
+independent lower bound on the optimum), ``gamma_gap`` (its relative gap to ``gamma_opt``) and
+``gamma_opt_source`` (where ``gamma_opt`` comes from when that is not simply the method's optimum: the projected
+LMIs of the general route, or a verified controller whose norm proved the optimum lower; null otherwise).
 
 ``--region "alpha=…,damping=…,radius=…,center=…"`` (:meth:`hinf_lmi.PoleRegion.parse`) keeps every closed-loop
 pole in that LMI region (Chilali & Gahinet 1996).  A pole region is an LMI constraint: it is refused with
@@ -79,6 +81,7 @@ def design_record(name: str, d: Any, region: Any = None) -> dict:
         "gamma_opt": json_number(d.gamma_opt),
         "gamma_lower": json_number(d.gamma_lower),
         "gamma_gap": json_number(d.gamma_gap),
+        "gamma_opt_source": d.diagnostics.get("gamma_opt_source"),
         "gamma": json_number(d.gamma),
         "stable": bool(d.stable),
         "controller": statespace_json(K),

@@ -56,3 +56,15 @@ def test_bad_general_entries_one_line(tmp_path, capsys, entry, message):
     import re
 
     assert re.search(message, err[0])
+
+
+def test_gamma_opt_from_a_verified_controller(tmp_path, capsys):
+    """A singular COMPleib plant (TF2, tests/data/compleib_singular.json) whose γ_opt a verified central
+    controller of a regularised plant proves below the projected LMIs' γ: the record says so."""
+    plant = json.loads((Path(__file__).resolve().parents[2] / "data" / "compleib_singular.json").read_text())["TF2"]
+    entry = {"name": "TF2", **plant}
+    assert main(["design", "--problem", str(_file(tmp_path, [entry])), "--method", "lmi", "--json"]) == 1
+    (r,) = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert r["status"] == "gamma_gap"
+    assert r["gamma_opt_source"].startswith("verified central controller of P_ε")
+    assert r["gamma"] <= 1.01 * r["gamma_opt"] * (1 + 1e-6)
