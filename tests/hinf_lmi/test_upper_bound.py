@@ -66,6 +66,8 @@ def _grid_peak(P, K, nmeas, ncon):
     ("TF2", 1e-5),
     # REA3's certify 86.298 where P_ε's central controller at ε = 1e-5 achieves 74.251
     ("REA3", 0.1),
+    # AC12's certify 0.2373; P_ε's central controller at ε = 1e-5 is designed at 0.2624 but achieves 0.2112 on P
+    ("AC12", 0.05),
 ])
 def test_gamma_step_bound_from_a_verified_controller(name, gain):
     P, nmeas, ncon = _plant(name)
@@ -94,8 +96,12 @@ def test_rea3_design_at_the_lower_gamma():
     assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
 
 
-def test_delivered_controller_lowers_gamma_opt():
-    """AC12's controller, designed at 1.01 × the LMIs' 0.2373, achieves 0.2309: that is the design's γ_opt."""
+def test_delivered_controller_lowers_gamma_opt(monkeypatch):
+    """The pipeline's rule alone (the γ step's bound switched off): AC12's controller, designed at 1.01 × the LMIs'
+    0.2373, achieves 0.2309, and that is the design's γ_opt."""
+    import hinf_lmi.methods.lmi.general as general
+
+    monkeypatch.setattr(general, "_controller_upper_bound", lambda state, limit: None)
     P, nmeas, ncon = _plant("AC12")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     g_method = d.diagnostics["gamma_opt_method"]
@@ -168,3 +174,18 @@ def test_a_norm_that_fails_gives_no_bound(monkeypatch):
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     assert "gamma_opt_method" not in d.diagnostics
     assert d.gamma_opt == d.diagnostics["gamma_certified"] and d.gamma < d.gamma_opt
+
+
+
+def test_unpolished_solves_do_not_change_gamma_opt(monkeypatch):
+    """NN7's LQR-basis solves lie more than 1 % above the verified 33.119: they are not polished (3 s instead of
+    17 s).  Polishing them (the rule switched off) gives the same γ_opt."""
+    import hinf_lmi.methods.lmi.general as general
+
+    P, nmeas, ncon = _plant("NN7")
+    state, diag, _ = general_gamma_step(P, nmeas, ncon)
+    assert diag["gamma_unpolished"]
+    monkeypatch.setattr(general, "POLISH_SKIP_RTOL", np.inf)
+    full, full_diag, _ = general_gamma_step(P, nmeas, ncon)
+    assert "gamma_unpolished" not in full_diag
+    assert full.gamma_opt == state.gamma_opt

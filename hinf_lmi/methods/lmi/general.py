@@ -64,7 +64,8 @@ unattained infimum (its R, S are bounded by ρ, and Clarabel is inaccurate there
 on P is certified stable proves the infimum at most its norm, so the γ step also forms the central controllers of
 P_ε at ``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`) and, where one certifies a norm more than
 ``GAMMA_UPPER_MIN_RTOL`` below the LMIs' γ, that norm is γ_opt (``diagnostics["gamma_opt_source"]``); the controller
-is then a candidate at γ_b like the others.
+is then a candidate at γ_b like the others.  The bound is formed before the SDP search, whose solves more than
+:data:`POLISH_SKIP_RTOL` above it are not polished (``diagnostics["gamma_unpolished"]``).
 
 **Singular plants** (rank-deficient D12/D21, infimum not attained): close to γ_opt the controller's X, Y and gains
 grow without bound, the largest-margin LMI drives them to their bounds and Clarabel's answer is inaccurate (a
@@ -150,6 +151,9 @@ POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): the smallest whose closed loop
 #: is certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff).
 UPPER_DELTAS = (1e-6, 1e-5, 1e-4, 1e-3)
+#: A γ solve whose solver γ lies this far (relative) above a verified controller's norm is not polished
+#: (:func:`_searched_stages`).
+POLISH_SKIP_RTOL = 1e-2
 #: Relative bracket width at which the γ certification's bisection stops.
 BISECT_RTOL = 1e-12
 #: Margin of the single γ minimisation tried first when a lower bound on γ_opt is available: the projected
@@ -633,17 +637,23 @@ def _polish(st: dict, tol: float) -> dict:
     return dict(st, g_cert=g_cert, polish=polish, Rc=Rc, Sc=Sc)
 
 
-def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
+def _searched_stages(bases: list, tol: float, upper: float = np.inf) -> tuple[list, dict, list]:
     """The γ minimisation in every basis for every bound ρ of :data:`RHOS`; the :data:`REFINE_BEST` best certified
     solves polished and, if still not close to the solver's γ, re-solved in the basis recentred on their solution:
-    ``(stages, best)``."""
+    ``(stages, best, unpolished)``.  A solve whose solver γ lies more than :data:`POLISH_SKIP_RTOL` above ``upper``
+    (a verified controller's norm) is not polished (polishing certifies no γ below the solver's, so γ_opt would be
+    ``upper`` anyway); ``unpolished`` names those solves."""
     stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
+    unpolished: list = []
     best = min(stages, key=lambda st: st["g_cert"])
     for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
         if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
             continue
-        cand = _polish(cand, tol)
-        stages.append(cand)
+        if cand["g"] <= upper * (1 + POLISH_SKIP_RTOL):
+            cand = _polish(cand, tol)
+            stages.append(cand)
+        else:
+            unpolished.append(f"{cand['basis']}, ρ = {cand['rho']:g}")
         if cand["g_cert"] < best["g_cert"]:
             best = cand
         if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
@@ -653,11 +663,14 @@ def _searched_stages(bases: list, tol: float) -> tuple[list, dict]:
             continue
         again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
         if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
-            again = _polish(again, tol)
+            if again["g"] <= upper * (1 + POLISH_SKIP_RTOL):
+                again = _polish(again, tol)
+            else:
+                unpolished.append(f"{again['basis']}, ρ = {again['rho']:g}")
         stages.append(again)
         if again["g_cert"] < best["g_cert"]:
             best = again
-    return stages, best
+    return stages, best, unpolished
 
 
 def _regular(N: _Scaled) -> bool:
@@ -914,12 +927,18 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
     regular = _regular(N)
     riccati, regularised = _riccati_stage(N, regular)
+    # a singular plant's SDP stops short of its unattained infimum (R, S unbounded); a verified controller of a
+    # regularised plant can prove a lower γ, and then polishing the solves far above it is not needed
+    upper = None if regular else _controller_upper_bound(
+        GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=bases, D22=D22, nmeas=nmeas, ncon=ncon, P=P,
+                     regularised=regularised), np.inf)
     fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati, regularised["bases"])
                        if gamma_lower is not None and regular else (None, None))
+    unpolished: list = []
     if fast is not None:
         stages, best = [fast], fast
     else:
-        stages, best = _searched_stages(bases, tol)
+        stages, best, unpolished = _searched_stages(bases, tol, np.inf if upper is None else upper["gamma_upper"])
         if riccati is not None:
             stages.append(riccati)
             if riccati["g_cert"] < best["g_cert"]:
@@ -948,11 +967,10 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
             "basis": best["basis"], "attained": bool(attained), "path": "general projected LMIs"}
     if fast_diag is not None:
         diag["gamma_fast_path"] = fast_diag
+    if unpolished:
+        diag["gamma_unpolished"] = unpolished
     state = GeneralState(gamma_opt=float(g_cert), attained=bool(attained), best=best, bases=bases, D22=D22,
                          nmeas=nmeas, ncon=ncon, P=P, regularised=regularised)
-    # a singular plant's SDP stops short of its unattained infimum (R, S unbounded); a verified controller of a
-    # regularised plant can prove a lower γ
-    upper = None if regular else _controller_upper_bound(state, float(g_cert))
     diag["gamma_opt_source"] = "projected LMIs (certified R, S)"
     if upper is not None and upper["gamma_upper"] < g_cert * (1 - GAMMA_UPPER_MIN_RTOL):
         state = replace(state, gamma_opt=upper["gamma_upper"], upper_controller=upper["K"])
