@@ -31,6 +31,17 @@ DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_sing
 NORM_RTOL = 1e-6
 #: Frequencies of the grid check (and of its refinement around the largest value).
 GRID_POINTS = 1500
+#: Relative rounding allowed when comparing γ_b with backoff·γ_opt (the same product, formed twice).
+GAMMA_B_RTOL = 1e-12
+#: REA3's gap with the verified bound: measured 2.03e-3 (0.14 with the LMIs' γ); the margin covers the lower
+#: bound's variation between solver versions.
+REA3_GAP_MAX = 3e-3
+#: How far a verified controller lowers AC12's γ_opt at least (measured 2.7 % with the pipeline's rule alone).
+AC12_MIN_GAIN = 1e-2
+#: How far the verified bound lies below REA3's LMI γ at least (measured 14 %).
+REA3_MIN_GAIN = 0.1
+#: AB13DD's norm of a loop that hinf-lmi computes as exactly 0 (NN10): rounding only.
+ZERO_NORM_ATOL = 1e-12
 
 
 def _plant(name):
@@ -65,7 +76,7 @@ def _grid_peak(P, K, nmeas, ncon):
     # TF2's projected LMIs certify 5200.0865; P_ε's central controller at ε = 1e-4 achieves 5200.0000
     ("TF2", 1e-5),
     # REA3's certify 86.298 where P_ε's central controller at ε = 1e-5 achieves 74.251
-    ("REA3", 0.1),
+    ("REA3", REA3_MIN_GAIN),
     # AC12's certify 0.2373; P_ε's central controller at ε = 1e-5 is designed at 0.2624 but achieves 0.2112 on P
     ("AC12", 0.05),
 ])
@@ -90,9 +101,9 @@ def test_rea3_design_at_the_lower_gamma():
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     assert d.status == "gamma_gap"
     assert not d.diagnostics["gamma_b_raised"]
-    assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=1e-12)
-    assert d.gamma_opt < 0.9 * d.diagnostics["gamma_certified"]
-    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= 3e-3
+    assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=GAMMA_B_RTOL)
+    assert d.gamma_opt < (1 - REA3_MIN_GAIN) * d.diagnostics["gamma_certified"]
+    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= REA3_GAP_MAX
     assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
 
 
@@ -105,7 +116,7 @@ def test_delivered_controller_lowers_gamma_opt(monkeypatch):
     P, nmeas, ncon = _plant("AC12")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     g_method = d.diagnostics["gamma_opt_method"]
-    assert d.gamma_opt < g_method * (1 - 1e-2)
+    assert d.gamma_opt < g_method * (1 - AC12_MIN_GAIN)
     assert d.diagnostics["gamma_opt_source"].startswith("verified controller")
     assert d.gamma_opt == pytest.approx(d.gamma, rel=NORM_RTOL)
     achieved = _independent_norm(P, d.K, nmeas, ncon)
@@ -121,7 +132,7 @@ def test_zero_optimum():
     assert d.gamma_opt == 0.0 and d.gamma_gap == 0.0
     assert d.diagnostics["gamma_lower_method"] == "zero optimum"
     assert d.diagnostics["gamma_certified"] > 0
-    assert _independent_norm(P, d.K, nmeas, ncon) <= 1e-12
+    assert _independent_norm(P, d.K, nmeas, ncon) <= ZERO_NORM_ATOL
     # that controller, its fast mode residualised, is delivered at γ_b = 0 itself
     assert not d.diagnostics["gamma_b_raised"] and d.gamma_b == 0.0
     assert d.diagnostics["controller_reduction"]["removed_fast_modes"] >= 1
