@@ -112,7 +112,7 @@ def test_delivered_controller_lowers_gamma_opt(monkeypatch):
     0.2373, achieves 0.2309, and that is the design's γ_opt."""
     import hinf_lmi.methods.lmi.general as general
 
-    monkeypatch.setattr(general, "_controller_upper_bound", lambda state, limit: None)
+    monkeypatch.setattr(general, "_controller_upper_bound", lambda state: None)
     P, nmeas, ncon = _plant("AC12")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     g_method = d.diagnostics["gamma_opt_method"]

@@ -931,7 +931,7 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # regularised plant can prove a lower γ, and then polishing the solves far above it is not needed
     upper = None if regular else _controller_upper_bound(
         GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=bases, D22=D22, nmeas=nmeas, ncon=ncon, P=P,
-                     regularised=regularised), np.inf)
+                     regularised=regularised))
     fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati, regularised["bases"])
                        if gamma_lower is not None and regular else (None, None))
     unpolished: list = []
@@ -1178,25 +1178,22 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
     return AK, BK, CK, DK
 
 
-def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
-    """An upper bound on the infimum below ``limit`` from verified central controllers of the regularised plants
-    P_ε (:func:`_central_gain`): for each ε whose Riccati threshold γ_ε is below ``limit``, the controller at
-    ``γ_ε (1 + δ) < limit`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P that is certified
-    stable (:func:`_check_controller` without a γ bound or fast-pole rule); its norm with the slack of
-    :func:`hinf_lmi.verify.norm_upper_bound` bounds the infimum from above, whatever the LMIs certified.  The best
-    bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if none is below
-    ``limit``)."""
+def _controller_upper_bound(state: GeneralState) -> dict | None:
+    """An upper bound on the infimum from verified central controllers of the regularised plants P_ε
+    (:func:`_central_gain`): for each ε of the Riccati stage (whatever its threshold γ_ε: P's norm is not P_ε's
+    design γ), the controller at ``γ_ε (1 + δ)`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P
+    that is certified stable (:func:`_check_controller` without a γ bound or fast-pole rule); its norm with the
+    slack of :func:`hinf_lmi.verify.norm_upper_bound` bounds the infimum from above, whatever the LMIs certify.
+    The best bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if no loop is
+    certified)."""
     st = state.regularised
     if st is None:
         return None
     best: dict | None = None
     tried = 0
     for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, key=lambda c: c[1]):
-        cap = limit if best is None else best["gamma_upper"]
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
-            if not g < limit:
-                break        # P's norm can lie below P_ε's design γ: only the LMIs' γ limits the search
             Ks = _central_gain(st, eps, g)
             if isinstance(Ks, str):
                 continue
@@ -1208,7 +1205,7 @@ def _controller_upper_bound(state: GeneralState, limit: float) -> dict | None:
                 upper = norm_upper_bound(ver.closed_loop)
             except (HinfLmiError, np.linalg.LinAlgError, ValueError):
                 continue         # the norm routine did not converge on this loop: no bound from it
-            if upper < cap:
+            if best is None or upper < best["gamma_upper"]:
                 best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
                         "achieved": float(ver.gamma), "K": ver.K}
             break
