@@ -36,6 +36,27 @@ eigenvalues are split at the widest gap of ``log|λ|`` (at least :data:`BLOCK_SP
 Schur form and a Sylvester equation give ``T⁻¹ A T = blkdiag(A₁, A₂)``, each block gets its own Lyapunov matrix
 (recursively), scaled by ``1/sqrt(λ_max λ_min)``, and ``X = T⁻ᵀ blkdiag(c₁X₁, c₂X₂) T⁻¹``.  Only the candidate
 changes: it is certified by the same rigorous test, so an unstable matrix is never certified.
+
+When no Lyapunov candidate is certified, the eigenvectors are tried (:func:`_eigenvector_certificate`): a
+loop whose modes are each well conditioned but whose eigenvector basis as a whole is not (a non-minimal
+cascade realisation: eigenvalue condition numbers up to 1e7, ``‖A‖`` 5e6, a mode at −0.01) has no Lyapunov
+matrix that survives the rounding bound ``γ_n |X||A|``, while each mode's own perturbation is 1e4 times smaller
+than its decay rate.  With ``V`` the computed eigenvectors (unit columns), ``Λ`` the computed eigenvalues (given
+numbers, no error) and ``W`` a computed inverse of ``V``:
+
+1. ``R = ÂV − VΛ`` is evaluated in extended precision (``numpy.longdouble``, 64-bit significand on x86-64; its
+   unit roundoff is read at run time and checked, so a platform without it only loosens the bound) with the
+   bound ``γ_{n+3}(|Â||V| + 2|V||Λ|)``; ``G = I − WV`` likewise, and ``α = ‖|G|‖_∞ < 1`` proves ``V``
+   invertible.
+2. ``V⁻¹ÂV = Λ + E`` with ``E = V⁻¹R = (I − G)⁻¹WR``, so ``|E| ≤ |F| + |G||E|`` with ``F = WR`` (evaluated with
+   its bound ``γ_{2n}|W||R|``).  For any positive ``s`` and ``ψ = |E|s``: ``ψ ≤ |F|s + g‖ψ‖_∞`` with ``g`` the row
+   sums of ``|G|``, and ``‖ψ‖_∞ ≤ ‖|F|s‖_∞/(1 − α)``.
+3. Gershgorin's theorem for ``S⁻¹(Λ + E)S``, ``S = diag(s)``: every eigenvalue of ``Â`` lies in a disc of centre
+   ``λ_i`` and radius ``ψ_i/s_i``.  ``s`` solves ``(diag(−Re λ) − |F|)s = 1`` (the M-matrix test; its accuracy
+   does not matter, only ``s > 0``).  ``certified`` is ``Re λ_i + ψ_i/s_i < −margin`` for every ``i``.
+
+A defective or nearly defective eigenvalue makes ``V`` singular to working precision: then ``α ≥ 1`` or the
+discs reach the axis, and nothing is certified.
 """
 
 from __future__ import annotations
@@ -80,20 +101,25 @@ class StabilityCertificate:
     Attributes
     ----------
     certified : bool
-        ``True`` only if ``A + margin·I`` is proven Hurwitz (Lyapunov certificate with rigorous rounding bounds).
+        ``True`` only if ``A + margin·I`` is proven Hurwitz (a Lyapunov matrix or Gershgorin discs in the eigenvector
+        basis, with rigorous rounding bounds).
     abscissa : float
         Spectral abscissa of ``A`` computed by the QR algorithm (an estimate, not certified).
     bound : float
-        The rigorous bound ``η`` on the floating-point error of ``AᵀX̂ + X̂A`` (scaled coordinates).
+        The rigorous bound ``η`` on the floating-point error of ``AᵀX̂ + X̂A`` (scaled coordinates); for
+        ``"eigenvector-gershgorin"`` the largest Gershgorin radius.
     method : str
-        ``"lyapunov"``, ``"lyapunov-refined"``, ``"lyapunov-blockdiag"`` or ``"none"`` (the computed eigenvalues
-        already fail).
+        ``"lyapunov"``, ``"lyapunov-refined"``, ``"lyapunov-blockdiag"``, ``"eigenvector-gershgorin"`` or
+        ``"none"`` (the computed eigenvalues already fail).
     residual : float
-        ``‖ÂᵀX̂ + X̂Â + I‖_F`` of the certificate candidate (scaled coordinates).
+        ``‖ÂᵀX̂ + X̂Â + I‖_F`` of the certificate candidate (scaled coordinates); for ``"eigenvector-gershgorin"``
+        the bound ``α`` on ``‖I − WV‖_∞``.
     x_min_eig : float
-        Rigorous lower bound on ``λ_min(X̂)`` (``-inf`` when none was found), in units of ``λ_max(X̂)``.
+        Rigorous lower bound on ``λ_min(X̂)`` (``-inf`` when none was found), in units of ``λ_max(X̂)``; ``nan``
+        for ``"eigenvector-gershgorin"``.
     lyap_max_eig : float
-        Rigorous upper bound on ``λ_max(ÂᵀX̂ + X̂Â)`` (negative certifies; ``+inf`` when none was found).
+        Rigorous upper bound on ``λ_max(ÂᵀX̂ + X̂Â)`` (negative certifies; ``+inf`` when none was found); for
+        ``"eigenvector-gershgorin"`` the proved bound on ``max Re λ + margin`` (scaled coordinates).
     margin : float
         The decay rate that was certified: ``Re λ < −margin``.
     time : float
@@ -226,6 +252,96 @@ def _try(ab: np.ndarray, X: np.ndarray, m: float) -> tuple[bool, float, float, f
     return ok, eta, resid, (xlb / xmax if xmax > 0 else xlb), lyap_ub
 
 
+def _longdouble_roundoff() -> float:
+    """Unit roundoff of ``numpy.longdouble`` as the arithmetic delivers it, checked by one addition."""
+    one = np.longdouble(1)
+    u = float(np.finfo(np.longdouble).eps) / 2
+    while u < UNIT_ROUNDOFF and (one + np.longdouble(2 * u)) - one != np.longdouble(2 * u):
+        u *= 2.0
+    return max(u, 2.0 ** -113)
+
+
+#: Unit roundoff of ``numpy.longdouble``: 2⁻⁶⁴ for x87 extended precision, 2⁻⁵³ where long double is double (or
+#: where the x87 precision control rounds to 53 bits).
+LONGDOUBLE_ROUNDOFF = _longdouble_roundoff()
+
+
+def _gamma_ld(k: int) -> float:
+    """``γ_k`` of long-double arithmetic."""
+    ku = k * LONGDOUBLE_ROUNDOFF
+    return np.inf if ku >= 0.5 else ku / (1.0 - ku)
+
+
+def _eigenvector_certificate(ab: np.ndarray, m: float) -> tuple[bool, float, float, float]:
+    """Gershgorin discs of ``V⁻¹ÂV`` with rigorous bounds (module docstring): ``(ok, α, largest radius, proved
+    bound on max Re λ + margin)``; ``ok`` proves every eigenvalue of ``ab`` has real part ``< −m``."""
+    n = ab.shape[0]
+    fail = (False, np.inf, np.inf, np.inf)
+    try:
+        w, V = scipy.linalg.eig(ab, check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        return fail
+    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(V))):
+        return fail
+    norms = np.linalg.norm(V, axis=0)
+    if not np.all(norms > 0):
+        return fail
+    V = V / norms
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return fail
+    if not np.all(np.isfinite(W)):
+        return fail
+    LD = np.longdouble
+    gl = _gamma_ld(2 * n + 4)
+    aL = ab.astype(LD)
+    Vr, Vi = V.real.astype(LD), V.imag.astype(LD)
+    lr, li = w.real.astype(LD), w.imag.astype(LD)
+    absV = np.abs(Vr) + np.abs(Vi)
+    # R = ÂV − VΛ: each entry a sum of n + 2 products, one subtraction
+    Rr = aL @ Vr - (Vr * lr - Vi * li)
+    Ri = aL @ Vi - (Vr * li + Vi * lr)
+    dR = gl * (np.abs(aL) @ absV + 2.0 * absV * (np.abs(lr) + np.abs(li)))
+    Rr_d, Ri_d = Rr.astype(float), Ri.astype(float)
+    # rounding to double, and the evaluation of the (non-negative) bound itself
+    dR = _up(1.0, 4 * n) * (dR.astype(float) + UNIT_ROUNDOFF * (np.abs(Rr_d) + np.abs(Ri_d))) + TINY
+    # G = I − WV: each entry a sum of 2n products and the identity
+    Wr, Wi = W.real.astype(LD), W.imag.astype(LD)
+    absW = np.abs(Wr) + np.abs(Wi)
+    Gr = np.eye(n, dtype=LD) - (Wr @ Vr - Wi @ Vi)
+    Gi = -(Wr @ Vi + Wi @ Vr)
+    dG = gl * (absW @ absV + np.eye(n, dtype=LD))
+    Gabs = _up(1.0, 4 * n) * (np.abs(Gr) + np.abs(Gi) + dG).astype(float) + TINY
+    g = _up(1.0, n) * Gabs.sum(axis=1)
+    alpha = float(np.max(g))
+    if not alpha < 1.0:
+        return (False, alpha, np.inf, np.inf)
+    # F = W R in double, each part one dot product of length 2n: [Wr, −Wi]·[Rr; Ri] and [Wr, Wi]·[Ri; Rr]
+    Wd_r, Wd_i = W.real, W.imag
+    Fr = np.hstack([Wd_r, -Wd_i]) @ np.vstack([Rr_d, Ri_d])
+    Fi = np.hstack([Wd_r, Wd_i]) @ np.vstack([Ri_d, Rr_d])
+    absWd = np.abs(Wd_r) + np.abs(Wd_i)
+    absR = np.abs(Rr_d) + np.abs(Ri_d)
+    dF = _gamma(2 * n + 2) * (absWd @ absR) + absWd @ dR
+    Fabs = _up(1.0, 4 * n) * (np.abs(Fr) + np.abs(Fi) + dF) + TINY
+    # decay rates −Re λ − m, rounded down
+    d = (-w.real - m) * (1.0 - 4.0 * UNIT_ROUNDOFF)
+    if not np.all(d > 0):
+        return (False, alpha, np.inf, float(np.max(w.real)) + m)
+    try:
+        s = np.linalg.solve(np.diag(d) - Fabs, np.ones(n))
+    except np.linalg.LinAlgError:
+        s = None
+    if s is None or not np.all(np.isfinite(s)) or not np.all(s > 0):
+        s = 1.0 / d
+    phi = _up(1.0, n) * (Fabs @ s)
+    psi = _up(1.0, 4) * (phi + g * (_up(float(np.max(phi)), 2) / ((1.0 - alpha) * (1.0 - UNIT_ROUNDOFF))))
+    radius = _up(1.0, 2) * psi / s
+    ok = bool(np.all(d * s * (1.0 - 2.0 * UNIT_ROUNDOFF) > psi))
+    return ok, alpha, float(np.max(radius)), float(np.max(-d + radius))
+
+
 #: Smallest ratio of consecutive eigenvalue moduli at which the block-diagonal candidate splits the spectrum, tried
 #: in turn (a wide gap first: its Sylvester equation is well conditioned).
 BLOCK_SPLIT_RATIOS = (100.0, 10.0)
@@ -270,7 +386,12 @@ def _block_candidate(a: np.ndarray, ratio: float, depth: int = 0) -> np.ndarray:
     return 0.5 * (X + X.T)
 
 
-def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
+#: The candidates :func:`certify_hurwitz` tries, in this order.
+CERTIFICATE_METHODS = ("lyapunov", "eigenvectors")
+
+
+def certify_hurwitz(A: Any, *, margin: float = 0.0,
+                    methods: tuple[str, ...] = CERTIFICATE_METHODS) -> StabilityCertificate:
     """Prove that every eigenvalue of ``A`` has real part ``< −margin``, rigorously in floating point.
 
     Parameters
@@ -279,6 +400,9 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
         Square real matrix (or a system, whose A matrix is used).
     margin : float, optional
         Required decay rate, finite and ``≥ 0`` (default 0: plain Hurwitz stability).
+    methods : tuple of str, optional
+        The certificates to try, in order: ``"lyapunov"`` (the Lyapunov matrix, refined, then block-diagonal) and
+        ``"eigenvectors"`` (Gershgorin discs in the eigenvector basis); default both.
 
     Returns
     -------
@@ -297,6 +421,8 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
     True
     >>> certify_hurwitz(np.array([[0.0, 1.0], [0.0, 0.0]])).certified
     False
+    >>> certify_hurwitz(np.array([[-1.0, 100.0], [0.0, -2.0]]), methods=("eigenvectors",)).method
+    'eigenvector-gershgorin'
     """
     t0 = time.perf_counter()
     if isinstance(margin, bool) or not isinstance(margin, (int, float, np.integer, np.floating)):
@@ -304,6 +430,8 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
     margin = float(margin)
     if not np.isfinite(margin) or margin < 0:
         raise InputError(f"margin must be a finite number >= 0, got {margin!r}")
+    if isinstance(methods, str) or not methods or any(x not in CERTIFICATE_METHODS for x in methods):
+        raise InputError(f"methods must be a non-empty tuple of {CERTIFICATE_METHODS}, got {methods!r}")
     a = _as_square(A)
     n = a.shape[0]
     if n == 0:
@@ -320,18 +448,39 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
 
     if absc + m >= 0:
         return result(False, np.nan, np.nan, -np.inf, np.inf, "none")
+    best = (False, np.nan, np.nan, -np.inf, np.inf, "none")
+    for method in methods:
+        found = _lyapunov_certificates(ab, am, m) if method == "lyapunov" else _eigenvector_result(ab, m)
+        if found[0]:
+            return result(*found)
+        if best[5] == "none":
+            best = found
+    return result(*best)
+
+
+def _eigenvector_result(ab: np.ndarray, m: float) -> tuple:
+    """:func:`_eigenvector_certificate` in the fields of :class:`StabilityCertificate`."""
+    ok, alpha, radius, absc_bound = _eigenvector_certificate(ab, m)
+    return ok, radius, alpha, np.nan, absc_bound, "eigenvector-gershgorin"
+
+
+def _lyapunov_certificates(ab: np.ndarray, am: np.ndarray, m: float) -> tuple:
+    """The Lyapunov candidates in turn (module docstring): the first certified one, else the failed candidate with
+    the smaller bound on ``λ_max(ÂᵀX̂ + X̂Â)``; ``(ok, η, residual, λ_min(X) bound, λ_max(M) bound, method)``."""
+    n = ab.shape[0]
+    none = (False, np.nan, np.nan, -np.inf, np.inf, "none")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)   # eigenvalue pairs summing to ~0: no proof anyway
             X = scipy.linalg.solve_continuous_lyapunov(am.T, -np.eye(n))
     except (np.linalg.LinAlgError, ValueError):
-        return result(False, np.nan, np.nan, -np.inf, np.inf, "none")
+        return none
     if not np.all(np.isfinite(X)):
-        return result(False, np.nan, np.nan, -np.inf, np.inf, "none")
+        return none
     X = 0.5 * (X + X.T)
-    ok, eta, res, xl, lu = _try(ab, X, m)
-    if ok:
-        return result(ok, eta, res, xl, lu, "lyapunov")
+    first = _try(ab, X, m) + ("lyapunov",)
+    if first[0]:
+        return first
     # one step of iterative refinement on the computed residual
     Rm = am.T @ X + X @ am + np.eye(n)
     try:
@@ -339,11 +488,11 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
             warnings.simplefilter("ignore", RuntimeWarning)
             dX = scipy.linalg.solve_continuous_lyapunov(am.T, -Rm)
     except (np.linalg.LinAlgError, ValueError):
-        return result(ok, eta, res, xl, lu, "lyapunov")
+        return first
     X2 = 0.5 * ((X + dX) + (X + dX).T)
-    ok2, eta2, res2, xl2, lu2 = _try(ab, X2, m)
-    if ok2:
-        return result(ok2, eta2, res2, xl2, lu2, "lyapunov-refined")
+    refined = _try(ab, X2, m) + ("lyapunov-refined",)
+    if refined[0]:
+        return refined
     for ratio in BLOCK_SPLIT_RATIOS:
         try:
             Xb = _block_candidate(am, ratio)
@@ -351,9 +500,7 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0) -> StabilityCertificate:
             continue
         if not np.all(np.isfinite(Xb)):
             continue
-        okb, etab, resb, xlb, lub = _try(ab, Xb, m)
-        if okb:
-            return result(okb, etab, resb, xlb, lub, "lyapunov-blockdiag")
-    if lu2 < lu:
-        return result(ok2, eta2, res2, xl2, lu2, "lyapunov-refined")
-    return result(ok, eta, res, xl, lu, "lyapunov")
+        block = _try(ab, Xb, m) + ("lyapunov-blockdiag",)
+        if block[0]:
+            return block
+    return refined if refined[4] < first[4] else first

@@ -61,7 +61,8 @@ class HinfDesign:
         (``gamma_solves``), ``controller_form`` (central Riccati gain or controller LMI), ``path`` (the
         full-information reduction, or the reduced problem of an unstable plant with ``n_unstable``),
         ``gamma_polish`` (when no γ solve was trusted: the certified γ before and after polishing),
-        ``central_attempt`` / ``controller_lmi_error`` (see :func:`hinf_lmi.hinfsyn`), and on failure
+        ``central_attempt`` / ``rejected_attempts`` / ``controller_lmi_error`` (see :func:`hinf_lmi.hinfsyn`),
+        ``stability_certificate`` (``"eigenvalues"``, ``"lyapunov"`` or ``"eigenvector-gershgorin"``), and on failure
         ``verification`` (why the design is not "ok").
     gamma_b : float
         The γ the controller was designed and verified for: ``backoff × gamma_opt``, or larger when the method had
@@ -257,10 +258,11 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
     gamma = float(res.norm) if stable else float("inf")
     certified, how = bool(stab.certified), "eigenvalues"
     if stable and not certified:
-        # the eigenvalue certificate's error bound grows with the order: a Lyapunov matrix checked with rigorous
-        # floating-point error bounds scales (hinf_lmi.certificate)
+        # the eigenvalue certificate's error bound grows with the order: a Lyapunov matrix, or Gershgorin discs in
+        # the eigenvector basis, checked with rigorous floating-point error bounds scale (hinf_lmi.certificate)
         lyap = certify_hurwitz(np.asarray(cl.A, dtype=float))
-        certified, how = bool(lyap.certified), "lyapunov" if lyap.certified else "none"
+        certified = bool(lyap.certified)
+        how = ("lyapunov" if lyap.method.startswith("lyapunov") else lyap.method) if certified else "none"
     poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)

@@ -56,3 +56,12 @@ def scaling_problem():
     """``(plant(n, seed), W1, W2, W3)`` of the scaling benchmark: W1 = (0.5s + 10)/(s + 0.01), W2 = 0.01,
     W3 = (s + 10)/(0.01s + 100)."""
     return scaling_plant, ct.tf([0.5, 10], [1, 0.01]), 0.01, ct.tf([1, 10], [0.01, 100])
+
+
+@pytest.fixture(scope="session")
+def cascade_problem():
+    """``(plant_cascade(n, seed), W1, W2, W3)``: the scaling benchmark's plants given as full-order cascade
+    StateSpace realisations (``bench_scaling.py --cascade``), numerically non-minimal above ~12 states."""
+    from tests.benchmarks.bench_scaling import plant_cascade
+
+    return plant_cascade, ct.tf([0.5, 10], [1, 0.01]), 0.01, ct.tf([1, 10], [0.01, 100])

@@ -255,3 +255,114 @@ def test_stiff_mixsyn_loop_certified_by_block_diagonalisation(scaling_problem, n
         assert not certify_hurwitz(_exact_similarity(A, rng)).certified
     A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
     assert certify_hurwitz(A).certified
+
+
+EIGENVECTORS = ("eigenvectors",)
+
+
+def test_longdouble_roundoff_is_measured():
+    """The residuals' extended precision: its unit roundoff is never assumed finer than the arithmetic gives."""
+    from hinf_lmi.certificate import LONGDOUBLE_ROUNDOFF
+    assert 2.0 ** -113 <= LONGDOUBLE_ROUNDOFF <= 2.0 ** -53
+    one, u = np.longdouble(1), np.longdouble(LONGDOUBLE_ROUNDOFF)
+    assert (one + 2 * u) - one == 2 * u
+
+
+def test_methods_argument():
+    A = np.array([[-1.0, 100.0], [0.0, -2.0]])
+    c = certify_hurwitz(A, methods=EIGENVECTORS)
+    assert c.certified and c.method == "eigenvector-gershgorin"
+    assert c.lyap_max_eig < 0 and c.residual < 1     # the proved abscissa bound, ‖I − WV‖_∞
+    assert certify_hurwitz(A, methods=("lyapunov",)).method == "lyapunov"
+    for bad in ((), "lyapunov", ("schur",)):
+        with pytest.raises(InputError, match="methods"):
+            certify_hurwitz(A, methods=bad)
+
+
+@pytest.mark.parametrize("n", [3, 10, 30, 60])
+@pytest.mark.parametrize("rel", [1e-9, 1e-12])
+def test_eigenvectors_never_certify_a_just_unstable_laplacian(n, rel):
+    rng = np.random.default_rng(7 * n)
+    for _ in range(3):
+        A0 = _laplacian(n, 0.0, rng)
+        rho = float(np.abs(np.linalg.eigvals(A0)).max())
+        A = _laplacian(n, 2.0 ** np.round(np.log2(rel * rho)), rng)
+        for M in (A, _exact_similarity(A, rng), A0):
+            assert not certify_hurwitz(M, methods=EIGENVECTORS).certified
+
+
+@pytest.mark.parametrize("size", [2, 4, 8])
+@pytest.mark.parametrize("lam", [0.0, 2.0 ** -30, 2.0 ** -40])
+def test_eigenvectors_never_certify_unstable_jordan_blocks(size, lam):
+    rng = np.random.default_rng(50 + size)
+    J = lam * np.eye(size) + np.eye(size, k=1)
+    for filler in (0, 10, 40):
+        A = _exact_similarity(_block_triangular([J] + _stable_filler(filler, rng), rng), rng)
+        assert not certify_hurwitz(A, methods=EIGENVECTORS).certified
+
+
+@pytest.mark.parametrize("a", [2.0 ** -30, 2.0 ** -40])
+def test_eigenvectors_on_nearly_defective_pairs(a):
+    """``[[−a, 1], [δ, −a]]``, eigenvalues −a ± √δ: never certified when δ ≥ a² (unstable or on the axis)."""
+    rng = np.random.default_rng(9)
+    for delta in (4 * a * a, a * a):
+        pair = np.array([[-a, 1.0], [delta, -a]])
+        for filler in (0, 20, 58):
+            A = _exact_similarity(_block_triangular([pair] + _stable_filler(filler, rng), rng), rng)
+            assert not certify_hurwitz(A, methods=EIGENVECTORS).certified
+
+
+@pytest.mark.parametrize("rel", [1e-9, 1e-12])
+def test_eigenvectors_on_a_complex_pair_on_either_side(rel):
+    """``[[σ, 4], [−4, σ]]`` (eigenvalues exactly σ ± 4j) in dense exact similarities: the unstable side is never
+    certified, the stable side at σ = −1e-9·ρ is (each mode well conditioned)."""
+    rng = np.random.default_rng(12)
+    for sign in (+1, -1):
+        sigma = sign * 2.0 ** np.round(np.log2(rel * 4.0))
+        blk = np.array([[sigma, 4.0], [-4.0, sigma]])
+        A = _exact_similarity(_block_triangular([blk] + _stable_filler(40, rng), rng), rng)
+        c = certify_hurwitz(A, methods=EIGENVECTORS)
+        if sign > 0:
+            assert not c.certified, c
+        elif rel == 1e-9:
+            assert c.certified, c
+
+
+@pytest.mark.parametrize("n", [12, 48, 60])
+def test_eigenvectors_certify_random_stable_matrices(n):
+    rng = np.random.default_rng(3000 + n)
+    A = _random_stable(n, CERTIFY_REL_ABSCISSA, rng, COUPLING)
+    assert certify_hurwitz(A, methods=EIGENVECTORS).certified
+
+
+def test_eigenvector_margin():
+    A = np.array([[-1.0, 3.0], [0.0, -2.0]])
+    assert certify_hurwitz(A, margin=0.5, methods=EIGENVECTORS).certified
+    assert not certify_hurwitz(A, margin=1.0, methods=EIGENVECTORS).certified
+    assert certify_hurwitz(A * 1e6, margin=0.5e6, methods=EIGENVECTORS).certified
+
+
+@pytest.mark.parametrize("n, stable_border", [(32, True), (48, False)])
+def test_non_minimal_cascade_loop_certified_by_eigenvectors(cascade_problem, n, stable_border):
+    """The Riccati closed loop of a full-order cascade plant (``bench_scaling.py --cascade``, seed 0): ‖A‖ ≈ 4e6,
+    a weight mode at −0.01, eigenvalue condition numbers up to 5e6.  No Lyapunov candidate survives its rounding
+    bound; the eigenvector discs do.  Bordered by an exact eigenvalue just right of the axis (or on it) the loop
+    is never certified; just left of it (−1e-6·ρ) it is at n = 32.  At n = 48 the border's random coupling
+    (entries up to max|A|) raises the slow modes' condition numbers to 2e10 and the eigenvector basis is
+    singular to working precision (‖I − WV‖_∞ bound 0.99): not certified, and not required to be."""
+    plant, W1, W2, W3 = cascade_problem
+    d = hinf_lmi.mixsyn(plant(n, 0), W1, W2, W3, method="riccati")
+    assert d.status == "ok" and d.diagnostics["stability_certificate"] == "eigenvector-gershgorin"
+    L = np.asarray(d.closed_loop.A)
+    assert not certify_hurwitz(L, methods=("lyapunov",)).certified
+    c = certify_hurwitz(L)
+    assert c.certified and c.method == "eigenvector-gershgorin" and c.lyap_max_eig < 0
+    rng = np.random.default_rng(n)
+    rho = float(np.abs(np.linalg.eigvals(L)).max())
+    for lam in (2.0 ** np.round(np.log2(1e-9 * rho)), 2.0 ** np.round(np.log2(1e-12 * rho)), 0.0):
+        A = _bordered(L, lam, rng)
+        assert not certify_hurwitz(A).certified
+        assert not certify_hurwitz(_exact_similarity(A, rng)).certified
+    if stable_border:
+        A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
+        assert certify_hurwitz(A).certified
