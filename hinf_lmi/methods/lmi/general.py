@@ -148,8 +148,9 @@ LQR_REG = 1e-8
 #: certify a γ that close (the first certified one is γ_opt).
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative steps above a regularised plant's Riccati threshold γ_ε at which its central controller is formed for
-#: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): the smallest whose closed loop
-#: is certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff).
+#: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): every one whose closed loop is
+#: certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff, its computed
+#: norm less accurate and the bound's accuracy slack larger).
 UPPER_DELTAS = (1e-6, 1e-5, 1e-4, 1e-3)
 #: A γ solve whose solver γ lies this far (relative) above a verified controller's norm is not polished
 #: (:func:`_searched_stages`).
@@ -1181,9 +1182,9 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
 def _controller_upper_bound(state: GeneralState) -> dict | None:
     """An upper bound on the infimum from verified central controllers of the regularised plants P_ε
     (:func:`_central_gain`): for each ε of the Riccati stage (whatever its threshold γ_ε: P's norm is not P_ε's
-    design γ), the controller at ``γ_ε (1 + δ)`` for δ in :data:`UPPER_DELTAS` until one gives a closed loop on P
-    that is certified stable (:func:`_check_controller` without a γ bound or fast-pole rule); its norm with the
-    slack of :func:`hinf_lmi.verify.norm_upper_bound` bounds the infimum from above, whatever the LMIs certify.
+    design γ) and each δ in :data:`UPPER_DELTAS`, the controller at ``γ_ε (1 + δ)``; each closed loop on P that is
+    certified stable (:func:`_check_controller` without a γ bound or fast-pole rule) bounds the infimum from above
+    by its norm with the slack of :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.
     The best bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if no loop is
     certified)."""
     st = state.regularised
@@ -1208,7 +1209,6 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
             if best is None or upper < best["gamma_upper"]:
                 best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
                         "achieved": float(ver.gamma), "K": ver.K}
-            break
     if best is not None:
         best["controllers_tried"] = tried
     return best
