@@ -158,19 +158,24 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     sol = m.controller(problem, step, gb)
     ver, t_verify = _verify(P, nmeas, ncon, sol, om, D22)
     extra: dict = {}
-    if not ver.ok and sol.fallback is not None:
+    tried: set = set()
+    while not ver.ok and sol.fallback is not None and sol.fallback not in tried:
         # the method's documented remedy: a controller in its fallback form at the same γ_b (for the LMI method,
-        # the κ-bounded controller LMI when the central gain did not verify); if that fails, the first design is
-        # returned with its (non-"ok") status
+        # SB10FD's central controller, then the κ-bounded controller LMI, when the central gain did not
+        # verify); the last design tried is returned, with its (non-"ok") status if none verified
+        variant = sol.fallback
+        tried.add(variant)
         try:
-            retry = m.controller(problem, step, gb, variant=sol.fallback)
+            retry = m.controller(problem, step, gb, variant=variant)
         except SolverError as exc:
-            extra["controller_lmi_error"] = str(exc)
-        else:
-            extra["central_attempt"] = {"status": ver.status, "gamma": ver.gamma,
-                                        "max_controller_pole": ver.max_controller_pole}
-            sol = retry
-            ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
+            extra["controller_lmi_error" if variant == "lmi" else f"controller_{variant}_error"] = str(exc)
+            break
+        attempt = {"status": ver.status, "gamma": ver.gamma, "max_controller_pole": ver.max_controller_pole,
+                   "controller_form": sol.diagnostics.get("controller_form")}
+        extra.setdefault("central_attempt", attempt)
+        extra.setdefault("rejected_attempts", []).append(attempt)
+        sol = retry
+        ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
     gamma_opt = float(step.gamma_opt)
     upper = np.inf
     if ver.stable and ver.certified and ver.gamma < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):

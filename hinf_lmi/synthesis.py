@@ -48,10 +48,12 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
     method : {"lmi", "riccati"}
         ``"lmi"``: cvxpy + Clarabel (see :mod:`hinf_lmi.methods.lmi`); ``"riccati"``: SLICOT SB10AD/SB10FD.  The LMI
         route's full-information gain at γ_b is the central one from the R-inequality's Riccati equation; if that
-        controller has needlessly fast poles or does not verify, the κ-bounded controller LMI is solved instead,
-        and if Clarabel fails on that, the central controller is kept (``diagnostics["controller_form"]`` says
-        which; ``diagnostics["central_attempt"]`` records a rejected central design and
-        ``diagnostics["controller_lmi_error"]`` a failed retry, the design then keeping its non-"ok" status).
+        controller has needlessly fast poles, the κ-bounded controller LMI is solved instead, and if Clarabel
+        fails on that, the central controller is kept.  If the central controller does not verify, SLICOT
+        SB10FD's central controller at the same γ_b is tried, then the controller LMI
+        (``diagnostics["controller_form"]`` says which; ``diagnostics["central_attempt"]`` records the first
+        rejected design, ``diagnostics["rejected_attempts"]`` every one, and ``diagnostics["controller_lmi_error"]``
+        a failed retry, the design then keeping its non-"ok" status).
     backoff : float
         The controller is designed at ``backoff × γ_opt`` (> 1; default 1 % above the optimum).
     solver : str

@@ -26,7 +26,10 @@ inaccurate on these problems: its optimal S is unbounded.  We therefore solve
    full-information LMI is solved instead for the well-conditioned solution that bounds ``F R Fᵀ``;
 3. the controller: an observer that reconstructs ``w`` exactly from the measurement, ``ŵ = D21⁻¹(e − C2 x̂)``,
    ``x̂' = (A + B2 F) x̂ + (B1 + B2 L) ŵ``, ``u = F x̂ + L ŵ``; the closed loop equals the full-information one and
-   its unobservable error dynamics are Ã.
+   its unobservable error dynamics are Ã.  When that closed loop does not verify, the DGKF central controller at
+   γ_b (SLICOT SB10FD) is tried next, then the κ-bounded controller LMI.  On a numerically non-minimal plant
+   the observer's loop repeats G's nearly uncontrollable poles (in A + B2F and in Ã) as nearly defective pairs,
+   whose stability no floating-point certificate proves; the DGKF controller's estimator moves them.
 
 Numerical conditioning (the job, per the seed's badly scaled plant): frequency scaling ``s → ω0 s``, ``D12``
 normalised to ``[0; I]`` by an orthogonal rotation of z and a scaling of u, and state coordinates in which the
@@ -50,8 +53,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...errors import SolverError
 from ...tolerances import RANK_RTOL, not_left_of_axis, on_imaginary_axis
 from ..base import GammaStep, Problem, Solution, SynthesisMethod
+from ..riccati import RiccatiMethod
 from . import full_information, general, unstable
 from .compiled import SOLVER_TOL
 from .scaling import tilde_a_eigenvalues
@@ -112,8 +117,9 @@ class LmiMethod(SynthesisMethod):
         """The controller at ``gamma_b``.
 
         Full-information route: ``variant`` None or ``"central"`` gives the central gain (falling back to the
-        controller LMI when it is unreliable or needlessly fast), ``"lmi"`` the κ-bounded controller LMI; a
-        central controller delivered without trying the LMI names ``"lmi"`` as its fallback.  General route:
+        controller LMI when it is unreliable or needlessly fast), ``"riccati-central"`` SLICOT SB10FD's central
+        controller at ``gamma_b``, ``"lmi"`` the κ-bounded controller LMI; a central gain delivered without
+        trying the LMI names ``"riccati-central"`` as its fallback, which names ``"lmi"``.  General route:
         ``"lmi"`` leaves out the central controller of the regularised plant, which otherwise names ``"lmi"`` as
         its fallback.  Unstable route: the order-n_u controller from a fixed closed-loop Lyapunov matrix (no
         variants).
@@ -136,6 +142,8 @@ class LmiMethod(SynthesisMethod):
             diag.update(cdiag)
             diag["gamma_b"] = gamma_b
             return Solution(K=K, gamma_b=gamma_b, diagnostics=diag, timings=timings)
+        if variant == "riccati-central":
+            return self._riccati_central(problem, step, gamma_b)
         K, cdiag, timings, lmi_untried = full_information.controller_step(
             problem.blocks, step.state, gamma_b, omega_max=problem.omega_max, controller=variant or "central")
         iterations = cdiag.pop("controller_iterations")
@@ -145,4 +153,19 @@ class LmiMethod(SynthesisMethod):
         diag["gamma_b"] = gamma_b
         diag["compile_time"] = diag["compile_time"] + compile_ctrl
         return Solution(K=K, gamma_b=gamma_b, diagnostics=diag, timings=timings,
-                        fallback="lmi" if lmi_untried else None)
+                        fallback="riccati-central" if lmi_untried else None)
+
+    def _riccati_central(self, problem: Problem, step: GammaStep, gamma_b: float) -> Solution:
+        """Full-information route: the DGKF central controller at ``gamma_b`` (SLICOT SB10FD on the plant), the
+        second closed-form candidate after the R-inequality's central gain; it names the controller LMI as its
+        fallback, and gives way to it when SB10FD fails at ``gamma_b``."""
+        try:
+            sol = RiccatiMethod().controller(problem, step, gamma_b)
+        except SolverError as exc:
+            lmi = self.controller(problem, step, gamma_b, variant="lmi")
+            lmi.diagnostics["riccati_central_error"] = str(exc)
+            return lmi
+        diag = dict(step.diagnostics)
+        diag.update(sol.diagnostics)
+        diag["controller_form"] = "central (SLICOT SB10FD at γ_b)"
+        return Solution(K=sol.K, gamma_b=gamma_b, diagnostics=diag, timings=sol.timings, fallback="lmi")

@@ -1,0 +1,143 @@
+"""The LMI method's full-information route when its central controller does not verify: SLICOT SB10FD's central
+controller at the same γ_b, then the κ-bounded controller LMI (hinf_lmi.pipeline, hinf_lmi.methods.lmi).
+
+The real case is a full-order cascade plant of ``bench_scaling.py --cascade`` (order 48, seed 0): the observer
+built on the R-inequality's gain repeats the plant's nearly uncontrollable poles as nearly defective pairs
+(eigenvector basis of condition 2e16), a loop no floating-point certificate proves stable; SB10FD's loop is
+certified.  The chain's logic is checked on the paper problem with the verification of chosen forms overridden.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import control as ct
+import numpy as np
+import pytest
+
+import hinf_lmi
+import hinf_lmi.pipeline as pipeline
+from hinf_lmi import hinf_norm, mixsyn
+from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.errors import SolverError
+from hinf_lmi.methods.riccati import RiccatiMethod
+from hinf_lmi.tolerances import GAMMA_VERIFY_RTOL
+
+#: Agreement of the LMI and Riccati routes' γ_opt required by the random mixed-sensitivity benchmark.
+GAMMA_ROUTES_RTOL = 1e-4
+#: Largest relative gap of an "ok" design (the status rule).
+GAP_MAX = 1e-4
+
+CENTRAL = "central (Riccati equation of the R-inequality)"
+SB10FD = "central (SLICOT SB10FD at γ_b)"
+
+
+def _check_delivered(P, d):
+    """The delivered controller, checked outside the pipeline: certified stable loop, norm within γ_b."""
+    cl = hinf_lmi.closed_loop(P, d.K, 1, 1)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_non_minimal_cascade_plant_gets_the_sb10fd_controller(cascade_problem):
+    plant, W1, W2, W3 = cascade_problem
+    G = plant(48, 0)
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "ok" and d.gamma_gap <= GAP_MAX
+    assert d.diagnostics["controller_form"] == SB10FD
+    rejected = d.diagnostics["rejected_attempts"]
+    assert len(rejected) == 1 and rejected[0]["controller_form"] == CENTRAL
+    assert rejected[0]["status"] == "unverified" and d.diagnostics["central_attempt"] == rejected[0]
+    assert d.diagnostics["stability_certificate"] == "eigenvector-gershgorin"
+    r = mixsyn(G, W1, W2, W3, method="riccati")
+    assert r.status == "ok"
+    assert abs(d.gamma_opt - r.gamma_opt) <= GAMMA_ROUTES_RTOL * r.gamma_opt
+    gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
+    _check_delivered(gp.P, d)
+
+
+def _rejecting(monkeypatch, forms):
+    """Make the pipeline's verification reject controllers whose form is in ``forms`` (as "unverified")."""
+    real = pipeline._verify
+
+    def verify(P, nmeas, ncon, sol, omega_max, D22):
+        ver, t = real(P, nmeas, ncon, sol, omega_max, D22)
+        if sol.diagnostics.get("controller_form") in forms:
+            ver = dataclasses.replace(ver, status="unverified", reason="rejected by the test")
+        return ver, t
+
+    monkeypatch.setattr(pipeline, "_verify", verify)
+
+
+def test_rejected_central_gain_gives_way_to_sb10fd(paper_problem, monkeypatch):
+    G, W1, W2, W3 = paper_problem
+    _rejecting(monkeypatch, {CENTRAL})
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "ok" and d.diagnostics["controller_form"] == SB10FD
+    assert [a["controller_form"] for a in d.diagnostics["rejected_attempts"]] == [CENTRAL]
+    _check_delivered(hinf_lmi.generalized_plant(G, W1, W2, W3).P, d)
+
+
+def test_rejected_sb10fd_controller_gives_way_to_the_controller_lmi(paper_problem, monkeypatch):
+    G, W1, W2, W3 = paper_problem
+    _rejecting(monkeypatch, {CENTRAL, SB10FD})
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "ok"
+    assert d.diagnostics["controller_form"] == "controller LMI (κ-bounded full information)"
+    assert [a["controller_form"] for a in d.diagnostics["rejected_attempts"]] == [CENTRAL, SB10FD]
+    assert d.diagnostics["central_attempt"]["controller_form"] == CENTRAL
+    _check_delivered(hinf_lmi.generalized_plant(G, W1, W2, W3).P, d)
+
+
+def test_failing_sb10fd_gives_way_to_the_controller_lmi(paper_problem, monkeypatch):
+    G, W1, W2, W3 = paper_problem
+    _rejecting(monkeypatch, {CENTRAL})
+
+    def failing(self, problem, step, gamma_b, variant=None):
+        raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g}: stand-in failure")
+
+    monkeypatch.setattr(RiccatiMethod, "controller", failing)
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "ok"
+    assert d.diagnostics["controller_form"] == "controller LMI (κ-bounded full information)"
+    assert "stand-in failure" in d.diagnostics["riccati_central_error"]
+    _check_delivered(hinf_lmi.generalized_plant(G, W1, W2, W3).P, d)
+
+
+def test_every_form_rejected_returns_the_last_design_with_its_status(paper_problem, monkeypatch):
+    G, W1, W2, W3 = paper_problem
+    lmi_form = "controller LMI (κ-bounded full information)"
+    _rejecting(monkeypatch, {CENTRAL, SB10FD, lmi_form})
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "unverified" and d.diagnostics["verification"] == "rejected by the test"
+    assert d.diagnostics["controller_form"] == lmi_form
+    assert len(d.diagnostics["rejected_attempts"]) == 2
+
+
+def test_riccati_method_has_no_fallback(paper_problem, monkeypatch):
+    """The chain is the LMI method's: a rejected SB10FD design of the Riccati method is not re-synthesised."""
+    G, W1, W2, W3 = paper_problem
+    _rejecting(monkeypatch, {None})
+    d = mixsyn(G, W1, W2, W3, method="riccati")
+    assert d.status == "unverified" and "rejected_attempts" not in d.diagnostics
+
+
+@pytest.mark.parametrize("variant", ["riccati-central", "lmi"])
+def test_variants_are_controllers_at_the_same_gamma(paper_problem, variant):
+    """Each variant alone, through the method's interface: a controller at the requested γ_b."""
+    from hinf_lmi.methods import METHODS
+    from hinf_lmi.methods.base import Problem
+    from hinf_lmi.plant import split_plant
+
+    G, W1, W2, W3 = paper_problem
+    P = hinf_lmi.generalized_plant(G, W1, W2, W3).P
+    problem = Problem(P=P, nmeas=1, ncon=1, blocks=split_plant(P, 1, 1), omega_max=1e3, tol=None,
+                      gamma_lower=None)
+    m = METHODS["lmi"]
+    step = m.optimal_gamma(problem)
+    gb = 1.01 * step.gamma_opt
+    sol = m.controller(problem, step, gb, variant=variant)
+    assert sol.gamma_b == gb
+    cl = hinf_lmi.closed_loop(P, ct.ss(*sol.K), 1, 1)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_norm(cl)[0] <= gb * (1 + GAMMA_VERIFY_RTOL)
