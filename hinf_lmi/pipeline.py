@@ -168,7 +168,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
         try:
             retry = m.controller(problem, step, gb, variant=variant)
         except SolverError as exc:
-            extra["controller_lmi_error" if variant == "lmi" else f"controller_{variant}_error"] = str(exc)
+            extra["controller_lmi_error"] = str(exc)     # the controller LMI failed (after SB10FD, if tried)
             break
         attempt = {"status": ver.status, "gamma": ver.gamma, "max_controller_pole": ver.max_controller_pole,
                    "controller_form": sol.diagnostics.get("controller_form")}

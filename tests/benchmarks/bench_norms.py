@@ -14,7 +14,8 @@ for our implementation and for the python-control baseline measured in the same 
   and T + ``bandwidth(T)``;
 * ``loop_functions(G, K)`` vs ``control.feedback``-based S, T, KS, L;
 * ``certify_hurwitz(A)`` (the rigorous stability certificate) on coupled stable 60 × 60 matrices whose abscissa
-  is −1e-6 of their spectral radius, with the share that is certified (no baseline: python-control has none).
+  is −1e-6 of their spectral radius, with the share that is certified (no baseline: python-control has none),
+  and each of its two certificates alone (Lyapunov candidates, eigenvector discs).
 
 Targets: hinf_norm <= 1 ms and margins <= 2 ms on 8-state systems.
 """
@@ -168,6 +169,12 @@ def main(argv: list[str] | None = None) -> int:
     certified = sum(certify_hurwitz(A).certified for A in mats)
     print()
     print(f"{'certify_hurwitz, n = 60 near axis':<34}{ours * 1e3:>11.3f} ms   certified {certified} of {len(mats)}")
+    for name, methods in (("Lyapunov candidates only", ("lyapunov",)), ("eigenvector discs only", ("eigenvectors",))):
+        def call(A, methods=methods):
+            return certify_hurwitz(A, methods=methods)
+        t = median_call_time(call, mats, args.repeats)
+        k = sum(call(A).certified for A in mats)
+        print(f"{'  ' + name:<34}{t * 1e3:>11.3f} ms   certified {k} of {len(mats)}")
     return 0
 
 

@@ -328,11 +328,20 @@ def test_eigenvectors_on_a_complex_pair_on_either_side(rel):
             assert c.certified, c
 
 
+#: Abscissa (relative to ρ) of the strongly coupled matrices certified by the eigenvector discs: 100 times closer
+#: to the axis than the requirement.
+EIGENVECTOR_REL_ABSCISSA = 1e-8
+
+
 @pytest.mark.parametrize("n", [12, 48, 60])
-def test_eigenvectors_certify_random_stable_matrices(n):
-    rng = np.random.default_rng(3000 + n)
-    A = _random_stable(n, CERTIFY_REL_ABSCISSA, rng, COUPLING)
-    assert certify_hurwitz(A, methods=EIGENVECTORS).certified
+@pytest.mark.parametrize("coupling", [COUPLING, 1.0, 2.0])
+def test_eigenvectors_certify_strongly_coupled_stable_matrices(n, coupling):
+    """Five seeds each.  At coupling 2 (abscissa −1e-8·ρ) the Lyapunov candidates certify 2 of 5 at n = 24, 48
+    and 60; the eigenvector discs certify every one."""
+    for seed in range(5):
+        A = _random_stable(n, EIGENVECTOR_REL_ABSCISSA, np.random.default_rng(100 * n + seed), coupling)
+        assert certify_hurwitz(A, methods=EIGENVECTORS).certified, (n, coupling, seed)
+        assert certify_hurwitz(A).certified
 
 
 def test_eigenvector_margin():

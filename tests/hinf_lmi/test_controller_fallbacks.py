@@ -141,3 +141,28 @@ def test_variants_are_controllers_at_the_same_gamma(paper_problem, variant):
     cl = hinf_lmi.closed_loop(P, ct.ss(*sol.K), 1, 1)
     assert certify_hurwitz(np.asarray(cl.A)).certified
     assert hinf_norm(cl)[0] <= gb * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_failing_sb10fd_and_controller_lmi_keep_the_first_design(paper_problem, monkeypatch):
+    """Both fallbacks raise: the pipeline records both messages and returns the rejected central design."""
+    from hinf_lmi.methods.lmi import full_information
+
+    G, W1, W2, W3 = paper_problem
+    _rejecting(monkeypatch, {CENTRAL})
+
+    def failing_sb10fd(self, problem, step, gamma_b, variant=None):
+        raise SolverError("SLICOT SB10FD failed (stand-in)")
+
+    real_step = full_information.controller_step
+
+    def failing_lmi(*args, controller="central", **kwargs):
+        if controller == "lmi":
+            raise SolverError("Clarabel could not solve the controller LMI (stand-in)")
+        return real_step(*args, controller=controller, **kwargs)
+
+    monkeypatch.setattr(RiccatiMethod, "controller", failing_sb10fd)
+    monkeypatch.setattr(full_information, "controller_step", failing_lmi)
+    d = mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.status == "unverified" and d.diagnostics["controller_form"] == CENTRAL
+    msg = d.diagnostics["controller_lmi_error"]
+    assert "SB10FD failed (stand-in)" in msg and "controller LMI (stand-in)" in msg

@@ -162,7 +162,10 @@ class LmiMethod(SynthesisMethod):
         try:
             sol = RiccatiMethod().controller(problem, step, gamma_b)
         except SolverError as exc:
-            lmi = self.controller(problem, step, gamma_b, variant="lmi")
+            try:
+                lmi = self.controller(problem, step, gamma_b, variant="lmi")
+            except SolverError as lmi_exc:
+                raise SolverError(f"{exc}; the controller LMI then failed too: {lmi_exc}") from lmi_exc
             lmi.diagnostics["riccati_central_error"] = str(exc)
             return lmi
         diag = dict(step.diagnostics)
