@@ -3,7 +3,8 @@
 :func:`block` is a fast ``numpy.block`` for 2-D float blocks (the synthesis path assembles many tiny block
 matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated; :func:`hinf_hamiltonian` is the
 Hamiltonian of the H∞ Riccati equation of a full-information problem, used by the lower bound's existence test and
-by the Riccati starting point of the general LMI route.
+by the Riccati starting point of the general LMI route; :func:`lqr_coordinates` is the LQR state basis in which the
+LMI routes and the lower bound precondition a plant.
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
@@ -119,3 +120,33 @@ def trim_leading_zeros(a: np.ndarray) -> np.ndarray:
     """
     nz = np.flatnonzero(a)
     return a[nz[0]:] if nz.size else a[:0]
+
+
+def lqr_coordinates(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarray) -> np.ndarray:
+    """T with Tᵀ X2 T = I, X2 the LQR (H2 state-feedback) Riccati solution; identity if it fails.
+
+    X2 comes from the stable invariant subspace of the Hamiltonian matrix, by an eigendecomposition (numpy
+    only): it is only a preconditioner, so speed matters more than the last digits, and scipy's
+    ``solve_continuous_are`` is slow on tiny matrices.
+    """
+    n = A.shape[0]
+    Qc = C1.T @ C1
+    Qc = Qc + 1e-10 * max(np.trace(Qc) / max(n, 1), 1e-300) * np.eye(n)
+    Rr = D12.T @ D12
+    Sc = C1.T @ D12
+    try:
+        Ri = np.linalg.inv(Rr)
+        Ah = A - B2 @ Ri @ Sc.T
+        H = block([[Ah, -B2 @ Ri @ B2.T], [-(Qc - Sc @ Ri @ Sc.T), -Ah.T]])
+        w, V = np.linalg.eig(H)
+        stable = np.argsort(w.real)[:n]
+        if np.any(w.real[stable] >= 0):
+            raise np.linalg.LinAlgError("no stabilizing solution")
+        V1, V2 = V[:n, stable], V[n:, stable]
+        X = np.real(np.linalg.solve(V1.T, V2.T)).T
+        w, U = np.linalg.eigh(sym(X))
+        if w[0] <= 0 or not np.all(np.isfinite(w)):
+            raise np.linalg.LinAlgError("not positive definite")
+        return U / np.sqrt(w)
+    except (np.linalg.LinAlgError, ValueError):
+        return np.eye(n)

@@ -272,11 +272,18 @@ def _gamma_ld(k: int) -> float:
     return np.inf if ku >= 0.5 else ku / (1.0 - ku)
 
 
+#: Largest order at which the eigenvector certificate is tried: its extended-precision products run without BLAS
+#: (about 0.1 s at n = 240, 2 s at n = 400, growing as n³).
+EIGENVECTOR_MAX_ORDER = 400
+
+
 def _eigenvector_certificate(ab: np.ndarray, m: float) -> tuple[bool, float, float, float]:
     """Gershgorin discs of ``V⁻¹ÂV`` with rigorous bounds (module docstring): ``(ok, α, largest radius, proved
     bound on max Re λ + margin)``; ``ok`` proves every eigenvalue of ``ab`` has real part ``< −m``."""
     n = ab.shape[0]
     fail = (False, np.inf, np.inf, np.inf)
+    if n > EIGENVECTOR_MAX_ORDER:
+        return fail
     try:
         w, V = scipy.linalg.eig(ab, check_finite=False)
     except (np.linalg.LinAlgError, ValueError):
@@ -402,7 +409,8 @@ def certify_hurwitz(A: Any, *, margin: float = 0.0,
         Required decay rate, finite and ``≥ 0`` (default 0: plain Hurwitz stability).
     methods : tuple of str, optional
         The certificates to try, in order: ``"lyapunov"`` (the Lyapunov matrix, refined, then block-diagonal) and
-        ``"eigenvectors"`` (Gershgorin discs in the eigenvector basis); default both.
+        ``"eigenvectors"`` (Gershgorin discs in the eigenvector basis, up to order
+        :data:`EIGENVECTOR_MAX_ORDER`); default both.
 
     Returns
     -------

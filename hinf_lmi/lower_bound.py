@@ -78,10 +78,9 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, hinf_hamiltonian
+from ._linalg import block, hinf_hamiltonian, lqr_coordinates
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
-from .methods.lmi.scaling import lqr_coordinates
 
 __all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions"]
 
@@ -630,8 +629,21 @@ class _FrequencyPoints:
         return self.value, self.frequency
 
 
-def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
+def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float, *, preconditioned: bool = False) -> dict:
     """Verdict of the Glover–Doyle conditions (i)–(iv) at ``gamma`` (module docstring).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Regular generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Numbers of measurements and controls.
+    gamma : float
+        The level tested.
+    preconditioned : bool, optional
+        Decide them in the LQR state basis, as :func:`gamma_lower_bound` does first (stiff plants: the
+        Hamiltonians' invariant subspaces are better conditioned there); the plant's own basis when that basis
+        does not exist.  Default False: the plant's own basis.
 
     Returns
     -------
@@ -652,7 +664,9 @@ def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float) -> dict:
     >>> riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.1)["verdict"], riccati_conditions(gp.P, 1, 1, 10)["verdict"]
     ('fail', 'pass')
     """
-    A, B1, B2, C1, C2, D11, D12, D21 = _normalise(*_split(P, nmeas, ncon))
+    raw = _split(P, nmeas, ncon)
+    pre = _preconditioned(raw) if preconditioned else None
+    A, B1, B2, C1, C2, D11, D12, D21 = _normalise(*(raw if pre is None else pre))
     return _conditions(A, B1, B2, C1, C2, D11, D12, D21, float(gamma))
 
 

@@ -1,7 +1,10 @@
 """H∞ synthesis by the Riccati (Glover–Doyle 1988 / DGKF 1989) route, through SLICOT via slycot.
 
 γ_opt comes from SB10AD's γ-iteration, started from a *finite* upper bound rather than python-control's
-1e100 (that huge start costs dozens of wasted bisection steps).  The delivered
+1e100 (that huge start costs dozens of wasted bisection steps).  SB10AD's γ is not trusted blindly: where the
+Glover–Doyle conditions, decided with error margins (:func:`hinf_lmi.lower_bound.riccati_conditions`), fail just
+above it, it lies below the optimum (one in 200 badly scaled random problems), and γ_opt is where their decided
+failures end (``diagnostics["gamma_check"]``).  The delivered
 controller is the central suboptimal controller of SB10FD at ``γ_b = backoff × γ_opt``, so that both routes of
 hinf-lmi deliver comparable controllers; SB10AD's own controller at the optimum (poles at 1e6–1e10 rad/s, see
 ``tests/data/README.md``) is never returned.  The caller verifies every controller independently.
@@ -14,7 +17,8 @@ import time
 import control as ct
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import HinfLmiError, SolverError
+from ..lower_bound import riccati_conditions
 from ..norms import hinf_norm, is_stable
 from .base import GammaStep, Problem, Solution, SynthesisMethod
 
@@ -24,6 +28,15 @@ __all__ = ["RiccatiMethod", "GAMMA_TOL"]
 GAMMA_TOL = 1e-9
 #: The start of SB10AD's γ iteration when no finite bound is known (unstable plant) or the first start failed.
 FALLBACK_START = 1e8
+#: SB10AD's γ is checked at γ·(1 + CHECK_RTOL): if the Riccati conditions are decided to *fail* there, SB10AD's γ
+#: lies below the optimum (its own controller does not achieve it) and γ_opt is searched again.
+CHECK_RTOL = 1e-6
+#: That search steps γ up by these factors, then doubles it at most CHECK_DOUBLINGS times, until the conditions are
+#: not decided to fail, ...
+CHECK_STEPS = (1 + 1e-4, 1 + 1e-3, 1.01, 1.1)
+CHECK_DOUBLINGS = 40
+#: ... then bisects to this relative width (the returned γ_opt is the upper end).
+CHECK_BISECTION_RTOL = 1e-9
 
 
 def _upper_bound(problem: Problem) -> float:
@@ -43,6 +56,59 @@ def _slicot_reason(exc: Exception) -> str:
     if not text:
         text = f"{type(exc).__name__} without a message"
     return text if info is None else f"{text} (INFO = {info})"
+
+
+def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
+    """SB10AD's γ checked by our own decision of the Glover–Doyle conditions (:func:`hinf_lmi.lower_bound
+    .riccati_conditions`, decided with error margins): unchanged unless the conditions are decided to fail at
+    ``g_est·(1 + CHECK_RTOL)``; then SB10AD's γ lies below the optimum, and γ_opt is the end of the decided
+    failures: the first γ above them found (steps of :data:`CHECK_STEPS`, then doubling) where the conditions are
+    not decided to fail, bisected against the last failure to :data:`CHECK_BISECTION_RTOL`.  With the record of the
+    search."""
+    def decide(g: float, preconditioned: bool) -> str:
+        try:
+            return riccati_conditions(problem.P, problem.nmeas, problem.ncon, g,
+                                      preconditioned=preconditioned)["verdict"]
+        except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+            return "undecided"
+
+    def fails(g: float) -> bool:
+        # decided in the LQR basis first (as the lower bound), then in the plant's; a failure counts only where the
+        # other basis does not decide that the conditions hold
+        first = decide(g, True)
+        if first == "pass":
+            return False
+        second = decide(g, False)
+        return second != "pass" if first == "fail" else second == "fail"
+
+    lo = g_est * (1 + CHECK_RTOL)
+    if not fails(lo):
+        return g_est, {"refuted": False}
+    hi = None
+    for factor in CHECK_STEPS:
+        if not fails(lo * factor):
+            hi = lo * factor
+            break
+    g = lo * CHECK_STEPS[-1]
+    for _ in range(CHECK_DOUBLINGS if hi is None else 0):
+        g *= 2.0
+        if not fails(g):
+            hi = g
+            break
+    if hi is None:
+        return g_est, {"refuted": True, "search": f"the conditions fail up to {g:.6g}: SB10AD's γ is kept"}
+    lo = max((lo * f for f in (1.0,) + CHECK_STEPS if lo * f < hi), default=lo)
+    steps = 0
+    while hi - lo > CHECK_BISECTION_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        if fails(mid):
+            lo = mid
+        else:
+            hi = mid
+        steps += 1
+    return hi, {"refuted": True, "bisection_steps": steps,
+                "search": f"SB10AD's γ = {g_est:.10g} lies below the optimum: the Riccati conditions are decided to "
+                          f"fail up to {lo:.10g}; γ_opt = {hi:.10g}"}
 
 
 def _matrices(problem: Problem) -> tuple:
@@ -86,8 +152,11 @@ class RiccatiMethod(SynthesisMethod):
         if gamma_opt is None:
             raise SolverError(f"SLICOT SB10AD failed from the starts γ = {g0:.6g} and {FALLBACK_START:.3g}: "
                               f"{_slicot_reason(err)}; try method='lmi'")
+        estimate = gamma_opt
+        gamma_opt, check = _checked_gamma(problem, estimate)
         t2 = time.perf_counter()
-        return GammaStep(gamma_opt=gamma_opt, diagnostics={"gamma_start": g0, "slycot_gamma_est": gamma_opt},
+        return GammaStep(gamma_opt=gamma_opt, diagnostics={"gamma_start": g0, "slycot_gamma_est": estimate,
+                                                           "gamma_check": check},
                          timings={"setup": t1 - t0, "gamma_solve": t2 - t1})
 
     def controller(self, problem: Problem, step: GammaStep, gamma_b: float, variant: str | None = None) -> Solution:

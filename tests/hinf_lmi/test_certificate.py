@@ -375,3 +375,10 @@ def test_non_minimal_cascade_loop_certified_by_eigenvectors(cascade_problem, n, 
     if stable_border:
         A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
         assert certify_hurwitz(A).certified
+
+
+def test_eigenvectors_not_tried_above_their_order_limit(monkeypatch):
+    import hinf_lmi.certificate as certificate
+    A = np.array([[-1.0, 100.0], [0.0, -2.0]])
+    monkeypatch.setattr(certificate, "EIGENVECTOR_MAX_ORDER", 1)
+    assert not certify_hurwitz(A, methods=EIGENVECTORS).certified

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._linalg import block, sym
+from ..._linalg import lqr_coordinates
 from ...errors import UnsupportedProblemError
 from ...plant import PlantBlocks
 
@@ -88,31 +88,3 @@ def normalize(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2:
                        D12=Theta @ D12 @ Su, D21=D21, w0=w0, Su=Su, Theta=Theta, nu=nu)
 
 
-def lqr_coordinates(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarray) -> np.ndarray:
-    """T with Tᵀ X2 T = I, X2 the LQR (H2 state-feedback) Riccati solution; identity if it fails.
-
-    X2 comes from the stable invariant subspace of the Hamiltonian matrix, by an eigendecomposition (numpy
-    only): it is only a preconditioner, so speed matters more than the last digits, and scipy's
-    ``solve_continuous_are`` is slow on tiny matrices.
-    """
-    n = A.shape[0]
-    Qc = C1.T @ C1
-    Qc = Qc + 1e-10 * max(np.trace(Qc) / max(n, 1), 1e-300) * np.eye(n)
-    Rr = D12.T @ D12
-    Sc = C1.T @ D12
-    try:
-        Ri = np.linalg.inv(Rr)
-        Ah = A - B2 @ Ri @ Sc.T
-        H = block([[Ah, -B2 @ Ri @ B2.T], [-(Qc - Sc @ Ri @ Sc.T), -Ah.T]])
-        w, V = np.linalg.eig(H)
-        stable = np.argsort(w.real)[:n]
-        if np.any(w.real[stable] >= 0):
-            raise np.linalg.LinAlgError("no stabilizing solution")
-        V1, V2 = V[:n, stable], V[n:, stable]
-        X = np.real(np.linalg.solve(V1.T, V2.T)).T
-        w, U = np.linalg.eigh(sym(X))
-        if w[0] <= 0 or not np.all(np.isfinite(w)):
-            raise np.linalg.LinAlgError("not positive definite")
-        return U / np.sqrt(w)
-    except (np.linalg.LinAlgError, ValueError):
-        return np.eye(n)

@@ -1,0 +1,94 @@
+"""The Riccati route's check of SB10AD's γ (hinf_lmi.methods.riccati): where the Glover–Doyle conditions, decided
+with error margins, fail just above SB10AD's γ, that γ lies below the optimum and γ_opt is where the decided
+failures end.
+
+Plants: COMPleib EB2 (``tests/data/compleib_regular.json``: SB10AD returns 1.00136, the optimum is 1.76763) and
+problem 83 of ``bench_random_problems.py --kind extreme --seed 20240611`` (SB10AD 2e-4 below the optimum).  The
+reference optimum is the LMI route's certified γ_opt with its independent lower bound.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+
+import hinf_lmi
+from hinf_lmi import hinfsyn, mixsyn
+from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.lower_bound import riccati_conditions
+from hinf_lmi.tolerances import GAMMA_VERIFY_RTOL
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+REGULAR = json.loads((DATA / "compleib_regular.json").read_text())
+
+#: Agreement of the corrected γ_opt with the LMI route's certified γ_opt: both end within the bisection widths
+#: (1e-9 relative) of the same optimum, on top of the LMI certificate's 1e-6 tolerance.
+GAMMA_AGREE_RTOL = 1e-6
+#: SB10AD's γ lies at least this far (relative) below the independent lower bound on these plants.
+SB10AD_BELOW_RTOL = 1e-4
+
+
+def _plant(name: str) -> tuple[ct.StateSpace, int, int]:
+    e = REGULAR[name]
+    return ct.ss(np.array(e["A"]), np.array(e["B"]), np.array(e["C"]), np.array(e["D"])), e["nmeas"], e["ncon"]
+
+
+def _extreme_problem_83():
+    from tests.benchmarks.bench_random_problems import random_extreme_problem
+
+    rng = np.random.default_rng(20240611)
+    problems = [random_extreme_problem(rng) for _ in range(84)]
+    return problems[83]
+
+
+def _check(riccati, lmi):
+    est = riccati.diagnostics["slycot_gamma_est"]
+    assert riccati.diagnostics["gamma_check"]["refuted"]
+    # SB10AD's γ is refuted by the LMI route's independent lower bound too
+    assert est < lmi.gamma_lower * (1 - SB10AD_BELOW_RTOL)
+    assert abs(riccati.gamma_opt - lmi.gamma_opt) <= GAMMA_AGREE_RTOL * lmi.gamma_opt
+    assert riccati.status == "ok" and lmi.status == "ok"
+
+
+def test_eb2_sb10ad_gamma_refuted():
+    P, nmeas, ncon = _plant("EB2")
+    r = hinfsyn(P, nmeas, ncon, method="riccati")
+    lmi = hinfsyn(P, nmeas, ncon, method="lmi")
+    _check(r, lmi)
+    cl = hinf_lmi.closed_loop(P, r.K, nmeas, ncon)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= r.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_badly_scaled_random_problem_sb10ad_gamma_refuted():
+    G, W1, W2, W3 = _extreme_problem_83()
+    r = mixsyn(G, W1, W2, W3, method="riccati")
+    lmi = mixsyn(G, W1, W2, W3, method="lmi")
+    _check(r, lmi)
+    # the conditions are decided to fail just below the corrected γ_opt, in the LQR basis
+    P = hinf_lmi.generalized_plant(G, W1, W2, W3).P
+    below = riccati_conditions(P, 1, 1, r.gamma_opt * (1 - 1e-6), preconditioned=True)
+    assert below["verdict"] == "fail"
+
+
+@pytest.mark.parametrize("name", ["AC8", "EB4"])
+def test_sb10ad_gamma_kept_where_not_refuted(name):
+    P, nmeas, ncon = _plant(name)
+    r = hinfsyn(P, nmeas, ncon, method="riccati")
+    assert r.diagnostics["gamma_check"] == {"refuted": False}
+    assert r.gamma_opt == r.diagnostics["slycot_gamma_est"]
+
+
+def test_preconditioned_conditions_decide_where_the_plant_basis_does_not():
+    """Problem 83 is stiff (a weight pole at 0.026 rad/s, W3's at 3e4 rad/s): in the plant's own basis the
+    Hamiltonian's stable subspace is too ill-conditioned to decide the conditions below the optimum; in the LQR
+    basis they are decided to fail."""
+    G, W1, W2, W3 = _extreme_problem_83()
+    P = hinf_lmi.generalized_plant(G, W1, W2, W3).P
+    g = 4.9882      # between SB10AD's 4.98728 and the optimum 4.98828
+    assert riccati_conditions(P, 1, 1, g)["verdict"] == "undecided"
+    assert riccati_conditions(P, 1, 1, g, preconditioned=True)["verdict"] == "fail"
