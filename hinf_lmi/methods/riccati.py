@@ -31,6 +31,10 @@ FALLBACK_START = 1e8
 #: SB10AD's γ is checked at γ·(1 + CHECK_RTOL): if the Riccati conditions are decided to *fail* there, SB10AD's γ
 #: lies below the optimum (its own controller does not achieve it) and γ_opt is searched again.
 CHECK_RTOL = 1e-6
+#: A failure of the coupling condition ρ(X∞Y∞) < γ² counts as clear when ρ − γ² exceeds this many times its error
+#: bound and this fraction of γ².
+COUPLING_CLEAR_FACTOR = 1e3
+COUPLING_CLEAR_RTOL = 1e-8
 #: That search steps γ up by these factors, then doubles it at most CHECK_DOUBLINGS times, until the conditions are
 #: not decided to fail, ...
 CHECK_STEPS = (1 + 1e-4, 1 + 1e-3, 1.01, 1.1)
@@ -58,28 +62,45 @@ def _slicot_reason(exc: Exception) -> str:
     return text if info is None else f"{text} (INFO = {info})"
 
 
+def _clear_failure(v: dict, g: float) -> bool:
+    """Whether a verdict of :func:`hinf_lmi.lower_bound.riccati_conditions` at ``g`` is a failure by a wide margin:
+    flagged clear (conditions (ii), (iii)), or the coupling condition (iv) violated by more than
+    :data:`COUPLING_CLEAR_FACTOR` times its error bound and :data:`COUPLING_CLEAR_RTOL` of γ²."""
+    if v.get("verdict") != "fail":
+        return False
+    if v.get("clear", False):
+        return True
+    rho, err = v.get("rho"), v.get("rho_error")
+    if rho is None or err is None:
+        return False
+    return bool(rho - g * g > max(COUPLING_CLEAR_FACTOR * err, COUPLING_CLEAR_RTOL * g * g))
+
+
 def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
     """SB10AD's γ checked by our own decision of the Glover–Doyle conditions (:func:`hinf_lmi.lower_bound
-    .riccati_conditions`, decided with error margins): unchanged unless the conditions are decided to fail at
-    ``g_est·(1 + CHECK_RTOL)``; then SB10AD's γ lies below the optimum, and γ_opt is the end of the decided
+    .riccati_conditions`, decided with error margins): unchanged unless the conditions are decided to fail clearly
+    at ``g_est·(1 + CHECK_RTOL)``; then SB10AD's γ lies below the optimum, and γ_opt is the end of the clear
     failures: the first γ above them found (steps of :data:`CHECK_STEPS`, then doubling) where the conditions are
     not decided to fail, bisected against the last failure to :data:`CHECK_BISECTION_RTOL`.  With the record of the
     search."""
-    def decide(g: float, preconditioned: bool) -> str:
+    def decide(g: float, preconditioned: bool) -> dict:
         try:
-            return riccati_conditions(problem.P, problem.nmeas, problem.ncon, g,
-                                      preconditioned=preconditioned)["verdict"]
+            return riccati_conditions(problem.P, problem.nmeas, problem.ncon, g, preconditioned=preconditioned)
         except (HinfLmiError, np.linalg.LinAlgError, ValueError):
-            return "undecided"
+            return {"verdict": "undecided"}
 
     def fails(g: float) -> bool:
-        # decided in the LQR basis first (as the lower bound), then in the plant's; a failure counts only where the
-        # other basis does not decide that the conditions hold
-        first = decide(g, True)
-        if first == "pass":
+        # decided in the LQR basis first (as the lower bound), then in the plant's.  A failure counts only when it
+        # is clear (its margin wide against the first-order error bound) and the other basis does not decide that
+        # the conditions hold: just above an optimum X∞ is nearly singular, and failures by a hair (λ_min(Y∞) =
+        # −1e-10 on a stiff plant, 3e-5 above its certified optimum) are rounding
+        verdicts = [decide(g, True)]
+        if verdicts[0]["verdict"] == "pass":
             return False
-        second = decide(g, False)
-        return second != "pass" if first == "fail" else second == "fail"
+        verdicts.append(decide(g, False))
+        if verdicts[1]["verdict"] == "pass":
+            return False
+        return any(_clear_failure(v, g) for v in verdicts)
 
     lo = g_est * (1 + CHECK_RTOL)
     if not fails(lo):

@@ -92,3 +92,23 @@ def test_preconditioned_conditions_decide_where_the_plant_basis_does_not():
     g = 4.9882      # between SB10AD's 4.98728 and the optimum 4.98828
     assert riccati_conditions(P, 1, 1, g)["verdict"] == "undecided"
     assert riccati_conditions(P, 1, 1, g, preconditioned=True)["verdict"] == "fail"
+
+
+def test_a_failure_by_a_hair_above_the_optimum_does_not_move_gamma_opt():
+    """Problem 126 of ``--kind extreme --seed 1``: just above its optimum (the LMI route's certified γ_opt, its gap
+    1.4e-10) the LQR-basis decision reports λ_min(Y∞) = −1.2e-10 up to 3e-5 above it — rounding, not a failure
+    by a wide margin.  SB10AD's γ, which agrees with the LMI route, is kept."""
+    from tests.benchmarks.bench_random_problems import random_extreme_problem
+
+    rng = np.random.default_rng(1)
+    problem = [random_extreme_problem(rng) for _ in range(127)][126]
+    r = mixsyn(*problem, method="riccati")
+    lmi = mixsyn(*problem, method="lmi")
+    assert lmi.status == "ok" and r.status == "ok"
+    assert r.diagnostics["gamma_check"] == {"refuted": False}
+    assert abs(r.gamma_opt - lmi.gamma_opt) <= GAMMA_AGREE_RTOL * lmi.gamma_opt
+    P = hinf_lmi.generalized_plant(*problem).P
+    est = r.diagnostics["slycot_gamma_est"]
+    verdicts = [riccati_conditions(P, 1, 1, est * (1 + k * 1e-6), preconditioned=True) for k in range(1, 21)]
+    hairs = [v for v in verdicts if v["verdict"] == "fail"]
+    assert hairs and not any(v.get("clear", False) for v in hairs)
