@@ -93,6 +93,7 @@ import scipy.optimize
 import scipy.sparse as sp
 import scipy.spatial
 
+from ._search import bisect_threshold
 from .errors import InputError, UnsupportedProblemError
 from .norms import hinf_abcd, hinf_norm
 from .plant import split_plant
@@ -736,13 +737,7 @@ def _bisect_gamma(passes: Callable[[float], bool], g_hint: float) -> float:
         k += 1
         if hi > 1e3 * max(g_hint, 1e-12):
             return math.inf
-    lo = 0.0
-    while hi - lo > GAMMA_BISECT_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if passes(mid):
-            hi = mid
-        else:
-            lo = mid
+    hi = bisect_threshold(passes, 0.0, hi, GAMMA_BISECT_RTOL)[0]
     return float(np.nextafter(hi, math.inf))
 
 

@@ -17,6 +17,7 @@ import time
 import control as ct
 import numpy as np
 
+from .._search import bisect_threshold
 from ..errors import HinfLmiError, SolverError
 from ..lower_bound import riccati_conditions
 from ..norms import hinf_norm, is_stable
@@ -105,31 +106,19 @@ def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
     lo = g_est * (1 + CHECK_RTOL)
     if not fails(lo):
         return g_est, {"refuted": False}
+    trials = [lo * f for f in CHECK_STEPS] + [lo * CHECK_STEPS[-1] * 2.0 ** (k + 1) for k in range(CHECK_DOUBLINGS)]
     hi = None
-    for factor in CHECK_STEPS:
-        if not fails(lo * factor):
-            hi = lo * factor
-            break
-    g = lo * CHECK_STEPS[-1]
-    for _ in range(CHECK_DOUBLINGS if hi is None else 0):
-        g *= 2.0
+    for g in trials:
         if not fails(g):
             hi = g
             break
+        lo = g                      # the last clear failure
     if hi is None:
-        return g_est, {"refuted": True, "search": f"the conditions fail up to {g:.6g}: SB10AD's γ is kept"}
-    lo = max((lo * f for f in (1.0,) + CHECK_STEPS if lo * f < hi), default=lo)
-    steps = 0
-    while hi - lo > CHECK_BISECTION_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if fails(mid):
-            lo = mid
-        else:
-            hi = mid
-        steps += 1
+        return g_est, {"refuted": True, "search": f"the conditions fail up to {lo:.6g}: SB10AD's γ is kept"}
+    hi, steps = bisect_threshold(lambda x: not fails(x), lo, hi, CHECK_BISECTION_RTOL)
     return hi, {"refuted": True, "bisection_steps": steps,
                 "search": f"SB10AD's γ = {g_est:.10g} lies below the optimum: the Riccati conditions are decided to "
-                          f"fail up to {lo:.10g}; γ_opt = {hi:.10g}"}
+                          f"fail clearly up to γ_opt = {hi:.10g} (bisected to {CHECK_BISECTION_RTOL:g})"}
 
 
 def _matrices(problem: Problem) -> tuple:

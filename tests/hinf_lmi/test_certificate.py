@@ -247,14 +247,20 @@ def test_stiff_mixsyn_loop_certified_by_block_diagonalisation(scaling_problem, n
     c = certify_hurwitz(L)
     assert c.certified and c.method == "lyapunov-blockdiag", c
     assert d.status == "ok" and d.diagnostics["stability_certificate"] == "lyapunov"
-    rng = np.random.default_rng(n)
+    _check_borders(L, np.random.default_rng(n), stable_border=True)
+
+
+def _check_borders(L: np.ndarray, rng: np.random.Generator, stable_border: bool) -> None:
+    """``L`` bordered by an exact eigenvalue just right of the axis (1e-9·ρ, 1e-12·ρ) or on it is never certified,
+    nor its exact similarity; bordered just left of it (−1e-6·ρ) it is, when ``stable_border``."""
     rho = float(np.abs(np.linalg.eigvals(L)).max())
     for lam in (2.0 ** np.round(np.log2(1e-9 * rho)), 2.0 ** np.round(np.log2(1e-12 * rho)), 0.0):
         A = _bordered(L, lam, rng)
         assert not certify_hurwitz(A).certified
         assert not certify_hurwitz(_exact_similarity(A, rng)).certified
-    A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
-    assert certify_hurwitz(A).certified
+    if stable_border:
+        A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
+        assert certify_hurwitz(A).certified
 
 
 EIGENVECTORS = ("eigenvectors",)
@@ -366,15 +372,7 @@ def test_non_minimal_cascade_loop_certified_by_eigenvectors(cascade_problem, n, 
     assert not certify_hurwitz(L, methods=("lyapunov",)).certified
     c = certify_hurwitz(L)
     assert c.certified and c.method == "eigenvector-gershgorin" and c.lyap_max_eig < 0
-    rng = np.random.default_rng(n)
-    rho = float(np.abs(np.linalg.eigvals(L)).max())
-    for lam in (2.0 ** np.round(np.log2(1e-9 * rho)), 2.0 ** np.round(np.log2(1e-12 * rho)), 0.0):
-        A = _bordered(L, lam, rng)
-        assert not certify_hurwitz(A).certified
-        assert not certify_hurwitz(_exact_similarity(A, rng)).certified
-    if stable_border:
-        A = _bordered(L, -(2.0 ** np.ceil(np.log2(CERTIFY_REL_ABSCISSA * rho))), rng)
-        assert certify_hurwitz(A).certified
+    _check_borders(L, np.random.default_rng(n), stable_border)
 
 
 def test_eigenvectors_not_tried_above_their_order_limit(monkeypatch):

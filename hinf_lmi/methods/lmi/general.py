@@ -102,6 +102,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from ..._search import bisect_threshold
 from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
@@ -327,14 +328,7 @@ def _gamma_at(M0: np.ndarray, J: np.ndarray, g_lo: float, g_hi: float) -> float:
         return np.inf
     if ok(g_lo):
         return g_lo
-    lo, hi = g_lo, g_hi
-    while hi - lo > BISECT_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if ok(mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return bisect_threshold(ok, g_lo, g_hi, BISECT_RTOL)[0]
 
 
 def _certify(N: _Scaled, NR, NS, R, S, g_solver: float) -> tuple[float, np.ndarray, np.ndarray, float]:
