@@ -3,8 +3,8 @@
 γ_opt comes from SB10AD's γ-iteration, started from a *finite* upper bound rather than python-control's
 1e100 (that huge start costs dozens of wasted bisection steps).  SB10AD's γ is not trusted blindly: where the
 Glover–Doyle conditions, decided with error margins (:func:`hinf_lmi.lower_bound.riccati_conditions`), fail just
-above it, it lies below the optimum (one in 200 badly scaled random problems), and γ_opt is where their decided
-failures end (``diagnostics["gamma_check"]``).  The delivered
+above it by a wide margin, it lies below the optimum (COMPleib EB2; one in 200 badly scaled random problems), and
+γ_opt is where those failures end (``diagnostics["gamma_check"]``).  The delivered
 controller is the central suboptimal controller of SB10FD at ``γ_b = backoff × γ_opt``, so that both routes of
 hinf-lmi deliver comparable controllers; SB10AD's own controller at the optimum (poles at 1e6–1e10 rad/s, see
 ``tests/data/README.md``) is never returned.  The caller verifies every controller independently.
@@ -29,19 +29,20 @@ __all__ = ["RiccatiMethod", "GAMMA_TOL"]
 GAMMA_TOL = 1e-9
 #: The start of SB10AD's γ iteration when no finite bound is known (unstable plant) or the first start failed.
 FALLBACK_START = 1e8
-#: SB10AD's γ is checked at γ·(1 + CHECK_RTOL): if the Riccati conditions are decided to *fail* there, SB10AD's γ
-#: lies below the optimum (its own controller does not achieve it) and γ_opt is searched again.
+#: SB10AD's γ is checked at γ·(1 + CHECK_RTOL): if the Riccati conditions are decided to fail there clearly (by a
+#: wide margin), SB10AD's γ lies below the optimum (its own controller does not achieve it) and γ_opt is searched
+#: again.
 CHECK_RTOL = 1e-6
-#: A failure of the coupling condition ρ(X∞Y∞) < γ² counts as clear when ρ − γ² exceeds this many times its error
-#: bound and this fraction of γ².
-COUPLING_CLEAR_FACTOR = 1e3
-COUPLING_CLEAR_RTOL = 1e-8
-#: That search steps γ up by these factors, then doubles it at most CHECK_DOUBLINGS times, until the conditions are
-#: not decided to fail, ...
+#: That search steps γ up by these factors, then doubles it at most CHECK_DOUBLINGS times, until the conditions no
+#: longer fail clearly, ...
 CHECK_STEPS = (1 + 1e-4, 1 + 1e-3, 1.01, 1.1)
 CHECK_DOUBLINGS = 40
 #: ... then bisects to this relative width (the returned γ_opt is the upper end).
 CHECK_BISECTION_RTOL = 1e-9
+#: A failure of the coupling condition ρ(X∞Y∞) < γ² counts as clear when ρ − γ² exceeds this many times its error
+#: bound and this fraction of γ².
+COUPLING_CLEAR_FACTOR = 1e3
+COUPLING_CLEAR_RTOL = 1e-8
 
 
 def _upper_bound(problem: Problem) -> float:
