@@ -475,6 +475,12 @@ def _eigenvector_result(ab: np.ndarray, m: float) -> tuple:
 def _lyapunov_certificates(ab: np.ndarray, am: np.ndarray, m: float) -> tuple:
     """The Lyapunov candidates in turn (module docstring): the first certified one, else the failed candidate with
     the smaller bound on ``λ_max(ÂᵀX̂ + X̂Â)``; ``(ok, η, residual, λ_min(X) bound, λ_max(M) bound, method)``."""
+    # a candidate whose bounds overflow proves nothing (η = inf): no warning for it
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _lyapunov_candidates(ab, am, m)
+
+
+def _lyapunov_candidates(ab: np.ndarray, am: np.ndarray, m: float) -> tuple:
     n = ab.shape[0]
     none = (False, np.nan, np.nan, -np.inf, np.inf, "none")
     try:

@@ -380,3 +380,17 @@ def test_eigenvectors_not_tried_above_their_order_limit(monkeypatch):
     A = np.array([[-1.0, 100.0], [0.0, -2.0]])
     monkeypatch.setattr(certificate, "EIGENVECTOR_MAX_ORDER", 1)
     assert not certify_hurwitz(A, methods=EIGENVECTORS).certified
+
+
+def test_overflowing_lyapunov_bounds_warn_nothing():
+    """A strongly coupled stable matrix (coupling 128, modes over 20 octaves) whose Lyapunov candidates' rounding
+    bounds overflow: the bound is then ∞ and proves nothing, silently (it used to print overflow warnings)."""
+    import warnings
+
+    rng = np.random.default_rng(0)
+    blocks = [np.array([[-(2.0 ** float(k))]]) for k in rng.integers(-10, 10, size=54)]
+    A = _exact_similarity(_block_triangular(blocks, rng, coupling=128.0), rng)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        c = certify_hurwitz(A)
+    assert isinstance(c, StabilityCertificate) and c.abscissa < 0
