@@ -384,7 +384,7 @@ def test_eigenvectors_not_tried_above_their_order_limit(monkeypatch):
 
 def test_overflowing_lyapunov_bounds_warn_nothing():
     """A strongly coupled stable matrix (coupling 128, modes over 20 octaves) whose Lyapunov candidates' rounding
-    bounds overflow: the bound is then ∞ and proves nothing, silently (it used to print overflow warnings)."""
+    bounds overflow: the bound is then ∞ and proves nothing, without a RuntimeWarning."""
     import warnings
 
     rng = np.random.default_rng(0)
