@@ -71,6 +71,7 @@ from __future__ import annotations
 import functools
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -82,7 +83,8 @@ from ._linalg import block, hinf_hamiltonian, lqr_coordinates
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 
-__all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions"]
+__all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions",
+           "riccati_decider"]
 
 #: Relative tolerance of the rank decisions on D12 and D21.
 RANK_RTOL = 1e-10
@@ -664,10 +666,32 @@ def riccati_conditions(P: Any, nmeas: int, ncon: int, gamma: float, *, precondit
     >>> riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.1)["verdict"], riccati_conditions(gp.P, 1, 1, 10)["verdict"]
     ('fail', 'pass')
     """
+    return riccati_decider(P, nmeas, ncon, preconditioned=preconditioned)(gamma)
+
+
+def riccati_decider(P: Any, nmeas: int, ncon: int, *, preconditioned: bool = False) -> Callable[[float], dict]:
+    """:func:`riccati_conditions` as a function of γ alone: the plant is split, preconditioned and normalised once,
+    for a search that decides the conditions at many γ.
+
+    Raises
+    ------
+    RankConditionError
+        D12 or D21 rank deficient.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> import hinf_lmi
+    >>> gp = hinf_lmi.generalized_plant(ct.tf([1], [1, 1]), 0.5, 0.5)
+    >>> decide = riccati_decider(gp.P, gp.nmeas, gp.ncon, preconditioned=True)
+    >>> decide(0.1)["verdict"], decide(10)["verdict"]
+    ('fail', 'pass')
+    """
     raw = _split(P, nmeas, ncon)
     pre = _preconditioned(raw) if preconditioned else None
-    A, B1, B2, C1, C2, D11, D12, D21 = _normalise(*(raw if pre is None else pre))
-    return _conditions(A, B1, B2, C1, C2, D11, D12, D21, float(gamma))
+    data = _normalise(*(raw if pre is None else pre))
+    dbound = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
+    return lambda gamma: _conditions(*data, float(gamma), dbound)
 
 
 def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None = None) -> dict:

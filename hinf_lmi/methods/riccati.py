@@ -19,7 +19,7 @@ import numpy as np
 
 from .._search import bisect_threshold
 from ..errors import HinfLmiError, SolverError
-from ..lower_bound import riccati_conditions
+from ..lower_bound import riccati_decider
 from ..norms import hinf_norm, is_stable
 from .base import GammaStep, Problem, Solution, SynthesisMethod
 
@@ -85,10 +85,23 @@ def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
     failures: the first γ above them found (steps of :data:`CHECK_STEPS`, then doubling) where the conditions are
     not decided to fail, bisected against the last failure to :data:`CHECK_BISECTION_RTOL`.  With the record of the
     search."""
+    deciders: dict = {}
+
     def decide(g: float, preconditioned: bool) -> dict:
+        # the plant is split, preconditioned and normalised once per basis (None: that failed), then decided at
+        # every γ of the search
+        if preconditioned not in deciders:
+            try:
+                deciders[preconditioned] = riccati_decider(problem.P, problem.nmeas, problem.ncon,
+                                                           preconditioned=preconditioned)
+            except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+                deciders[preconditioned] = None
+        decider = deciders[preconditioned]
+        if decider is None:
+            return {"verdict": "undecided"}
         try:
-            return riccati_conditions(problem.P, problem.nmeas, problem.ncon, g, preconditioned=preconditioned)
-        except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+            return decider(g)
+        except (np.linalg.LinAlgError, ValueError):
             return {"verdict": "undecided"}
 
     def fails(g: float) -> bool:

@@ -112,3 +112,14 @@ def test_a_failure_by_a_hair_above_the_optimum_does_not_move_gamma_opt():
     verdicts = [riccati_conditions(P, 1, 1, est * (1 + k * 1e-6), preconditioned=True) for k in range(1, 21)]
     hairs = [v for v in verdicts if v["verdict"] == "fail"]
     assert hairs and not any(v.get("clear", False) for v in hairs)
+
+
+def test_decider_gives_the_verdicts_of_riccati_conditions():
+    from hinf_lmi.lower_bound import riccati_decider
+
+    P = hinf_lmi.generalized_plant(*_extreme_problem_83()).P
+    for pre in (True, False):
+        decide = riccati_decider(P, 1, 1, preconditioned=pre)
+        for g in (4.9873, 4.9882, 5.0, 50.0):
+            a, b = decide(g), riccati_conditions(P, 1, 1, g, preconditioned=pre)
+            assert (a["verdict"], a.get("reason")) == (b["verdict"], b.get("reason"))
