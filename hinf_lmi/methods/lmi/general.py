@@ -640,15 +640,20 @@ def _searched_stages(bases: list, tol: float, upper: float = np.inf) -> tuple[li
     ``upper`` anyway); ``unpolished`` names those solves."""
     stages = [_gamma_stage(Nb, tol, rho, name) for name, Nb in bases for rho in RHOS]
     unpolished: list = []
+
+    def polish(st: dict) -> tuple[dict, bool]:
+        if st["g"] <= upper * (1 + POLISH_SKIP_RTOL):
+            return _polish(st, tol), True
+        unpolished.append(f"{st['basis']}, ρ = {st['rho']:g}")
+        return st, False
+
     best = min(stages, key=lambda st: st["g_cert"])
     for cand in sorted([st for st in stages if st["R"] is not None], key=lambda st: st["g_cert"])[:REFINE_BEST]:
         if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
             continue
-        if cand["g"] <= upper * (1 + POLISH_SKIP_RTOL):
-            cand = _polish(cand, tol)
+        cand, polished = polish(cand)
+        if polished:
             stages.append(cand)
-        else:
-            unpolished.append(f"{cand['basis']}, ρ = {cand['rho']:g}")
         if cand["g_cert"] < best["g_cert"]:
             best = cand
         if cand["g_cert"] <= cand["g"] * (1 + 1e-7):
@@ -658,10 +663,7 @@ def _searched_stages(bases: list, tol: float, upper: float = np.inf) -> tuple[li
             continue
         again = _gamma_stage(_transform(cand["N"], T), tol, cand["rho"], cand["basis"] + "+recentred")
         if again["R"] is not None and not again["g_cert"] <= again["g"] * (1 + 1e-7):
-            if again["g"] <= upper * (1 + POLISH_SKIP_RTOL):
-                again = _polish(again, tol)
-            else:
-                unpolished.append(f"{again['basis']}, ρ = {again['rho']:g}")
+            again = polish(again)[0]
         stages.append(again)
         if again["g_cert"] < best["g_cert"]:
             best = again
