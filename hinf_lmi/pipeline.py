@@ -5,7 +5,8 @@ assumptions (:mod:`hinf_lmi.assumptions`); remove ``D22`` by the loop shift; let
 (:mod:`hinf_lmi.methods`: LMI by cvxpy + Clarabel, Riccati by SLICOT) check its scope and compute γ_opt; compute the
 design γ once (:func:`design_gamma`, ``γ_b = backoff × γ_opt`` or the requested γ); let the method deliver a
 controller at γ_b; undo the loop shift; verify the controller on the original plant outside the method
-(:mod:`hinf_lmi.verify`); if it fails and the method names a fallback form, try that at the same γ_b.  A controller
+(:mod:`hinf_lmi.verify`); if it fails and the method names a fallback form, try that at the same γ_b (a fallback
+that proves γ_opt higher — the Riccati route's upward γ search — moves γ_b with it).  A controller
 certified stable whose norm is below the method's γ_opt (by more than ``GAMMA_UPPER_MIN_RTOL``) proves the optimum
 lower: γ_opt becomes that norm (``diagnostics["gamma_opt_source"]``); then the lower bound is computed.  A pole region
 (seed paper §4.4 problem with a closed-loop pole constraint) goes to :func:`region_design` instead.
@@ -156,27 +157,32 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     step = m.optimal_gamma(problem)
     gb = design_gamma(step.gamma_opt, backoff, gamma)
     sol = m.controller(problem, step, gb)
+    gb = _requested_gamma(sol, gb, backoff, gamma)
     ver, t_verify = _verify(P, nmeas, ncon, sol, om, D22)
     extra: dict = {}
     tried: set = set()
     while not ver.ok and sol.fallback is not None and sol.fallback not in tried:
         # the method's documented remedy: a controller in its fallback form at the same γ_b (for the LMI method,
         # SB10FD's central controller, then the κ-bounded controller LMI, when the central gain did not
-        # verify); the last design tried is returned, with its (non-"ok") status if none verified
+        # verify; for the Riccati method, the upward γ search); the last design tried is returned, with its
+        # (non-"ok") status if none verified
         variant = sol.fallback
         tried.add(variant)
         try:
             retry = m.controller(problem, step, gb, variant=variant)
         except SolverError as exc:
-            extra["controller_lmi_error"] = str(exc)     # the controller LMI failed (after SB10FD, if tried)
+            extra[m.fallback_error_key] = str(exc)
             break
         attempt = {"status": ver.status, "gamma": ver.gamma, "max_controller_pole": ver.max_controller_pole,
                    "controller_form": sol.diagnostics.get("controller_form")}
         extra.setdefault("central_attempt", attempt)
         extra.setdefault("rejected_attempts", []).append(attempt)
         sol = retry
+        gb = _requested_gamma(sol, gb, backoff, gamma)
         ver, t_verify = _verify(P, nmeas, ncon, retry, om, D22)
-    gamma_opt = float(step.gamma_opt)
+    gamma_opt = float(step.gamma_opt if sol.gamma_opt is None else sol.gamma_opt)
+    if sol.gamma_opt is not None:
+        extra["gamma_opt_method"] = float(step.gamma_opt)
     upper = np.inf
     if ver.stable and ver.certified and ver.gamma < gamma_opt * (1 - GAMMA_UPPER_MIN_RTOL):
         try:
@@ -266,6 +272,14 @@ def region_design(gp: GeneralizedPlant, region: PoleRegion, backoff: float, t_au
                       max_controller_pole=ver.max_controller_pole, omega_max=float(gp.omega_max),
                       gamma_lower=float(lower.gamma_lower),
                       gamma_gap=float((md.gamma_opt - lower.gamma_lower) / md.gamma_opt))
+
+
+def _requested_gamma(sol: Solution, gb: float, backoff: float, gamma: float | None) -> float:
+    """The γ_b asked for once a solution may have revised γ_opt: ``backoff`` times the revised γ_opt unless the
+    caller gave ``gamma`` (which stays what was asked for)."""
+    if sol.gamma_opt is None or gamma is not None:
+        return gb
+    return backoff * float(sol.gamma_opt)
 
 
 def _verify(P: Any, nmeas: int, ncon: int, sol: Solution, omega_max: float,

@@ -12,7 +12,8 @@ a controller in three steps, each a small contract in the spirit of cvxpy's redu
 
 The caller (:func:`hinf_lmi.hinfsyn`) applies the loop shift for ``D22 ≠ 0`` before and after, verifies the
 controller on the original plant (:mod:`hinf_lmi.verify`), and — when the solution names a ``fallback`` variant
-and the controller did not verify — asks the same method for that variant at the same γ_b.
+and the controller did not verify — asks the same method for that variant at the same γ_b.  A solution that
+revises γ_opt (``Solution.gamma_opt``) moves the requested γ_b with it.
 """
 
 from __future__ import annotations
@@ -88,6 +89,9 @@ class Solution:
         The method's diagnostics and timings (seconds) of the controller step.
     fallback : str or None
         A variant of the same method to try at the same γ_b if this controller does not verify.
+    gamma_opt : float or None
+        A revised γ_opt, or None: the controller step found the method's γ_opt below what its controllers achieve
+        and proved this larger one (a verified controller at it); ``gamma_b`` is then scaled by the same factor.
     """
 
     K: tuple
@@ -95,6 +99,7 @@ class Solution:
     diagnostics: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     fallback: str | None = None
+    gamma_opt: float | None = None
 
 
 class SynthesisMethod(ABC):
@@ -108,6 +113,8 @@ class SynthesisMethod(ABC):
     needs_regular: bool = True
     #: Whether ``solver_opts`` (a ``tol``) apply to this method.
     takes_solver_opts: bool = False
+    #: The diagnostics key of the message of a fallback variant that raised ``SolverError``.
+    fallback_error_key: str = "fallback_error"
 
     @abstractmethod
     def accepts(self, problem: Problem) -> None:

@@ -8,6 +8,14 @@ above it by a wide margin, it lies below the optimum (COMPleib EB2; one in 200 b
 controller is the central suboptimal controller of SB10FD at ``γ_b = backoff × γ_opt``, so that both routes of
 hinf-lmi deliver comparable controllers; SB10AD's own controller at the optimum (poles at 1e6–1e10 rad/s, see
 ``tests/data/README.md``) is never returned.  The caller verifies every controller independently.
+
+Where SB10FD fails at γ_b, or its controller does not verify (the caller's fallback ``"gamma-search"``), γ_opt
+lies below what SB10FD's controllers achieve although the conditions could not refute it (COMPleib EB1, whose
+Riccati solutions have error bounds of 1e14; EB5): γ is then searched upward — the smallest γ at which SB10FD's
+controller at γ is certified stable with norm ≤ γ (:func:`hinf_lmi.verify.verify_controller`), by steps, doubling
+and bisection, as MATLAB's ``hinfsyn`` bisects on the existence of its controller.  That γ is a certified upper
+bound of the optimum and becomes γ_opt (``Solution.gamma_opt``, ``diagnostics["gamma_search"]``); the controller is
+SB10FD's at the same backoff above it.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from .._search import bisect_threshold
 from ..errors import HinfLmiError, SolverError
 from ..lower_bound import riccati_decider
 from ..norms import hinf_norm, is_stable
+from ..verify import verify_controller
 from .base import GammaStep, Problem, Solution, SynthesisMethod
 
 __all__ = ["RiccatiMethod", "GAMMA_TOL"]
@@ -43,6 +52,13 @@ CHECK_BISECTION_RTOL = 1e-9
 #: bound and this fraction of γ².
 COUPLING_CLEAR_FACTOR = 1e3
 COUPLING_CLEAR_RTOL = 1e-8
+#: The upward search of the smallest γ whose SB10FD controller verifies: steps above γ_opt by these factors, then
+#: at most SEARCH_DOUBLINGS doublings, then bisection to SEARCH_RTOL (the returned γ is the upper end, verified).
+SEARCH_STEPS = (1 + 1e-4, 1 + 1e-3, 1.01, 1.1)
+SEARCH_DOUBLINGS = 30
+SEARCH_RTOL = 1e-6
+#: The fallback variant of a Riccati design that did not verify.
+GAMMA_SEARCH = "gamma-search"
 
 
 def _upper_bound(problem: Problem) -> float:
@@ -135,6 +151,52 @@ def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
                           f"fail clearly up to γ_opt = {hi:.10g} (bisected to {CHECK_BISECTION_RTOL:g})"}
 
 
+def _sb10fd(problem: Problem, gamma: float) -> tuple:
+    """SB10FD's central controller ``(AK, BK, CK, DK)`` at ``gamma`` and its reciprocal condition numbers (raises
+    SLICOT's exceptions)."""
+    from slycot import sb10fd
+
+    A, B, C, D = _matrices(problem)
+    n, m, np_ = A.shape[0], B.shape[1], C.shape[0]
+    AK, BK, CK, DK, rcond = sb10fd(n, m, np_, problem.ncon, problem.nmeas, gamma, A, B, C, D)
+    return (AK, BK, CK, DK), [float(x) for x in np.atleast_1d(rcond)]
+
+
+def _verified_at(problem: Problem, gamma: float) -> bool:
+    """Whether SB10FD's controller at ``gamma`` exists and is verified: closed loop certified stable, norm ≤ γ (up
+    to ``GAMMA_VERIFY_RTOL``).  Fast controller poles do not matter here (they are judged on the delivered one)."""
+    from slycot.exceptions import SlycotArithmeticError, SlycotError
+
+    try:
+        K, _ = _sb10fd(problem, gamma)
+    except (SlycotArithmeticError, SlycotError, ValueError, np.linalg.LinAlgError):
+        return False
+    try:
+        ver = verify_controller(problem.P, problem.nmeas, problem.ncon, K, gamma, problem.omega_max)
+    except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+        return False
+    return bool(ver.stable and ver.certified and ver.gamma <= ver.bound)
+
+
+def _searched_gamma(problem: Problem, gamma_opt: float) -> tuple[float | None, dict]:
+    """The smallest γ above ``gamma_opt`` whose SB10FD controller is verified (:func:`_verified_at`): steps of
+    :data:`SEARCH_STEPS`, then doubling, then bisection against the last failure to :data:`SEARCH_RTOL`.  None when
+    no γ up to the last doubling is verified.  With the record of the search."""
+    trials = [gamma_opt * f for f in SEARCH_STEPS]
+    trials += [trials[-1] * 2.0 ** (k + 1) for k in range(SEARCH_DOUBLINGS)]
+    lo = gamma_opt
+    for count, g in enumerate(trials, start=1):
+        if _verified_at(problem, g):
+            hi, steps = bisect_threshold(lambda x: _verified_at(problem, x), lo, g, SEARCH_RTOL)
+            return hi, {"from": gamma_opt, "gamma": hi, "trials": count, "bisection_steps": steps,
+                        "search": f"no SB10FD controller verified at γ ≤ {lo:.10g}; the smallest γ whose controller "
+                                  f"is certified stable with norm ≤ γ is {hi:.10g} (bisected to {SEARCH_RTOL:g}): "
+                                  f"it is γ_opt"}
+        lo = g
+    return None, {"from": gamma_opt, "trials": len(trials),
+                  "search": f"no SB10FD controller verified at any γ from {trials[0]:.6g} to {trials[-1]:.6g}"}
+
+
 def _matrices(problem: Problem) -> tuple:
     P = problem.P
     return tuple(np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
@@ -145,6 +207,7 @@ class RiccatiMethod(SynthesisMethod):
 
     name = "riccati"
     backend = "SLICOT"
+    fallback_error_key = "gamma_search_error"
 
     def accepts(self, problem: Problem) -> None:
         """Every plant that passes the assumption checks (the Riccati route's scope is the regular problem)."""
@@ -183,26 +246,60 @@ class RiccatiMethod(SynthesisMethod):
                                                            "gamma_check": check},
                          timings={"setup": t1 - t0, "gamma_solve": t2 - t1})
 
-    def controller(self, problem: Problem, step: GammaStep, gamma_b: float, variant: str | None = None) -> Solution:
-        """The central controller of SB10FD at ``gamma_b``.
+    def central_controller(self, problem: Problem, gamma_b: float, gamma_opt: float) -> Solution:
+        """SB10FD's central controller at ``gamma_b`` as it is, without the γ search (``gamma_opt`` names the
+        optimum it was designed above, in messages).
 
         Raises
         ------
         SolverError
             SB10FD fails at ``gamma_b``.
         """
-        from slycot import sb10fd
         from slycot.exceptions import SlycotArithmeticError, SlycotError
 
-        A, B, C, D = _matrices(problem)
-        n, m, np_ = A.shape[0], B.shape[1], C.shape[0]
         t0 = time.perf_counter()
         try:
-            AK, BK, CK, DK, rcond = sb10fd(n, m, np_, problem.ncon, problem.nmeas, gamma_b, A, B, C, D)
+            K, rcond = _sb10fd(problem, gamma_b)
         except (SlycotArithmeticError, SlycotError, ValueError) as exc:
-            raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g} (γ_opt = {step.gamma_opt:.6g} from "
-                              f"SB10AD): {_slicot_reason(exc)}; SB10AD's γ_opt can lie below what its own "
-                              "controller achieves: design with a larger backoff or with method='lmi'") from exc
-        diag = {"gamma_b": gamma_b, "rcond": [float(x) for x in np.atleast_1d(rcond)]}
-        return Solution(K=(AK, BK, CK, DK), gamma_b=gamma_b, diagnostics=diag,
-                        timings={"controller_solve": time.perf_counter() - t0})
+            raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g} (γ_opt = {gamma_opt:.6g}): "
+                              f"{_slicot_reason(exc)}; γ_opt can lie below what SB10FD's controllers achieve: "
+                              "design with a larger backoff or with method='lmi'") from exc
+        return Solution(K=K, gamma_b=gamma_b, diagnostics={"gamma_b": gamma_b, "rcond": rcond},
+                        timings={"controller_solve": time.perf_counter() - t0}, fallback=GAMMA_SEARCH)
+
+    def controller(self, problem: Problem, step: GammaStep, gamma_b: float, variant: str | None = None) -> Solution:
+        """The central controller of SB10FD at ``gamma_b`` (:meth:`central_controller`), naming the upward γ
+        search as its fallback; the search itself (``variant="gamma-search"``, or when SB10FD fails at
+        ``gamma_b``), whose Solution carries the revised γ_opt and SB10FD's controller at ``gamma_b`` scaled by
+        the same factor.
+
+        Raises
+        ------
+        SolverError
+            SB10FD fails at ``gamma_b`` and no γ of the search gives a verified controller; or the search is asked
+            for although SB10FD's controller at ``gamma_b`` is stable within ``gamma_b`` (rejected for its fast
+            poles, which a larger γ does not cure).
+        """
+        t0 = time.perf_counter()
+        failure = None
+        if variant is None:
+            try:
+                return self.central_controller(problem, gamma_b, step.gamma_opt)
+            except SolverError as exc:
+                failure = str(exc).split("; γ_opt can lie")[0]
+        elif variant != GAMMA_SEARCH:
+            raise ValueError(f"unknown Riccati controller variant {variant!r}: the only one is {GAMMA_SEARCH!r}")
+        elif _verified_at(problem, gamma_b):
+            # rejected for what a larger γ does not cure (its fast poles): γ_opt stands
+            raise SolverError(f"no γ search: SB10FD's controller at γ_b = {gamma_b:.6g} is certified stable with "
+                              "norm ≤ γ_b, so γ_opt is not below what it achieves")
+        g_new, record = _searched_gamma(problem, step.gamma_opt)
+        if failure is not None:
+            record["sb10fd_error"] = failure
+        if g_new is None:
+            head = failure if failure is not None else f"SB10FD's controller at γ_b = {gamma_b:.6g} did not verify"
+            raise SolverError(f"{head}; then {record['search']}: design with method='lmi'")
+        sol = self.central_controller(problem, gamma_b * g_new / step.gamma_opt, g_new)
+        diag = {**sol.diagnostics, "gamma_search": record}
+        return Solution(K=sol.K, gamma_b=sol.gamma_b, diagnostics=diag,
+                        timings={"controller_solve": time.perf_counter() - t0}, gamma_opt=g_new)

@@ -27,6 +27,8 @@ from hinf_lmi.tolerances import GAMMA_VERIFY_RTOL
 GAMMA_ROUTES_RTOL = 1e-4
 #: Largest relative gap of an "ok" design (the status rule).
 GAP_MAX = 1e-4
+#: The Riccati γ search's bisection width (relative, ``riccati.SEARCH_RTOL``).
+SEARCH_RTOL = 1e-6
 
 CENTRAL = "central (Riccati equation of the R-inequality)"
 SB10FD = "central (SLICOT SB10FD at γ_b)"
@@ -93,10 +95,10 @@ def test_failing_sb10fd_gives_way_to_the_controller_lmi(paper_problem, monkeypat
     G, W1, W2, W3 = paper_problem
     _rejecting(monkeypatch, {CENTRAL})
 
-    def failing(self, problem, step, gamma_b, variant=None):
+    def failing(self, problem, gamma_b, gamma_opt):
         raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g}: stand-in failure")
 
-    monkeypatch.setattr(RiccatiMethod, "controller", failing)
+    monkeypatch.setattr(RiccatiMethod, "central_controller", failing)
     d = mixsyn(G, W1, W2, W3, method="lmi")
     assert d.status == "ok"
     assert d.diagnostics["controller_form"] == "controller LMI (κ-bounded full information)"
@@ -114,12 +116,26 @@ def test_every_form_rejected_returns_the_last_design_with_its_status(paper_probl
     assert len(d.diagnostics["rejected_attempts"]) == 2
 
 
-def test_riccati_method_has_no_fallback(paper_problem, monkeypatch):
-    """The chain is the LMI method's: a rejected SB10FD design of the Riccati method is not re-synthesised."""
+def test_riccati_fallback_is_the_gamma_search(paper_problem, monkeypatch):
+    """The Riccati method's fallback is its upward γ search, tried once: where SB10FD's controllers verify only
+    from a level 2 % above SB10AD's γ (above γ_b; a stand-in for EB5's), the search ends on that level (to its
+    bisection width), γ_b moves with it, and the rejected re-design is returned with its status.  (Its controller
+    achieves less than the level, which the pipeline then takes as γ_opt.)"""
+    from hinf_lmi.methods import riccati
+
     G, W1, W2, W3 = paper_problem
+    sb10ad = mixsyn(G, W1, W2, W3, method="riccati").gamma_opt
+    level = 1.02 * sb10ad
+    real = riccati._verified_at
+    monkeypatch.setattr(riccati, "_verified_at", lambda problem, g: g >= level and real(problem, g))
     _rejecting(monkeypatch, {None})
     d = mixsyn(G, W1, W2, W3, method="riccati")
-    assert d.status == "unverified" and "rejected_attempts" not in d.diagnostics
+    assert d.status == "unverified" and len(d.diagnostics["rejected_attempts"]) == 1
+    record = d.diagnostics["gamma_search"]
+    assert record["from"] == sb10ad
+    assert level <= record["gamma"] <= level * (1 + SEARCH_RTOL)
+    assert d.gamma_b == pytest.approx(1.01 * record["gamma"], rel=1e-12)
+    assert d.gamma_opt <= record["gamma"]
 
 
 @pytest.mark.parametrize("variant", ["riccati-central", "lmi"])
@@ -150,7 +166,7 @@ def test_failing_sb10fd_and_controller_lmi_keep_the_first_design(paper_problem, 
     G, W1, W2, W3 = paper_problem
     _rejecting(monkeypatch, {CENTRAL})
 
-    def failing_sb10fd(self, problem, step, gamma_b, variant=None):
+    def failing_sb10fd(self, problem, gamma_b, gamma_opt):
         raise SolverError("SLICOT SB10FD failed (stand-in)")
 
     real_step = full_information.controller_step
@@ -160,9 +176,26 @@ def test_failing_sb10fd_and_controller_lmi_keep_the_first_design(paper_problem, 
             raise SolverError("Clarabel could not solve the controller LMI (stand-in)")
         return real_step(*args, controller=controller, **kwargs)
 
-    monkeypatch.setattr(RiccatiMethod, "controller", failing_sb10fd)
+    monkeypatch.setattr(RiccatiMethod, "central_controller", failing_sb10fd)
     monkeypatch.setattr(full_information, "controller_step", failing_lmi)
     d = mixsyn(G, W1, W2, W3, method="lmi")
     assert d.status == "unverified" and d.diagnostics["controller_form"] == CENTRAL
     msg = d.diagnostics["controller_lmi_error"]
     assert "SB10FD failed (stand-in)" in msg and "controller LMI (stand-in)" in msg
+
+
+def test_riccati_gamma_search_declines_a_controller_rejected_for_fast_poles(paper_problem, monkeypatch):
+    """A Riccati design that verifies except for its fast poles keeps its γ_opt: a larger γ does not cure them,
+    so the search declines and the pipeline records why."""
+    real = pipeline.verify_controller
+
+    def fast(*args, **kwargs):
+        v = real(*args, **kwargs)
+        return dataclasses.replace(v, status="fast_poles", reason="fast poles (stand-in)")
+
+    monkeypatch.setattr(pipeline, "verify_controller", fast)
+    G, W1, W2, W3 = paper_problem
+    d = mixsyn(G, W1, W2, W3, method="riccati")
+    assert d.status == "fast_poles"
+    assert "no γ search" in d.diagnostics["gamma_search_error"]
+    assert "gamma_search" not in d.diagnostics and d.gamma_opt == d.diagnostics["slycot_gamma_est"]

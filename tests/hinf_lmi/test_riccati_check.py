@@ -123,3 +123,66 @@ def test_decider_gives_the_verdicts_of_riccati_conditions():
         for g in (4.9873, 4.9882, 5.0, 50.0):
             a, b = decide(g), riccati_conditions(P, 1, 1, g, preconditioned=pre)
             assert (a["verdict"], a.get("reason")) == (b["verdict"], b.get("reason"))
+
+
+#: The upward γ search bisects to SEARCH_RTOL (1e-6) where SB10FD's controllers start to verify; the LMI route's
+#: certified γ_opt lies within its own 1e-6 of the same optimum.
+SEARCH_AGREE_RTOL = 1e-5
+
+
+def _independent_check(P, nmeas, ncon, d):
+    cl = hinf_lmi.closed_loop(P, d.K, nmeas, ncon)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+
+
+def test_eb1_sb10fd_failure_starts_the_gamma_search():
+    """EB1: SB10AD returns 2.449, SB10FD then fails at γ_b (its Y-Riccati equation is not solved) and the
+    conditions cannot refute SB10AD's γ (their error bounds are ~1e14).  The search for the smallest γ whose SB10FD
+    controller verifies finds the optimum the LMI route certifies (3.10408)."""
+    P, nmeas, ncon = _plant("EB1")
+    r = hinfsyn(P, nmeas, ncon, method="riccati")
+    lmi = hinfsyn(P, nmeas, ncon, method="lmi")
+    record = r.diagnostics["gamma_search"]
+    assert "SB10FD failed" in record["sb10fd_error"]
+    assert r.diagnostics["gamma_opt_method"] == r.diagnostics["slycot_gamma_est"]
+    assert r.diagnostics["slycot_gamma_est"] < lmi.gamma_lower * (1 - SB10AD_BELOW_RTOL)
+    assert r.status == "ok" and lmi.status == "ok"
+    assert abs(r.gamma_opt - lmi.gamma_opt) <= SEARCH_AGREE_RTOL * lmi.gamma_opt
+    assert r.gamma_b == pytest.approx(1.01 * r.gamma_opt, rel=1e-12)
+    _independent_check(P, nmeas, ncon, r)
+
+
+def test_eb5_unverified_controller_starts_the_gamma_search():
+    """EB5 (n = 40): SB10AD's γ (1.3209) is refuted only to 1.32087, where SB10FD's controller achieves 16.4; the
+    pipeline's fallback, the γ search, finds γ_opt 1.7973, proved near the optimum by the independent lower bound."""
+    P, nmeas, ncon = _plant("EB5")
+    r = hinfsyn(P, nmeas, ncon, method="riccati")
+    assert r.diagnostics["rejected_attempts"][0]["status"] == "unverified"
+    assert "sb10fd_error" not in r.diagnostics["gamma_search"]
+    assert r.diagnostics["gamma_opt_method"] < r.gamma_opt * (1 - 0.1)
+    assert r.status == "ok" and r.gamma_gap <= 1e-4
+    _independent_check(P, nmeas, ncon, r)
+
+
+def test_gamma_search_keeps_a_requested_gamma():
+    """A requested γ below what SB10FD's controllers achieve: the design is delivered at the searched level
+    scaled alike, and called "gamma_b_raised", never "ok"."""
+    P, nmeas, ncon = _plant("EB1")
+    r = hinfsyn(P, nmeas, ncon, method="riccati", gamma=2.6)
+    assert r.status == "gamma_b_raised"
+    assert r.gamma_b > 2.6 * (1 + 1e-3)
+    _independent_check(P, nmeas, ncon, r)
+
+
+def test_gamma_search_without_a_verified_controller_raises_naming_both(monkeypatch):
+    from hinf_lmi.errors import SolverError
+    from hinf_lmi.methods import riccati
+
+    monkeypatch.setattr(riccati, "_verified_at", lambda problem, gamma: False)
+    P, nmeas, ncon = _plant("EB1")
+    with pytest.raises(SolverError) as info:
+        hinfsyn(P, nmeas, ncon, method="riccati")
+    msg = str(info.value)
+    assert "SB10FD failed at γ_b" in msg and "no SB10FD controller verified at any γ" in msg
+    assert "method='lmi'" in msg

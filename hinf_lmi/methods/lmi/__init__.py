@@ -93,6 +93,7 @@ class LmiMethod(SynthesisMethod):
     name = "lmi"
     backend = "cvxpy + Clarabel"
     takes_solver_opts = True
+    fallback_error_key = "controller_lmi_error"
     needs_regular = False
 
     def accepts(self, problem: Problem) -> None:
@@ -160,7 +161,7 @@ class LmiMethod(SynthesisMethod):
         second closed-form candidate after the R-inequality's central gain; it names the controller LMI as its
         fallback, and gives way to it when SB10FD fails at ``gamma_b``."""
         try:
-            sol = RiccatiMethod().controller(problem, step, gamma_b)
+            sol = RiccatiMethod().central_controller(problem, gamma_b, step.gamma_opt)
         except SolverError as exc:
             try:
                 lmi = self.controller(problem, step, gamma_b, variant="lmi")
