@@ -72,14 +72,14 @@ import functools
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, hinf_hamiltonian, lqr_coordinates
+from ._linalg import block, hinf_hamiltonian, lqr_coordinates, sym
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 
@@ -150,6 +150,17 @@ FAST_GAP = 1e-4
 #: The dual bound (:mod:`hinf_lmi.dual_bound`, one small SDP per margin) is tried while the other bounds leave a
 #: relative gap above :data:`FAST_GAP`, on plants of at most this many states (its SDPs grow with n²).
 DUAL_MAX_STATES = 30
+#: Where the bounds above leave a relative gap above :data:`FAST_GAP` on a regular plant, the Riccati conditions are
+#: tried once more in the state basis that balances X∞ and Y∞ (:func:`_riccati_balanced_basis`), solved at
+#: ``γ_hint·(1 + a)`` for the first a here at which both exist (COMPleib HE5 from SB10AD's γ: in the LQR basis the
+#: coupling test's error bound is 2e-2 and the bound stays 1e-3 below; balanced, the error bound is 5e-9 and the gap
+#: 1e-7).
+BALANCE_ABOVE = (1e-4, 1e-2)
+#: X∞ and Y∞ are balanced after adding this fraction of their largest eigenvalue to their diagonals (they may be
+#: singular: modes that z does not see, or that y sees exactly).
+BALANCE_REG = 1e-6
+#: A balancing basis of larger condition number is not used.
+BALANCE_MAX_COND = 1e8
 #: A dual bound above the given ``gamma_opt`` by more than this (relative) is not used: ``gamma_opt`` is, where the
 #: toolkit calls this, a certified upper bound, so such a bound would contradict it (``details["dual_unused"]``).
 DUAL_HINT_RTOL = 1e-6
@@ -258,12 +269,13 @@ def _frequency_scaled(blocks: tuple) -> tuple:
     return (A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw, D11, D12, D21)
 
 
-def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False) -> dict:
+def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False, keep: bool = False) -> dict:
     """Verdict at ``g`` of the full-information condition (side ``"x"``: the feedthrough part of (i) and (ii)) or
     of the full-control one (side ``"y"``: (i) and (iii)).  Any output-feedback controller is also a
     full-information controller (``y`` is a function of ``x`` and ``w``) and a full-control one, so a failure
     proves ``γ ≤ γ_opt`` whatever the rank of the other side's matrix (Doyle, Glover, Khargonekar & Francis 1989,
-    §III–IV).  ``subspace_only`` stops the Riccati test after its ``X1ᵀX2`` part."""
+    §III–IV).  ``subspace_only`` stops the Riccati test after its ``X1ᵀX2`` part; ``keep`` keeps the Riccati
+    solution (``"X"``, X∞ or Y∞) in the verdict."""
     A, B1, B2, C1, C2, D11, D12, D21 = data
     nw, nz = B1.shape[1], C1.shape[0]
     if side == "x":
@@ -280,7 +292,7 @@ def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False) -> 
     else:
         out = _riccati(*hinf_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
                        subspace_only)
-    return {k: v for k, v in out.items() if k != "X"}
+    return out if keep else {k: v for k, v in out.items() if k != "X"}
 
 
 def _one_sided_bound(raw: tuple, g0: float, fb: float) -> tuple[float, dict]:
@@ -405,7 +417,11 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
     out: dict = {}
     if sdim != n:
         out["verdict"] = "undecided"
-        out["reason"] = f"the Hamiltonian has {2 * n - 2 * sdim} eigenvalues on (or numerically at) the axis"
+        # a Hamiltonian's spectrum is symmetric about the axis: n computed eigenvalues in the open left half-plane
+        # unless some lie on it, or so near it that rounding puts both of a ± pair on its left
+        out["reason"] = (f"the Hamiltonian has {2 * n - 2 * sdim} eigenvalues on (or numerically at) the axis"
+                         if sdim < n else f"{sdim} of the Hamiltonian's 2n = {2 * n} computed eigenvalues lie left "
+                         "of the axis: rounding put both of a ± pair near it on the left")
         return out
     # sep(T11, T22) from LAPACK dtrsen: the first-order error of the computed invariant subspace is
     # ‖E‖/sep for a backward error ‖E‖ ≈ c·u·‖H‖ of the Schur decomposition
@@ -832,9 +848,62 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
         if other.gamma_lower > best.gamma_lower:
             best = other
+    if best.gamma_lower < g0 * (1 - FAST_GAP):
+        T = _riccati_balanced_basis(raw, g0)
+        data = None if T is None else _preconditioned(raw, T)
+        if data is not None:
+            other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
+            if other.gamma_lower > best.gamma_lower:
+                best = replace(other, details={**other.details, "basis": "X∞/Y∞-balanced"})
     if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
         best = _with_dual(best, raw, g0, t0)
     return best
+
+
+def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:
+    """A state basis T (``x = T x̃``) with ``TᵀX∞T = T⁻¹Y∞T⁻ᵀ`` diagonal, or None.
+
+    X∞ is solved in the control LQR basis and Y∞ in the filter's (the LQR basis of the transposed plant), each
+    where its Hamiltonian is best conditioned, at ``g0·(1 + a)`` for the first a of :data:`BALANCE_ABOVE` at which
+    both exist (above the optimum they do); both are mapped to the plant's basis, regularised by
+    :data:`BALANCE_REG` and balanced.  In that basis neither is large where the other is small, so the error bound
+    of the coupling test ρ(X∞Y∞) < γ² is small.  Any invertible T gives a valid bound: T only conditions the test.
+    None for a singular plant, where X∞ or Y∞ does not exist, or when T's condition number exceeds
+    :data:`BALANCE_MAX_COND`."""
+    A, B1, B2, C1, C2, D11, D12, D21 = raw
+    n = A.shape[0]
+    if not n:
+        return None
+    Tx = lqr_coordinates(A, B2, C1, D12)
+    Ty = np.linalg.inv(lqr_coordinates(A.T, C2.T, B1.T, D21.T)).T
+    x_side, y_side = _preconditioned(raw, Tx), _preconditioned(raw, Ty)
+    if x_side is None or y_side is None:
+        return None
+    x_side, y_side = _normalise_side(*x_side, "x"), _normalise_side(*y_side, "y")
+    if x_side is None or y_side is None:
+        return None
+    for a in BALANCE_ABOVE:
+        g = g0 * (1 + a)
+        rx, ry = _one_side(x_side, g, "x", keep=True), _one_side(y_side, g, "y", keep=True)
+        if "X" in rx and "X" in ry and rx["verdict"] == ry["verdict"] == "pass":
+            break
+    else:
+        return None
+    Txi = np.linalg.inv(Tx)
+    X = Txi.T @ rx["X"] @ Txi
+    Y = Ty @ ry["X"] @ Ty.T
+    try:
+        wx, wy = np.linalg.eigvalsh(sym(X))[-1], np.linalg.eigvalsh(sym(Y))[-1]
+        if not (wx > 0 and wy > 0):
+            return None
+        L = np.linalg.cholesky(sym(Y) + BALANCE_REG * wy * np.eye(n))
+        w, U = np.linalg.eigh(sym(L.T @ (sym(X) + BALANCE_REG * wx * np.eye(n)) @ L))
+    except np.linalg.LinAlgError:
+        return None
+    if not (w[0] > 0 and np.all(np.isfinite(w))):
+        return None
+    T = L @ U / np.sqrt(np.sqrt(w))[None, :]
+    return T if np.linalg.cond(T) <= BALANCE_MAX_COND else None
 
 
 def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound:

@@ -186,3 +186,13 @@ def test_gamma_search_without_a_verified_controller_raises_naming_both(monkeypat
     msg = str(info.value)
     assert "SB10FD failed at γ_b" in msg and "no SB10FD controller verified at any γ" in msg
     assert "method='lmi'" in msg
+
+
+def test_he5_riccati_design_is_proved_near_the_optimum():
+    """HE5 by the Riccati route: the lower bound from SB10AD's γ, in the basis balancing X∞ and Y∞, proves γ_opt
+    within 1e-6 (in the LQR basis alone it stayed 1e-3 below)."""
+    P, nmeas, ncon = _plant("HE5")
+    r = hinfsyn(P, nmeas, ncon, method="riccati")
+    assert r.status == "ok" and r.gamma_gap <= 1e-6
+    assert r.diagnostics["gamma_lower_method"] == "riccati-conditions"
+    _independent_check(P, nmeas, ncon, r)

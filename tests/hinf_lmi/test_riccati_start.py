@@ -29,6 +29,8 @@ GAMMA_SB10AD_RTOL = 1e-5
 GAMMA_VERIFY_RTOL = 1e-6
 #: HE5's gap: the lower bound's grid step 9e-5 below γ_opt, with rounding (the acceptance limit is 1e-4).
 HE5_GAP = 9e-5 * (1 + 1e-9)
+#: HE5's bound in the X∞/Y∞-balanced basis from SB10AD's γ: the conditions fail at the grid's third step, 1e-6.
+BALANCED_GAP = 1e-6 * (1 + 1e-9)
 #: Relative distance below SB10AD's optimum of the wrong candidate's γ.
 WRONG_FACTOR = 0.98
 
@@ -192,14 +194,20 @@ def test_central_controller_failing_after_the_loop_shift_falls_back_to_the_lmi_c
     assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
-def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate():
+def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate(monkeypatch):
     """HE5: in the LQR basis the Riccati conditions' coupling test stays undecided far below the optimum; in the
-    basis balanced on a Riccati candidate (``extra_bases``) the bound comes within 1e-4 of SB10AD's optimum, and
-    stays below it (a state similarity leaves γ_opt unchanged)."""
+    basis balanced on a Riccati candidate (``extra_bases``), and in the one the lower bound balances on X∞ and Y∞
+    itself, the bound comes within 1e-4 (1e-6) of SB10AD's optimum, and stays below it (a state similarity leaves
+    γ_opt unchanged)."""
+    import hinf_lmi.lower_bound as lower_bound
     from hinf_lmi.lower_bound import gamma_lower_bound
 
     P, ny, nu, N = _scaled("HE5")
     g_ref = _sb10ad_gamma(P, ny, nu)
+    balanced = gamma_lower_bound(P, ny, nu, g_ref)
+    assert balanced.details["basis"] == "X∞/Y∞-balanced"
+    assert g_ref * (1 - BALANCED_GAP) <= balanced.gamma_lower <= g_ref
+    monkeypatch.setattr(lower_bound, "_riccati_balanced_basis", lambda raw, g0: None)
     plain = gamma_lower_bound(P, ny, nu, g_ref).gamma_lower
     assert plain < g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX)
     cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=True)
