@@ -207,3 +207,33 @@ def test_no_fast_path_on_a_singular_plant():
     state, diag, _ = general_gamma_step(P, 1, 1, gamma_lower=bound)
     assert "gamma_fast_path" not in diag and not calls
     assert state.gamma_opt == plain.gamma_opt
+
+
+class _ScriptedProblem:
+    """A stand-in for a cvxpy problem whose solves end with the given statuses, recording the options of each."""
+
+    def __init__(self, statuses):
+        self.statuses, self.calls, self.status = list(statuses), [], None
+
+    def solve(self, **opts):
+        self.calls.append(opts)
+        self.status = self.statuses.pop(0)
+
+
+@pytest.mark.parametrize(("statuses", "search", "expected"), [
+    (["user_limit", "user_limit", "user_limit"], False, 3),
+    (["user_limit", "optimal"], True, 2),          # straight to the looser tolerance
+    (["infeasible"], True, 1),                     # a certificate ends the attempts
+    (["infeasible", "optimal", "optimal"], False, 2),
+    (["numerical_error", "optimal"], True, 2),     # the equilibration remedy is kept for numerical failures
+])
+def test_solve_attempts(statuses, search, expected):
+    from hinf_lmi.methods.lmi import general
+
+    prob = _ScriptedProblem(statuses)
+    status = general._solve(prob, 1e-9, search=search)
+    assert len(prob.calls) == expected and status == statuses[expected - 1]
+    if search and statuses[0] == "user_limit":
+        assert prob.calls[1]["tol_feas"] == 1e-7 and prob.calls[1]["equilibrate_enable"] is False
+    if statuses[0] == "numerical_error":
+        assert prob.calls[1]["tol_feas"] == 1e-9 and prob.calls[1]["equilibrate_enable"] is False

@@ -352,7 +352,12 @@ def _certify(N: _Scaled, NR, NS, R, S, g_solver: float) -> tuple[float, np.ndarr
     return best
 
 
-def _solve(prob: cp.Problem, tol: float) -> str:
+def _solve(prob: cp.Problem, tol: float, *, search: bool = False) -> str:
+    """Solve by Clarabel at ``tol``, retried without equilibration and then at a looser tolerance (Clarabel's
+    documented remedy for its numerical failures); the status of the last attempt.  ``search``: an SDP of the
+    controller search, where many attempts are infeasible or do not converge (γ too close to the optimum, a basis
+    that does not suit) and the search moves on: a certificate of infeasibility ends the attempts, and an attempt
+    that ran out of iterations goes straight to the looser tolerance."""
     base = {"tol_gap_abs": tol, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 500}
     # documented remedy: Clarabel's equilibration fails on some badly scaled LMIs that it solves without it
     attempts = (base, dict(base, equilibrate_enable=False),
@@ -362,15 +367,18 @@ def _solve(prob: cp.Problem, tol: float) -> str:
     with warnings.catch_warnings():
         # an inaccurate solution is reported in the status and certified (or rejected) outside the solver
         warnings.simplefilter("ignore", UserWarning)
-        for opts in attempts:
+        k = 0
+        while k < len(attempts):
             try:
-                prob.solve(solver=cp.CLARABEL, **opts)
+                prob.solve(solver=cp.CLARABEL, **attempts[k])
             except cp.error.SolverError as exc:
                 status = f"error: {exc}"
+                k += 1
                 continue
             status = str(prob.status)
-            if status in ("optimal", "optimal_inaccurate"):
+            if status in ("optimal", "optimal_inaccurate") or (search and status.startswith("infeasible")):
                 break
+            k = max(k + 1, len(attempts) - 1) if search and status == "user_limit" else k + 1
     return status
 
 
@@ -473,7 +481,7 @@ def _controller_sdp(N: _Scaled, gb: float, tol: float, bound: float | None) -> t
     if bound is not None:
         cons += [X << bound * np.eye(n), Y << bound * np.eye(n), cp.sigma_max(Th) <= bound]
     prob = cp.Problem(cp.Maximize(t), cons)
-    status = _solve(prob, tol)
+    status = _solve(prob, tol, search=True)
     if X.value is None or t.value is None:
         return {}, status
     return {k: np.asarray(v.value, dtype=float) for k, v in parts.items()} | {"t": float(t.value)}, status
@@ -530,7 +538,7 @@ def _ga_controller(N: _Scaled, gb: float, tol: float, rho: float, bound: float,
                  [Ccl, Dcl, -gb * np.eye(nz)]])
     prob = cp.Problem(cp.Maximize(t), [_sym(M) << -t * np.eye(M.shape[0]), cp.sigma_max(Th) <= bound,
                                       t <= MARGIN_CAP])
-    info["theta_status"] = _solve(prob, tol)
+    info["theta_status"] = _solve(prob, tol, search=True)
     if Th.value is None or t.value is None or not t.value > 0:
         info["theta_margin"] = float("nan") if t.value is None else float(t.value)
         return None, info
@@ -1361,7 +1369,7 @@ def _eliminated_controller_sdp(N: _Scaled, gb: float, tol: float) -> tuple[dict,
     cons = [_sym(L1) << -t * np.eye(m), _sym(L2) << -t * np.eye(m), _sym(Cp) >> t * np.eye(2 * n),
             t <= MARGIN_CAP]
     prob = cp.Problem(cp.Maximize(t), cons)
-    status = _solve(prob, tol)
+    status = _solve(prob, tol, search=True)
     if X.value is None or t.value is None:
         return {}, status
     sol = {k: np.asarray(v.value, dtype=float) for k, v in (("X", X), ("Y", Y), ("Lh", Lh), ("Mh", Mh), ("Nh", Nh))}
@@ -1418,7 +1426,7 @@ def _sized_controller_sdp(N: _Scaled, eps: float, tol: float) -> tuple[dict, str
     cons = [_sym(big) << -eps * np.eye(m), _sym(Cp) >> eps * np.eye(2 * n), X << eta * np.eye(n),
             Y << eta * np.eye(n), cp.sigma_max(Th) <= eta]
     prob = cp.Problem(cp.Minimize(eta), cons)
-    status = _solve(prob, tol)
+    status = _solve(prob, tol, search=True)
     if X.value is None or eta.value is None:
         return {}, status
     return {k: np.asarray(v.value, dtype=float) for k, v in parts.items()} | {"eta": float(eta.value)}, status
