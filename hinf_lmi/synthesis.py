@@ -47,7 +47,9 @@ def hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", backoff: floa
         Numbers of measurements ``y`` (last outputs) and controls ``u`` (last inputs).
     method : {"lmi", "riccati"}
         ``"lmi"``: cvxpy + Clarabel (see :mod:`hinf_lmi.methods.lmi`); ``"riccati"``: SLICOT SB10AD/SB10FD, SB10AD's
-        γ checked against the Glover–Doyle conditions (``diagnostics["gamma_check"]``).  The LMI
+        γ checked against the Glover–Doyle conditions (``diagnostics["gamma_check"]``), and searched upward
+        when SB10FD fails at γ_b or its controller does not verify (``diagnostics["gamma_search"]``, or
+        ``diagnostics["gamma_search_error"]`` when the search finds nothing or does not apply).  The LMI
         route's full-information gain at γ_b is the central one from the R-inequality's Riccati equation; if that
         controller has needlessly fast poles, the κ-bounded controller LMI is solved instead, and if Clarabel
         fails on that, the central controller is kept.  If the central controller does not verify, SLICOT

@@ -38,7 +38,8 @@ class HinfDesign:
     K : control.StateSpace
         The controller, ``u = K y`` (for ``mixsyn``: ``u = K e``, ``e = r − y``).
     gamma_opt : float
-        The optimal γ found by the method (LMI: certified upper bound of the infimum; Riccati: SB10AD), or the
+        The optimal γ found by the method (LMI: certified upper bound of the infimum; Riccati: SB10AD's, checked, or
+        the smallest γ whose SB10FD controller verified), or the
         returned controller's norm where that is lower (it is certified stable, so the optimum is at most its norm;
         ``diagnostics["gamma_opt_source"]``).
     gamma : float

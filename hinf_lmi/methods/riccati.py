@@ -197,6 +197,15 @@ def _searched_gamma(problem: Problem, gamma_opt: float) -> tuple[float | None, d
                   "search": f"no SB10FD controller verified at any γ from {trials[0]:.6g} to {trials[-1]:.6g}"}
 
 
+class _Sb10fdFailure(SolverError):
+    """SB10FD failed at the γ_b asked for: the message adds the remedies to what failed (``failure``)."""
+
+    def __init__(self, failure: str):
+        self.failure = failure
+        super().__init__(f"{failure}; γ_opt can lie below what SB10FD's controllers achieve: design with a larger "
+                         "backoff or with method='lmi'")
+
+
 def _matrices(problem: Problem) -> tuple:
     P = problem.P
     return tuple(np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
@@ -261,9 +270,8 @@ class RiccatiMethod(SynthesisMethod):
         try:
             K, rcond = _sb10fd(problem, gamma_b)
         except (SlycotArithmeticError, SlycotError, ValueError) as exc:
-            raise SolverError(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g} (γ_opt = {gamma_opt:.6g}): "
-                              f"{_slicot_reason(exc)}; γ_opt can lie below what SB10FD's controllers achieve: "
-                              "design with a larger backoff or with method='lmi'") from exc
+            raise _Sb10fdFailure(f"SLICOT SB10FD failed at γ_b = {gamma_b:.6g} (γ_opt = {gamma_opt:.6g}): "
+                                 f"{_slicot_reason(exc)}") from exc
         return Solution(K=K, gamma_b=gamma_b, diagnostics={"gamma_b": gamma_b, "rcond": rcond},
                         timings={"controller_solve": time.perf_counter() - t0}, fallback=GAMMA_SEARCH)
 
@@ -285,8 +293,8 @@ class RiccatiMethod(SynthesisMethod):
         if variant is None:
             try:
                 return self.central_controller(problem, gamma_b, step.gamma_opt)
-            except SolverError as exc:
-                failure = str(exc).split("; γ_opt can lie")[0]
+            except _Sb10fdFailure as exc:
+                failure = exc.failure
         elif variant != GAMMA_SEARCH:
             raise ValueError(f"unknown Riccati controller variant {variant!r}: the only one is {GAMMA_SEARCH!r}")
         elif _verified_at(problem, gamma_b):
