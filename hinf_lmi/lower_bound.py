@@ -131,6 +131,13 @@ QUICK_EPSILONS = 3
 #: below −CLEAR_FACTOR times its first-order error bound (a margin that no rounding error of the computation
 #: reaches: the bound already carries the safety factors SUBSPACE_C and W_MARGIN).
 CONFIRM = (1e-3, 1e-1)
+#: A failure that is not clear is also refuted by a "pass" at any of these relative distances below it: the
+#: conditions hold on (γ_opt, ∞), so a genuine failure at γ fails everywhere below.  Rounding can decide scattered
+#: failures above the optimum: on a stiff random problem (``bench_random_problems.py --kind extreme --seed 1``,
+#: problem 126) the LQR-basis decision reports λ_min(Y∞) = −1.19e-10, just beyond :data:`W_FLOOR`, at 16 of 60
+#: points up to 1e-3 above the optimum; confirmed at the CONFIRM points (below the optimum) they gave "lower
+#: bounds" up to 1e-4 above a certified γ_opt.
+MONOTONE = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
 CLEAR_FACTOR = 10.0
 #: Bisection of the full-information / full-control bound of a singular problem: at most this many steps, and
 #: stop when the bracket is this narrow (relative).
@@ -845,14 +852,14 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         data = _preconditioned(raw, T)
         if data is None:
             continue
-        other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
+        other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach, monotone_all=True)
         if other.gamma_lower > best.gamma_lower:
             best = other
     if best.gamma_lower < g0 * (1 - FAST_GAP):
         T = _riccati_balanced_basis(raw, g0)
         data = None if T is None else _preconditioned(raw, T)
         if data is not None:
-            other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach)
+            other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach, monotone_all=True)
             if other.gamma_lower > best.gamma_lower:
                 best = replace(other, details={**other.details, "basis": "X∞/Y∞-balanced"})
     if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
@@ -941,8 +948,10 @@ def _refuted(data: tuple, achieved: float | None) -> float | None:
 
 
 def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
-                 t0: float, achieved: float | None = None) -> LowerBound:
-    """:func:`gamma_lower_bound` of the plant blocks ``raw = (A, B1, B2, C1, C2, D11, D12, D21)``."""
+                 t0: float, achieved: float | None = None, monotone_all: bool = False) -> LowerBound:
+    """:func:`gamma_lower_bound` of the plant blocks ``raw = (A, B1, B2, C1, C2, D11, D12, D21)``; ``monotone_all``
+    checks every Riccati failure against "pass" verdicts below it (:data:`MONOTONE`), clear ones too: in the further
+    bases, whose verdicts the first ones have not confirmed."""
     try:
         data = _normalise(*raw)
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
@@ -962,7 +971,8 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
     if data is not None and not frequency:
         # the cheapest decisive test first: a Riccati failure just below γ_hint, confirmed below it by the Riccati
         # test or by the frequency-wise bound at ω = 0 (and the given frequencies, only as far as needed)
-        g, r, tests, hint_passes = _riccati_bound(data, g0, points.exceeds, cache, EPSILONS[:QUICK_EPSILONS])
+        g, r, tests, hint_passes = _riccati_bound(data, g0, points.exceeds, cache, EPSILONS[:QUICK_EPSILONS],
+                                                  monotone_all)
         if g >= g0 * (1 - FAST_GAP):
             return _result(g, r, tests, hint_passes, points.value, points.frequency, data, ncon, nmeas, g0, t0,
                            g_bad is not None)
@@ -976,12 +986,12 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
     if data is not None and (frequency or not fb >= g0 * (1 - FAST_GAP)):
         # all of EPSILONS (the first ones from the cache), with the frequency-wise bound sparing the confirmations
         # below it
-        g, r, tests, hint_passes = _riccati_bound(data, g0, _below(fb), cache)
+        g, r, tests, hint_passes = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all)
     if frequency is None and data is not None and not max(g, fb) >= g0 * (1 - FAST_GAP):
         # neither the given frequencies nor the Riccati conditions bound γ_opt closely: the full frequency-wise
         # bound, and the Riccati conditions confirmed against it
         fb, wf = _frequency_bound(raw)
-        g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache)
+        g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all)
         if g2 > g:
             g, r, tests, hint_passes = g2, r2, tests2, hint2
     return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0, g_bad is not None)
@@ -1040,11 +1050,13 @@ def _below(fb: float) -> Any:
 
 
 def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
-                   epsilons: tuple = EPSILONS) -> tuple[float, dict, list, bool]:
+                   epsilons: tuple = EPSILONS, monotone_all: bool = False) -> tuple[float, dict, list, bool]:
     """The largest ``γ_opt·(1 − ε)``, ε in ``epsilons``, at which the Riccati conditions are decided to fail
     and the failure is confirmed at each :data:`CONFIRM` point below it, by a decided failure there or by
     ``below(γ)`` (γ below a frequency-wise bound), whichever is cheaper first (:data:`CONFIRM_BY_FREQUENCY`).
-    ``cache`` keeps the verdicts by γ (they are deterministic) for a second pass with another ``below``."""
+    ``cache`` keeps the verdicts by γ (they are deterministic) for a second pass with another ``below``.  A failure
+    that is not clear, or any with ``monotone_all``, is also refuted by a "pass" at the :data:`MONOTONE` points
+    below it."""
 
     if "feedthrough" not in cache:
         cache["feedthrough"] = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
@@ -1072,7 +1084,10 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
             continue
         # a failure decided by the first-order error bound with a wide margin needs no more evidence; the others
         # (decided by the empirical spread, or by a narrow margin) must persist below
-        confirmed = bool(r.get("clear")) or all(confirmed_at(g, c) for c in CONFIRM)
+        clear = bool(r.get("clear"))
+        confirmed = clear or all(confirmed_at(g, c) for c in CONFIRM)
+        if confirmed and (monotone_all or not clear):
+            confirmed = not any(conditions(g * (1 - c))["verdict"] == "pass" for c in MONOTONE)
         tests[-1]["confirmed"] = confirmed
         if confirmed:
             return g, r, tests, hint_passes

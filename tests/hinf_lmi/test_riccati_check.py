@@ -196,3 +196,26 @@ def test_he5_riccati_design_is_proved_near_the_optimum():
     assert r.status == "ok" and r.gamma_gap <= 1e-6
     assert r.diagnostics["gamma_lower_method"] == "riccati-conditions"
     _independent_check(P, nmeas, ncon, r)
+
+
+#: Hints above the certified optimum of problem 126 (relative): rounding decides scattered failures of the Y
+#: condition up to 1e-3 above it.
+HINTS_ABOVE = (1e-5, 3e-5, 1e-4, 3e-4)
+
+
+def test_lower_bound_from_a_hint_above_a_stiff_optimum_stays_below_it():
+    """Problem 126 of ``--kind extreme --seed 1``: from a hint in the band where rounding decides failures of the Y
+    condition (λ_min(Y∞) = −1.19e-10), the bound stays at or below the LMI route's certified γ_opt — the failures
+    are refuted by "pass" verdicts just below them (a genuine failure fails everywhere below).  Without that
+    check it came out up to 1e-4 above the certified γ_opt."""
+    from hinf_lmi.lower_bound import gamma_lower_bound
+    from tests.benchmarks.bench_random_problems import random_extreme_problem
+
+    rng = np.random.default_rng(1)
+    problem = [random_extreme_problem(rng) for _ in range(127)][126]
+    lmi = mixsyn(*problem, method="lmi")
+    assert lmi.status == "ok"
+    P = hinf_lmi.generalized_plant(*problem).P
+    for k in HINTS_ABOVE:
+        lb = gamma_lower_bound(P, 1, 1, lmi.gamma_opt * (1 + k))
+        assert lb.gamma_lower <= lmi.gamma_opt, (k, lb.method, lb.details.get("reason"))
