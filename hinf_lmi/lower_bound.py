@@ -131,14 +131,16 @@ QUICK_EPSILONS = 3
 #: below −CLEAR_FACTOR times its first-order error bound (a margin that no rounding error of the computation
 #: reaches: the bound already carries the safety factors SUBSPACE_C and W_MARGIN).
 CONFIRM = (1e-3, 1e-1)
-#: A failure that is not clear is also refuted by a "pass" at any of these relative distances below it: the
+CLEAR_FACTOR = 10.0
+#: A failure of (ii) or (iii) that is not clear is also refuted by a "pass" at any of these relative distances
+#: below it (in the further bases every failure, of (iv) and clear ones too): the
 #: conditions hold on (γ_opt, ∞), so a genuine failure at γ fails everywhere below.  Rounding can decide scattered
 #: failures above the optimum: on a stiff random problem (``bench_random_problems.py --kind extreme --seed 1``,
 #: problem 126) the LQR-basis decision reports λ_min(Y∞) = −1.19e-10, just beyond :data:`W_FLOOR`, at 16 of 60
 #: points up to 1e-3 above the optimum; confirmed at the CONFIRM points (below the optimum) they gave "lower
-#: bounds" up to 1e-4 above a certified γ_opt.
-MONOTONE = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
-CLEAR_FACTOR = 10.0
+#: bounds" up to 1e-4 above a certified γ_opt.  (A failure within 1e-7 above the optimum is not refuted: the bound
+#: is then off by less than the LMI certificate's own tolerance.)
+MONOTONE = (1e-7, 1e-6, 1e-5, 1e-4)
 #: Bisection of the full-information / full-control bound of a singular problem: at most this many steps, and
 #: stop when the bracket is this narrow (relative).
 ONE_SIDED_STEPS = 40
@@ -1055,8 +1057,8 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
     and the failure is confirmed at each :data:`CONFIRM` point below it, by a decided failure there or by
     ``below(γ)`` (γ below a frequency-wise bound), whichever is cheaper first (:data:`CONFIRM_BY_FREQUENCY`).
     ``cache`` keeps the verdicts by γ (they are deterministic) for a second pass with another ``below``.  A failure
-    that is not clear, or any with ``monotone_all``, is also refuted by a "pass" at the :data:`MONOTONE` points
-    below it."""
+    of (ii) or (iii) that is not clear, or any with ``monotone_all``, is also refuted by a "pass" at the
+    :data:`MONOTONE` points below it (of its own condition, for (ii) and (iii))."""
 
     if "feedthrough" not in cache:
         cache["feedthrough"] = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
@@ -1072,6 +1074,16 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
             return below(x) or conditions(x)["verdict"] == "fail"
         return conditions(x)["verdict"] == "fail" or below(x)
 
+    def passes_below(r: dict, x: float) -> bool:
+        # a failure of (ii) or (iii) alone is refuted by that condition alone holding below it (each holds on an
+        # interval (γ_X, ∞), (γ_Y, ∞)); one of (iv) by all of them holding
+        reason = r.get("reason", "")
+        for tag, side in (("(ii) ", "x"), ("(iii) ", "y")):
+            if reason.startswith(tag):
+                return (cache[x]["verdict"] == "pass" if x in cache
+                        else _one_side(data, x, side)["verdict"] == "pass")
+        return conditions(x)["verdict"] == "pass"
+
     tests = []
     hint_passes = False
     for k, eps in enumerate(epsilons):
@@ -1086,8 +1098,9 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
         # (decided by the empirical spread, or by a narrow margin) must persist below
         clear = bool(r.get("clear"))
         confirmed = clear or all(confirmed_at(g, c) for c in CONFIRM)
-        if confirmed and (monotone_all or not clear):
-            confirmed = not any(conditions(g * (1 - c))["verdict"] == "pass" for c in MONOTONE)
+        coupling = r.get("reason", "").startswith("(iv)")
+        if confirmed and (monotone_all or not (clear or coupling)):
+            confirmed = not any(passes_below(r, g * (1 - c)) for c in MONOTONE)
         tests[-1]["confirmed"] = confirmed
         if confirmed:
             return g, r, tests, hint_passes
