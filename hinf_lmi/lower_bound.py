@@ -38,7 +38,11 @@ the first γ at which a failure is decided *with margins* against rounding (othe
 
 A failure decided by the first-order bound with a wide margin (:data:`CLEAR_FACTOR`) is accepted as it is; any
 other is only accepted when it persists at the :data:`CONFIRM` points below it (the conditions are monotone in γ,
-a numerical artefact is not) or those lie below the frequency-wise bound.  Given the norm a verified
+a numerical artefact is not) or those lie below the frequency-wise bound, and — for (ii) and (iii) — when its
+condition is not decided to hold at the :data:`MONOTONE` points just below it (scattered failures by rounding
+above a stiff plant's optimum are refuted so).  Where the LQR basis (and any given one) leaves a gap, the
+conditions are decided once more in the basis that balances X∞ and Y∞ (:func:`_riccati_balanced_basis`); in the
+further bases every failure is checked at the MONOTONE points.  Given the norm a verified
 controller achieves (``achieved``), the conditions must also not fail at the :data:`ACHIEVED_FACTORS` multiples of
 it, all provably feasible; where they do, their verdicts on that plant are refuted and the Riccati bound is not used
 (on plants with poles near the imaginary axis the error estimates can miss the rounding errors: a sampled physical
