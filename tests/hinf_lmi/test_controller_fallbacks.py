@@ -29,6 +29,12 @@ GAMMA_ROUTES_RTOL = 1e-4
 GAP_MAX = 1e-4
 #: The Riccati γ search's bisection width (relative, ``riccati.SEARCH_RTOL``).
 SEARCH_RTOL = 1e-6
+#: γ_b = backoff·γ_opt is one multiplication: equal to rounding.
+PRODUCT_RTOL = 1e-12
+#: The default backoff of mixsyn.
+BACKOFF = 1.01
+#: The stand-in level from which SB10FD's controllers verify, above γ_b = 1.01·γ_opt.
+LEVEL_ABOVE = 1.02
 
 CENTRAL = "central (Riccati equation of the R-inequality)"
 SB10FD = "central (SLICOT SB10FD at γ_b)"
@@ -125,7 +131,7 @@ def test_riccati_fallback_is_the_gamma_search(paper_problem, monkeypatch):
 
     G, W1, W2, W3 = paper_problem
     sb10ad = mixsyn(G, W1, W2, W3, method="riccati").gamma_opt
-    level = 1.02 * sb10ad
+    level = LEVEL_ABOVE * sb10ad
     real = riccati._verified_at
     monkeypatch.setattr(riccati, "_verified_at", lambda problem, g: g >= level and real(problem, g))
     _rejecting(monkeypatch, {None})
@@ -134,7 +140,7 @@ def test_riccati_fallback_is_the_gamma_search(paper_problem, monkeypatch):
     record = d.diagnostics["gamma_search"]
     assert record["from"] == sb10ad
     assert level <= record["gamma"] <= level * (1 + SEARCH_RTOL)
-    assert d.gamma_b == pytest.approx(1.01 * record["gamma"], rel=1e-12)
+    assert d.gamma_b == pytest.approx(BACKOFF * record["gamma"], rel=PRODUCT_RTOL)
     assert d.gamma_opt <= record["gamma"]
 
 

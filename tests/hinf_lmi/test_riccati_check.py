@@ -1,10 +1,13 @@
 """The Riccati route's check of SB10AD's γ (hinf_lmi.methods.riccati): where the Glover–Doyle conditions, decided
 with error margins, fail just above SB10AD's γ, that γ lies below the optimum and γ_opt is where the decided
-failures end.
+failures end; where SB10FD then fails or its controller does not verify, the upward search for the smallest γ whose
+SB10FD controller verifies.  And two properties of the lower bound these designs are judged by: the X∞/Y∞-balanced
+basis (HE5), and no bound above a certified optimum from a hint above it.
 
-Plants: COMPleib EB2 (``tests/data/compleib_regular.json``: SB10AD returns 1.00136, the optimum is 1.76763) and
-problem 83 of ``bench_random_problems.py --kind extreme --seed 20240611`` (SB10AD 2e-4 below the optimum).  The
-reference optimum is the LMI route's certified γ_opt with its independent lower bound.
+Plants: COMPleib EB1, EB2, EB5 and HE5 (``tests/data/compleib_regular.json``: SB10AD returns 2.449, 1.00136 and
+1.3209 where the optima are 3.10408, 1.76763 and 1.79729) and problems 83 (``bench_random_problems.py --kind extreme
+--seed 20240611``: SB10AD 2e-4 below the optimum) and 126 (``--seed 1``, stiff).  The reference optimum is the LMI
+route's certified γ_opt with its independent lower bound.
 """
 
 from __future__ import annotations
@@ -30,6 +33,25 @@ REGULAR = json.loads((DATA / "compleib_regular.json").read_text())
 GAMMA_AGREE_RTOL = 1e-6
 #: SB10AD's γ lies at least this far (relative) below the independent lower bound on these plants.
 SB10AD_BELOW_RTOL = 1e-4
+#: The upward γ search bisects to SEARCH_RTOL (1e-6) where SB10FD's controllers start to verify; the LMI route's
+#: certified γ_opt lies within its own 1e-6 of the same optimum.
+SEARCH_AGREE_RTOL = 1e-5
+#: γ_b = backoff·γ_opt is one multiplication: equal to rounding.
+PRODUCT_RTOL = 1e-12
+#: The default backoff of hinfsyn.
+BACKOFF = 1.01
+#: EB5's optimum (1.7973) lies 36 % above SB10AD's γ (1.3209): the search must move γ_opt by more than this.
+EB5_MOVE_MIN = 0.1
+#: Largest relative gap of an "ok" design (the status rule).
+GAP_MAX = 1e-4
+#: EB1 at a requested γ of 2.6 (below its optimum 3.104): γ_b must be raised by more than this.
+RAISED_MIN = 1e-3
+#: HE5's gap in the X∞/Y∞-balanced basis: the conditions fail at the grid's first step below SB10AD's γ (1e-7);
+#: the next steps (3e-7, 1e-6) still pass this check.
+HE5_BALANCED_GAP = 1e-6
+#: Hints above the certified optimum of problem 126 (relative): rounding decides scattered failures of the Y
+#: condition up to 1e-3 above it.
+HINTS_ABOVE = (1e-5, 3e-5, 1e-4, 3e-4)
 
 
 def _plant(name: str) -> tuple[ct.StateSpace, int, int]:
@@ -125,11 +147,6 @@ def test_decider_gives_the_verdicts_of_riccati_conditions():
             assert (a["verdict"], a.get("reason")) == (b["verdict"], b.get("reason"))
 
 
-#: The upward γ search bisects to SEARCH_RTOL (1e-6) where SB10FD's controllers start to verify; the LMI route's
-#: certified γ_opt lies within its own 1e-6 of the same optimum.
-SEARCH_AGREE_RTOL = 1e-5
-
-
 def _independent_check(P, nmeas, ncon, d):
     cl = hinf_lmi.closed_loop(P, d.K, nmeas, ncon)
     assert certify_hurwitz(np.asarray(cl.A)).certified
@@ -149,7 +166,7 @@ def test_eb1_sb10fd_failure_starts_the_gamma_search():
     assert r.diagnostics["slycot_gamma_est"] < lmi.gamma_lower * (1 - SB10AD_BELOW_RTOL)
     assert r.status == "ok" and lmi.status == "ok"
     assert abs(r.gamma_opt - lmi.gamma_opt) <= SEARCH_AGREE_RTOL * lmi.gamma_opt
-    assert r.gamma_b == pytest.approx(1.01 * r.gamma_opt, rel=1e-12)
+    assert r.gamma_b == pytest.approx(BACKOFF * r.gamma_opt, rel=PRODUCT_RTOL)
     _independent_check(P, nmeas, ncon, r)
 
 
@@ -160,8 +177,8 @@ def test_eb5_unverified_controller_starts_the_gamma_search():
     r = hinfsyn(P, nmeas, ncon, method="riccati")
     assert r.diagnostics["rejected_attempts"][0]["status"] == "unverified"
     assert "sb10fd_error" not in r.diagnostics["gamma_search"]
-    assert r.diagnostics["gamma_opt_method"] < r.gamma_opt * (1 - 0.1)
-    assert r.status == "ok" and r.gamma_gap <= 1e-4
+    assert r.diagnostics["gamma_opt_method"] < r.gamma_opt * (1 - EB5_MOVE_MIN)
+    assert r.status == "ok" and r.gamma_gap <= GAP_MAX
     _independent_check(P, nmeas, ncon, r)
 
 
@@ -171,7 +188,7 @@ def test_gamma_search_keeps_a_requested_gamma():
     P, nmeas, ncon = _plant("EB1")
     r = hinfsyn(P, nmeas, ncon, method="riccati", gamma=2.6)
     assert r.status == "gamma_b_raised"
-    assert r.gamma_b > 2.6 * (1 + 1e-3)
+    assert r.gamma_b > 2.6 * (1 + RAISED_MIN)
     _independent_check(P, nmeas, ncon, r)
 
 
@@ -193,14 +210,9 @@ def test_he5_riccati_design_is_proved_near_the_optimum():
     within 1e-6 (in the LQR basis alone it stayed 1e-3 below)."""
     P, nmeas, ncon = _plant("HE5")
     r = hinfsyn(P, nmeas, ncon, method="riccati")
-    assert r.status == "ok" and r.gamma_gap <= 1e-6
+    assert r.status == "ok" and r.gamma_gap <= HE5_BALANCED_GAP
     assert r.diagnostics["gamma_lower_method"] == "riccati-conditions"
     _independent_check(P, nmeas, ncon, r)
-
-
-#: Hints above the certified optimum of problem 126 (relative): rounding decides scattered failures of the Y
-#: condition up to 1e-3 above it.
-HINTS_ABOVE = (1e-5, 3e-5, 1e-4, 3e-4)
 
 
 def test_lower_bound_from_a_hint_above_a_stiff_optimum_stays_below_it():
