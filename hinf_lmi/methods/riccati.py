@@ -308,6 +308,8 @@ class RiccatiMethod(SynthesisMethod):
             head = failure if failure is not None else f"SB10FD's controller at γ_b = {gamma_b:.6g} did not verify"
             raise SolverError(f"{head}; then {record['search']}: design with method='lmi'")
         sol = self.central_controller(problem, gamma_b * g_new / step.gamma_opt, g_new)
-        diag = {**sol.diagnostics, "gamma_search": record}
+        diag = {**sol.diagnostics, "gamma_search": record,
+                "gamma_opt_source": f"upward γ search: the smallest γ whose SB10FD controller verified (SB10AD's "
+                                    f"checked γ was {step.gamma_opt:.10g})"}
         return Solution(K=sol.K, gamma_b=sol.gamma_b, diagnostics=diag,
                         timings={"controller_solve": time.perf_counter() - t0}, gamma_opt=g_new)

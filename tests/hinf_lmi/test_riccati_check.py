@@ -162,6 +162,7 @@ def test_eb1_sb10fd_failure_starts_the_gamma_search():
     lmi = hinfsyn(P, nmeas, ncon, method="lmi")
     record = r.diagnostics["gamma_search"]
     assert "SB10FD failed" in record["sb10fd_error"]
+    assert r.diagnostics["gamma_opt_source"].startswith("upward γ search")
     assert r.diagnostics["gamma_opt_method"] == r.diagnostics["slycot_gamma_est"]
     assert r.diagnostics["slycot_gamma_est"] < lmi.gamma_lower * (1 - SB10AD_BELOW_RTOL)
     assert r.status == "ok" and lmi.status == "ok"
