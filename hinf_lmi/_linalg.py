@@ -4,7 +4,8 @@
 matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated; :func:`hinf_hamiltonian` is the
 Hamiltonian of the H∞ Riccati equation of a full-information problem, used by the lower bound's existence test and
 by the Riccati starting point of the general LMI route; :func:`lqr_coordinates` is the LQR state basis in which the
-LMI routes and the lower bound precondition a plant.
+LMI routes and the lower bound precondition a plant, and :func:`regularised_lqr_basis` the same for a rank-deficient
+D12 (the general route's bases, the dual bound's).
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
@@ -17,6 +18,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 
 def block(rows: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
@@ -150,3 +152,28 @@ def lqr_coordinates(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarr
         return U / np.sqrt(w)
     except (np.linalg.LinAlgError, ValueError):
         return np.eye(n)
+
+
+def regularised_lqr_basis(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarray, q_reg: float,
+                          r_reg: float) -> np.ndarray | None:
+    """T with ``TᵀXT = I``, X the stabilising solution of the LQR Riccati equation with state weight
+    ``C1ᵀC1 + q_reg·I``, control weight ``D12ᵀD12 + r_reg·I`` and cross term ``C1ᵀD12`` (any D12: the
+    regularisation makes the control weight definite); None when scipy's solver fails or X is not positive
+    definite.  A preconditioner only: any invertible T leaves γ_opt unchanged.
+
+    Examples
+    --------
+    >>> T = regularised_lqr_basis(-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)), 0.0, 1.0)
+    >>> round(float(T[0, 0]), 6)    # X = √2 − 1 for x' = −x + u, cost x² + u²
+    1.553774
+    """
+    n = A.shape[0]
+    try:
+        X = scipy.linalg.solve_continuous_are(A, B2, sym(C1.T @ C1) + q_reg * np.eye(n),
+                                              D12.T @ D12 + r_reg * np.eye(B2.shape[1]), s=C1.T @ D12)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    w, U = np.linalg.eigh(sym(X))
+    if not (np.all(np.isfinite(w)) and w[0] > 0):
+        return None
+    return U / np.sqrt(w)[None, :]

@@ -67,7 +67,9 @@ never count as negative (:data:`W_FLOOR`, :data:`X_FLOOR`).
 Where all of these leave a gap above :data:`FAST_GAP`, the bound of weak duality for the projected LMIs of
 Gahinet & Apkarian (1994) is tried (:func:`hinf_lmi.dual_bound.dual_lower_bound`): Lagrange multipliers found by
 Clarabel on the dual SDP, certified by recomputing the Lagrangian's equalities and checking four matrices
-semidefinite.  It needs no rank condition, so it is the bound of most singular problems.
+semidefinite.  It needs no rank condition, so it is the bound of most singular problems.  Clarabel's solutions of
+that dual SDP are often inaccurate in the plant's own basis; while a gap is left, it is solved again in the
+regularised LQR bases of the control and the filter problem (:data:`DUAL_BASES`).
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, hinf_hamiltonian, lqr_coordinates, sym
+from ._linalg import block, hinf_hamiltonian, lqr_coordinates, regularised_lqr_basis, sym
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 
@@ -174,6 +176,17 @@ BALANCE_ABOVE = (1e-4, 1e-2)
 BALANCE_REG = 1e-6
 #: A balancing basis of larger condition number is not used.
 BALANCE_MAX_COND = 1e8
+#: Where the dual bound in the plant's basis leaves a gap above :data:`FAST_GAP`, it is computed again in these
+#: bases (:func:`_dual_bases`): the regularised control LQR basis, then the filter's.  Interior-point solutions of
+#: the dual SDP are more accurate there (COMPleib AC11: gap 0.90 in the plant's basis, 5.1e-5 in the LQR basis;
+#: DIS3: 3.7e-2 → 2.1e-5; ROC1 0.11 → 5.0e-3 in the filter's).
+DUAL_BASES = ("lqr", "filter")
+#: Relative regularisation of the LQR weights of those bases (D12 or D21 may be rank deficient or zero).
+DUAL_LQR_REG = 1e-8
+#: A basis of larger condition number is not used.
+DUAL_BASIS_MAX_COND = 1e8
+#: No further basis is tried once the lower bound has taken this long (s).
+DUAL_BASES_BUDGET = 60.0
 #: A dual bound above the given ``gamma_opt`` by more than this (relative) is not used: ``gamma_opt`` is, where the
 #: toolkit calls this, a certified upper bound, so such a bound would contradict it (``details["dual_unused"]``).
 DUAL_HINT_RTOL = 1e-6
@@ -919,18 +932,62 @@ def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:
     return T if np.linalg.cond(T) <= BALANCE_MAX_COND else None
 
 
+def _dual_bases(raw: tuple) -> list[tuple[str, np.ndarray]]:
+    """The state bases of the dual bound after the plant's own (:data:`DUAL_BASES`): the regularised control LQR
+    basis and the filter's (the LQR basis of the transposed plant, mapped back), where they exist."""
+    A, B1, B2, C1, C2, D11, D12, D21 = raw
+    out = []
+    for name in DUAL_BASES:
+        if name == "lqr":
+            T = regularised_lqr_basis(A, B2, C1, D12, *_dual_regularisation(B2, C1, D12))
+        else:
+            T = regularised_lqr_basis(A.T, C2.T, B1.T, D21.T, *_dual_regularisation(C2.T, B1.T, D21.T))
+            T = None if T is None else np.linalg.inv(T).T
+        if T is not None and np.all(np.isfinite(T)) and np.linalg.cond(T) <= DUAL_BASIS_MAX_COND:
+            out.append((name, T))
+    return out
+
+
+def _dual_regularisation(B2: np.ndarray, C1: np.ndarray, D12: np.ndarray) -> tuple[float, float]:
+    """(q_reg, r_reg) of :func:`hinf_lmi._linalg.regularised_lqr_basis`: :data:`DUAL_LQR_REG` times the mean
+    diagonal of C1ᵀC1, and of D12ᵀD12 (with a floor from ‖B2‖² where D12 vanishes: a cheap-control LQR)."""
+    n, nu = C1.shape[1], D12.shape[1]
+    tiny = np.finfo(float).tiny
+    q = max(float(np.trace(C1.T @ C1)) / max(n, 1), tiny)
+    r = max(float(np.trace(D12.T @ D12)) / max(nu, 1), 1e-6 * float(np.linalg.norm(B2)) ** 2, tiny)
+    return DUAL_LQR_REG * q, DUAL_LQR_REG * r
+
+
 def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound:
-    """``best``, or the dual bound of the plant blocks where it is larger (and not above ``g0``)."""
-    dual = dual_lower_bound(*raw)
-    gd = dual.gamma_lower
-    details = {**best.details, "dual_bound": gd, "dual": dual.details}
+    """``best``, or the dual bound of the plant blocks where it is larger (and not above ``g0``): in the plant's
+    basis, then, while the gap stays above :data:`FAST_GAP` and within :data:`DUAL_BASES_BUDGET`, in the bases of
+    :func:`_dual_bases` (the multipliers' certificate is checked in each basis; γ_opt does not depend on it)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = raw
     value, method = best.gamma_lower, best.method
-    if gd > g0 * (1 + DUAL_HINT_RTOL):
-        details["dual_unused"] = f"the dual bound {gd:.10g} lies above γ_hint = {g0:.10g}"
-    elif gd > value:
-        value, method = min(gd, g0), "lmi-dual"   # within the hint's rounding above it: the hint is the bound
-        details.update(epsilon=(g0 - value) / g0, reason=f"certified multipliers of the projected LMIs "
-                       f"({dual.details.get('which', '')})")
+    details = dict(best.details)
+    tried: list = []
+    for name, T in [("plant", None)] + _dual_bases(raw):
+        if tried and (value >= g0 * (1 - FAST_GAP) or time.perf_counter() - t0 > DUAL_BASES_BUDGET):
+            break
+        if T is None:
+            blocks = raw
+        else:
+            Ti = np.linalg.inv(T)
+            blocks = (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
+        dual = dual_lower_bound(*blocks)
+        gd = dual.gamma_lower
+        tried.append({"basis": name, "bound": gd, "time": dual.details.get("time")})
+        if not tried[1:]:
+            details.update(dual_bound=gd, dual=dual.details)
+        if gd > g0 * (1 + DUAL_HINT_RTOL):
+            details.setdefault("dual_unused", f"the dual bound {gd:.10g} ({name} basis) lies above γ_hint = "
+                                              f"{g0:.10g}")
+        elif gd > value:
+            value, method = min(gd, g0), "lmi-dual"   # within the hint's rounding above it: the hint is the bound
+            details.update(epsilon=(g0 - value) / g0, dual_basis=name,
+                           reason=f"certified multipliers of the projected LMIs ({dual.details.get('which', '')}; "
+                                  f"{name} basis)")
+    details["dual_bases"] = tried
     details["time"] = time.perf_counter() - t0
     return LowerBound(gamma_lower=float(value), method=method, details=details)
 

@@ -123,16 +123,17 @@ def test_no_certified_multiplier_gives_minus_infinity():
 
 def test_exposed_face_gives_a_bound_where_all_others_are_zero():
     """NN3 (D12 = 0, D21 = 0): the structural face has no margin; the face exposed by the solver's multipliers does,
-    and gives a positive bound where the Riccati and frequency-wise bounds give 0.  It stays below the norm of the
+    and gives a positive bound where the Riccati and frequency-wise bounds give 0.  The design's bound is at least
+    that (in the LQR basis it is 7.897 where the plant's basis gives 2.098), and both stay below the norm of the
     delivered controller (recomputed here)."""
     d_ = SINGULAR["NN3"]
     b = dual_lower_bound(*_blocks(d_))
     assert b.details["exposed"] and b.gamma_lower > 0
     P = ct.ss(*(np.array(d_[k], dtype=float) for k in "ABCD"))
     d = hinf_lmi.hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
-    assert d.gamma_lower == pytest.approx(b.gamma_lower, rel=1e-12)
+    assert d.gamma_lower >= b.gamma_lower
     cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
-    assert b.gamma_lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL)
+    assert d.gamma_lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL)
 
 
 def _random_plant(seed: int) -> tuple:
@@ -168,3 +169,18 @@ def test_dual_bound_below_independent_controllers_on_random_plants():
                 assert lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL), (seed, eps)
         informative += bool(np.isfinite(lower) and lower > 0)
     assert informative >= 8
+
+
+@pytest.mark.parametrize("name", ["AC11", "DIS3"])
+def test_dual_bound_in_the_lqr_basis_closes_the_gap(name):
+    """AC11 and DIS3 (D21 = 0): Clarabel's dual solutions are inaccurate in the plant's basis and the certified
+    multipliers leave a gap above the acceptance limit there; in the regularised LQR basis they prove the design's
+    γ_opt within it.  The bound stays below the norm the delivered controller achieves."""
+    d = SINGULAR[name]
+    P = ct.ss(*(np.array(d[k], dtype=float) for k in "ABCD"))
+    design = hinf_lmi.hinfsyn(P, d["nmeas"], d["ncon"], method="lmi")
+    assert design.status == "ok" and design.gamma_gap <= GAP_MAX
+    assert design.diagnostics["gamma_lower_method"] == "lmi-dual"
+    plant = dual_lower_bound(*_blocks(d)).gamma_lower
+    assert plant < design.gamma_opt * (1 - GAP_MAX)
+    assert design.gamma_lower <= design.gamma * (1 + SOUND_RTOL)

@@ -102,6 +102,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from ..._linalg import regularised_lqr_basis
 from ..._search import bisect_threshold
 from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
@@ -592,16 +593,7 @@ def _balancing(R: np.ndarray, S: np.ndarray) -> np.ndarray | None:
 
 def _lqr_basis(N: _Scaled) -> np.ndarray | None:
     """State basis in which the (regularised) H2 control cost-to-go ``X2`` is the identity (R = O(1) there)."""
-    n = N.A.shape[0]
-    try:
-        X = scipy.linalg.solve_continuous_are(N.A, N.B2, _sym(N.C1.T @ N.C1) + LQR_REG * np.eye(n),
-                                              N.D12.T @ N.D12 + LQR_REG * np.eye(N.B2.shape[1]), s=N.C1.T @ N.D12)
-    except (np.linalg.LinAlgError, ValueError):
-        return None
-    w, U = np.linalg.eigh(_sym(X))
-    if not (np.all(np.isfinite(w)) and w[0] > 0):
-        return None
-    return U / np.sqrt(w)[None, :]
+    return regularised_lqr_basis(N.A, N.B2, N.C1, N.D12, LQR_REG, LQR_REG)
 
 
 def _gamma_stage(N: _Scaled, tol: float, rho: float, basis: str, margin: float = 0.0) -> dict:
