@@ -3,14 +3,15 @@
 :func:`bisect_threshold` narrows a bracket ``[lo, hi]`` of a monotone test (false at ``lo``, true at ``hi``) by
 bisection: the γ at which an LMI certificate starts to hold (:mod:`hinf_lmi.methods.lmi.general`), the robust
 analysis' bounded-real level (:mod:`hinf_lmi.robust`), the end of the Riccati conditions' decided failures
-(:mod:`hinf_lmi.methods.riccati`).
+(:mod:`hinf_lmi.methods.riccati`).  :func:`search_upward` first finds such a bracket above a point where the test
+fails, by steps and doubling (the Riccati route's check of SB10AD's γ and its search of a verified controller).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-__all__ = ["bisect_threshold"]
+__all__ = ["bisect_threshold", "search_upward"]
 
 
 def bisect_threshold(holds: Callable[[float], bool], lo: float, hi: float, rtol: float) -> tuple[float, int]:
@@ -45,3 +46,32 @@ def bisect_threshold(holds: Callable[[float], bool], lo: float, hi: float, rtol:
             lo = mid
         steps += 1
     return hi, steps
+
+
+def search_upward(holds: Callable[[float], bool], start: float, factors: tuple[float, ...], doublings: int,
+                  rtol: float) -> tuple[float | None, float, int, int]:
+    """The threshold of a monotone test above ``start`` (where it is taken to fail): ``holds`` is tried at
+    ``start·f`` for ``f`` in ``factors``, then at the last of those doubled up to ``doublings`` times, and the first
+    point where it holds is bisected against the last failure (:func:`bisect_threshold`).
+
+    Returns
+    -------
+    (x, lo, trials, steps) : (float or None, float, int, int)
+        The upper end of the final bracket (None when no trial holds), the last point where the test failed, the
+        number of trials and of bisection steps.
+
+    Examples
+    --------
+    >>> x, lo, trials, steps = search_upward(lambda x: x >= 3.0, 1.0, (1.5, 2.0), 4, 1e-9)
+    >>> abs(x - 3.0) < 1e-8, lo, trials
+    (True, 2.0, 3)
+    """
+    points = [start * f for f in factors]
+    points += [points[-1] * 2.0 ** (k + 1) for k in range(doublings)]
+    lo = start
+    for count, x in enumerate(points, start=1):
+        if holds(x):
+            hi, steps = bisect_threshold(holds, lo, x, rtol)
+            return hi, lo, count, steps
+        lo = x
+    return None, lo, len(points), 0

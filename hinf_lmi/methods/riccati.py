@@ -25,7 +25,7 @@ import time
 import control as ct
 import numpy as np
 
-from .._search import bisect_threshold
+from .._search import search_upward
 from ..errors import HinfLmiError, SolverError
 from ..lower_bound import riccati_decider
 from ..norms import hinf_norm, is_stable
@@ -133,19 +133,13 @@ def _checked_gamma(problem: Problem, g_est: float) -> tuple[float, dict]:
             return False
         return any(_clear_failure(v, g) for v in verdicts)
 
-    lo = g_est * (1 + CHECK_RTOL)
-    if not fails(lo):
+    start = g_est * (1 + CHECK_RTOL)
+    if not fails(start):
         return g_est, {"refuted": False}
-    trials = [lo * f for f in CHECK_STEPS] + [lo * CHECK_STEPS[-1] * 2.0 ** (k + 1) for k in range(CHECK_DOUBLINGS)]
-    hi = None
-    for g in trials:
-        if not fails(g):
-            hi = g
-            break
-        lo = g                      # the last clear failure
+    hi, lo, _, steps = search_upward(lambda x: not fails(x), start, CHECK_STEPS, CHECK_DOUBLINGS,
+                                     CHECK_BISECTION_RTOL)
     if hi is None:
         return g_est, {"refuted": True, "search": f"the conditions fail up to {lo:.6g}: SB10AD's γ is kept"}
-    hi, steps = bisect_threshold(lambda x: not fails(x), lo, hi, CHECK_BISECTION_RTOL)
     return hi, {"refuted": True, "bisection_steps": steps,
                 "search": f"SB10AD's γ = {g_est:.10g} lies below the optimum: the Riccati conditions are decided to "
                           f"fail clearly up to γ_opt = {hi:.10g} (bisected to {CHECK_BISECTION_RTOL:g})"}
@@ -182,19 +176,15 @@ def _searched_gamma(problem: Problem, gamma_opt: float) -> tuple[float | None, d
     """The smallest γ above ``gamma_opt`` whose SB10FD controller is verified (:func:`_verified_at`): steps of
     :data:`SEARCH_STEPS`, then doubling, then bisection against the last failure to :data:`SEARCH_RTOL`.  None when
     no γ up to the last doubling is verified.  With the record of the search."""
-    trials = [gamma_opt * f for f in SEARCH_STEPS]
-    trials += [trials[-1] * 2.0 ** (k + 1) for k in range(SEARCH_DOUBLINGS)]
-    lo = gamma_opt
-    for count, g in enumerate(trials, start=1):
-        if _verified_at(problem, g):
-            hi, steps = bisect_threshold(lambda x: _verified_at(problem, x), lo, g, SEARCH_RTOL)
-            return hi, {"from": gamma_opt, "gamma": hi, "trials": count, "bisection_steps": steps,
-                        "search": f"no SB10FD controller verified at γ ≤ {lo:.10g}; the smallest γ whose controller "
-                                  f"is certified stable with norm ≤ γ is {hi:.10g} (bisected to {SEARCH_RTOL:g}): "
-                                  f"it is γ_opt"}
-        lo = g
-    return None, {"from": gamma_opt, "trials": len(trials),
-                  "search": f"no SB10FD controller verified at any γ from {trials[0]:.6g} to {trials[-1]:.6g}"}
+    hi, lo, count, steps = search_upward(lambda x: _verified_at(problem, x), gamma_opt, SEARCH_STEPS,
+                                         SEARCH_DOUBLINGS, SEARCH_RTOL)
+    if hi is None:
+        return None, {"from": gamma_opt, "trials": count,
+                      "search": f"no SB10FD controller verified at any γ from {gamma_opt * SEARCH_STEPS[0]:.6g} to "
+                                f"{lo:.6g}"}
+    return hi, {"from": gamma_opt, "gamma": hi, "trials": count, "bisection_steps": steps,
+                "search": f"no SB10FD controller verified at γ ≤ {lo:.10g}; the smallest γ whose controller is "
+                          f"certified stable with norm ≤ γ is {hi:.10g} (bisected to {SEARCH_RTOL:g}): it is γ_opt"}
 
 
 class _Sb10fdFailure(SolverError):
