@@ -77,7 +77,7 @@ from __future__ import annotations
 import functools
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -932,11 +932,12 @@ def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:
     return T if np.linalg.cond(T) <= BALANCE_MAX_COND else None
 
 
-def _dual_bases(raw: tuple) -> list[tuple[str, np.ndarray]]:
-    """The state bases of the dual bound after the plant's own (:data:`DUAL_BASES`): the regularised control LQR
-    basis and the filter's (the LQR basis of the transposed plant, mapped back), where they exist."""
+def _dual_bases(raw: tuple) -> Iterator[tuple[str, np.ndarray | None]]:
+    """The state bases of the dual bound, computed as they are asked for: the plant's own (None), then those of
+    :data:`DUAL_BASES` — the regularised control LQR basis and the filter's (the LQR basis of the transposed plant,
+    mapped back) — where they exist."""
     A, B1, B2, C1, C2, D11, D12, D21 = raw
-    out = []
+    yield "plant", None
     for name in DUAL_BASES:
         if name == "lqr":
             T = regularised_lqr_basis(A, B2, C1, D12, *_dual_regularisation(B2, C1, D12))
@@ -944,8 +945,7 @@ def _dual_bases(raw: tuple) -> list[tuple[str, np.ndarray]]:
             T = regularised_lqr_basis(A.T, C2.T, B1.T, D21.T, *_dual_regularisation(C2.T, B1.T, D21.T))
             T = None if T is None else np.linalg.inv(T).T
         if T is not None and np.all(np.isfinite(T)) and np.linalg.cond(T) <= DUAL_BASIS_MAX_COND:
-            out.append((name, T))
-    return out
+            yield name, T
 
 
 def _dual_regularisation(B2: np.ndarray, C1: np.ndarray, D12: np.ndarray) -> tuple[float, float]:
@@ -966,9 +966,7 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     value, method = best.gamma_lower, best.method
     details = dict(best.details)
     tried: list = []
-    for name, T in [("plant", None)] + _dual_bases(raw):
-        if tried and (value >= g0 * (1 - FAST_GAP) or time.perf_counter() - t0 > DUAL_BASES_BUDGET):
-            break
+    for name, T in _dual_bases(raw):
         if T is None:
             blocks = raw
         else:
@@ -977,7 +975,7 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
         dual = dual_lower_bound(*blocks)
         gd = dual.gamma_lower
         tried.append({"basis": name, "bound": gd, "time": dual.details.get("time")})
-        if not tried[1:]:
+        if len(tried) == 1:
             details.update(dual_bound=gd, dual=dual.details)
         if gd > g0 * (1 + DUAL_HINT_RTOL):
             details.setdefault("dual_unused", f"the dual bound {gd:.10g} ({name} basis) lies above γ_hint = "
@@ -987,6 +985,8 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
             details.update(epsilon=(g0 - value) / g0, dual_basis=name,
                            reason=f"certified multipliers of the projected LMIs ({dual.details.get('which', '')}; "
                                   f"{name} basis)")
+        if value >= g0 * (1 - FAST_GAP) or time.perf_counter() - t0 > DUAL_BASES_BUDGET:
+            break                 # the next basis is not computed
     details["dual_bases"] = tried
     details["time"] = time.perf_counter() - t0
     return LowerBound(gamma_lower=float(value), method=method, details=details)
@@ -1139,10 +1139,11 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
         # a failure of (ii) or (iii) alone is refuted by that condition alone holding below it (each holds on an
         # interval (γ_X, ∞), (γ_Y, ∞)); one of (iv) by all of them holding
         reason = r.get("reason", "")
-        for tag, side in (("(ii) ", "x"), ("(iii) ", "y")):
+        for tag, side, key in (("(ii) ", "x", "X"), ("(iii) ", "y", "Y")):
             if reason.startswith(tag):
-                return (cache[x]["verdict"] == "pass" if x in cache
-                        else _one_side(data, x, side)["verdict"] == "pass")
+                # that side's verdict, from a full decision at x when one was made
+                verdict = cache[x][key] if x in cache and key in cache[x] else _one_side(data, x, side)
+                return verdict["verdict"] == "pass"
         return conditions(x)["verdict"] == "pass"
 
     tests = []

@@ -23,7 +23,7 @@ import hinf_lmi
 from hinf_lmi import hinfsyn, mixsyn
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.lower_bound import riccati_conditions
-from hinf_lmi.tolerances import GAMMA_VERIFY_RTOL
+from hinf_lmi.tolerances import GAMMA_GAP_MAX, GAMMA_VERIFY_RTOL
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 REGULAR = json.loads((DATA / "compleib_regular.json").read_text())
@@ -42,8 +42,6 @@ PRODUCT_RTOL = 1e-12
 BACKOFF = 1.01
 #: EB5's optimum (1.7973) lies 36 % above SB10AD's γ (1.3209): the search must move γ_opt by more than this.
 EB5_MOVE_MIN = 0.1
-#: Largest relative gap of an "ok" design (the status rule).
-GAP_MAX = 1e-4
 #: EB1 at a requested γ of 2.6 (below its optimum 3.104): γ_b must be raised by more than this.
 RAISED_MIN = 1e-3
 #: HE5's gap in the X∞/Y∞-balanced basis: the conditions fail at the grid's first step below SB10AD's γ (1e-7);
@@ -179,7 +177,7 @@ def test_eb5_unverified_controller_starts_the_gamma_search():
     assert r.diagnostics["rejected_attempts"][0]["status"] == "unverified"
     assert "sb10fd_error" not in r.diagnostics["gamma_search"]
     assert r.diagnostics["gamma_opt_method"] < r.gamma_opt * (1 - EB5_MOVE_MIN)
-    assert r.status == "ok" and r.gamma_gap <= GAP_MAX
+    assert r.status == "ok" and r.gamma_gap <= GAMMA_GAP_MAX
     _independent_check(P, nmeas, ncon, r)
 
 
