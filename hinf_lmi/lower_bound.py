@@ -64,6 +64,13 @@ Glover, Khargonekar & Francis 1989, the full-information and full-control proble
 finds the largest such γ by bisection between the frequency-wise bound and γ_hint.  Noise-level eigenvalues
 never count as negative (:data:`W_FLOOR`, :data:`X_FLOOR`).
 
+Where these leave a gap above :data:`FAST_GAP`, the interpolation bound is tried
+(:func:`hinf_lmi.interpolation_bound.interpolation_bound`, milliseconds): every stabilising controller's closed loop
+is ``T11 + T12 Q T21`` with Q stable, so where the Youla factors T12, T21 lose rank in the closed right half-plane
+(zeros of P12, P21, poles of P22) internal stability fixes part of ``T_zw(s)``, and Parrott's theorem at one point,
+or the Pick matrix of all such points, bounds ``‖T_zw‖∞`` from below.  It is not used above ``gamma_opt`` by more
+than :data:`DUAL_HINT_RTOL`.
+
 Where all of these leave a gap above :data:`FAST_GAP`, the bound of weak duality for the projected LMIs of
 Gahinet & Apkarian (1994) is tried (:func:`hinf_lmi.dual_bound.dual_lower_bound`): Lagrange multipliers found by
 Clarabel on the dual SDP, certified by recomputing the Lagrangian's equalities and checking four matrices
@@ -88,6 +95,7 @@ import scipy.linalg
 from ._linalg import block, hinf_hamiltonian, lqr_coordinates, regularised_lqr_basis, sym
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
+from .interpolation_bound import interpolation_bound
 
 __all__ = ["LowerBound", "frequency_bound", "frequency_bound_at", "gamma_lower_bound", "riccati_conditions",
            "riccati_decider"]
@@ -203,14 +211,16 @@ class LowerBound:
         (where it is tried) the dual bound.
     method : str
         Which of them: ``"riccati-conditions"``, ``"riccati-full-information"`` or ``"riccati-full-control"``
-        (singular problems), ``"frequency-wise"``, ``"feedthrough"`` or ``"lmi-dual"`` (certified multipliers of
-        the projected LMIs, :mod:`hinf_lmi.dual_bound`).
+        (singular problems), ``"frequency-wise"``, ``"feedthrough"``, ``"interpolation"`` (the constraints of
+        internal stability at the Youla factors' zeros, :mod:`hinf_lmi.interpolation_bound`) or ``"lmi-dual"``
+        (certified multipliers of the projected LMIs, :mod:`hinf_lmi.dual_bound`).
     details : dict
         ``epsilon`` (``γ_lower = γ_hint (1 − ε)``), ``reason`` (which condition fails and by how much),
         ``riccati_bound``, ``frequency_bound`` (with its ``frequency``), ``feedthrough_bound`` (condition (i)),
         ``hint_passes`` (whether the conditions *hold* at γ_hint·(1 − 1e-7):
         then the hint is not optimal), ``tests`` (the verdicts tried) and ``time``; ``dual_bound`` and ``dual``
-        (the dual bound and its diagnostics) where it was tried.
+        (the dual bound and its diagnostics) where it was tried; ``interpolation_bound`` and ``interpolation``
+        (where it was attained) where that was tried.
     """
 
     gamma_lower: float
@@ -865,6 +875,8 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         best = best if best.gamma_lower >= second.gamma_lower else second
     else:
         best = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+    if best.gamma_lower < g0 * (1 - FAST_GAP):
+        best = _with_interpolation(best, P, nmeas, ncon, g0, t0)
     for T in extra:
         if best.gamma_lower >= g0 * (1 - FAST_GAP):
             break
@@ -884,6 +896,24 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
         best = _with_dual(best, raw, g0, t0)
     return best
+
+
+def _with_interpolation(best: LowerBound, P: Any, nmeas: int, ncon: int, g0: float, t0: float) -> LowerBound:
+    """``best``, or the interpolation bound (:mod:`hinf_lmi.interpolation_bound`) where it is larger and not above
+    ``g0`` by more than :data:`DUAL_HINT_RTOL` (``details["interpolation_unused"]`` then says so)."""
+    ib = interpolation_bound(P, nmeas, ncon)
+    pts = ", ".join(f"{p:.6g}" for p in ib.points[:4]) + (", …" if len(ib.points) > 4 else "")
+    where = f"{ib.kind} at s = {pts}"
+    details = {**best.details, "interpolation_bound": ib.gamma_lower, "interpolation": where}
+    value, method = best.gamma_lower, best.method
+    if ib.gamma_lower > g0 * (1 + DUAL_HINT_RTOL):
+        details["interpolation_unused"] = (f"the interpolation bound {ib.gamma_lower:.10g} ({where}) lies above "
+                                           f"γ_hint = {g0:.10g}")
+    elif ib.gamma_lower > value:
+        value, method = min(ib.gamma_lower, g0), "interpolation"
+        details.update(epsilon=(g0 - value) / g0, reason=f"interpolation constraints of internal stability ({where})")
+    details["time"] = time.perf_counter() - t0
+    return LowerBound(gamma_lower=float(value), method=method, details=details)
 
 
 def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:

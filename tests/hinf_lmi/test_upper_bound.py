@@ -24,6 +24,7 @@ import hinf_lmi
 from hinf_lmi import hinfsyn
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.methods.lmi.general import general_gamma_step
+from hinf_lmi.tolerances import GAMMA_GAP_MAX
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_singular.json").read_text())
 #: Agreement of SLICOT AB13DD's norm with hinf-lmi's (each routine's accuracy, 1e-10, plus rounding in forming the
@@ -33,9 +34,6 @@ NORM_RTOL = 1e-6
 GRID_POINTS = 1500
 #: Relative rounding allowed when comparing γ_b with backoff·γ_opt (the same product, formed twice).
 GAMMA_B_RTOL = 1e-12
-#: REA3's gap with the verified bound: measured 2.03e-3 (0.14 with the LMIs' γ); the margin covers the lower
-#: bound's variation between solver versions.
-REA3_GAP_MAX = 3e-3
 #: How far a verified controller lowers AC12's γ_opt at least (measured 2.7 % with the pipeline's rule alone).
 AC12_MIN_GAIN = 1e-2
 #: How far the verified bound lies below REA3's LMI γ at least (measured 14 %).
@@ -96,14 +94,15 @@ def test_gamma_step_bound_from_a_verified_controller(name, gain):
 
 def test_rea3_design_at_the_lower_gamma():
     """REA3's design: γ_opt is the verified bound, the controller is delivered at backoff·γ_opt of that bound, and
-    the independent lower bound stays below it; the gap is 2e-3 (it was 0.14 against the LMIs' γ)."""
+    the independent lower bound stays below it.  Against the LMIs' γ the gap would be 0.14; against the verified
+    bound it is ~1e-9 (the interpolation bound at s = 0, where P22 has a pole)."""
     P, nmeas, ncon = _plant("REA3")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
-    assert d.status == "gamma_gap"
+    assert d.status == "ok"
     assert not d.diagnostics["gamma_b_raised"]
     assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=GAMMA_B_RTOL)
     assert d.gamma_opt < (1 - REA3_MIN_GAIN) * d.diagnostics["gamma_certified"]
-    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= REA3_GAP_MAX
+    assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= GAMMA_GAP_MAX
     assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from experiments.cli import main
+from hinf_lmi.tolerances import GAMMA_GAP_MAX
 
 DATA = json.loads((Path(__file__).resolve().parents[2] / "data" / "general_plants.json").read_text())
 
@@ -60,11 +61,12 @@ def test_bad_general_entries_one_line(tmp_path, capsys, entry, message):
 
 def test_gamma_opt_from_a_verified_controller(tmp_path, capsys):
     """A singular COMPleib plant (TF2, tests/data/compleib_singular.json) whose γ_opt a verified central
-    controller of a regularised plant proves below the projected LMIs' γ: the record says so."""
+    controller of a regularised plant proves below the projected LMIs' γ: the record says so, and the interpolation
+    bound proves it optimal (exit status 0)."""
     plant = json.loads((Path(__file__).resolve().parents[2] / "data" / "compleib_singular.json").read_text())["TF2"]
     entry = {"name": "TF2", **plant}
-    assert main(["design", "--problem", str(_file(tmp_path, [entry])), "--method", "lmi", "--json"]) == 1
+    assert main(["design", "--problem", str(_file(tmp_path, [entry])), "--method", "lmi", "--json"]) == 0
     (r,) = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert r["status"] == "gamma_gap"
+    assert r["status"] == "ok" and r["gamma_gap"] <= GAMMA_GAP_MAX
     assert r["gamma_opt_source"].startswith("verified central controller of P_ε")
     assert r["gamma"] <= 1.01 * r["gamma_opt"] * (1 + 1e-6)
