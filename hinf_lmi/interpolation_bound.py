@@ -27,6 +27,13 @@ value 5200 that every stabilising controller gives the closed loop at ``s = 0`` 
 frequency-wise bound sees nothing).  :func:`interpolation_bound` evaluates ``v`` at ``s = 0`` and at the closed
 right-half-plane poles of P and invariant zeros of ``P12`` and ``P21`` (SLICOT AB08ND, from the plant's blocks).
 
+The constraints of several points bind together: with ``x_iᴴ T(z_i) = y_iᴴ`` and ``T(w_l) u_l = v_l`` (and, at a
+point with both, ``x_iᴴ T'(z_i) u_l``, fixed too), an analytic T with ``‖T‖∞ ≤ γ`` exists only if a Pick matrix
+built from the data is positive semidefinite (the bitangential Nevanlinna–Pick problem; :func:`_pick` gives the
+derivation), and the smallest such γ bounds γ_opt from below.  On ``‖W1 S‖∞`` with two right half-plane zeros
+this is the optimum; on COMPleib NN17 the two points give 2.63644 where each alone gives 1.75 and 0.22, and the
+optimum is at most 2.63655.
+
 Numerics
 --------
 * A computed zero with ``−AXIS_RTOL·(|z| + ‖A‖) ≤ Re z < 0`` is taken to lie on the imaginary axis and the bound
@@ -96,15 +103,15 @@ class InterpolationBound:
     Attributes
     ----------
     gamma_lower : float
-        The largest of the point values ``v(s)`` and the two Pick bounds (``-inf`` when no point could be used).
+        The largest of the point values ``v(s)`` and the Pick bound (``-inf`` when no point could be used).
     kind : str
-        Which: ``"point"`` (one point), ``"pick-left"`` or ``"pick-right"`` (the constraints of all points of the
-        open right half-plane together); ``"none"`` when no point could be used.
+        Which: ``"point"`` (one point) or ``"pick"`` (the constraints of all points of the open right half-plane
+        together); ``"none"`` when no point could be used.
     points : tuple of complex
         The points of the closed right half-plane it uses (one of each complex-conjugate pair).
     details : dict
-        ``points`` (every point tried, with its value or why it was not used), ``pick_left`` and ``pick_right``
-        (the two Pick bounds, with the number of constraints), ``reason`` when no bound was found.
+        ``points`` (every point tried, with its value or why it was not used), ``pick`` (the Pick bound, with the
+        numbers of left and right constraints), ``reason`` when no bound was found.
     """
 
     gamma_lower: float
@@ -176,12 +183,11 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int) -> InterpolationBound:
             best, kind, where = v, "point", (s,)
     details: dict = {"points": tried}
     inside = [(s, c) for s, c in used if s.real > PICK_AXIS_RTOL * (abs(s) + norm_a)]
-    for side in ("left", "right"):
-        picks = [_pick([(s, c[i]) for s, c in inside], side) for i in range(len(facts))]
-        v = _agreed(picks[0][0], picks[1][0])
-        details[f"pick_{side}"] = {"value": v, "constraints": picks[0][1]}
-        if v > best:
-            best, kind, where = v, f"pick-{side}", tuple(s for s, _ in inside)
+    picks = [_pick([(s, c[i]) for s, c in inside]) for i in range(len(facts))]
+    v = _agreed(picks[0][0], picks[1][0])
+    details["pick"] = {"value": v, "constraints": picks[0][1]}
+    if v > best:
+        best, kind, where = v, "pick", tuple(s for s, _ in inside)
     return InterpolationBound(float(best), kind, where, details)
 
 
@@ -296,75 +302,124 @@ def _rank(G: np.ndarray, size: float) -> int | None:
 def _constraints_at(factors: tuple, s: complex, sizes: tuple[float, float]) -> dict | None:
     """The interpolation constraints at ``s`` for one factorisation, or None where a rank is not clear.
 
-    ``left`` is an orthonormal basis of the directions x with ``xᴴ T_zw(s) = xᴴ T11(s)`` for every stabilising
-    controller (the complement of the range of T12(s), or all of them where ``T21(s) = 0``), ``right`` the same
-    for ``T_zw(s) v = T11(s) v`` (the kernel of T21(s), or all where ``T12(s) = 0``); ``value`` is ``v(s)``.
+    ``left`` is an orthonormal basis of the complement of the range of T12(s): ``xᴴ T_zw(s) = xᴴ T11(s)`` for
+    every stabilising controller; ``right`` one of the kernel of T21(s): ``T_zw(s) v = T11(s) v``.  For x in the
+    first and v in the second ``xᴴ T_zw'(s) v = xᴴ T11'(s) v`` too (the terms with Q or Q' vanish), ``D`` is
+    ``T11'(s)``.  ``value`` is ``v(s)`` (where T21(s) = 0 the kernel is everything, and the whole of ``T_zw(s)`` is
+    fixed).
     """
     X = _response(factors[0], s)
     G12, G21 = _response(factors[1], s), _response(factors[2], s)
     r12, r21 = _rank(G12, sizes[0]), _rank(G21, sizes[1])
     if r12 is None or r21 is None:
         return None
-    nz, nw = X.shape
-    left = [np.linalg.svd(G12)[0][:, r12:]] if r12 < nz else []
-    right = [np.linalg.svd(G21)[2][r21:].conj().T] if r21 < nw else []
-    if r21 == 0:
-        left.append(np.eye(nz))
-    if r12 == 0:
-        right.append(np.eye(nw))
-    L = scipy.linalg.orth(np.hstack(left)) if left else np.zeros((nz, 0))
-    R = scipy.linalg.orth(np.hstack(right)) if right else np.zeros((nw, 0))
+    L = np.linalg.svd(G12)[0][:, r12:]
+    R = np.linalg.svd(G21)[2][r21:].conj().T
     value = max(_norm2(L.conj().T @ X), _norm2(X @ R))
-    return {"X": X, "left": L, "right": R, "value": value, "ranks": (r12, r21)}
+    return {"X": X, "D": _derivative(factors[0], s), "left": L, "right": R, "value": value, "ranks": (r12, r21)}
 
 
-def _pick(data: list, side: str) -> tuple[float, int]:
-    """The Pick bound of the left (or right) constraints of the points in ``data`` (pairs of a point of the open
-    right half-plane and its :func:`_constraints_at`), with their conjugates: ``(bound, number of constraints)``.
+def _derivative(T: tuple, s: complex) -> np.ndarray:
+    """``T'(s) = −C (sI − A)⁻² B`` of the system ``T = (A, B, C, D)``."""
+    A, B, C, D = T
+    if not A.shape[0]:
+        return np.zeros(D.shape, dtype=complex)
+    M = s * np.eye(A.shape[0]) - A
+    return -C @ np.linalg.solve(M, np.linalg.solve(M, B.astype(complex)))
 
-    Left constraints ``x_iᴴ T(z_i) = y_iᴴ`` (``y_i = T11(z_i)ᴴ x_i``) admit a T analytic in the right half-plane
-    with ``‖T‖∞ ≤ γ`` only if ``γ² A − B ⪰ 0``, ``A_ij = x_iᴴx_j / (z_i + z̄_j)``, ``B_ij = y_iᴴy_j / (z_i + z̄_j)``
-    (the Gram matrices of the kernel functions ``x_i/(s + z̄_i)`` and ``y_i/(s + z̄_i)`` in H2: ``M_Tᴴ`` maps the
-    first to the second and has norm ``‖T‖∞``).  Right constraints ``T(z) v = w`` are the left ones of ``Tᵀ``
-    (``x = v̄``, ``y = w̄``).  So ``γ_opt² ≥ cᴴBc / cᴴAc`` for every vector c; c is the top generalised eigenvector
-    on the range of A, and the quotient is lowered by :data:`PICK_DATA_RTOL` of ``|c|ᵀ|A||c|`` and ``|c|ᵀ|B||c|``
-    (the constraints' accuracy); a c with ``cᴴAc`` below :data:`PICK_MIN_RATIO` of that gives no bound.
+
+def _pick(data: list) -> tuple[float, tuple[int, int]]:
+    """The Pick bound of the constraints of the points in ``data`` (pairs of a point of the open right half-plane
+    and its :func:`_constraints_at`), with their conjugates: ``(bound, (left constraints, right constraints))``.
+
+    Left constraints ``x_iᴴ T(z_i) = y_iᴴ`` (``y_i = T11(z_i)ᴴ x_i``), right ones ``T(w_l) u_l = v_l``
+    (``v_l = T11(w_l) u_l``) and, where ``z_i = w_l``, ``x_iᴴ T'(z_i) u_l``.  For T analytic in the right half-plane
+    with ``‖T‖∞ ≤ γ``, the operator ``[[γI, M_T], [M_Tᴴ, γI]]`` on L2 ⊕ L2 is positive semidefinite (M_T the
+    multiplication by T).  On ``p = Σ a_i x_i/(s + z̄_i) + Σ c_l v_l/(s − w_l)`` and ``q = Σ b_i y_i/(s + z̄_i) +
+    Σ d_l u_l/(s − w_l)`` all its inner products are known from the data (the first kind of function lies in H2,
+    the second in its complement, and ``T u_l/(s − w_l) − v_l/(s − w_l)`` is in H2):
+
+    * ``⟨x_k/(s + z̄_k), x_i/(s + z̄_i)⟩ = x_iᴴx_k/(z_i + z̄_k)``, ``⟨u_l/(s − w_l), u_j/(s − w_j)⟩ = u_jᴴu_l/(w_l +
+      w̄_j)``;
+    * ``⟨T y_k/(s + z̄_k), x_i/(s + z̄_i)⟩ = y_iᴴy_k/(z_i + z̄_k)``, ``⟨T u_l/(s − w_l), v_j/(s − w_j)⟩ =
+      v_jᴴv_l/(w_l + w̄_j)``, ``⟨T u_l/(s − w_l), x_i/(s + z̄_i)⟩ = (y_iᴴu_l − x_iᴴv_l)/(z_i − w_l)`` (its limit
+      ``x_iᴴT'(z_i)u_l`` where they coincide), and 0 between H2 and its complement.
+
+    With ``G_p``, ``G_q`` the Gram matrices of the two families and ``M`` the cross products, ``γ ≥ |αᴴMβ| /
+    √(αᴴG_pα · βᴴG_qβ)`` for all α, β (Ball, Gohberg & Rodman, *Interpolation of Rational Matrix Functions*, 1990,
+    the bitangential Nevanlinna–Pick problem; with left constraints alone this is the Pick matrix ``γ²A − B ⪰ 0``).
+    α, β are the top singular vectors of ``G_p^{-½} M G_q^{-½}`` (on the ranges of the Gram matrices); the quotient
+    is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``, ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's
+    accuracy), and a quadratic form below :data:`PICK_MIN_RATIO` of its absolute counterpart gives no bound.
     """
-    zs, xs, ys = [], [], []
+    zl, xs, ys, zr, us, vs, dl = [], [], [], [], [], [], []
     for s, c in data:
-        D = c["left"] if side == "left" else c["right"]
-        for k in range(D.shape[1]):
-            if side == "left":
-                x, y = D[:, k], c["X"].conj().T @ D[:, k]
+        for z, X, D, L, R in _with_conjugate(s, c):
+            for k in range(L.shape[1]):
+                zl.append(z)
+                xs.append(L[:, k])
+                ys.append(X.conj().T @ L[:, k])
+                dl.append((z, L[:, k].conj() @ D))
+            for k in range(R.shape[1]):
+                zr.append(z)
+                us.append(R[:, k])
+                vs.append(X @ R[:, k])
+    mL, mR = len(zl), len(zr)
+    if not mL + mR:
+        return -np.inf, (0, 0)
+    z, w = np.asarray(zl, dtype=complex), np.asarray(zr, dtype=complex)
+    Xm, Ym = _columns(xs), _columns(ys)
+    Um, Vm = _columns(us), _columns(vs)
+    kz = 1.0 / (z[:, None] + z.conj()[None, :])
+    kw = 1.0 / (w[None, :] + w.conj()[:, None])
+    Ax, Ay = (Xm.conj().T @ Xm) * kz, (Ym.conj().T @ Ym) * kz
+    Ru, Rv = (Um.conj().T @ Um) * kw, (Vm.conj().T @ Vm) * kw
+    C = np.zeros((mL, mR), dtype=complex)
+    for i in range(mL):
+        for j in range(mR):
+            d = z[i] - w[j]
+            if abs(d) <= 1e-12 * max(1.0, abs(z[i])):
+                C[i, j] = dl[i][1] @ Um[:, j]
             else:
-                x, y = D[:, k].conj(), (c["X"] @ D[:, k]).conj()
-            zs.append(s)
-            xs.append(x)
-            ys.append(y)
-            if s.imag != 0:             # T(z̄) = conj(T(z)) for a real plant
-                zs.append(s.conjugate())
-                xs.append(x.conj())
-                ys.append(y.conj())
-    m = len(zs)
-    if not m:
-        return -np.inf, 0
-    z = np.asarray(zs)
-    K = 1.0 / (z[:, None] + z.conj()[None, :])
-    Xm, Ym = np.array(xs).T, np.array(ys).T
-    A = (Xm.conj().T @ Xm) * K
-    B = (Ym.conj().T @ Ym) * K
-    w, V = np.linalg.eigh((A + A.conj().T) / 2)
-    keep = w > PICK_RCOND * max(w[-1], 0.0)
-    if not np.any(keep):
-        return -np.inf, m
-    W = V[:, keep] / np.sqrt(w[keep])
-    M = W.conj().T @ B @ W
-    c = W @ np.linalg.eigh((M + M.conj().T) / 2)[1][:, -1]
-    ca = np.abs(c)
-    den_abs, num_abs = float(ca @ np.abs(A) @ ca), float(ca @ np.abs(B) @ ca)
-    den = float(np.real(c.conj() @ A @ c))
-    num = float(np.real(c.conj() @ B @ c)) - PICK_DATA_RTOL * num_abs
-    if not den > PICK_MIN_RATIO * den_abs:
-        return -np.inf, m
-    den += PICK_DATA_RTOL * den_abs
-    return float(np.sqrt(max(num, 0.0) / den)), m
+                C[i, j] = (Ym[:, i].conj() @ Um[:, j] - Xm[:, i].conj() @ Vm[:, j]) / d
+    zLR = np.zeros((mL, mR))
+    Gp = np.block([[Ax, zLR], [zLR.T, Rv]])
+    Gq = np.block([[Ay, zLR], [zLR.T, Ru]])
+    M = np.block([[Ay, C], [zLR.T, Rv]])
+    Wp, Wq = _range_inverse_sqrt(Gp), _range_inverse_sqrt(Gq)
+    if not (Wp.shape[1] and Wq.shape[1]):
+        return -np.inf, (mL, mR)
+    U, _, Vh = np.linalg.svd(Wp.conj().T @ M @ Wq)
+    a, b = Wp @ U[:, 0], Wq @ Vh[0].conj()
+    aa, ab = np.abs(a), np.abs(b)
+    num = abs(complex(a.conj() @ M @ b)) - PICK_DATA_RTOL * float(aa @ np.abs(M) @ ab)
+    dp, dq = float(np.real(a.conj() @ Gp @ a)), float(np.real(b.conj() @ Gq @ b))
+    dp_abs, dq_abs = float(aa @ np.abs(Gp) @ aa), float(ab @ np.abs(Gq) @ ab)
+    if not (dp > PICK_MIN_RATIO * dp_abs and dq > PICK_MIN_RATIO * dq_abs):
+        return -np.inf, (mL, mR)
+    den = (dp + PICK_DATA_RTOL * dp_abs) * (dq + PICK_DATA_RTOL * dq_abs)
+    return float(max(num, 0.0) / np.sqrt(den)), (mL, mR)
+
+
+def _with_conjugate(s: complex, c: dict) -> list:
+    """``(z, T11(z), T11'(z), left, right)`` at s and, for a complex s, at s̄ (``T(z̄) = conj(T(z))`` for a real
+    plant, and the constraints' directions are conjugated with it)."""
+    out = [(s, c["X"], c["D"], c["left"], c["right"])]
+    if s.imag != 0:
+        out.append((s.conjugate(), c["X"].conj(), c["D"].conj(), c["left"].conj(), c["right"].conj()))
+    return out
+
+
+def _columns(vectors: list) -> np.ndarray:
+    """The vectors as the columns of a complex matrix (0 columns for none)."""
+    return np.array(vectors, dtype=complex).T if vectors else np.zeros((0, 0), dtype=complex)
+
+
+def _range_inverse_sqrt(G: np.ndarray) -> np.ndarray:
+    """``W`` with ``Wᴴ G W = I`` on the range of the PSD matrix G (eigenvalues below PICK_RCOND of the largest
+    dropped)."""
+    if not G.size:
+        return np.zeros((G.shape[0], 0), dtype=complex)
+    lam, V = np.linalg.eigh((G + G.conj().T) / 2)
+    keep = lam > PICK_RCOND * max(float(lam[-1]), 0.0)
+    return V[:, keep] / np.sqrt(lam[keep])

@@ -85,7 +85,7 @@ def test_two_zeros_pick(a1, a2):
     K = 1 / (z[:, None] + z[None, :])
     pick = float(np.sqrt(scipy.linalg.eigh(np.outer(w, w) * K, K, eigvals_only=True).max()))
     b = interpolation_bound(P, 1, 1)
-    assert b.kind == "pick-left" and b.gamma_lower == pytest.approx(pick, rel=PICK_RTOL)
+    assert b.kind == "pick" and b.gamma_lower == pytest.approx(pick, rel=PICK_RTOL)
     assert b.gamma_lower <= pick and b.gamma_lower > max(w) * (1 + PICK_RTOL)
     d = hinf_lmi.hinfsyn(P, 1, 1, method="lmi")
     assert d.status == "ok" and d.diagnostics["gamma_lower_method"] == "interpolation"
@@ -140,7 +140,7 @@ def test_nn17_needs_the_points_together():
     reason: the infimum is not attained, and the controllers at γ_b = 1.01·γ_opt have poles beyond 1e3·ω_max."""
     P, nmeas, ncon = _plant("NN17")
     b = interpolation_bound(P, nmeas, ncon)
-    assert b.kind == "pick-left" and len(b.points) >= 2
+    assert b.kind == "pick" and len(b.points) >= 2
     single = max(p["value"] for p in b.details["points"] if p["value"] is not None)
     assert single < 0.7 * b.gamma_lower
     d = hinf_lmi.hinfsyn(P, nmeas, ncon, method="lmi")
@@ -166,6 +166,41 @@ def test_a_hint_below_the_bound_keeps_the_hint():
     assert "interpolation_unused" in lb.details
     lb = gamma_lower_bound(P, nmeas, ncon, 5200.001)
     assert lb.method == "interpolation" and lb.gamma_lower == pytest.approx(5200, rel=EXACT_RTOL)
+
+
+def _random_plant(seed):
+    """A random plant of 2–4 states, one control and one measurement; D12, D21 and D11 each zero half the time,
+    the plant unstable or not."""
+    rng = np.random.default_rng(seed)
+    n, nw, nz = int(rng.integers(2, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    A = rng.standard_normal((n, n))
+    A -= (np.linalg.eigvals(A).real.max() - rng.uniform(-0.5, 1.5)) * np.eye(n)
+    B1, B2 = rng.standard_normal((n, nw)), rng.standard_normal((n, 1))
+    C1, C2 = rng.standard_normal((nz, n)), rng.standard_normal((1, n))
+    D11 = 0.3 * rng.standard_normal((nz, nw)) * (rng.random() < 0.5)
+    D12 = rng.standard_normal((nz, 1)) * (rng.random() < 0.5)
+    D21 = rng.standard_normal((1, nw)) * (rng.random() < 0.5)
+    return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
+
+
+#: Seeds of :func:`_random_plant` where the Pick bound is the interpolation bound (12 of the first 40 seeds).
+PICK_SEEDS = (12, 15, 17, 18, 19, 20, 21, 26, 30, 33, 35, 36)
+
+
+@pytest.mark.parametrize("seed", PICK_SEEDS)
+def test_pick_bound_below_a_verified_norm(seed):
+    """On random plants (right half-plane zeros, unstable poles, singular or not) the bound stays below the norm a
+    verified controller achieves (the LMI design's, its loop certified stable and its norm checked by SLICOT
+    AB13DD); on seeds 18 and 36 it is within 1e-6 of that design's γ_opt."""
+    P = _random_plant(seed)
+    b = interpolation_bound(P, 1, 1)
+    assert b.kind == "pick"
+    d = hinf_lmi.hinfsyn(P, 1, 1, method="lmi")
+    cl = hinf_lmi.closed_loop(P, d.K, 1, 1)
+    assert hinf_lmi.certificate.certify_hurwitz(np.asarray(cl.A)).certified
+    assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
+    if seed in (18, 36):
+        assert b.gamma_lower >= d.gamma_opt * (1 - NORM_RTOL)
 
 
 @pytest.mark.parametrize("args, culprit", [
