@@ -32,7 +32,12 @@ point with both, ``x_iᴴ T'(z_i) u_l``, fixed too), an analytic T with ``‖T�
 built from the data is positive semidefinite (the bitangential Nevanlinna–Pick problem; :func:`_pick` gives the
 derivation), and the smallest such γ bounds γ_opt from below.  On ``‖W1 S‖∞`` with two right half-plane zeros
 this is the optimum; on COMPleib NN17 the two points give 2.63644 where each alone gives 1.75 and 0.22, and the
-optimum is at most 2.63655.
+optimum is at most 2.63655.  The constraints hold at *every* point of the open right half-plane where T12 has fewer
+columns than rows or T21 fewer rows than columns (the directions outside their ranges), not only at the zeros:
+sampled on a grid of points together with the zeros (:data:`SAMPLE_SETS`) they bind at once the part of T_zw that
+no controller moves, which the frequency-wise bound sees one frequency at a time, and the interpolation at the
+zeros (COMPleib NN5: 237.874, where the frequency-wise bound gives 96.1 and the dual bound 237.594, against a
+verified 237.875).
 
 Numerics
 --------
@@ -72,8 +77,8 @@ AXIS_RTOL = 1e-9
 #: widely: with a rank-deficient D21 the filter gain is large and T21 small, ~6e-6 on COMPleib NN16).  Well above
 #: the rounding level of the evaluation (~1e-16): the points are computed zeros, off the exact ones by the zeros'
 #: own rounding errors (a double zero's by ~√u).  The zeros are computed from the plant's blocks: from the factor's
-#: realisation, whose ``A + B2 F`` carries the large gain of a cheap control, the zero at 1 of the example below
-#: came out at 1 + 5e-10.
+#: realisation, whose ``A + B2 F`` carries the large gain of a cheap control, the zero at 1 of
+#: :func:`interpolation_bound`'s example came out at 1 + 5e-10.
 ZERO_RTOL = 1e-8
 #: A rank decision is clear when the smallest singular value kept is above this many times that level.
 RANK_GAP = 1e3
@@ -83,15 +88,27 @@ SIZE_POINTS = 31
 SPREAD = 10.0
 #: Relative safety subtracted from the bound (rounding of the evaluation).
 SAFETY = 1e-10
-#: Points with ``Re s`` above this fraction of ``|s| + ‖A‖`` enter the Pick bounds (on the axis the kernel
+#: Points with ``Re s`` above this fraction of ``|s| + ‖A‖`` enter the Pick bound (on the axis the kernel
 #: ``1/(z + z̄)`` is infinite: boundary interpolation is not used).
 PICK_AXIS_RTOL = 1e-6
-#: Eigenvalues of the Pick matrix A below this fraction of its largest are dropped (its range is used).
-PICK_RCOND = 1e-12
+#: Eigenvalues of a Gram matrix of the Pick bound below these fractions of its largest are dropped (its range is
+#: used); each gives a pair α, β, and the largest safe quotient is kept (a larger cut loses a little value but keeps
+#: α, β away from the cancellation of an ill-conditioned Gram matrix).
+PICK_RCONDS = (1e-12, 1e-9, 1e-6, 1e-3)
 #: Relative accuracy assumed of the constraints' data (the points are computed zeros, see ZERO_RTOL).
 PICK_DATA_RTOL = 1e-8
-#: A vector c with ``cᴴAc`` below this fraction of ``|c|ᵀ|A||c|`` (cancellation) gives no Pick bound.
-PICK_MIN_RATIO = 1e-4
+#: Point sets of the Pick bound beyond the zeros: (number of radii, angles θ ≥ 0) of sample points ``r e^{jθ}``.
+#: At every point of the open right half-plane the directions outside the range of T12 (and the kernel of T21) give
+#: constraints, not only at the zeros; sampled together they bind the part of T_zw that no controller moves (the
+#: "frequency-wise" part) and the interpolation at the zeros at once (COMPleib NN5: 237.594 by the dual bound,
+#: 237.8716 with the third set, 237.8741 with the fourth, against a verified 237.875).  Denser sets make the Gram
+#: matrices worse conditioned, so each set is tried and the largest bound kept.
+SAMPLE_SETS = ((4, (0.0, 0.8)), (6, (0.0, 0.7, 1.2)), (10, (0.0, 0.5, 1.0, 1.35)), (16, (0.0, 0.4, 0.8, 1.15, 1.4)))
+#: A point set with more constraints than this (left and right, conjugates included) is not used: the Gram
+#: matrices' eigendecompositions cost O(m³) (COMPleib ROC3's fourth set has 2086 constraints and took 30 s).
+PICK_MAX_CONSTRAINTS = 800
+#: The sample radii extend this many decades beyond the plant's smallest and largest pole and zero magnitudes.
+SAMPLE_DECADES = 1.0
 #: Relative regularisation of the LQR weights of the two factorisations (D12, D21 may be rank deficient or zero).
 LQR_REGS = (1e-6, 1e-2)
 
@@ -120,7 +137,7 @@ class InterpolationBound:
     details: dict = field(default_factory=dict)
 
 
-def interpolation_bound(P: Any, nmeas: int, ncon: int) -> InterpolationBound:
+def interpolation_bound(P: Any, nmeas: int, ncon: int, *, samples: bool = True) -> InterpolationBound:
     """The interpolation lower bound on the optimal H∞ level of ``P`` (module docstring).
 
     Parameters
@@ -130,6 +147,9 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int) -> InterpolationBound:
         (C2, A) detectable.  D12 and D21 may have any rank.
     nmeas, ncon : int
         Numbers of measurements and controls.
+    samples : bool
+        Also the Pick bounds of the zeros with the sampled points of :data:`SAMPLE_SETS` (milliseconds to a few
+        seconds); False: the zeros alone (milliseconds).
 
     Returns
     -------
@@ -181,14 +201,38 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int) -> InterpolationBound:
         used.append((s, cons))
         if v > best:
             best, kind, where = v, "point", (s,)
-    details: dict = {"points": tried}
+    details: dict = {"points": tried, "pick": []}
     inside = [(s, c) for s, c in used if s.real > PICK_AXIS_RTOL * (abs(s) + norm_a)]
-    picks = [_pick([(s, c[i]) for s, c in inside]) for i in range(len(facts))]
-    v = _agreed(picks[0][0], picks[1][0])
-    details["pick"] = {"value": v, "constraints": picks[0][1]}
-    if v > best:
-        best, kind, where = v, "pick", tuple(s for s, _ in inside)
+    radii = np.abs(np.asarray([z for z in points if z != 0] + list(np.linalg.eigvals(A) if n else []), dtype=complex))
+    for label, grid in [("zeros", [])] + [(f"zeros + {r}×{len(th)} samples", _grid(radii, r, th))
+                                          for r, th in (SAMPLE_SETS if samples else ())]:
+        sample = []
+        for s in grid:
+            cons = [_constraints_at(f, s, sz) for f, sz in zip(facts, sizes)]
+            if all(c is not None for c in cons) and cons[0]["ranks"] == cons[1]["ranks"]:
+                sample.append((s, cons))
+        data = inside + sample
+        size = sum((c[0]["left"].shape[1] + c[0]["right"].shape[1]) * (2 if s.imag else 1) for s, c in data)
+        if size > PICK_MAX_CONSTRAINTS:
+            details["pick"].append({"points": label, "value": None, "constraints": size,
+                                    "reason": f"more than {PICK_MAX_CONSTRAINTS} constraints"})
+            break                   # the next sets are larger still
+        picks = [_pick([(s, c[i]) for s, c in data]) for i in range(len(facts))]
+        v = _agreed(picks[0][0], picks[1][0])
+        details["pick"].append({"points": label, "value": v, "constraints": picks[0][1]})
+        if v > best:
+            best, kind, where = v, "pick", tuple(s for s, _ in data)
     return InterpolationBound(float(best), kind, where, details)
+
+
+def _grid(radii: np.ndarray, count: int, angles: tuple) -> list:
+    """Points ``r e^{jθ}`` of the open right half-plane, ``count`` radii logarithmic over the plant's pole and zero
+    magnitudes widened by :data:`SAMPLE_DECADES` on each side, θ in ``angles`` (θ ≥ 0: the conjugates are added
+    with the constraints)."""
+    r = radii[np.isfinite(radii) & (radii > 0)]
+    lo, hi = (np.log10(r.min()), np.log10(r.max())) if r.size else (0.0, 0.0)
+    return [complex(rr * np.cos(t), rr * np.sin(t))
+            for rr in np.logspace(lo - SAMPLE_DECADES, hi + SAMPLE_DECADES, count) for t in angles]
 
 
 def _agreed(v1: float, v2: float) -> float:
@@ -348,9 +392,9 @@ def _pick(data: list) -> tuple[float, tuple[int, int]]:
     With ``G_p``, ``G_q`` the Gram matrices of the two families and ``M`` the cross products, ``γ ≥ |αᴴMβ| /
     √(αᴴG_pα · βᴴG_qβ)`` for all α, β (Ball, Gohberg & Rodman, *Interpolation of Rational Matrix Functions*, 1990,
     the bitangential Nevanlinna–Pick problem; with left constraints alone this is the Pick matrix ``γ²A − B ⪰ 0``).
-    α, β are the top singular vectors of ``G_p^{-½} M G_q^{-½}`` (on the ranges of the Gram matrices); the quotient
-    is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``, ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's
-    accuracy), and a quadratic form below :data:`PICK_MIN_RATIO` of its absolute counterpart gives no bound.
+    α, β are the top singular vectors of ``G_p^{-½} M G_q^{-½}`` (on the ranges of the Gram matrices, cut at each
+    of :data:`PICK_RCONDS`); the quotient is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``,
+    ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's accuracy), and the largest of these safe quotients is kept.
     """
     zl, xs, ys, zr, us, vs, dl = [], [], [], [], [], [], []
     for s, c in data:
@@ -386,19 +430,26 @@ def _pick(data: list) -> tuple[float, tuple[int, int]]:
     Gp = np.block([[Ax, zLR], [zLR.T, Rv]])
     Gq = np.block([[Ay, zLR], [zLR.T, Ru]])
     M = np.block([[Ay, C], [zLR.T, Rv]])
-    Wp, Wq = _range_inverse_sqrt(Gp), _range_inverse_sqrt(Gq)
-    if not (Wp.shape[1] and Wq.shape[1]):
-        return -np.inf, (mL, mR)
-    U, _, Vh = np.linalg.svd(Wp.conj().T @ M @ Wq)
-    a, b = Wp @ U[:, 0], Wq @ Vh[0].conj()
+    ep, eq = _eigh(Gp), _eigh(Gq)
+    best = -np.inf
+    for rcond in PICK_RCONDS:
+        Wp, Wq = _range_inverse_sqrt(ep, rcond), _range_inverse_sqrt(eq, rcond)
+        if Wp.shape[1] and Wq.shape[1]:
+            U, _, Vh = np.linalg.svd(Wp.conj().T @ M @ Wq)
+            best = max(best, _safe_quotient(Wp @ U[:, 0], Wq @ Vh[0].conj(), M, Gp, Gq))
+    return best, (mL, mR)
+
+
+def _safe_quotient(a: np.ndarray, b: np.ndarray, M: np.ndarray, Gp: np.ndarray, Gq: np.ndarray) -> float:
+    """``|aᴴMb| / √(aᴴG_pa · bᴴG_qb)`` lowered by :data:`PICK_DATA_RTOL` of the absolute forms (numerator down,
+    denominators up); −∞ where a denominator is not positive beyond that margin."""
     aa, ab = np.abs(a), np.abs(b)
     num = abs(complex(a.conj() @ M @ b)) - PICK_DATA_RTOL * float(aa @ np.abs(M) @ ab)
     dp, dq = float(np.real(a.conj() @ Gp @ a)), float(np.real(b.conj() @ Gq @ b))
-    dp_abs, dq_abs = float(aa @ np.abs(Gp) @ aa), float(ab @ np.abs(Gq) @ ab)
-    if not (dp > PICK_MIN_RATIO * dp_abs and dq > PICK_MIN_RATIO * dq_abs):
-        return -np.inf, (mL, mR)
-    den = (dp + PICK_DATA_RTOL * dp_abs) * (dq + PICK_DATA_RTOL * dq_abs)
-    return float(max(num, 0.0) / np.sqrt(den)), (mL, mR)
+    mp, mq = PICK_DATA_RTOL * float(aa @ np.abs(Gp) @ aa), PICK_DATA_RTOL * float(ab @ np.abs(Gq) @ ab)
+    if not (dp > mp and dq > mq):
+        return -np.inf
+    return float(max(num, 0.0) / np.sqrt((dp + mp) * (dq + mq)))
 
 
 def _with_conjugate(s: complex, c: dict) -> list:
@@ -415,11 +466,18 @@ def _columns(vectors: list) -> np.ndarray:
     return np.array(vectors, dtype=complex).T if vectors else np.zeros((0, 0), dtype=complex)
 
 
-def _range_inverse_sqrt(G: np.ndarray) -> np.ndarray:
-    """``W`` with ``Wᴴ G W = I`` on the range of the PSD matrix G (eigenvalues below PICK_RCOND of the largest
-    dropped)."""
+def _eigh(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and eigenvectors of the Hermitian part of G."""
     if not G.size:
-        return np.zeros((G.shape[0], 0), dtype=complex)
-    lam, V = np.linalg.eigh((G + G.conj().T) / 2)
-    keep = lam > PICK_RCOND * max(float(lam[-1]), 0.0)
+        return np.zeros(0), np.zeros((G.shape[0], 0), dtype=complex)
+    return np.linalg.eigh((G + G.conj().T) / 2)
+
+
+def _range_inverse_sqrt(eig: tuple[np.ndarray, np.ndarray], rcond: float) -> np.ndarray:
+    """``W`` with ``Wᴴ G W = I`` on the range of the PSD matrix G given by its eigendecomposition (eigenvalues below
+    ``rcond`` of the largest dropped)."""
+    lam, V = eig
+    if not lam.size:
+        return V[:, :0]
+    keep = lam > rcond * max(float(lam[-1]), 0.0)
     return V[:, keep] / np.sqrt(lam[keep])

@@ -64,12 +64,13 @@ Glover, Khargonekar & Francis 1989, the full-information and full-control proble
 finds the largest such γ by bisection between the frequency-wise bound and γ_hint.  Noise-level eigenvalues
 never count as negative (:data:`W_FLOOR`, :data:`X_FLOOR`).
 
-Where these leave a gap above :data:`FAST_GAP`, the interpolation bound is tried
+Where these leave a gap above :data:`FAST_GAP`, the interpolation bound of the zeros is tried
 (:func:`hinf_lmi.interpolation_bound.interpolation_bound`, milliseconds): every stabilising controller's closed loop
 is ``T11 + T12 Q T21`` with Q stable, so where the Youla factors T12, T21 lose rank in the closed right half-plane
 (zeros of P12, P21, poles of P22) internal stability fixes part of ``T_zw(s)``, and Parrott's theorem at one point,
-or the Pick matrix of all such points, bounds ``‖T_zw‖∞`` from below.  It is not used above ``gamma_opt`` by more
-than :data:`DUAL_HINT_RTOL`.
+or the Pick matrix of all such points, bounds ``‖T_zw‖∞`` from below.  After the dual bound below, while a gap is
+left, it is tried again with sampled points of the right half-plane (up to seconds).  It is not used above
+``gamma_opt`` by more than :data:`DUAL_HINT_RTOL`.
 
 Where all of these leave a gap above :data:`FAST_GAP`, the bound of weak duality for the projected LMIs of
 Gahinet & Apkarian (1994) is tried (:func:`hinf_lmi.dual_bound.dual_lower_bound`): Lagrange multipliers found by
@@ -876,7 +877,7 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     else:
         best = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
     if best.gamma_lower < g0 * (1 - FAST_GAP):
-        best = _with_interpolation(best, P, nmeas, ncon, g0, t0)
+        best = _with_interpolation(best, P, nmeas, ncon, g0, t0, samples=False)
     for T in extra:
         if best.gamma_lower >= g0 * (1 - FAST_GAP):
             break
@@ -895,13 +896,17 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
                 best = replace(other, details={**other.details, "basis": "X∞/Y∞-balanced"})
     if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
         best = _with_dual(best, raw, g0, t0)
+    if best.gamma_lower < g0 * (1 - FAST_GAP):
+        best = _with_interpolation(best, P, nmeas, ncon, g0, t0, samples=True)
     return best
 
 
-def _with_interpolation(best: LowerBound, P: Any, nmeas: int, ncon: int, g0: float, t0: float) -> LowerBound:
-    """``best``, or the interpolation bound (:mod:`hinf_lmi.interpolation_bound`) where it is larger and not above
-    ``g0`` by more than :data:`DUAL_HINT_RTOL` (``details["interpolation_unused"]`` then says so)."""
-    ib = interpolation_bound(P, nmeas, ncon)
+def _with_interpolation(best: LowerBound, P: Any, nmeas: int, ncon: int, g0: float, t0: float, *,
+                        samples: bool) -> LowerBound:
+    """``best``, or the interpolation bound (:mod:`hinf_lmi.interpolation_bound`, with its sampled points or with
+    the zeros alone) where it is larger and not above ``g0`` by more than :data:`DUAL_HINT_RTOL`
+    (``details["interpolation_unused"]`` then says so)."""
+    ib = interpolation_bound(P, nmeas, ncon, samples=samples)
     pts = ", ".join(f"{p:.6g}" for p in ib.points[:4]) + (", …" if len(ib.points) > 4 else "")
     where = f"{ib.kind} at s = {pts}"
     details = {**best.details, "interpolation_bound": ib.gamma_lower, "interpolation": where}

@@ -29,6 +29,8 @@ EXACT_RTOL = 1e-9
 #: Agreement of the Pick bound with scipy's generalised eigenvalue: the bound is lowered by the constraints' assumed
 #: accuracy (1e-8 of |c|ᵀ|A||c|), and the Pick matrix of nearby points is ill-conditioned (measured 7e-8, 1e-7).
 PICK_RTOL = 1e-6
+#: The bound reaches at least this fraction of the reference problems' optima (measured 0.950 at worst, case07).
+REFERENCE_FRACTION = 0.9
 #: A bound of 0, or a point's real part on the axis, may come out as rounding noise.
 ZERO_ATOL = 1e-12
 #: Agreement of an independently computed closed-loop norm with the design's (each routine's accuracy).
@@ -130,7 +132,7 @@ def test_other_bounds_leave_a_gap(name, monkeypatch):
     P, nmeas, ncon = _plant(name)
     g = interpolation_bound(P, nmeas, ncon).gamma_lower * (1 + 1e-8)
     assert gamma_lower_bound(P, nmeas, ncon, g).method == "interpolation"
-    monkeypatch.setattr(lower_bound, "_with_interpolation", lambda best, *args: best)
+    monkeypatch.setattr(lower_bound, "_with_interpolation", lambda best, *args, **kwargs: best)
     assert gamma_lower_bound(P, nmeas, ncon, g).gamma_lower < g * (1 - OTHER_GAP_MIN)
 
 
@@ -146,6 +148,22 @@ def test_nn17_needs_the_points_together():
     d = hinf_lmi.hinfsyn(P, nmeas, ncon, method="lmi")
     assert d.diagnostics["gamma_lower_method"] == "interpolation" and d.gamma_gap <= GAMMA_GAP_MAX
     assert d.status == "gamma_b_raised"
+
+
+@pytest.mark.parametrize("name", ["HE1", "NN9", "AC6", "NN5"])
+def test_sampled_points_bind(name):
+    """Where T12 is tall or T21 wide, the directions outside their ranges give constraints at every point of the
+    right half-plane: the Pick bound of the zeros with sampled points is within 1e-4 of the verified γ_opt, where
+    the zeros alone leave more (measured 0.18, 2.7e-4, no bound, 5.7e-3); the design is then "ok"."""
+    P, nmeas, ncon = _plant(name)
+    b = interpolation_bound(P, nmeas, ncon)
+    d = hinf_lmi.hinfsyn(P, nmeas, ncon, method="lmi")
+    assert b.kind == "pick" and d.diagnostics["gamma_lower_method"] == "interpolation"
+    assert d.status == "ok" and d.gamma_gap <= GAMMA_GAP_MAX
+    zeros_only = b.details["pick"][0]["value"]
+    assert zeros_only < d.gamma_opt * (1 - GAMMA_GAP_MAX)
+    cl = hinf_lmi.closed_loop(P, d.K, nmeas, ncon)
+    assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
 def test_root_five():
@@ -201,6 +219,23 @@ def test_pick_bound_below_a_verified_norm(seed):
     assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
     if seed in (18, 36):
         assert b.gamma_lower >= d.gamma_opt * (1 - NORM_RTOL)
+
+
+def test_below_the_reference_optima(reference_problems):
+    """The 25 reference mixed-sensitivity problems (tests/data/reference_problems.json): the bound, with its
+    sampled points (T12 is 3 × 1 there), stays below the norm SLICOT SB10AD's controller achieves (or SB10AD's
+    γ), and reaches most of it (measured: within 1e-5 of it on 13 of the 25, 0.950 of it at worst)."""
+    from tests.conftest import tf_or_none
+
+    for q in reference_problems:
+        G, W1, W2, W3 = (tf_or_none(q[k]) for k in ("G", "W1", "W2", "W3"))
+        gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
+        b = interpolation_bound(gp.P, gp.nmeas, gp.ncon)
+        # four of them have no achieved norm (SB10AD's own loop is unstable): SB10AD's γ, which the LMI route
+        # confirms to 1e-6, is the reference there
+        upper = q["gamma_slycot_achieved"] if q["gamma_slycot_achieved"] is not None else q["gamma_slycot"]
+        assert b.gamma_lower <= upper * (1 + NORM_RTOL), q["name"]
+        assert b.gamma_lower >= REFERENCE_FRACTION * q["gamma_slycot"], q["name"]
 
 
 @pytest.mark.parametrize("args, culprit", [

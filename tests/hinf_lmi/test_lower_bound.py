@@ -174,8 +174,8 @@ def _random_singular_plant(kind: str, seed: int) -> ct.StateSpace:
 def test_singular_problem_one_sided_riccati_bound(kind, side):
     """D21 = 0 (or D12 = 0): the Riccati conditions as a whole are not necessary, but the full-information (or
     full-control) condition of the regular side is: its bound is below every achieved norm and above the
-    frequency-wise bound.  Where the dual bound of the projected LMIs is larger it is used, and it too stays below
-    the achieved norm."""
+    frequency-wise bound.  Where the dual bound of the projected LMIs or the interpolation bound is larger it is
+    used, and it too stays below the achieved norm."""
     for seed in (1, 2, 3):
         P = _random_singular_plant(kind, seed)
         d = hinf_lmi.hinfsyn(P, 1, 1, method="lmi")
@@ -185,7 +185,9 @@ def test_singular_problem_one_sided_riccati_bound(kind, side):
             assert lb.gamma_lower >= lb.details["frequency_bound"]
         if lb.method == "lmi-dual":
             assert lb.gamma_lower > lb.details["riccati_bound"]
-        assert lb.method in (f"riccati-{side}", "frequency-wise", "feedthrough", "lmi-dual")
+        if lb.method == "interpolation":
+            assert lb.gamma_lower >= max(lb.details["frequency_bound"], lb.details["riccati_bound"])
+        assert lb.method in (f"riccati-{side}", "frequency-wise", "feedthrough", "lmi-dual", "interpolation")
     assert d.gamma_lower == pytest.approx(lb.gamma_lower, rel=1e-12)
 
 

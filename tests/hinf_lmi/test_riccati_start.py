@@ -208,6 +208,10 @@ def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate(monkeypatch):
     assert balanced.details["basis"] == "X∞/Y∞-balanced"
     assert g_ref * (1 - BALANCED_GAP) <= balanced.gamma_lower <= g_ref
     monkeypatch.setattr(lower_bound, "_riccati_balanced_basis", lambda raw, g0: None)
+    # the interpolation bound with its sampled points proves it too (3e-7 below); without it, the LQR basis alone
+    # leaves the gap
+    assert gamma_lower_bound(P, ny, nu, g_ref).gamma_lower >= g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX)
+    monkeypatch.setattr(lower_bound, "_with_interpolation", lambda best, *args, **kwargs: best)
     plain = gamma_lower_bound(P, ny, nu, g_ref).gamma_lower
     assert plain < g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX)
     cands = riccati_candidates(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, regular=True)
