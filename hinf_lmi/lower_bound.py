@@ -905,8 +905,12 @@ def _with_interpolation(best: LowerBound, P: Any, nmeas: int, ncon: int, g0: flo
                         samples: bool) -> LowerBound:
     """``best``, or the interpolation bound (:mod:`hinf_lmi.interpolation_bound`, with its sampled points or with
     the zeros alone) where it is larger and not above ``g0`` by more than :data:`DUAL_HINT_RTOL`
-    (``details["interpolation_unused"]`` then says so)."""
-    ib = interpolation_bound(P, nmeas, ncon, samples=samples)
+    (``details["interpolation_unused"]`` then says so).  A failure of its linear algebra leaves ``best`` as it is
+    (``details["interpolation_error"]``): the other bounds do not depend on it."""
+    try:
+        ib = interpolation_bound(P, nmeas, ncon, samples=samples)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        return replace(best, details={**best.details, "interpolation_error": f"{type(exc).__name__}: {exc}"})
     pts = ", ".join(f"{p:.6g}" for p in ib.points[:4]) + (", …" if len(ib.points) > 4 else "")
     where = f"{ib.kind} at s = {pts}"
     details = {**best.details, "interpolation_bound": ib.gamma_lower, "interpolation": where}

@@ -248,6 +248,21 @@ def test_bad_input(args, culprit):
         interpolation_bound(*args)
 
 
+def test_a_failing_bound_leaves_the_others(monkeypatch):
+    """A linear-algebra failure inside the interpolation bound does not fail the lower bound: the others are
+    returned, and the error is recorded."""
+    import hinf_lmi.lower_bound as lower_bound
+
+    def failing(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix (stand-in)")
+
+    P, nmeas, ncon = _plant("TF2")
+    monkeypatch.setattr(lower_bound, "interpolation_bound", failing)
+    lb = gamma_lower_bound(P, nmeas, ncon, 5200.001)
+    assert lb.method != "interpolation" and lb.gamma_lower < 1.0
+    assert "Singular matrix" in lb.details["interpolation_error"]
+
+
 def test_unstabilizable_plant_gives_no_bound():
     """No stabilising factorisation: the bound is −∞ with the reason, not an exception from the Riccati solver."""
     P = ct.ss([[1.0]], [[1.0, 0.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])     # B2 = 0, unstable mode
