@@ -255,6 +255,8 @@ def _blocks(P: Any, nmeas: int, ncon: int) -> tuple:
 def _lqr_gain(A, B, Q, R, S, reg: float) -> np.ndarray:
     """A stabilising gain ``F`` (``A + B F`` stable) of the LQR problem with weights regularised by ``reg``."""
     n, m = B.shape
+    if not n:
+        return np.zeros((m, 0))
     tiny = np.finfo(float).tiny
     q = reg * max(float(np.trace(Q)) / max(n, 1), 1e-6 * float(np.linalg.norm(A, 2)) ** 2, tiny)
     r = reg * max(float(np.trace(R)) / max(m, 1), 1e-6 * float(np.linalg.norm(B, 2)) ** 2, tiny)

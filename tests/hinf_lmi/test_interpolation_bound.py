@@ -1,12 +1,13 @@
 """The interpolation lower bound (:mod:`hinf_lmi.interpolation_bound`): internal stability fixes the closed loop, or
-part of it, at the closed right-half-plane zeros of the Youla factors, and no controller does better there.
+part of it, where the Youla factors lose rank in the closed right half-plane (and, in the directions outside their
+ranges, at every point of it), and no controller does better there.
 
-Checked against closed-form optima (``‖W1 S‖∞`` with a right half-plane plant zero a: ``|W1(a)|``; none with the
-zero on the left), against COMPleib TF2 (every stabilising controller gives the closed loop ``0.05·1.04/1e-5 =
-5200`` at s = 0, a pole of P22), and on the COMPleib plants whose designs it proves within 1e-4 of the optimum where
-no other bound came within 1e-3 (``tests/data/compleib_singular.json``; COMPleib 1.1, see ``tests/data/README.md``):
-each design's controller is verified again here.
-"""
+Checked against closed-form optima (``‖W1 S‖∞`` with one right half-plane plant zero a: ``|W1(a)|``; with two, the
+Nevanlinna–Pick value; none with the zero on the left), against COMPleib TF2 (every stabilising controller gives the
+closed loop ``0.05·1.04/1e-5 = 5200`` at s = 0, a pole of P22), against the optima of the 25 reference problems and
+the verified norms of random plants, and on the COMPleib plants whose designs it proves within 1e-4 of the optimum
+where the other bounds did not (``tests/data/compleib_singular.json``; COMPleib 1.1, see ``tests/data/README.md``):
+each design's controller is verified again here."""
 
 from __future__ import annotations
 
@@ -27,7 +28,8 @@ DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_sing
 #: Agreement with a closed-form value: the bound's own safety (1e-10) and spread, plus rounding.
 EXACT_RTOL = 1e-9
 #: Agreement of the Pick bound with scipy's generalised eigenvalue: the bound is lowered by the constraints' assumed
-#: accuracy (1e-8 of |c|ᵀ|A||c|), and the Pick matrix of nearby points is ill-conditioned (measured 7e-8, 1e-7).
+#: accuracy (1e-8 of the absolute quadratic forms), and the Pick matrix of nearby points is ill-conditioned
+#: (measured 7e-8, 1e-7).
 PICK_RTOL = 1e-6
 #: The bound reaches at least this fraction of the reference problems' optima (measured 0.950 at worst, case07).
 REFERENCE_FRACTION = 0.9
@@ -261,6 +263,13 @@ def test_a_failing_bound_leaves_the_others(monkeypatch):
     lb = gamma_lower_bound(P, nmeas, ncon, 5200.001)
     assert lb.method != "interpolation" and lb.gamma_lower < 1.0
     assert "Singular matrix" in lb.details["interpolation_error"]
+
+
+def test_static_plant():
+    """No states: T_zw = D11 + D12 Dk D21, and with D12 = 0 no controller changes it: the bound is ‖D11‖."""
+    P = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.array([[0.7, 0.0], [1.0, 0.0]]))
+    b = interpolation_bound(P, 1, 1)
+    assert b.gamma_lower == pytest.approx(0.7, rel=EXACT_RTOL) and b.kind == "point"
 
 
 def test_unstabilizable_plant_gives_no_bound():
