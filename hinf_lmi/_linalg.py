@@ -5,7 +5,8 @@ matrices); :func:`sym` is the symmetric part used wherever an LMI is evaluated; 
 Hamiltonian of the H∞ Riccati equation of a full-information problem, used by the lower bound's existence test and
 by the Riccati starting point of the general LMI route; :func:`lqr_coordinates` is the LQR state basis in which the
 LMI routes and the lower bound precondition a plant, and :func:`regularised_lqr_basis` the same for a rank-deficient
-D12 (the general route's bases, the dual bound's).
+D12 (the general route's bases, the dual bound's), both from :func:`regularised_lqr`; :func:`norm2` and
+:func:`log_span` serve the lower bounds' frequency responses and their grids.
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
@@ -167,13 +168,63 @@ def regularised_lqr_basis(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np
     >>> round(float(T[0, 0]), 6)    # X = √2 − 1 for x' = −x + u, cost x² + u²
     1.553774
     """
-    n = A.shape[0]
     try:
-        X = scipy.linalg.solve_continuous_are(A, B2, sym(C1.T @ C1) + q_reg * np.eye(n),
-                                              D12.T @ D12 + r_reg * np.eye(B2.shape[1]), s=C1.T @ D12)
+        X = regularised_lqr(A, B2, C1.T @ C1, D12.T @ D12, C1.T @ D12, q_reg, r_reg)
     except (np.linalg.LinAlgError, ValueError):
         return None
     w, U = np.linalg.eigh(sym(X))
     if not (np.all(np.isfinite(w)) and w[0] > 0):
         return None
     return U / np.sqrt(w)[None, :]
+
+
+def regularised_lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, S: np.ndarray, q_reg: float,
+                    r_reg: float) -> np.ndarray:
+    """The stabilising solution X of the LQR Riccati equation with weights ``Q + q_reg·I``, ``R + r_reg·I`` and
+    cross term S (scipy's ``solve_continuous_are``): the basis of :func:`regularised_lqr_basis`, the gains of the
+    interpolation bound's Youla factors.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError, ValueError
+        scipy's solver fails (no stabilising solution, or too ill-conditioned).
+
+    Examples
+    --------
+    >>> round(float(regularised_lqr(-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),
+    ...                             np.zeros((1, 1)), 0.0, 1.0)[0, 0]), 6)    # √2 − 1
+    0.414214
+    """
+    n, m = B.shape
+    return scipy.linalg.solve_continuous_are(A, B, sym(Q) + q_reg * np.eye(n), R + r_reg * np.eye(m), s=S)
+
+
+def norm2(M: np.ndarray) -> float:
+    """Spectral norm, without an SVD for a vector (0 for an empty matrix).
+
+    Examples
+    --------
+    >>> norm2(np.array([[3.0], [4.0]])), norm2(np.zeros((0, 2)))
+    (5.0, 0.0)
+    """
+    if M.size == 0:
+        return 0.0
+    if min(M.shape) == 1:
+        return float(np.sqrt(np.sum(np.abs(M) ** 2)))
+    return float(np.linalg.norm(M, 2))
+
+
+def log_span(magnitudes: Any, decades: float, count: int) -> np.ndarray:
+    """``count`` logarithmically spaced values from ``decades`` below the smallest to ``decades`` above the largest
+    of the finite positive ``magnitudes`` (around 1 when there are none): the frequencies or radii that span a
+    plant's poles and zeros.
+
+    Examples
+    --------
+    >>> log_span([0.1, 10.0], 1.0, 5)
+    array([1.e-02, 1.e-01, 1.e+00, 1.e+01, 1.e+02])
+    """
+    r = np.asarray(magnitudes, dtype=float).ravel()
+    r = r[np.isfinite(r) & (r > 0)]
+    lo, hi = (np.log10(r.min()), np.log10(r.max())) if r.size else (0.0, 0.0)
+    return np.logspace(lo - decades, hi + decades, count)

@@ -63,8 +63,8 @@ from typing import Any
 
 import control as ct
 import numpy as np
-import scipy.linalg
 
+from ._linalg import log_span, norm2, regularised_lqr
 from .errors import InputError
 from .plant import check_plant_arguments, split_plant
 
@@ -183,11 +183,12 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int, *, samples: bool = True) 
                                       {"reason": f"no stabilising LQR factorisation ({exc}): the plant must have "
                                                  f"(A, B2) stabilizable and (C2, A) detectable", "points": []})
     norm_a = float(np.linalg.norm(A, 2)) if n else 0.0
-    points = [0j] + _closed_rhp(np.linalg.eigvals(A) if n else [], norm_a)
+    poles = np.linalg.eigvals(A) if n else np.zeros(0, dtype=complex)
+    points = [0j] + _closed_rhp(poles, norm_a)
     for sys in ((A, B2, C1, D12), (A, B1, C2, D21)):
         points += _closed_rhp(_zeros(sys), norm_a)
-    ws = _size_frequencies(A)
-    sizes = [tuple(max(_norm2(_response(T, 1j * w)) for w in ws) for T in f[1:]) for f in facts]
+    ws = log_span(np.abs(poles), 3.0, SIZE_POINTS)
+    sizes = [tuple(max(norm2(_response(T, 1j * w)) for w in ws) for T in f[1:]) for f in facts]
     tried: list = []
     used: list = []              # (point, its constraints in each factorisation)
     best, kind, where = -np.inf, "none", ()
@@ -203,7 +204,7 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int, *, samples: bool = True) 
             best, kind, where = v, "point", (s,)
     details: dict = {"points": tried, "pick": []}
     inside = [(s, c) for s, c in used if s.real > PICK_AXIS_RTOL * (abs(s) + norm_a)]
-    radii = np.abs(np.asarray([z for z in points if z != 0] + list(np.linalg.eigvals(A) if n else []), dtype=complex))
+    radii = np.abs(np.asarray([z for z in points if z != 0] + list(poles), dtype=complex))
     for label, grid in [("zeros", [])] + [(f"zeros + {r}×{len(th)} samples", _grid(radii, r, th))
                                           for r, th in (SAMPLE_SETS if samples else ())]:
         sample = []
@@ -229,10 +230,8 @@ def _grid(radii: np.ndarray, count: int, angles: tuple) -> list:
     """Points ``r e^{jθ}`` of the open right half-plane, ``count`` radii logarithmic over the plant's pole and zero
     magnitudes widened by :data:`SAMPLE_DECADES` on each side, θ in ``angles`` (θ ≥ 0: the conjugates are added
     with the constraints)."""
-    r = radii[np.isfinite(radii) & (radii > 0)]
-    lo, hi = (np.log10(r.min()), np.log10(r.max())) if r.size else (0.0, 0.0)
-    return [complex(rr * np.cos(t), rr * np.sin(t))
-            for rr in np.logspace(lo - SAMPLE_DECADES, hi + SAMPLE_DECADES, count) for t in angles]
+    return [complex(rr * np.cos(t), rr * np.sin(t)) for rr in log_span(radii, SAMPLE_DECADES, count)
+            for t in angles]
 
 
 def _agreed(v1: float, v2: float) -> float:
@@ -260,10 +259,9 @@ def _lqr_gain(A, B, Q, R, S, reg: float) -> np.ndarray:
     tiny = np.finfo(float).tiny
     q = reg * max(float(np.trace(Q)) / max(n, 1), 1e-6 * float(np.linalg.norm(A, 2)) ** 2, tiny)
     r = reg * max(float(np.trace(R)) / max(m, 1), 1e-6 * float(np.linalg.norm(B, 2)) ** 2, tiny)
-    Qr, Rr = Q + q * np.eye(n), R + r * np.eye(m)
-    X = scipy.linalg.solve_continuous_are(A, B, Qr, Rr, s=S)
-    F = -np.linalg.solve(Rr, B.T @ X + S.T)
-    if n and np.max(np.linalg.eigvals(A + B @ F).real) >= 0:
+    X = regularised_lqr(A, B, Q, R, S, q, r)
+    F = -np.linalg.solve(R + r * np.eye(m), B.T @ X + S.T)
+    if np.max(np.linalg.eigvals(A + B @ F).real) >= 0:
         raise ValueError("the LQR gain does not stabilise")
     return F
 
@@ -313,25 +311,12 @@ def _distinct(points: list) -> list:
     return out
 
 
-def _size_frequencies(A: np.ndarray) -> np.ndarray:
-    """:data:`SIZE_POINTS` frequencies, logarithmic, three decades beyond the magnitudes of the plant's poles."""
-    ev = np.abs(np.linalg.eigvals(A)) if A.shape[0] else np.ones(1)
-    ev = ev[ev > 0]
-    lo, hi = (np.log10(ev.min()) - 3, np.log10(ev.max()) + 3) if ev.size else (-3.0, 3.0)
-    return np.logspace(lo, hi, SIZE_POINTS)
-
-
 def _response(T: tuple, s: complex) -> np.ndarray:
     """``T(s)`` of the system ``T = (A, B, C, D)``."""
     A, B, C, D = T
     if not A.shape[0]:
         return D.astype(complex)
     return C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B.astype(complex)) + D
-
-
-def _norm2(G: np.ndarray) -> float:
-    """Spectral norm (0 for an empty matrix)."""
-    return float(np.linalg.norm(G, 2)) if G.size else 0.0
 
 
 def _rank(G: np.ndarray, size: float) -> int | None:
@@ -361,7 +346,7 @@ def _constraints_at(factors: tuple, s: complex, sizes: tuple[float, float]) -> d
         return None
     L = np.linalg.svd(G12)[0][:, r12:]
     R = np.linalg.svd(G21)[2][r21:].conj().T
-    value = max(_norm2(L.conj().T @ X), _norm2(X @ R))
+    value = max(norm2(L.conj().T @ X), norm2(X @ R))
     return {"X": X, "D": _derivative(factors[0], s), "left": L, "right": R, "value": value, "ranks": (r12, r21)}
 
 

@@ -93,7 +93,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, hinf_hamiltonian, lqr_coordinates, regularised_lqr_basis, sym
+from ._linalg import block, hinf_hamiltonian, log_span, lqr_coordinates, norm2, regularised_lqr_basis, sym
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 from .interpolation_bound import interpolation_bound
@@ -556,34 +556,25 @@ def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
         # one control: Π12 = p pᴴ / ‖p‖², so ‖(I − Π12) P11‖ needs no decomposition
         p = P12[:, 0]
         pp = float(np.vdot(p, p).real)
-        vals.append(_norm2(P11 - np.outer(p, p.conj() @ P11) / pp if pp > 0 else P11))
+        vals.append(norm2(P11 - np.outer(p, p.conj() @ P11) / pp if pp > 0 else P11))
     elif P12.shape[0] > P12.shape[1] or P12.shape[1] > 1:
         U, su, _ = np.linalg.svd(P12, full_matrices=True)
         r = int(np.sum(su > RANGE_RTOL * max(su[0], 1e-300))) if su.size else 0
         Uo = U[:, r:]
         if Uo.shape[1]:
-            vals.append(_norm2(Uo.conj().T @ P11))
+            vals.append(norm2(Uo.conj().T @ P11))
     if P21.shape[0] == 1 and P21.shape[1] > 1:
         # one measurement: Π21 = qᴴ q / ‖q‖²
         q = P21[0]
         qq = float(np.vdot(q, q).real)
-        vals.append(_norm2(P11 - np.outer(P11 @ q.conj(), q) / qq if qq > 0 else P11))
+        vals.append(norm2(P11 - np.outer(P11 @ q.conj(), q) / qq if qq > 0 else P11))
     elif P21.shape[1] > P21.shape[0] or P21.shape[0] > 1:
         _, sv, Vh = np.linalg.svd(P21, full_matrices=True)
         r = int(np.sum(sv > RANGE_RTOL * max(sv[0], 1e-300))) if sv.size else 0
         Vo = Vh[r:].conj().T
         if Vo.shape[1]:
-            vals.append(_norm2(P11 @ Vo))
+            vals.append(norm2(P11 @ Vo))
     return max(vals)
-
-
-def _norm2(M: np.ndarray) -> float:
-    """Spectral norm, without an SVD for a vector."""
-    if M.size == 0:
-        return 0.0
-    if min(M.shape) == 1:
-        return float(np.sqrt(np.sum(np.abs(M) ** 2)))
-    return float(np.linalg.norm(M, 2))
 
 
 def _robust_gain(data, Q: np.ndarray, w: float) -> float:
@@ -623,11 +614,7 @@ def _frequency_bound(data: tuple, points: int = 400) -> tuple[float, float]:
     A = data[0]
     n = A.shape[0]
     Q = _rotations(n, 1, 1)[0]
-    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
-    ev = ev[ev > 0]
-    lo = np.log10(ev.min()) - 3 if ev.size else -3
-    hi = np.log10(ev.max()) + 3 if ev.size else 3
-    ws = np.r_[0.0, np.logspace(lo, hi, points)]
+    ws = np.r_[0.0, log_span(np.abs(np.linalg.eigvals(A)) if n else [], 3.0, points)]
     vals = np.array([_robust_gain(data, Q, w) for w in ws])
     k = int(np.argmax(vals))
     best, wbest = float(vals[k]), float(ws[k])
@@ -635,7 +622,7 @@ def _frequency_bound(data: tuple, points: int = 400) -> tuple[float, float]:
         import scipy.optimize
 
         r = scipy.optimize.minimize_scalar(lambda lw: -_robust_gain(data, Q, 10.0 ** lw),
-                                           bounds=(np.log10(max(ws[k - 1], 10 ** lo)), np.log10(ws[k + 1])),
+                                           bounds=(np.log10(max(ws[k - 1], ws[1])), np.log10(ws[k + 1])),
                                            method="bounded", options={"xatol": 1e-10})
         if -r.fun > best:
             best, wbest = float(-r.fun), float(10.0 ** r.x)
