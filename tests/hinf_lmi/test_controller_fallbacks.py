@@ -1,10 +1,12 @@
 """The LMI method's full-information route when its central controller does not verify: SLICOT SB10FD's central
 controller at the same γ_b, then the κ-bounded controller LMI (hinf_lmi.pipeline, hinf_lmi.methods.lmi).
 
-The real case is a full-order cascade plant of ``bench_scaling.py --cascade`` (order 48, seed 0): the observer
-built on the R-inequality's gain repeats the plant's nearly uncontrollable poles as nearly defective pairs
-(eigenvector basis of condition 2e16), a loop no floating-point certificate proves stable; SB10FD's loop is
-certified.  The chain's logic is checked on the paper problem with the verification of chosen forms overridden.
+The real cases are full-order cascade plants of ``bench_scaling.py --cascade`` (orders 40 and 48, seed 0): the
+observer built on the R-inequality's gain repeats the plant's nearly uncontrollable poles as nearly defective pairs
+(eigenvector basis of condition up to 2e16), a loop no floating-point certificate may prove stable.  Which of the
+forms gets a certified loop there is decided by rounding (with one BLAS order 48 goes to SB10FD's controller, with
+another order 40 does and order 48 is left "unverified"), so those plants check what holds whatever the rounding;
+the chain's logic is checked on the paper problem with the verification of chosen forms overridden.
 """
 
 from __future__ import annotations
@@ -47,21 +49,28 @@ def _check_delivered(P, d):
     assert hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
-def test_non_minimal_cascade_plant_gets_the_sb10fd_controller(cascade_problem):
+@pytest.mark.parametrize("order", [40, 48])
+def test_non_minimal_cascade_plant_falls_back_or_says_unverified(cascade_problem, order):
+    """Each rejected form is recorded with the status it got, the first being the central controller; an "ok"
+    design is certified outside the pipeline and agrees with the Riccati route; a loop that is not certified is
+    called "unverified" with the reason, never "ok"."""
     plant, W1, W2, W3 = cascade_problem
-    G = plant(48, 0)
+    G = plant(order, 0)
     d = mixsyn(G, W1, W2, W3, method="lmi")
-    assert d.status == "ok" and d.gamma_gap <= GAP_MAX
-    assert d.diagnostics["controller_form"] == SB10FD
-    rejected = d.diagnostics["rejected_attempts"]
-    assert len(rejected) == 1 and rejected[0]["controller_form"] == CENTRAL
-    assert rejected[0]["status"] == "unverified" and d.diagnostics["central_attempt"] == rejected[0]
-    assert d.diagnostics["stability_certificate"] == "eigenvector-gershgorin"
-    r = mixsyn(G, W1, W2, W3, method="riccati")
-    assert r.status == "ok"
-    assert abs(d.gamma_opt - r.gamma_opt) <= GAMMA_ROUTES_RTOL * r.gamma_opt
-    gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
-    _check_delivered(gp.P, d)
+    rejected = d.diagnostics.get("rejected_attempts", [])
+    assert all(a["status"] != "ok" for a in rejected)
+    if rejected:
+        assert rejected[0]["controller_form"] == CENTRAL and d.diagnostics["central_attempt"] == rejected[0]
+    if d.status == "ok":
+        assert d.gamma_gap <= GAP_MAX and d.diagnostics["stability_certified"]
+        gp = hinf_lmi.generalized_plant(G, W1, W2, W3)
+        _check_delivered(gp.P, d)
+        r = mixsyn(G, W1, W2, W3, method="riccati")
+        assert r.status == "ok"
+        assert abs(d.gamma_opt - r.gamma_opt) <= GAMMA_ROUTES_RTOL * r.gamma_opt
+    else:
+        assert d.status == "unverified" and not d.diagnostics["stability_certified"]
+        assert "cannot be certified" in d.diagnostics["verification"] and len(rejected) == 2
 
 
 def _rejecting(monkeypatch, forms):

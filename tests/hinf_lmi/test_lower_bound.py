@@ -32,7 +32,12 @@ def test_paper_problem(paper_problem):
     assert lb.gamma_lower <= GAMMA_PAPER * (1 + 1e-7)
     assert (d.gamma_opt - lb.gamma_lower) / d.gamma_opt <= GAP_PAPER
     assert riccati_conditions(gp.P, gp.nmeas, gp.ncon, 1.001 * d.gamma_opt)["verdict"] == "pass"
-    assert riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.999 * d.gamma_opt)["verdict"] == "fail"
+    # below the optimum the conditions never pass; in the plant's own basis the Hamiltonian's eigenvalues near the
+    # axis can leave them undecided (whether a rounded eigenvalue falls inside the axis tolerance depends on the
+    # BLAS); in the LQR basis the failure is decided (measured: λ_min(X1ᵀX2) = −6e-3 against an error bound of 2e-9)
+    assert riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.999 * d.gamma_opt)["verdict"] != "pass"
+    below = riccati_conditions(gp.P, gp.nmeas, gp.ncon, 0.999 * d.gamma_opt, preconditioned=True)
+    assert below["verdict"] == "fail"
 
 
 def test_reference_problems(reference_problems):

@@ -19,6 +19,9 @@ from hinf_lmi.errors import (
 #: Frequency responses of two realizations of the same system agree to this (linear algebra on
 #: balanced realizations of well-conditioned systems).
 FREQRESP_RTOL = 1e-8
+#: An entry that is zero in exact arithmetic comes out at the rounding level of the realisation, relative to the
+#: largest entry (the paper problem's ‖A‖ ≈ 560: u·‖A‖ ≈ 1e-13; measured 3e-13, and 0 with another BLAS).
+ZERO_ENTRY_RTOL = 1e-11
 
 
 def test_matches_control_augw(paper_problem):
@@ -26,7 +29,8 @@ def test_matches_control_augw(paper_problem):
     P, nmeas, ncon = generalized_plant(G, W1, W2, W3)
     P0 = ct.augw(G, W1, W2, W3)
     w = np.logspace(-4, 5, 40) * 1j
-    np.testing.assert_allclose(P(w), P0(w), rtol=FREQRESP_RTOL, atol=1e-12)
+    ref = P0(w)
+    np.testing.assert_allclose(P(w), ref, rtol=FREQRESP_RTOL, atol=ZERO_ENTRY_RTOL * np.abs(ref).max())
     assert (nmeas, ncon) == (1, 1)
     assert P.ninputs == 2 and P.noutputs == 4
 

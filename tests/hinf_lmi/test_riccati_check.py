@@ -84,14 +84,25 @@ def test_eb2_sb10ad_gamma_refuted():
     assert hinf_lmi.hinf_norm(cl)[0] <= r.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
-def test_badly_scaled_random_problem_sb10ad_gamma_refuted():
+def test_badly_scaled_random_problem_riccati_route_is_honest():
+    """Problem 83 of the badly scaled random set: SB10AD's γ lies within 6e-5 of the optimum, below it with one
+    BLAS, above it with another, and SB10FD's controllers near it fail the verification on some.  Whatever the
+    rounding, the Riccati route never reports "ok" with a γ_opt the LMI route's independent lower bound refutes,
+    a refuted SB10AD γ lies below that bound, and the LMI route proves its γ_opt."""
     G, W1, W2, W3 = _extreme_problem_83()
     r = mixsyn(G, W1, W2, W3, method="riccati")
     lmi = mixsyn(G, W1, W2, W3, method="lmi")
-    _check(r, lmi)
-    # the conditions are decided to fail just below the corrected γ_opt, in the LQR basis
+    assert lmi.status == "ok"
+    if r.diagnostics["gamma_check"]["refuted"]:
+        assert r.diagnostics["slycot_gamma_est"] < lmi.gamma_lower * (1 - SB10AD_BELOW_RTOL)
+    assert r.gamma_opt >= lmi.gamma_lower * (1 - GAMMA_AGREE_RTOL)
+    if r.status == "ok":
+        assert abs(r.gamma_opt - lmi.gamma_opt) <= GAMMA_AGREE_RTOL * lmi.gamma_opt
+    else:
+        assert r.status == "gamma_gap" and r.gamma_gap > GAMMA_GAP_MAX
+    # the conditions are decided to fail just below the optimum, in the LQR basis
     P = hinf_lmi.generalized_plant(G, W1, W2, W3).P
-    below = riccati_conditions(P, 1, 1, r.gamma_opt * (1 - 1e-6), preconditioned=True)
+    below = riccati_conditions(P, 1, 1, lmi.gamma_opt * (1 - 1e-6), preconditioned=True)
     assert below["verdict"] == "fail"
 
 
@@ -170,12 +181,14 @@ def test_eb1_sb10fd_failure_starts_the_gamma_search():
 
 
 def test_eb5_unverified_controller_starts_the_gamma_search():
-    """EB5 (n = 40): SB10AD's γ (1.3209) is refuted only to 1.32087, where SB10FD's controller achieves 16.4; the
-    pipeline's fallback, the γ search, finds γ_opt 1.7973, proved near the optimum by the independent lower bound."""
+    """EB5 (n = 40): SB10AD's γ (1.32–1.39 with different BLAS) is refuted only a little, and there SB10FD's
+    controller fails the verification (it achieves 16.4) or SB10FD fails; either way the pipeline's fallback, the
+    γ search, finds γ_opt 1.7973, proved near the optimum by the independent lower bound."""
     P, nmeas, ncon = _plant("EB5")
     r = hinfsyn(P, nmeas, ncon, method="riccati")
-    assert r.diagnostics["rejected_attempts"][0]["status"] == "unverified"
-    assert "sb10fd_error" not in r.diagnostics["gamma_search"]
+    rejected = r.diagnostics.get("rejected_attempts", [])
+    assert (rejected and rejected[0]["status"] == "unverified") or "sb10fd_error" in r.diagnostics["gamma_search"]
+    assert r.diagnostics["gamma_opt_source"].startswith("upward γ search")
     assert r.diagnostics["gamma_opt_method"] < r.gamma_opt * (1 - EB5_MOVE_MIN)
     assert r.status == "ok" and r.gamma_gap <= GAMMA_GAP_MAX
     _independent_check(P, nmeas, ncon, r)

@@ -23,8 +23,9 @@ import pytest
 import hinf_lmi
 from hinf_lmi import hinfsyn
 from hinf_lmi.certificate import certify_hurwitz
+from hinf_lmi.interpolation_bound import interpolation_bound
 from hinf_lmi.methods.lmi.general import general_gamma_step
-from hinf_lmi.tolerances import GAMMA_GAP_MAX
+from hinf_lmi.tolerances import GAMMA_GAP_MAX, GAMMA_UPPER_MIN_RTOL
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_singular.json").read_text())
 #: Agreement of SLICOT AB13DD's norm with hinf-lmi's (each routine's accuracy, 1e-10, plus rounding in forming the
@@ -36,8 +37,9 @@ GRID_POINTS = 1500
 GAMMA_B_RTOL = 1e-12
 #: How far a verified controller lowers AC12's γ_opt at least (measured 2.7 % with the pipeline's rule alone).
 AC12_MIN_GAIN = 1e-2
-#: How far the verified bound lies below REA3's LMI γ at least (measured 14 %).
-REA3_MIN_GAIN = 0.1
+#: On TF2 and REA3 the verified central controllers of P_ε reach the optimum, which the interpolation bound proves
+#: (at s = 0, a pole of P22), to this (measured 1.2e-9 and 1.2e-9).
+AT_OPTIMUM_RTOL = 1e-6
 #: AB13DD's norm of a loop that hinf-lmi computes as exactly 0 (NN10): rounding only.
 ZERO_NORM_ATOL = 1e-12
 
@@ -70,19 +72,19 @@ def _grid_peak(P, K, nmeas, ncon):
     return max(float(vals.max()), max(smax(w) for w in fine))
 
 
-@pytest.mark.parametrize("name, gain", [
-    # TF2's projected LMIs certify 5200.0865; P_ε's central controller at ε = 1e-4 achieves 5200.0000
-    ("TF2", 1e-5),
-    # REA3's certify 86.298 where P_ε's central controller at ε = 1e-5 achieves 74.251
-    ("REA3", REA3_MIN_GAIN),
-    # AC12's certify 0.2373; P_ε's central controller at ε = 1e-5 is designed at 0.2624 but achieves 0.2112 on P
-    ("AC12", 0.05),
+@pytest.mark.parametrize("name", [
+    # TF2's projected LMIs certify 5200.087; P_ε's central controller at ε = 1e-2 achieves 5200.000
+    "TF2",
+    # REA3's certify 80.04 to 86.30, depending on the rounding; P_ε's central controller at ε = 1e-6 achieves 74.2513
+    "REA3",
 ])
-def test_gamma_step_bound_from_a_verified_controller(name, gain):
+def test_gamma_step_bound_from_a_verified_controller(name):
     P, nmeas, ncon = _plant(name)
     state, diag, _ = general_gamma_step(P, nmeas, ncon)
     g_lmi = diag["gamma_certified"]
-    assert state.gamma_opt < g_lmi * (1 - gain)
+    optimum = interpolation_bound(P, nmeas, ncon, samples=False).gamma_lower
+    assert optimum <= state.gamma_opt <= optimum * (1 + AT_OPTIMUM_RTOL)
+    assert state.gamma_opt < g_lmi * (1 - GAMMA_UPPER_MIN_RTOL)
     assert diag["gamma_opt_source"].startswith("verified central controller of P_ε")
     achieved = _independent_norm(P, state.upper_controller, nmeas, ncon)
     assert achieved <= state.gamma_opt * (1 + NORM_RTOL)
@@ -94,14 +96,15 @@ def test_gamma_step_bound_from_a_verified_controller(name, gain):
 
 def test_rea3_design_at_the_lower_gamma():
     """REA3's design: γ_opt is the verified bound, the controller is delivered at backoff·γ_opt of that bound, and
-    the independent lower bound stays below it.  Against the LMIs' γ the gap would be 0.14; against the verified
-    bound it is ~1e-9 (the interpolation bound at s = 0, where P22 has a pole)."""
+    the independent lower bound stays below it.  Against the LMIs' γ the gap would be 0.07–0.14 (depending on the
+    rounding); against the verified bound it is ~1e-9 (the interpolation bound at s = 0, where P22 has a pole)."""
     P, nmeas, ncon = _plant("REA3")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     assert d.status == "ok"
     assert not d.diagnostics["gamma_b_raised"]
     assert d.gamma_b == pytest.approx(1.01 * d.gamma_opt, rel=GAMMA_B_RTOL)
-    assert d.gamma_opt < (1 - REA3_MIN_GAIN) * d.diagnostics["gamma_certified"]
+    assert d.gamma_opt < (1 - GAMMA_UPPER_MIN_RTOL) * d.diagnostics["gamma_certified"]
+    assert d.diagnostics["gamma_opt_source"].startswith("verified central controller of P_ε")
     assert d.gamma_lower <= d.gamma_opt and d.gamma_gap <= GAMMA_GAP_MAX
     assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
 
