@@ -152,8 +152,9 @@ POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative steps above a regularised plant's Riccati threshold γ_ε at which its central controller is formed for
 #: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): every one whose closed loop is
 #: certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff, its computed
-#: norm less accurate and the bound's accuracy slack larger).
-UPPER_DELTAS = (1e-6, 1e-5, 1e-4, 1e-3)
+#: norm less accurate and the bound's accuracy slack larger; the half-decades matter where the threshold itself is
+#: too low for P, e.g. COMPleib TF1 at ε = 1e-5: P's loop unstable up to δ = 1e-5, norm γ_ε (1 + 3e-5) at 3e-5).
+UPPER_DELTAS = (1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 1e-3)
 #: A γ solve whose solver γ lies this far (relative) above a verified controller's norm is not polished
 #: (:func:`_searched_stages`).
 POLISH_SKIP_RTOL = 1e-2
