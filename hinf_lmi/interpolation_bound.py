@@ -102,13 +102,15 @@ PICK_DATA_RTOL = 1e-8
 #: constraints, not only at the zeros; sampled together they bind the part of T_zw that no controller moves (the
 #: "frequency-wise" part) and the interpolation at the zeros at once (COMPleib NN5: 237.594 by the dual bound,
 #: 237.8716 with the third set, 237.8741 with the fourth, against a verified 237.875).  Denser sets make the Gram
-#: matrices worse conditioned, so each set is tried and the largest bound kept.
-SAMPLE_SETS = ((4, (0.0, 0.8)), (6, (0.0, 0.7, 1.2)), (10, (0.0, 0.5, 1.0, 1.35)), (16, (0.0, 0.4, 0.8, 1.15, 1.4)))
+#: matrices worse conditioned, so each set is tried and the largest bound kept.  The last set puts points close to
+#: the imaginary axis (θ up to 1.56, Re s ≈ 0.01|s|) over a range widened to 1.5 decades, where a closed loop near
+#: the optimum is flat: COMPleib NN7's bound rises from 3.6e-4 to 4.5e-5 below the best verified norm, ROC1's from
+#: 3.7e-4 to 7e-5.  Each set: (number of radii, angles, decades beyond the pole and zero magnitudes).
+SAMPLE_SETS = ((4, (0.0, 0.8), 1.0), (6, (0.0, 0.7, 1.2), 1.0), (10, (0.0, 0.5, 1.0, 1.35), 1.0),
+               (16, (0.0, 0.4, 0.8, 1.15, 1.4), 1.0), (24, (0.0, 1.0, 1.4, 1.52, 1.56), 1.5))
 #: A point set with more constraints than this (left and right, conjugates included) is not used: the Gram
 #: matrices' eigendecompositions cost O(m³) (COMPleib ROC3's fourth set has 2086 constraints and took 30 s).
 PICK_MAX_CONSTRAINTS = 800
-#: The sample radii extend this many decades beyond the plant's smallest and largest pole and zero magnitudes.
-SAMPLE_DECADES = 1.0
 #: Relative regularisation of the LQR weights of the two factorisations (D12, D21 may be rank deficient or zero).
 LQR_REGS = (1e-6, 1e-2)
 
@@ -205,8 +207,8 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int, *, samples: bool = True) 
     details: dict = {"points": tried, "pick": []}
     inside = [(s, c) for s, c in used if s.real > PICK_AXIS_RTOL * (abs(s) + norm_a)]
     radii = np.abs(np.asarray([z for z in points if z != 0] + list(poles), dtype=complex))
-    for label, grid in [("zeros", [])] + [(f"zeros + {r}×{len(th)} samples", _grid(radii, r, th))
-                                          for r, th in (SAMPLE_SETS if samples else ())]:
+    for label, grid in [("zeros", [])] + [(f"zeros + {r}×{len(th)} samples", _grid(radii, r, th, dec))
+                                          for r, th, dec in (SAMPLE_SETS if samples else ())]:
         sample = []
         for s in grid:
             cons = [_constraints_at(f, s, sz) for f, sz in zip(facts, sizes)]
@@ -226,12 +228,11 @@ def interpolation_bound(P: Any, nmeas: int, ncon: int, *, samples: bool = True) 
     return InterpolationBound(float(best), kind, where, details)
 
 
-def _grid(radii: np.ndarray, count: int, angles: tuple) -> list:
+def _grid(radii: np.ndarray, count: int, angles: tuple, decades: float) -> list:
     """Points ``r e^{jθ}`` of the open right half-plane, ``count`` radii logarithmic over the plant's pole and zero
-    magnitudes widened by :data:`SAMPLE_DECADES` on each side, θ in ``angles`` (θ ≥ 0: the conjugates are added
-    with the constraints)."""
-    return [complex(rr * np.cos(t), rr * np.sin(t)) for rr in log_span(radii, SAMPLE_DECADES, count)
-            for t in angles]
+    magnitudes widened by ``decades`` on each side, θ in ``angles`` (θ ≥ 0: the conjugates are added with the
+    constraints)."""
+    return [complex(rr * np.cos(t), rr * np.sin(t)) for rr in log_span(radii, decades, count) for t in angles]
 
 
 def _agreed(v1: float, v2: float) -> float:
@@ -380,7 +381,8 @@ def _pick(data: list) -> tuple[float, tuple[int, int]]:
     √(αᴴG_pα · βᴴG_qβ)`` for all α, β (Ball, Gohberg & Rodman, *Interpolation of Rational Matrix Functions*, 1990,
     the bitangential Nevanlinna–Pick problem; with left constraints alone this is the Pick matrix ``γ²A − B ⪰ 0``).
     α, β are the top singular vectors of ``G_p^{-½} M G_q^{-½}`` (on the ranges of the Gram matrices, cut at each
-    of :data:`PICK_RCONDS`); the quotient is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``,
+    of :data:`PICK_RCONDS` after scaling them to a unit diagonal — each kernel function normalised, so that the
+    points near the axis, whose kernels ``1/(2 Re z)`` are large, do not decide the cut alone); the quotient is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``,
     ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's accuracy), and the largest of these safe quotients is kept.
     """
     zl, xs, ys, zr, us, vs, dl = [], [], [], [], [], [], []
@@ -417,14 +419,24 @@ def _pick(data: list) -> tuple[float, tuple[int, int]]:
     Gp = np.block([[Ax, zLR], [zLR.T, Rv]])
     Gq = np.block([[Ay, zLR], [zLR.T, Ru]])
     M = np.block([[Ay, C], [zLR.T, Rv]])
-    ep, eq = _eigh(Gp), _eigh(Gq)
+    sp, sq = _unit_scaling(Gp), _unit_scaling(Gq)
+    ep, eq = _eigh(sp[:, None] * Gp * sp[None, :]), _eigh(sq[:, None] * Gq * sq[None, :])
     best = -np.inf
     for rcond in PICK_RCONDS:
-        Wp, Wq = _range_inverse_sqrt(ep, rcond), _range_inverse_sqrt(eq, rcond)
+        Wp, Wq = sp[:, None] * _range_inverse_sqrt(ep, rcond), sq[:, None] * _range_inverse_sqrt(eq, rcond)
         if Wp.shape[1] and Wq.shape[1]:
             U, _, Vh = np.linalg.svd(Wp.conj().T @ M @ Wq)
             best = max(best, _safe_quotient(Wp @ U[:, 0], Wq @ Vh[0].conj(), M, Gp, Gq))
     return best, (mL, mR)
+
+
+def _unit_scaling(G: np.ndarray) -> np.ndarray:
+    """``d`` with ``diag(d) G diag(d)`` of unit diagonal where G's diagonal is positive (1 elsewhere)."""
+    g = np.real(np.diag(G)) if G.size else np.zeros(0)
+    d = np.ones(g.shape)
+    pos = g > 0
+    d[pos] = 1.0 / np.sqrt(g[pos])
+    return d
 
 
 def _safe_quotient(a: np.ndarray, b: np.ndarray, M: np.ndarray, Gp: np.ndarray, Gq: np.ndarray) -> float:
