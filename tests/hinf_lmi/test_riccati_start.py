@@ -1,9 +1,10 @@
 """The general LMI route's Riccati starting point (:mod:`hinf_lmi.methods.lmi.riccati_start`): candidates (R, S, γ)
 from the Riccati equations of a regularised plant, certified on the plant's own projected inequalities.
 
-Regular COMPleib plants (tests/data/compleib_regular.json) against SLICOT SB10AD's optimum, computed here; a
-deliberately wrong candidate must be rejected by the certification; the regularised plant is a super-problem of
-the plant (its projected inequalities compress to the plant's)."""
+Regular COMPleib plants (tests/data/compleib_regular.json) against SLICOT SB10AD's optimum, computed here (checked
+by the Riccati route where the LMI route is compared with it); a deliberately wrong candidate must be rejected by
+the certification; the regularised plant is a super-problem of the plant (its projected inequalities compress to
+the plant's)."""
 
 from __future__ import annotations
 
@@ -48,7 +49,11 @@ def test_regular_compleib_plant_is_ok_at_the_riccati_optimum(name):
     d_ = DATA[name]
     P = _plant(d_)
     ny, nu = d_["nmeas"], d_["ncon"]
-    g_ref = _sb10ad_gamma(P, ny, nu)
+    # SB10AD's γ as the Riccati route checks it (with some BLAS SB10AD returns 1.1252 on EB4, whose optimum is
+    # 1.79729; the Riccati route refutes it and searches upward)
+    ref = hinfsyn(P, ny, nu, method="riccati")
+    assert ref.status == "ok"
+    g_ref = ref.gamma_opt
     d = hinfsyn(P, ny, nu, method="lmi")
     assert d.status == "ok", d.diagnostics.get("verification")
     assert abs(d.gamma_opt - g_ref) <= GAMMA_SB10AD_RTOL * g_ref, (d.gamma_opt, g_ref)
