@@ -382,8 +382,9 @@ def _pick(data: list) -> tuple[float, tuple[int, int]]:
     the bitangential Nevanlinna–Pick problem; with left constraints alone this is the Pick matrix ``γ²A − B ⪰ 0``).
     α, β are the top singular vectors of ``G_p^{-½} M G_q^{-½}`` (on the ranges of the Gram matrices, cut at each
     of :data:`PICK_RCONDS` after scaling them to a unit diagonal — each kernel function normalised, so that the
-    points near the axis, whose kernels ``1/(2 Re z)`` are large, do not decide the cut alone); the quotient is lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``,
-    ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's accuracy), and the largest of these safe quotients is kept.
+    points near the axis, whose kernels ``1/(2 Re z)`` are large, do not decide the cut alone); the quotient is
+    lowered by :data:`PICK_DATA_RTOL` of ``|α|ᵀ|M||β|``, ``|α|ᵀ|G_p||α|`` and ``|β|ᵀ|G_q||β|`` (the data's
+    accuracy), and the largest of these safe quotients is kept.
     """
     zl, xs, ys, zr, us, vs, dl = [], [], [], [], [], [], []
     for s, c in data:

@@ -2,11 +2,12 @@
 
 COMPleib (F. Leibfritz, "COMPleib: COnstrained Matrix-optimization Problem library — a collection of test examples
 for nonlinear semidefinite programs, control system design and related problems", Tech. report, Univ. Trier, 2004)
-is a MATLAB file, ``COMPleib.m`` (version 1.1), not shipped here: pass its path.  The plants whose definition
-uses literal matrices, elementary functions (``zeros``, ``eye``, ``diag``, ``blkdiag``, ``spdiags``, ``size`` …),
-ranges ``a:b`` and ``a:s:b``, indexed assignments ``X(i, j:k) = …`` and ``for`` loops are read by a small evaluator
-of that MATLAB subset (81 of the 168; the others ``load`` .mat data files that COMPleib.m does not contain and are
-skipped and listed).
+is a MATLAB file, ``COMPleib.m`` (version 1.1, sha256 ``ac65f268…4bc5``; a copy is ``COMPlib_r1_1/COMPleib.m`` of
+the public GitHub repository xi1ngang/Hinf-structured-output-Feedback), not shipped here: pass its path.  The plants
+whose definition uses literal matrices, elementary functions (``zeros``, ``eye``, ``diag``, ``blkdiag``,
+``spdiags``, ``size`` …), ranges ``a:b`` and ``a:s:b``, indexed assignments ``X(i, j:k) = …`` and ``for`` loops are
+read by a small evaluator of that MATLAB subset (81 of the 168; the others ``load`` .mat data files that COMPleib.m
+does not contain and are skipped and listed).
 
 For each plant with ``n ≤ --max-n`` and each route it prints γ_opt, the lower bound γ_lower, the achieved γ of the
 verified controller, the design's status and the time — each design in a child process killed after ``--timeout``
