@@ -189,6 +189,23 @@ def test_sampled_points_bind(name):
     assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
+@pytest.mark.parametrize("name", ["NN7", "ROC1"])
+def test_points_near_the_axis_bind(name):
+    """The last sample set, close to the imaginary axis over a wider range: with the first four sets alone NN7's and
+    ROC1's bounds stay more than 1e-4 below the verified γ_opt (measured 3.6e-4 and 3.7e-4), with it they come
+    within 1e-4 (4.5e-5 and 7e-5) and the designs are "ok"."""
+    P, nmeas, ncon = _plant(name)
+    d = hinf_lmi.hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.status == "ok" and d.diagnostics["gamma_lower_method"] == "interpolation"
+    b = interpolation_bound(P, nmeas, ncon)
+    values = [p["value"] for p in b.details["pick"]]
+    assert values[-1] == b.gamma_lower >= d.gamma_opt * (1 - GAMMA_GAP_MAX)
+    assert max(values[:-1]) < d.gamma_opt * (1 - GAMMA_GAP_MAX)
+    cl = hinf_lmi.closed_loop(P, d.K, nmeas, ncon)
+    assert hinf_lmi.certificate.certify_hurwitz(np.asarray(cl.A)).certified
+    assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
+
+
 def test_root_five():
     """ROC9's optimum is √5 to 1e-6: P12 has zeros at ±0.618j and ±1.618j, and each of the two gives the value √5
     (which one the bound names is decided by rounding)."""

@@ -94,6 +94,21 @@ def test_gamma_step_bound_from_a_verified_controller(name):
     assert _grid_peak(P, state.upper_controller, nmeas, ncon) <= state.gamma_opt
 
 
+def test_half_decade_steps_above_the_threshold():
+    """TF1: P_ε's Riccati threshold γ_ε is itself a little low for P at ε = 1e-5 (P's loop with the central
+    controller at γ_ε (1 + 1e-5) is unstable); the central controllers at the half-decade steps above it are
+    certified, and the best of them bounds γ_opt within 1e-4 of the independent lower bound (at the decades alone
+    the best was 1.3e-4 above it)."""
+    P, nmeas, ncon = _plant("TF1")
+    state, diag, _ = general_gamma_step(P, nmeas, ncon)
+    assert diag["gamma_opt_source"].startswith("verified central controller of P_ε")
+    achieved = _independent_norm(P, state.upper_controller, nmeas, ncon)
+    assert achieved <= state.gamma_opt * (1 + NORM_RTOL)
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.gamma_opt == pytest.approx(state.gamma_opt, rel=NORM_RTOL)
+    assert d.status == "ok" and d.gamma_gap <= GAMMA_GAP_MAX
+
+
 def test_rea3_design_at_the_lower_gamma():
     """REA3's design: γ_opt is the verified bound, the controller is delivered at backoff·γ_opt of that bound, and
     the independent lower bound stays below it.  Against the LMIs' γ the gap would be 0.07–0.14 (depending on the
