@@ -251,26 +251,54 @@ class CompiledProblem:
 
         Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved, or, with
         ``accept_max_iter``, MaxIterations: for callers that certify the iterate themselves) and the solver
-        information (status, iterations, time, primal and dual objectives).
+        information (status, iterations, time, primal and dual objectives; ``rescaled`` when the solve was
+        repeated with the variables scaled, :func:`_solve_scaled`).
         """
         compile_time = 0.0
         if self.param_prog is None:
             self._compile()
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
-        nvar = c.shape[0]
-        settings = _settings(tol, max_iter, decompose)
-        solver = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, self._cones, settings)
-        sol = solver.solve()
+        sol, x, rescaled = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose))
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
                 "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
                 "compile_time": compile_time, "compile_source": self.source}
-        x = np.asarray(sol.x)
+        if rescaled:
+            info["rescaled"] = True
         accepted = ("Solved", "AlmostSolved", "MaxIterations") if accept_max_iter else ("Solved", "AlmostSolved")
         if not np.all(np.isfinite(x)) or status not in accepted:
             return {}, info
         return self.param_prog.split(x), info
+
+
+def _column_scaling(A: Any) -> np.ndarray:
+    """``d`` with the columns of ``A · diag(d)`` of unit Euclidean norm (1 for a zero column).
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> _column_scaling(sp.csc_matrix([[3.0, 0.0], [4.0, 0.0]])).tolist()
+    [0.2, 1.0]
+    """
+    A = sp.csc_matrix(A)
+    norms = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
+    return 1.0 / np.where(norms > 0, norms, 1.0)
+
+
+def _solve_scaled(c: np.ndarray, A: sp.csc_matrix, b: np.ndarray, cones: list, settings: Any) -> tuple:
+    """Clarabel on ``min cᵀx, Ax + s = b, s ∈ cones``; where it stops with a numerical error, once more in the
+    variables ``x = D y`` with ``D`` scaling A's columns to unit norm (Clarabel's own equilibration does not
+    always recover: a badly scaled random mixed-sensitivity problem, columns of norm 6e3 to 4e6, stopped at its
+    first iteration with every setting, and solved in 33 iterations so scaled).  ``(solution, x, rescaled)``."""
+    nvar = c.shape[0]
+    sol = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, cones, settings).solve()
+    if str(sol.status) != "NumericalError" or not nvar:
+        return sol, np.asarray(sol.x), False
+    D = _column_scaling(A)
+    again = clarabel.DefaultSolver(_zero_quadratic(nvar), c * D, sp.csc_matrix(A @ sp.diags(D)), b, cones,
+                                   settings).solve()
+    return again, D * np.asarray(again.x), True
 
 
 @lru_cache(maxsize=32)

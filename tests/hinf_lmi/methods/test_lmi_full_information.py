@@ -54,3 +54,21 @@ def test_gamma_solver_error_says_what_was_tried(monkeypatch, paper_problem):
     msg = str(info.value)
     assert "NumericalError" in msg and "state-feedback" in msg and "recentred" in msg and "method='riccati'" in msg
     assert not re.search(r":\s*(;|$|\))", msg)
+
+
+#: The two routes' γ_opt agree to this on the badly scaled random problems (the benchmark's acceptance).
+ROUTES_AGREE_RTOL = 1e-4
+
+
+def test_badly_scaled_problem_is_solved():
+    """Problem 61 of the badly scaled random set, seed 1 (columns of the γ-minimisation's data of norm 6e3 to 4e6):
+    with some BLAS Clarabel stops with a numerical error at its first iteration in every basis, and the solve in
+    variables scaled to unit column norms recovers it; the design is "ok" and agrees with the Riccati route."""
+    from tests.benchmarks.bench_random_problems import random_extreme_problem
+
+    rng = np.random.default_rng(1)
+    problems = [random_extreme_problem(rng) for _ in range(62)]
+    d = mixsyn(*problems[61], method="lmi")
+    r = mixsyn(*problems[61], method="riccati")
+    assert d.status == "ok" and r.status == "ok"
+    assert abs(d.gamma_opt - r.gamma_opt) <= ROUTES_AGREE_RTOL * r.gamma_opt

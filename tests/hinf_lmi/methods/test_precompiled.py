@@ -1,5 +1,6 @@
 """The LMI problems compiled ahead of time and shipped with the package (:mod:`hinf_lmi.methods.lmi.precompile`) are the
-ones cvxpy compiles now: same cones, and the same conic data for any parameter values and any point."""
+ones cvxpy compiles now: same cones, and the same conic data for any parameter values and any point.  A solve that
+Clarabel stops with a numerical error is repeated in scaled variables and mapped back."""
 
 from __future__ import annotations
 
@@ -13,6 +14,9 @@ from hinf_lmi.methods.lmi.precompile import shipped_problems
 
 #: Two compilations of the same formulation give the same sparse mat-vec up to summation order.
 CONIC_DATA_ATOL = 1e-12
+#: The direct and the rescaled solve of the same small SDP stop within Clarabel's tolerance (1e-9) of the same
+#: optimum; their iterates agree to this.
+RESCALED_RTOL = 1e-6
 
 
 def _point(amap: L.AffineMap, values: dict) -> np.ndarray:
@@ -65,3 +69,46 @@ def test_stale_formulation_is_refused(tmp_path, monkeypatch):
     fresh = L.CompiledProblem(prob.key, prob.builder)
     fresh._compile()
     assert fresh.source == "cvxpy"
+
+
+def _small_sdp():
+    """``min t`` subject to ``[[t, 1e3], [1e3, x]] ⪰ 0``, ``[[1 − x]] ⪰ 0``, variables (t, x) with columns of
+    norm 1 and ~1.4 in Clarabel's form ``Ax + s = b`` (optimum t = 1e6 at x = 1)."""
+    import scipy.sparse as sp
+
+    # s = b − A z for z = (t, x): the 2×2 block as the svec (t, √2·1e3, x), then 1 − x
+    A = sp.csc_matrix(np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, -1.0], [0.0, 1.0]]))
+    b = np.array([0.0, np.sqrt(2.0) * 1e3, 0.0, 1.0])
+    c = np.array([1.0, 0.0])
+    import clarabel
+
+    return c, A, b, [clarabel.PSDTriangleConeT(2), clarabel.PSDTriangleConeT(1)]
+
+
+def test_numerical_error_is_retried_with_scaled_variables(monkeypatch):
+    """Where Clarabel stops with a numerical error, the solve is repeated in variables scaled to unit column norms
+    and the solution mapped back: the same optimum as the direct solve, and the record says so."""
+    c, A, b, cones = _small_sdp()
+    settings = L._settings(1e-9, 200)
+    direct, x_direct, rescaled = L._solve_scaled(c, A, b, cones, settings)
+    assert str(direct.status) == "Solved" and not rescaled
+    real = L.clarabel.DefaultSolver
+    calls = []
+
+    class FailingFirst:
+        def __init__(self, P, q, A_, b_, cones_, settings_):
+            calls.append(A_.toarray())
+            self.inner = real(P, q, A_, b_, cones_, settings_)
+
+        def solve(self):
+            sol = self.inner.solve()
+            if len(calls) == 1:
+                return type("Stopped", (), {"status": "NumericalError", "x": [np.nan] * len(c), "iterations": 1,
+                                            "solve_time": 0.0, "obj_val": np.nan, "obj_val_dual": np.nan})()
+            return sol
+
+    monkeypatch.setattr(L.clarabel, "DefaultSolver", FailingFirst)
+    sol, x, rescaled = L._solve_scaled(c, A, b, cones, settings)
+    assert rescaled and len(calls) == 2 and str(sol.status) == "Solved"
+    np.testing.assert_allclose(np.linalg.norm(calls[1], axis=0), 1.0, rtol=1e-15)
+    np.testing.assert_allclose(x, x_direct, rtol=RESCALED_RTOL)
