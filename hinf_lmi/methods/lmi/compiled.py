@@ -242,24 +242,26 @@ class CompiledProblem:
         self.compile_time = time.perf_counter() - t
 
     def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200,
-              accept_max_iter: bool = False, decompose: bool = True) -> tuple[dict, dict]:
+              accept_max_iter: bool = False, decompose: bool = True, scaled: bool = False) -> tuple[dict, dict]:
         """Apply ``values`` (name → array) to the compiled program and solve with Clarabel.
 
         ``decompose=False`` turns off Clarabel's chordal decomposition of the PSD cones: for a problem whose LMI
         matrices are dense in the variables (nothing to decompose) its analysis only costs time — about a fifth
         of a millisecond-long solve.
 
+        ``scaled=True`` solves in variables scaled to unit column norms (:func:`_solve_scaled`), the remedy for a
+        problem Clarabel stops on with a numerical error.
+
         Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved, or, with
         ``accept_max_iter``, MaxIterations: for callers that certify the iterate themselves) and the solver
-        information (status, iterations, time, primal and dual objectives; ``rescaled`` when the solve was
-        repeated with the variables scaled, :func:`_solve_scaled`).
+        information (status, iterations, time, primal and dual objectives; ``rescaled`` for a scaled solve).
         """
         compile_time = 0.0
         if self.param_prog is None:
             self._compile()
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
-        sol, x, rescaled = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose))
+        sol, x, rescaled = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose), scaled)
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
                 "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
@@ -286,14 +288,15 @@ def _column_scaling(A: Any) -> np.ndarray:
     return 1.0 / np.where(norms > 0, norms, 1.0)
 
 
-def _solve_scaled(c: np.ndarray, A: sp.csc_matrix, b: np.ndarray, cones: list, settings: Any) -> tuple:
-    """Clarabel on ``min cᵀx, Ax + s = b, s ∈ cones``; where it stops with a numerical error, once more in the
-    variables ``x = D y`` with ``D`` scaling A's columns to unit norm (Clarabel's own equilibration does not
-    always recover: a badly scaled random mixed-sensitivity problem, columns of norm 6e3 to 4e6, stopped at its
+def _solve_scaled(c: np.ndarray, A: sp.csc_matrix, b: np.ndarray, cones: list, settings: Any,
+                  scaled: bool) -> tuple:
+    """Clarabel on ``min cᵀx, Ax + s = b, s ∈ cones``; with ``scaled``, in the variables ``x = D y`` with ``D``
+    scaling A's columns to unit norm, where it stopped with a numerical error (Clarabel's own equilibration does
+    not always recover: a badly scaled random mixed-sensitivity problem, columns of norm 6e3 to 4e6, stopped at its
     first iteration with every setting, and solved in 33 iterations so scaled).  ``(solution, x, rescaled)``."""
     nvar = c.shape[0]
-    sol = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, cones, settings).solve()
-    if str(sol.status) != "NumericalError" or not nvar:
+    if not scaled or not nvar:
+        sol = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, cones, settings).solve()
         return sol, np.asarray(sol.x), False
     D = _column_scaling(A)
     again = clarabel.DefaultSolver(_zero_quadratic(nvar), c * D, sp.csc_matrix(A @ sp.diags(D)), b, cones,

@@ -341,7 +341,8 @@ class FullInformationState:
     lqr_basis: np.ndarray  # the LQR basis the first solve ran in (Tᵀ X2 T = I)
 
 
-def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInformationState, dict, dict]:
+def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
+               scaled: bool = False) -> tuple[float, FullInformationState, dict, dict]:
     """Certified γ_opt of the full-information problem (the R-inequality alone).
 
     A solve is trusted only when Clarabel reports it Solved at the requested tolerance and its own γ is
@@ -351,7 +352,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     polished (:func:`_polish_gamma`), accepted within :data:`POLISH_ACCEPT` of the solver's γ, of the γ where the
     Riccati equation stops having a stabilising solution and of any Solved γ; otherwise
     the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and
-    the best certified γ is polished.
+    the best certified γ is polished.  Where that certifies nothing and Clarabel stopped with a numerical error,
+    the whole search is repeated with every solve in variables scaled to unit column norms (``scaled``).
 
     Returns
     -------
@@ -393,7 +395,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
                 vals.pop("D11a")
             for stol in dict.fromkeys((tol0, max(tol0, LOOSE_TOL))):
                 sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True,
-                                        decompose=False)  # the R-inequality is dense in R
+                                        decompose=False, scaled=scaled)  # the R-inequality is dense in R
                 solves.append(dict(info, tol=stol))
                 if sol:
                     break
@@ -401,7 +403,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
                 Ti = np.linalg.inv(T)
                 sfp = gamma_problem_sf(n, nz, nu, nw)
                 sol, info = sfp.solve({"A": Ti @ N.A @ T, "B1": Ti @ N.B1, "B2": Ti @ N.B2, "C1": N.C1 @ T,
-                                       "D11": N.D11, "D12": N.D12}, tol=tol)
+                                       "D11": N.D11, "D12": N.D12}, tol=tol, scaled=scaled)
                 solves.append(dict(info, tol=tol, form="state-feedback"))
             if not sol:
                 break
@@ -476,14 +478,26 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL) -> tuple[float, FullInfo
     gamma_opt = best[0]
     diag["gamma_solves"] = solves
     diag["solver_iterations"] = sum(s["iterations"] for s in solves)
+    if not np.isfinite(gamma_opt) and not scaled and any(s["status"] == "NumericalError" for s in solves):
+        # documented remedy for Clarabel's numerical errors: the whole search again in variables scaled to unit
+        # column norms (its own equilibration does not always recover), the failed solves kept in the record
+        try:
+            g2, state2, diag2, timings2 = gamma_step(b, tol, scaled=True)
+        except SolverError as exc:
+            first = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
+            raise SolverError(f"{exc} (unscaled: {first})") from None
+        diag2["gamma_solves"] = solves + diag2["gamma_solves"]
+        diag2["solver_iterations"] += diag["solver_iterations"]
+        return g2, state2, diag2, timings2
     if not np.isfinite(gamma_opt):
         tried = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
         bracket = diag.get("gamma_riccati_bracket")
         extra = (f"; the Riccati equation of the R-inequality certified no γ up to {bracket[-1]['gamma']:.6g}"
                  if bracket else "")
+        again = ", then all again in variables scaled to unit column norms" if scaled else ""
         raise SolverError(f"Clarabel could not solve the γ-minimisation LMI: no γ was certified after "
-                          f"{len(solves)} solves in the LQR, recentred and block-balanced coordinates ({tried})"
-                          f"{extra}; try method='riccati'")
+                          f"{len(solves)} solves in the LQR, recentred and block-balanced coordinates{again} "
+                          f"({tried}){extra}; try method='riccati'")
     # the solver's (uncertified) lower estimate: dual objectives of the solves Clarabel reports as Solved
     duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
     diag["gamma_dual_bound"] = max(duals) if duals else float("nan")

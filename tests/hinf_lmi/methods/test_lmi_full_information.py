@@ -44,7 +44,8 @@ def test_x_form_certifies_what_the_r_form_certifies(paper_problem, rel):
 
 
 def test_gamma_solver_error_says_what_was_tried(monkeypatch, paper_problem):
-    def failing(self, values, tol=compiled.SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True):
+    def failing(self, values, tol=compiled.SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True,
+                scaled=False):
         return {}, {"status": "NumericalError", "iterations": 3, "solve_time": 0.0, "obj_primal": np.nan,
                     "obj_dual": np.nan, "compile_time": 0.0, "compile_source": "test"}
 
@@ -53,6 +54,7 @@ def test_gamma_solver_error_says_what_was_tried(monkeypatch, paper_problem):
         mixsyn(*paper_problem, method="lmi")
     msg = str(info.value)
     assert "NumericalError" in msg and "state-feedback" in msg and "recentred" in msg and "method='riccati'" in msg
+    assert "scaled to unit column norms" in msg and "unscaled:" in msg
     assert not re.search(r":\s*(;|$|\))", msg)
 
 

@@ -1,6 +1,6 @@
 """The LMI problems compiled ahead of time and shipped with the package (:mod:`hinf_lmi.methods.lmi.precompile`) are the
-ones cvxpy compiles now: same cones, and the same conic data for any parameter values and any point.  A solve that
-Clarabel stops with a numerical error is repeated in scaled variables and mapped back."""
+ones cvxpy compiles now: same cones, and the same conic data for any parameter values and any point.  A solve in
+variables scaled to unit column norms (the remedy for Clarabel's numerical errors) maps back to the same optimum."""
 
 from __future__ import annotations
 
@@ -85,30 +85,22 @@ def _small_sdp():
     return c, A, b, [clarabel.PSDTriangleConeT(2), clarabel.PSDTriangleConeT(1)]
 
 
-def test_numerical_error_is_retried_with_scaled_variables(monkeypatch):
-    """Where Clarabel stops with a numerical error, the solve is repeated in variables scaled to unit column norms
-    and the solution mapped back: the same optimum as the direct solve, and the record says so."""
+def test_scaled_solve_maps_back(monkeypatch):
+    """The solve in variables scaled to unit column norms (the remedy for Clarabel's numerical errors) gives
+    Clarabel the scaled columns and maps its solution back: the same optimum as the direct solve."""
     c, A, b, cones = _small_sdp()
     settings = L._settings(1e-9, 200)
-    direct, x_direct, rescaled = L._solve_scaled(c, A, b, cones, settings)
+    direct, x_direct, rescaled = L._solve_scaled(c, A, b, cones, settings, False)
     assert str(direct.status) == "Solved" and not rescaled
     real = L.clarabel.DefaultSolver
     calls = []
 
-    class FailingFirst:
-        def __init__(self, P, q, A_, b_, cones_, settings_):
-            calls.append(A_.toarray())
-            self.inner = real(P, q, A_, b_, cones_, settings_)
+    def recording(P, q, A_, b_, cones_, settings_):
+        calls.append(A_.toarray())
+        return real(P, q, A_, b_, cones_, settings_)
 
-        def solve(self):
-            sol = self.inner.solve()
-            if len(calls) == 1:
-                return type("Stopped", (), {"status": "NumericalError", "x": [np.nan] * len(c), "iterations": 1,
-                                            "solve_time": 0.0, "obj_val": np.nan, "obj_val_dual": np.nan})()
-            return sol
-
-    monkeypatch.setattr(L.clarabel, "DefaultSolver", FailingFirst)
-    sol, x, rescaled = L._solve_scaled(c, A, b, cones, settings)
-    assert rescaled and len(calls) == 2 and str(sol.status) == "Solved"
-    np.testing.assert_allclose(np.linalg.norm(calls[1], axis=0), 1.0, rtol=1e-15)
+    monkeypatch.setattr(L.clarabel, "DefaultSolver", recording)
+    sol, x, rescaled = L._solve_scaled(c, A, b, cones, settings, True)
+    assert rescaled and len(calls) == 1 and str(sol.status) == "Solved"
+    np.testing.assert_allclose(np.linalg.norm(calls[0], axis=0), 1.0, rtol=1e-15)
     np.testing.assert_allclose(x, x_direct, rtol=RESCALED_RTOL)
