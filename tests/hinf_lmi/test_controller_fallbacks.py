@@ -49,6 +49,7 @@ def _check_delivered(P, d):
     assert hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("order", [40, 48])
 def test_non_minimal_cascade_plant_falls_back_or_says_unverified(cascade_problem, order):
     """Each rejected form is recorded with the status it got, the first being the central controller; an "ok"

@@ -55,6 +55,7 @@ def grid_gamma(cl) -> float:
 VERIFIED = ("ok", "gamma_gap")
 
 
+@pytest.mark.slow
 def test_reference_problems_at_1khz(reference_problems):
     agreeing, riccati_ok, rows = 0, 0, []
     for p in reference_problems:

@@ -134,6 +134,7 @@ def test_axis_zero_designs_bounded(name):
     assert d.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["TF2", "AC2", "NN16", "REA3"])
 def test_compleib_designs_proved(name):
     """Designs the other bounds left more than 1e-3 below γ_opt are "ok" by this one; the delivered controller's
@@ -173,6 +174,7 @@ def test_nn17_needs_the_points_together():
     assert d.status == "gamma_b_raised"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["HE1", "NN9", "AC6", "NN5"])
 def test_sampled_points_bind(name):
     """Where T12 is tall or T21 wide, the directions outside their ranges give constraints at every point of the
@@ -189,6 +191,7 @@ def test_sampled_points_bind(name):
     assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["NN7", "ROC1"])
 def test_points_near_the_axis_bind(name):
     """The last sample set, close to the imaginary axis over a wider range: with the first four sets alone NN7's and
@@ -266,6 +269,7 @@ def test_pick_bound_below_a_verified_norm(seed):
         assert b.gamma_lower >= d.gamma_opt * (1 - NORM_RTOL)
 
 
+@pytest.mark.slow
 def test_below_the_reference_optima(reference_problems):
     """The 25 reference mixed-sensitivity problems (tests/data/reference_problems.json): the bound, with its
     sampled points (T12 is 3 × 1 there), stays below the norm SLICOT SB10AD's controller achieves (or SB10AD's

@@ -175,6 +175,7 @@ def _random_singular_plant(kind: str, seed: int) -> ct.StateSpace:
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), D)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, side", [("noD21", "full-information"), ("noD12", "full-control")])
 def test_singular_problem_one_sided_riccati_bound(kind, side):
     """D21 = 0 (or D12 = 0): the Riccati conditions as a whole are not necessary, but the full-information (or

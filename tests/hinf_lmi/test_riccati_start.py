@@ -44,6 +44,7 @@ def _sb10ad_gamma(P, nmeas, ncon) -> float:
                         gtol=1e-12)[0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["AC8", "EB4"])
 def test_regular_compleib_plant_is_ok_at_the_riccati_optimum(name):
     d_ = DATA[name]
@@ -77,6 +78,7 @@ def test_riccati_stage_ends_the_gamma_search_when_the_bound_proves_it():
     assert [st["status"] for st in d.diagnostics["gamma_stages"]] == ["riccati"]
 
 
+@pytest.mark.slow
 def test_wrong_candidate_is_not_certified(monkeypatch):
     """A candidate at a γ below the optimum (R, S of a feasible level, relabelled) fails the certification: the
     route's γ_opt stays above SB10AD's optimum and comes from the γ minimisation."""
@@ -199,6 +201,7 @@ def test_central_controller_failing_after_the_loop_shift_falls_back_to_the_lmi_c
     assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
+@pytest.mark.slow
 def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate(monkeypatch):
     """HE5: in the LQR basis the Riccati conditions' coupling test stays undecided far below the optimum; in the
     basis balanced on a Riccati candidate (``extra_bases``), and in the one the lower bound balances on X∞ and Y∞

@@ -72,6 +72,7 @@ def _grid_peak(P, K, nmeas, ncon):
     return max(float(vals.max()), max(smax(w) for w in fine))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [
     # TF2's projected LMIs certify 5200.087; P_ε's central controller at ε = 1e-2 achieves 5200.000
     "TF2",
@@ -112,6 +113,7 @@ def test_half_decade_steps_above_the_threshold():
     assert d.status == "ok" and d.gamma_gap <= GAMMA_GAP_MAX
 
 
+@pytest.mark.slow
 def test_rea3_design_at_the_lower_gamma():
     """REA3's design: γ_opt is the verified bound, the controller is delivered at backoff·γ_opt of that bound, and
     the independent lower bound stays below it.  Against the LMIs' γ the gap would be 0.07–0.14 (depending on the
@@ -208,6 +210,7 @@ def test_a_norm_that_fails_gives_no_bound(monkeypatch):
 
 
 
+@pytest.mark.slow
 def test_unpolished_solves_do_not_change_gamma_opt(monkeypatch):
     """NN7's LQR-basis solves lie more than 1 % above the verified 33.119: they are not polished (3 s instead of
     17 s).  Polishing them (the rule switched off) gives the same γ_opt."""

@@ -131,6 +131,7 @@ def test_generalized_plant_matches_hinf_lmi(ehss: EHSSFamily) -> None:
 
 
 # ---------------------------------------------------------------------------------------------------- soundness
+@pytest.mark.slow
 def test_certificates_bound_the_dense_grid(ehss: EHSSFamily) -> None:
     """For ten controllers that stabilise the box, every certificate issued (LMIs checked at the vertices only) is
     >= the closed-loop norm on the 50 × 50 grid (corners included)."""
@@ -229,6 +230,7 @@ def study(tmp_path_factory):
     return seen[0] if seen else None, status, out.getvalue(), err.getvalue(), d / "out"
 
 
+@pytest.mark.slow
 def test_command_writes_the_report(study) -> None:
     r, status, out, err, d = study
     assert status == 0, err
@@ -253,6 +255,7 @@ def test_command_writes_the_report(study) -> None:
     assert f"{r.gamma_wc / r.robust.lower_bound:.3f}" in text
 
 
+@pytest.mark.slow
 def test_study_synthesis_is_certified_and_monotone(study, ehss: EHSSFamily) -> None:
     r = study[0]
     rd = r.robust
@@ -269,6 +272,7 @@ def test_study_synthesis_is_certified_and_monotone(study, ehss: EHSSFamily) -> N
     assert r.widened["robust_grid_worst"] >= r.widened["lower_bound"] * (1 - NORM_RTOL)
 
 
+@pytest.mark.slow
 def test_study_pdlf_and_union_bound_the_grid(study) -> None:
     c = study[0].nominal_certificates
     assert c["pdlf"].certified and c["pdlf"].certified_set.startswith("bounding box")
@@ -278,6 +282,7 @@ def test_study_pdlf_and_union_bound_the_grid(study) -> None:
     assert c["polytopic_union"].gamma_wc <= c["polytopic"].gamma_wc * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 def test_study_steps_at_the_corners(study) -> None:
     r = study[0]
     assert len(r.steps) == 8    # 2 controllers x 4 corners
@@ -386,6 +391,7 @@ def test_write_robust_report_rejects_other_objects(tmp_path) -> None:
 
 
 # --------------------------------------------------------------------------------------- robust weight tuning
+@pytest.mark.slow
 def test_tuning_rejects_by_the_bound_then_synthesises(study) -> None:
     """SMALL_CONFIG's [tune]: the upper end (s = 8) is refused by LB alone, the lower end (s = 0.15) is synthesised
     and certified; every number of the result is checked against an independent evaluation."""
@@ -426,6 +432,7 @@ def test_tuning_rejects_by_the_bound_then_synthesises(study) -> None:
         t.scale = 1.0
 
 
+@pytest.mark.slow
 def test_tuning_is_in_the_outputs(study) -> None:
     r, status, out, err, d = study
     t = r.tuning
@@ -482,6 +489,7 @@ def test_prefilter_removes_the_overshoot_of_a_type_two_loop() -> None:
     assert any(t_[4] for t_ in tried) and all(len(t_) == 5 for t_ in tried)
 
 
+@pytest.mark.slow
 def test_shape_screen_picks_by_the_stated_rule() -> None:
     """The screen evaluates the configured shape and ``shapes`` seeded draws from SHAPE_RANGES at the middle scale,
     and the bisection runs on the rule's pick (the feasible shape of lowest γ_wc, else the robust one of lowest
@@ -524,6 +532,7 @@ def test_tuning_argument_checks() -> None:
         robust_tune((2e9, 0.2e9))
 
 
+@pytest.mark.slow
 def test_tuning_report_states_each_outcome(study) -> None:
     """The "Is it robust?" paragraph says which of the three outcomes the tuning reached (the fixture reaches one;
     the others are built from it by marking its candidate)."""
