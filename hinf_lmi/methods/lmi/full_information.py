@@ -488,6 +488,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             raise SolverError(f"{exc} (unscaled: {first})") from None
         diag2["gamma_solves"] = solves + diag2["gamma_solves"]
         diag2["solver_iterations"] += diag["solver_iterations"]
+        timings2["gamma_solve"] += t_gamma       # the unscaled search's time too
         return g2, state2, diag2, timings2
     if not np.isfinite(gamma_opt):
         tried = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
