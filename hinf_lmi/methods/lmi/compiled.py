@@ -261,12 +261,12 @@ class CompiledProblem:
             self._compile()
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
-        sol, x, rescaled = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose), scaled)
+        sol, x = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose), scaled)
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
                 "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
                 "compile_time": compile_time, "compile_source": self.source}
-        if rescaled:
+        if scaled:
             info["rescaled"] = True
         accepted = ("Solved", "AlmostSolved", "MaxIterations") if accept_max_iter else ("Solved", "AlmostSolved")
         if not np.all(np.isfinite(x)) or status not in accepted:
@@ -293,15 +293,15 @@ def _solve_scaled(c: np.ndarray, A: sp.csc_matrix, b: np.ndarray, cones: list, s
     """Clarabel on ``min cᵀx, Ax + s = b, s ∈ cones``; with ``scaled``, in the variables ``x = D y`` with ``D``
     scaling A's columns to unit norm, where it stopped with a numerical error (Clarabel's own equilibration does
     not always recover: a badly scaled random mixed-sensitivity problem, columns of norm 6e3 to 4e6, stopped at its
-    first iteration with every setting, and solved in 33 iterations so scaled).  ``(solution, x, rescaled)``."""
+    first iteration with every setting, and solved in 33 iterations so scaled).  ``(solution, x)``."""
     nvar = c.shape[0]
-    if not scaled or not nvar:
+    if not scaled:
         sol = clarabel.DefaultSolver(_zero_quadratic(nvar), c, A, b, cones, settings).solve()
-        return sol, np.asarray(sol.x), False
+        return sol, np.asarray(sol.x)
     D = _column_scaling(A)
-    again = clarabel.DefaultSolver(_zero_quadratic(nvar), c * D, sp.csc_matrix(A @ sp.diags(D)), b, cones,
-                                   settings).solve()
-    return again, D * np.asarray(again.x), True
+    sol = clarabel.DefaultSolver(_zero_quadratic(nvar), c * D, sp.csc_matrix(A @ sp.diags(D)), b, cones,
+                                 settings).solve()
+    return sol, D * np.asarray(sol.x)
 
 
 @lru_cache(maxsize=32)

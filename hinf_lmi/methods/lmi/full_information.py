@@ -341,6 +341,11 @@ class FullInformationState:
     lqr_basis: np.ndarray  # the LQR basis the first solve ran in (Tᵀ X2 T = I)
 
 
+def _tried(solves: list) -> str:
+    """The γ solves in a message: form, tolerance and Clarabel's status of each."""
+    return "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
+
+
 def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
                scaled: bool = False) -> tuple[float, FullInformationState, dict, dict]:
     """Certified γ_opt of the full-information problem (the R-inequality alone).
@@ -484,14 +489,13 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
         try:
             g2, state2, diag2, timings2 = gamma_step(b, tol, scaled=True)
         except SolverError as exc:
-            first = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
-            raise SolverError(f"{exc} (unscaled: {first})") from None
+            raise SolverError(f"{exc} (unscaled: {_tried(solves)})") from None
         diag2["gamma_solves"] = solves + diag2["gamma_solves"]
         diag2["solver_iterations"] += diag["solver_iterations"]
         timings2["gamma_solve"] += t_gamma       # the unscaled search's time too
         return g2, state2, diag2, timings2
     if not np.isfinite(gamma_opt):
-        tried = "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
+        tried = _tried(solves)
         bracket = diag.get("gamma_riccati_bracket")
         extra = (f"; the Riccati equation of the R-inequality certified no γ up to {bracket[-1]['gamma']:.6g}"
                  if bracket else "")

@@ -90,8 +90,8 @@ def test_scaled_solve_maps_back(monkeypatch):
     Clarabel the scaled columns and maps its solution back: the same optimum as the direct solve."""
     c, A, b, cones = _small_sdp()
     settings = L._settings(1e-9, 200)
-    direct, x_direct, rescaled = L._solve_scaled(c, A, b, cones, settings, False)
-    assert str(direct.status) == "Solved" and not rescaled
+    direct, x_direct = L._solve_scaled(c, A, b, cones, settings, False)
+    assert str(direct.status) == "Solved"
     real = L.clarabel.DefaultSolver
     calls = []
 
@@ -100,7 +100,7 @@ def test_scaled_solve_maps_back(monkeypatch):
         return real(P, q, A_, b_, cones_, settings_)
 
     monkeypatch.setattr(L.clarabel, "DefaultSolver", recording)
-    sol, x, rescaled = L._solve_scaled(c, A, b, cones, settings, True)
-    assert rescaled and len(calls) == 1 and str(sol.status) == "Solved"
+    sol, x = L._solve_scaled(c, A, b, cones, settings, True)
+    assert len(calls) == 1 and str(sol.status) == "Solved"
     np.testing.assert_allclose(np.linalg.norm(calls[0], axis=0), 1.0, rtol=1e-15)
     np.testing.assert_allclose(x, x_direct, rtol=RESCALED_RTOL)
