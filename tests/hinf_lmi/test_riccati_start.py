@@ -226,12 +226,34 @@ def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate(monkeypatch):
     T = general._balancing(cands[0].R, cands[0].S)
     better = gamma_lower_bound(P, ny, nu, g_ref, extra_bases=(T,)).gamma_lower
     assert g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX) <= better <= g_ref
-    # the design's own bound (from its γ_opt, all bounds on) comes within the acceptance gap of SB10AD's optimum;
-    # its γ_opt is what the γ minimisation certifies, which depends on the rounding (7e-5 above SB10AD's with one
-    # BLAS, where Clarabel solves the plant's scaled basis; 3e-3 above with another, where Clarabel stops with a
-    # numerical error in it), and the status follows the gap
+    # the design's own bound (from its γ_opt, all bounds on) comes within the acceptance gap of SB10AD's optimum,
+    # and so does its γ_opt: what the γ minimisation certifies (7e-5 above SB10AD's with one BLAS, where Clarabel
+    # solves the plant's scaled basis) or, where the searched solves stop short (3e-3 above with another BLAS, where
+    # Clarabel stops with a numerical error), the norm of a verified central controller of P_ε
     monkeypatch.undo()
     d = hinfsyn(P, ny, nu, method="lmi")
     assert g_ref * (1 - hinf_lmi.tolerances.GAMMA_GAP_MAX) <= d.gamma_lower <= g_ref
-    assert d.gamma_opt >= g_ref * (1 - GAMMA_SB10AD_RTOL)
-    assert (d.status == "ok") == (d.gamma_gap <= hinf_lmi.tolerances.GAMMA_GAP_MAX)
+    assert g_ref * (1 - GAMMA_SB10AD_RTOL) <= d.gamma_opt <= g_ref * (1 + hinf_lmi.tolerances.GAMMA_GAP_MAX)
+    assert d.status == "ok", d.diagnostics.get("verification")
+
+
+@pytest.mark.slow
+def test_regular_plant_searched_solves_bounded_by_a_verified_controller(monkeypatch):
+    """HE5 with the fast path off (the searched solves run, as where its solves are not proved near the optimum):
+    the verified central controllers of P_ε bound γ_opt within 1e-5 of SB10AD's optimum whatever the searched solves
+    certify (3e-3 above it where Clarabel stops with numerical errors in the plant's scaled and dgebal bases), the
+    bound's controller is checked outside the route (Lyapunov certificate, SLICOT AB13DD), and the design is "ok"."""
+    monkeypatch.setattr(general, "_fast_stage", lambda *args, **kwargs: (None, None))
+    P, ny, nu, _N = _scaled("HE5")
+    g_ref = _sb10ad_gamma(P, ny, nu)
+    state, diag, _ = general.general_gamma_step(P, ny, nu)
+    assert diag["gamma_opt_source"].startswith("verified central controller of P_ε")
+    assert state.gamma_opt < diag["gamma_certified"] * (1 - hinf_lmi.tolerances.GAMMA_UPPER_MIN_RTOL)
+    assert g_ref * (1 - GAMMA_SB10AD_RTOL) <= state.gamma_opt <= g_ref * (1 + GAMMA_SB10AD_RTOL)
+    cl = hinf_lmi.closed_loop(P, state.upper_controller, ny, nu)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert float(ct.linfnorm(cl)[0]) <= state.gamma_opt * (1 + GAMMA_VERIFY_RTOL)
+    d = hinfsyn(P, ny, nu, method="lmi")
+    assert d.status == "ok", d.diagnostics.get("verification")
+    assert d.gamma_opt == pytest.approx(state.gamma_opt, rel=GAMMA_VERIFY_RTOL)
+    assert d.gamma_gap <= hinf_lmi.tolerances.GAMMA_GAP_MAX

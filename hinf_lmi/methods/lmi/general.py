@@ -59,10 +59,12 @@ below γ_b, holds P's norm below γ_b too.  On a singular plant it is tried firs
 on a regular one after the largest-margin controller LMI fails, and at each raised γ before the bounded-size LMI;
 it is checked like the LMI controllers.
 
-**Upper bound from a verified controller** (singular plants): the SDP's certified γ can stop well above the
-unattained infimum (its R, S are bounded by ρ, and Clarabel is inaccurate there).  Any controller whose closed loop
-on P is certified stable proves the infimum at most its norm, so the γ step also forms the central controllers of
-P_ε at ``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`) and, where one certifies a norm more than
+**Upper bound from a verified controller** (singular plants, and regular ones whose fast path was not proved near
+the optimum): the SDP's certified γ can stop well above the unattained infimum (its R, S are bounded by ρ, and
+Clarabel is inaccurate there), and on a regular plant Clarabel can stop with a numerical error in every basis
+(COMPleib HE5: the searched solves certify 3e-3 above SB10AD's optimum).  Any controller whose closed loop on P is
+certified stable proves the optimum at most its norm, so the γ step also forms the central controllers of P_ε at
+``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`) and, where one certifies a norm more than
 ``GAMMA_UPPER_MIN_RTOL`` below the LMIs' γ, that norm is γ_opt (``diagnostics["gamma_opt_source"]``); the controller
 is then a candidate at γ_b like the others.  The bound is formed before the SDP search, whose solves more than
 :data:`POLISH_SKIP_RTOL` above it are not polished (``diagnostics["gamma_unpolished"]``).
@@ -150,7 +152,7 @@ LQR_REG = 1e-8
 #: certify a γ that close (the first certified one is γ_opt).
 POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: Relative steps above a regularised plant's Riccati threshold γ_ε at which its central controller is formed for
-#: the upper bound on a singular plant's infimum (:func:`_controller_upper_bound`): every one whose closed loop is
+#: the upper bound on the optimum (:func:`_controller_upper_bound`): every one whose closed loop is
 #: certified stable counts (closer to γ_ε the controller's gains grow and its loop becomes stiff, its computed
 #: norm less accurate and the bound's accuracy slack larger; the half-decades matter where the threshold itself is
 #: too low for P, e.g. COMPleib TF1 at ε = 1e-5: P's loop unstable up to δ = 1e-5, norm γ_ε (1 + 3e-5) at 3e-5).
@@ -925,17 +927,20 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     # the fast path only for a regular plant: at a singular plant's (unattained) infimum R or S grows without bound
     regular = _regular(N)
     riccati, regularised = _riccati_stage(N, regular)
-    # a singular plant's SDP stops short of its unattained infimum (R, S unbounded); a verified controller of a
-    # regularised plant can prove a lower γ, and then polishing the solves far above it is not needed
-    upper = None if regular else _controller_upper_bound(
-        GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=bases, D22=D22, nmeas=nmeas, ncon=ncon, P=P,
-                     regularised=regularised))
+    # a singular plant's SDP stops short of its unattained infimum (R, S unbounded), and Clarabel can fail on a
+    # regular plant's searched solves (numerical errors in every basis): a verified controller of a regularised plant
+    # can prove a lower γ, and then polishing the solves far above it is not needed
+    upper_state = GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=bases, D22=D22, nmeas=nmeas,
+                               ncon=ncon, P=P, regularised=regularised)
+    upper = None if regular else _controller_upper_bound(upper_state)
     fast, fast_diag = (_fast_stage(bases, tol, gamma_lower, riccati, regularised["bases"])
                        if gamma_lower is not None and regular else (None, None))
     unpolished: list = []
     if fast is not None:
         stages, best = [fast], fast
     else:
+        if regular:
+            upper = _controller_upper_bound(upper_state)
         stages, best, unpolished = _searched_stages(bases, tol, np.inf if upper is None else upper["gamma_upper"])
         if riccati is not None:
             stages.append(riccati)
