@@ -223,3 +223,54 @@ def test_unpolished_solves_do_not_change_gamma_opt(monkeypatch):
     full, full_diag, _ = general_gamma_step(P, nmeas, ncon)
     assert "gamma_unpolished" not in full_diag
     assert full.gamma_opt == state.gamma_opt
+
+
+def test_thresholds_below_the_candidates_bound_the_optimum():
+    """CSE1 (n = 20, D21 = 0): P_ε's Riccati threshold still falls fast at the Riccati stage's smallest ε (0.0220834
+    at 1e-6); bisected at the smaller ε of ``UPPER_EPSILONS`` it settles at 0.0198813, and a central controller there
+    bounds the optimum within 1e-4 of the independent lower bound, where the candidates' thresholds alone leave a gap
+    above 1e-4 (6e-2, as the projected LMIs do).  The bound's controller is checked outside the route."""
+    import dataclasses
+
+    import hinf_lmi.methods.lmi.general as general
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    P, nmeas, ncon = _plant("CSE1")
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = general._check(P, nmeas, ncon, 1.01, 1e-9)
+    N = general._scale(A, B1, B2, C1, C2, D11, D12, D21)
+    _best, st = general._riccati_stage(N, False)
+    eps_candidates = {c.epsilon for c in st["candidates"]}
+    extra = [(e, g) for e, g in st["thresholds"] if e not in eps_candidates]
+    assert [e for e, _ in extra] == list(general.UPPER_EPSILONS[:len(extra)]) and extra
+    assert all(g < min(c.gamma_riccati for c in st["candidates"]) for _, g in extra)
+    assert len(extra) >= 2 and abs(extra[-1][1] - extra[-2][1]) <= general.THRESHOLD_SETTLED_RTOL * extra[-2][1]
+    state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
+                                 nmeas=nmeas, ncon=ncon, P=P, regularised=st)
+    upper = general._controller_upper_bound(state)
+    assert upper["epsilon"] in {e for e, _ in extra}
+    lower = gamma_lower_bound(P, nmeas, ncon, upper["gamma_upper"]).gamma_lower
+    assert upper["gamma_upper"] * (1 - GAMMA_GAP_MAX) <= lower <= upper["gamma_upper"]
+    assert _independent_norm(P, upper["K"], nmeas, ncon) <= upper["gamma_upper"] * (1 + NORM_RTOL)
+    only_candidates = dict(st, thresholds=tuple(t for t in st["thresholds"] if t[0] in eps_candidates))
+    before = general._controller_upper_bound(dataclasses.replace(state, regularised=only_candidates))
+    assert before["gamma_upper"] * (1 - GAMMA_GAP_MAX) > lower
+
+
+def test_thresholds_that_keep_falling_are_not_used(monkeypatch):
+    """Thresholds below the Riccati stage's that keep falling (COMPleib UWV: 9.1e-3 at ε = 1e-6, 4.8e-3 at 1e-7, then
+    none) are not used, nor are ones that rise; ones that settle are."""
+    from types import SimpleNamespace
+
+    import hinf_lmi.methods.lmi.general as general
+
+    def thresholds(values):
+        it = iter(values)
+        monkeypatch.setattr(general, "regularised_threshold", lambda *args, **kwargs: next(it))
+        blocks = SimpleNamespace(**dict.fromkeys(("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")))
+        return general._settled_thresholds(blocks, 1.0)
+
+    assert thresholds([0.5, None]) == []
+    assert thresholds([0.5, 0.25]) == []
+    assert thresholds([1.1]) == []
+    assert thresholds([0.5, 0.5 * (1 - 1e-5)]) == [(1e-7, 0.5), (1e-8, 0.5 * (1 - 1e-5))]
+    assert thresholds([1.0 - 1e-5]) == [(1e-7, 1.0 - 1e-5)]

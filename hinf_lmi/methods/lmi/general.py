@@ -64,7 +64,8 @@ the optimum): the SDP's certified γ can stop well above the unattained infimum 
 Clarabel is inaccurate there), and on a regular plant Clarabel can stop with a numerical error in every basis
 (COMPleib HE5: the searched solves certify 3e-3 above SB10AD's optimum).  Any controller whose closed loop on P is
 certified stable proves the optimum at most its norm, so the γ step also forms the central controllers of P_ε at
-``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`) and, where one certifies a norm more than
+``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`; for the ε of the Riccati stage and, on a singular plant, for smaller
+ε where the thresholds settle, :func:`_settled_thresholds`) and, where one certifies a norm more than
 ``GAMMA_UPPER_MIN_RTOL`` below the LMIs' γ, that norm is γ_opt (``diagnostics["gamma_opt_source"]``); the controller
 is then a candidate at γ_b like the others.  The bound is formed before the SDP search, whose solves more than
 :data:`POLISH_SKIP_RTOL` above it are not polished (``diagnostics["gamma_unpolished"]``).
@@ -110,7 +111,7 @@ from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
 from ...verify import Verification, norm_upper_bound, verify_controller
-from .riccati_start import regularised_blocks, riccati_candidates
+from .riccati_start import regularised_blocks, regularised_threshold, riccati_candidates
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -157,6 +158,14 @@ POLISH_STEPS = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 #: norm less accurate and the bound's accuracy slack larger; the half-decades matter where the threshold itself is
 #: too low for P, e.g. COMPleib TF1 at ε = 1e-5: P's loop unstable up to δ = 1e-5, norm γ_ε (1 + 3e-5) at 3e-5).
 UPPER_DELTAS = (1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 1e-3)
+#: Regularisation levels below the Riccati stage's (:data:`hinf_lmi.methods.lmi.riccati_start.EPSILONS`) at which a
+#: singular plant's P_ε threshold γ_ε alone is bisected, for the central controllers of P_ε (the upper bound and the
+#: controller step) where the thresholds settle (:func:`_settled_thresholds`): COMPleib CSE1's falls from 0.0220834
+#: at ε = 1e-6 to 0.0198813 at 1e-7 and 1e-8, the optimum its lower bound proves.
+UPPER_EPSILONS = (1e-7, 1e-8)
+#: Successive P_ε thresholds within this relative distance have settled (the gap within which a lower bound proves
+#: γ_opt, :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX`).
+THRESHOLD_SETTLED_RTOL = 1e-4
 #: A γ solve whose solver γ lies this far (relative) above a verified controller's norm is not polished
 #: (:func:`_searched_stages`).
 POLISH_SKIP_RTOL = 1e-2
@@ -734,7 +743,31 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
         bases.append(first)
     if best is not None:
         best["candidates"] = count
-    return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases)}
+    thresholds = sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)
+    if not regular and thresholds:
+        thresholds += _settled_thresholds(N, min(g for _, g in thresholds))
+    return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
+                  "thresholds": tuple(thresholds)}
+
+
+def _settled_thresholds(N: _Scaled, last: float) -> list:
+    """A singular plant's P_ε thresholds ``(ε, γ_ε)`` at the ε of :data:`UPPER_EPSILONS` (bisections only), from the
+    smallest threshold of the Riccati stage ``last``: each must not exceed the one before by more than
+    :data:`THRESHOLD_SETTLED_RTOL` (the bisection's start), and they are kept only when the sequence settles (the
+    last within that tolerance of the one before), i.e. has reached the infimum; where it still falls, the central
+    controllers at smaller ε only grow in gain (COMPleib UWV: 9.1e-3 at ε = 1e-6, 4.8e-3 at 1e-7, then none).  Empty
+    otherwise."""
+    extra: list = []
+    for eps in UPPER_EPSILONS:
+        g = regularised_threshold(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps, regular=False,
+                                  hi=last * (1 + 1e-6))
+        if g is None or g > last * (1 + THRESHOLD_SETTLED_RTOL):
+            return []
+        extra.append((eps, g))
+        if g >= last * (1 - THRESHOLD_SETTLED_RTOL):
+            return extra
+        last = g
+    return []
 
 
 def _blended_stage(st: dict, cands: list) -> dict | None:
@@ -1108,7 +1141,7 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
     if st is None or not gb > 0:
         return None
     N = st["N0"]
-    for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, reverse=True):
+    for eps, g_eps in sorted(st["thresholds"], reverse=True):
         if not g_eps * (1 + CENTRAL_MARGIN) < gb:
             continue
         entry: dict = {"gamma": gb, "form": "central controller of P_ε (SB10FD)", "epsilon": eps,
@@ -1194,7 +1227,7 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
         return None
     best: dict | None = None
     tried = 0
-    for eps, g_eps in sorted({(c.epsilon, c.gamma_riccati) for c in st["candidates"]}, key=lambda c: c[1]):
+    for eps, g_eps in sorted(st["thresholds"], key=lambda c: c[1]):
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
             Ks = _central_gain(st, eps, g)

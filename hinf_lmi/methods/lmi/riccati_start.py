@@ -33,7 +33,7 @@ import scipy.linalg
 
 from ..._linalg import hinf_hamiltonian
 
-__all__ = ["RiccatiCandidate", "riccati_candidates", "regularised_blocks"]
+__all__ = ["RiccatiCandidate", "riccati_candidates", "regularised_blocks", "regularised_threshold"]
 
 #: Regularisation levels ε tried, in order (relative to the scaled plant's unit-norm input and output columns); the
 #: larger ones give a higher γ but better conditioned solutions and controllers of smaller gain.
@@ -159,6 +159,29 @@ def _threshold(blocks: tuple, hi: float) -> float | None:
         else:
             lo = mid
     return hi
+
+
+def regularised_threshold(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2: np.ndarray,
+                          D11: np.ndarray, D12: np.ndarray, D21: np.ndarray, eps: float, *, regular: bool,
+                          hi: float = 1.0) -> float | None:
+    """The Riccati threshold γ_ε of the regularised plant ``P_ε`` (the smallest γ at which its Riccati conditions
+    hold, bisected to :data:`BISECTION_RTOL`) from the upper end ``hi`` (raised until they hold), as
+    :func:`riccati_candidates` finds it for each of its ε, without forming the candidates; None when the conditions
+    hold at no γ tried.
+
+    Examples
+    --------
+    ``x' = x + w1 + u``, ``z = [x; u]``, ``y = x + w2`` (γ_opt = 1 + √3):
+
+    >>> import numpy as np
+    >>> one = np.ones((1, 1))
+    >>> g = regularised_threshold(one, np.array([[1.0, 0.0]]), one, np.array([[1.0], [0.0]]), one, np.zeros((2, 2)),
+    ...                           np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), 1e-6, regular=True)
+    >>> abs(g - (1 + 3 ** 0.5)) < 1e-5
+    True
+    """
+    e_uy = 0.0 if regular else eps
+    return _threshold(regularised_blocks(A, B1, B2, C1, C2, D11, D12, D21, eps, e_uy, e_uy), hi)
 
 
 def riccati_candidates(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2: np.ndarray,
