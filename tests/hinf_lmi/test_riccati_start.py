@@ -239,7 +239,7 @@ def test_lower_bound_in_a_basis_balanced_on_a_riccati_candidate(monkeypatch):
 
 @pytest.mark.slow
 def test_regular_plant_searched_solves_bounded_by_a_verified_controller(monkeypatch):
-    """HE5 with the fast path off (the searched solves run, as where its solves are not proved near the optimum):
+    """HE5 with the fast path off (the searched solves run, as where the fast path is not proved near the optimum):
     the verified central controllers of P_ε bound γ_opt within 1e-5 of SB10AD's optimum whatever the searched solves
     certify (3e-3 above it where Clarabel stops with numerical errors in the plant's scaled and dgebal bases), the
     bound's controller is checked outside the route (Lyapunov certificate, SLICOT AB13DD), and the design is "ok"."""

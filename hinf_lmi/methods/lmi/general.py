@@ -751,12 +751,12 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
 
 
 def _settled_thresholds(N: _Scaled, last: float) -> list:
-    """A singular plant's P_ε thresholds ``(ε, γ_ε)`` at the ε of :data:`UPPER_EPSILONS` (bisections only), from the
-    smallest threshold of the Riccati stage ``last``: each must not exceed the one before by more than
-    :data:`THRESHOLD_SETTLED_RTOL` (the bisection's start), and they are kept only when the sequence settles (the
-    last within that tolerance of the one before), i.e. has reached the infimum; where it still falls, the central
-    controllers at smaller ε only grow in gain (COMPleib UWV: 9.1e-3 at ε = 1e-6, 4.8e-3 at 1e-7, then none).  Empty
-    otherwise."""
+    """A singular plant's P_ε thresholds ``(ε, γ_ε)`` at the ε of :data:`UPPER_EPSILONS` (bisections only, each from
+    the threshold before, the Riccati stage's smallest being ``last``), kept only when the sequence settles: the last
+    one within :data:`THRESHOLD_SETTLED_RTOL` of the one before (it has reached the infimum).  Empty when it still
+    falls at the smallest ε (the central controllers at smaller ε then only grow in gain: COMPleib UWV, 9.1e-3 at
+    ε = 1e-6, 4.8e-3 at 1e-7, none at 1e-8), or when a threshold lies above the one before by more than that
+    tolerance (P_ε's optimum falls with ε: its bisection failed)."""
     extra: list = []
     for eps in UPPER_EPSILONS:
         g = regularised_threshold(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps, regular=False,
