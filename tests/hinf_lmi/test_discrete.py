@@ -282,6 +282,7 @@ def test_discrete_plant_through_the_public_entry_points(paper_1khz):
 FORMS_AGREEMENT_RTOL = 1e-4
 
 
+@pytest.mark.slow
 def test_lmi_forms(sb10dd_example, paper_1khz):
     """The bilinear form maps the plant to continuous time, where the LMI method's general projected LMIs take the
     SB10DD example's non-square D21; it agrees with the z form's γ_opt; "auto" uses the z form there."""

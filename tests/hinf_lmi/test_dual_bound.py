@@ -121,6 +121,7 @@ def test_no_certified_multiplier_gives_minus_infinity():
     assert b.details["exposed"]
 
 
+@pytest.mark.slow
 def test_exposed_face_gives_a_bound_where_all_others_are_zero():
     """NN3 (D12 = 0, D21 = 0): the structural face has no margin; the face exposed by the solver's multipliers does,
     and gives a positive bound where the Riccati and frequency-wise bounds give 0.  The design's bound is at least
@@ -152,6 +153,7 @@ def _random_plant(seed: int) -> tuple:
     return A, B1, B2, C1, C2, D11, D12, D21
 
 
+@pytest.mark.slow
 def test_dual_bound_below_independent_controllers_on_random_plants():
     """Twelve random plants (ten of them singular): the dual bound never exceeds the norm an SB10AD controller of the
     regularised plant achieves on the plant, and it is informative (finite and positive) on most of them."""
@@ -171,6 +173,7 @@ def test_dual_bound_below_independent_controllers_on_random_plants():
     assert informative >= 8
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["AC11", "DIS3"])
 def test_dual_bound_in_the_lqr_basis_closes_the_gap(name):
     """AC11 and DIS3 (D21 = 0): Clarabel's dual solutions are inaccurate in the plant's basis and the certified

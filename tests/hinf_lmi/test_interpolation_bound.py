@@ -113,6 +113,7 @@ def test_pole_on_the_axis_fixes_the_loop():
     assert fb < 1e-3 * b.gamma_lower
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ROC8", "ROC9"])
 def test_axis_zero_designs_bounded(name):
     """ROC8 and ROC9 (P12 has zeros on the imaginary axis): the bound is the value at such a zero, and it lies below

@@ -59,6 +59,7 @@ def test_singular_plant_gives_verified_controller(name):
     assert d.gamma_lower <= d.gamma_opt
 
 
+@pytest.mark.slow
 def test_singular_plant_at_backoff_gamma():
     """AC12's controller is delivered at backoff·γ_opt itself (its fast, near-cancelled modes residualised)."""
     d_ = DATA["AC12"]

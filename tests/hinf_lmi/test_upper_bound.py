@@ -95,6 +95,7 @@ def test_gamma_step_bound_from_a_verified_controller(name):
     assert _grid_peak(P, state.upper_controller, nmeas, ncon) <= state.gamma_opt
 
 
+@pytest.mark.slow
 def test_half_decade_steps_above_the_threshold():
     """TF1: P_ε's Riccati threshold γ_ε is itself a little low for P at ε = 1e-5 (P's loop with the central
     controller at γ_ε (1 + 1e-5) is unstable); the central controllers at the half-decade steps above it are
@@ -188,6 +189,7 @@ def test_bound_covers_a_stiff_loop():
     assert peak <= state.gamma_opt
 
 
+@pytest.mark.slow
 def test_a_norm_that_fails_gives_no_bound(monkeypatch):
     """Where the norm routine raises on a candidate's loop, that loop bounds nothing and the design goes on with
     the method's γ_opt (TF2 in the γ step, AC12 in the pipeline)."""
