@@ -132,6 +132,7 @@ def test_every_form_rejected_returns_the_last_design_with_its_status(paper_probl
     assert len(d.diagnostics["rejected_attempts"]) == 2
 
 
+@pytest.mark.slow
 def test_riccati_fallback_is_the_gamma_search(paper_problem, monkeypatch):
     """The Riccati method's fallback is its upward γ search, tried once: where SB10FD's controllers verify only
     from a level 2 % above SB10AD's γ (above γ_b; a stand-in for EB5's), the search ends on that level (to its

@@ -225,6 +225,7 @@ MARGIN_RTOL = 1e-6
 PHASE_ATOL_DEG = 1e-4
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:stability_margins:UserWarning")
 def test_margins_discrete(paper_1khz):
     G2 = ct.c2d(ct.tf([1.0], [1.0, 1.0, 0.0]), 0.01)

@@ -57,6 +57,7 @@ def _ss(b: tuple) -> ct.StateSpace:
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, D22]]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_dual_bound_makes_singular_designs_ok(name):
     """Before the dual bound these designs were "gamma_gap": the Riccati and frequency-wise bounds left a gap of

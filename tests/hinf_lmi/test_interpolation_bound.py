@@ -76,6 +76,7 @@ def test_left_half_plane_zero_gives_nothing(a):
     assert all(p["point"].real >= 0 for p in b.details["points"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("a1, a2", [(1.0, 3.0), (0.2, 0.5)])
 def test_two_zeros_pick(a1, a2):
     """Two right half-plane zeros: S(a1) = S(a2) = 1, and the optimum is the Nevanlinna–Pick value, the largest
@@ -103,6 +104,7 @@ def test_design_proved_by_the_zero():
     assert d.gamma_lower <= 1 / 0.501 <= d.gamma_opt <= 1 / 0.501 * (1 + GAMMA_GAP_MAX)
 
 
+@pytest.mark.slow
 def test_pole_on_the_axis_fixes_the_loop():
     """TF2: P22 has poles at 0, and every stabilising controller gives the closed loop 5200 there, where P12, P21
     have no zero and the frequency-wise bound sees nothing (0.12)."""
@@ -149,6 +151,7 @@ def test_compleib_designs_proved(name):
     assert d.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["AC2", "ROC9", "NN17"])
 def test_other_bounds_leave_a_gap(name, monkeypatch):
     """With the interpolation bound switched off, the lower bound from the same γ_opt stays more than 1e-3 below."""
@@ -161,6 +164,7 @@ def test_other_bounds_leave_a_gap(name, monkeypatch):
     assert gamma_lower_bound(P, nmeas, ncon, g).gamma_lower < g * (1 - OTHER_GAP_MIN)
 
 
+@pytest.mark.slow
 def test_nn17_needs_the_points_together():
     """NN17 (n = 3): T21 vanishes at 1.1926 and T12 loses rank at 0.7321; each alone bounds γ_opt by 1.75 and 0.22,
     the Pick matrix of both by 2.63644, within 1e-4 of the verified 2.63655.  The design is not "ok" for another
@@ -210,6 +214,7 @@ def test_points_near_the_axis_bind(name):
     assert b.gamma_lower <= float(ct.linfnorm(cl)[0]) * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 def test_root_five():
     """ROC9's optimum is √5 to 1e-6: P12 has zeros at ±0.618j and ±1.618j, and each of the two gives the value √5
     (which one the bound names is decided by rounding)."""
@@ -224,6 +229,7 @@ def test_root_five():
         assert values[round((np.sqrt(5) + k) / 2, 6)] == pytest.approx(np.sqrt(5), rel=EXACT_RTOL)
 
 
+@pytest.mark.slow
 def test_a_hint_below_the_bound_keeps_the_hint():
     """The bound is not used above the claimed optimum (there the claim is wrong, not the bound): TF2 with
     γ_hint = 100 keeps a bound ≤ 100 and says why."""
@@ -254,6 +260,7 @@ def _random_plant(seed):
 PICK_SEEDS = (12, 15, 17, 18, 19, 20, 21, 26, 30, 33, 35, 36)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", PICK_SEEDS)
 def test_pick_bound_below_a_verified_norm(seed):
     """On random plants (right half-plane zeros, unstable poles, singular or not) the bound stays below the norm a

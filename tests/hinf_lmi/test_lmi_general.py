@@ -45,6 +45,7 @@ def _verify(P, nmeas, ncon, sol: GeneralSolution) -> float:
     return g
 
 
+@pytest.mark.slow
 def test_sb10fd_example():
     d = DATA["sb10fd_example"]
     P = _plant(d)
@@ -55,6 +56,7 @@ def test_sb10fd_example():
     _verify(P, d["nmeas"], d["ncon"], sol)
 
 
+@pytest.mark.slow
 def test_sb10fd_example_with_d22():
     """D22 ≠ 0 does not change γ_opt (loop shift); the controller is verified on the plant with D22."""
     d = DATA["sb10fd_example"]
@@ -67,6 +69,7 @@ def test_sb10fd_example_with_d22():
     _verify(P22, d["nmeas"], d["ncon"], sol)
 
 
+@pytest.mark.slow
 def test_scherer_example_7():
     d = DATA["scherer_ex7"]
     P = _plant(d)
@@ -109,6 +112,7 @@ def _regularised_gamma(A, B1, B2, C1, C2, D11, D12, D21, eps: float) -> float:
 
 @pytest.mark.parametrize("kind, seed", [("noD21", 1), ("noD21", 2), ("noD12", 1), ("noD12", 2), ("both", 1),
                                         ("both", 2)])
+@pytest.mark.slow
 def test_singular_plants_against_regularised_riccati(kind, seed):
     blocks = _singular(kind, seed)
     A, B1, B2, C1, C2, D11, D12, D21 = blocks
@@ -148,6 +152,7 @@ def _raises(g: float, bases: tuple = ()) -> float:
     raise InputError("no bound here")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bound", [_never_close, _raises])
 def test_rejected_fast_path_runs_the_full_search(bound):
     """When the lower bound does not prove the fast γ near the optimum (or fails), γ_opt, the basis and the solves
@@ -193,6 +198,7 @@ def test_fast_path_controller_with_d22():
     _verify(P22, d["nmeas"], d["ncon"], sol)
 
 
+@pytest.mark.slow
 def test_no_fast_path_on_a_singular_plant():
     """A singular plant (D21 = 0) goes straight to the search, whatever the bound offered."""
     A, B1, B2, C1, C2, D11, D12, D21 = _singular("noD21", 1)

@@ -58,6 +58,7 @@ def test_reference_problems(reference_problems):
     assert gaps[worst] <= GAP_REQUIRED, (worst, gaps[worst])
 
 
+@pytest.mark.slow
 def test_hint_above_the_optimum(paper_problem):
     gp = hinf_lmi.generalized_plant(*paper_problem)
     lb = gamma_lower_bound(gp.P, gp.nmeas, gp.ncon, 1.05 * GAMMA_PAPER)
@@ -78,6 +79,7 @@ def _singular_plant():
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
 
 
+@pytest.mark.slow
 def test_singular_problem_gets_the_frequency_wise_bound():
     """Rank-deficient D12: the Riccati conditions are not necessary; the bound is the frequency-wise one or, where
     larger, the full-control condition's (D21 has full rank)."""
@@ -197,6 +199,7 @@ def test_singular_problem_one_sided_riccati_bound(kind, side):
     assert d.gamma_lower == pytest.approx(lb.gamma_lower, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_riccati_verdicts_not_refuted_on_the_reference_set(reference_problems):
     """Above a norm a verified controller achieves the conditions hold, so no verdict there may say "fail": on every
     reference problem and both routes, the check of ``achieved`` finds none (λ_min of X1ᵀX2 and of X∞ at noise level

@@ -134,6 +134,7 @@ def test_paper_problem_with_and_without_region(paper_plant):
     assert d1.gamma_opt >= d0.gamma_opt * (1 - MONOTONE_RTOL)
 
 
+@pytest.mark.slow
 def test_tighter_region_never_lowers_gamma(paper_plant):
     """Nested regions (decay rates below the weights' fixed poles at −0.2, −0.23) give non-decreasing γ."""
     gammas = []
@@ -155,6 +156,7 @@ def test_region_excluding_a_weight_pole_is_infeasible(paper_plant):
         hinfsyn_region(paper_plant, 1, 1, PoleRegion(alpha=0.5))
 
 
+@pytest.mark.slow
 def test_pareto_sweep_is_monotone():
     P = paper_mixed_plant()
     hinf_ch, h2_ch = ([0], [0, 1, 2]), ([0], [3])

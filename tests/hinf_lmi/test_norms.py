@@ -297,6 +297,7 @@ def test_random_systems_against_linfnorm_and_grid() -> None:
     assert n_arbitrated <= 0.1 * n_bad
 
 
+@pytest.mark.slow
 def test_reference_problem_closed_loops(reference_problems) -> None:
     """Closed loops of control.mixsyn (SLICOT SB10AD) controllers on the reference problems.
 

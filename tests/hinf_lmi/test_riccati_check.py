@@ -84,6 +84,7 @@ def test_eb2_sb10ad_gamma_refuted():
     assert hinf_lmi.hinf_norm(cl)[0] <= r.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
+@pytest.mark.slow
 def test_badly_scaled_random_problem_riccati_route_is_honest():
     """Problem 83 of the badly scaled random set: SB10AD's γ lies within 6e-5 of the optimum, below it with one
     BLAS, above it with another, and SB10FD's controllers near it fail the verification on some.  Whatever the
@@ -180,6 +181,7 @@ def test_eb1_sb10fd_failure_starts_the_gamma_search():
     _independent_check(P, nmeas, ncon, r)
 
 
+@pytest.mark.slow
 def test_eb5_unverified_controller_starts_the_gamma_search():
     """EB5 (n = 40): SB10AD's γ (1.32–1.39 with different BLAS) is refuted only a little, and there SB10FD's
     controller fails the verification (it achieves 16.4) or SB10FD fails; either way the pipeline's fallback, the
@@ -227,6 +229,7 @@ def test_he5_riccati_design_is_proved_near_the_optimum():
     _independent_check(P, nmeas, ncon, r)
 
 
+@pytest.mark.slow
 def test_lower_bound_from_a_hint_above_a_stiff_optimum_stays_below_it():
     """Problem 126 of ``--kind extreme --seed 1``: from a hint in the band where rounding decides failures of the Y
     condition (λ_min(Y∞) = −1.19e-10), the bound stays at or below the LMI route's certified γ_opt — the failures

@@ -67,6 +67,7 @@ def test_regular_compleib_plant_is_ok_at_the_riccati_optimum(name):
     assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
 
 
+@pytest.mark.slow
 def test_riccati_stage_ends_the_gamma_search_when_the_bound_proves_it():
     """On EB4 the certified Riccati candidate is within the fast path's acceptance of the lower bound: no γ
     minimisation is solved."""

@@ -31,6 +31,7 @@ def _plant(d):
     return ct.ss(*(np.array(d[k], dtype=float) for k in "ABCD"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["AC12", "NN3"])
 def test_singular_plant_gives_verified_controller(name):
     d_ = DATA[name]
@@ -70,6 +71,7 @@ def test_singular_plant_at_backoff_gamma():
     assert d.controller_order == len(d_["A"]) - d.diagnostics["controller_reduction"]["removed_fast_modes"]
 
 
+@pytest.mark.slow
 def test_raised_gamma_b_is_never_ok(monkeypatch):
     """NN3's controller verifies only at a raised γ_b.  Even with a lower bound that proves γ_opt optimal (here a
     stand-in equal to γ_opt), the design is not "ok": the requested backoff·γ_opt was not met."""

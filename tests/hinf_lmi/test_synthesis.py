@@ -218,6 +218,7 @@ def _check_singular_delivered(d):
     assert d.gamma_lower <= d.gamma_opt
 
 
+@pytest.mark.slow
 def test_imaginary_axis_zero_and_d21_rank():
     from hinf_lmi.errors import ImaginaryAxisZeroError
 

@@ -130,6 +130,7 @@ def test_rea3_design_at_the_lower_gamma():
     assert _independent_norm(P, d.K, nmeas, ncon) <= d.gamma_b * (1 + NORM_RTOL)
 
 
+@pytest.mark.slow
 def test_delivered_controller_lowers_gamma_opt(monkeypatch):
     """The pipeline's rule alone (the γ step's bound switched off): AC12's controller, designed at 1.01 × the LMIs'
     0.2373, achieves 0.2309, and that is the design's γ_opt."""
@@ -147,6 +148,7 @@ def test_delivered_controller_lowers_gamma_opt(monkeypatch):
     assert d.gamma_lower <= d.gamma_opt
 
 
+@pytest.mark.slow
 def test_zero_optimum():
     """NN10 (D12 = 0, D21 = 0): a central controller of P_ε achieves norm 0, so the optimum is 0; the gap is then 0
     with no lower bound to compute, and the delivered controller achieves 0 too."""
@@ -177,6 +179,7 @@ def _random_singular_plant(seed):
     return ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), D), ny, nu
 
 
+@pytest.mark.slow
 def test_bound_covers_a_stiff_loop():
     """A stiff loop (controller poles to 7e4 rad/s, response flat to 5e-7 from 0 to 0.5 rad/s) whose computed
     frequency response scatters by about 5e-7: the norm routine's own level falls below values of the response,
@@ -227,6 +230,7 @@ def test_unpolished_solves_do_not_change_gamma_opt(monkeypatch):
     assert full.gamma_opt == state.gamma_opt
 
 
+@pytest.mark.slow
 def test_thresholds_below_the_candidates_bound_the_optimum():
     """CSE1 (n = 20, D21 = 0): P_ε's Riccati threshold still falls fast at the Riccati stage's smallest ε (0.0220834
     at 1e-6); bisected at the smaller ε of ``UPPER_EPSILONS`` it settles at 0.0198813, and a central controller there
