@@ -38,7 +38,7 @@ from .errors import (
 from .tolerances import IMAG_AXIS_RTOL, on_imaginary_axis
 
 __all__ = ["HSV_RTOL", "GeneralizedPlant", "PlantBlocks", "as_statespace", "check_finite_tf", "check_plant_arguments",
-           "generalized_plant", "split_plant"]
+           "generalized_plant", "plant_blocks", "split_plant"]
 
 SystemLike = Any  # control.TransferFunction | control.StateSpace | float | numpy array
 
@@ -172,10 +172,22 @@ def split_plant(P: Any, nmeas: int, ncon: int) -> PlantBlocks:
     >>> b.nw, b.nu, b.nz, b.ny, float(b.B2[0, 0]), float(b.C2[0, 0])
     (1, 1, 1, 1, 2.0, 3.0)
     """
-    A = np.asarray(P.A, dtype=float)
-    B = np.asarray(P.B, dtype=float)
-    C = np.asarray(P.C, dtype=float)
-    D = np.asarray(P.D, dtype=float)
+    return plant_blocks(P.A, P.B, P.C, P.D, nmeas, ncon)
+
+
+def plant_blocks(A: Any, B: Any, C: Any, D: Any, nmeas: int, ncon: int) -> PlantBlocks:
+    """:func:`split_plant` of the realisation ``(A, B, C, D)`` given as arrays (no ``StateSpace`` needed).
+
+    Examples
+    --------
+    >>> b = plant_blocks([[-1.0]], [[1.0, 2.0]], [[1.0], [3.0]], [[0.0, 1.0], [1.0, 0.0]], 1, 1)
+    >>> float(b.B2[0, 0]), float(b.D21[0, 0])
+    (2.0, 1.0)
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    C = np.asarray(C, dtype=float)
+    D = np.asarray(D, dtype=float)
     nw = B.shape[1] - ncon
     nz = C.shape[0] - nmeas
     if nw < 0 or nz < 0:

@@ -96,7 +96,7 @@ import scipy.spatial
 from ._search import bisect_threshold
 from .errors import InputError, UnsupportedProblemError
 from .norms import hinf_abcd, hinf_norm
-from .plant import split_plant
+from .plant import PlantBlocks, plant_blocks, split_plant
 from .synthesis import hinfsyn
 from .verify import closed_loop, closed_loop_matrices
 
@@ -125,7 +125,7 @@ STATE_MARGIN = 1e-11
 #: Eigenvalue floor (relative) of the Riccati matrix defining the LMI coordinates (bounds their condition number by
 #: 1/sqrt(COORD_FLOOR)).
 COORD_FLOOR = 1e-6
-#: Tolerance of the closed-loop H∞ norms of the minimax step (hinf_norm's default).
+#: Tolerance of the closed-loop H∞ norms of the grid evaluation and the minimax step (hinf_norm's default).
 NORM_TOL = 1e-10
 #: Relative accuracy of the bisection on γ with the Lyapunov matrices fixed.
 GAMMA_BISECT_RTOL = 1e-9
@@ -843,11 +843,24 @@ def _as_ss(Km: tuple) -> ct.StateSpace:
                                                np.zeros((Km[3].shape[0], 0)), Km[3])
 
 
+def _closed_loop_norm(b: PlantBlocks, Km: tuple, plant: Callable[[], ct.StateSpace], nmeas: int, ncon: int,
+                      tol: float = NORM_TOL) -> float:
+    """``hinf_norm(closed_loop(P, K))[0]`` from the plant's blocks ``b`` and the controller's matrices ``Km``,
+    without the ``StateSpace`` objects (the same matrices, the same norm routine); ``plant()`` builds P only to
+    raise the norm routine's error when the closed loop has non-finite entries."""
+    m = closed_loop_matrices(b, Km)
+    if not all(np.all(np.isfinite(M)) for M in m):
+        return hinf_norm(closed_loop(plant(), _as_ss(Km), nmeas, ncon))[0]   # its error message
+    return hinf_abcd(*(np.array(M, dtype=float) for M in m), tol, accuracy=False).norm
+
+
 def _evaluate(Kss: ct.StateSpace, family: AffinePlantFamily, nmeas: int, ncon: int, pts: np.ndarray
               ) -> GridEvaluation:
     norms = np.empty(pts.shape[0])
+    Km = tuple(np.asarray(M, dtype=float) for M in (Kss.A, Kss.B, Kss.C, Kss.D))
     for i, th in enumerate(pts):
-        norms[i] = hinf_norm(closed_loop(family.at(th), Kss, nmeas, ncon))[0]
+        b = plant_blocks(*family.matrices(th), nmeas, ncon)
+        norms[i] = _closed_loop_norm(b, Km, functools.partial(family.at, th), nmeas, ncon)
     j = int(np.argmax(norms))
     return GridEvaluation(points=_frozen(pts), norms=_frozen(norms), worst=float(norms[j]),
                           worst_theta=_frozen(pts[j]), unstable=_frozen(pts[~np.isfinite(norms)]))
@@ -1801,18 +1814,11 @@ def _minimax_step(family: AffinePlantFamily, K: tuple, nmeas: int, ncon: int, po
 
     blocks_of = [split_plant(P, nmeas, ncon) for P in plants]
 
-    def norm(P: ct.StateSpace, b: Any, Km: tuple) -> float:
-        # hinf_norm(closed_loop(P, K)) without the StateSpace objects (the same matrices, the same norm routine)
-        m = closed_loop_matrices(b, Km)
-        if not all(np.all(np.isfinite(M)) for M in m):
-            return hinf_norm(closed_loop(P, _as_ss(Km), nmeas, ncon))[0]   # its error message
-        return hinf_abcd(*(np.array(M, dtype=float) for M in m), NORM_TOL, accuracy=False).norm
-
     def f(x: np.ndarray) -> float:
         Km = kof(x)
         worst = 0.0
         for P, b in zip(plants, blocks_of):
-            worst = max(worst, norm(P, b, Km))
+            worst = max(worst, _closed_loop_norm(b, Km, lambda P=P: P, nmeas, ncon))
             if not np.isfinite(worst):
                 return 1e300
         return worst
