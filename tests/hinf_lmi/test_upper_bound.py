@@ -250,6 +250,7 @@ def test_thresholds_below_the_candidates_bound_the_optimum():
     assert [e for e, _ in extra] == list(general.UPPER_EPSILONS[:len(extra)]) and extra
     assert all(g < min(c.gamma_riccati for c in st["candidates"]) for _, g in extra)
     assert len(extra) >= 2 and abs(extra[-1][1] - extra[-2][1]) <= general.THRESHOLD_SETTLED_RTOL * extra[-2][1]
+    assert st["pencil_thresholds"] == ()      # formed only where the Schur forms' thresholds do not settle
     state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
                                  nmeas=nmeas, ncon=ncon, P=P, regularised=st)
     upper = general._controller_upper_bound(state)
@@ -260,6 +261,56 @@ def test_thresholds_below_the_candidates_bound_the_optimum():
     only_candidates = dict(st, thresholds=tuple(t for t in st["thresholds"] if t[0] in eps_candidates))
     before = general._controller_upper_bound(dataclasses.replace(state, regularised=only_candidates))
     assert before["gamma_upper"] * (1 - GAMMA_GAP_MAX) > lower
+
+
+#: The pencils' thresholds must lower the upper bound by more than this (relative): measured 7.7e-2 on ROC9 (2.4537
+#: → 2.2646) and 0.59 on AC12 (0.2308 → 0.0949).
+PENCIL_GAIN_MIN = 1e-2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ROC9", "AC12"])
+def test_pencil_thresholds_lower_the_bound_where_the_schur_ones_stop(name):
+    """ROC9, AC12 (singular, thresholds that do not settle): at small ε the Schur forms of P_ε's Hamiltonians lose
+    the stable subspace (ROC9: 2.48 at ε = 1e-6, none at 1e-7); the Riccati equations' extended pencils give
+    thresholds below every Schur one, and a central controller there lowers the upper bound on the optimum by more
+    than PENCIL_GAIN_MIN.  The bound's controller is checked outside the route, and the bound stays above the
+    independent lower bound."""
+    import dataclasses
+
+    import hinf_lmi.methods.lmi.general as general
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    P, nmeas, ncon = _plant(name)
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = general._check(P, nmeas, ncon, 1.01, 1e-9)
+    N = general._scale(A, B1, B2, C1, C2, D11, D12, D21)
+    _best, st = general._riccati_stage(N, False)
+    pencil = st["pencil_thresholds"]
+    assert pencil and min(g for _, g in pencil) < min(g for _, g in st["thresholds"])
+    state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
+                                 nmeas=nmeas, ncon=ncon, P=P, regularised=st)
+    upper = general._controller_upper_bound(state)
+    assert (upper["epsilon"], upper["gamma_epsilon"]) in pencil
+    schur_only = general._controller_upper_bound(dataclasses.replace(state, regularised=dict(st,
+                                                                                             pencil_thresholds=())))
+    assert upper["gamma_upper"] < schur_only["gamma_upper"] * (1 - PENCIL_GAIN_MIN)
+    assert _independent_norm(P, upper["K"], nmeas, ncon) <= upper["gamma_upper"] * (1 + NORM_RTOL)
+    assert gamma_lower_bound(P, nmeas, ncon, upper["gamma_upper"]).gamma_lower <= upper["gamma_upper"]
+
+
+def test_pencil_thresholds_equal_to_the_schur_ones_are_dropped(monkeypatch):
+    """A pencils' threshold equal to the Schur forms' at its ε (within PENCIL_SAME_RTOL) is dropped, the others are
+    kept (and where the pencils find none, nothing is added)."""
+    from types import SimpleNamespace
+
+    import hinf_lmi.methods.lmi.general as general
+
+    blocks = SimpleNamespace(**dict.fromkeys(("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")))
+    epsilons = (*general.EPSILONS, *general.UPPER_EPSILONS)
+    values = dict(zip(epsilons, (5.0, 4.0, 3.0 * (1 + 1e-7), 2.5, None, 2.2, None)))
+    monkeypatch.setattr(general, "regularised_threshold", lambda *a, **kw: values[a[8]])
+    known = [(1e-2, 5.0), (1e-4, 3.0), (1e-5, 2.9)]
+    assert general._pencil_thresholds(blocks, known) == [(1e-3, 4.0), (1e-5, 2.5), (1e-7, 2.2)]
 
 
 def test_thresholds_that_keep_falling_are_not_used(monkeypatch):

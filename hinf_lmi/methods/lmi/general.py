@@ -65,7 +65,8 @@ Clarabel is inaccurate there), and on a regular plant Clarabel can stop with a n
 (COMPleib HE5: the searched solves certify 3e-3 above SB10AD's optimum).  Any controller whose closed loop on P is
 certified stable proves the optimum at most its norm, so the γ step also forms the central controllers of P_ε at
 ``γ_ε (1 + δ)`` (:func:`_controller_upper_bound`; for the ε of the Riccati stage and, on a singular plant, for smaller
-ε where the thresholds settle, :func:`_settled_thresholds`) and, where one certifies a norm more than
+ε where the thresholds settle, :func:`_settled_thresholds`, and where they do not, for the thresholds that the
+Riccati equations' extended pencils give, :func:`_pencil_thresholds`) and, where one certifies a norm more than
 ``GAMMA_UPPER_MIN_RTOL`` below the LMIs' γ, that norm is γ_opt (``diagnostics["gamma_opt_source"]``); the controller
 is then a candidate at γ_b like the others.  The bound is formed before the SDP search, whose solves more than
 :data:`POLISH_SKIP_RTOL` above it are not polished (``diagnostics["gamma_unpolished"]``).
@@ -111,7 +112,7 @@ from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
 from ...verify import Verification, norm_upper_bound, verify_controller
-from .riccati_start import regularised_blocks, regularised_threshold, riccati_candidates
+from .riccati_start import EPSILONS, regularised_blocks, regularised_threshold, riccati_candidates
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -163,6 +164,9 @@ UPPER_DELTAS = (1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 1e-3)
 #: controller step) where the thresholds settle (:func:`_settled_thresholds`): COMPleib CSE1's falls from 0.0220834
 #: at ε = 1e-6 to 0.0198813 at 1e-7 and 1e-8, the optimum its lower bound proves.
 UPPER_EPSILONS = (1e-7, 1e-8)
+#: A P_ε threshold from the extended pencils (:func:`_pencil_thresholds`) this close (relative) to the Schur forms'
+#: one at the same ε adds no controller to the upper bound.
+PENCIL_SAME_RTOL = 1e-6
 #: Successive P_ε thresholds within this relative distance have settled (the gap within which a lower bound proves
 #: γ_opt, :data:`hinf_lmi.tolerances.GAMMA_GAP_MAX`).
 THRESHOLD_SETTLED_RTOL = 1e-4
@@ -744,10 +748,41 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     if best is not None:
         best["candidates"] = count
     thresholds = sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)
+    pencil: list = []
     if not regular and thresholds:
-        thresholds += _settled_thresholds(N, min(g for _, g in thresholds))
+        settled = _settled_thresholds(N, min(g for _, g in thresholds))
+        thresholds += settled
+        if not settled:
+            pencil = _pencil_thresholds(N, thresholds)
     return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
-                  "thresholds": tuple(thresholds)}
+                  "thresholds": tuple(thresholds), "pencil_thresholds": tuple(pencil)}
+
+
+def _pencil_thresholds(N: _Scaled, known: list) -> list:
+    """A singular plant's P_ε thresholds ``(ε, γ_ε)`` at the ε of the Riccati stage and of :data:`UPPER_EPSILONS`
+    with the Riccati equations solved from their extended Hamiltonian pencils
+    (:func:`hinf_lmi.methods.lmi.riccati_start.regularised_threshold` with ``pencil=True``), for the upper bound's
+    central controllers (:func:`_controller_upper_bound`) where the thresholds from the Hamiltonians' Schur forms do
+    not settle: at small ε those lose P_ε's stable subspace (its ``R`` has eigenvalues of order ε²) and the bisection
+    fails or stops high (COMPleib ROC9: 2.478 at ε = 1e-6 and none at 1e-7; the pencils give 2.319 and 2.265).  Only
+    the thresholds that differ from the known one at the same ε by more than :data:`PENCIL_SAME_RTOL` are kept;
+    they do not enter the controller step's own search (its candidates are those of the Schur forms)."""
+    at = dict(known)
+    out: list = []
+    last = 1.0
+    for eps in (*EPSILONS, *UPPER_EPSILONS):
+        # from just above the Schur forms' threshold at this ε where there is one (the bisection then looks below
+        # it), else from just above the pencils' threshold at the larger ε
+        hi = (at[eps] if eps in at else last) * (1 + 1e-6)
+        g = regularised_threshold(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps, regular=False, hi=hi,
+                                  pencil=True)
+        if g is None:
+            continue
+        last = g
+        if eps in at and abs(g - at[eps]) <= PENCIL_SAME_RTOL * at[eps]:
+            continue
+        out.append((eps, g))
+    return out
 
 
 def _settled_thresholds(N: _Scaled, last: float) -> list:
@@ -1216,10 +1251,11 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
 
 def _controller_upper_bound(state: GeneralState) -> dict | None:
     """An upper bound on the infimum from verified central controllers of the regularised plants P_ε
-    (:func:`_central_gain`): for each ε of the Riccati stage (whatever its threshold γ_ε: P's norm is not P_ε's
-    design γ) and each δ in :data:`UPPER_DELTAS`, the controller at ``γ_ε (1 + δ)``; each closed loop on P that is
-    certified stable (:func:`_check_controller` without a γ bound or fast-pole rule) bounds the infimum from above
-    by its norm with the slack of :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.
+    (:func:`_central_gain`): for each threshold ``(ε, γ_ε)`` of the Riccati stage, its pencils' ones included
+    (whatever γ_ε: P's norm is not P_ε's design γ), and each δ in :data:`UPPER_DELTAS`, the controller at
+    ``γ_ε (1 + δ)``; each closed loop on P that is certified stable (:func:`_check_controller` without a γ bound
+    or fast-pole rule) bounds the infimum from above by its norm with the slack of
+    :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.
     The best bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if no loop is
     certified)."""
     st = state.regularised
@@ -1227,7 +1263,7 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
         return None
     best: dict | None = None
     tried = 0
-    for eps, g_eps in sorted(st["thresholds"], key=lambda c: c[1]):
+    for eps, g_eps in sorted((*st["thresholds"], *st.get("pencil_thresholds", ())), key=lambda c: c[1]):
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
             Ks = _central_gain(st, eps, g)

@@ -118,18 +118,50 @@ def _stabilising(AR: np.ndarray, QR: np.ndarray, GR: np.ndarray) -> np.ndarray |
     return 0.5 * (X + X.T)
 
 
-def _solutions(blocks: tuple, g: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(X∞, Y∞)`` when the Riccati conditions hold at γ = ``g`` (X∞, Y∞ ⪰ 0 stabilising, ρ(X∞Y∞) < γ², and γ
-    above the feedthrough part that makes the Hamiltonians' R matrices invertible), else None."""
-    A, B1, B2, C1, C2, D11, D12, D21 = blocks
-    nw, nz = B1.shape[1], C1.shape[0]
+def _stabilising_pencil(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.ndarray, nw: int,
+                        g: float) -> np.ndarray | None:
+    """The stabilising solution of the Riccati equation of :func:`hinf_lmi._linalg.hinf_hamiltonian` from the
+    balanced extended Hamiltonian pencil of order ``2n + m`` (scipy's ``solve_continuous_are`` with the cross term
+    ``C1ᵀD1`` and the indefinite ``R = D1ᵀD1 − diag(γ²I, 0)``), which never forms ``R⁻¹``: on a singular plant's
+    ``P_ε`` at small ε, R has eigenvalues of order ε², the Hamiltonian's ``G_R = B R⁻¹ Bᵀ`` entries of order 1/ε²,
+    and its Schur form (:func:`_stabilising`) no longer separates the stable subspace.  None when the solver fails
+    or ``A + BF``, ``F = −R⁻¹(BᵀX + D1ᵀC1)``, is not stable."""
+    m = B.shape[1]
+    J = np.zeros((m, m))
+    J[:nw, :nw] = g * g * np.eye(nw)
+    R = D1.T @ D1 - J
     try:
-        X = _stabilising(*hinf_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g))
-        if X is None:
-            return None
-        Y = _stabilising(*hinf_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g))
+        X = scipy.linalg.solve_continuous_are(A, B, C1.T @ C1, R, s=C1.T @ D1, balanced=True)
+        F = -np.linalg.solve(R, B.T @ X + D1.T @ C1)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(F))):
+        return None
+    if not float(np.max(np.linalg.eigvals(A + B @ F).real)) < 0:
+        return None
+    return 0.5 * (X + X.T)
+
+
+def _schur_solution(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.ndarray, nw: int,
+                    g: float) -> np.ndarray | None:
+    try:
+        return _stabilising(*hinf_hamiltonian(A, B, C1, D1, nw, g))
     except np.linalg.LinAlgError:
         return None
+
+
+def _solutions(blocks: tuple, g: float, pencil: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(X∞, Y∞)`` when the Riccati conditions hold at γ = ``g`` (X∞, Y∞ ⪰ 0 stabilising, ρ(X∞Y∞) < γ², and γ
+    above the feedthrough part that makes the Hamiltonians' R matrices invertible), else None; the stabilising
+    solutions from the Hamiltonians' Schur forms, or from the extended pencils when ``pencil``
+    (:func:`_stabilising_pencil`)."""
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
+    nw, nz = B1.shape[1], C1.shape[0]
+    solve = _stabilising_pencil if pencil else _schur_solution
+    X = solve(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g)
+    if X is None:
+        return None
+    Y = solve(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g)
     if Y is None:
         return None
     for M in (X, Y):
@@ -140,11 +172,11 @@ def _solutions(blocks: tuple, g: float) -> tuple[np.ndarray, np.ndarray] | None:
     return X, Y
 
 
-def _threshold(blocks: tuple, hi: float) -> float | None:
-    """The smallest γ at which :func:`_solutions` holds, by bisection from ``[0, hi]`` (``hi`` raised by
-    :data:`RAISE_FACTOR` until the conditions hold); None when they hold nowhere tried."""
+def _threshold(blocks: tuple, hi: float, pencil: bool = False) -> float | None:
+    """The smallest γ at which :func:`_solutions` (with ``pencil``) holds, by bisection from ``[0, hi]`` (``hi``
+    raised by :data:`RAISE_FACTOR` until the conditions hold); None when they hold nowhere tried."""
     for _ in range(RAISE_STEPS):
-        if _solutions(blocks, hi) is not None:
+        if _solutions(blocks, hi, pencil) is not None:
             break
         hi *= RAISE_FACTOR
     else:
@@ -154,7 +186,7 @@ def _threshold(blocks: tuple, hi: float) -> float | None:
         if hi - lo <= BISECTION_RTOL * hi:
             break
         mid = 0.5 * (lo + hi)
-        if _solutions(blocks, mid) is not None:
+        if _solutions(blocks, mid, pencil) is not None:
             hi = mid
         else:
             lo = mid
@@ -163,11 +195,12 @@ def _threshold(blocks: tuple, hi: float) -> float | None:
 
 def regularised_threshold(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2: np.ndarray,
                           D11: np.ndarray, D12: np.ndarray, D21: np.ndarray, eps: float, *, regular: bool,
-                          hi: float = 1.0) -> float | None:
+                          hi: float = 1.0, pencil: bool = False) -> float | None:
     """The Riccati threshold γ_ε of the regularised plant ``P_ε`` (the smallest γ at which its Riccati conditions
     hold, bisected to :data:`BISECTION_RTOL`) from the upper end ``hi`` (raised until they hold), as
     :func:`riccati_candidates` finds it for each of its ε, without forming the candidates; None when the conditions
-    hold at no γ tried.
+    hold at no γ tried.  ``pencil`` solves the Riccati equations from their extended Hamiltonian pencils
+    (:func:`_stabilising_pencil`) instead of the Hamiltonians' Schur forms.
 
     Examples
     --------
@@ -179,9 +212,17 @@ def regularised_threshold(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.
     ...                           np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), 1e-6, regular=True)
     >>> abs(g - (1 + 3 ** 0.5)) < 1e-5
     True
+
+    The extended pencils give the same threshold here:
+
+    >>> gp = regularised_threshold(one, np.array([[1.0, 0.0]]), one, np.array([[1.0], [0.0]]), one,
+    ...                            np.zeros((2, 2)), np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), 1e-6,
+    ...                            regular=True, pencil=True)
+    >>> abs(gp - g) < 1e-8 * g
+    True
     """
     e_uy = 0.0 if regular else eps
-    return _threshold(regularised_blocks(A, B1, B2, C1, C2, D11, D12, D21, eps, e_uy, e_uy), hi)
+    return _threshold(regularised_blocks(A, B1, B2, C1, C2, D11, D12, D21, eps, e_uy, e_uy), hi, pencil)
 
 
 def riccati_candidates(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2: np.ndarray,
