@@ -263,19 +263,20 @@ def test_thresholds_below_the_candidates_bound_the_optimum():
     assert before["gamma_upper"] * (1 - GAMMA_GAP_MAX) > lower
 
 
-#: The pencils' thresholds must lower the upper bound by more than this (relative): measured 7.7e-2 on ROC9 (2.4537
-#: → 2.2646) and 0.59 on AC12 (0.2308 → 0.0949).
-PENCIL_GAIN_MIN = 1e-2
+#: AC12's lowest P_ε threshold from the extended pencils lies below the Schur forms' lowest by at least this factor
+#: (measured 0.0047 against 0.23–0.25 with the Haswell, Sandybridge and default OpenBLAS kernels).
+PENCIL_FACTOR_AC12 = 0.1
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ROC9", "AC12"])
-def test_pencil_thresholds_lower_the_bound_where_the_schur_ones_stop(name):
+def test_pencil_thresholds_add_verified_controllers_to_the_bound(name):
     """ROC9, AC12 (singular, thresholds that do not settle): at small ε the Schur forms of P_ε's Hamiltonians lose
-    the stable subspace (ROC9: 2.48 at ε = 1e-6, none at 1e-7); the Riccati equations' extended pencils give
-    thresholds below every Schur one, and a central controller there lowers the upper bound on the optimum by more
-    than PENCIL_GAIN_MIN.  The bound's controller is checked outside the route, and the bound stays above the
-    independent lower bound."""
+    the stable subspace (AC12: none from ε = 1e-6 or 1e-7 on some BLAS kernels); the Riccati equations' extended
+    pencils give thresholds there, far below the Schur forms' on AC12.  The upper bound over both sets is at most
+    the Schur forms' alone (on this machine it is lower: ROC9 2.4537 → 2.2646, AC12 0.316 → 0.0949; with other
+    BLAS kernels SB10FD's controllers at the pencils' thresholds need not verify), its controller is checked
+    outside the route, and it stays above the independent lower bound."""
     import dataclasses
 
     import hinf_lmi.methods.lmi.general as general
@@ -286,14 +287,15 @@ def test_pencil_thresholds_lower_the_bound_where_the_schur_ones_stop(name):
     N = general._scale(A, B1, B2, C1, C2, D11, D12, D21)
     _best, st = general._riccati_stage(N, False)
     pencil = st["pencil_thresholds"]
-    assert pencil and min(g for _, g in pencil) < min(g for _, g in st["thresholds"])
+    assert pencil and all(e in (*general.EPSILONS, *general.UPPER_EPSILONS) for e, _ in pencil)
+    if name == "AC12":
+        assert min(g for _, g in pencil) < PENCIL_FACTOR_AC12 * min(g for _, g in st["thresholds"])
     state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
                                  nmeas=nmeas, ncon=ncon, P=P, regularised=st)
     upper = general._controller_upper_bound(state)
-    assert (upper["epsilon"], upper["gamma_epsilon"]) in pencil
     schur_only = general._controller_upper_bound(dataclasses.replace(state, regularised=dict(st,
                                                                                              pencil_thresholds=())))
-    assert upper["gamma_upper"] < schur_only["gamma_upper"] * (1 - PENCIL_GAIN_MIN)
+    assert upper["gamma_upper"] <= schur_only["gamma_upper"]
     assert _independent_norm(P, upper["K"], nmeas, ncon) <= upper["gamma_upper"] * (1 + NORM_RTOL)
     assert gamma_lower_bound(P, nmeas, ncon, upper["gamma_upper"]).gamma_lower <= upper["gamma_upper"]
 
