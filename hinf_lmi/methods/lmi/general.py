@@ -112,7 +112,13 @@ from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
 from ...verify import Verification, norm_upper_bound, verify_controller
-from .riccati_start import EPSILONS, regularised_blocks, regularised_threshold, riccati_candidates
+from .riccati_start import (
+    EPSILONS,
+    pencil_central_controller,
+    regularised_blocks,
+    regularised_threshold,
+    riccati_candidates,
+)
 
 __all__ = ["GeneralSolution", "lmi_general_synthesis"]
 
@@ -749,13 +755,14 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
         best["candidates"] = count
     thresholds = sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)
     pencil: list = []
+    formed = False
     if not regular and thresholds:
         settled = _settled_thresholds(N, min(g for _, g in thresholds))
         thresholds += settled
         if not settled:
-            pencil = _pencil_thresholds(N, thresholds)
+            pencil, formed = _pencil_thresholds(N, thresholds), True
     return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
-                  "thresholds": tuple(thresholds), "pencil_thresholds": tuple(pencil)}
+                  "thresholds": tuple(thresholds), "pencil_thresholds": tuple(pencil), "pencil_formed": formed}
 
 
 def _pencil_thresholds(N: _Scaled, known: list) -> list:
@@ -1045,8 +1052,8 @@ def general_gamma_step(P: Any, nmeas: int, ncon: int, *, tol: float = 1e-9, back
     diag["gamma_opt_source"] = "projected LMIs (certified R, S)"
     if upper is not None and upper["gamma_upper"] < g_cert * (1 - GAMMA_UPPER_MIN_RTOL):
         state = replace(state, gamma_opt=upper["gamma_upper"], upper_controller=upper["K"])
-        diag["gamma_opt_source"] = (f"verified central controller of P_ε, ε = {upper['epsilon']:g} (norm "
-                                    f"{upper['achieved']:.10g}; the projected LMIs certified {g_cert:.10g})")
+        diag["gamma_opt_source"] = (f"verified central controller of P_ε, ε = {upper['epsilon']:g} ({upper['form']}; "
+                                    f"norm {upper['achieved']:.10g}; the projected LMIs certified {g_cert:.10g})")
     if upper is not None:
         diag["gamma_upper_controller"] = {k: v for k, v in upper.items() if k != "K"}
     t2 = time.perf_counter()
@@ -1250,39 +1257,54 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
 
 
 def _controller_upper_bound(state: GeneralState) -> dict | None:
-    """An upper bound on the infimum from verified central controllers of the regularised plants P_ε
-    (:func:`_central_gain`): for each threshold ``(ε, γ_ε)`` of the Riccati stage, its pencils' ones included
-    (whatever γ_ε: P's norm is not P_ε's design γ), and each δ in :data:`UPPER_DELTAS`, the controller at
-    ``γ_ε (1 + δ)``; each closed loop on P that is certified stable (:func:`_check_controller` without a γ bound
-    or fast-pole rule) bounds the infimum from above by its norm with the slack of
-    :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.
-    The best bound with the ε, γ_ε, design γ and norm it came from and its controller ``K`` (None if no loop is
+    """An upper bound on the infimum from verified central controllers of the regularised plants P_ε: for each
+    threshold ``(ε, γ_ε)`` of the Riccati stage, its pencils' ones included (whatever γ_ε: P's norm is not P_ε's
+    design γ), and each δ in :data:`UPPER_DELTAS`, SLICOT SB10FD's controller at ``γ_ε (1 + δ)``
+    (:func:`_central_gain`) and, where the Schur forms' thresholds do not settle (``pencil_thresholds`` formed) and
+    D11 = 0, the one from the extended pencils' Riccati solutions
+    (:func:`hinf_lmi.methods.lmi.riccati_start.pencil_central_controller`; at small ε SB10FD's Riccati solvers
+    fail or its loops are unstable, COMPleib TF3 from ε = 1e-5); each closed loop on P that is certified stable
+    (:func:`_check_controller` without a γ bound or fast-pole rule) bounds the infimum from above by its norm with
+    the slack of :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.  The best bound with the ε,
+    γ_ε, design γ, norm and controller form it came from and its controller ``K`` (None if no loop is
     certified)."""
     st = state.regularised
     if st is None:
         return None
     best: dict | None = None
     tried = 0
+    pencil = st.get("pencil_formed", False)
     for eps, g_eps in sorted((*st["thresholds"], *st.get("pencil_thresholds", ())), key=lambda c: c[1]):
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
-            Ks = _central_gain(st, eps, g)
-            if isinstance(Ks, str):
-                continue
-            tried += 1
-            ver = _check_controller(state, _finish(state, st["N0"], Ks), np.inf, np.inf)
-            if ver is None or ver.status != "ok" or not np.isfinite(ver.gamma):
-                continue
-            try:
-                upper = norm_upper_bound(ver.closed_loop)
-            except (HinfLmiError, np.linalg.LinAlgError, ValueError):
-                continue         # the norm routine did not converge on this loop: no bound from it
-            if best is None or upper < best["gamma_upper"]:
-                best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
-                        "achieved": float(ver.gamma), "K": ver.K}
+            gains = [("SB10FD", _central_gain(st, eps, g))]
+            if pencil:
+                gains.append(("extended pencils", _pencil_gain(st, eps, g)))
+            for form, Ks in gains:
+                if Ks is None or isinstance(Ks, str):
+                    continue
+                tried += 1
+                ver = _check_controller(state, _finish(state, st["N0"], Ks), np.inf, np.inf)
+                if ver is None or ver.status != "ok" or not np.isfinite(ver.gamma):
+                    continue
+                try:
+                    upper = norm_upper_bound(ver.closed_loop)
+                except (HinfLmiError, np.linalg.LinAlgError, ValueError):
+                    continue         # the norm routine did not converge on this loop: no bound from it
+                if best is None or upper < best["gamma_upper"]:
+                    best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
+                            "achieved": float(ver.gamma), "form": form, "K": ver.K}
     if best is not None:
         best["controllers_tried"] = tried
     return best
+
+
+def _pencil_gain(st: dict, eps: float, g: float) -> tuple | None:
+    """:func:`hinf_lmi.methods.lmi.riccati_start.pencil_central_controller` at γ = ``g`` of the singular plant's
+    P_ε (``st``: ``GeneralState.regularised``), in its scaled plant's coordinates; None where it cannot be formed."""
+    N = st["N0"]
+    return pencil_central_controller(regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps,
+                                                        eps, eps), g)
 
 
 def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,

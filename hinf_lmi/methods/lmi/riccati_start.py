@@ -33,7 +33,8 @@ import scipy.linalg
 
 from ..._linalg import hinf_hamiltonian
 
-__all__ = ["RiccatiCandidate", "riccati_candidates", "regularised_blocks", "regularised_threshold"]
+__all__ = ["RiccatiCandidate", "pencil_central_controller", "riccati_candidates", "regularised_blocks",
+           "regularised_threshold"]
 
 #: Regularisation levels ε tried, in order (relative to the scaled plant's unit-norm input and output columns); the
 #: larger ones give a higher γ but better conditioned solutions and controllers of smaller gain.
@@ -170,6 +171,49 @@ def _solutions(blocks: tuple, g: float, pencil: bool = False) -> tuple[np.ndarra
     if not float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) < g * g:
         return None
     return X, Y
+
+
+def pencil_central_controller(blocks: tuple, g: float) -> tuple[np.ndarray, ...] | None:
+    """The central H∞ controller ``(AK, BK, CK, DK)`` at level ``g`` of a regular plant with ``D11 = 0`` (e.g.
+    P_ε of :func:`regularised_blocks` for a plant with D11 = 0), from the stabilising Riccati solutions of the
+    extended pencils (:func:`_stabilising_pencil`); None when ``D11 ≠ 0`` or the Riccati conditions fail at ``g``.
+
+    With ``F = −(D12ᵀD12)⁻¹(B2ᵀX∞ + D12ᵀC1)``, ``L = −(Y∞C2ᵀ + B1D21ᵀ)(D21D21ᵀ)⁻¹`` and
+    ``Z = (I − γ⁻²Y∞X∞)⁻¹``: ``AK = A + γ⁻²B1B1ᵀX∞ + B2F + ZL(C2 + γ⁻²D21B1ᵀX∞)``, ``BK = −ZL``, ``CK = F``,
+    ``DK = 0`` (Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, §17.2, with the cross terms D12ᵀC1 and
+    B1D21ᵀ kept).  Where SLICOT SB10FD's own Riccati solvers fail on a singular plant's P_ε at small ε, this one
+    can still be formed; like any controller it proves nothing until its closed loop is checked.
+
+    Examples
+    --------
+    ``x' = x + w1 + u``, ``z = [x; u]``, ``y = x + w2`` (γ_opt = 1 + √3), at γ = 3: the loop is stable.
+
+    >>> import numpy as np
+    >>> one = np.ones((1, 1))
+    >>> blocks = (one, np.array([[1.0, 0.0]]), one, np.array([[1.0], [0.0]]), one, np.zeros((2, 2)),
+    ...           np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]))
+    >>> AK, BK, CK, DK = pencil_central_controller(blocks, 3.0)
+    >>> acl = np.block([[one, one @ CK], [BK, AK]])
+    >>> bool(np.max(np.linalg.eigvals(acl).real) < 0)
+    True
+    """
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
+    if np.any(D11 != 0):
+        return None
+    sol = _solutions(blocks, g, pencil=True)
+    if sol is None:
+        return None
+    X, Y = sol
+    n = A.shape[0]
+    try:
+        F = -np.linalg.solve(D12.T @ D12, B2.T @ X + D12.T @ C1)
+        L = -np.linalg.solve(D21 @ D21.T, C2 @ Y + D21 @ B1.T).T
+        Z = np.linalg.inv(np.eye(n) - Y @ X / (g * g))
+    except np.linalg.LinAlgError:
+        return None
+    AK = A + B1 @ B1.T @ X / (g * g) + B2 @ F + Z @ L @ (C2 + D21 @ B1.T @ X / (g * g))
+    out = (AK, -Z @ L, F, np.zeros((B2.shape[1], C2.shape[0])))
+    return out if all(np.all(np.isfinite(M)) for M in out) else None
 
 
 def _threshold(blocks: tuple, hi: float, pencil: bool = False) -> float | None:
