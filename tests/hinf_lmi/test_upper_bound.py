@@ -263,7 +263,7 @@ def test_thresholds_below_the_candidates_bound_the_optimum():
     assert [e for e, _ in extra] == list(general.UPPER_EPSILONS[:len(extra)]) and extra
     assert all(g < min(c.gamma_riccati for c in st["candidates"]) for _, g in extra)
     assert len(extra) >= 2 and abs(extra[-1][1] - extra[-2][1]) <= general.THRESHOLD_SETTLED_RTOL * extra[-2][1]
-    assert st["pencil_thresholds"] == ()      # formed only where the Schur forms' thresholds do not settle
+    assert st["pencil_thresholds"] is None    # formed only where the Schur forms' thresholds do not settle
     state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
                                  nmeas=nmeas, ncon=ncon, P=P, regularised=st)
     upper = general._controller_upper_bound(state)
@@ -308,21 +308,19 @@ def test_pencil_thresholds_add_verified_controllers_to_the_bound(name):
                                  nmeas=nmeas, ncon=ncon, P=P, regularised=st)
     upper = general._controller_upper_bound(state)
     schur_only = general._controller_upper_bound(dataclasses.replace(
-        state, regularised=dict(st, pencil_thresholds=(), pencil_formed=False)))
+        state, regularised=dict(st, pencil_thresholds=None)))
     assert upper["gamma_upper"] <= schur_only["gamma_upper"]
     _outside_check(P, upper["K"], nmeas, ncon, upper["gamma_upper"])
     assert gamma_lower_bound(P, nmeas, ncon, upper["gamma_upper"]).gamma_lower <= upper["gamma_upper"]
 
 
 @pytest.mark.slow
-def test_pencil_central_controllers_bound_the_optimum_where_sb10fd_fails():
+def test_pencil_central_controllers_bound_the_optimum_where_sb10fd_fails(monkeypatch):
     """TF3 (n = 7, D21 of rank 1 for 3 measurements): SB10FD's central controllers of P_ε fail or destabilise P from
     ε = 1e-5, so they bound the optimum only 2e-4 above the independent lower bound; the central controllers formed
     from the extended pencils' Riccati solutions at the pencils' thresholds bound it within GAMMA_GAP_MAX of it
     (measured 2.4e-6), the bound's controller is checked outside the route (certified stability and the frequency
     response's sampled peak), and the design is "ok"."""
-    import dataclasses
-
     import hinf_lmi.methods.lmi.general as general
     from hinf_lmi.lower_bound import gamma_lower_bound
 
@@ -330,7 +328,7 @@ def test_pencil_central_controllers_bound_the_optimum_where_sb10fd_fails():
     A, B1, B2, C1, C2, D11, D12, D21, D22 = general._check(P, nmeas, ncon, 1.01, 1e-9)
     N = general._scale(A, B1, B2, C1, C2, D11, D12, D21)
     _best, st = general._riccati_stage(N, False)
-    assert st["pencil_formed"]
+    assert st["pencil_thresholds"] is not None
     state = general.GeneralState(gamma_opt=np.inf, attained=False, best={}, bases=[("scaled", N)], D22=D22,
                                  nmeas=nmeas, ncon=ncon, P=P, regularised=st)
     upper = general._controller_upper_bound(state)
@@ -338,7 +336,9 @@ def test_pencil_central_controllers_bound_the_optimum_where_sb10fd_fails():
     lower = gamma_lower_bound(P, nmeas, ncon, upper["gamma_upper"]).gamma_lower
     assert upper["gamma_upper"] * (1 - GAMMA_GAP_MAX) <= lower <= upper["gamma_upper"]
     _outside_check(P, upper["K"], nmeas, ncon, upper["gamma_upper"])
-    sb10fd = general._controller_upper_bound(dataclasses.replace(state, regularised=dict(st, pencil_formed=False)))
+    with monkeypatch.context() as m:
+        m.setattr(general, "_pencil_gain", lambda st, eps, g: None)      # SB10FD's controllers only
+        sb10fd = general._controller_upper_bound(state)
     assert sb10fd is None or sb10fd["gamma_upper"] * (1 - GAMMA_GAP_MAX) > lower
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     assert d.status == "ok" and d.gamma_gap <= GAMMA_GAP_MAX, (d.status, d.gamma_gap)

@@ -754,15 +754,14 @@ def _riccati_stage(N: _Scaled, regular: bool) -> tuple[dict | None, dict]:
     if best is not None:
         best["candidates"] = count
     thresholds = sorted({(c.epsilon, c.gamma_riccati) for c in cands}, reverse=True)
-    pencil: list = []
-    formed = False
+    pencil: tuple | None = None          # formed only where the Schur forms' thresholds do not settle
     if not regular and thresholds:
         settled = _settled_thresholds(N, min(g for _, g in thresholds))
         thresholds += settled
         if not settled:
-            pencil, formed = _pencil_thresholds(N, thresholds), True
+            pencil = tuple(_pencil_thresholds(N, thresholds))
     return best, {"N0": N, "regular": regular, "candidates": cands, "bases": tuple(bases),
-                  "thresholds": tuple(thresholds), "pencil_thresholds": tuple(pencil), "pencil_formed": formed}
+                  "thresholds": tuple(thresholds), "pencil_thresholds": pencil}
 
 
 def _pencil_thresholds(N: _Scaled, known: list) -> list:
@@ -1244,9 +1243,7 @@ def _central_gain(st: dict, eps: float, g: float) -> tuple | str:
 
     N = st["N0"]
     nu, ny = N.B2.shape[1], N.C2.shape[0]
-    e_uy = 0.0 if st["regular"] else eps
-    A, B1, B2, C1, C2, D11, D12, D21 = regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21,
-                                                          eps, e_uy, e_uy)
+    A, B1, B2, C1, C2, D11, D12, D21 = _regularised_plant(st, eps)
     B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
     D = np.block([[D11, D12], [D21, np.zeros((ny, nu))]])
     try:
@@ -1260,7 +1257,7 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
     """An upper bound on the infimum from verified central controllers of the regularised plants P_ε: for each
     threshold ``(ε, γ_ε)`` of the Riccati stage, its pencils' ones included (whatever γ_ε: P's norm is not P_ε's
     design γ), and each δ in :data:`UPPER_DELTAS`, SLICOT SB10FD's controller at ``γ_ε (1 + δ)``
-    (:func:`_central_gain`) and, where the Schur forms' thresholds do not settle (``pencil_thresholds`` formed) and
+    (:func:`_central_gain`) and, where the Schur forms' thresholds do not settle (``pencil_thresholds`` not None) and
     D11 = 0, the one from the extended pencils' Riccati solutions
     (:func:`hinf_lmi.methods.lmi.riccati_start.pencil_central_controller`; at small ε SB10FD's Riccati solvers
     fail or its loops are unstable, COMPleib TF3 from ε = 1e-5); each closed loop on P that is certified stable
@@ -1273,12 +1270,12 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
         return None
     best: dict | None = None
     tried = 0
-    pencil = st.get("pencil_formed", False)
-    for eps, g_eps in sorted((*st["thresholds"], *st.get("pencil_thresholds", ())), key=lambda c: c[1]):
+    pencil = st.get("pencil_thresholds")
+    for eps, g_eps in sorted((*st["thresholds"], *(pencil or ())), key=lambda c: c[1]):
         for delta in UPPER_DELTAS:
             g = g_eps * (1 + delta)
             gains = [("SB10FD", _central_gain(st, eps, g))]
-            if pencil:
+            if pencil is not None:
                 gains.append(("extended pencils", _pencil_gain(st, eps, g)))
             for form, Ks in gains:
                 if Ks is None or isinstance(Ks, str):
@@ -1302,9 +1299,15 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
 def _pencil_gain(st: dict, eps: float, g: float) -> tuple | None:
     """:func:`hinf_lmi.methods.lmi.riccati_start.pencil_central_controller` at γ = ``g`` of the singular plant's
     P_ε (``st``: ``GeneralState.regularised``), in its scaled plant's coordinates; None where it cannot be formed."""
+    return pencil_central_controller(_regularised_plant(st, eps), g)
+
+
+def _regularised_plant(st: dict, eps: float) -> tuple:
+    """The blocks of the γ step's regularised plant P_ε (``st``: ``GeneralState.regularised``) in its scaled
+    plant's coordinates: ``ε_u = ε_y = ε`` on a singular plant, 0 on a regular one."""
     N = st["N0"]
-    return pencil_central_controller(regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps,
-                                                        eps, eps), g)
+    e_uy = 0.0 if st["regular"] else eps
+    return regularised_blocks(N.A, N.B1, N.B2, N.C1, N.C2, N.D11, N.D12, N.D21, eps, e_uy, e_uy)
 
 
 def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,

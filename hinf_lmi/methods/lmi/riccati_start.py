@@ -145,6 +145,8 @@ def _stabilising_pencil(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.nda
 
 def _schur_solution(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.ndarray, nw: int,
                     g: float) -> np.ndarray | None:
+    """:func:`_stabilising` of :func:`hinf_lmi._linalg.hinf_hamiltonian`'s Hamiltonian; None where its R is
+    singular."""
     try:
         return _stabilising(*hinf_hamiltonian(A, B, C1, D1, nw, g))
     except np.linalg.LinAlgError:
