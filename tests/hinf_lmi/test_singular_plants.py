@@ -91,3 +91,30 @@ def test_raised_gamma_b_is_never_ok(monkeypatch):
     d = hinfsyn(_plant(d_), d_["nmeas"], d_["ncon"], method="lmi")
     assert d.diagnostics["gamma_b_raised"] and d.gamma_gap == 0.0
     assert d.status == "gamma_b_raised" and "requested" in d.diagnostics["verification"]
+
+
+@pytest.mark.slow
+def test_raised_gamma_b_is_refined_below_the_raise_factors(monkeypatch):
+    """NN3's controller passes only at a raised γ_b.  Between the factors of ``GAMMA_RAISE`` the raise also tries
+    the central controllers at each P_ε threshold's backoff and bisects down to the passing one: it delivers a
+    smaller γ_b than the factors alone, at the smallest γ of its attempts that passed, and a controller verified
+    here."""
+    import hinf_lmi.methods.lmi.general as general
+
+    d_ = DATA["NN3"]
+    P = _plant(d_)
+    d = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
+    passed = [e["gamma"] for e in d.diagnostics["controller_search"]
+              if e.get("verification", {}).get("status") == "ok"]
+    assert d.diagnostics["gamma_b_raised"]
+    assert d.gamma_b == min(passed)
+    cl = hinf_lmi.closed_loop(P, d.K, d_["nmeas"], d_["ncon"])
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert hinf_lmi.hinf_norm(cl)[0] <= d.gamma_b * (1 + GAMMA_VERIFY_RTOL)
+    assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
+
+    monkeypatch.setattr(general, "_threshold_raises", lambda state, gb, lo, hi: [])
+    monkeypatch.setattr(general, "RAISE_BISECTIONS", 0)
+    factors_only = hinfsyn(P, d_["nmeas"], d_["ncon"], method="lmi")
+    assert factors_only.diagnostics["gamma_b_raised"]
+    assert d.gamma_b < factors_only.gamma_b

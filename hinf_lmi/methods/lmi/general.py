@@ -83,7 +83,9 @@ certifying (R, S) and the other bases.  A controller whose only fault is modes f
 modes (Liu & Anderson, "Singular perturbation approximation of balanced systems", *Int. J. Control* 50 (1989)
 1379–1405) and checked again.  When nothing passes at γ_b, γ_b is raised by the factors of :data:`GAMMA_RAISE`; the γ
 used, whether it was raised, and every attempt are in the diagnostics (``gamma_b``, ``gamma_b_raised``,
-``controller_search``); a raised γ_b is refined by bisecting the factor.
+``controller_search``).  Between two factors the central controllers of P_ε are also tried at each Riccati
+threshold γ_ε times the design's backoff, and a raised γ_b is refined by bisecting between the last γ that failed
+and the one that passed.
 
 Conditioning: frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the nonzero |eig(A)|) and unit-norm columns
 of ``[B2; D12]`` and rows of ``[C2 D21]`` by rescaling u and y (γ is unchanged by both; the controller is mapped
@@ -1134,10 +1136,15 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     base = gb if gb > 0 else float(state.best["g_cert"])
     factors = GAMMA_RAISE if base > 0 else ()
     for k, factor in enumerate(factors):
-        if factor > 1 or base != gb:
-            found = _central_controller(state, base * factor, omega_max, search)
+        prev = base * factors[k - 1] if k > 0 else None
+        raises = _threshold_raises(state, gb, prev, base * factor) if prev is not None else []
+        for g in [*raises, base * factor] if factor > 1 or base != gb else []:
+            found = _central_controller(state, g, omega_max, search)
             if found is not None:
-                return _result(found[0], dict(diag, **found[1], controller_search=search), gb, base * factor, t2)
+                if prev is not None:
+                    found, g = _refine_central(state, found, prev, g, omega_max, search)
+                return _result(found[0], dict(diag, **found[1], controller_search=search), gb, g, t2)
+            prev = g
         for bname, Nb in bases:
             done = False
             for eps in SIZE_MARGINS:
@@ -1168,10 +1175,42 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                       f"{outcomes}); loosen tol or give a larger backoff")
 
 
-def _central_controller(state: GeneralState, gb: float, omega_max: float, search: list) -> tuple | None:
+def _threshold_raises(state: GeneralState, gb: float, lo: float, hi: float) -> list:
+    """The raised γ at which central controllers are tried between the raise factors' γ ``lo`` and ``hi``: each
+    P_ε threshold γ_ε of the Riccati stage times the design's backoff ``gb / γ_opt`` (at least
+    ``1 + 2·CENTRAL_MARGIN``), where that lies strictly between them, in increasing order.  Close to an
+    unattained infimum the central controllers of the smaller ε fail the fast-pole rule; the one of a larger ε at
+    its own threshold's backoff can pass well below the next factor (COMPleib ROC10: γ_ε = 0.07617 at ε = 1e-4,
+    between γ_b × 1.05 = 0.0759 and γ_b × 1.2 = 0.0868)."""
+    st = state.regularised
+    if st is None or not state.gamma_opt > 0:
+        return []
+    ratio = max(gb / state.gamma_opt, 1 + 2 * CENTRAL_MARGIN)
+    return sorted(g_eps * ratio for _eps, g_eps in st["thresholds"] if lo < g_eps * ratio < hi)
+
+
+def _refine_central(state: GeneralState, found: tuple, g_lo: float, g_hi: float, omega_max: float,
+                    search: list) -> tuple[tuple, float]:
+    """Bisection (geometric, :data:`RAISE_BISECTIONS` steps) of the raised γ between ``g_lo``, at which no
+    controller passed, and ``g_hi``, at which the central controller ``found`` of one P_ε did, with that ε alone:
+    the passing controller at the smallest γ tried and that γ."""
+    eps = found[1]["controller_epsilon"]
+    for _ in range(RAISE_BISECTIONS):
+        g_mid = float(np.sqrt(g_lo * g_hi))
+        mid = _central_controller(state, g_mid, omega_max, search, epsilon=eps)
+        if mid is not None:
+            found, g_hi = mid, g_mid
+        else:
+            g_lo = g_mid
+    return found, g_hi
+
+
+def _central_controller(state: GeneralState, gb: float, omega_max: float, search: list,
+                        epsilon: float | None = None) -> tuple | None:
     """The central H∞ controller (SLICOT SB10FD) at ``gb`` of a regularised plant ``P_ε`` of the Riccati stage
     (:func:`hinf_lmi.methods.lmi.riccati_start.regularised_blocks`, in the scaled plant's basis), for the ε of its
-    candidates whose Riccati threshold lies below ``gb / (1 + CENTRAL_MARGIN)``, largest ε first (smaller gains).
+    candidates whose Riccati threshold lies below ``gb / (1 + CENTRAL_MARGIN)``, largest ε first (smaller gains);
+    only ``epsilon``'s when given.
 
     P_ε is regular whatever P's ranks, and P's closed loop with any controller is a sub-block of P_ε's, so a
     controller with ``‖T_zw(P_ε)‖ < gb`` holds ``‖T_zw(P)‖ < gb``; it is checked on P like any other
@@ -1183,7 +1222,7 @@ def _central_controller(state: GeneralState, gb: float, omega_max: float, search
         return None
     N = st["N0"]
     for eps, g_eps in sorted(st["thresholds"], reverse=True):
-        if not g_eps * (1 + CENTRAL_MARGIN) < gb:
+        if not g_eps * (1 + CENTRAL_MARGIN) < gb or epsilon not in (None, eps):
             continue
         entry: dict = {"gamma": gb, "form": "central controller of P_ε (SB10FD)", "epsilon": eps,
                        "gamma_epsilon": g_eps}
