@@ -1356,9 +1356,10 @@ def _sized_attempt(ctx: dict, bname: str, Nb: _Scaled, gb: float, factor: float,
     residualised fast modes) passes the check, ``candidate`` the same for any recovered controller (None when the
     solve or the recovery failed)."""
     state, search, g = ctx["state"], ctx["search"], gb * factor
+    t0 = time.perf_counter()
     csol, cstatus = _sized_controller_sdp(_gamma_normalised(Nb, g), eps, ctx["tol"])
     entry = {"gamma": g, "factor": factor, "basis": bname, "margin": eps, "status": cstatus,
-             "size": csol.get("eta", float("nan"))}
+             "size": csol.get("eta", float("nan")), "time": time.perf_counter() - t0}
     search.append(entry)
     if not csol:
         return None, None, None
