@@ -194,6 +194,12 @@ DUAL_BASES = ("lqr", "filter")
 DUAL_LQR_REG = 1e-8
 #: A basis of larger condition number is not used.
 DUAL_BASIS_MAX_COND = 1e8
+#: The dual bound is also computed with the plant frequency-scaled (:func:`_dual_frequency`) where the scale lies
+#: at least this many decades from 1 (nearer, the data are the plant's to within rounding of the scale): Clarabel's
+#: accuracy on the dual SDP changes with even a modest scale.  On a plant with poles from 7e-6 to 7e3 rad/s (random
+#: problem 157 of ``bench_random_problems.py --kind extreme``) the dual bound is 0.59868 in the plant's coordinates
+#: and 0.601384 scaled by 0.60, where γ_opt is 0.601419.
+DUAL_FREQUENCY_MIN_DECADES = 0.05
 #: No further basis is tried once the lower bound has taken this long (s).
 DUAL_BASES_BUDGET = 60.0
 #: A dual bound above the given ``gamma_opt`` by more than this (relative) is not used: ``gamma_opt`` is, where the
@@ -958,12 +964,13 @@ def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:
     return T if np.linalg.cond(T) <= BALANCE_MAX_COND else None
 
 
-def _dual_bases(raw: tuple) -> Iterator[tuple[str, np.ndarray | None]]:
-    """The state bases of the dual bound, computed as they are asked for: the plant's own (None), then those of
-    :data:`DUAL_BASES` — the regularised control LQR basis and the filter's (the LQR basis of the transposed plant,
-    mapped back) — where they exist."""
+def _dual_bases(raw: tuple) -> Iterator[tuple[str, tuple]]:
+    """The coordinates of the dual bound and the plant blocks in them, computed as they are asked for: the plant's
+    own, then the state bases of :data:`DUAL_BASES` — the regularised control LQR basis and the filter's (the LQR
+    basis of the transposed plant, mapped back) — where they exist, then the plant's frequency-scaled by
+    :func:`_dual_frequency` where that scale is far from 1."""
     A, B1, B2, C1, C2, D11, D12, D21 = raw
-    yield "plant", None
+    yield "plant", raw
     for name in DUAL_BASES:
         if name == "lqr":
             T = regularised_lqr_basis(A, B2, C1, D12, *_dual_regularisation(B2, C1, D12))
@@ -971,7 +978,21 @@ def _dual_bases(raw: tuple) -> Iterator[tuple[str, np.ndarray | None]]:
             T = regularised_lqr_basis(A.T, C2.T, B1.T, D21.T, *_dual_regularisation(C2.T, B1.T, D21.T))
             T = None if T is None else np.linalg.inv(T).T
         if T is not None and np.all(np.isfinite(T)) and np.linalg.cond(T) <= DUAL_BASIS_MAX_COND:
-            yield name, T
+            Ti = np.linalg.inv(T)
+            yield name, (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
+    w0 = _dual_frequency(A)
+    if abs(np.log10(w0)) >= DUAL_FREQUENCY_MIN_DECADES:
+        r = np.sqrt(w0)
+        yield f"frequency-scaled by {w0:.3g}", (A / w0, B1 / r, B2 / r, C1 / r, C2 / r, D11, D12, D21)
+
+
+def _dual_frequency(A: np.ndarray) -> float:
+    """The frequency scale ω0 of the dual bound's last coordinates, ``s → ω0 s`` (``A/ω0``, ``B/√ω0``, ``C/√ω0``:
+    the transfer functions become ``P(ω0 s)``, whose H∞ problem has the same γ_opt): the geometric mean of the
+    nonzero moduli of A's eigenvalues, 1 where there are none."""
+    ev = np.abs(np.linalg.eigvals(A)) if A.size else np.zeros(0)
+    ev = ev[ev > np.finfo(float).tiny]
+    return float(np.exp(np.mean(np.log(ev)))) if ev.size else 1.0
 
 
 def _dual_regularisation(B2: np.ndarray, C1: np.ndarray, D12: np.ndarray) -> tuple[float, float]:
@@ -988,16 +1009,10 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     """``best``, or the dual bound of the plant blocks where it is larger (and not above ``g0``): in the plant's
     basis, then, while the gap stays above :data:`FAST_GAP` and within :data:`DUAL_BASES_BUDGET`, in the bases of
     :func:`_dual_bases` (the multipliers' certificate is checked in each basis; γ_opt does not depend on it)."""
-    A, B1, B2, C1, C2, D11, D12, D21 = raw
     value, method = best.gamma_lower, best.method
     details = dict(best.details)
     tried: list = []
-    for name, T in _dual_bases(raw):
-        if T is None:
-            blocks = raw
-        else:
-            Ti = np.linalg.inv(T)
-            blocks = (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
+    for name, blocks in _dual_bases(raw):
         dual = dual_lower_bound(*blocks)
         gd = dual.gamma_lower
         tried.append({"basis": name, "bound": gd, "time": dual.details.get("time")})

@@ -2,8 +2,9 @@
 
 Checked against numbers it does not produce: the norm of a plant the controller cannot act on (exact γ_opt), the
 norms that independently computed controllers achieve (SLICOT SB10AD on the regularised plant, applied to the plant
-itself), and the design's own verified γ.  Plants: singular COMPleib plants of ``tests/data/compleib_singular.json``
-and one regular plant of ``tests/data/compleib_regular.json``.
+itself), and the design's own verified γ.  Plants: singular COMPleib plants of ``tests/data/compleib_singular.json``,
+one regular plant of ``tests/data/compleib_regular.json`` and a badly scaled mixed-sensitivity problem of
+``tests/data/random_extreme_problems.json``.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from hinf_lmi.methods.lmi.riccati_start import regularised_blocks
 DATA = Path(__file__).resolve().parents[1] / "data"
 SINGULAR = json.loads((DATA / "compleib_singular.json").read_text())
 REGULAR = json.loads((DATA / "compleib_regular.json").read_text())
+EXTREME = {p["name"]: p for p in json.loads((DATA / "random_extreme_problems.json").read_text())}
 #: Singular plants whose gap the dual bound closes.
 NAMES = ("NN2", "DIS2", "ROC6", "ROC7")
 #: The acceptance limit of an "ok" design's gap (hinf_lmi.pipeline.GAMMA_GAP_MAX).
@@ -188,3 +190,34 @@ def test_dual_bound_in_the_lqr_basis_closes_the_gap(name):
     plant = dual_lower_bound(*_blocks(d)).gamma_lower
     assert plant < design.gamma_opt * (1 - GAP_MAX)
     assert design.gamma_lower <= design.gamma * (1 + SOUND_RTOL)
+
+
+def _tf(d: dict | None):
+    return None if d is None else ct.tf(d["num"], d["den"])
+
+
+def test_frequency_scaled_dual_bound_proves_a_badly_scaled_optimum(monkeypatch):
+    """Random extreme problem 157 (seed 20240611 of ``bench_random_problems.py --kind extreme``; poles from 7e-6 to
+    7e3 rad/s): the Riccati conditions stay undecided (sep/‖H‖ ≈ 2e-16) and the interpolation bound and the dual
+    bound in the plant's, LQR and filter coordinates leave a gap above 1e-4.  With the plant frequency-scaled the
+    dual bound proves the LMI design's γ_opt within 1e-4, so the design is "ok"; the bound stays below SLICOT
+    SB10AD's γ (the Riccati route's, computed independently) and the norm the delivered controller achieves
+    (recomputed here)."""
+    import hinf_lmi.lower_bound as lower_bound
+    from hinf_lmi.plant import generalized_plant
+
+    p = EXTREME["extreme157"]
+    G, W1, W2, W3 = (_tf(p[k]) for k in ("G", "W1", "W2", "W3"))
+    d = hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
+    assert d.diagnostics["gamma_lower_method"] == "lmi-dual"
+    assert d.gamma_gap <= GAP_MAX and d.status == "ok"
+    riccati = hinf_lmi.mixsyn(G, W1, W2, W3, method="riccati")
+    assert d.gamma_lower <= riccati.gamma_opt * (1 + SOUND_RTOL)
+    gp = generalized_plant(G, W1, W2, W3)
+    cl = hinf_lmi.closed_loop(gp.P, d.K, gp.nmeas, gp.ncon)
+    assert certify_hurwitz(np.asarray(cl.A)).certified
+    assert d.gamma_lower <= hinf_lmi.hinf_norm(cl)[0] * (1 + SOUND_RTOL)
+
+    monkeypatch.setattr(lower_bound, "DUAL_FREQUENCY_MIN_DECADES", np.inf)
+    unscaled = hinf_lmi.mixsyn(G, W1, W2, W3, method="lmi")
+    assert unscaled.gamma_gap > GAP_MAX and unscaled.status == "gamma_gap"
