@@ -77,7 +77,8 @@ Gahinet & Apkarian (1994) is tried (:func:`hinf_lmi.dual_bound.dual_lower_bound`
 Clarabel on the dual SDP, certified by recomputing the Lagrangian's equalities and checking four matrices
 semidefinite.  It needs no rank condition, so it is the bound of most singular problems.  Clarabel's solutions of
 that dual SDP are often inaccurate in the plant's own basis; while a gap is left, it is solved again in the
-regularised LQR bases of the control and the filter problem (:data:`DUAL_BASES`).
+regularised LQR bases of the control and the filter problem (:data:`DUAL_BASES`), then with the plant
+frequency-scaled (``s → ω0 s``, ω0 the geometric mean of the moduli of A's eigenvalues; γ_opt is unchanged).
 """
 
 from __future__ import annotations
