@@ -25,7 +25,7 @@ from hinf_lmi import hinfsyn
 from hinf_lmi.certificate import certify_hurwitz
 from hinf_lmi.interpolation_bound import interpolation_bound
 from hinf_lmi.methods.lmi.general import general_gamma_step
-from hinf_lmi.tolerances import GAMMA_GAP_MAX, GAMMA_UPPER_MIN_RTOL
+from hinf_lmi.tolerances import FAST_POLE_FACTOR, GAMMA_GAP_MAX, GAMMA_UPPER_MIN_RTOL
 
 DATA = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_singular.json").read_text())
 #: Agreement of SLICOT AB13DD's norm with hinf-lmi's (each routine's accuracy, 1e-10, plus rounding in forming the
@@ -163,17 +163,19 @@ def test_delivered_controller_lowers_gamma_opt(monkeypatch):
 
 @pytest.mark.slow
 def test_zero_optimum():
-    """NN10 (D12 = 0, D21 = 0): a central controller of P_ε achieves norm 0, so the optimum is 0; the gap is then 0
-    with no lower bound to compute, and the delivered controller achieves 0 too."""
+    """NN10 (D12 = 0, D21 = 0): central controllers of P_ε achieve norm 0, so the optimum is 0; the gap is then 0
+    with no lower bound to compute.  Of the controllers of norm 0 the bound keeps the one with the slowest poles,
+    which is delivered at γ_b = 0 itself (within the fast-pole rule) and achieves 0 too."""
     P, nmeas, ncon = _plant("NN10")
     d = hinfsyn(P, nmeas, ncon, method="lmi")
     assert d.gamma_opt == 0.0 and d.gamma_gap == 0.0
     assert d.diagnostics["gamma_lower_method"] == "zero optimum"
     assert d.diagnostics["gamma_certified"] > 0
     assert _independent_norm(P, d.K, nmeas, ncon) <= ZERO_NORM_ATOL
-    # that controller, its fast mode residualised, is delivered at γ_b = 0 itself
     assert not d.diagnostics["gamma_b_raised"] and d.gamma_b == 0.0
-    assert d.diagnostics["controller_reduction"]["removed_fast_modes"] >= 1
+    assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
+    upper = d.diagnostics["gamma_upper_controller"]
+    assert upper["achieved"] == 0.0 and upper["max_pole"] <= FAST_POLE_FACTOR * d.omega_max
     assert d.status == "ok"
 
 
@@ -377,3 +379,43 @@ def test_thresholds_that_keep_falling_are_not_used(monkeypatch):
     assert thresholds([1.1]) == []
     assert thresholds([0.5, 0.5 * (1 - 1e-5)]) == [(1e-7, 0.5), (1e-8, 0.5 * (1 - 1e-5))]
     assert thresholds([1.0 - 1e-5]) == [(1e-7, 1.0 - 1e-5)]
+
+
+@pytest.mark.slow
+def test_pencil_thresholds_reach_small_epsilon():
+    """NN3 (D12 = 0, D21 = 0): P_ε's R has eigenvalues ε², beyond scipy's conditioning limit for R (1/u) at
+    ε = 1e-8.  With the controls and measurements scaled to unit columns of D12, D21 the extended pencils give a
+    threshold at every ε of the Riccati stage from 1e-6 and of UPPER_EPSILONS, falling with ε (towards the
+    infimum) and staying above the independent lower bound of the design."""
+    import hinf_lmi.methods.lmi.general as general
+
+    P, nmeas, ncon = _plant("NN3")
+    A, B1, B2, C1, C2, D11, D12, D21, _D22 = general._check(P, nmeas, ncon, 1.01, 1e-9)
+    N = general._scale(A, B1, B2, C1, C2, D11, D12, D21)
+    _best, st = general._riccati_stage(N, False)
+    pencil = dict(st["pencil_thresholds"])
+    eps = (1e-6, *general.UPPER_EPSILONS)
+    assert all(e in pencil for e in eps)
+    values = [pencil[e] for e in eps]
+    assert all(b < a for a, b in zip(values, values[1:]))
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.gamma_lower <= values[-1] and d.gamma_lower <= d.gamma_opt <= d.gamma
+
+
+@pytest.mark.slow
+def test_every_basis_tried_at_the_largest_raises(monkeypatch):
+    """AC12 (infimum near 0: γ_opt 4.6e-6, thresholds falling tenfold a decade): no controller passes the fast-pole
+    rule below about 1e4·γ_b.  There every basis of the bounded-size controller LMI is tried, not only the first
+    one whose controller is verified but too fast, and the delivered controller (verified here) achieves less than
+    with the first basis alone."""
+    import hinf_lmi.methods.lmi.general as general
+
+    P, nmeas, ncon = _plant("AC12")
+    d = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert d.diagnostics["gamma_b_raised"] and d.gamma_b >= general.ALL_BASES_FACTOR * d.gamma_opt
+    achieved = _independent_norm(P, d.K, nmeas, ncon)
+    assert achieved <= d.gamma_b * (1 + NORM_RTOL)
+    assert d.max_controller_pole <= FAST_POLE_FACTOR * d.omega_max
+    monkeypatch.setattr(general, "ALL_BASES_FACTOR", np.inf)
+    first_basis = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert achieved < first_basis.gamma

@@ -141,14 +141,21 @@ CTRL_BOUNDS = (1e6, 1e9)
 MARGIN_CAP = 1.0
 #: Factors of ``γ_b`` (= backoff·γ_opt) at which the bounded-size controller LMI is solved, in order, when no controller
 #: at γ_b passes the check (close to an unattained infimum the controller's gains and poles grow without bound, so
-#: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.
-GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
+#: a somewhat larger γ buys a controller of moderate size); the γ used is reported as the result's γ_b.  The
+#: largest factors serve infima that are zero or nearly so, far below what a controller of moderate size achieves
+#: (COMPleib AC12: γ_opt 4.6e-6, the first controller that passes the fast-pole rule is found near 0.04).
+GAMMA_RAISE = (1.0, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0, 1e4, 1e5)
 #: The central controller of a regularised plant P_ε is tried at γ_b only for the ε whose Riccati threshold γ_ε is
 #: below ``γ_b / (1 + CENTRAL_MARGIN)`` (closer to γ_ε the controller's gains grow without bound).
 CENTRAL_MARGIN = 1e-3
 #: Weights θ on a Riccati candidate in its convex combinations with a certified stage, tried in order until one
 #: does not certify.
 BLEND_WEIGHTS = (0.5, 0.9, 0.99, 0.999)
+#: From this raise factor on, every basis is tried at each factor, also after one gave a controller that is verified
+#: but too fast (below it, a larger γ slows the controller down more than another basis does): near a zero infimum
+#: the basis decides the controller's size (COMPleib AC12 at γ = 0.046: 0.206 from the next threshold's central
+#: controller with the first basis alone, 0.0134 with the others).
+ALL_BASES_FACTOR = 1000.0
 #: Bisection steps of the raise factor between the last failing and the first passing factor of GAMMA_RAISE.
 RAISE_BISECTIONS = 2
 #: Margins ε of the bounded-size controller LMI (γ-normalised, so relative to its −I blocks), tried in order; the
@@ -1159,7 +1166,9 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
                 if _within_bound(ver):
                     if fallback is None:
                         fallback = cand
-                    done = True      # verified but too fast: a larger γ, not another basis, slows it down
+                    # verified but too fast: a larger γ, not another basis, slows it down (but near a zero
+                    # infimum the basis decides the controller's size)
+                    done = factor < ALL_BASES_FACTOR
                     break
             if done:
                 break
@@ -1302,8 +1311,8 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
     fail or its loops are unstable, COMPleib TF3 from ε = 1e-5); each closed loop on P that is certified stable
     (:func:`_check_controller` without a γ bound or fast-pole rule) bounds the infimum from above by its norm with
     the slack of :func:`hinf_lmi.verify.norm_upper_bound`, whatever the LMIs certify.  The best bound with the ε,
-    γ_ε, design γ, norm and controller form it came from and its controller ``K`` (None if no loop is
-    certified)."""
+    γ_ε, design γ, norm, controller form and fastest controller pole (``max_pole``) it came from and its
+    controller ``K`` (None if no loop is certified); of equal bounds, the one with the slower poles."""
     st = state.regularised
     if st is None:
         return None
@@ -1327,9 +1336,12 @@ def _controller_upper_bound(state: GeneralState) -> dict | None:
                     upper = norm_upper_bound(ver.closed_loop)
                 except (HinfLmiError, np.linalg.LinAlgError, ValueError):
                     continue         # the norm routine did not converge on this loop: no bound from it
-                if best is None or upper < best["gamma_upper"]:
+                # equal bounds (a zero optimum) go to the controller with the slower poles, the one more likely
+                # to pass the fast-pole rule when it is delivered
+                if best is None or (upper, ver.max_controller_pole) < (best["gamma_upper"], best["max_pole"]):
                     best = {"gamma_upper": upper, "epsilon": eps, "gamma_epsilon": g_eps, "gamma_design": g,
-                            "achieved": float(ver.gamma), "form": form, "K": ver.K}
+                            "achieved": float(ver.gamma), "form": form, "K": ver.K,
+                            "max_pole": ver.max_controller_pole}
     if best is not None:
         best["controllers_tried"] = tried
     return best

@@ -125,9 +125,15 @@ def _stabilising_pencil(A: np.ndarray, B: np.ndarray, C1: np.ndarray, D1: np.nda
     balanced extended Hamiltonian pencil of order ``2n + m`` (scipy's ``solve_continuous_are`` with the cross term
     ``C1ᵀD1`` and the indefinite ``R = D1ᵀD1 − diag(γ²I, 0)``), which never forms ``R⁻¹``: on a singular plant's
     ``P_ε`` at small ε, R has eigenvalues of order ε², the Hamiltonian's ``G_R = B R⁻¹ Bᵀ`` entries of order 1/ε²,
-    and its Schur form (:func:`_stabilising`) no longer separates the stable subspace.  None when the solver fails
-    or ``A + BF``, ``F = −R⁻¹(BᵀX + D1ᵀC1)``, is not stable."""
+    and its Schur form (:func:`_stabilising`) no longer separates the stable subspace.  The inputs after the first
+    ``nw`` are scaled to unit columns of ``D1`` (``B → BΣ``, ``D1 → D1Σ``: X is unchanged, ``F → Σ⁻¹F``), so that R
+    stays well conditioned as ε → 0 (scipy refuses an R of condition number above 1/u, which ε² reaches at
+    ε = 1e-8).  None when the solver fails or ``A + BF``, ``F = −R⁻¹(BᵀX + D1ᵀC1)``, is not stable."""
     m = B.shape[1]
+    norms = np.linalg.norm(D1[:, nw:], axis=0)
+    scale = np.ones(m)
+    scale[nw:] = 1.0 / np.where(norms > 0, norms, 1.0)
+    B, D1 = B * scale, D1 * scale
     J = np.zeros((m, m))
     J[:nw, :nw] = g * g * np.eye(nw)
     R = D1.T @ D1 - J
