@@ -1087,7 +1087,9 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     ``diagnostics["controller_search"]``. When no attempt passes, the stable controller whose norm is within its γ
     (too fast poles) at the smallest γ is returned, so that the caller's verification reports it.  The central
     controller of a regularised plant (:func:`_central_controller`) is tried first on a singular plant, after the
-    largest-margin LMI on a regular one and at each raised γ; ``central=False`` leaves it out (the caller's remedy
+    largest-margin LMI on a regular one and at each raised γ, also at the Riccati thresholds' backoff between two
+    factors (:func:`_threshold_raises`; a passing one is refined by :func:`_refine_central`); ``central=False``
+    leaves it out (the caller's remedy
     when it fails a check this step cannot make, e.g. after the caller's loop shift for ``D22 ≠ 0``).
 
     Raises
@@ -1145,7 +1147,8 @@ def general_controller_step(state: GeneralState, gb: float, *, tol: float = 1e-9
     for k, factor in enumerate(factors):
         prev = base * factors[k - 1] if k > 0 else None
         raises = _threshold_raises(state, gb, prev, base * factor) if prev is not None else []
-        for g in [*raises, base * factor] if factor > 1 or base != gb else []:
+        central_gammas = [*raises, base * factor] if factor > 1 or base != gb else []
+        for g in central_gammas:
             found = _central_controller(state, g, omega_max, search)
             if found is not None:
                 if prev is not None:
