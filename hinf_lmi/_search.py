@@ -5,13 +5,19 @@ bisection: the γ at which an LMI certificate starts to hold (:mod:`hinf_lmi.met
 analysis' bounded-real level (:mod:`hinf_lmi.robust`), the end of the Riccati conditions' decided failures
 (:mod:`hinf_lmi.methods.riccati`).  :func:`search_upward` first finds such a bracket above a point where the test
 fails, by steps and doubling (the Riccati route's check of SB10AD's γ and its search of a verified controller).
+:func:`bisect_geometric` refines, by a fixed number of geometric steps, the smallest point at which an attempt
+passes (the general LMI route's raised γ_b).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from typing import TypeVar
 
-__all__ = ["bisect_threshold", "search_upward"]
+__all__ = ["bisect_geometric", "bisect_threshold", "search_upward"]
+
+T = TypeVar("T")
 
 
 def bisect_threshold(holds: Callable[[float], bool], lo: float, hi: float, rtol: float) -> tuple[float, int]:
@@ -75,3 +81,28 @@ def search_upward(holds: Callable[[float], bool], start: float, factors: tuple[f
             return hi, lo, count, steps
         lo = x
     return None, lo, len(points), 0
+
+
+def bisect_geometric(attempt: Callable[[float], T | None], lo: float, hi: float, best: T,
+                     steps: int) -> tuple[T, float]:
+    """``steps`` geometric bisection steps of ``[lo, hi]``, where the attempt failed at ``lo`` and passed at ``hi``
+    with the result ``best``: ``attempt(x)`` returns a result where it passes, None where it fails.
+
+    Returns
+    -------
+    (result, x) : (object, float)
+        The result at the smallest point tried that passed, and that point.
+
+    Examples
+    --------
+    >>> bisect_geometric(lambda x: x if x >= 3.0 else None, 1.0, 16.0, 16.0, 2)
+    (4.0, 4.0)
+    """
+    for _ in range(steps):
+        mid = math.sqrt(lo * hi)
+        out = attempt(mid)
+        if out is not None:
+            best, hi = out, mid
+        else:
+            lo = mid
+    return best, hi

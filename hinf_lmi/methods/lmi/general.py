@@ -109,7 +109,7 @@ import numpy as np
 import scipy.linalg
 
 from ..._linalg import regularised_lqr_basis
-from ..._search import bisect_threshold
+from ..._search import bisect_geometric, bisect_threshold
 from ...assumptions import rank
 from ...errors import HinfLmiError, InputError, SolverError, StabilizabilityError
 from ...tolerances import FAST_POLE_FACTOR, GAMMA_UPPER_MIN_RTOL
@@ -1207,14 +1207,8 @@ def _refine_central(state: GeneralState, found: tuple, g_lo: float, g_hi: float,
     controller passed, and ``g_hi``, at which the central controller ``found`` of one P_ε did, with that ε alone:
     the passing controller at the smallest γ tried and that γ."""
     eps = found[1]["controller_epsilon"]
-    for _ in range(RAISE_BISECTIONS):
-        g_mid = float(np.sqrt(g_lo * g_hi))
-        mid = _central_controller(state, g_mid, omega_max, search, epsilon=eps)
-        if mid is not None:
-            found, g_hi = mid, g_mid
-        else:
-            g_lo = g_mid
-    return found, g_hi
+    return bisect_geometric(lambda g: _central_controller(state, g, omega_max, search, epsilon=eps), g_lo, g_hi,
+                            found, RAISE_BISECTIONS)
 
 
 def _central_controller(state: GeneralState, gb: float, omega_max: float, search: list,
@@ -1405,14 +1399,8 @@ def _refine(ctx: dict, bname: str, Nb: _Scaled, gb: float, f_lo: float, f_hi: fl
     """Bisection (geometric, :data:`RAISE_BISECTIONS` steps) of the raise factor between the last factor that gave
     no passing controller and the first that did, with the basis and margin that passed: the passing controller
     at the smallest factor tried."""
-    for _ in range(RAISE_BISECTIONS):
-        f_mid = float(np.sqrt(f_lo * f_hi))
-        out, _ver, _cand = _sized_attempt(ctx, bname, Nb, gb, f_mid, eps)
-        if out is not None:
-            best, f_hi = out, f_mid
-        else:
-            f_lo = f_mid
-    return best
+    return bisect_geometric(lambda f: _sized_attempt(ctx, bname, Nb, gb, f, eps)[0], f_lo, f_hi, best,
+                            RAISE_BISECTIONS)[0]
 
 
 def _margin_controller(state: GeneralState, gb: float, tol: float) -> dict:
