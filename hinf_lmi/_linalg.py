@@ -6,7 +6,10 @@ Hamiltonian of the H∞ Riccati equation of a full-information problem, used by 
 by the Riccati starting point of the general LMI route; :func:`lqr_coordinates` is the LQR state basis in which the
 LMI routes and the lower bound precondition a plant, and :func:`regularised_lqr_basis` the same for a rank-deficient
 D12 (the general route's bases, the dual bound's), both from :func:`regularised_lqr`; :func:`norm2` and
-:func:`log_span` serve the lower bounds' frequency responses and their grids.
+:func:`log_span` serve the lower bounds' frequency responses and their grids.  :func:`gebal`, :func:`eigvals`,
+:func:`eigh` and :func:`lyap` are LAPACK's ``dgebal``, ``dgeev``, ``dsyevd`` and Bartels–Stewart (``dgees`` +
+``dtrsyl``) called directly, for the small matrices of the re-design path; :func:`cond_sym` and
+:func:`cond_orthogonal_columns` are condition numbers without an SVD.
 
 ``numpy.block`` spends about 15 µs on bookkeeping for a 3×3 arrangement of small arrays; preallocating the result
 from the block shapes takes about 3 µs.  Used on the re-design path of :mod:`hinf_lmi.lmi` and
@@ -20,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg import lapack
 
 
 def block(rows: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
@@ -147,7 +151,7 @@ def lqr_coordinates(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarr
             raise np.linalg.LinAlgError("no stabilizing solution")
         V1, V2 = V[:n, stable], V[n:, stable]
         X = np.real(np.linalg.solve(V1.T, V2.T)).T
-        w, U = np.linalg.eigh(sym(X))
+        w, U = eigh(sym(X))
         if w[0] <= 0 or not np.all(np.isfinite(w)):
             raise np.linalg.LinAlgError("not positive definite")
         return U / np.sqrt(w)
@@ -228,3 +232,165 @@ def log_span(magnitudes: Any, decades: float, count: int) -> np.ndarray:
     r = r[np.isfinite(r) & (r > 0)]
     lo, hi = (np.log10(r.min()), np.log10(r.max())) if r.size else (0.0, 0.0)
     return np.logspace(lo - decades, hi + decades, count)
+
+
+def _finite_square(a: np.ndarray, what: str) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise np.linalg.LinAlgError(f"{what} needs a square matrix, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise np.linalg.LinAlgError(f"{what}: the matrix has non-finite entries")
+    return a
+
+
+def gebal(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """LAPACK ``dgebal``, scaling only (no permutation): ``(T⁻¹ A T, diag(T))`` with T a diagonal of powers of 2
+    (``scipy.linalg.matrix_balance(a, permute=False)`` without its input handling).
+
+    Examples
+    --------
+    >>> a = np.array([[1.0, 1024.0], [1.0 / 1024.0, 1.0]])
+    >>> ab, t = gebal(a)
+    >>> bool(np.array_equal(ab, a * t[None, :] / t[:, None])), bool(np.ptp(np.abs(ab)) < np.ptp(np.abs(a)))
+    (True, True)
+    """
+    if a.shape[0] == 0:
+        return a, np.ones(0)
+    ba, _, _, scale, info = lapack.dgebal(a, scale=1, permute=0)
+    if info != 0:  # pragma: no cover - dgebal only fails on invalid arguments
+        return a, np.ones(a.shape[0])
+    return ba, scale
+
+
+def eigvals(a: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a real square matrix, as ``numpy.linalg.eigvals`` (a real array when they are all real,
+    else complex): LAPACK ``dgeev`` called directly, a third of numpy's time on a 6×6 matrix (8 against 22 µs).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        Non-finite entries, a non-square matrix, or no convergence.
+
+    Examples
+    --------
+    >>> np.sort(eigvals(np.array([[0.0, 1.0], [-2.0, -3.0]])).real).tolist()
+    [-2.0, -1.0]
+    """
+    a = _finite_square(a, "eigvals")
+    if a.shape[0] == 0:
+        return np.zeros(0)
+    wr, wi, _vl, _vr, info = lapack.dgeev(a, compute_vl=0, compute_vr=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eigvals: dgeev did not converge (info {info})")
+    return wr + 1j * wi if np.any(wi) else wr
+
+
+def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and orthonormal eigenvectors of a real symmetric matrix from its lower triangle, as
+    ``numpy.linalg.eigh``: LAPACK ``dsyevd`` called directly (5 against 12 µs on a 6×6 matrix).  Like numpy's, it
+    does not check the entries for NaN (non-finite entries give non-finite results).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A non-square matrix, or no convergence.
+
+    Examples
+    --------
+    >>> w, v = eigh(np.array([[2.0, 1.0], [1.0, 2.0]]))
+    >>> w.tolist()
+    [1.0, 3.0]
+    """
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise np.linalg.LinAlgError(f"eigh needs a square matrix, got shape {a.shape}")
+    if a.shape[0] == 0:
+        return np.zeros(0), np.zeros((0, 0))
+    w, v, info = lapack.dsyevd(a, compute_v=1, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eigh: dsyevd did not converge (info {info})")
+    return w, v
+
+
+def lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """The solution X of ``A X + X Aᵀ = Q`` (real data), as ``scipy.linalg.solve_continuous_lyapunov``: the same
+    Bartels–Stewart algorithm (real Schur form of A by ``dgees``, the triangular equation by ``dtrsyl``) without
+    its input handling, a quarter of its time on small matrices (20 against 76 µs).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        Non-finite entries, or A and −A share an eigenvalue (no unique solution).
+
+    Examples
+    --------
+    >>> X = lyap(np.array([[-1.0, 0.0], [0.0, -2.0]]), -np.eye(2))
+    >>> np.round(X, 12).tolist()
+    [[0.5, 0.0], [0.0, 0.25]]
+    """
+    A = _finite_square(A, "lyap")
+    Q = np.asarray(Q, dtype=float)
+    if Q.shape != A.shape or not np.isfinite(Q).all():
+        raise np.linalg.LinAlgError(f"lyap: Q must be finite and of A's shape {A.shape}, got {Q.shape}")
+    if A.shape[0] == 0:
+        return np.zeros_like(A)
+    T, _sdim, _wr, _wi, Z, _work, info = lapack.dgees(lambda x, y: None, A, compute_v=1, sort_t=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"lyap: dgees did not converge (info {info})")
+    Y, scale, info = lapack.dtrsyl(T, T, Z.T @ Q @ Z, tranb="T")
+    if info < 0 or not scale > 0:
+        raise np.linalg.LinAlgError(f"lyap: dtrsyl failed (info {info})")
+    return (Z @ Y @ Z.T) / scale
+
+
+def cond_sym(X: np.ndarray) -> float:
+    """The 2-norm condition number of a real symmetric matrix, ``max |λ| / min |λ|`` (its singular values are the
+    moduli of its eigenvalues), from ``eigvalsh`` instead of ``numpy.linalg.cond``'s SVD; ``inf`` when singular.
+
+    Examples
+    --------
+    >>> cond_sym(np.array([[4.0, 0.0], [0.0, -0.5]]))
+    8.0
+    """
+    m = np.abs(np.linalg.eigvalsh(X))
+    return float(m.max() / m.min()) if m.size and m.min() > 0 else (1.0 if not m.size else float("inf"))
+
+
+def cond_orthogonal_columns(T: np.ndarray) -> float:
+    """The 2-norm condition number of a matrix whose columns are mutually orthogonal (``U·diag(d)`` with U
+    orthogonal, as :func:`lqr_coordinates` returns): its singular values are the column norms.
+
+    Examples
+    --------
+    >>> cond_orthogonal_columns(np.array([[0.0, 2.0], [-0.5, 0.0]]))
+    4.0
+    """
+    if not T.size:
+        return 1.0
+    norms = np.sqrt((T * T).sum(axis=0))
+    return float(norms.max() / norms.min()) if norms.min() > 0 else float("inf")
+
+
+def poly_roots(p: np.ndarray) -> np.ndarray:
+    """The roots of the polynomial with coefficients ``p`` (highest power first), as ``numpy.roots``: the
+    eigenvalues of its companion matrix, by :func:`eigvals` (a fifth of ``numpy.roots``'s time on a quadratic).
+
+    Examples
+    --------
+    >>> np.sort(poly_roots(np.array([1.0, -3.0, 2.0, 0.0]))).tolist()
+    [0.0, 1.0, 2.0]
+    """
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    nz = np.flatnonzero(p)
+    if nz.size == 0:
+        return np.zeros(0)
+    trailing = p.size - 1 - nz[-1]
+    p = p[nz[0]:nz[-1] + 1]
+    k = p.size - 1
+    if k == 0:
+        return np.zeros(trailing)
+    comp = np.zeros((k, k))
+    comp[0] = -p[1:] / p[0]
+    comp[1:, :-1] = np.eye(k - 1)
+    r = eigvals(comp)
+    return np.concatenate([r, np.zeros(trailing)]) if trailing else r

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ._linalg import eigvals, norm2
 from .errors import ImaginaryAxisZeroError, RankConditionError, StabilizabilityError
 from .plant import split_plant
 from .tolerances import AXIS_CANDIDATE_RTOL, IMAG_AXIS_RTOL, PBH_RTOL, RANK_RTOL, not_left_of_axis, on_imaginary_axis
@@ -29,6 +30,9 @@ def rank(M: np.ndarray) -> int:
     """Numerical rank (singular values above ``RANK_RTOL · max(1, σ_max)``)."""
     if M.size == 0:
         return 0
+    if min(M.shape) == 1:    # a row or column: its one singular value is its Euclidean norm
+        s0 = norm2(M)
+        return int(s0 > RANK_RTOL * max(1.0, s0))
     s = np.linalg.svd(M, compute_uv=False)
     return int(np.sum(s > RANK_RTOL * max(1.0, s[0])))
 
@@ -43,7 +47,7 @@ def uncontrollable_mode(A: np.ndarray, M: np.ndarray, *, left: bool,
     """
     n = A.shape[0]
     if eigenvalues is None:
-        eigenvalues = np.linalg.eigvals(A) if n else np.zeros(0)
+        eigenvalues = eigvals(A) if n else np.zeros(0)
     for lam in eigenvalues:
         if lam.real < -IMAG_AXIS_RTOL * max(1.0, abs(lam)):
             continue
@@ -73,7 +77,7 @@ def axis_zeros(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> np
     tall = D.shape[0] >= D.shape[1]
     M = (np.eye(D.shape[0]) - D @ Dp) @ C if tall else B @ (np.eye(D.shape[1]) - Dp @ D)
     found = []
-    for lam in np.linalg.eigvals(At):
+    for lam in eigvals(At):
         if abs(lam.real) > AXIS_CANDIDATE_RTOL * max(1.0, abs(lam)):
             continue
         Z = At - lam * np.eye(n)
@@ -147,7 +151,7 @@ def check_assumptions(P: Any, nmeas: int, ncon: int, *, regular: bool = True) ->
             "D21 does not have full row rank: the measurement is not corrupted by every disturbance at high "
             "frequency: add measurement noise to w (a small identity feedthrough), or design this singular problem "
             "with method='lmi', which needs no rank condition")
-    ev = np.linalg.eigvals(A) if b.n else np.zeros(0)
+    ev = eigvals(A) if b.n else np.zeros(0)
     lam = uncontrollable_mode(A, B2, left=False, eigenvalues=ev)
     if lam is not None:
         raise StabilizabilityError(

@@ -45,7 +45,7 @@ def check_finite_tf(sys: Any, name: str) -> None:
     hinf_lmi.errors.InputError: G has non-finite coefficients: give finite numbers
     """
     for _i, _j, num, den in _entries(sys):
-        if not (np.all(np.isfinite(num.astype(float))) and np.all(np.isfinite(den.astype(float)))):
+        if not (np.isfinite(num.astype(float)).all() and np.isfinite(den.astype(float)).all()):
             raise InputError(f"{name} has non-finite coefficients: give finite numbers")
 
 

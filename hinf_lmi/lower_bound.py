@@ -94,7 +94,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, hinf_hamiltonian, log_span, lqr_coordinates, norm2, regularised_lqr_basis, sym
+from ._linalg import block, eigvals, hinf_hamiltonian, log_span, lqr_coordinates, norm2, regularised_lqr_basis, sym
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 from .interpolation_bound import interpolation_bound
@@ -306,7 +306,7 @@ def _frequency_scaled(blocks: tuple) -> tuple:
     """The frequency scaling ``s → ω0 s`` (ω0 the geometric mean of the extreme nonzero |eig(A)|; γ unchanged)."""
     A, B1, B2, C1, C2, D11, D12, D21 = blocks
     n = A.shape[0]
-    ev = np.abs(np.linalg.eigvals(A)) if n else np.ones(1)
+    ev = np.abs(eigvals(A)) if n else np.ones(1)
     ev = ev[ev > 0]
     w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
     sw = np.sqrt(w0)
@@ -469,7 +469,8 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
         return out
     # sep(T11, T22) from LAPACK dtrsen: the first-order error of the computed invariant subspace is
     # ‖E‖/sep for a backward error ‖E‖ ≈ c·u·‖H‖ of the Schur decomposition
-    select = np.r_[np.ones(n, dtype=np.int32), np.zeros(n, dtype=np.int32)]
+    select = np.zeros(2 * n, dtype=np.int32)
+    select[:n] = 1
     res = scipy.linalg.lapack.dtrsen(select, T, Z, job="B", lwork=max(1, 2 * n * n), liwork=max(1, n * n))
     sep = float(res[6]) if res[-1] == 0 else 0.0
     basis_err = SUBSPACE_C * 2 * n * UNIT_ROUNDOFF * nH / sep if sep > 0 else np.inf

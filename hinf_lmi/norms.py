@@ -59,6 +59,7 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
+from ._linalg import eigh, eigvals, gebal, lyap, norm2
 from .checks import check_tf
 from .errors import DiscreteTimeError, ImproperWeightError, InputError, SolverError
 
@@ -262,16 +263,6 @@ def _as_matrix_a(sys_or_a: Any, name: str) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def _gebal(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """LAPACK ``dgebal`` scaling only (no permutation): ``(inv(T) A T, diag(T))``, T = 2^k."""
-    if a.shape[0] == 0:
-        return a, np.ones(0)
-    ba, _, _, scale, info = scipy.linalg.lapack.dgebal(a, scale=1, permute=0)
-    if info != 0:  # pragma: no cover - dgebal only fails on invalid arguments
-        return a, np.ones(a.shape[0])
-    return ba, scale
-
-
 def scale_bc(b: np.ndarray, c: np.ndarray, scale: np.ndarray):
     """Apply the state scaling to B, C and equalise their norms by a scalar similarity."""
     b = b / scale[:, None]
@@ -287,7 +278,7 @@ def scale_bc(b: np.ndarray, c: np.ndarray, scale: np.ndarray):
 
 def balance(a: np.ndarray, b: np.ndarray, c: np.ndarray):
     """Diagonal state similarity (gebal, no permutation) + scalar B/C equalisation."""
-    ab, scale = _gebal(a)
+    ab, scale = gebal(a)
     bb, cb = scale_bc(b, c, scale)
     return ab, bb, cb
 
@@ -316,7 +307,7 @@ def _lyapunov_margin(am: np.ndarray, norm_a: float) -> float:
     ``-inf`` when P is not numerically positive definite or the equation cannot be solved)."""
     n = am.shape[0]
     try:
-        p = scipy.linalg.solve_continuous_lyapunov(am.T, -np.eye(n))
+        p = lyap(am.T, -np.eye(n))
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - singular equation
         return -np.inf
     if not np.all(np.isfinite(p)):
@@ -324,10 +315,10 @@ def _lyapunov_margin(am: np.ndarray, norm_a: float) -> float:
     p = 0.5 * (p + p.T)
     norm_p = float(np.linalg.norm(p))
     resid = am.T @ p + p @ am + np.eye(n)
-    lyap = 1.0 - float(np.linalg.norm(resid)) - 2 * (n + 2) * _EPS * norm_a * norm_p
+    margin = 1.0 - float(np.linalg.norm(resid)) - 2 * (n + 2) * _EPS * norm_a * norm_p
     if np.linalg.eigvalsh(p)[0] <= (n + 2) * _EPS * norm_p:
         return -np.inf  # P is not (numerically) positive definite
-    return lyap
+    return margin
 
 
 def _certify(a: np.ndarray, poles: np.ndarray, margin: float = 0.0, *,
@@ -388,7 +379,7 @@ class _Realization:
         self.eye = np.eye(self.n)
         self.siso = self.p == 1 or self.m == 1
         self.d_zero = not np.any(d)
-        self.sigma_d = float(np.linalg.norm(d, 2)) if d.size and not self.d_zero else 0.0
+        self.sigma_d = norm2(d) if not self.d_zero else 0.0
         if self.d_zero:
             self.bbt = b @ b.T
             self.ctc = c.T @ c
@@ -398,27 +389,30 @@ class _Realization:
             self.ev_r, self.bu, self.utdc = ev_r, b @ u, u.T @ (d.T @ c)
             self.ev_s, self.ctw = ev_s, c.T @ w
         else:
-            ev_r, u = np.linalg.eigh(d.T @ d)
-            ev_s, w = np.linalg.eigh(d @ d.T)
+            ev_r, u = eigh(d.T @ d)
+            ev_s, w = eigh(d @ d.T)
             self.ev_r, self.bu, self.utdc = ev_r, b @ u, u.T @ (d.T @ c)
             self.ev_s, self.ctw = ev_s, c.T @ w
 
     def sigma_max(self, w: np.ndarray) -> np.ndarray:
         """Largest singular value of ``G(j w_k)``; ``w_k = inf`` gives ``sigma_max(D)``."""
-        inf = w == np.inf
-        if inf.any():
-            out = np.full(w.shape[0], self.sigma_d)
-            fin = ~inf
-            if fin.any():
-                out[fin] = self.sigma_max(w[fin])
-            return out
-        if self.n == 0:
+        fin = w != np.inf
+        if self.n == 0 or not fin.any():
             return np.full(w.shape[0], self.sigma_d)
-        mats = (1j * w)[:, None, None] * self.eye - self.a
+        all_finite = fin.all()
+        wf = w if all_finite else w[fin]
+        mats = (1j * wf)[:, None, None] * self.eye - self.a
         g = self.c @ np.linalg.solve(mats, self.bc) + self.d
         if self.siso:
-            return np.sqrt(np.sum(g.real**2 + g.imag**2, axis=(1, 2)))
-        return np.linalg.svd(g, compute_uv=False)[:, 0]
+            g = g.reshape(wf.shape[0], -1)
+            vals = np.sqrt((g * g.conj()).real.sum(axis=1))
+        else:
+            vals = np.linalg.svd(g, compute_uv=False)[:, 0]
+        if all_finite:
+            return vals
+        out = np.full(w.shape[0], self.sigma_d)
+        out[fin] = vals
+        return out
 
     def hamiltonian(self, gamma: float) -> np.ndarray:
         """The Bruinsma-Steinbuch Hamiltonian ``H(gamma)`` (``gamma`` not a singular value of D)."""
@@ -441,12 +435,13 @@ class _Realization:
 
 def _imag_axis_frequencies(h: np.ndarray) -> np.ndarray:
     """Sorted ``|Im(lambda)|`` of the eigenvalues of ``h`` that may lie on the imaginary axis."""
-    ev = np.linalg.eigvals(h)
+    ev = eigvals(h)
     mod = np.abs(ev)
     rho = mod.max() if mod.size else 0.0
     on_axis = (np.abs(ev.real) <= HAMILTONIAN_IMAG_RTOL * mod + HAMILTONIAN_IMAG_ATOL * rho) & (ev.imag >= 0.0)
-    # complex eigenvalues of a real matrix come in exact conjugate pairs: keep Im >= 0 only
-    return np.unique(ev.imag[on_axis])
+    # complex eigenvalues of a real matrix come in exact conjugate pairs: keep Im >= 0 only, each value once
+    ws = np.sort(ev.imag[on_axis])
+    return ws[np.r_[True, ws[1:] != ws[:-1]]] if ws.size > 1 else ws
 
 
 def level_crossings(a, b, c, d, level: float) -> np.ndarray:
@@ -575,8 +570,8 @@ class PreparedRealization:
     __slots__ = ("a", "scale", "poles", "bad")
 
     def __init__(self, a: np.ndarray):
-        self.a, self.scale = _gebal(a)
-        self.poles = np.linalg.eigvals(self.a) if a.shape[0] else np.empty(0, complex)
+        self.a, self.scale = gebal(a)
+        self.poles = eigvals(self.a) if a.shape[0] else np.empty(0, complex)
         self.bad = _unstable_index(self.poles)
 
 
@@ -663,7 +658,7 @@ def spectral_abscissa(sys_or_a: Any) -> float:
     a = _as_matrix_a(sys_or_a, "sys_or_A")
     if a.shape[0] == 0:
         return -np.inf
-    return float(np.linalg.eigvals(_gebal(a)[0]).real.max())
+    return float(np.linalg.eigvals(gebal(a)[0]).real.max())
 
 
 def _margin_and_matrix(sys_or_a: Any, margin: float) -> tuple[float, np.ndarray]:
@@ -695,8 +690,8 @@ def stability(sys_or_a: Any, *, margin: float = 0.0) -> StabilityResult:
         Bad type, non-square or non-finite matrix, or a negative/non-finite ``margin``.
     """
     margin, a = _margin_and_matrix(sys_or_a, margin)
-    ab, _ = _gebal(a)
-    poles = np.linalg.eigvals(ab) if a.shape[0] else np.empty(0, complex)
+    ab, _ = gebal(a)
+    poles = eigvals(ab) if a.shape[0] else np.empty(0, complex)
     return _certify(ab, poles, margin)
 
 
@@ -779,7 +774,7 @@ def is_stable(sys_or_a: Any, *, margin: float = 0.0) -> bool:
     margin, a = _margin_and_matrix(sys_or_a, margin)
     if a.shape[0] == 0:
         return True
-    return _unstable_index(np.linalg.eigvals(_gebal(a)[0]), margin) < 0
+    return _unstable_index(np.linalg.eigvals(gebal(a)[0]), margin) < 0
 
 
 def hinf_norm_result(sys: Any, tol: float = 1e-10) -> HinfNormResult:

@@ -25,7 +25,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import trim_leading_zeros
+from ._linalg import eigvals, gebal, lyap, poly_roots, trim_leading_zeros
 from .checks import check_finite_tf, check_tf
 from .errors import (
     DimensionError,
@@ -207,7 +207,7 @@ def _is_continuous(sys: Any) -> bool:
 def _poles_of(sys: ct.StateSpace) -> np.ndarray:
     if sys.nstates == 0:
         return np.zeros(0, dtype=complex)
-    return np.linalg.eigvals(sys.A)
+    return eigvals(np.asarray(sys.A, dtype=float))
 
 
 def _fmt_pole(p: complex) -> str:
@@ -272,10 +272,8 @@ def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
     if not all(np.all(np.isfinite(M)) for M in (A, C, D)):
         return A, B, C, D
     # companion forms of badly scaled polynomials have entries spanning many decades: balance diagonally first
-    _, T = sla.matrix_balance(A, permute=False, separate=True)
-    t = T[0] if isinstance(T, tuple) else T
-    t = np.asarray(t, dtype=float).ravel()
-    return A * (1.0 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :], D
+    Ab, t = gebal(A)
+    return Ab, B / t[:, None], C * t[None, :], D
 
 
 def _siso_tf_to_ss(tf: ct.TransferFunction) -> ct.StateSpace:
@@ -319,7 +317,7 @@ def _minimal_balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray,
     T = Lc @ Vt[:k].T / sq
     Ti = (U[:, :k] / sq).T @ Lo.T
     Ab, Bb, Cb = Ti @ A @ T, Ti @ B, C @ T
-    if not (all(np.all(np.isfinite(M)) for M in (Ab, Bb, Cb)) and np.max(np.linalg.eigvals(Ab).real) < 0):
+    if not (all(np.all(np.isfinite(M)) for M in (Ab, Bb, Cb)) and np.max(eigvals(Ab).real) < 0):
         raise np.linalg.LinAlgError("truncated realisation not stable")
     return Ab, Bb, Cb, D
 
@@ -336,11 +334,11 @@ def _balanced_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
     """
     try:
         if poles is None:
-            poles = np.linalg.eigvals(A)
+            poles = eigvals(A)
         if np.max(poles.real) >= 0:
             raise np.linalg.LinAlgError("not stable")
-        Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
-        Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+        Wc = lyap(A, -B @ B.T)
+        Wo = lyap(A.T, -C.T @ C)
         Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
         Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
         U, s, Vt = np.linalg.svd(Lo.T @ Lc)
@@ -452,7 +450,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
             A, B, C, D = _siso_tf_matrices(sys)
             _check_realisation(name, A, B, C, D)
             if A.shape[0]:
-                poles = np.linalg.eigvals(A)
+                poles = eigvals(A)
                 if np.max(poles.real) < 0:
                     A, B, C, D = _balanced_matrices(A, B, C, D, poles, minimal=True)
             return ct.ss(A, B, C, D)
@@ -561,7 +559,7 @@ def _entry_roots(num: np.ndarray) -> np.ndarray:
         while k < num.size - 1 and abs(num[k]) <= 1e-10 * big:
             k += 1
         num = num[k:]
-    return np.roots(num) if num.size > 1 else np.zeros(0)
+    return poly_roots(num) if num.size > 1 else np.zeros(0)
 
 
 def _zeros_poles_scale(*systems: Any) -> float:
@@ -573,14 +571,12 @@ def _zeros_poles_scale(*systems: Any) -> float:
         tf = s if isinstance(s, ct.TransferFunction) else (ct.tf(s) if s.nstates else None)
         if tf is None:
             continue
-        mags = []
-        for i in range(tf.noutputs):
-            for j in range(tf.ninputs):
-                mags += list(np.abs(_entry_roots(tf.num[i][j])))
-                mags += list(np.abs(_entry_roots(tf.den[i][j])))
-        mags = [m for m in mags if np.isfinite(m)]
-        if mags:
-            scale = max(scale, max(mags))
+        roots = [_entry_roots(p) for i in range(tf.noutputs) for j in range(tf.ninputs)
+                 for p in (tf.num[i][j], tf.den[i][j])]
+        mags = np.abs(np.concatenate(roots)) if roots else np.zeros(0)
+        mags = mags[np.isfinite(mags)]
+        if mags.size:
+            scale = max(scale, float(mags.max()))
     return float(scale)
 
 

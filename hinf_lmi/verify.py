@@ -18,7 +18,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from ._linalg import block
+from ._linalg import block, eigvals
 from .certificate import certify_hurwitz
 from .errors import InputError
 from .norms import hinf_norm_result, stability_and_norm_result
@@ -165,7 +165,8 @@ def closed_loop_matrices(b: PlantBlocks, K: tuple) -> tuple[np.ndarray, np.ndarr
     BK = BK.reshape(nk, nmeas)
     CK = CK.reshape(ncon, nk)
     E = np.eye(nmeas) - D22 @ DK
-    if np.linalg.cond(E) > ILL_POSED_COND:
+    # a 1×1 E has condition number 1 unless it is 0
+    if E[0, 0] == 0 if E.shape == (1, 1) else np.linalg.cond(E) > ILL_POSED_COND:
         raise InputError("the feedback loop is ill-posed: I − D22·DK is singular")
     Ei = np.linalg.inv(E)  # y = Ei (C2 x + D21 w + D22 CK xk)
     Fi = np.eye(ncon) + DK @ Ei @ D22  # u = CK xk + DK y
@@ -264,7 +265,7 @@ def verify_controller(P: Any, nmeas: int, ncon: int, Kt: tuple | ct.StateSpace, 
         lyap = certify_hurwitz(np.asarray(cl.A, dtype=float))
         certified = bool(lyap.certified)
         how = ("lyapunov" if lyap.method.startswith("lyapunov") else lyap.method) if certified else "none"
-    poles = np.linalg.eigvals(K.A) if nk else np.zeros(0)
+    poles = eigvals(K.A) if nk else np.zeros(0)
     fastest = float(np.max(np.abs(poles))) if poles.size else 0.0
     bound = gamma_b * (1 + GAMMA_VERIFY_RTOL)
     reason = None

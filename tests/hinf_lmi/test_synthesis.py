@@ -417,7 +417,8 @@ def test_solver_failure_is_a_typed_error(monkeypatch, paper_problem):
     from hinf_lmi.errors import SolverError
     from hinf_lmi.methods.lmi.compiled import SOLVER_TOL, CompiledProblem
 
-    def failing(self, values, tol=SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True, scaled=False):
+    def failing(self, values, tol=SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True, scaled=False,
+                refine=True):
         return {}, {"status": "NumericalError", "iterations": 7, "solve_time": 0.0, "obj_primal": np.nan,
                     "obj_dual": np.nan, "compile_time": 0.0}
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._linalg import block, sym
+from ..._linalg import block, eigh, sym
 from .scaling import Normalized
 
 __all__ = ["CERTIFY_FLOORS", "RECENTER_GAP", "certify_gamma", "certify_gamma_r", "certify_gamma_x", "gamma_data",
@@ -51,7 +51,7 @@ def certify_gamma_r(data: dict, R: np.ndarray, g_hint: float) -> tuple[float, np
     Returns ``(inf, None)`` when no floor certifies anything.
     """
     R = sym(R)
-    w, U = np.linalg.eigh(R)
+    w, U = eigh(R)
     if w[-1] <= 0:
         return np.inf, None
     best: tuple[float, np.ndarray | None] = (np.inf, None)
@@ -112,7 +112,7 @@ def newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
     g = max(g_hint, 1e-300) * (1 - 1e-4)
 
     def top(gv: float) -> tuple[float, np.ndarray]:
-        ew, ev = np.linalg.eigh(L0 - gv * J)
+        ew, ev = eigh(L0 - gv * J)
         return ew[-1], ev[:, -1]
 
     f, v = top(g)

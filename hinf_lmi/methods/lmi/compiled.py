@@ -28,6 +28,8 @@ __all__ = ["AffineMap", "CompiledProblem", "PRECOMPILED_DIR", "SOLVER_TOL", "FOR
 
 #: Clarabel tolerances for the γ minimisation (relative gap and feasibility).
 SOLVER_TOL = 1e-9
+#: Affine maps with at most this many entries (parameters × data) are also kept dense (a few hundred kB at most).
+DENSE_MAP_MAX_ENTRIES = 40_000
 #: Bumped whenever a compiled formulation changes, so stale disk caches are ignored (then regenerate the shipped
 #: problems: ``python -m hinf_lmi.methods.lmi.precompile``).
 FORMULATION_VERSION = 3
@@ -61,6 +63,12 @@ class AffineMap:
         self._b_rows = self.indices[k:]
         self._A_indices = self.indices[:k]
         self._A_indptr = self.indptr[:-1]
+        # small maps applied as dense products and A filled into a copy of its pattern: on a millisecond-long
+        # re-design scipy.sparse's per-call overhead (mat-vec dispatch, format checks) is what applying costs
+        small = red.shape[0] * red.shape[1] <= DENSE_MAP_MAX_ENTRIES
+        self._red_dense = red.toarray() if small else None
+        self._qt_dense = qt.toarray() if small else None
+        self._A_pattern = sp.csc_matrix((np.zeros(k), self._A_indices, self._A_indptr), shape=(self.m, self.nvar))
 
     @classmethod
     def from_param_prog(cls, pp: Any, param_ids: dict, variables: dict, dims: Any) -> AffineMap:
@@ -126,12 +134,13 @@ class AffineMap:
         for name, val in values.items():
             col, size = self.cols[name]
             pv[col:col + size] = np.asarray(val, dtype=float).ravel(order="F")
-        data = self.red @ pv
+        data = (self.red if self._red_dense is None else self._red_dense) @ pv
         k = self._k
-        A = sp.csc_matrix((-data[:k], self._A_indices, self._A_indptr), shape=(self.m, self.nvar))
+        A = self._A_pattern.copy()
+        A.data = -data[:k]
         b = np.zeros(self.m)
         b[self._b_rows] = data[k:]
-        qd = self.qt @ pv
+        qd = (self.qt if self._qt_dense is None else self._qt_dense) @ pv
         return np.asarray(qd[:self.nvar]).ravel(), float(qd[self.nvar]), A, b
 
     def split(self, x: np.ndarray) -> dict:
@@ -139,7 +148,7 @@ class AffineMap:
         for name, (col, size, shape, symmetric) in self.vars.items():
             v = np.asarray(x[col:col + size], dtype=float)
             if shape and symmetric and v.size != int(np.prod(shape)):
-                v = _upper_tri_to_full(shape[0]) @ v
+                v = v[_upper_tri_index(shape[0])]
             out[name] = v.reshape(shape, order="F") if shape else float(v[0])
         return out
 
@@ -242,7 +251,8 @@ class CompiledProblem:
         self.compile_time = time.perf_counter() - t
 
     def solve(self, values: dict, tol: float = SOLVER_TOL, max_iter: int = 200,
-              accept_max_iter: bool = False, decompose: bool = True, scaled: bool = False) -> tuple[dict, dict]:
+              accept_max_iter: bool = False, decompose: bool = True, scaled: bool = False,
+              refine: bool = True) -> tuple[dict, dict]:
         """Apply ``values`` (name → array) to the compiled program and solve with Clarabel.
 
         ``decompose=False`` turns off Clarabel's chordal decomposition of the PSD cones: for a problem whose LMI
@@ -251,6 +261,11 @@ class CompiledProblem:
 
         ``scaled=True`` solves in variables scaled to unit column norms (:func:`_solve_scaled`), the remedy for a
         problem Clarabel stops on with a numerical error.
+
+        ``refine=False`` turns off Clarabel's iterative refinement of each KKT solve: on a small, well-conditioned
+        problem a quarter of the solve time (0.3 of 1.3 ms on the paper problem), at the cost of accuracy on
+        ill-conditioned ones; for a caller that checks the result itself and solves again with refinement when the
+        check fails.
 
         Returns the variables by name (empty dict when the solver did not reach Solved/AlmostSolved, or, with
         ``accept_max_iter``, MaxIterations: for callers that certify the iterate themselves) and the solver
@@ -261,13 +276,15 @@ class CompiledProblem:
             self._compile()
             compile_time = self.compile_time
         c, d, A, b = self.param_prog.apply(values)
-        sol, x = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose), scaled)
+        sol, x = _solve_scaled(c, A, b, self._cones, _settings(tol, max_iter, decompose, refine), scaled)
         status = str(sol.status)
         info = {"status": status, "iterations": int(sol.iterations), "solve_time": float(sol.solve_time),
                 "obj_primal": float(sol.obj_val) + float(d), "obj_dual": float(sol.obj_val_dual) + float(d),
                 "compile_time": compile_time, "compile_source": self.source}
         if scaled:
             info["rescaled"] = True
+        if not refine:
+            info["refinement"] = False
         accepted = ("Solved", "AlmostSolved", "MaxIterations") if accept_max_iter else ("Solved", "AlmostSolved")
         if not np.all(np.isfinite(x)) or status not in accepted:
             return {}, info
@@ -311,10 +328,11 @@ def _zero_quadratic(nvar: int) -> sp.csc_matrix:
 
 
 @lru_cache(maxsize=32)
-def _settings(tol: float, max_iter: int, decompose: bool = True) -> Any:
+def _settings(tol: float, max_iter: int, decompose: bool = True, refine: bool = True) -> Any:
     """Clarabel settings for a tolerance (built once; Clarabel copies them into each solver)."""
     settings = clarabel.DefaultSettings()
     settings.chordal_decomposition_enable = decompose
+    settings.iterative_refinement_enable = refine
     settings.verbose = False
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol
@@ -324,7 +342,12 @@ def _settings(tol: float, max_iter: int, decompose: bool = True) -> Any:
 
 
 @lru_cache(maxsize=32)
-def _upper_tri_to_full(n: int):
-    """cvxpy's map from the reduced (upper-triangular) vector of a symmetric variable to its full matrix."""
-    return upper_tri_to_full(n).tocsr()
+def _upper_tri_index(n: int) -> np.ndarray:
+    """cvxpy's map from the reduced (upper-triangular) vector of a symmetric variable to its full matrix
+    (column-major), as the index of each full entry in the reduced vector: ``upper_tri_to_full(n)`` has one unit
+    entry per row."""
+    M = upper_tri_to_full(n).tocsr()
+    if not (np.all(np.diff(M.indptr) == 1) and np.all(M.data == 1)):
+        raise ValueError("cvxpy's upper_tri_to_full is not a selection matrix")
+    return M.indices.copy()
 

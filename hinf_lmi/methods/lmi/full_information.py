@@ -20,7 +20,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ..._linalg import block, sym
+from ..._linalg import block, cond_orthogonal_columns, cond_sym, eigh, eigvals, sym
 from ...errors import InputError, SolverError
 from ...plant import PlantBlocks
 from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi
@@ -47,6 +47,10 @@ GAMMA_MAX_ITER = 50
 #: Riccati bisection (:func:`_polish_gamma`, certified in the LMI), which gives γ_opt to ~1e-7 either way.
 COARSE_STATES = 30
 COARSE_TOL = 1e-6
+#: Up to this many states the first γ solve runs without Clarabel's iterative refinement (a quarter of a
+#: millisecond-long solve) and is kept only when it passes the test of a trusted solve; otherwise it is discarded
+#: and the search runs as if it had not been made (:func:`_unrefined_solve`).
+UNREFINED_STATES = 12
 
 
 def _build_gamma(n: int, nza: int, nu: int, nw: int):
@@ -346,6 +350,31 @@ def _tried(solves: list) -> str:
     return "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
 
 
+def _unrefined_solve(gprob: CompiledProblem, N: Normalized, T: np.ndarray, nza: int,
+                     tol: float) -> tuple[tuple, dict, dict | None]:
+    """The γ solve in the coordinates ``T`` without Clarabel's iterative refinement: ``((γ, T, R), data, info)``
+    when it is trusted — Solved at ``tol``, its γ certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`)
+    within :data:`RECENTER_GAP` and its primal and dual objectives within :data:`TRUST_GAP`, the test
+    :func:`gamma_step` applies to its own first solve — else ``((inf, None, None), data, info)`` with the reason
+    in ``info["rejected"]``."""
+    data = gamma_data(N, T)
+    vals = dict(data)
+    if not nza:
+        vals.pop("C1a")
+        vals.pop("D11a")
+    sol, info = gprob.solve(vals, tol=tol, max_iter=GAMMA_MAX_ITER, decompose=False, refine=False)
+    info = dict(info, tol=tol)
+    if not sol or info["status"] != "Solved":
+        return (np.inf, None, None), data, dict(info, rejected=f"status {info['status']}")
+    gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
+    agree = abs(info["obj_primal"] - info["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
+    if not (np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc)):
+        return (np.inf, None, None), data, dict(info, rejected=f"certified γ {gc:.10g}, solver's {sol['g']:.10g}")
+    if not agree:
+        return (np.inf, None, None), data, dict(info, rejected="primal and dual objectives differ")
+    return (gc, T, Rc), data, info
+
+
 def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
                scaled: bool = False) -> tuple[float, FullInformationState, dict, dict]:
     """Certified γ_opt of the full-information problem (the R-inequality alone).
@@ -359,6 +388,8 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
     the problem is re-solved in coordinates recentred on the solution, then in block-balanced coordinates, and
     the best certified γ is polished.  Where that certifies nothing and Clarabel stopped with a numerical error,
     the whole search is repeated with every solve in variables scaled to unit column norms (``scaled``).
+    Up to :data:`UNREFINED_STATES` states a first solve without Clarabel's iterative refinement is tried and kept
+    only when it passes the same test (:func:`_unrefined_solve`).
 
     Returns
     -------
@@ -376,7 +407,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
     T = T_lqr = lqr_coordinates(N.A, N.B2, N.C1, N.D12)
     t_setup = time.perf_counter() - t0
     gprob = gamma_problem(n, nza, nu, nw)
-    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": float(np.linalg.cond(T))}
+    diag: dict = {"path": "full-information", "w0": N.w0, "cond_T": cond_orthogonal_columns(T)}
     solves = []
     best = (np.inf, None, None)
     t1 = time.perf_counter()
@@ -390,7 +421,15 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
     tol0 = max(tol, COARSE_TOL) if n >= COARSE_STATES else tol
     T_solver = T        # coordinates of the solve that returned g_solver
     converged = polish_now = False
-    for T0 in (T, np.eye(n)):
+    if n <= UNREFINED_STATES and not scaled:
+        quick, data, info = _unrefined_solve(gprob, N, T, nza, tol0)
+        data_T = T
+        if np.isfinite(quick[0]):
+            best, converged = quick, True
+            solves.append(info)
+        else:
+            diag["gamma_unrefined_solve"] = info   # discarded: the search below runs as without it
+    for T0 in () if converged else (T, np.eye(n)):
         T = T0
         for _attempt in range(3):
             data, data_T = gamma_data(N, T), T
@@ -446,7 +485,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             if not self_certified and "form" not in last and near:
                 # in the coordinates recentred on the solver's R (where R ≈ I) the Riccati solution is best
                 # conditioned
-                wq, Uq = np.linalg.eigh(sym(sol["R"]))
+                wq, Uq = eigh(sym(sol["R"]))
                 Tq = T @ (Uq * np.sqrt(np.maximum(wq, 1e-6 * wq[-1])))
                 quick, bracket = _riccati_upper(N, Tq, nza, sol["g"])
                 if np.isfinite(quick[0]):
@@ -462,7 +501,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
                             and g_no > sol["g"] * (1 - 1e-4)):
                         converged = True
                         break
-            w, U = np.linalg.eigh(sym(sol["R"]))
+            w, U = eigh(sym(sol["R"]))
             w = np.maximum(w, 1e-6 * w[-1])
             T = T @ (U * np.sqrt(w))
         if converged or polish_now or np.isfinite(best[0]):
@@ -553,7 +592,7 @@ def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, o
     nw, nz, nu = b.nw, b.nz, b.nu
     diag: dict = {}
     t2 = time.perf_counter()
-    w, U = np.linalg.eigh(sym(state.R))
+    w, U = eigh(sym(state.R))
     w = np.maximum(w, 1e-6 * w[-1])
     Tr = state.T @ (U * np.sqrt(w))      # coordinates in which the γ solve's R is (nearly) the identity
     F = None
@@ -571,7 +610,7 @@ def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, o
             cen = central_fi_gain(Ac, B1c, B2c, C1c, N.D11, nza, gb, schur=True)
         if cen is not None:
             central = (_observer_controller(N, Tc, Ac, B1c, B2c, cen[0], cen[1]),) + cen
-            fastest = float(np.max(np.abs(np.linalg.eigvals(central[0][0])))) if n else 0.0
+            fastest = float(np.max(np.abs(eigvals(central[0][0])))) if n else 0.0
             diag["central_fastest_pole"] = fastest
             if fastest <= CENTRAL_POLE_FACTOR * omega_max:
                 K, F, Lc, X, margin = central
@@ -604,7 +643,7 @@ def controller_step(b: PlantBlocks, state: FullInformationState, gb: float, *, o
             raise SolverError(f"Clarabel could not solve the controller LMI at γ = {gb:.6g} "
                               f"(status {cinfo['status']}); try a larger backoff or method='riccati'")
     if F is not None:  # the central controller
-        diag["cond_R"] = float(np.linalg.cond(X)) if n else 1.0     # R = X⁻¹: the same condition number
+        diag["cond_R"] = cond_sym(X) if n else 1.0     # R = X⁻¹: the same condition number
         diag["lmi_min_eig_controller"] = margin
     else:
         Rc, Wc, Lc = sym(csol["R"]), csol["W"], np.atleast_2d(csol["L"]).reshape(nu, nw)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._linalg import lqr_coordinates
+from ..._linalg import eigvals, lqr_coordinates
 from ...errors import UnsupportedProblemError
 from ...plant import PlantBlocks
 
@@ -57,7 +57,7 @@ def tilde_a_eigenvalues(b: PlantBlocks) -> np.ndarray:
     (Ã Hurwitz) and the unstable-plant route."""
     if not b.n:
         return np.zeros(0)
-    return np.linalg.eigvals(b.A - b.B1 @ np.linalg.solve(b.D21, b.C2))
+    return eigvals(b.A - b.B1 @ np.linalg.solve(b.D21, b.C2))
 
 
 def normalize_blocks(b: PlantBlocks) -> Normalized:
@@ -70,7 +70,7 @@ def normalize(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarray, C2:
     """Frequency-scale the plant and bring D12 to ``[0; I]``."""
     n = A.shape[0]
     nu = B2.shape[1]
-    ev = np.abs(np.linalg.eigvals(A)) if n else np.array([1.0])
+    ev = np.abs(eigvals(A)) if n else np.array([1.0])
     ev = ev[ev > 0]
     w0 = float(np.sqrt(ev.max() * ev.min())) if ev.size else 1.0
     if not np.isfinite(w0) or w0 <= 0:

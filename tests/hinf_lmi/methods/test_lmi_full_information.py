@@ -45,7 +45,7 @@ def test_x_form_certifies_what_the_r_form_certifies(paper_problem, rel):
 
 def test_gamma_solver_error_says_what_was_tried(monkeypatch, paper_problem):
     def failing(self, values, tol=compiled.SOLVER_TOL, max_iter=200, accept_max_iter=False, decompose=True,
-                scaled=False):
+                scaled=False, refine=True):
         return {}, {"status": "NumericalError", "iterations": 3, "solve_time": 0.0, "obj_primal": np.nan,
                     "obj_dual": np.nan, "compile_time": 0.0, "compile_source": "test"}
 
@@ -74,3 +74,45 @@ def test_badly_scaled_problem_is_solved():
     r = mixsyn(*problems[61], method="riccati")
     assert d.status == "ok" and r.status == "ok"
     assert abs(d.gamma_opt - r.gamma_opt) <= ROUTES_AGREE_RTOL * r.gamma_opt
+
+
+#: Two trusted γ solves certify γ_opt within RECENTER_GAP (1e-7) of their own solver γ, which agree to the solver
+#: tolerance (1e-9): their γ_opt agree to twice the first.
+TRUSTED_SOLVES_AGREE_RTOL = 2e-7
+
+
+def test_unrefined_first_solve_is_kept_when_trusted(monkeypatch, paper_problem):
+    """The first γ solve of a small problem runs without Clarabel's iterative refinement; trusted, it is the
+    certified γ_opt, and agrees with the search that starts with a refined solve."""
+    from hinf_lmi.methods.lmi import full_information as fi
+
+    d = mixsyn(*paper_problem, method="lmi")
+    first = d.diagnostics["gamma_solves"][0]
+    assert first.get("refinement") is False and first["status"] == "Solved"
+    assert len(d.diagnostics["gamma_solves"]) == 1 and d.status == "ok"
+    monkeypatch.setattr(fi, "UNREFINED_STATES", 0)
+    ref = mixsyn(*paper_problem, method="lmi")
+    assert "refinement" not in ref.diagnostics["gamma_solves"][0]
+    assert abs(d.gamma_opt - ref.gamma_opt) <= TRUSTED_SOLVES_AGREE_RTOL * ref.gamma_opt
+
+
+def test_untrusted_unrefined_solve_is_discarded(monkeypatch, paper_problem):
+    """An unrefined first solve whose γ its own R does not certify is discarded: the search then gives exactly what
+    it gives without it, and the diagnostics say why it was dropped."""
+    from hinf_lmi.methods.lmi import full_information as fi
+
+    original = compiled.CompiledProblem.solve
+
+    def inaccurate(self, values, *args, refine=True, **kwargs):
+        sol, info = original(self, values, *args, refine=refine, **kwargs)
+        if not refine and sol:
+            sol = dict(sol, g=sol["g"] * (1 + 1e-5))     # a γ 1e-5 above what its R certifies
+        return sol, info
+
+    monkeypatch.setattr(compiled.CompiledProblem, "solve", inaccurate)
+    d = mixsyn(*paper_problem, method="lmi")
+    assert "certified γ" in d.diagnostics["gamma_unrefined_solve"]["rejected"]
+    assert all("refinement" not in s for s in d.diagnostics["gamma_solves"])
+    monkeypatch.setattr(fi, "UNREFINED_STATES", 0)
+    ref = mixsyn(*paper_problem, method="lmi")
+    assert d.gamma_opt == ref.gamma_opt and d.gamma == ref.gamma and d.status == ref.status == "ok"
