@@ -351,7 +351,7 @@ def _tried(solves: list) -> str:
 
 
 def _unrefined_solve(gprob: CompiledProblem, N: Normalized, T: np.ndarray, nza: int,
-                     tol: float) -> tuple[tuple, dict, dict | None]:
+                     tol: float) -> tuple[tuple, dict, dict]:
     """The γ solve in the coordinates ``T`` without Clarabel's iterative refinement: ``((γ, T, R), data, info)``
     when it is trusted — Solved at ``tol``, its γ certified (:func:`~hinf_lmi.methods.lmi.certify.certify_gamma_r`)
     within :data:`RECENTER_GAP` and its primal and dual objectives within :data:`TRUST_GAP`, the test
