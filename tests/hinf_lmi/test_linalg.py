@@ -94,3 +94,15 @@ def test_bad_matrices_raise_linalg_errors(bad):
     if bad.shape[0] != bad.shape[1]:
         with pytest.raises(np.linalg.LinAlgError):
             eigh(bad)
+
+
+def test_lqr_coordinates_have_orthogonal_columns(paper_problem):
+    """The γ step reports cond(T) of its LQR basis from the column norms: exact because the basis is U·diag(d)."""
+    from hinf_lmi import generalized_plant, split_plant
+    from hinf_lmi._linalg import lqr_coordinates
+
+    P, nmeas, ncon = generalized_plant(*paper_problem)
+    b = split_plant(P, nmeas, ncon)
+    T = lqr_coordinates(b.A, b.B2, b.C1, b.D12)
+    assert not np.allclose(T, np.eye(T.shape[0]))      # the LQR solution exists here: not the identity fallback
+    assert cond_orthogonal_columns(T) == pytest.approx(np.linalg.cond(T), rel=1e-10)
