@@ -152,7 +152,7 @@ def lqr_coordinates(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np.ndarr
         V1, V2 = V[:n, stable], V[n:, stable]
         X = np.real(np.linalg.solve(V1.T, V2.T)).T
         w, U = eigh(sym(X))
-        if w[0] <= 0 or not np.all(np.isfinite(w)):
+        if w[0] <= 0 or not np.isfinite(w).all():
             raise np.linalg.LinAlgError("not positive definite")
         return U / np.sqrt(w)
     except (np.linalg.LinAlgError, ValueError):
@@ -177,7 +177,7 @@ def regularised_lqr_basis(A: np.ndarray, B2: np.ndarray, C1: np.ndarray, D12: np
     except (np.linalg.LinAlgError, ValueError):
         return None
     w, U = np.linalg.eigh(sym(X))
-    if not (np.all(np.isfinite(w)) and w[0] > 0):
+    if not (np.isfinite(w).all() and w[0] > 0):
         return None
     return U / np.sqrt(w)[None, :]
 
@@ -282,7 +282,7 @@ def eigvals(a: np.ndarray) -> np.ndarray:
     wr, wi, _vl, _vr, info = lapack.dgeev(a, compute_vl=0, compute_vr=0)
     if info != 0:
         raise np.linalg.LinAlgError(f"eigvals: dgeev did not converge (info {info})")
-    return wr + 1j * wi if np.any(wi) else wr
+    return wr + 1j * wi if wi.any() else wr
 
 
 def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -246,7 +246,7 @@ def _split(P: Any, nmeas: int, ncon: int):
     if not (0 < ncon < B.shape[1] and 0 < nmeas < C.shape[0]):
         raise InputError(f"need 0 < ncon < {B.shape[1]} and 0 < nmeas < {C.shape[0]}; got ncon={ncon}, "
                          f"nmeas={nmeas}")
-    if not all(np.all(np.isfinite(M)) for M in (A, B, C, D)):
+    if not all(np.isfinite(M).all() for M in (A, B, C, D)):
         raise InputError("P has non-finite entries: give finite numbers")
     n = A.shape[0]
     nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
@@ -551,7 +551,7 @@ def _projected_gain(A, B1, B2, C1, C2, D11, D12, D21, w: float) -> float:
             M = np.linalg.solve(1j * w * np.eye(n) - A, np.hstack([B1, B2]).astype(complex))
         except np.linalg.LinAlgError:
             return 0.0          # jω is a pole of P: no bound from this frequency
-        if not np.all(np.isfinite(M)):
+        if not np.isfinite(M).all():
             return 0.0
         nw = B1.shape[1]
         P11 = C1 @ M[:, :nw] + D11
@@ -960,7 +960,7 @@ def _riccati_balanced_basis(raw: tuple, g0: float) -> np.ndarray | None:
         w, U = np.linalg.eigh(sym(L.T @ (sym(X) + BALANCE_REG * wx * np.eye(n)) @ L))
     except np.linalg.LinAlgError:
         return None
-    if not (w[0] > 0 and np.all(np.isfinite(w))):
+    if not (w[0] > 0 and np.isfinite(w).all()):
         return None
     T = L @ U / np.sqrt(np.sqrt(w))[None, :]
     return T if np.linalg.cond(T) <= BALANCE_MAX_COND else None
@@ -979,7 +979,7 @@ def _dual_bases(raw: tuple) -> Iterator[tuple[str, tuple]]:
         else:
             T = regularised_lqr_basis(A.T, C2.T, B1.T, D21.T, *_dual_regularisation(C2.T, B1.T, D21.T))
             T = None if T is None else np.linalg.inv(T).T
-        if T is not None and np.all(np.isfinite(T)) and np.linalg.cond(T) <= DUAL_BASIS_MAX_COND:
+        if T is not None and np.isfinite(T).all() and np.linalg.cond(T) <= DUAL_BASIS_MAX_COND:
             Ti = np.linalg.inv(T)
             yield name, (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, C2 @ T, D11, D12, D21)
     w0 = _dual_frequency(A)
@@ -1126,7 +1126,7 @@ def _basis(basis: Any, n: int) -> np.ndarray | None:
     if basis is None:
         return None
     T = np.asarray(basis, dtype=float)
-    if T.shape != (n, n) or not np.all(np.isfinite(T)):
+    if T.shape != (n, n) or not np.isfinite(T).all():
         raise InputError(f"basis must be a finite {n}×{n} matrix (a state basis of P), got shape {T.shape}")
     return T
 

@@ -225,7 +225,7 @@ def abcd(sys: control.StateSpace, name: str = "sys") -> tuple[np.ndarray, ...]:
     mats = []
     for label, mat in zip("ABCD", (sys.A, sys.B, sys.C, sys.D)):
         arr = np.array(mat, dtype=float)
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise InputError(f"{name}.{label} has non-finite entries (NaN or inf); fix the model.")
         mats.append(arr)
     a, b, c, d = mats
@@ -248,7 +248,7 @@ def _as_matrix_a(sys_or_a: Any, name: str) -> np.ndarray:
         a = a.reshape(1, 1)
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise InputError(f"{name} must be a square matrix, got shape {a.shape}.")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise InputError(f"{name} has non-finite entries (NaN or inf).")
     return a
 
@@ -310,7 +310,7 @@ def _lyapunov_margin(am: np.ndarray, norm_a: float) -> float:
         p = lyap(am.T, -np.eye(n))
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - singular equation
         return -np.inf
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         return -np.inf
     p = 0.5 * (p + p.T)
     norm_p = float(np.linalg.norm(p))

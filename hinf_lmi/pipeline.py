@@ -110,7 +110,7 @@ def _omega_max_of(P: Any) -> float:
 
 def _unshift(Kt: tuple, D22: np.ndarray, nmeas: int, ncon: int) -> tuple:
     """Undo the loop shift: ``K = K0 (I + D22 K0)⁻¹`` realised as a feedback of K0 around D22."""
-    if not np.any(D22 != 0):
+    if not (D22 != 0).any():
         return Kt
     AK, BK, CK, DK = Kt
     E = np.linalg.inv(np.eye(ncon) + DK @ D22)
@@ -140,7 +140,7 @@ def continuous_hinfsyn(P: Any, nmeas: int, ncon: int, *, method: str = "lmi", ba
     # loop shift: design for P with D22 = 0, then K = K0 (I + D22 K0)^-1
     D22 = split_plant(P, nmeas, ncon).D22
     P0 = P
-    if np.any(D22 != 0):
+    if (D22 != 0).any():
         D0 = np.asarray(P.D, dtype=float).copy()
         D0[-nmeas:, -ncon:] = 0.0
         P0 = ct.ss(P.A, P.B, P.C, D0)

@@ -136,7 +136,7 @@ def check_plant_arguments(P: Any, nmeas: Any, ncon: Any) -> None:
         Non-finite entries, non-integer counts, or counts that leave no exogenous input or performance output.
     """
     for M in (P.A, P.B, P.C, P.D):
-        if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+        if not np.isfinite(np.asarray(M, dtype=float)).all():
             raise InputError("P has non-finite entries: give finite numbers")
     for label, k in (("nmeas", nmeas), ("ncon", ncon)):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
@@ -269,7 +269,7 @@ def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
         B = np.zeros((n, 1))
         B[0, 0] = 1.0
         C = (num[1:] - num[0] * den[1:]).reshape(1, n)
-    if not all(np.all(np.isfinite(M)) for M in (A, C, D)):
+    if not all(np.isfinite(M).all() for M in (A, C, D)):
         return A, B, C, D
     # companion forms of badly scaled polynomials have entries spanning many decades: balance diagonally first
     Ab, t = gebal(A)
@@ -310,14 +310,14 @@ def _minimal_balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray,
     Lc = _lyap_factor(A, B)
     Lo = _lyap_factor(A.T, C.T)
     U, s, Vt = np.linalg.svd(Lo.T @ Lc)
-    if not (s.size and s[0] > 0 and np.all(np.isfinite(s))):
+    if not (s.size and s[0] > 0 and np.isfinite(s).all()):
         raise np.linalg.LinAlgError("no Hankel singular values")
     k = int(np.sum(s > HSV_RTOL * s[0]))
     sq = np.sqrt(s[:k])
     T = Lc @ Vt[:k].T / sq
     Ti = (U[:, :k] / sq).T @ Lo.T
     Ab, Bb, Cb = Ti @ A @ T, Ti @ B, C @ T
-    if not (all(np.all(np.isfinite(M)) for M in (Ab, Bb, Cb)) and np.max(eigvals(Ab).real) < 0):
+    if not (all(np.isfinite(M).all() for M in (Ab, Bb, Cb)) and np.max(eigvals(Ab).real) < 0):
         raise np.linalg.LinAlgError("truncated realisation not stable")
     return Ab, Bb, Cb, D
 
@@ -393,7 +393,7 @@ def _shift_imag_axis_eigs(A: np.ndarray, eps: float) -> np.ndarray:
 def _check_realisation(name: str, *mats: Any) -> None:
     """A realisation computed from finite coefficients can still overflow (coefficients spanning ~600 decades)."""
     with np.errstate(all="ignore"):
-        finite = all(np.all(np.isfinite(np.asarray(M, dtype=float))) for M in mats)
+        finite = all(np.isfinite(np.asarray(M, dtype=float)).all() for M in mats)
     if not finite:
         raise InputError(f"{name}'s state-space realisation overflows: its coefficients span too many orders of "
                          f"magnitude for floating point; rescale {name} (change the time, force or length units)")
@@ -426,7 +426,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         isinstance(sys, np.ndarray) and sys.ndim <= 2
     ):
         D = np.atleast_2d(np.asarray(sys, dtype=float))
-        if not np.all(np.isfinite(D)):
+        if not np.isfinite(D).all():
             raise InputError(f"{name} has non-finite entries: give finite numbers")
         return ct.ss(np.zeros((0, 0)), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D)
     if not isinstance(sys, (ct.TransferFunction, ct.StateSpace)):
@@ -457,7 +457,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         ss = _siso_tf_to_ss(sys) if sys.ninputs == sys.noutputs == 1 else ct.ss(sys)
     else:
         for M in (sys.A, sys.B, sys.C, sys.D):
-            if not np.all(np.isfinite(np.asarray(M, dtype=float))):
+            if not np.isfinite(np.asarray(M, dtype=float)).all():
                 raise InputError(f"{name} has non-finite state-space entries: give finite numbers")
         ss = ct.ss(sys.A, sys.B, sys.C, sys.D)
         if weight and integrator_shift is not None and ss.nstates:
@@ -527,7 +527,7 @@ def _is_zero_system(sys: ct.StateSpace) -> bool:
     """Whether the transfer function of ``sys`` is identically zero (no feedthrough and no controllable and
     observable path: every Markov parameter ``C Aᵏ B``, k < n, vanishes)."""
     A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if np.any(D != 0):
+    if (D != 0).any():
         return False
     M = B
     for _ in range(A.shape[0]):

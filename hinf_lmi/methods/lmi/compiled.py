@@ -286,7 +286,7 @@ class CompiledProblem:
         if not refine:
             info["refinement"] = False
         accepted = ("Solved", "AlmostSolved", "MaxIterations") if accept_max_iter else ("Solved", "AlmostSolved")
-        if not np.all(np.isfinite(x)) or status not in accepted:
+        if not np.isfinite(x).all() or status not in accepted:
             return {}, info
         return self.param_prog.split(x), info
 

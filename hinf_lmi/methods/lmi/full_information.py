@@ -212,7 +212,7 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
         if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
             return None
         res = Ah.T @ Y + Y @ Ah + Y @ Wc @ Y + Gc
-        if not np.all(np.isfinite(res)) or np.max(np.abs(res + reg)) > 1e-6 * scale * max(1.0, np.max(np.abs(Y))) ** 2:
+        if not np.isfinite(res).all() or np.max(np.abs(res + reg)) > 1e-6 * scale * max(1.0, np.max(np.abs(Y))) ** 2:
             return None
         X = c * Y
         # margin of the Riccati inequality of X (unregularised Ĝ): ≈ c·ε·scale > 0 when it holds strictly
