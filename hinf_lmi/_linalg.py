@@ -235,6 +235,7 @@ def log_span(magnitudes: Any, decades: float, count: int) -> np.ndarray:
 
 
 def _finite_square(a: np.ndarray, what: str) -> np.ndarray:
+    """``a`` as a float array, checked square and finite (``LinAlgError`` naming ``what`` otherwise)."""
     a = np.asarray(a, dtype=float)
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise np.linalg.LinAlgError(f"{what} needs a square matrix, got shape {a.shape}")
@@ -317,10 +318,13 @@ def lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     Bartels–Stewart algorithm (real Schur form of A by ``dgees``, the triangular equation by ``dtrsyl``) without
     its input handling, a quarter of its time on small matrices (20 against 76 µs).
 
+    Where A and −A have (nearly) common eigenvalues LAPACK perturbs them and returns an approximate solution, as
+    scipy's function does (scipy also warns); the callers check the residual.
+
     Raises
     ------
     numpy.linalg.LinAlgError
-        Non-finite entries, or A and −A share an eigenvalue (no unique solution).
+        Non-finite entries, a Q not of A's shape, or a Schur form that did not converge.
 
     Examples
     --------
