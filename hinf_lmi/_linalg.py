@@ -264,8 +264,9 @@ def gebal(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def eigvals(a: np.ndarray) -> np.ndarray:
-    """The eigenvalues of a real square matrix, as ``numpy.linalg.eigvals`` (a real array when they are all real,
-    else complex): LAPACK ``dgeev`` called directly, a third of numpy's time on a 6×6 matrix (8 against 22 µs).
+    """The eigenvalues of a square matrix, as ``numpy.linalg.eigvals`` (a real array when they are all real, else
+    complex): for real data LAPACK ``dgeev`` called directly, a third of numpy's time on a 6×6 matrix (8 against
+    22 µs); complex data goes to numpy.
 
     Raises
     ------
@@ -277,6 +278,8 @@ def eigvals(a: np.ndarray) -> np.ndarray:
     >>> np.sort(eigvals(np.array([[0.0, 1.0], [-2.0, -3.0]])).real).tolist()
     [-2.0, -1.0]
     """
+    if np.iscomplexobj(a):      # complex data: numpy's routine (zgeev)
+        return np.linalg.eigvals(a)
     a = _finite_square(a, "eigvals")
     if a.shape[0] == 0:
         return np.zeros(0)
@@ -287,8 +290,9 @@ def eigvals(a: np.ndarray) -> np.ndarray:
 
 
 def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (ascending) and orthonormal eigenvectors of a real symmetric matrix from its lower triangle, as
-    ``numpy.linalg.eigh``: LAPACK ``dsyevd`` called directly (5 against 12 µs on a 6×6 matrix).  Like numpy's, it
+    """Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric (Hermitian) matrix from its lower
+    triangle, as ``numpy.linalg.eigh``: for real data LAPACK ``dsyevd`` called directly (5 against 12 µs on a 6×6
+    matrix); complex data goes to numpy.  Like numpy's, it
     does not check the entries for NaN (non-finite entries give non-finite results).
 
     Raises
@@ -302,6 +306,8 @@ def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> w.tolist()
     [1.0, 3.0]
     """
+    if np.iscomplexobj(a):      # Hermitian data: numpy's routine (zheevd)
+        return np.linalg.eigh(a)
     a = np.asarray(a, dtype=float)
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise np.linalg.LinAlgError(f"eigh needs a square matrix, got shape {a.shape}")

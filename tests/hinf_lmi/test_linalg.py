@@ -106,3 +106,12 @@ def test_lqr_coordinates_have_orthogonal_columns(paper_problem):
     T = lqr_coordinates(b.A, b.B2, b.C1, b.D12)
     assert not np.allclose(T, np.eye(T.shape[0]))      # the LQR solution exists here: not the identity fallback
     assert cond_orthogonal_columns(T) == pytest.approx(np.linalg.cond(T), rel=1e-10)
+
+
+def test_complex_data_keeps_its_imaginary_part():
+    """Complex matrices go to numpy's complex routines (a real LAPACK call would drop the imaginary part)."""
+    a = np.array([[0.0, 1.0j], [1.0j, 0.0]])
+    assert np.allclose(np.sort_complex(eigvals(a)), np.sort_complex(np.linalg.eigvals(a)))
+    h = np.array([[2.0, 1.0j], [-1.0j, 2.0]])
+    w, v = eigh(h)
+    assert np.allclose(w, [1.0, 3.0]) and np.allclose(h @ v, v * w)
