@@ -272,6 +272,11 @@ def _siso_tf_matrices(tf: ct.TransferFunction) -> tuple[np.ndarray, ...]:
     if not all(np.isfinite(M).all() for M in (A, C, D)):
         return A, B, C, D
     # companion forms of badly scaled polynomials have entries spanning many decades: balance diagonally first
+    return _diagonally_balanced(A, B, C, D)
+
+
+def _diagonally_balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(T⁻¹AT, T⁻¹B, CT, D)`` with T LAPACK dgebal's diagonal of powers of two (exact in floating point)."""
     Ab, t = gebal(A)
     return Ab, B / t[:, None], C * t[None, :], D
 
@@ -355,9 +360,7 @@ def _balanced_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
             return _minimal_balanced(A, B, C, D)
         except (np.linalg.LinAlgError, ValueError, ArithmeticError, RuntimeError):
             pass
-    _, T = sla.matrix_balance(A, permute=False, separate=False)
-    Ti = np.diag(1.0 / np.diag(T))
-    return Ti @ A @ T, Ti @ B, C @ T, D
+    return _diagonally_balanced(A, B, C, D)
 
 
 def _balanced(sys: ct.StateSpace) -> ct.StateSpace:

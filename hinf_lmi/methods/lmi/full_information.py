@@ -350,6 +350,25 @@ def _tried(solves: list) -> str:
     return "; ".join(f"{s.get('form', 'R-inequality')} at tol {s['tol']:g}: {s['status']}" for s in solves)
 
 
+def _gamma_values(data: dict, nza: int) -> dict:
+    """The compiled γ problem's parameter values from :func:`gamma_data` (without the z_a blocks when nza = 0)."""
+    vals = dict(data)
+    if not nza:
+        vals.pop("C1a")
+        vals.pop("D11a")
+    return vals
+
+
+def _self_certified(gc: float, g: float) -> bool:
+    """Whether the γ ``gc`` a solve's R certifies lies within :data:`RECENTER_GAP` of the solver's γ ``g``."""
+    return bool(np.isfinite(gc) and abs(gc - g) <= RECENTER_GAP * abs(gc))
+
+
+def _objectives_agree(info: dict, g: float) -> bool:
+    """Whether a solve's primal and dual objectives agree to :data:`TRUST_GAP` (relative to max(1, γ))."""
+    return bool(abs(info["obj_primal"] - info["obj_dual"]) <= TRUST_GAP * max(1.0, abs(g)))
+
+
 def _unrefined_solve(gprob: CompiledProblem, N: Normalized, T: np.ndarray, nza: int,
                      tol: float) -> tuple[tuple, dict, dict]:
     """The γ solve in the coordinates ``T`` without Clarabel's iterative refinement: ``((γ, T, R), data, info)``
@@ -358,19 +377,15 @@ def _unrefined_solve(gprob: CompiledProblem, N: Normalized, T: np.ndarray, nza: 
     :func:`gamma_step` applies to its own first solve — else ``((inf, None, None), data, info)`` with the reason
     in ``info["rejected"]``."""
     data = gamma_data(N, T)
-    vals = dict(data)
-    if not nza:
-        vals.pop("C1a")
-        vals.pop("D11a")
-    sol, info = gprob.solve(vals, tol=tol, max_iter=GAMMA_MAX_ITER, decompose=False, refine=False)
+    sol, info = gprob.solve(_gamma_values(data, nza), tol=tol, max_iter=GAMMA_MAX_ITER, decompose=False,
+                            refine=False)
     info = dict(info, tol=tol)
     if not sol or info["status"] != "Solved":
         return (np.inf, None, None), data, dict(info, rejected=f"status {info['status']}")
     gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
-    agree = abs(info["obj_primal"] - info["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
-    if not (np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc)):
+    if not _self_certified(gc, sol["g"]):
         return (np.inf, None, None), data, dict(info, rejected=f"certified γ {gc:.10g}, solver's {sol['g']:.10g}")
-    if not agree:
+    if not _objectives_agree(info, sol["g"]):
         return (np.inf, None, None), data, dict(info, rejected="primal and dual objectives differ")
     return (gc, T, Rc), data, info
 
@@ -433,10 +448,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
         T = T0
         for _attempt in range(3):
             data, data_T = gamma_data(N, T), T
-            vals = dict(data)
-            if not nza:
-                vals.pop("C1a")
-                vals.pop("D11a")
+            vals = _gamma_values(data, nza)
             for stol in dict.fromkeys((tol0, max(tol0, LOOSE_TOL))):
                 sol, info = gprob.solve(vals, tol=stol, max_iter=GAMMA_MAX_ITER, accept_max_iter=True,
                                         decompose=False, scaled=scaled)  # the R-inequality is dense in R
@@ -459,7 +471,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             if gc < best[0]:
                 best = (gc, T, Rc)
             last = solves[-1]
-            self_certified = np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc) and gc <= best[0]
+            self_certified = _self_certified(gc, sol["g"]) and gc <= best[0]
             # Trusted (converged): a solve of the normalised R-inequality at the requested tolerance whose γ is
             # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
@@ -472,7 +484,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             # which the Riccati equation has no stabilising solution and of any Solved γ.  Anything else is re-solved in
             # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
             # certified γ is polished.
-            agree = abs(last["obj_primal"] - last["obj_dual"]) <= TRUST_GAP * max(1.0, abs(sol["g"]))
+            agree = _objectives_agree(last, sol["g"])
             if (self_certified and "form" not in last and last["tol"] == tol0 and agree
                     and gc <= g_trusted * (1 + RECENTER_GAP)):
                 converged = True
