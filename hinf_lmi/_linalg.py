@@ -319,6 +319,34 @@ def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return w, v
 
 
+def eigvalsh(a: np.ndarray) -> np.ndarray:
+    """Eigenvalues (ascending) of a symmetric matrix from its lower triangle, as ``numpy.linalg.eigvalsh``: for real
+    data LAPACK ``dsyevd`` without eigenvectors called directly; complex data goes to numpy.  Like numpy's, it does not
+    check the entries for NaN.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A non-square matrix, or no convergence.
+
+    Examples
+    --------
+    >>> eigvalsh(np.array([[2.0, 1.0], [1.0, 2.0]])).tolist()
+    [1.0, 3.0]
+    """
+    if np.iscomplexobj(a):
+        return np.linalg.eigvalsh(a)
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise np.linalg.LinAlgError(f"eigvalsh needs a square matrix, got shape {a.shape}")
+    if a.shape[0] == 0:
+        return np.zeros(0)
+    w, _v, info = lapack.dsyevd(a, compute_v=0, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eigvalsh: dsyevd did not converge (info {info})")
+    return w
+
+
 def lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """The solution X of ``A X + X Aᵀ = Q`` (real data), as ``scipy.linalg.solve_continuous_lyapunov``: the same
     Bartels–Stewart algorithm (real Schur form of A by ``dgees``, the triangular equation by ``dtrsyl``) without
@@ -362,7 +390,7 @@ def cond_sym(X: np.ndarray) -> float:
     >>> cond_sym(np.array([[4.0, 0.0], [0.0, -0.5]]))
     8.0
     """
-    m = np.abs(np.linalg.eigvalsh(X))
+    m = np.abs(eigvalsh(X))
     return float(m.max() / m.min()) if m.size and m.min() > 0 else (1.0 if not m.size else float("inf"))
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from hinf_lmi._linalg import cond_orthogonal_columns, cond_sym, eigh, eigvals, gebal, lyap, poly_roots
+from hinf_lmi._linalg import cond_orthogonal_columns, cond_sym, eigh, eigvals, eigvalsh, gebal, lyap, poly_roots
 
 #: Both sides run the same LAPACK algorithm (dgeev, dsyevd, Bartels–Stewart) possibly from different OpenBLAS
 #: builds: they agree to rounding, a few units of 1e-16 relative to the matrix norm, times the order.
@@ -43,6 +43,17 @@ def test_eigh_matches_numpy(n):
     assert np.max(np.abs(w - w_ref)) <= SAME_ALGORITHM_RTOL * n * np.linalg.norm(s)
     assert np.max(np.abs(s @ v - v * w)) <= SAME_ALGORITHM_RTOL * n * np.linalg.norm(s)
     assert np.max(np.abs(v.T @ v - np.eye(n))) <= SAME_ALGORITHM_RTOL * n
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_eigvalsh_matches_numpy(n):
+    a = _rng(n).standard_normal((n, n))
+    s = a + a.T
+    w = eigvalsh(s)
+    assert np.all(np.diff(w) >= 0)
+    assert np.max(np.abs(w - np.linalg.eigvalsh(s))) <= SAME_ALGORITHM_RTOL * n * np.linalg.norm(s)
+    # the same eigenvalues as eigh's (one LAPACK routine, with and without the vectors)
+    assert np.max(np.abs(w - eigh(s)[0])) <= SAME_ALGORITHM_RTOL * n * np.linalg.norm(s)
 
 
 @pytest.mark.parametrize("n", SIZES)
@@ -94,6 +105,8 @@ def test_bad_matrices_raise_linalg_errors(bad):
     if bad.shape[0] != bad.shape[1]:
         with pytest.raises(np.linalg.LinAlgError):
             eigh(bad)
+        with pytest.raises(np.linalg.LinAlgError):
+            eigvalsh(bad)
 
 
 def test_lqr_coordinates_have_orthogonal_columns(paper_problem):
@@ -115,3 +128,4 @@ def test_complex_data_keeps_its_imaginary_part():
     h = np.array([[2.0, 1.0j], [-1.0j, 2.0]])
     w, v = eigh(h)
     assert np.allclose(w, [1.0, 3.0]) and np.allclose(h @ v, v * w)
+    assert np.allclose(eigvalsh(h), [1.0, 3.0])

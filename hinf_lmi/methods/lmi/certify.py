@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._linalg import block, eigh, sym
+from ..._linalg import block, eigh, eigvalsh, sym
 from .scaling import Normalized
 
 __all__ = ["CERTIFY_FLOORS", "RECENTER_GAP", "certify_gamma", "certify_gamma_r", "certify_gamma_x", "gamma_data",
@@ -32,8 +32,16 @@ def r_lmi(Ar: np.ndarray, Q: np.ndarray, C1a: np.ndarray, B1r: np.ndarray, D11a:
     """The (symmetrised) R-inequality matrix at ``R`` and ``γ = g``; negative definite when satisfied."""
     n, nw = B1r.shape
     nza = C1a.shape[0]
-    top = [Ar @ R + R @ Ar.T - g * Q, R @ C1a.T, B1r]
-    M = block([top, [C1a @ R, -g * np.eye(nza), D11a], [B1r.T, D11a.T, -g * np.eye(nw)]])
+    k = n + nza
+    M = np.zeros((k + nw, k + nw))
+    M[:n, :n] = Ar @ R + R @ Ar.T - g * Q
+    M[:n, n:k] = R @ C1a.T
+    M[n:k, :n] = C1a @ R
+    M[:n, k:] = B1r
+    M[k:, :n] = B1r.T
+    M[n:k, k:] = D11a
+    M[k:, n:k] = D11a.T
+    M[n:, n:] -= g * np.eye(nza + nw)
     return sym(M)
 
 
@@ -102,14 +110,37 @@ def _certify_pd(data: dict, R: np.ndarray, g_hint: float) -> float:
     return newton_root(L0, J, g_hint)
 
 
-def newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
-    """Smallest γ (to ~1e-12 relative) with ``λ_max(L0 − γ J) ≤ 0``, for ``J ⪰ 0``; ``inf`` if none.
+#: Eigenvalues of J below this fraction of its largest count as zero in :func:`_pencil_root` (J is a Gram matrix
+#: ``B2 B2ᵀ`` padded with identities: its zero eigenvalues come out at rounding level, about 1e-16 relative).
+PENCIL_ZERO_RTOL = 1e-12
+#: First relative step, doubled at each try, by which :func:`_pencil_root` raises a computed root that rounding left
+#: just infeasible; it gives up (and Newton's method runs) past :data:`PENCIL_MAX_RAISE`.
+PENCIL_RAISE = 1e-12
+PENCIL_MAX_RAISE = 1e-8
+#: The root from the pencil is kept only when it is the smallest feasible γ to this relative accuracy (infeasible
+#: this far below it, as computed); otherwise Newton's method decides.
+PENCIL_TIGHT = 1e-11
 
-    ``f(γ) = λ_max(L0 − γ J)`` is convex and non-increasing, so Newton's method (``f' = −vᵀ J v``, v the top
-    eigenvector) started left of the root converges monotonically without overshooting; the returned γ is
-    checked to satisfy ``f(γ) ≤ 0``.  Starts just below ``g_hint``.
+
+def newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
+    """Smallest γ ≥ ``g_hint (1 − 1e-4)`` (to ~1e-12 relative) with ``λ_max(L0 − γ J) ≤ 0``, for ``J ⪰ 0``; ``inf``
+    if none.
+
+    First from the pencil directly (:func:`_pencil_root`: a Schur complement on the kernel of J and one symmetric
+    eigenvalue problem).  Where that is undecided, by Newton's method: ``f(γ) = λ_max(L0 − γ J)`` is convex and
+    non-increasing, so Newton's method (``f' = −vᵀ J v``, v the top eigenvector) started left of the root converges
+    monotonically without overshooting.  Either way the returned γ is checked to satisfy ``f(γ) ≤ 0``.
+
+    Examples
+    --------
+    >>> L0, J = np.diag([2.0, -1.0]), np.diag([1.0, 0.0])
+    >>> abs(newton_root(L0, J, 2.0) - 2.0) < 1e-10
+    True
     """
     g = max(g_hint, 1e-300) * (1 - 1e-4)
+    root = _pencil_root(L0, J, g)
+    if root is not None:
+        return root
 
     def top(gv: float) -> tuple[float, np.ndarray]:
         ew, ev = eigh(L0 - gv * J)
@@ -135,6 +166,55 @@ def newton_root(L0: np.ndarray, J: np.ndarray, g_hint: float) -> float:
         f, v = top(g)
     return np.inf
 
+
+def _pencil_root(L0: np.ndarray, J: np.ndarray, g_min: float) -> float | None:
+    """The smallest ``γ ≥ g_min`` with ``L0 − γ J ⪯ 0``, checked by eigenvalues; None when this cannot decide.
+
+    In the eigenbasis ``[U1 U0]`` of ``J`` (``J U1 = U1 Λ``, Λ ≻ 0, ``J U0 = 0``) and with ``L_bb = U0ᵀ L0 U0 ≺ 0``,
+    ``L0 − γ J ⪯ 0`` iff its Schur complement ``S − γ Λ ⪯ 0``, ``S = L_aa − L_ab L_bb⁻¹ L_ba``, i.e. iff
+    ``γ ≥ λ_max(Λ^{-1/2} S Λ^{-1/2})``.  The computed root is raised by :data:`PENCIL_RAISE` (doubled up to
+    :data:`PENCIL_MAX_RAISE`) until ``λ_max(L0 − γ J) ≤ 0`` holds as computed, and kept only if it is infeasible
+    :data:`PENCIL_TIGHT` below (rounding in the Schur complement of a nearly singular ``L_bb`` can place the root too
+    high or too low).
+    """
+    if L0.shape[0] == 0:
+        return None
+    wj, U = eigh(J)
+    if not wj[-1] > 0:
+        return None
+    pos = wj > PENCIL_ZERO_RTOL * wj[-1]
+    L = sym(U.T @ L0 @ U)
+    if pos.all():
+        S = L
+    else:
+        zero = ~pos
+        Lbb = L[np.ix_(zero, zero)]
+        wb, Vb = eigh(Lbb)
+        if not wb[-1] < 0:
+            return None
+        Lba = L[np.ix_(zero, pos)]
+        Wb = Vb.T @ Lba
+        S = L[np.ix_(pos, pos)] - Wb.T @ (Wb / wb[:, None])
+    d = 1.0 / np.sqrt(wj[pos])
+    root = float(eigvalsh(sym(S * d[:, None] * d[None, :]))[-1])
+    if not np.isfinite(root):
+        return None
+    base = max(root, g_min)       # g_min > 0
+    g, below, step = base, None, PENCIL_RAISE
+    while not _feasible(L0, J, g):
+        if step > PENCIL_MAX_RAISE:
+            return None
+        below, g = g, base * (1 + step)
+        step *= 2
+    if g == g_min or (below is not None and g - below <= PENCIL_TIGHT * g):
+        return g
+    # a root that rounding placed too high would be feasible a little below: then it is not the smallest
+    return None if _feasible(L0, J, g * (1 - PENCIL_TIGHT)) else g
+
+
+def _feasible(L0: np.ndarray, J: np.ndarray, g: float) -> bool:
+    """Whether ``λ_max(L0 − g J) ≤ 0`` as computed."""
+    return bool(eigh(L0 - g * J)[0][-1] <= 0)
 
 
 def gamma_data(N: Normalized, T: np.ndarray) -> dict:
