@@ -94,7 +94,17 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._linalg import block, eigvals, hinf_hamiltonian, log_span, lqr_coordinates, norm2, regularised_lqr_basis, sym
+from ._linalg import (
+    block,
+    eigvals,
+    eigvalsh,
+    hinf_hamiltonian,
+    log_span,
+    lqr_coordinates,
+    norm2,
+    regularised_lqr_basis,
+    sym,
+)
 from .dual_bound import dual_lower_bound
 from .errors import InputError, RankConditionError
 from .interpolation_bound import interpolation_bound
@@ -483,7 +493,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
     X1, X2 = Z[:n, :n], Z[n:, :n]
     W = X1.T @ X2
     W = 0.5 * (W + W.T)
-    wmin = float(np.linalg.eigvalsh(W)[0])
+    wmin = float(eigvalsh(W)[0])
     out["x1tx2_min_eig"] = wmin
     first_order = max(W_MARGIN * (2 * basis_err + basis_err ** 2), W_FLOOR)
     if wmin < -first_order:
@@ -503,7 +513,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
             wmins.append(np.inf)
             continue
         Wq = Zq[:n, :n].T @ Zq[n:, :n]
-        wmins.append(float(np.linalg.eigvalsh(0.5 * (Wq + Wq.T))[0]))
+        wmins.append(float(eigvalsh(0.5 * (Wq + Wq.T))[0]))
     spread = float(np.max(wmins) - np.min(wmins))
     w_err = max(SPREAD_FACTOR * spread, W_FLOOR)
     out["x1tx2_min_eig_spread"] = spread
@@ -533,7 +543,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
     except (np.linalg.LinAlgError, ValueError):
         dX = np.inf
     out.update(X=X, dX=dX)
-    xmin = float(np.linalg.eigvalsh(X)[0])
+    xmin = float(eigvalsh(X)[0])
     if xmin < -max(MARGIN_FACTOR * dX, PSD_TOL * float(np.linalg.norm(X, 2)), X_FLOOR):
         out["verdict"] = "fail"
         out["reason"] = f"X not PSD: λ_min(X) = {xmin:.3e}"

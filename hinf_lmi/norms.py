@@ -59,7 +59,7 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
-from ._linalg import eigh, eigvals, gebal, lyap, norm2
+from ._linalg import eigh, eigvals, eigvalsh, gebal, lyap, norm2
 from .checks import check_tf
 from .errors import DiscreteTimeError, ImproperWeightError, InputError, SolverError
 
@@ -316,7 +316,7 @@ def _lyapunov_margin(am: np.ndarray, norm_a: float) -> float:
     norm_p = float(np.linalg.norm(p))
     resid = am.T @ p + p @ am + np.eye(n)
     margin = 1.0 - float(np.linalg.norm(resid)) - 2 * (n + 2) * _EPS * norm_a * norm_p
-    if np.linalg.eigvalsh(p)[0] <= (n + 2) * _EPS * norm_p:
+    if eigvalsh(p)[0] <= (n + 2) * _EPS * norm_p:
         return -np.inf  # P is not (numerically) positive definite
     return margin
 

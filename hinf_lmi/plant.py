@@ -449,14 +449,7 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         if weight and integrator_shift is not None:
             sys = _shift_tf_poles(sys, float(integrator_shift), name)
         if not weight and sys.ninputs == sys.noutputs == 1:
-            # the plant: one realization, balanced when stable, one StateSpace (re-designs call this every time)
-            A, B, C, D = _siso_tf_matrices(sys)
-            _check_realisation(name, A, B, C, D)
-            if A.shape[0]:
-                poles = eigvals(A)
-                if np.max(poles.real) < 0:
-                    A, B, C, D = _balanced_matrices(A, B, C, D, poles, minimal=True)
-            return ct.ss(A, B, C, D)
+            return _siso_plant(sys, name)[0]
         ss = _siso_tf_to_ss(sys) if sys.ninputs == sys.noutputs == 1 else ct.ss(sys)
     else:
         for M in (sys.A, sys.B, sys.C, sys.D):
@@ -485,6 +478,33 @@ def as_statespace(sys: SystemLike, name: str, *, weight: bool, integrator_shift:
         if ss.nstates and np.max(_poles_of(ss).real) < 0:
             ss = _balanced(ss)
     return ss
+
+
+def _siso_plant(sys: ct.TransferFunction, name: str) -> tuple[ct.StateSpace, np.ndarray]:
+    """A checked SISO plant's realisation (balanced when stable, one StateSpace: re-designs call this every time)
+    and the eigenvalues of its companion matrix (the roots of the denominator)."""
+    A, B, C, D = _siso_tf_matrices(sys)
+    _check_realisation(name, A, B, C, D)
+    poles = eigvals(A) if A.shape[0] else np.zeros(0)
+    if poles.size and np.max(poles.real) < 0:
+        A, B, C, D = _balanced_matrices(A, B, C, D, poles, minimal=True)
+    return ct.ss(A, B, C, D), poles
+
+
+def _plant_statespace(G: SystemLike) -> tuple[ct.StateSpace, float]:
+    """:func:`as_statespace` of the plant and its pole/zero scale (:func:`_zeros_poles_scale`), the poles of a SISO
+    transfer function computed once for both."""
+    if not (isinstance(G, ct.TransferFunction) and G.ninputs == G.noutputs == 1 and _is_continuous(G)):
+        return as_statespace(G, "G", weight=False), _zeros_poles_scale(G)
+    check_tf(G, "G")
+    _check_proper_tf(G, "G")
+    Gs, poles = _siso_plant(G, "G")
+    den = trim_leading_zeros(np.atleast_1d(np.asarray(G.den[0][0], dtype=float)))
+    if not abs(den[0]) > 1e-10 * np.max(np.abs(den)):
+        return Gs, _zeros_poles_scale(G)     # _entry_roots drops such a leading coefficient
+    mags = np.abs(np.concatenate((poles, _entry_roots(G.num[0][0]))))
+    mags = mags[np.isfinite(mags)]
+    return Gs, float(max(1.0, mags.max())) if mags.size else 1.0
 
 
 #: Validated weights (and their pole/zero scales) by value: sweeps and weight searches re-design with the same
@@ -637,7 +657,7 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
         raise InputError("W1 is required: mixed-sensitivity design needs a weight on S")
     if integrator_shift is not None and not (np.isfinite(integrator_shift) and integrator_shift > 0):
         raise InputError(f"integrator_shift must be a positive finite number, got {integrator_shift!r}")
-    Gs = as_statespace(G, "G", weight=False)
+    Gs, scale_g = _plant_statespace(G)
     p, m = Gs.noutputs, Gs.ninputs
     W1c, sc1 = _weight(W1, "W1", integrator_shift)
     W2c, sc2 = (None, 1.0) if W2 is None else _weight(W2, "W2", integrator_shift)
@@ -710,4 +730,4 @@ def generalized_plant(G: SystemLike, W1: SystemLike, W2: SystemLike | None = Non
         D[row:row + nz3, u_cols] = D3 @ Dg
     P = ct.ss(A, B, C, D)
     return GeneralizedPlant(P=P, nmeas=p, ncon=m, G=Gs, W1=W1s, W2=W2s, W3=W3s,
-                            omega_max=max(_zeros_poles_scale(G), sc1, sc2, sc3), state_blocks=ns)
+                            omega_max=max(scale_g, sc1, sc2, sc3), state_blocks=ns)

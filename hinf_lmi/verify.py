@@ -164,6 +164,12 @@ def closed_loop_matrices(b: PlantBlocks, K: tuple) -> tuple[np.ndarray, np.ndarr
     nk = AK.shape[0]
     BK = BK.reshape(nk, nmeas)
     CK = CK.reshape(ncon, nk)
+    if not D22.any():   # the general formulas below with E = I (bit-identical, a third of the products)
+        Uu_x, Uu_w = DK @ C2, DK @ D21
+        Acl = block([[A + B2 @ Uu_x, B2 @ CK], [BK @ C2, AK]])
+        Bcl = np.vstack([B1 + B2 @ Uu_w, BK @ D21])
+        Ccl = np.hstack([C1 + D12 @ Uu_x, D12 @ CK])
+        return Acl, Bcl, Ccl, D11 + D12 @ Uu_w
     E = np.eye(nmeas) - D22 @ DK
     # a 1×1 E has condition number 1 unless it is 0
     if E[0, 0] == 0 if E.shape == (1, 1) else np.linalg.cond(E) > ILL_POSED_COND:

@@ -152,3 +152,18 @@ def test_statespace_plant_and_low_order_tf_keep_their_order(scaling_problem):
     # a user's realization keeps its order even where its Gramians are numerically singular
     assert generalized_plant(ct.tf2ss(plant(32, 0)), W1).state_blocks["G"] == 32
     assert generalized_plant(plant(6, 1), W1).state_blocks["G"] == 6
+
+
+@pytest.mark.parametrize("num, den", [
+    ([0.0119], [1, 563.33, 1.809]),                    # the paper's plant
+    ([2.0, -3.0, 1e4], [1.0, 12.0, 300.0, 900.0]),     # finite zeros beyond the poles
+    ([1.0], [1e-13, 1.0, 2.0, 1.0]),                   # a numerically zero leading coefficient (dropped)
+    ([1.0, 1.0], [1.0, -2.0, 5.0]),                    # unstable: realised, not balanced
+])
+def test_omega_max_uses_the_plants_poles_and_zeros(num, den):
+    """The plant's pole/zero scale, computed from its realisation's poles, is the one of its polynomials."""
+    from hinf_lmi import plant
+
+    G = ct.tf(num, den)
+    gp = generalized_plant(G, ct.tf([0.09, 1], [1, 0.2]), 0.1)
+    assert gp.omega_max == max(plant._zeros_poles_scale(G), plant._zeros_poles_scale(ct.tf([0.09, 1], [1, 0.2])))

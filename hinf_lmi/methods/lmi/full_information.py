@@ -20,7 +20,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ..._linalg import block, cond_orthogonal_columns, cond_sym, eigh, eigvals, sym
+from ..._linalg import block, cond_orthogonal_columns, cond_sym, eigh, eigvals, eigvalsh, sym
 from ...errors import InputError, SolverError
 from ...plant import PlantBlocks
 from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi
@@ -179,7 +179,7 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
     B1r = B1 - B2 @ D11b
     M = block([[-gb * np.eye(nza), D11a], [D11a.T, -gb * np.eye(nw)]])
     try:
-        if np.linalg.eigvalsh(M)[-1] >= 0:       # ‖D11a‖ ≥ γ_b: no solution at this γ
+        if eigvalsh(M)[-1] >= 0:       # ‖D11a‖ ≥ γ_b: no solution at this γ
             return None
         Nm = -np.linalg.inv(M)
         N11, N12, N22 = Nm[:nza, :nza], Nm[:nza, nza:], Nm[nza:, nza:]
@@ -209,14 +209,14 @@ def central_fi_gain(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C1: np.ndarra
                 return None                      # eigenvalues on the imaginary axis: γ_b ≤ γ_opt
             V1, V2 = V[:n, stable], V[n:, stable]
         Y = sym(np.real(np.linalg.solve(V1.T, V2.T)).T)     # an ill-conditioned V1 shows in the residual
-        if np.linalg.eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
+        if eigvalsh(Y)[0] < -1e-9 * max(1.0, float(np.max(np.abs(Y)))):
             return None
         res = Ah.T @ Y + Y @ Ah + Y @ Wc @ Y + Gc
         if not np.isfinite(res).all() or np.max(np.abs(res + reg)) > 1e-6 * scale * max(1.0, np.max(np.abs(Y))) ** 2:
             return None
         X = c * Y
         # margin of the Riccati inequality of X (unregularised Ĝ): ≈ c·ε·scale > 0 when it holds strictly
-        margin = float(c * np.linalg.eigvalsh(-sym(res))[0]) if n else 0.0
+        margin = float(c * eigvalsh(-sym(res))[0]) if n else 0.0
     except (np.linalg.LinAlgError, ValueError):
         return None
     F = -C1b - gb * B2.T @ X
@@ -558,7 +558,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
     duals = [s["obj_dual"] for s in solves if s["status"] == "Solved"]
     diag["gamma_dual_bound"] = max(duals) if duals else float("nan")
     best_data = data if best[1] is data_T else gamma_data(N, best[1])
-    diag["lmi_min_eig_gamma"] = float(np.linalg.eigvalsh(-r_lmi(**best_data, R=sym(best[2]), g=gamma_opt))[0])
+    diag["lmi_min_eig_gamma"] = float(eigvalsh(-r_lmi(**best_data, R=sym(best[2]), g=gamma_opt))[0])
     t_compile = sum(s["compile_time"] for s in solves)
     diag["compile_time"] = t_compile
     # cvxpy compilation (or loading it from the disk cache) counts as setup, not as solve time
