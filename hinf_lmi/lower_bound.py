@@ -44,10 +44,13 @@ above a stiff plant's optimum are refuted so).  Where the LQR basis (and any giv
 conditions are decided once more in the basis that balances X∞ and Y∞ (:func:`_riccati_balanced_basis`); in the
 further bases every failure is checked at the MONOTONE points.  Given the norm a verified
 controller achieves (``achieved``), the conditions must also not fail at the :data:`ACHIEVED_FACTORS` multiples of
-it, all provably feasible; where they do, their verdicts on that plant are refuted and the Riccati bound is not used
-(on plants with poles near the imaginary axis the error estimates can miss the rounding errors: a sampled physical
-EHSS design gave "fail" verdicts at scattered γ up to 1 % above the optimum).  The result is *not* a
-machine-checked proof: the Riccati part relies on the error estimates above.
+it, all provably feasible; where they do, their verdicts on that plant (in that basis) are refuted and the Riccati
+bound is not used (on plants with poles near the imaginary axis the error estimates can miss the rounding errors: a
+sampled physical EHSS design gave "fail" verdicts at scattered γ up to 1 % above the optimum).  If no basis then
+brings the gap within :data:`FAST_GAP`, the first basis is tried once more with the failures' λ_min(X1ᵀX2) taken as
+the rounding noise of that test on the plant: the floor below which a λ_min counts as negative is raised to
+:data:`NOISE_FACTOR` times it, and the verdicts are used if no failure is decided at those points any more.  The
+result is *not* a machine-checked proof: the Riccati part relies on the error estimates above.
 
 Two bounds that hold for any plant, regular or singular, complete it (:func:`frequency_bound`): for every
 controller ``T_zw(jω) = P11 + P12 M P21`` for some matrix M, so ``‖T_zw‖∞ ≥ sup_ω ‖(I − Π12(jω)) P11(jω)‖``
@@ -125,6 +128,12 @@ W_MARGIN = 2.0
 #: basis has norm ≤ 1, and above the optimum (where it is PSD) the computed λ_min of the Y side of reference
 #: plants reached −4e-12 with error estimates below that (sep-based or the rotation spread).
 W_FLOOR = 1e-10
+#: Where the ``X1ᵀX2`` test is decided to fail at a provably feasible γ (above a norm a verified controller
+#: achieves), that λ_min measures the rounding noise of the test on this plant: the floor is raised to this factor
+#: times it (like :data:`SPREAD_FACTOR` on the spread over rotated coordinates).  A plant with a structurally
+#: singular X∞ (a discretised, badly scaled EHSS loop) gave λ_min = −2.8e-10 at 1.000001 × the achieved norm, with
+#: a rotation spread of 4e-13, and −7e-8 at 1e-7 below γ_opt.
+NOISE_FACTOR = 10.0
 #: Random orthogonal state bases in which λ_min(X1ᵀX2) is recomputed, and the factor on their spread used as its
 #: error estimate (an empirical estimate of the rounding errors, used when it is below the first-order bound).
 ROTATIONS = 2
@@ -323,13 +332,14 @@ def _frequency_scaled(blocks: tuple) -> tuple:
     return (A / w0, B1 / sw, B2 / sw, C1 / sw, C2 / sw, D11, D12, D21)
 
 
-def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False, keep: bool = False) -> dict:
+def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False, keep: bool = False,
+              w_floor: float = W_FLOOR) -> dict:
     """Verdict at ``g`` of the full-information condition (side ``"x"``: the feedthrough part of (i) and (ii)) or
     of the full-control one (side ``"y"``: (i) and (iii)).  Any output-feedback controller is also a
     full-information controller (``y`` is a function of ``x`` and ``w``) and a full-control one, so a failure
     proves ``γ ≤ γ_opt`` whatever the rank of the other side's matrix (Doyle, Glover, Khargonekar & Francis 1989,
     §III–IV).  ``subspace_only`` stops the Riccati test after its ``X1ᵀX2`` part; ``keep`` keeps the Riccati
-    solution (``"X"``, X∞ or Y∞) in the verdict."""
+    solution (``"X"``, X∞ or Y∞) in the verdict; ``w_floor`` is the noise floor of the ``X1ᵀX2`` test."""
     A, B1, B2, C1, C2, D11, D12, D21 = data
     nw, nz = B1.shape[1], C1.shape[0]
     if side == "x":
@@ -342,10 +352,11 @@ def _one_side(data: tuple, g: float, side: str, subspace_only: bool = False, kee
         return {"verdict": "fail" if g < d * (1 - 1e-9) else "undecided", "clear": g < d * (1 - 1e-6),
                 "reason": f"γ ≤ feedthrough bound {d:.10g}"}
     if side == "x":
-        out = _riccati(*hinf_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g), subspace_only)
+        out = _riccati(*hinf_hamiltonian(A, np.hstack([B1, B2]), C1, np.hstack([D11, D12]), nw, g), subspace_only,
+                       w_floor)
     else:
         out = _riccati(*hinf_hamiltonian(A.T, np.vstack([C1, C2]).T, B1.T, np.vstack([D11, D21]).T, nz, g),
-                       subspace_only)
+                       subspace_only, w_floor)
     return out if keep else {k: v for k, v in out.items() if k != "X"}
 
 
@@ -450,18 +461,19 @@ def _ordered_schur(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return T, Z, int(sdim)
 
 
-def _riccati(AR, QR, GR, subspace_only: bool = False) -> dict:
+def _riccati(AR, QR, GR, subspace_only: bool = False, w_floor: float = W_FLOOR) -> dict:
     """:func:`_riccati_decided`, with LAPACK's refusal to order a Schur form (eigenvalues too close to the axis to
     be separated in floating point) taken as an undecided test."""
     try:
-        return _riccati_decided(AR, QR, GR, subspace_only)
+        return _riccati_decided(AR, QR, GR, subspace_only, w_floor)
     except (np.linalg.LinAlgError, ValueError) as exc:
         return {"verdict": "undecided", "reason": f"Schur ordering failed ({exc})"}
 
 
-def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
+def _riccati_decided(AR, QR, GR, subspace_only: bool = False, w_floor: float = W_FLOOR) -> dict:
     """Stable-subspace analysis of ``H = [AR, −GR; −QR, −ARᵀ]`` (Riccati ``ARᵀX + XAR − XGRX + QR = 0``);
-    ``subspace_only`` stops after the ``X1ᵀX2`` test (verdict ``"fail"`` or ``"undecided"``)."""
+    ``subspace_only`` stops after the ``X1ᵀX2`` test (verdict ``"fail"`` or ``"undecided"``); λ_min(X1ᵀX2) counts as
+    negative only below ``−w_floor`` (:data:`W_FLOOR`, or the noise measured on the plant)."""
     n = AR.shape[0]
     if n == 0:
         return {"verdict": "pass", "X": np.zeros((0, 0)), "dX": 0.0}
@@ -495,7 +507,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
     W = 0.5 * (W + W.T)
     wmin = float(eigvalsh(W)[0])
     out["x1tx2_min_eig"] = wmin
-    first_order = max(W_MARGIN * (2 * basis_err + basis_err ** 2), W_FLOOR)
+    first_order = max(W_MARGIN * (2 * basis_err + basis_err ** 2), w_floor)
     if wmin < -first_order:
         # ‖δ(X1ᵀX2)‖ ≤ 2‖δZ‖ + ‖δZ‖² for an orthonormal basis Z: the first-order bound decides on its own
         out["verdict"] = "fail"
@@ -515,7 +527,7 @@ def _riccati_decided(AR, QR, GR, subspace_only: bool = False) -> dict:
         Wq = Zq[:n, :n].T @ Zq[n:, :n]
         wmins.append(float(eigvalsh(0.5 * (Wq + Wq.T))[0]))
     spread = float(np.max(wmins) - np.min(wmins))
-    w_err = max(SPREAD_FACTOR * spread, W_FLOOR)
+    w_err = max(SPREAD_FACTOR * spread, w_floor)
     out["x1tx2_min_eig_spread"] = spread
     if max(wmins) < -min(first_order, w_err):
         out["verdict"] = "fail"
@@ -752,9 +764,10 @@ def riccati_decider(P: Any, nmeas: int, ncon: int, *, preconditioned: bool = Fal
     return lambda gamma: _conditions(*data, float(gamma), dbound)
 
 
-def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None = None) -> dict:
+def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None = None,
+                w_floor: float = W_FLOOR) -> dict:
     """The verdict of conditions (i)–(iv) at ``g`` for the normalised blocks; ``dbound`` is condition (i)'s bound
-    when the caller has it."""
+    when the caller has it; ``w_floor`` the noise floor of the ``X1ᵀX2`` tests."""
     nu, ny = D12.shape[1], D21.shape[0]
     nw, nz = B1.shape[1], C1.shape[0]
     if dbound is None:
@@ -765,13 +778,13 @@ def _conditions(A, B1, B2, C1, C2, D11, D12, D21, g: float, dbound: float | None
                    reason=f"γ ≤ feedthrough bound {dbound:.10g} (condition (i))")
         return out
     B = np.hstack([B1, B2])
-    rx = _riccati(*hinf_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g))
+    rx = _riccati(*hinf_hamiltonian(A, B, C1, np.hstack([D11, D12]), nw, g), w_floor=w_floor)
     out["X"] = {k: v for k, v in rx.items() if k != "X"}
     if rx["verdict"] == "fail":
         out.update(verdict="fail", reason="(ii) " + rx["reason"], clear=rx.get("clear", False))
         return out
     C = np.vstack([C1, C2])
-    ry = _riccati(*hinf_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g))
+    ry = _riccati(*hinf_hamiltonian(A.T, C.T, B1.T, np.vstack([D11, D21]).T, nz, g), w_floor=w_floor)
     out["Y"] = {k: v for k, v in ry.items() if k != "X"}
     if ry["verdict"] == "fail":
         out.update(verdict="fail", reason="(iii) " + ry["reason"], clear=ry.get("clear", False))
@@ -817,7 +830,9 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
         The closed-loop norm a verified controller achieves (so ``γ_opt ≤ achieved``).  The Riccati conditions
         must then not fail at :data:`ACHIEVED_FACTORS` × ``achieved``; where they are decided to fail there, their
         verdicts on this plant are refuted (the error estimates do not cover its rounding errors, e.g. near-axis
-        poles that make X∞ huge) and the Riccati bound is not used (``details["riccati_refuted"]``).
+        poles that make X∞ huge) and the Riccati bound is not used (``details["riccati_refuted"]``).  Where no
+        other bound then closes the gap, the verdicts are decided once more with the noise floor those failures
+        measured (``details["riccati_noise_floor"]``; see the module notes).
     basis : array_like, optional
         An invertible ``n × n`` state basis ``T`` (``x = T x̃``) to precondition the plant in, instead of the LQR
         basis computed here (:func:`_preconditioned`): e.g. the one a synthesis method already computed for the
@@ -874,13 +889,13 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
     extra = [_basis(T, raw[0].shape[0]) for T in extra_bases]
     pre = _preconditioned(raw, _basis(basis, raw[0].shape[0]))
     if pre is not None:
-        best = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+        best = first = _lower_bound(pre, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         if best.gamma_lower >= g0 * (1 - FAST_GAP):
             return best
         second = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
         best = best if best.gamma_lower >= second.gamma_lower else second
     else:
-        best = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
+        best = first = _lower_bound(raw, nmeas, ncon, g0, frequency, frequencies, t0, ach)
     if best.gamma_lower < g0 * (1 - FAST_GAP):
         best = _with_interpolation(best, P, nmeas, ncon, g0, t0, samples=False)
     for T in extra:
@@ -899,6 +914,12 @@ def gamma_lower_bound(P: Any, nmeas: int, ncon: int, gamma_opt: float, *,
             other = _lower_bound(data, nmeas, ncon, g0, False, None, t0, ach, monotone_all=True)
             if other.gamma_lower > best.gamma_lower:
                 best = replace(other, details={**other.details, "basis": "X∞/Y∞-balanced"})
+    if best.gamma_lower < g0 * (1 - FAST_GAP) and first.details.get("riccati_refuted"):
+        # the first basis's verdicts failed above the achieved norm: again with the noise floor they measured
+        other = _lower_bound(pre if pre is not None else raw, nmeas, ncon, g0, frequency, frequencies, t0, ach,
+                             noise_floor=True)
+        if other.gamma_lower > best.gamma_lower:
+            best = other
     if best.gamma_lower < g0 * (1 - FAST_GAP) and raw[0].shape[0] <= DUAL_MAX_STATES:
         best = _with_dual(best, raw, g0, t0)
     if best.gamma_lower < g0 * (1 - FAST_GAP):
@@ -1045,34 +1066,70 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     return LowerBound(gamma_lower=float(value), method=method, details=details)
 
 
-def _subspace_fails(A, B1, B2, C1, C2, D11, D12, D21, g: float) -> bool:
-    """Whether condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to fail at ``g`` (the verdicts of
-    :func:`_conditions` that come before the Riccati solutions are formed)."""
-    data = (A, B1, B2, C1, C2, D11, D12, D21)
-    return any(_one_side(data, g, side, subspace_only=True)["verdict"] == "fail" for side in ("x", "y"))
+def _subspace_failure(data: tuple, g: float, w_floor: float = W_FLOOR) -> float | None:
+    """How far below zero λ_min(X1ᵀX2) is where condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to
+    fail at ``g`` (the verdicts of :func:`_conditions` that come before the Riccati solutions are formed): the
+    largest such magnitude over the sides, ``inf`` for a failure of condition (i); None when none fails."""
+    worst = None
+    for side in ("x", "y"):
+        r = _one_side(data, g, side, subspace_only=True, w_floor=w_floor)
+        if r["verdict"] == "fail":
+            size = -float(r["x1tx2_min_eig"]) if "x1tx2_min_eig" in r else np.inf
+            worst = size if worst is None else max(worst, size)
+    return worst
 
 
-def _refuted(data: tuple, achieved: float | None) -> float | None:
+def _refuted(data: tuple, achieved: float | None, w_floor: float = W_FLOOR) -> tuple[float, float] | None:
     """The first γ of :data:`ACHIEVED_FACTORS` × ``achieved`` (γ > a norm a verified controller achieves, hence
-    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail, else None."""
+    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail, with the largest
+    |λ_min(X1ᵀX2)| of the failures at those points (``inf`` if (i) failed); None when none fails."""
     if achieved is None:
         return None
+    first, noise = None, 0.0
     for f in ACHIEVED_FACTORS:
-        if _subspace_fails(*data, achieved * f):
-            return achieved * f
-    return None
+        size = _subspace_failure(data, achieved * f, w_floor)
+        if size is not None:
+            first = achieved * f if first is None else first
+            noise = max(noise, size)
+    return None if first is None else (first, noise)
+
+
+def _noise_floor(data: tuple, achieved: float | None) -> tuple[float, float | None, float | None]:
+    """``(w_floor, g_bad, measured)``: the noise floor of the ``X1ᵀX2`` tests on this plant, and where the Riccati
+    verdicts are refuted.
+
+    Failures decided at provably feasible γ (:func:`_refuted`) measure the rounding noise of λ_min(X1ᵀX2) on this
+    plant.  The floor is then raised to :data:`NOISE_FACTOR` times that noise, and kept if no failure is decided at
+    those γ with it; otherwise (or when condition (i) failed there) ``g_bad`` is where they still fail and the
+    Riccati verdicts are not used.  ``measured`` is the noise that raised the floor (None when none did)."""
+    first = _refuted(data, achieved)
+    if first is None:
+        return W_FLOOR, None, None
+    g_bad, noise = first
+    if not np.isfinite(noise):
+        return W_FLOOR, g_bad, None
+    floor = max(W_FLOOR, NOISE_FACTOR * noise)
+    again = _refuted(data, achieved, floor)
+    return (floor, None, noise) if again is None else (W_FLOOR, again[0], None)
 
 
 def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool | None, frequencies: Any,
-                 t0: float, achieved: float | None = None, monotone_all: bool = False) -> LowerBound:
+                 t0: float, achieved: float | None = None, monotone_all: bool = False,
+                 noise_floor: bool = False) -> LowerBound:
     """:func:`gamma_lower_bound` of the plant blocks ``raw = (A, B1, B2, C1, C2, D11, D12, D21)``; ``monotone_all``
     checks every Riccati failure against "pass" verdicts below it (:data:`MONOTONE`), clear ones too: in the further
-    bases, whose verdicts the first ones have not confirmed."""
+    bases, whose verdicts the first ones have not confirmed.  With ``noise_floor``, Riccati verdicts that fail above
+    ``achieved`` raise the floor of the ``X1ᵀX2`` tests (:func:`_noise_floor`) instead of refuting all of them."""
     try:
         data = _normalise(*raw)
     except RankConditionError:   # singular problem: only the bounds that hold for any plant
         data = None
-    g_bad = _refuted(data, achieved) if data is not None else None
+    w_floor, g_bad, noise = W_FLOOR, None, None
+    if data is not None and noise_floor:
+        w_floor, g_bad, noise = _noise_floor(data, achieved)
+    elif data is not None:
+        refuted = _refuted(data, achieved)
+        g_bad = None if refuted is None else refuted[0]
     if g_bad is not None:
         # the Riccati verdicts on this plant are not trusted: only the bounds that hold for any plant
         data = None
@@ -1088,10 +1145,10 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
         # the cheapest decisive test first: a Riccati failure just below γ_hint, confirmed below it by the Riccati
         # test or by the frequency-wise bound at ω = 0 (and the given frequencies, only as far as needed)
         g, r, tests, hint_passes = _riccati_bound(data, g0, points.exceeds, cache, EPSILONS[:QUICK_EPSILONS],
-                                                  monotone_all)
+                                                  monotone_all, w_floor)
         if g >= g0 * (1 - FAST_GAP):
             return _result(g, r, tests, hint_passes, points.value, points.frequency, data, ncon, nmeas, g0, t0,
-                           g_bad is not None)
+                           g_bad is not None, w_floor if noise is not None else None)
     if points is not None:
         fb, wf = points.evaluate_all() if frequencies is not None else (points.value, points.frequency)
     if frequency or (data is None and not fb >= g0 * (1 - FAST_GAP)):
@@ -1102,19 +1159,23 @@ def _lower_bound(raw: tuple, nmeas: int, ncon: int, g0: float, frequency: bool |
     if data is not None and (frequency or not fb >= g0 * (1 - FAST_GAP)):
         # all of EPSILONS (the first ones from the cache), with the frequency-wise bound sparing the confirmations
         # below it
-        g, r, tests, hint_passes = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all)
+        g, r, tests, hint_passes = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all,
+                                                  w_floor=w_floor)
     if frequency is None and data is not None and not max(g, fb) >= g0 * (1 - FAST_GAP):
         # neither the given frequencies nor the Riccati conditions bound γ_opt closely: the full frequency-wise
         # bound, and the Riccati conditions confirmed against it
         fb, wf = _frequency_bound(raw)
-        g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all)
+        g2, r2, tests2, hint2 = _riccati_bound(data, g0, _below(fb), cache, monotone_all=monotone_all,
+                                               w_floor=w_floor)
         if g2 > g:
             g, r, tests, hint_passes = g2, r2, tests2, hint2
-    return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0, g_bad is not None)
+    return _result(g, r, tests, hint_passes, fb, wf, data, ncon, nmeas, g0, t0, g_bad is not None,
+                   w_floor if noise is not None else None)
 
 
 def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: float, data: tuple | None,
-            ncon: int, nmeas: int, g0: float, t0: float, refuted: bool = False) -> LowerBound:
+            ncon: int, nmeas: int, g0: float, t0: float, refuted: bool = False,
+            noise_floor: float | None = None) -> LowerBound:
     """The :class:`LowerBound` from the Riccati bound ``g``, the frequency-wise bound ``fb`` (at ``wf``) and the
     feedthrough bound."""
     # condition (i) needs the rotated D11 of a regular problem (the frequency-wise bound covers ω = ∞ otherwise)
@@ -1128,7 +1189,8 @@ def _result(g: float, r: dict, tests: list, hint_passes: bool, fb: float, wf: fl
                                else f"frequency-wise bound at ω = {wf:.6g}" if method == "frequency-wise"
                                else "feedthrough (condition (i))", "riccati_bound": g, "frequency_bound": fb,
                                "frequency": wf, "feedthrough_bound": dbound, "hint_passes": hint_passes,
-                               "tests": tests, "riccati_refuted": refuted, "time": time.perf_counter() - t0})
+                               "tests": tests, "riccati_refuted": refuted, "riccati_noise_floor": noise_floor,
+                               "time": time.perf_counter() - t0})
 
 
 def _basis(basis: Any, n: int) -> np.ndarray | None:
@@ -1166,20 +1228,22 @@ def _below(fb: float) -> Any:
 
 
 def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
-                   epsilons: tuple = EPSILONS, monotone_all: bool = False) -> tuple[float, dict, list, bool]:
+                   epsilons: tuple = EPSILONS, monotone_all: bool = False,
+                   w_floor: float = W_FLOOR) -> tuple[float, dict, list, bool]:
     """The largest ``γ_opt·(1 − ε)``, ε in ``epsilons``, at which the Riccati conditions are decided to fail
     and the failure is confirmed at each :data:`CONFIRM` point below it, by a decided failure there or by
     ``below(γ)`` (γ below a frequency-wise bound), whichever is cheaper first (:data:`CONFIRM_BY_FREQUENCY`).
     ``cache`` keeps the verdicts by γ (they are deterministic) for a second pass with another ``below``.  A failure
     of (ii) or (iii) that is not clear, or any with ``monotone_all``, is also refuted by a "pass" at the
-    :data:`MONOTONE` points below it (of its own condition, for (ii) and (iii))."""
+    :data:`MONOTONE` points below it (of its own condition, for (ii) and (iii)).  ``w_floor`` is the noise floor of
+    the ``X1ᵀX2`` tests (``cache`` holds verdicts for one floor)."""
 
     if "feedthrough" not in cache:
         cache["feedthrough"] = _feedthrough_bound(data[5], data[6].shape[1], data[7].shape[0])
 
     def conditions(g: float) -> dict:
         if g not in cache:
-            cache[g] = _conditions(*data, g, cache["feedthrough"])
+            cache[g] = _conditions(*data, g, cache["feedthrough"], w_floor)
         return cache[g]
 
     def confirmed_at(g: float, c: float) -> bool:
@@ -1195,7 +1259,8 @@ def _riccati_bound(data: tuple, g0: float, below: Any, cache: dict,
         for tag, side, key in (("(ii) ", "x", "X"), ("(iii) ", "y", "Y")):
             if reason.startswith(tag):
                 # that side's verdict, from a full decision at x when one was made
-                verdict = cache[x][key] if x in cache and key in cache[x] else _one_side(data, x, side)
+                verdict = (cache[x][key] if x in cache and key in cache[x]
+                           else _one_side(data, x, side, w_floor=w_floor))
                 return verdict["verdict"] == "pass"
         return conditions(x)["verdict"] == "pass"
 

@@ -74,3 +74,26 @@ def test_status_is_honest(designs, method):
     assert np.max(np.abs(np.linalg.eigvals(np.asarray(d.closed_loop.A)))) < 1.0
     assert grid_gamma(d.closed_loop) <= d.gamma_b * (1 + VERIFY_RTOL)
     assert d.gamma <= d.gamma_b * (1 + VERIFY_RTOL)
+
+
+#: Two norms a verified LMI controller achieved on this plant (the second from a controller whose central
+#: gain's eigenvectors came from another LAPACK build: the same design to 2e-8), and two γ_opt hints.
+ACHIEVED = (0.5946077442276472, 0.5946077557433334)
+HINTS = (0.5888207988868283, 0.5888208108048154)
+
+
+@pytest.mark.parametrize("achieved", ACHIEVED)
+@pytest.mark.parametrize("hint", HINTS)
+def test_lower_bound_does_not_depend_on_the_controllers_rounding(achieved, hint):
+    """λ_min(X1ᵀX2) of the Tustin image's X side is rounding noise of ±3e-10 above the optimum (X∞ is nearly
+    singular there), and decided "negative" at 1.000001 × the second achieved norm: that refuted the Riccati
+    verdicts in every basis and left the interpolation bound, a gap of 1.2e-2.  With the noise floor those failures
+    measure, the Riccati bound is the same for both controllers."""
+    from hinf_lmi.discrete import tustin_to_continuous
+    from hinf_lmi.lower_bound import gamma_lower_bound
+
+    P, nmeas, ncon = load_plant()
+    lb = gamma_lower_bound(tustin_to_continuous(P), nmeas, ncon, hint, achieved=achieved)
+    assert lb.method == "riccati-conditions"
+    assert (hint - lb.gamma_lower) / hint <= GAP_MAX
+    assert lb.gamma_lower < min(ACHIEVED)
