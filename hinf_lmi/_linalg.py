@@ -308,15 +308,7 @@ def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     if np.iscomplexobj(a):      # Hermitian data: numpy's routine (zheevd)
         return np.linalg.eigh(a)
-    a = np.asarray(a, dtype=float)
-    if a.ndim != 2 or a.shape[0] != a.shape[1]:
-        raise np.linalg.LinAlgError(f"eigh needs a square matrix, got shape {a.shape}")
-    if a.shape[0] == 0:
-        return np.zeros(0), np.zeros((0, 0))
-    w, v, info = lapack.dsyevd(a, compute_v=1, lower=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"eigh: dsyevd did not converge (info {info})")
-    return w, v
+    return _dsyevd(a, "eigh", vectors=True)
 
 
 def eigvalsh(a: np.ndarray) -> np.ndarray:
@@ -336,15 +328,20 @@ def eigvalsh(a: np.ndarray) -> np.ndarray:
     """
     if np.iscomplexobj(a):
         return np.linalg.eigvalsh(a)
+    return _dsyevd(a, "eigvalsh", vectors=False)
+
+
+def _dsyevd(a: Any, what: str, *, vectors: bool) -> Any:
+    """LAPACK ``dsyevd`` on the lower triangle of a real square matrix: ``(w, v)`` with ``vectors``, else ``w``."""
     a = np.asarray(a, dtype=float)
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
-        raise np.linalg.LinAlgError(f"eigvalsh needs a square matrix, got shape {a.shape}")
+        raise np.linalg.LinAlgError(f"{what} needs a square matrix, got shape {a.shape}")
     if a.shape[0] == 0:
-        return np.zeros(0)
-    w, _v, info = lapack.dsyevd(a, compute_v=0, lower=1)
+        return (np.zeros(0), np.zeros((0, 0))) if vectors else np.zeros(0)
+    w, v, info = lapack.dsyevd(a, compute_v=int(vectors), lower=1)
     if info != 0:
-        raise np.linalg.LinAlgError(f"eigvalsh: dsyevd did not converge (info {info})")
-    return w
+        raise np.linalg.LinAlgError(f"{what}: dsyevd did not converge (info {info})")
+    return (w, v) if vectors else w
 
 
 def lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
