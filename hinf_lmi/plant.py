@@ -550,11 +550,11 @@ def _is_zero_system(sys: ct.StateSpace) -> bool:
     """Whether the transfer function of ``sys`` is identically zero (no feedthrough and no controllable and
     observable path: every Markov parameter ``C Aᵏ B``, k < n, vanishes)."""
     A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if (D != 0).any():
+    if D.any():
         return False
     M = B
     for _ in range(A.shape[0]):
-        if np.any(C @ M != 0):
+        if (C @ M).any():
             return False
         M = A @ M
     return True
