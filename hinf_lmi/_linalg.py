@@ -312,14 +312,8 @@ def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def eigvalsh(a: np.ndarray) -> np.ndarray:
-    """Eigenvalues (ascending) of a symmetric matrix from its lower triangle, as ``numpy.linalg.eigvalsh``: for real
-    data LAPACK ``dsyevd`` without eigenvectors called directly; complex data goes to numpy.  Like numpy's, it does not
-    check the entries for NaN.
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        A non-square matrix, or no convergence.
+    """Eigenvalues (ascending) of a symmetric matrix from its lower triangle, as ``numpy.linalg.eigvalsh``: :func:`eigh`
+    without the eigenvectors (the same ``dsyevd`` call, the same eigenvalues and the same errors).
 
     Examples
     --------
