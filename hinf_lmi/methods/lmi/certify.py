@@ -17,7 +17,7 @@ from ..._linalg import block, eigh, eigvalsh, sym
 from .scaling import Normalized
 
 __all__ = ["CERTIFY_FLOORS", "RECENTER_GAP", "certify_gamma", "certify_gamma_r", "certify_gamma_x", "gamma_data",
-           "newton_root", "r_lmi"]
+           "newton_root", "r_lmi", "self_certified"]
 
 #: A solve is self-certified when the certified γ exceeds the solver's γ by at most this (relative); one that is not
 #: is recentred and re-solved, keeping the best certified γ.  (The aim for γ_opt is 1e-6, the acceptance bound
@@ -43,6 +43,17 @@ def r_lmi(Ar: np.ndarray, Q: np.ndarray, C1a: np.ndarray, B1r: np.ndarray, D11a:
     M[k:, n:k] = D11a.T
     M[n:, n:] -= g * np.eye(nza + nw)
     return sym(M)
+
+
+def self_certified(gc: float, g: float) -> bool:
+    """Whether the γ ``gc`` a solve's R certifies lies within :data:`RECENTER_GAP` of the solver's γ ``g``.
+
+    Examples
+    --------
+    >>> self_certified(2.0 * (1 + 1e-8), 2.0), self_certified(2.0 * (1 + 1e-6), 2.0), self_certified(np.inf, 2.0)
+    (True, False, False)
+    """
+    return bool(np.isfinite(gc) and abs(gc - g) <= RECENTER_GAP * abs(gc))
 
 
 def certify_gamma(data: dict, R: np.ndarray, g_hint: float) -> float:

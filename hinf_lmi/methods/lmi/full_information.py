@@ -23,7 +23,7 @@ import scipy.linalg
 from ..._linalg import block, cond_orthogonal_columns, cond_sym, eigh, eigvals, eigvalsh, sym
 from ...errors import InputError, SolverError
 from ...plant import PlantBlocks
-from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi
+from .certify import RECENTER_GAP, certify_gamma_r, certify_gamma_x, gamma_data, r_lmi, self_certified
 from .compiled import SOLVER_TOL, CompiledProblem
 from .scaling import Normalized, lqr_coordinates, normalize_blocks
 
@@ -359,11 +359,6 @@ def _gamma_values(data: dict, nza: int) -> dict:
     return vals
 
 
-def _self_certified(gc: float, g: float) -> bool:
-    """Whether the γ ``gc`` a solve's R certifies lies within :data:`RECENTER_GAP` of the solver's γ ``g``."""
-    return bool(np.isfinite(gc) and abs(gc - g) <= RECENTER_GAP * abs(gc))
-
-
 def _objectives_agree(info: dict, g: float) -> bool:
     """Whether a solve's primal and dual objectives agree to :data:`TRUST_GAP` (relative to max(1, γ))."""
     return bool(abs(info["obj_primal"] - info["obj_dual"]) <= TRUST_GAP * max(1.0, abs(g)))
@@ -383,7 +378,7 @@ def _unrefined_solve(gprob: CompiledProblem, N: Normalized, T: np.ndarray, nza: 
     if not sol or info["status"] != "Solved":
         return (np.inf, None, None), data, dict(info, rejected=f"status {info['status']}")
     gc, Rc = certify_gamma_r(data, sol["R"], sol["g"])
-    if not _self_certified(gc, sol["g"]):
+    if not self_certified(gc, sol["g"]):
         return (np.inf, None, None), data, dict(info, rejected=f"certified γ {gc:.10g}, solver's {sol['g']:.10g}")
     if not _objectives_agree(info, sol["g"]):
         return (np.inf, None, None), data, dict(info, rejected="primal and dual objectives differ")
@@ -471,7 +466,7 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             if gc < best[0]:
                 best = (gc, T, Rc)
             last = solves[-1]
-            self_certified = _self_certified(gc, sol["g"]) and gc <= best[0]
+            own_certified = self_certified(gc, sol["g"]) and gc <= best[0]
             # Trusted (converged): a solve of the normalised R-inequality at the requested tolerance whose γ is
             # itself certified (its R satisfies the inequality at that γ), with primal and dual objectives
             # agreeing, and no other solve certifying a lower γ.  The state-feedback fallback is never trusted
@@ -485,16 +480,16 @@ def gamma_step(b: PlantBlocks, tol: float = SOLVER_TOL,
             # recentred coordinates (then, if nothing was certified, in the block-balanced ones), and the best
             # certified γ is polished.
             agree = _objectives_agree(last, sol["g"])
-            if (self_certified and "form" not in last and last["tol"] == tol0 and agree
+            if (own_certified and "form" not in last and last["tol"] == tol0 and agree
                     and gc <= g_trusted * (1 + RECENTER_GAP)):
                 converged = True
                 break
-            if self_certified and "form" in last:
+            if own_certified and "form" in last:
                 polish_now = True
                 break
             near = (abs(last["obj_primal"] - last["obj_dual"])
                     <= max(TRUST_GAP, 10 * last["tol"]) * max(1.0, abs(sol["g"])))
-            if not self_certified and "form" not in last and near:
+            if not own_certified and "form" not in last and near:
                 # in the coordinates recentred on the solver's R (where R ≈ I) the Riccati solution is best
                 # conditioned
                 wq, Uq = eigh(sym(sol["R"]))

@@ -80,7 +80,7 @@ from ...errors import ImaginaryAxisZeroError, SolverError
 from ...plant import PlantBlocks
 from ...tolerances import on_imaginary_axis
 from ...verify import verify_controller
-from .certify import CERTIFY_FLOORS, RECENTER_GAP, gamma_data, newton_root, r_lmi
+from .certify import CERTIFY_FLOORS, RECENTER_GAP, gamma_data, newton_root, r_lmi, self_certified
 from .compiled import SOLVER_TOL, CompiledProblem
 from .scaling import Normalized, lqr_coordinates, normalize_blocks, tilde_a_eigenvalues
 
@@ -244,7 +244,7 @@ def _solve_gamma(N: Normalized, T0: np.ndarray, dims: tuple, tol: float) -> tupl
             info["certified"] = gc
             if gc < best["g"]:
                 best = {"g": gc, "T": T, "R": R, "Su": Su, "dR": dR, "dS": dS, "g_solver": sol["g"]}
-            if np.isfinite(gc) and abs(gc - sol["g"]) <= RECENTER_GAP * abs(gc):
+            if self_certified(gc, sol["g"]):
                 return best["g"], {**best, "solves": solves}
             w, U = np.linalg.eigh(R)
             w = np.maximum(w, 1e-6 * w[-1])
