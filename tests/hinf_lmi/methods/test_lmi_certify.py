@@ -15,6 +15,8 @@ from hinf_lmi.methods.lmi.certify import newton_root
 KNOWN_ROOT_RTOL = 1e-11
 #: The pencil root and Newton's method both stop within ~1e-11 of the root as computed.
 METHODS_AGREE_RTOL = 1e-9
+#: The start ``g_hint·(1 − 1e-4)`` is one rounded product.
+START_RTOL = 1e-15
 
 
 def _orthogonal(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -86,4 +88,4 @@ def test_no_gamma_certifies_an_indefinite_kernel_block():
 def test_root_below_the_start_returns_the_start():
     """Like Newton's method started at ``g_hint (1 − 1e-4)``: a root below that start returns the start."""
     L0, J = np.diag([-1.0, -2.0]), np.eye(2)        # feasible for every γ ≥ −1
-    assert newton_root(L0, J, 2.0) == pytest.approx(2.0 * (1 - 1e-4), rel=1e-15)
+    assert newton_root(L0, J, 2.0) == pytest.approx(2.0 * (1 - 1e-4), rel=START_RTOL)
