@@ -500,11 +500,9 @@ def _plant_statespace(G: SystemLike) -> tuple[ct.StateSpace, float]:
     _check_proper_tf(G, "G")
     Gs, poles = _siso_plant(G, "G")
     den = trim_leading_zeros(np.atleast_1d(np.asarray(G.den[0][0], dtype=float)))
-    if not abs(den[0]) > 1e-10 * np.max(np.abs(den)):
-        return Gs, _zeros_poles_scale(G)     # _entry_roots drops such a leading coefficient
-    mags = np.abs(np.concatenate((poles, _entry_roots(G.num[0][0]))))
-    mags = mags[np.isfinite(mags)]
-    return Gs, float(max(1.0, mags.max())) if mags.size else 1.0
+    if _significant(den).size != den.size:
+        return Gs, _zeros_poles_scale(G)     # a numerically zero leading coefficient: not the companion's poles
+    return Gs, _roots_scale([poles, _entry_roots(G.num[0][0])])
 
 
 #: Validated weights (and their pole/zero scales) by value: sweeps and weight searches re-design with the same
@@ -574,15 +572,28 @@ def _expand(W: ct.StateSpace | None, size: int, name: str) -> ct.StateSpace | No
     )
 
 
-def _entry_roots(num: np.ndarray) -> np.ndarray:
-    num = trim_leading_zeros(np.atleast_1d(np.asarray(num, dtype=float)))
-    if num.size > 1:  # drop numerically-zero leading coefficients (they create spurious huge zeros)
-        big = np.max(np.abs(num))
+def _significant(p: np.ndarray) -> np.ndarray:
+    """The polynomial without leading coefficients below 1e-10 of its largest (numerically zero ones create spurious
+    huge roots)."""
+    if p.size > 1:
+        big = np.max(np.abs(p))
         k = 0
-        while k < num.size - 1 and abs(num[k]) <= 1e-10 * big:
+        while k < p.size - 1 and abs(p[k]) <= 1e-10 * big:
             k += 1
-        num = num[k:]
+        p = p[k:]
+    return p
+
+
+def _entry_roots(num: np.ndarray) -> np.ndarray:
+    num = _significant(trim_leading_zeros(np.atleast_1d(np.asarray(num, dtype=float))))
     return poly_roots(num) if num.size > 1 else np.zeros(0)
+
+
+def _roots_scale(roots: list) -> float:
+    """``max(1, largest finite |root|)`` of the given root arrays."""
+    mags = np.abs(np.concatenate(roots)) if roots else np.zeros(0)
+    mags = mags[np.isfinite(mags)]
+    return float(max(1.0, mags.max())) if mags.size else 1.0
 
 
 def _zeros_poles_scale(*systems: Any) -> float:
@@ -594,12 +605,8 @@ def _zeros_poles_scale(*systems: Any) -> float:
         tf = s if isinstance(s, ct.TransferFunction) else (ct.tf(s) if s.nstates else None)
         if tf is None:
             continue
-        roots = [_entry_roots(p) for i in range(tf.noutputs) for j in range(tf.ninputs)
-                 for p in (tf.num[i][j], tf.den[i][j])]
-        mags = np.abs(np.concatenate(roots)) if roots else np.zeros(0)
-        mags = mags[np.isfinite(mags)]
-        if mags.size:
-            scale = max(scale, float(mags.max()))
+        scale = max(scale, _roots_scale([_entry_roots(p) for i in range(tf.noutputs) for j in range(tf.ninputs)
+                                         for p in (tf.num[i][j], tf.den[i][j])]))
     return float(scale)
 
 
