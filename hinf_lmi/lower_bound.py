@@ -1066,31 +1066,38 @@ def _with_dual(best: LowerBound, raw: tuple, g0: float, t0: float) -> LowerBound
     return LowerBound(gamma_lower=float(value), method=method, details=details)
 
 
-def _subspace_failure(data: tuple, g: float, w_floor: float = W_FLOOR) -> float | None:
+def _subspace_failure(data: tuple, g: float, w_floor: float = W_FLOOR, measure: bool = False) -> float | None:
     """How far below zero λ_min(X1ᵀX2) is where condition (i), or the ``X1ᵀX2`` test of (ii) or (iii), is decided to
     fail at ``g`` (the verdicts of :func:`_conditions` that come before the Riccati solutions are formed): the
-    largest such magnitude over the sides, ``inf`` for a failure of condition (i); None when none fails."""
+    largest such magnitude over the sides (with ``measure``; else the first side's that fails), ``inf`` for a
+    failure of condition (i); None when none fails."""
     worst = None
     for side in ("x", "y"):
         r = _one_side(data, g, side, subspace_only=True, w_floor=w_floor)
         if r["verdict"] == "fail":
             size = -float(r["x1tx2_min_eig"]) if "x1tx2_min_eig" in r else np.inf
             worst = size if worst is None else max(worst, size)
+            if not measure:
+                break
     return worst
 
 
-def _refuted(data: tuple, achieved: float | None, w_floor: float = W_FLOOR) -> tuple[float, float] | None:
+def _refuted(data: tuple, achieved: float | None, w_floor: float = W_FLOOR,
+             measure: bool = False) -> tuple[float, float] | None:
     """The first γ of :data:`ACHIEVED_FACTORS` × ``achieved`` (γ > a norm a verified controller achieves, hence
-    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail, with the largest
-    |λ_min(X1ᵀX2)| of the failures at those points (``inf`` if (i) failed); None when none fails."""
+    feasible) at which condition (i) or the stable-subspace test of (ii)/(iii) is decided to fail, with the
+    |λ_min(X1ᵀX2)| of that failure (``inf`` if (i) failed); None when none fails.  With ``measure`` every point and
+    side is tested and the largest such |λ_min| returned."""
     if achieved is None:
         return None
     first, noise = None, 0.0
     for f in ACHIEVED_FACTORS:
-        size = _subspace_failure(data, achieved * f, w_floor)
+        size = _subspace_failure(data, achieved * f, w_floor, measure)
         if size is not None:
             first = achieved * f if first is None else first
             noise = max(noise, size)
+            if not measure:
+                break
     return None if first is None else (first, noise)
 
 
@@ -1102,7 +1109,7 @@ def _noise_floor(data: tuple, achieved: float | None) -> tuple[float, float | No
     plant.  The floor is then raised to :data:`NOISE_FACTOR` times that noise, and kept if no failure is decided at
     those γ with it; otherwise (or when condition (i) failed there) ``g_bad`` is where they still fail and the
     Riccati verdicts are not used.  ``measured`` is the noise that raised the floor (None when none did)."""
-    first = _refuted(data, achieved)
+    first = _refuted(data, achieved, measure=True)
     if first is None:
         return W_FLOOR, None, None
     g_bad, noise = first
